@@ -1,0 +1,5 @@
+"""Collision checking: the :class:`CollisionChecker` protocol, toy worlds, sphere-robot and FCL checkers."""
+
+from .base import BatchCollisionChecker, CollisionChecker, interpolate_edges
+
+__all__ = ["BatchCollisionChecker", "CollisionChecker", "interpolate_edges"]

@@ -1,0 +1,1 @@
+"""GCS trajectory optimization (Marcucci et al. 2023) in CVXPY."""

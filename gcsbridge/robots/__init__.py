@@ -1,0 +1,1 @@
+"""Robot models (URDF + collision spheres) shipped as package data, and batched forward kinematics."""

@@ -1,0 +1,1 @@
+"""Scene format (JSON) and seeded scene generators."""

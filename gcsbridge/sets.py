@@ -1,0 +1,566 @@
+"""Convex sets in configuration space: :class:`HPolyhedron` ``{q : A q <= b}`` and :class:`Hyperellipsoid`.
+
+Conventions follow Drake where the concept is the same, so that regions can be exchanged with Drake users:
+
+* ``HPolyhedron(A, b)`` is the set ``{q : A q <= b}``; rows are kept in the order given (IRIS puts the domain rows
+  first and appends separating planes in the order they were found).
+* ``Hyperellipsoid(A, center)`` is ``{x : ||A (x - center)||_2 <= 1}`` (Drake's convention); the maximum-volume
+  inscribed ellipsoid of a polytope is ``{C u + d : ||u|| <= 1}``, i.e. ``A = C^{-1}``, ``center = d``.
+
+Both types are immutable: their arrays are read-only copies, and every operation returns a new object. Results of
+linear programs that depend only on the set (Chebyshev centre, bounding box) are cached on the instance.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+import numpy as np
+import scipy.optimize
+from scipy.special import gammaln
+
+from .errors import EmptySetError, InvalidInputError, SolverError, UnboundedSetError
+from .typing import RngLike, as_config, as_configs, as_rng
+
+__all__ = ["HPolyhedron", "Hyperellipsoid", "unit_ball_log_volume"]
+
+
+def unit_ball_log_volume(dim: int) -> float:
+    """Natural log of the volume of the unit Euclidean ball in ``dim`` dimensions: pi^(n/2) / Gamma(n/2 + 1)."""
+    return 0.5 * dim * math.log(math.pi) - float(gammaln(0.5 * dim + 1.0))
+
+
+def _readonly(arr: np.ndarray) -> np.ndarray:
+    arr = np.array(arr, dtype=float, copy=True)
+    arr.setflags(write=False)
+    return arr
+
+
+def _linprog(c, A_ub, b_ub, bounds, solver: str, what: str, solver_options: Mapping[str, Any] | None = None):
+    """Call :func:`scipy.optimize.linprog` with ``method=solver`` and translate its status into typed errors."""
+    options = dict(solver_options or {})
+    try:
+        res = scipy.optimize.linprog(c, A_ub=A_ub, b_ub=b_ub, bounds=bounds, method=solver, options=options)
+    except ValueError as exc:  # unknown method, bad options
+        raise InvalidInputError(f"linprog could not run for {what} with solver={solver!r}: {exc}") from exc
+    return res
+
+
+class HPolyhedron:
+    """The polyhedron ``{q in R^n : A q <= b}`` (a *polytope* when bounded).
+
+    Parameters
+    ----------
+    A : array_like, shape (m, n)
+        Finite float matrix of face normals (rows need not be normalized).
+    b : array_like, shape (m,)
+        Finite float offsets.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``A`` is not 2-D with at least one column, ``b`` is not 1-D with ``len(b) == A.shape[0]``, or either
+        contains NaN or inf.
+
+    Examples
+    --------
+    >>> P = HPolyhedron.from_box([0.0, 0.0], [1.0, 2.0])
+    >>> P.ambient_dimension, P.num_faces
+    (2, 4)
+    >>> bool(P.contains([0.5, 1.5])), bool(P.contains([1.5, 0.0]))
+    (True, False)
+    """
+
+    __slots__ = ("_A", "_b", "_cache")
+
+    def __init__(self, A, b) -> None:
+        A = np.asarray(A, dtype=float)
+        b = np.asarray(b, dtype=float)
+        if A.ndim != 2:
+            raise InvalidInputError(f"HPolyhedron: A must be a 2-D array (m, n), got shape {A.shape}")
+        if A.shape[1] < 1:
+            raise InvalidInputError(f"HPolyhedron: A must have at least one column (the dimension), got {A.shape}")
+        if b.ndim != 1:
+            raise InvalidInputError(f"HPolyhedron: b must be a 1-D array (m,), got shape {b.shape}")
+        if b.shape[0] != A.shape[0]:
+            raise InvalidInputError(
+                f"HPolyhedron: A has {A.shape[0]} rows but b has {b.shape[0]} entries; they must match"
+            )
+        if not np.all(np.isfinite(A)):
+            raise InvalidInputError("HPolyhedron: A contains NaN or inf")
+        if not np.all(np.isfinite(b)):
+            raise InvalidInputError("HPolyhedron: b contains NaN or inf")
+        self._A = _readonly(A)
+        self._b = _readonly(b)
+        self._cache: dict[str, Any] = {}
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_box(cls, lower, upper) -> "HPolyhedron":
+        """The axis-aligned box ``lower <= q <= upper`` as ``A = [I; -I]``, ``b = [upper; -lower]`` (Drake's MakeBox)."""
+        lower = as_config(lower, name="lower")
+        upper = as_config(upper, dim=lower.shape[0], name="upper")
+        if np.any(lower > upper):
+            bad = np.flatnonzero(lower > upper)
+            raise EmptySetError(f"from_box: lower > upper in coordinates {bad.tolist()}")
+        n = lower.shape[0]
+        A = np.vstack([np.eye(n), -np.eye(n)])
+        b = np.concatenate([upper, -lower])
+        P = cls(A, b)
+        P._cache["bbox"] = (_readonly(lower), _readonly(upper))
+        return P
+
+    @classmethod
+    def from_vertices(cls, V) -> "HPolyhedron":
+        """Convex hull of the rows of ``V`` (shape ``(k, n)``), via :class:`scipy.spatial.ConvexHull` (Qhull).
+
+        The hull must be full-dimensional (``k >= n + 1`` affinely independent points); in one dimension the
+        interval ``[min V, max V]`` is returned.
+        """
+        V = as_configs(V, name="V")
+        n = V.shape[1]
+        if n == 1:
+            lo, hi = float(V.min()), float(V.max())
+            return cls(np.array([[1.0], [-1.0]]), np.array([hi, -lo]))
+        if V.shape[0] < n + 1:
+            raise InvalidInputError(f"from_vertices: need at least {n + 1} points in {n}-D, got {V.shape[0]}")
+        from scipy.spatial import ConvexHull, QhullError
+
+        try:
+            hull = ConvexHull(V)
+        except QhullError as exc:
+            raise InvalidInputError(f"from_vertices: the points do not span a full-dimensional hull ({exc})") from exc
+        eq = hull.equations  # rows [normal, offset] with normal . x + offset <= 0 inside
+        return cls(eq[:, :-1], -eq[:, -1])
+
+    # ------------------------------------------------------------------ basic properties
+    @property
+    def A(self) -> np.ndarray:
+        """Face normals, read-only array of shape ``(m, n)``."""
+        return self._A
+
+    @property
+    def b(self) -> np.ndarray:
+        """Offsets, read-only array of shape ``(m,)``."""
+        return self._b
+
+    @property
+    def ambient_dimension(self) -> int:
+        """The dimension ``n`` of the space the set lives in."""
+        return int(self._A.shape[1])
+
+    dim = ambient_dimension
+
+    @property
+    def num_faces(self) -> int:
+        """Number of inequality rows ``m`` (redundant rows included)."""
+        return int(self._A.shape[0])
+
+    def __repr__(self) -> str:
+        return f"HPolyhedron(dim={self.ambient_dimension}, faces={self.num_faces})"
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, HPolyhedron):
+            return NotImplemented
+        return (
+            self._A.shape == other._A.shape
+            and bool(np.array_equal(self._A, other._A))
+            and bool(np.array_equal(self._b, other._b))
+        )
+
+    def __hash__(self) -> int:
+        return hash((self._A.shape, self._A.tobytes(), self._b.tobytes()))
+
+    def __getstate__(self):
+        return {"A": self._A, "b": self._b}
+
+    def __setstate__(self, state) -> None:
+        self._A = _readonly(state["A"])
+        self._b = _readonly(state["b"])
+        self._cache = {}
+
+    # ------------------------------------------------------------------ membership
+    def contains(self, Q, tol: float = 1e-9):
+        """Membership test ``A q <= b + tol``.
+
+        Parameters
+        ----------
+        Q : array_like, shape (n,) or (k, n)
+            One configuration or a batch.
+        tol : float
+            Absolute slack on every row.
+
+        Returns
+        -------
+        bool or numpy.ndarray of bool, shape (k,)
+        """
+        Q = np.asarray(Q, dtype=float)
+        n = self.ambient_dimension
+        if Q.ndim == 1:
+            as_config(Q, dim=n, name="q")
+            return bool(np.all(self._A @ Q <= self._b + tol))
+        as_configs(Q, dim=n, name="Q")
+        return np.all(Q @ self._A.T <= self._b + tol, axis=1)
+
+    def intersection(self, other: "HPolyhedron") -> "HPolyhedron":
+        """The intersection, by stacking the rows of both (no redundancy removal)."""
+        if not isinstance(other, HPolyhedron):
+            raise InvalidInputError(f"intersection: expected an HPolyhedron, got {type(other)!r}")
+        if other.ambient_dimension != self.ambient_dimension:
+            raise InvalidInputError(
+                f"intersection: dimensions differ ({self.ambient_dimension} vs {other.ambient_dimension})"
+            )
+        return HPolyhedron(np.vstack([self._A, other._A]), np.concatenate([self._b, other._b]))
+
+    def add_halfspaces(self, A, b) -> "HPolyhedron":
+        """A new polyhedron with the rows ``A q <= b`` appended after the existing ones."""
+        A = np.atleast_2d(np.asarray(A, dtype=float))
+        b = np.atleast_1d(np.asarray(b, dtype=float))
+        return HPolyhedron(np.vstack([self._A, A]), np.concatenate([self._b, b]))
+
+    # ------------------------------------------------------------------ linear programs
+    def chebyshev_center(self, solver: str = "highs", solver_options: Mapping[str, Any] | None = None):
+        """Centre and radius of the largest Euclidean ball inside the set (one LP).
+
+        Solves ``max r  s.t.  a_i^T x + ||a_i|| r <= b_i,  r >= 0`` with :func:`scipy.optimize.linprog`.
+
+        Returns
+        -------
+        center : numpy.ndarray, shape (n,)
+        radius : float
+            ``0`` for a non-empty set without interior (e.g. a facet); the ball is ``{x : ||x - center|| <= r}``.
+
+        Raises
+        ------
+        EmptySetError
+            If the set is empty.
+        UnboundedSetError
+            If the set contains arbitrarily large balls.
+        SolverError
+            On any other solver status.
+        """
+        key = ("cheb", solver)
+        if key in self._cache and solver_options is None:
+            c, r = self._cache[key]
+            return c.copy(), r
+        n = self.ambient_dimension
+        m = self.num_faces
+        if m == 0:
+            raise UnboundedSetError("chebyshev_center: a polyhedron without rows is the whole space (unbounded)")
+        norms = np.linalg.norm(self._A, axis=1)
+        A_ub = np.hstack([self._A, norms[:, None]])
+        cost = np.zeros(n + 1)
+        cost[-1] = -1.0
+        bounds = [(None, None)] * n + [(0.0, None)]
+        res = _linprog(cost, A_ub, self._b, bounds, solver, "chebyshev_center", solver_options)
+        if res.status == 2:
+            raise EmptySetError(f"chebyshev_center: the polyhedron is empty (infeasible LP: {res.message})")
+        if res.status == 3:
+            raise UnboundedSetError("chebyshev_center: the polyhedron contains arbitrarily large balls (unbounded)")
+        if res.status != 0:
+            raise SolverError(f"chebyshev_center: linprog({solver}) failed with status {res.status}: {res.message}")
+        center = np.asarray(res.x[:n], dtype=float)
+        radius = max(float(res.x[n]), 0.0)
+        if solver_options is None:
+            self._cache[key] = (center.copy(), radius)
+        return center, radius
+
+    def is_empty(self, solver: str = "highs") -> bool:
+        """``True`` iff no point satisfies ``A q <= b`` (LP feasibility)."""
+        if "empty" in self._cache:
+            return self._cache["empty"]
+        n = self.ambient_dimension
+        if self.num_faces == 0:
+            return False
+        res = _linprog(np.zeros(n), self._A, self._b, [(None, None)] * n, solver, "is_empty")
+        if res.status == 2:
+            empty = True
+        elif res.status == 0:
+            empty = False
+        else:
+            raise SolverError(f"is_empty: linprog({solver}) failed with status {res.status}: {res.message}")
+        self._cache["empty"] = empty
+        return empty
+
+    def is_bounded(self, solver: str = "highs") -> bool:
+        """``True`` iff the recession cone ``{d : A d <= 0}`` is ``{0}``.
+
+        Equivalently the rows of ``A`` positively span ``R^n``: ``rank(A) = n`` and some ``y >= 1`` has
+        ``A^T y = 0`` (one LP). An empty polyhedron with such rows counts as bounded.
+        """
+        if "bounded" in self._cache:
+            return self._cache["bounded"]
+        n, m = self.ambient_dimension, self.num_faces
+        if m <= n or np.linalg.matrix_rank(self._A) < n:
+            bounded = False
+        else:
+            res = scipy.optimize.linprog(
+                np.zeros(m), A_eq=self._A.T, b_eq=np.zeros(n), bounds=[(1.0, None)] * m, method=solver
+            )
+            if res.status == 0:
+                bounded = True
+            elif res.status == 2:
+                bounded = False
+            else:
+                raise SolverError(f"is_bounded: linprog({solver}) failed with status {res.status}: {res.message}")
+        self._cache["bounded"] = bounded
+        return bounded
+
+    def bounding_box(self, solver: str = "highs"):
+        """Tight axis-aligned bounding box ``(lower, upper)`` by ``2 n`` LPs (cached).
+
+        Raises
+        ------
+        UnboundedSetError
+            If the set is unbounded along some axis.
+        EmptySetError
+            If the set is empty.
+        """
+        if "bbox" in self._cache:
+            lo, hi = self._cache["bbox"]
+            return lo.copy(), hi.copy()
+        lo, hi = _bounding_box_lps(self._A, self._b, solver)
+        self._cache["bbox"] = (_readonly(lo), _readonly(hi))
+        return lo, hi
+
+    # ------------------------------------------------------------------ sampling
+    def hit_and_run(
+        self,
+        n: int,
+        *,
+        rng: RngLike = None,
+        mixing_steps: int = 50,
+        start=None,
+        tol: float = 1e-9,
+    ) -> np.ndarray:
+        """Approximately uniform samples by hit-and-run (Smith 1984), vectorized over independent chains.
+
+        Every sample is the end of its own chain of ``mixing_steps`` hit-and-run steps started at ``start``
+        (default: the Chebyshev centre). One step draws a direction ``u ~ N(0, I)``, intersects the line
+        ``x + theta u`` with the polytope, ``theta_min = max_{(Au)_i < 0} (b - Ax)_i / (Au)_i``,
+        ``theta_max = min_{(Au)_i > 0} (b - Ax)_i / (Au)_i``, and moves to ``theta ~ U[theta_min, theta_max]``
+        (the same step as Drake's ``UniformSample``). Drake runs one long chain whose samples are correlated; we
+        run ``n`` independent chains in lock-step, which is one numpy operation per step for the whole batch.
+
+        Parameters
+        ----------
+        n : int
+            Number of samples (>= 0).
+        rng : int, Generator or None
+            Randomness (SPEC 7). Same ``rng`` seed, same samples.
+        mixing_steps : int
+            Hit-and-run steps per sample (Drake's default is 50).
+        start : array_like, shape (dim,), optional
+            Starting point inside the set (checked with tolerance ``tol``).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, dim)
+            Samples; every one satisfies ``A q <= b + tol``.
+
+        Raises
+        ------
+        UnboundedSetError
+            If a chord is unbounded (the polyhedron is unbounded).
+        """
+        if int(n) != n or n < 0:
+            raise InvalidInputError(f"hit_and_run: n must be a non-negative integer, got {n!r}")
+        if int(mixing_steps) != mixing_steps or mixing_steps < 1:
+            raise InvalidInputError(f"hit_and_run: mixing_steps must be a positive integer, got {mixing_steps!r}")
+        n = int(n)
+        gen = as_rng(rng)
+        dim = self.ambient_dimension
+        if start is None:
+            x0, _ = self.chebyshev_center()
+        else:
+            x0 = as_config(start, dim=dim, name="start")
+            if not self.contains(x0, tol=tol):
+                raise InvalidInputError("hit_and_run: start is not inside the polyhedron")
+        if n == 0:
+            return np.empty((0, dim))
+        A, b = self._A, self._b
+        X = np.repeat(x0[None, :], n, axis=0)
+        for _ in range(int(mixing_steps)):
+            U = gen.standard_normal((n, dim))
+            AU = U @ A.T
+            slack = np.maximum(b[None, :] - X @ A.T, 0.0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = slack / AU
+            pos = AU > 0
+            neg = AU < 0
+            theta_max = np.min(np.where(pos, ratio, np.inf), axis=1)
+            theta_min = np.max(np.where(neg, ratio, -np.inf), axis=1)
+            if not (np.all(np.isfinite(theta_max)) and np.all(np.isfinite(theta_min))):
+                raise UnboundedSetError("hit_and_run: the polyhedron is unbounded (a chord has infinite length)")
+            theta = theta_min + (theta_max - theta_min) * gen.random(n)
+            X = X + theta[:, None] * U
+        return X
+
+    # ------------------------------------------------------------------ ellipsoids
+    def max_volume_inscribed_ellipsoid(
+        self, solver: str = "CLARABEL", solver_options: Mapping[str, Any] | None = None
+    ) -> "Hyperellipsoid":
+        """Maximum-volume inscribed ellipsoid (Boyd & Vandenberghe 2004, Sec. 8.4.2), a log-det program in CVXPY.
+
+        Solves ``max log det C  s.t.  ||C a_i||_2 + a_i^T d <= b_i,  C PSD`` and returns
+        ``{C u + d : ||u|| <= 1}`` as ``Hyperellipsoid(A=C^{-1}, center=d)``. For conditioning the problem is
+        first translated to the Chebyshev centre ``x0`` and scaled by the Chebyshev radius ``r``
+        (``x = x0 + r y``), and each row is divided by ``||[a_i, b_i]||`` (as Drake does).
+
+        Raises
+        ------
+        EmptySetError, UnboundedSetError
+            If the set is empty, unbounded or has no interior (radius 0).
+        SolverError
+            If the solver does not return an optimal solution.
+        """
+        import cvxpy as cp
+
+        x0, r = self.chebyshev_center()
+        if not self.is_bounded():
+            raise UnboundedSetError("max_volume_inscribed_ellipsoid: the polyhedron is unbounded")
+        if r <= 1e-12:
+            raise EmptySetError(
+                f"max_volume_inscribed_ellipsoid: the polyhedron has no interior (Chebyshev radius {r:g})"
+            )
+        n = self.ambient_dimension
+        A = self._A
+        b = (self._b - A @ x0) / r  # scaled problem: A y <= b, contains the unit ball
+        scale = np.linalg.norm(np.hstack([A, b[:, None]]), axis=1)
+        An = A / scale[:, None]
+        bn = b / scale
+        C = cp.Variable((n, n), PSD=True)
+        d = cp.Variable(n)
+        constraints = [cp.norm(An @ C, 2, axis=1) + An @ d <= bn]
+        prob = cp.Problem(cp.Maximize(cp.log_det(C)), constraints)
+        try:
+            prob.solve(solver=solver, **dict(solver_options or {}))
+        except cp.error.SolverError as exc:
+            raise SolverError(f"max_volume_inscribed_ellipsoid: solver {solver} failed: {exc}") from exc
+        if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or C.value is None:
+            raise SolverError(f"max_volume_inscribed_ellipsoid: solver {solver} returned status {prob.status}")
+        Cv = 0.5 * (C.value + C.value.T) * r
+        dv = x0 + r * d.value
+        w, V = np.linalg.eigh(Cv)
+        if np.min(w) <= 0:
+            raise SolverError("max_volume_inscribed_ellipsoid: the solver returned a singular shape matrix")
+        A_ell = (V / w) @ V.T  # C^{-1}
+        return Hyperellipsoid(A_ell, dv)
+
+
+def _bounding_box_lps(A: np.ndarray, b: np.ndarray, solver: str):
+    """``2 n`` LPs min/max e_k^T x over ``{A x <= b}``; typed errors for empty or unbounded sets."""
+    n = A.shape[1]
+    lo = np.empty(n)
+    hi = np.empty(n)
+    bounds = [(None, None)] * n
+    for k in range(n):
+        for sign, out in ((1.0, lo), (-1.0, hi)):
+            c = np.zeros(n)
+            c[k] = sign
+            res = _linprog(c, A, b, bounds, solver, "bounding_box")
+            if res.status == 2:
+                raise EmptySetError("bounding_box: the polyhedron is empty")
+            if res.status == 3:
+                raise UnboundedSetError(f"bounding_box: the polyhedron is unbounded along axis {k}")
+            if res.status != 0:
+                raise SolverError(f"bounding_box: linprog({solver}) failed with status {res.status}: {res.message}")
+            out[k] = float(res.x[k])
+    return lo, hi
+
+
+class Hyperellipsoid:
+    """The ellipsoid ``{x : ||A (x - center)||_2 <= 1}`` (Drake's convention).
+
+    Parameters
+    ----------
+    A : array_like, shape (k, n)
+        Finite matrix with ``k >= n`` and full column rank (a bounded ellipsoid).
+    center : array_like, shape (n,)
+
+    Examples
+    --------
+    >>> E = Hyperellipsoid.from_ball([0.0, 0.0], 2.0)
+    >>> round(E.volume(), 6)  # pi r^2
+    12.566371
+    """
+
+    __slots__ = ("_A", "_center")
+
+    def __init__(self, A, center) -> None:
+        A = np.asarray(A, dtype=float)
+        center = np.asarray(center, dtype=float)
+        if A.ndim != 2:
+            raise InvalidInputError(f"Hyperellipsoid: A must be 2-D, got shape {A.shape}")
+        if center.ndim != 1 or center.shape[0] != A.shape[1]:
+            raise InvalidInputError(
+                f"Hyperellipsoid: center must have shape ({A.shape[1]},) to match A {A.shape}, got {center.shape}"
+            )
+        if not (np.all(np.isfinite(A)) and np.all(np.isfinite(center))):
+            raise InvalidInputError("Hyperellipsoid: A or center contains NaN or inf")
+        self._A = _readonly(A)
+        self._center = _readonly(center)
+
+    @classmethod
+    def from_ball(cls, center, radius: float) -> "Hyperellipsoid":
+        """The Euclidean ball of ``radius`` around ``center`` (``A = I / radius``; Drake's MakeHypersphere)."""
+        center = as_config(center, name="center")
+        if not (np.isfinite(radius) and radius > 0):
+            raise InvalidInputError(f"Hyperellipsoid.from_ball: radius must be positive and finite, got {radius!r}")
+        return cls(np.eye(center.shape[0]) / float(radius), center)
+
+    @property
+    def A(self) -> np.ndarray:
+        return self._A
+
+    @property
+    def center(self) -> np.ndarray:
+        return self._center
+
+    @property
+    def ambient_dimension(self) -> int:
+        return int(self._A.shape[1])
+
+    dim = ambient_dimension
+
+    @property
+    def metric(self) -> np.ndarray:
+        """``A^T A``: ``x`` is inside iff ``(x - c)^T A^T A (x - c) <= 1``."""
+        return self._A.T @ self._A
+
+    def __repr__(self) -> str:
+        return f"Hyperellipsoid(dim={self.ambient_dimension}, log_volume={self.log_volume():.4g})"
+
+    def __getstate__(self):
+        return {"A": self._A, "center": self._center}
+
+    def __setstate__(self, state) -> None:
+        self._A = _readonly(state["A"])
+        self._center = _readonly(state["center"])
+
+    def contains(self, Q, tol: float = 1e-9):
+        """``||A (q - c)|| <= 1 + tol`` for one configuration ``(n,)`` or a batch ``(k, n)``."""
+        Q = np.asarray(Q, dtype=float)
+        n = self.ambient_dimension
+        if Q.ndim == 1:
+            as_config(Q, dim=n, name="q")
+            return bool(np.linalg.norm(self._A @ (Q - self._center)) <= 1.0 + tol)
+        as_configs(Q, dim=n, name="Q")
+        return np.linalg.norm((Q - self._center) @ self._A.T, axis=1) <= 1.0 + tol
+
+    def log_volume(self) -> float:
+        """``log V_ball(n) - log |det A|`` (for square ``A``; otherwise via ``det(A^T A)^{1/2}``)."""
+        n = self.ambient_dimension
+        if self._A.shape[0] == n:
+            sign, logdet = np.linalg.slogdet(self._A)
+        else:
+            sign, logdet2 = np.linalg.slogdet(self.metric)
+            logdet = 0.5 * logdet2
+        if sign == 0:
+            return math.inf
+        return unit_ball_log_volume(n) - float(logdet)
+
+    def volume(self) -> float:
+        """``V_ball(n) / |det A|``."""
+        return float(math.exp(self.log_volume()))

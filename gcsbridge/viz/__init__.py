@@ -1,0 +1,1 @@
+"""Plotting and HTML viewers. Imported lazily; algorithm code never imports this package."""
