@@ -1,1 +1,30 @@
-"""Scene format (JSON) and seeded scene generators."""
+"""Scene format (JSON) and seeded scene generators; 2-D/3-D toy scenes.
+
+Toy scenes (:mod:`gcsbridge.scenes.toys`) come with exact checkers; robot scenes (:class:`Scene`) are built by the
+MotionBenchMaker loader (:mod:`gcsbridge.scenes.mbm`), the generators (:mod:`gcsbridge.scenes.generators`) and the
+bimanual scenes (:mod:`gcsbridge.scenes.bimanual`).
+"""
+
+from .obstacles import OBSTACLE_TYPES, Obstacle, quat_wxyz_to_rotation
+from .toys import (
+    ToyScene,
+    cross_cspace,
+    maze_2d,
+    narrow_passage_2d,
+    narrow_passage_3d,
+    planar_arm_scene,
+    two_rooms_2d,
+)
+
+__all__ = [
+    "OBSTACLE_TYPES",
+    "Obstacle",
+    "quat_wxyz_to_rotation",
+    "ToyScene",
+    "cross_cspace",
+    "maze_2d",
+    "narrow_passage_2d",
+    "narrow_passage_3d",
+    "planar_arm_scene",
+    "two_rooms_2d",
+]
