@@ -16,10 +16,18 @@ from .errors import (
     UnboundedSetError,
 )
 from .sets import HPolyhedron, Hyperellipsoid
+from .overlap import WitnessPoints, intersects, pairwise_intersections, witness_points
+from .graph import CandidatePair, RegionGraph
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "CandidatePair",
+    "RegionGraph",
+    "WitnessPoints",
+    "intersects",
+    "pairwise_intersections",
+    "witness_points",
     "EmptySetError",
     "FileFormatError",
     "GcsBridgeError",

@@ -324,6 +324,10 @@ class HPolyhedron:
         self._cache["bbox"] = (_readonly(lo), _readonly(hi))
         return lo, hi
 
+    def has_cached_bounding_box(self) -> bool:
+        """``True`` iff :meth:`bounding_box` is already known (no LP needed); used to count LPs."""
+        return "bbox" in self._cache
+
     # ------------------------------------------------------------------ sampling
     def hit_and_run(
         self,
@@ -450,23 +454,13 @@ class HPolyhedron:
 
 
 def _bounding_box_lps(A: np.ndarray, b: np.ndarray, solver: str):
-    """``2 n`` LPs min/max e_k^T x over ``{A x <= b}``; typed errors for empty or unbounded sets."""
-    n = A.shape[1]
-    lo = np.empty(n)
-    hi = np.empty(n)
-    bounds = [(None, None)] * n
-    for k in range(n):
-        for sign, out in ((1.0, lo), (-1.0, hi)):
-            c = np.zeros(n)
-            c[k] = sign
-            res = _linprog(c, A, b, bounds, solver, "bounding_box")
-            if res.status == 2:
-                raise EmptySetError("bounding_box: the polyhedron is empty")
-            if res.status == 3:
-                raise UnboundedSetError(f"bounding_box: the polyhedron is unbounded along axis {k}")
-            if res.status != 0:
-                raise SolverError(f"bounding_box: linprog({solver}) failed with status {res.status}: {res.message}")
-            out[k] = float(res.x[k])
+    """``2 n`` LPs min/max e_k^T x over ``{A x <= b}``; typed errors for empty or unbounded sets.
+
+    Uses :func:`gcsbridge._lp.box_lps`: with ``solver="highs"`` one HiGHS model, only the cost changed.
+    """
+    from ._lp import box_lps
+
+    lo, hi, _ = box_lps(A, b, solver=solver)
     return lo, hi
 
 

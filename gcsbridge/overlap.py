@@ -1,0 +1,408 @@
+"""Overlap of convex regions: LP intersection tests, closest-point (witness) pairs, pairwise intersections.
+
+These are the geometric primitives behind Algorithm 1, lines 3–4 (``BuildConnectivityGraph``: an edge
+``(R_j, R_k)`` whenever ``R_j ∩ R_k ≠ ∅``, Eq. (4)) and line 8 (``RankCrossComponentPairs``: the Euclidean
+distance between two regions and its closest witness pair ``(q_a, q_b)``). See ``docs/algorithms/overlap.md``.
+
+Intersection test (one LP)
+    With the rows of ``P = {A_P x <= b_P}`` and ``Q = {A_Q x <= b_Q}`` stacked and each row scaled to a unit
+    normal, ``(â_i, b̂_i) = (a_i, b_i) / ||a_i||``, solve
+
+        r* = max r   s.t.   â_i^T x + r <= b̂_i   for every row i of P and Q.
+
+    ``r* >= 0`` is the Chebyshev radius of ``P ∩ Q``; ``r* < 0`` means that no point violates every row by
+    less than ``-r*`` (a signed-distance-like *margin*). ``intersects`` is ``r* >= -tol`` (solved with
+    ``r <= 0`` so that the solver stops at the first feasible point). Touching sets (a common face, edge or
+    vertex, ``r* = 0``) intersect, as in Drake's ``IntersectsWith``; two parallel faces with a gap ``g`` give
+    ``r* = -g/2``, so gaps up to ``2 tol`` count as touching. Drake's measured behaviour (CLP feasibility
+    tolerance) is gaps <= 1e-7 intersect, gaps >= 1e-6 do not; the default ``tol = 1e-7`` agrees with it.
+
+Witness points (one QP)
+    ``min ||p - q||^2  s.t.  A_P p <= b_P,  A_Q q <= b_Q`` in CVXPY (default Clarabel). When the sets intersect
+    (by the LP above) the QP is skipped and ``p = q`` is the Chebyshev centre of the intersection, distance 0.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ._lp import solve_lp
+from .errors import InvalidInputError, SolverError
+from .sets import HPolyhedron
+
+__all__ = [
+    "WitnessPoints",
+    "intersects",
+    "intersection_margin",
+    "intersection_chebyshev_radius",
+    "witness_points",
+    "closest_points_qp",
+    "pairwise_intersections",
+    "box_overlap_matrix",
+    "box_distance",
+    "PairwiseIntersectionStats",
+    "pairwise_intersections_with_stats",
+]
+
+
+def _check_pair(P, Q, what: str) -> None:
+    if not isinstance(P, HPolyhedron) or not isinstance(Q, HPolyhedron):
+        raise InvalidInputError(f"{what}: expected two HPolyhedron, got {type(P).__name__} and {type(Q).__name__}")
+    if P.ambient_dimension != Q.ambient_dimension:
+        raise InvalidInputError(
+            f"{what}: dimensions differ ({P.ambient_dimension} vs {Q.ambient_dimension})"
+        )
+
+
+def _check_tol(tol: float, what: str) -> float:
+    tol = float(tol)
+    if not (np.isfinite(tol) and tol >= 0):
+        raise InvalidInputError(f"{what}: tol must be finite and >= 0, got {tol!r}")
+    return tol
+
+
+def _normalized_rows(A: np.ndarray, b: np.ndarray):
+    """Rows scaled to unit normals; an all-zero row ``0 <= b_i`` is kept as is (it only bounds ``r``)."""
+    norms = np.linalg.norm(A, axis=1)
+    norms = np.where(norms > 0, norms, 1.0)
+    return A / norms[:, None], b / norms
+
+
+def _margin_lp(A: np.ndarray, b: np.ndarray, upper: float, solver: str, solver_options, what: str):
+    """``max r  s.t.  â_i^T x + r <= b̂_i,  r <= upper``: returns ``(r*, x*)`` (``r* = inf`` if unbounded)."""
+    An, bn = _normalized_rows(A, b)
+    m, n = An.shape
+    c = np.zeros(n + 1)
+    c[-1] = -1.0
+    A_ub = np.hstack([An, np.ones((m, 1))])
+    ub = np.full(n + 1, np.inf)
+    ub[-1] = upper
+    sol = solve_lp(c, A_ub, bn, None, ub, solver=solver, solver_options=solver_options, what=what)
+    if sol.status == "unbounded":
+        return np.inf, None
+    if sol.status != "optimal":  # cannot be infeasible: r -> -inf is always feasible
+        raise SolverError(f"{what}: margin LP returned {sol.status}")
+    return float(sol.x[-1]), sol.x[:n].copy()
+
+
+def intersection_margin(
+    P: HPolyhedron, Q: HPolyhedron, *, solver: str = "highs", solver_options: Mapping[str, Any] | None = None
+) -> float:
+    """The margin ``r*`` of the stacked, row-normalized system (see the module docstring).
+
+    ``r* > 0``: the intersection has interior (``r*`` is its Chebyshev radius); ``r* = 0``: the sets touch;
+    ``r* < 0``: they are disjoint (for two parallel faces at gap ``g``, ``r* = -g/2``). ``inf`` when the
+    intersection contains arbitrarily large balls.
+    """
+    _check_pair(P, Q, "intersection_margin")
+    r, _ = _margin_lp(
+        np.vstack([P.A, Q.A]), np.concatenate([P.b, Q.b]), np.inf, solver, solver_options, "intersection_margin"
+    )
+    return r
+
+
+def intersects(
+    P: HPolyhedron,
+    Q: HPolyhedron,
+    tol: float = 1e-7,
+    *,
+    solver: str = "highs",
+    solver_options: Mapping[str, Any] | None = None,
+) -> bool:
+    """``True`` iff ``P ∩ Q ≠ ∅`` up to ``tol`` — the edge test of Eq. (4), Algorithm 1 line 3.
+
+    One LP (module docstring): ``max r  s.t.  â_i^T x + r <= b̂_i,  r <= 0`` over the rows of both sets;
+    intersecting iff ``r* >= -tol``. Touching sets intersect (as in Drake).
+
+    Parameters
+    ----------
+    P, Q : HPolyhedron
+        Sets of the same ambient dimension.
+    tol : float
+        Allowed common violation of the unit-normal rows (configuration-space units, e.g. rad); gaps between
+        parallel faces up to ``2 tol`` count as touching. Default 1e-7 (Drake's effective tolerance).
+    solver : str
+        ``"highs"`` (highspy, default), a SciPy ``linprog`` method (``"scipy"``, ``"highs-ds"``,
+        ``"highs-ipm"``) or a CVXPY solver name.
+    solver_options : mapping, optional
+        Passed to the solver.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> from gcsbridge.sets import HPolyhedron
+    >>> A = HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0])
+    >>> intersects(A, HPolyhedron.from_box([1.0, 0.0], [2.0, 1.0]))  # a common face
+    True
+    >>> intersects(A, HPolyhedron.from_box([1.1, 0.0], [2.0, 1.0]))
+    False
+    """
+    _check_pair(P, Q, "intersects")
+    tol = _check_tol(tol, "intersects")
+    r, _ = _margin_lp(np.vstack([P.A, Q.A]), np.concatenate([P.b, Q.b]), 0.0, solver, solver_options, "intersects")
+    return bool(r >= -tol)
+
+
+def intersection_chebyshev_radius(
+    P: HPolyhedron,
+    Q: HPolyhedron,
+    *,
+    tol: float = 1e-7,
+    solver: str = "highs",
+    solver_options: Mapping[str, Any] | None = None,
+) -> float:
+    """Chebyshev radius of ``P ∩ Q`` (a diagnostic of how robust an edge is): ``-inf`` if they do not intersect.
+
+    Returns ``0.0`` for sets that only touch (measure-zero contacts, e.g. all 14 edges of Drake's SimpleEnv2D),
+    the radius of the largest ball inside both otherwise, and ``inf`` when that is unbounded. The emptiness
+    decision is the same as :func:`intersects` with the same ``tol``.
+    """
+    _check_pair(P, Q, "intersection_chebyshev_radius")
+    tol = _check_tol(tol, "intersection_chebyshev_radius")
+    r = intersection_margin(P, Q, solver=solver, solver_options=solver_options)
+    if r < -tol:
+        return -np.inf
+    return max(r, 0.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class WitnessPoints:
+    """Closest pair between two convex sets (Algorithm 1, line 8: ``q_a``, ``q_b`` and ``d_ab``).
+
+    Attributes
+    ----------
+    p : numpy.ndarray, shape (n,)
+        Point of the first set.
+    q : numpy.ndarray, shape (n,)
+        Point of the second set.
+    distance : float
+        ``||p - q||_2`` (0 when the sets intersect, then ``p == q``).
+    """
+
+    p: np.ndarray
+    q: np.ndarray
+    distance: float
+
+
+def _ro(x) -> np.ndarray:
+    x = np.array(x, dtype=float, copy=True)
+    x.setflags(write=False)
+    return x
+
+
+def closest_points_qp(
+    P: HPolyhedron,
+    Q: HPolyhedron,
+    *,
+    solver: str = "CLARABEL",
+    solver_options: Mapping[str, Any] | None = None,
+) -> WitnessPoints:
+    """The closest-pair QP ``min ||p - q||^2  s.t.  A_P p <= b_P,  A_Q q <= b_Q`` in CVXPY, always solved.
+
+    The problem is translated by the midpoint of the two Chebyshev centres (for conditioning); the solution is
+    translated back. Use :func:`witness_points`, which first checks intersection, unless you know the sets are
+    disjoint.
+
+    Raises
+    ------
+    SolverError
+        If the solver fails or returns anything but an optimal (or optimal-inaccurate) solution.
+    """
+    import cvxpy as cp
+
+    _check_pair(P, Q, "closest_points_qp")
+    n = P.ambient_dimension
+    # conditioning: shift the origin to a point between the two sets
+    try:
+        cP, _ = P.chebyshev_center()
+        cQ, _ = Q.chebyshev_center()
+        x0 = 0.5 * (cP + cQ)
+    except Exception:  # noqa: BLE001 - unbounded / degenerate sets: no shift
+        x0 = np.zeros(n)
+    bP = P.b - P.A @ x0
+    bQ = Q.b - Q.A @ x0
+    p = cp.Variable(n)
+    q = cp.Variable(n)
+    prob = cp.Problem(cp.Minimize(cp.sum_squares(p - q)), [P.A @ p <= bP, Q.A @ q <= bQ])
+    try:
+        prob.solve(solver=solver, **dict(solver_options or {}))
+    except cp.error.SolverError as exc:
+        raise SolverError(f"witness_points: solver {solver} failed: {exc}") from exc
+    if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or p.value is None:
+        raise SolverError(f"witness_points: solver {solver} returned status {prob.status}")
+    pv = np.asarray(p.value, dtype=float) + x0
+    qv = np.asarray(q.value, dtype=float) + x0
+    return WitnessPoints(p=_ro(pv), q=_ro(qv), distance=float(np.linalg.norm(pv - qv)))
+
+
+def witness_points(
+    P: HPolyhedron,
+    Q: HPolyhedron,
+    *,
+    solver: str = "CLARABEL",
+    solver_options: Mapping[str, Any] | None = None,
+    tol: float = 1e-7,
+    lp_solver: str = "highs",
+) -> WitnessPoints:
+    """Closest witness pair ``(q_a, q_b)`` and distance ``d_ab`` of two regions (Algorithm 1, line 8).
+
+    First the intersection LP of :func:`intersects` (with ``r`` free, so its optimum is the Chebyshev centre
+    of ``P ∩ Q``): if the sets intersect up to ``tol``, ``p = q =`` that centre and the distance is exactly 0.
+    Otherwise the QP ``min ||p - q||^2  s.t.  p ∈ P, q ∈ Q`` (see :func:`closest_points_qp`).
+
+    Parameters
+    ----------
+    P, Q : HPolyhedron
+    solver : str
+        CVXPY solver for the QP (default ``"CLARABEL"``; never chosen implicitly).
+    solver_options : mapping, optional
+        Keywords for ``cvxpy.Problem.solve``.
+    tol : float
+        Intersection tolerance of :func:`intersects`.
+    lp_solver : str
+        Solver of the intersection LP.
+
+    Returns
+    -------
+    WitnessPoints
+        ``p ∈ P``, ``q ∈ Q`` (to solver accuracy, ~1e-8), ``distance = ||p - q||``.
+
+    Examples
+    --------
+    >>> from gcsbridge.sets import HPolyhedron
+    >>> w = witness_points(HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0]), HPolyhedron.from_box([3.0, 0.0], [4.0, 1.0]))
+    >>> round(w.distance, 6)
+    2.0
+    """
+    _check_pair(P, Q, "witness_points")
+    tol = _check_tol(tol, "witness_points")
+    A = np.vstack([P.A, Q.A])
+    b = np.concatenate([P.b, Q.b])
+    r, x = _margin_lp(A, b, np.inf, lp_solver, None, "witness_points")
+    if r == np.inf:  # unbounded intersection: any feasible point
+        r, x = _margin_lp(A, b, 0.0, lp_solver, None, "witness_points")
+    if r >= -tol:
+        return WitnessPoints(p=_ro(x), q=_ro(x), distance=0.0)
+    return closest_points_qp(P, Q, solver=solver, solver_options=solver_options)
+
+
+# ---------------------------------------------------------------------------------------------- boxes and pairs
+def box_overlap_matrix(lo_a, hi_a, lo_b, hi_b, slack: float = 0.0) -> np.ndarray:
+    """``M[i, j]`` is ``True`` iff box ``i`` of ``a`` and box ``j`` of ``b`` overlap (touching, or a gap ``<= slack``).
+
+    Vectorized over all pairs: arrays of shape ``(k_a, n)`` and ``(k_b, n)``; returns ``bool (k_a, k_b)``.
+    """
+    lo_a, hi_a = np.asarray(lo_a, float), np.asarray(hi_a, float)
+    lo_b, hi_b = np.asarray(lo_b, float), np.asarray(hi_b, float)
+    ok = (lo_a[:, None, :] <= hi_b[None, :, :] + slack) & (lo_b[None, :, :] <= hi_a[:, None, :] + slack)
+    return np.all(ok, axis=2)
+
+
+def box_distance(lo_a, hi_a, lo_b, hi_b) -> np.ndarray:
+    """Euclidean distance between axis-aligned boxes, rowwise (shapes ``(k, n)`` -> ``(k,)``).
+
+    A lower bound on the distance between any sets inside the boxes, used to prune witness QPs
+    (:meth:`gcsbridge.graph.RegionGraph.rank_cross_component_pairs`).
+    """
+    gap = np.maximum(0.0, np.maximum(np.asarray(lo_b) - np.asarray(hi_a), np.asarray(lo_a) - np.asarray(hi_b)))
+    return np.linalg.norm(gap, axis=-1)
+
+
+@dataclasses.dataclass(frozen=True)
+class PairwiseIntersectionStats:
+    """Counts and timings of one :func:`pairwise_intersections_with_stats` call."""
+
+    num_regions: int
+    num_pairs: int
+    num_candidates: int
+    num_pairs_pruned: int
+    num_lps: int
+    num_box_lps: int
+    seconds_boxes: float
+    seconds_lps: float
+
+
+def _box(R: HPolyhedron, solver: str):
+    """Bounding box of a region and the number of LPs it cost (0 when cached)."""
+    n_lps = 0 if R.has_cached_bounding_box() else 2 * R.ambient_dimension
+    lo, hi = R.bounding_box(solver=solver)
+    return lo, hi, n_lps
+
+
+def pairwise_intersections_with_stats(
+    regions: Sequence[HPolyhedron],
+    *,
+    tol: float = 1e-7,
+    solver: str = "highs",
+    solver_options: Mapping[str, Any] | None = None,
+    box_slack: float | None = None,
+):
+    """:func:`pairwise_intersections` plus a :class:`PairwiseIntersectionStats`."""
+    regions = list(regions)
+    tol = _check_tol(tol, "pairwise_intersections")
+    for k, R in enumerate(regions):
+        if not isinstance(R, HPolyhedron):
+            raise InvalidInputError(f"pairwise_intersections: regions[{k}] is a {type(R).__name__}, not HPolyhedron")
+        if R.ambient_dimension != regions[0].ambient_dimension:
+            raise InvalidInputError(
+                f"pairwise_intersections: regions[{k}] has dimension {R.ambient_dimension}, "
+                f"regions[0] has {regions[0].ambient_dimension}"
+            )
+    N = len(regions)
+    slack = tol if box_slack is None else float(box_slack)
+    t0 = time.perf_counter()
+    n_box = 0
+    if N:
+        boxes = [_box(R, solver) for R in regions]
+        LO = np.array([bx[0] for bx in boxes])
+        HI = np.array([bx[1] for bx in boxes])
+        n_box = sum(bx[2] for bx in boxes)
+    t1 = time.perf_counter()
+    edges: list[tuple[int, int]] = []
+    n_cand = 0
+    if N > 1:
+        M = box_overlap_matrix(LO, HI, LO, HI, slack)
+        I, J = np.nonzero(np.triu(M, 1))
+        n_cand = len(I)
+        for i, j in zip(I.tolist(), J.tolist()):
+            if intersects(regions[i], regions[j], tol, solver=solver, solver_options=solver_options):
+                edges.append((i, j))
+    t2 = time.perf_counter()
+    num_pairs = N * (N - 1) // 2
+    stats = PairwiseIntersectionStats(
+        num_regions=N,
+        num_pairs=num_pairs,
+        num_candidates=n_cand,
+        num_pairs_pruned=num_pairs - n_cand,
+        num_lps=n_cand,
+        num_box_lps=n_box,
+        seconds_boxes=t1 - t0,
+        seconds_lps=t2 - t1,
+    )
+    return edges, stats
+
+
+def pairwise_intersections(
+    regions: Sequence[HPolyhedron],
+    *,
+    tol: float = 1e-7,
+    solver: str = "highs",
+    solver_options: Mapping[str, Any] | None = None,
+) -> list[tuple[int, int]]:
+    """All intersecting pairs ``(i, j)``, ``i < j`` (sorted) — ``BuildConnectivityGraph``, Algorithm 1 line 3.
+
+    1. Bounding box of every region (``2 n`` LPs each, one HiGHS model per region, cached on the region).
+    2. Candidates: pairs whose boxes overlap or touch (a gap up to ``tol`` is allowed), one vectorized test.
+    3. One :func:`intersects` LP per candidate.
+
+    As Drake's ``ComputePairwiseIntersections``, but the edge list is undirected (``i < j``).
+    """
+    edges, _ = pairwise_intersections_with_stats(regions, tol=tol, solver=solver, solver_options=solver_options)
+    return edges

@@ -1,0 +1,193 @@
+"""Tests of gcsbridge.overlap: LP intersection tests, witness-point QPs, pairwise intersections."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gcsbridge.errors import InvalidInputError
+from gcsbridge.overlap import (
+    box_distance,
+    intersection_chebyshev_radius,
+    intersection_margin,
+    intersects,
+    pairwise_intersections,
+    pairwise_intersections_with_stats,
+    witness_points,
+)
+from gcsbridge.sets import HPolyhedron
+
+from strategies import disjoint_pairs, polytopes, random_polytope, seeds, touching_pairs, translated_pairs
+
+box = HPolyhedron.from_box
+
+
+# ------------------------------------------------------------------ worked examples
+def test_boxes_touching_face_edge_vertex_and_gaps():
+    A = box([0.0, 0.0], [1.0, 1.0])
+    assert intersects(A, box([1.0, 0.0], [2.0, 1.0]))  # face
+    assert intersects(A, box([1.0, 1.0], [2.0, 2.0]))  # vertex
+    assert intersects(A, box([1.0 + 1e-8, 0.0], [2.0, 1.0]))  # within Drake's 1e-7
+    assert not intersects(A, box([1.0 + 1e-6, 0.0], [2.0, 1.0]))
+    assert not intersects(A, box([1.1, 0.0], [2.0, 1.0]))
+
+
+def test_slanted_gap_tolerance_is_two_tol():
+    # two half-planes x + y <= 1 and x + y >= 1 + g, inside a big box
+    big = box([-5.0, -5.0], [5.0, 5.0])
+    a = np.array([[1.0, 1.0]]) / np.sqrt(2)
+    for g, expect in ((1e-7, True), (1.9e-7, True), (1e-6, False), (1e-3, False)):
+        P = big.add_halfspaces(a, [1.0 / np.sqrt(2)])
+        Q = big.add_halfspaces(-a, [-(1.0 / np.sqrt(2) + g)])
+        assert intersects(P, Q) is expect, g
+        assert intersection_margin(P, Q) == pytest.approx(-g / 2, abs=1e-9)
+
+
+def test_chebyshev_radius_of_intersection():
+    A = box([0.0, 0.0], [2.0, 2.0])
+    assert intersection_chebyshev_radius(A, box([1.0, 1.0], [3.0, 3.0])) == pytest.approx(0.5)
+    assert intersection_chebyshev_radius(A, box([2.0, 0.0], [3.0, 2.0])) == pytest.approx(0.0, abs=1e-9)
+    assert intersection_chebyshev_radius(A, box([2.5, 0.0], [3.0, 2.0])) == -np.inf
+
+
+def test_witness_points_known_answer():
+    w = witness_points(box([0.0, 0.0], [1.0, 1.0]), box([2.0, 2.0], [3.0, 3.0]))
+    assert w.distance == pytest.approx(np.sqrt(2), abs=1e-6)
+    np.testing.assert_allclose(w.p, [1.0, 1.0], atol=1e-6)
+    np.testing.assert_allclose(w.q, [2.0, 2.0], atol=1e-6)
+    w = witness_points(box([0.0, 0.0], [2.0, 2.0]), box([1.0, 1.0], [3.0, 3.0]))
+    assert w.distance == 0.0 and np.array_equal(w.p, w.q)
+    np.testing.assert_allclose(w.p, [1.5, 1.5], atol=1e-7)  # Chebyshev centre of the intersection
+
+
+def test_pairwise_known_chain():
+    regs = [box([0.0], [1.0]), box([1.0], [2.0]), box([2.5], [3.0]), box([0.5], [0.7])]
+    assert pairwise_intersections(regs) == [(0, 1), (0, 3)]
+    edges, stats = pairwise_intersections_with_stats(regs)
+    assert stats.num_pairs == 6 and stats.num_lps == stats.num_candidates
+    assert stats.num_pairs_pruned == 6 - stats.num_candidates
+    assert pairwise_intersections([]) == [] and pairwise_intersections(regs[:1]) == []
+
+
+def test_box_distance():
+    d = box_distance(np.array([[0.0, 0.0]]), np.array([[1.0, 1.0]]), np.array([[4.0, 5.0]]), np.array([[6.0, 6.0]]))
+    assert d[0] == pytest.approx(5.0)
+
+
+# ------------------------------------------------------------------ bad input
+def test_bad_input():
+    A = box([0.0, 0.0], [1.0, 1.0])
+    with pytest.raises(InvalidInputError, match="dimensions differ"):
+        intersects(A, box([0.0], [1.0]))
+    with pytest.raises(InvalidInputError, match="HPolyhedron"):
+        intersects(A, np.eye(2))
+    with pytest.raises(InvalidInputError, match="tol"):
+        intersects(A, A, tol=-1.0)
+    with pytest.raises(InvalidInputError, match="tol"):
+        intersects(A, A, tol=float("nan"))
+    with pytest.raises(InvalidInputError, match="solver"):
+        intersects(A, A, solver="no-such-solver")
+    with pytest.raises(InvalidInputError, match="dimension"):
+        pairwise_intersections([A, box([0.0], [1.0])])
+    with pytest.raises(InvalidInputError, match="HPolyhedron"):
+        pairwise_intersections([A, "box"])
+    with pytest.raises(InvalidInputError):
+        witness_points(A, box([0.0] * 3, [1.0] * 3))
+
+
+def test_empty_region_never_intersects():
+    empty = HPolyhedron(np.array([[1.0, 0.0], [-1.0, 0.0]]), np.array([0.0, -1.0]))  # x <= 0 and x >= 1
+    assert not intersects(empty, box([-5.0, -5.0], [5.0, 5.0]))
+
+
+# ------------------------------------------------------------------ properties
+@given(polytopes(), polytopes())
+def test_intersects_symmetric(P, Q):
+    if P.ambient_dimension != Q.ambient_dimension:
+        Q = HPolyhedron(np.eye(P.ambient_dimension), np.ones(P.ambient_dimension)).intersection(
+            HPolyhedron(-np.eye(P.ambient_dimension), np.ones(P.ambient_dimension)))
+    assert intersects(P, Q) == intersects(Q, P)
+
+
+@given(touching_pairs())
+def test_touching_pairs_intersect_with_zero_radius(pair):
+    P, Q, x = pair
+    assert intersects(P, Q) and intersects(Q, P)
+    assert intersection_chebyshev_radius(P, Q) == pytest.approx(0.0, abs=1e-6)
+    assert witness_points(P, Q).distance == 0.0
+
+
+@settings(max_examples=20)
+@given(disjoint_pairs())
+def test_disjoint_pairs_distance_is_the_gap(pair):
+    P, Q, gap = pair
+    assert not intersects(P, Q)
+    w = witness_points(P, Q)
+    assert w.distance == pytest.approx(gap, rel=1e-4, abs=1e-6)
+    assert P.contains(w.p, tol=1e-6) and Q.contains(w.q, tol=1e-6)
+    assert np.linalg.norm(w.p - w.q) == pytest.approx(w.distance)
+
+
+@settings(max_examples=20)
+@given(translated_pairs())
+def test_intersects_iff_distance_zero(pair):
+    P, Q, _ = pair
+    w = witness_points(P, Q)
+    hit = intersects(P, Q)
+    assert hit == (w.distance == 0.0)
+    if not hit:  # a disjoint pair is farther apart than the LP tolerance
+        assert w.distance > 1e-7
+    assert P.contains(w.p, tol=1e-6) and Q.contains(w.q, tol=1e-6)
+
+
+@settings(max_examples=10)
+@given(translated_pairs(max_dim=4), seeds)
+def test_no_sampled_pair_is_closer_than_witnesses(pair, seed):
+    P, Q, _ = pair
+    w = witness_points(P, Q)
+    rng = np.random.default_rng(seed)
+    rP, rQ = rng.spawn(2)
+    X = P.hit_and_run(2000, rng=rP, mixing_steps=10)
+    Y = Q.hit_and_run(2000, rng=rQ, mixing_steps=10)
+    # closest sampled pair (nearest of Y for each X on a random subset, plus aligned pairs)
+    sub = X[:300]
+    d2 = ((sub[:, None, :] - Y[None, :, :]) ** 2).sum(-1)
+    assert np.sqrt(d2.min()) >= w.distance - 1e-6
+
+
+@settings(max_examples=15)
+@given(translated_pairs(), st.lists(st.floats(-5, 5), min_size=7, max_size=7))
+def test_distance_invariant_under_common_translation(pair, shift):
+    P, Q, _ = pair
+    t = np.array(shift[: P.ambient_dimension])
+    P2 = HPolyhedron(P.A, P.b + P.A @ t)
+    Q2 = HPolyhedron(Q.A, Q.b + Q.A @ t)
+    d1, d2 = witness_points(P, Q).distance, witness_points(P2, Q2).distance
+    assert d2 == pytest.approx(d1, rel=1e-4, abs=1e-6)
+    assert intersects(P, Q) == intersects(P2, Q2) or min(d1, d2) < 1e-6
+
+
+@settings(max_examples=15)
+@given(translated_pairs())
+def test_solvers_agree(pair):
+    P, Q, _ = pair
+    m = intersection_margin(P, Q)
+    if abs(m) < 1e-5:  # too close to the decision boundary for solver-independent answers
+        return
+    a = intersects(P, Q)
+    assert intersects(P, Q, solver="scipy") == a
+    assert intersects(P, Q, solver="highs-ds") == a
+    assert intersects(P, Q, solver="CLARABEL") == a
+    assert intersection_margin(P, Q, solver="scipy") == pytest.approx(m, abs=1e-7)
+
+
+@settings(max_examples=10)
+@given(seeds, st.integers(2, 5), st.integers(2, 14))
+def test_pairwise_equals_brute_force(seed, dim, n):
+    rng = np.random.default_rng(seed)
+    regs = [random_polytope(rng, dim, min_slack=0.3, max_slack=1.5)[0] for _ in range(n)]
+    brute = [(i, j) for i in range(n) for j in range(i + 1, n) if intersects(regs[i], regs[j])]
+    assert pairwise_intersections(regs) == brute
+    assert pairwise_intersections(regs, solver="scipy") == brute
