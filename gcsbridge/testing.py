@@ -199,12 +199,24 @@ def check_collision_checker(
     delta = gen.normal(size=(m, dim))
     delta *= (3.0 * step / np.maximum(np.linalg.norm(delta, axis=1), 1e-12))[:, None]
     Qb[short] = np.clip(Qa[short] + delta[short], lower, upper)
+    # penetrating edges: from a free sample a through a colliding sample c to b = 2 c - a (c is the midpoint)
+    free_idx, coll_idx = np.flatnonzero(free), np.flatnonzero(~free)
+    if free_idx.size and coll_idx.size:
+        k_pen = max(1, m // 2)
+        A_pen = Q[free_idx[gen.integers(free_idx.size, size=k_pen)]]
+        C_pen = Q[coll_idx[gen.integers(coll_idx.size, size=k_pen)]]
+        Qa = np.vstack([Qa, A_pen])
+        Qb = np.vstack([Qb, np.clip(2.0 * C_pen - A_pen, lower, upper)])
+        ia = np.concatenate([ia, np.full(k_pen, -1)])
+    m = Qa.shape[0]
     c_before = _counter(obj)
     ef = _as_bool_array(obj, obj.edges_free(Qa, Qb, step), m, "edges_free")
     ef = ef.copy()
     if _counter(obj) < c_before:
         _fail(obj, "counting", "num_checks decreased during edges_free")
-    end_free = free[ia] & _as_bool_array(obj, obj.are_free(Qb), m, "are_free")
+    end_free = _as_bool_array(obj, obj.are_free(Qa), m, "are_free") & _as_bool_array(
+        obj, obj.are_free(Qb), m, "are_free"
+    )
     bad = np.flatnonzero(ef & ~end_free)
     if bad.size:
         _fail(obj, "edges_free vs end points", f"edges {bad[:10].tolist()} reported free but an end point collides")
@@ -223,13 +235,21 @@ def check_collision_checker(
                 f"edges {bad[:10].tolist()} (step {step:g}): edges_free says {ef[bad[:10]].tolist()}, "
                 f"the interpolation points say {expected[bad[:10]].tolist()}",
             )
-        short_edges = np.linalg.norm(Qb - Qa, axis=1) <= 3.0 * res + 1e-12
-        ef_default = _as_bool_array(obj, obj.edges_free(Qa[short_edges], Qb[short_edges]), int(short_edges.sum()),
-                                    "edges_free (default step)")
-        ef_res = _as_bool_array(obj, obj.edges_free(Qa[short_edges], Qb[short_edges], res), int(short_edges.sum()),
-                                "edges_free (step=resolution)")
-        if not np.array_equal(ef_default, ef_res):
-            _fail(obj, "edges_free default step", "step=None must mean step=resolution")
+        # step=None means step=resolution: same answers and the same number of checks, on short edges
+        Sa = Qa[: short.shape[0]][short]
+        Sb = Sa + (Qb[: short.shape[0]][short] - Sa) * (res / step)
+        c_a = _counter(obj)
+        ef_default = _as_bool_array(obj, obj.edges_free(Sa, Sb), Sa.shape[0], "edges_free (default step)")
+        c_b = _counter(obj)
+        ef_res = _as_bool_array(obj, obj.edges_free(Sa, Sb, res), Sa.shape[0], "edges_free (step=resolution)")
+        c_c = _counter(obj)
+        if not np.array_equal(ef_default, ef_res) or (c_b - c_a) != (c_c - c_b):
+            _fail(
+                obj,
+                "edges_free default step",
+                f"step=None must mean step=resolution ({res:g}): it checked {c_b - c_a} configurations, "
+                f"step=resolution checked {c_c - c_b}",
+            )
     ef2 = _as_bool_array(obj, obj.edges_free(Qa, Qb, step), m, "edges_free")
     if not np.array_equal(ef2, ef):
         _fail(obj, "determinism", "edges_free gave different answers for the same edges")
