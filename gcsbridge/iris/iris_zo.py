@@ -1,0 +1,929 @@
+"""IRIS-ZO: zero-order, probabilistically certified region inflation (Werner, Sarmiento, Tedrake et al. 2024).
+
+A faithful re-implementation of the control flow of Drake's ``IrisZo`` (pydrake 1.51.1, described in our own words in
+the reference notes), with the flaws marked QUIRK there fixed by default and each reproducible behind a
+``drake_compat_*`` flag, so side-by-side runs can be made like for like.
+
+The algorithm alternates two steps (outer iterations ``i = 0, 1, ...``):
+
+1. **Separating planes** (inner rounds ``k = 1, 2, ...``): draw ``N_draw = max(N_test, num_particles)`` samples in
+   the current polytope ``P`` by hit-and-run, check them in ONE batched collision call, accept ``P`` if the number
+   of in-collision samples ``X <= (1 - tau) epsilon N_test`` (the unadaptive test of Werner et al., Def. 1), and
+   otherwise bisect the in-collision particles toward the ellipsoid centre (one batched call per bisection step)
+   and add tangent planes of the ellipsoid metric, nearest particle first.
+2. **Ellipsoid update**: the maximum-volume inscribed ellipsoid (MVE) of ``P``; stop when its volume stops growing.
+
+Sample counts follow a Basel split of the admissible failure probability ``delta`` over outer and inner
+iterations, ``delta_k = delta 6/(pi^2 (i+1)^2) 6/(pi^2 k^2)``, so the union bound over every test ever run is at
+most ``delta``; see :func:`sample_count` and :func:`iris_zo_schedule`.
+
+Fixed QUIRKS (reference section 1.6), all on by default, each with a compatibility flag:
+
+* ``drake_compat_uint8_argsort``: Drake sorts candidate particles with a ``uint8`` index vector, so only the first
+  256 in-collision particles can ever become planes. We sort all of them.
+* ``drake_compat_return_current``: when the MVE volume shrinks, Drake returns the current (smaller) polytope. We
+  return the best polytope found (certified first, then largest MVE volume).
+* ``drake_compat_seed_check``: Drake checks that the seed is contained only on the "continue" path. We check it on
+  every exit (when ``require_sample_point_is_contained``).
+* ``drake_compat_no_retest``: with ``remove_all_collisions_possible`` Drake adds planes after the test passed and
+  returns the resulting polytope untested (and likewise after the last failed round). We re-test whatever polytope
+  we return, using the next ``delta_k`` of the same Basel series (still inside the budget ``delta``), so the
+  certificate belongs to the returned polytope.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import logging
+import math
+import time
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from ..errors import InCollisionError, InvalidInputError, SolverError, UnboundedSetError
+from ..sets import HPolyhedron, Hyperellipsoid
+from ..typing import RngLike, as_config, as_configs, as_rng
+
+__all__ = [
+    "IrisZoOptions",
+    "IrisZoStatus",
+    "IrisZoRound",
+    "IrisZoCertificate",
+    "IrisZoTimings",
+    "IrisZoResult",
+    "iris_zo",
+    "sample_count",
+    "outer_delta",
+    "inner_delta",
+    "iris_zo_schedule",
+    "unadaptive_test",
+    "bisect_toward_center",
+    "tangent_plane",
+    "greedy_separating_planes",
+    "IrisZoInflator",
+]
+
+logger = logging.getLogger(__name__)
+
+_BASEL = 6.0 / math.pi**2
+
+
+# ---------------------------------------------------------------------------------------------------- options
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class IrisZoOptions:
+    """Options of :func:`iris_zo`; names and defaults are Drake's ``IrisZoOptions`` / ``CommonSampledIrisOptions``.
+
+    Attributes
+    ----------
+    num_particles : int
+        Minimum number of samples per inner round (``N_draw = max(N_test, num_particles)``) and the cap on the
+        number of in-collision particles that can become planes. Default 1000.
+    tau : float
+        Decision threshold of the unadaptive test, ``0 < tau < 1``. Default 0.5.
+    delta : float
+        Admissible probability that the returned region violates the ``epsilon`` bound, ``0 < delta < 1``.
+        Default 0.05.
+    epsilon : float
+        Admissible fraction of the region's volume in collision, ``0 < epsilon < 1``. Default 0.01.
+    max_iterations : int
+        Outer iterations (planes <-> ellipsoid). Values ``<= 0`` behave like 1 (as in Drake); note that the Basel
+        split of ``delta`` over outer iterations is skipped only when ``max_iterations == 1`` exactly. Default 3.
+    max_iterations_separating_planes : int
+        Inner rounds per outer iteration, ``> 0``. Default 20.
+    max_separating_planes_per_iteration : int
+        Planes added per inner round; ``<= 0`` means unlimited. Default 10.
+    require_sample_point_is_contained : bool
+        The returned region must contain the seed. Default True.
+    configuration_space_margin : float
+        Distance (configuration units) each plane retreats from the found collision toward the centre. Default 0.01.
+    relax_margin : bool
+        If a plane would cut off the current centre, move it halfway between the collision and the centre instead of
+        raising. Default False.
+    termination_threshold : float
+        Stop when the MVE volume grows by at most this much (absolute, units^dim; ``-1`` disables). Default 0.02.
+    relative_termination_threshold : float
+        Stop when the MVE volume grows by at most this fraction. Default 0.001.
+    remove_all_collisions_possible : bool
+        Still add planes for the collisions found in a round whose test passed. Default True.
+    mixing_steps : int
+        Hit-and-run steps per sample. Default 50.
+    bisection_steps : int
+        Bisection steps toward the ellipsoid centre. Default 10.
+    starting_ellipsoid_radius : float
+        Radius of the seed ball used when no ``starting_ellipsoid`` is given (Drake's tests use 1e-2). Default 0.01.
+    parameterization : callable, optional
+        ``f(Q) -> Q_checker``, batched (``(n, m) -> (n, d)``): regions grow in the ``m``-dimensional space of ``Q``
+        and collisions are checked at ``f(Q)`` (Drake's ``parameterization``). Must be picklable to ship the options
+        to worker processes. Default None (identity).
+    solver, solver_options : str, mapping
+        CVXPY solver for the maximum-volume inscribed ellipsoid (log-det cone). Default ``"CLARABEL"``.
+    qp_solver, qp_solver_options : str, mapping
+        CVXPY solver for the containment-point projection QP. Default ``"CLARABEL"``.
+    lp_solver : str
+        SciPy ``linprog`` method for the Chebyshev centres that start hit-and-run. Default ``"highs"``.
+    verbose : bool
+        Log every round at INFO level (Drake's ``verbose``). Default False.
+    drake_compat_uint8_argsort, drake_compat_return_current, drake_compat_seed_check, drake_compat_no_retest : bool
+        Reproduce Drake's QUIRKS 1, 3, 4 and 9 (see the module docstring). All default False.
+    """
+
+    num_particles: int = 1000
+    tau: float = 0.5
+    delta: float = 0.05
+    epsilon: float = 0.01
+    max_iterations: int = 3
+    max_iterations_separating_planes: int = 20
+    max_separating_planes_per_iteration: int = 10
+    require_sample_point_is_contained: bool = True
+    configuration_space_margin: float = 0.01
+    relax_margin: bool = False
+    termination_threshold: float = 0.02
+    relative_termination_threshold: float = 0.001
+    remove_all_collisions_possible: bool = True
+    mixing_steps: int = 50
+    bisection_steps: int = 10
+    starting_ellipsoid_radius: float = 0.01
+    parameterization: Callable[[np.ndarray], np.ndarray] | None = None
+    solver: str = "CLARABEL"
+    solver_options: Mapping[str, Any] | None = None
+    qp_solver: str = "CLARABEL"
+    qp_solver_options: Mapping[str, Any] | None = None
+    lp_solver: str = "highs"
+    verbose: bool = False
+    drake_compat_uint8_argsort: bool = False
+    drake_compat_return_current: bool = False
+    drake_compat_seed_check: bool = False
+    drake_compat_no_retest: bool = False
+
+    def __post_init__(self) -> None:
+        def _int(name: str, lo: int | None = None) -> None:
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+                raise InvalidInputError(f"IrisZoOptions.{name} must be an int, got {v!r}")
+            if lo is not None and v < lo:
+                raise InvalidInputError(f"IrisZoOptions.{name} must be >= {lo}, got {v}")
+
+        def _open01(name: str) -> None:
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and 0.0 < float(v) < 1.0):
+                raise InvalidInputError(f"IrisZoOptions.{name} must be in the open interval (0, 1), got {v!r}")
+
+        def _finite(name: str, lo: float | None = None) -> None:
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise InvalidInputError(f"IrisZoOptions.{name} must be a finite number, got {v!r}")
+            if lo is not None and v < lo:
+                raise InvalidInputError(f"IrisZoOptions.{name} must be >= {lo}, got {v}")
+
+        _int("num_particles", 1)
+        _open01("tau")
+        _open01("delta")
+        _open01("epsilon")
+        _int("max_iterations")
+        _int("max_iterations_separating_planes", 1)
+        _int("max_separating_planes_per_iteration")
+        _int("mixing_steps", 1)
+        _int("bisection_steps", 0)
+        _finite("configuration_space_margin", 0.0)
+        _finite("termination_threshold")
+        _finite("relative_termination_threshold")
+        _finite("starting_ellipsoid_radius")
+        if self.starting_ellipsoid_radius <= 0:
+            raise InvalidInputError(
+                f"IrisZoOptions.starting_ellipsoid_radius must be > 0, got {self.starting_ellipsoid_radius}"
+            )
+        if self.parameterization is not None and not callable(self.parameterization):
+            raise InvalidInputError("IrisZoOptions.parameterization must be callable or None")
+        for name in ("solver", "qp_solver", "lp_solver"):
+            if not isinstance(getattr(self, name), str):
+                raise InvalidInputError(f"IrisZoOptions.{name} must be a string, got {getattr(self, name)!r}")
+        for name in ("solver_options", "qp_solver_options"):
+            v = getattr(self, name)
+            if v is not None and not isinstance(v, Mapping):
+                raise InvalidInputError(f"IrisZoOptions.{name} must be a mapping or None, got {type(v)!r}")
+
+    @classmethod
+    def drake_compatible(cls, **kwargs: Any) -> "IrisZoOptions":
+        """Options with every ``drake_compat_*`` flag on (Drake 1.51.1 behaviour), other fields from ``kwargs``."""
+        flags = dict(
+            drake_compat_uint8_argsort=True,
+            drake_compat_return_current=True,
+            drake_compat_seed_check=True,
+            drake_compat_no_retest=True,
+        )
+        flags.update(kwargs)
+        return cls(**flags)
+
+
+# ---------------------------------------------------------------------------------------------------- results
+class IrisZoStatus(enum.Enum):
+    """Why :func:`iris_zo` stopped (the outer-loop exits of the reference, in Drake's order)."""
+
+    CONVERGED = "converged"
+    """The MVE volume grew by at most ``termination_threshold`` (absolute)."""
+    CONVERGED_RELATIVE = "converged_relative"
+    """The MVE volume grew by at most ``relative_termination_threshold`` (relative)."""
+    MAX_ITERATIONS = "max_iterations"
+    """``max_iterations`` outer iterations were run."""
+    CENTER_IN_COLLISION = "center_in_collision"
+    """The new MVE centre is in collision (lower ``epsilon`` / ``delta`` to avoid this)."""
+    SEED_NOT_CONTAINED = "seed_not_contained"
+    """The new polytope lost the seed; an earlier polytope was returned."""
+
+
+@dataclasses.dataclass(frozen=True)
+class IrisZoRound:
+    """One statistical test (one inner round) of IRIS-ZO.
+
+    Attributes
+    ----------
+    outer_iteration, round : int
+        ``i`` (from 0) and ``k`` (from 1); ``k`` may exceed ``max_iterations_separating_planes`` by the re-test
+        rounds (still inside the Basel budget).
+    delta : float
+        ``delta_k`` spent on this test.
+    num_test, num_draw : int
+        ``N_test = N(epsilon, delta_k, tau)`` and ``N_draw = max(N_test, num_particles)``.
+    num_collisions : int
+        In-collision samples among all ``N_draw``.
+    num_counted : int
+        ``X = min(num_collisions, N_test)``, the statistic of the test.
+    threshold : float
+        ``(1 - tau) epsilon N_test``.
+    passed : bool
+        ``X <= threshold``.
+    num_candidates : int
+        In-collision particles eligible for planes.
+    num_planes_added : int
+        Planes added after this test (the tested polytope is the one *before* them).
+    kind : str
+        ``"search"`` (a regular round), ``"retest"`` (re-test after a clean-up pass) or ``"verify"`` (a final test of
+        a polytope that no regular round tested).
+    """
+
+    outer_iteration: int
+    round: int
+    delta: float
+    num_test: int
+    num_draw: int
+    num_collisions: int
+    num_counted: int
+    threshold: float
+    passed: bool
+    num_candidates: int
+    num_planes_added: int
+    kind: str = "search"
+
+
+@dataclasses.dataclass(frozen=True)
+class IrisZoTimings:
+    """Wall time (s) per phase of :func:`iris_zo`."""
+
+    sampling: float = 0.0
+    particle_checks: float = 0.0
+    bisection: float = 0.0
+    planes: float = 0.0
+    ellipsoid: float = 0.0
+    total: float = 0.0
+
+
+@dataclasses.dataclass(frozen=True)
+class IrisZoCertificate:
+    """Evidence that the returned region is at most ``epsilon`` in collision with probability ``>= 1 - delta``.
+
+    Attributes
+    ----------
+    epsilon, delta, tau : float
+        The test's parameters.
+    rounds : tuple of IrisZoRound
+        Every test run, in order (all outer iterations).
+    final_round : IrisZoRound or None
+        The test run on exactly the returned polytope (None if no test was run on it: only possible with
+        ``drake_compat_no_retest``).
+    certified : bool
+        ``final_round`` exists and passed.
+    delta_spent : float
+        Sum of ``delta_k`` over all tests (``<= delta`` by the Basel split).
+    num_checks : int
+        Collision checks spent by the whole call (particles, bisection, centres, seed, containment points).
+    timings : IrisZoTimings
+    ellipsoid : Hyperellipsoid
+        The maximum-volume inscribed ellipsoid of the returned region.
+    status : IrisZoStatus
+    """
+
+    epsilon: float
+    delta: float
+    tau: float
+    rounds: tuple
+    final_round: IrisZoRound | None
+    certified: bool
+    delta_spent: float
+    num_checks: int
+    timings: IrisZoTimings
+    ellipsoid: Hyperellipsoid
+    status: IrisZoStatus
+
+
+@dataclasses.dataclass(frozen=True)
+class IrisZoResult:
+    """Output of :func:`iris_zo`.
+
+    Attributes
+    ----------
+    region : HPolyhedron
+        Domain rows first, then the separating planes in creation order (unit-norm rows).
+    ellipsoid : Hyperellipsoid
+        MVE of ``region``.
+    certificate : IrisZoCertificate
+    status : IrisZoStatus
+    seed : numpy.ndarray
+    num_outer_iterations : int
+        Outer iterations run.
+    returned_iteration : int
+        Which outer iteration produced ``region``.
+    mve_volumes : tuple of float
+        MVE volume after each outer iteration.
+    num_checks : int
+    seconds : float
+    options : IrisZoOptions
+    """
+
+    region: HPolyhedron
+    ellipsoid: Hyperellipsoid
+    certificate: IrisZoCertificate
+    status: IrisZoStatus
+    seed: np.ndarray
+    num_outer_iterations: int
+    returned_iteration: int
+    mve_volumes: tuple
+    num_checks: int
+    seconds: float
+    options: IrisZoOptions
+
+    @property
+    def certified(self) -> bool:
+        """Shortcut for ``certificate.certified``."""
+        return self.certificate.certified
+
+
+# ---------------------------------------------------------------------------------------------------- schedule
+def sample_count(epsilon: float, delta: float, tau: float) -> int:
+    """Number of samples of the unadaptive test, ``N(epsilon, delta, tau) = floor(2 ln(1/delta)/(tau^2 epsilon) + 1/2)``.
+
+    Werner et al. (2024), Def. 1 (reference section 1.3): with ``N`` samples and acceptance rule
+    ``X <= (1 - tau) epsilon N`` a region more than ``epsilon`` in collision is accepted with probability
+    ``<= delta``.
+
+    Examples
+    --------
+    >>> sample_count(0.01, 0.05 * (6 / 3.141592653589793**2) ** 2, 0.5)
+    3193
+    """
+    if not (0 < epsilon < 1 and 0 < delta < 1 and 0 < tau < 1):
+        raise InvalidInputError(f"sample_count: need 0 < epsilon, delta, tau < 1, got {epsilon}, {delta}, {tau}")
+    return int(math.floor(2.0 * math.log(1.0 / delta) / (tau * tau * epsilon) + 0.5))
+
+
+def outer_delta(delta: float, i: int, max_iterations: int) -> float:
+    """``delta_outer(i) = delta 6 / (pi^2 (i+1)^2)``, or ``delta`` when ``max_iterations == 1`` (reference 1.3)."""
+    if max_iterations == 1:
+        return float(delta)
+    return float(delta) * _BASEL / float(i + 1) ** 2
+
+
+def inner_delta(delta_outer: float, k: int) -> float:
+    """``delta_k = delta_outer 6 / (pi^2 k^2)`` for inner round ``k >= 1`` (reference 1.3)."""
+    if k < 1:
+        raise InvalidInputError(f"inner_delta: k must be >= 1, got {k}")
+    return float(delta_outer) * _BASEL / float(k) ** 2
+
+
+def iris_zo_schedule(options: IrisZoOptions | None = None) -> np.ndarray:
+    """``N_test`` for every outer iteration ``i`` (rows) and inner round ``k`` (columns) of ``options``.
+
+    Returns
+    -------
+    numpy.ndarray of int, shape (max(1, max_iterations), max_iterations_separating_planes)
+
+    Examples
+    --------
+    >>> iris_zo_schedule()[0, :5].tolist()
+    [3193, 4302, 4951, 5411, 5768]
+    """
+    o = options or IrisZoOptions()
+    rows = max(1, o.max_iterations)
+    out = np.empty((rows, o.max_iterations_separating_planes), dtype=np.int64)
+    for i in range(rows):
+        d_o = outer_delta(o.delta, i, o.max_iterations)
+        for k in range(1, o.max_iterations_separating_planes + 1):
+            out[i, k - 1] = sample_count(o.epsilon, inner_delta(d_o, k), o.tau)
+    return out
+
+
+def unadaptive_test(num_collisions: int, num_test: int, epsilon: float, tau: float) -> tuple[int, float, bool]:
+    """The unadaptive test: ``X = min(num_collisions, N_test)``, accept iff ``X <= (1 - tau) epsilon N_test``.
+
+    Returns ``(X, threshold, passed)``.
+    """
+    x = min(int(num_collisions), int(num_test))
+    thr = (1.0 - tau) * epsilon * num_test
+    return x, thr, bool(x <= thr)
+
+
+# ---------------------------------------------------------------------------------------------------- steps
+def bisect_toward_center(center: np.ndarray, particles: np.ndarray, free_fn, steps: int) -> np.ndarray:
+    """Move in-collision particles toward the (collision-free) centre by bisection (reference 1.5b).
+
+    ``lo = center``, ``hi = particle``; each of ``steps`` steps checks every candidate's midpoint in ONE batched
+    call and moves ``lo`` (free) or ``hi`` (in collision). Returns ``hi``: in-collision points within
+    ``||p - c|| / 2^steps`` of the boundary along each ray.
+    """
+    hi = np.array(particles, dtype=float, copy=True)
+    if hi.shape[0] == 0 or steps == 0:
+        return hi
+    lo = np.repeat(np.asarray(center, float)[None, :], hi.shape[0], axis=0)
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        ok = free_fn(mid)
+        lo[ok] = mid[ok]
+        hi[~ok] = mid[~ok]
+    return hi
+
+
+def tangent_plane(
+    ellipsoid: Hyperellipsoid, p: np.ndarray, margin: float, relax_margin: bool
+) -> tuple[np.ndarray, float]:
+    """Tangent plane of the ellipsoid metric at the in-collision point ``p`` (reference 1.5c).
+
+    ``a = normalize(A^T A (p - c))``, ``beta = a^T p - margin``; if ``a^T c > beta`` the plane would cut off the
+    centre: with ``relax_margin`` it moves to ``beta = (a^T p + a^T c) / 2``, otherwise an
+    :class:`InvalidInputError` is raised.
+    """
+    c = ellipsoid.center
+    g = ellipsoid.metric @ (p - c)
+    nrm = float(np.linalg.norm(g))
+    if nrm <= 0.0:
+        raise SolverError("tangent_plane: the collision point coincides with the ellipsoid centre")
+    a = g / nrm
+    beta = float(a @ p) - margin
+    if float(a @ c) > beta:
+        if relax_margin:
+            beta = 0.5 * (float(a @ p) + float(a @ c))
+        else:
+            raise InvalidInputError(
+                "iris_zo: the ellipsoid centre is within configuration_space_margin "
+                f"({margin:g}) of being infeasible; lower the margin or set relax_margin=True"
+            )
+    return a, beta
+
+
+class _Containment:
+    """Containment points (reference 1.5e): their convex hull's vertices and a projection QP built once (DPP)."""
+
+    def __init__(self, Q: np.ndarray, solver: str, solver_options: Mapping[str, Any] | None) -> None:
+        import cvxpy as cp
+
+        n = Q.shape[1]
+        V = Q
+        if Q.shape[0] >= n + 2 and n >= 2:  # minimal V-representation when the hull is full-dimensional
+            try:
+                from scipy.spatial import ConvexHull
+
+                V = Q[np.sort(ConvexHull(Q).vertices)]
+            except Exception:  # degenerate hull: keep every point
+                V = Q
+        self.V = V
+        self._lam = cp.Variable(V.shape[0], nonneg=True)
+        self._p = cp.Parameter(n)
+        self._prob = cp.Problem(cp.Minimize(cp.sum_squares(V.T @ self._lam - self._p)), [cp.sum(self._lam) == 1])
+        self._solver = solver
+        self._solver_options = dict(solver_options or {})
+
+    def project(self, p: np.ndarray) -> np.ndarray:
+        """Closest point of ``conv(Q)`` to ``p`` (Euclidean), by a QP."""
+        import cvxpy as cp
+
+        self._p.value = np.asarray(p, float)
+        try:
+            self._prob.solve(solver=self._solver, **self._solver_options)
+        except cp.error.SolverError as exc:
+            raise SolverError(f"iris_zo: containment QP failed with solver {self._solver}: {exc}") from exc
+        if self._prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or self._lam.value is None:
+            raise SolverError(f"iris_zo: containment QP returned status {self._prob.status}")
+        return self.V.T @ self._lam.value
+
+    def plane(self, ellipsoid: Hyperellipsoid, p: np.ndarray, margin: float) -> tuple[np.ndarray, float]:
+        """Plane at ``p`` that keeps every containment point (reference 1.5e); ``relax_margin`` is ignored."""
+        c = ellipsoid.center
+        a = ellipsoid.metric @ (p - c)
+        nrm = float(np.linalg.norm(a))
+        if nrm <= 0.0:
+            raise SolverError("iris_zo: the collision point coincides with the ellipsoid centre")
+        a = a / nrm
+        if float(np.max(self.V @ a)) > float(a @ p) - margin:  # the tangent plane cuts a containment point
+            x = self.project(p)
+            d = p - x
+            dn = float(np.linalg.norm(d))
+            if dn > 1e-9:  # p outside conv(Q): separate p from the hull instead
+                a = d / dn
+        beta = float(a @ p) - margin
+        excess = float(np.max(self.V @ a)) - beta
+        if excess > 0:
+            beta += excess
+        return a, beta
+
+
+def greedy_separating_planes(
+    ellipsoid: Hyperellipsoid,
+    candidates: np.ndarray,
+    *,
+    margin: float,
+    relax_margin: bool,
+    max_planes: int,
+    containment: _Containment | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Greedy nearest-first planes through bisected collision points (reference 1.4, inner loop).
+
+    Candidates are visited in increasing ellipsoid distance ``(p - c)^T A^T A (p - c)``; a candidate already cut off
+    (``a^T p - beta >= 0`` for a plane added since) is skipped; at most ``max_planes`` planes (``<= 0``:
+    unlimited) are added.
+
+    Returns
+    -------
+    A_new : numpy.ndarray, shape (r, dim)
+    b_new : numpy.ndarray, shape (r,)
+    """
+    dim = ellipsoid.ambient_dimension
+    if candidates.shape[0] == 0:
+        return np.zeros((0, dim)), np.zeros(0)
+    D = candidates - ellipsoid.center
+    dist2 = np.einsum("ij,jk,ik->i", D, ellipsoid.metric, D)
+    order = np.argsort(dist2, kind="stable")
+    redundant = np.zeros(candidates.shape[0], dtype=bool)
+    rows: list[np.ndarray] = []
+    offs: list[float] = []
+    for j in order:
+        if redundant[j]:
+            continue
+        p = candidates[j]
+        if containment is not None:
+            a, beta = containment.plane(ellipsoid, p, margin)
+        else:
+            a, beta = tangent_plane(ellipsoid, p, margin, relax_margin)
+        rows.append(a)
+        offs.append(beta)
+        if max_planes > 0 and len(rows) == max_planes:
+            break
+        redundant[j] = True
+        redundant |= candidates @ a - beta >= 0.0
+    return np.asarray(rows).reshape(-1, dim), np.asarray(offs, dtype=float)
+
+
+# ---------------------------------------------------------------------------------------------------- main
+@dataclasses.dataclass
+class _Outer:
+    """Book-keeping of one finished outer iteration."""
+
+    index: int
+    region: HPolyhedron
+    ellipsoid: Hyperellipsoid
+    volume: float
+    final_round: IrisZoRound | None
+    contains_seed: bool
+
+    @property
+    def certified(self) -> bool:
+        return self.final_round is not None and self.final_round.passed
+
+
+def _validate(seed, domain, checker, options, starting_ellipsoid, containment_points):
+    if not isinstance(domain, HPolyhedron):
+        raise InvalidInputError(f"iris_zo: domain must be an HPolyhedron, got {type(domain)!r}")
+    n = domain.ambient_dimension
+    seed = as_config(seed, name="seed")
+    if seed.shape[0] != n:
+        raise InvalidInputError(f"iris_zo: seed has dimension {seed.shape[0]} but the domain has dimension {n}")
+    cdim = getattr(checker, "dim", None)
+    if options.parameterization is None and cdim is not None and int(cdim) != n:
+        raise InvalidInputError(f"iris_zo: the checker has dimension {cdim} but the domain has dimension {n}")
+    if not hasattr(checker, "are_free"):
+        raise InvalidInputError(f"iris_zo: checker {type(checker)!r} has no are_free(Q) method")
+    if not domain.is_bounded(solver=options.lp_solver):
+        raise UnboundedSetError("iris_zo: the domain must be bounded (e.g. HPolyhedron.from_box(lower, upper))")
+    if not domain.contains(seed, tol=1e-9):
+        raise InvalidInputError(f"iris_zo: the seed {seed.tolist()} is outside the domain")
+    if starting_ellipsoid is None:
+        E0 = Hyperellipsoid.from_ball(seed, options.starting_ellipsoid_radius)
+    else:
+        if not isinstance(starting_ellipsoid, Hyperellipsoid):
+            raise InvalidInputError(
+                f"iris_zo: starting_ellipsoid must be a Hyperellipsoid, got {type(starting_ellipsoid)!r}"
+            )
+        if starting_ellipsoid.ambient_dimension != n:
+            raise InvalidInputError(
+                f"iris_zo: starting_ellipsoid has dimension {starting_ellipsoid.ambient_dimension}, expected {n}"
+            )
+        if not np.allclose(starting_ellipsoid.center, seed, rtol=0.0, atol=1e-9):
+            raise InvalidInputError("iris_zo: the starting_ellipsoid must be centred at the seed")
+        E0 = starting_ellipsoid
+    Q = None
+    if containment_points is not None:
+        Q = as_configs(np.atleast_2d(np.asarray(containment_points, dtype=float)), name="containment_points")
+        if Q.shape[1] != n:
+            raise InvalidInputError(
+                f"iris_zo: containment_points must have shape (m, {n}) (one point per row), got {Q.shape}"
+            )
+        outside = ~domain.contains(Q, tol=1e-9)
+        if np.any(outside):
+            raise InvalidInputError(
+                f"iris_zo: containment points {np.flatnonzero(outside).tolist()} lie outside the domain"
+            )
+    return seed, E0, Q
+
+
+def iris_zo(
+    seed,
+    domain: HPolyhedron,
+    checker,
+    *,
+    options: IrisZoOptions | None = None,
+    starting_ellipsoid: Hyperellipsoid | None = None,
+    containment_points=None,
+    rng: RngLike = None,
+) -> IrisZoResult:
+    """Grow a probabilistically collision-free polytope around ``seed`` by IRIS-ZO (Werner et al. 2024).
+
+    Follows the exact control flow of Drake's ``IrisZo`` (reference section 1.4) with its QUIRKS fixed by default
+    (module docstring). Every particle check of a round is one batched ``checker.are_free`` call, and every
+    bisection step of a round is one more.
+
+    Parameters
+    ----------
+    seed : array_like, shape (dim,)
+        Collision-free configuration inside ``domain``; the centre of the starting ellipsoid.
+    domain : HPolyhedron
+        Bounded polytope (typically the joint-limit box); its rows come first in the output.
+    checker : CollisionChecker
+        Anything with ``are_free(Q) -> bool[n]`` (see :mod:`gcsbridge.collision.base`).
+    options : IrisZoOptions, optional
+    starting_ellipsoid : Hyperellipsoid, optional
+        Centred at ``seed``; default the ball of radius ``options.starting_ellipsoid_radius``.
+    containment_points : array_like, shape (m, dim), optional
+        Collision-free points whose convex hull contains the seed; the region will contain all of them.
+    rng : int, Generator or None
+        Randomness for hit-and-run (SPEC 7). Same ``rng`` seed, same region.
+
+    Returns
+    -------
+    IrisZoResult
+
+    Raises
+    ------
+    InvalidInputError
+        Wrong shapes, seed outside the domain, containment points outside the domain or not containing the seed,
+        centre within the margin of a collision (without ``relax_margin``).
+    UnboundedSetError
+        Unbounded domain.
+    InCollisionError
+        Seed or a containment point in collision.
+    SolverError
+        The MVE or a QP failed.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gcsbridge.sets import HPolyhedron
+    >>> class Disc:  # free outside the unit disc at (2, 0)
+    ...     dim = 2
+    ...     def are_free(self, Q):
+    ...         return np.linalg.norm(np.asarray(Q) - [2.0, 0.0], axis=1) > 1.0
+    >>> res = iris_zo([0.0, 0.0], HPolyhedron.from_box([-2, -2], [2, 2]), Disc(),
+    ...               options=IrisZoOptions(max_iterations=1), rng=0)
+    >>> bool(res.region.contains([0.0, 0.0])), bool(res.region.contains([1.5, 0.0])), res.certified
+    (True, False, True)
+    """
+    t_start = time.perf_counter()
+    o = options if options is not None else IrisZoOptions()
+    if not isinstance(o, IrisZoOptions):
+        raise InvalidInputError(f"iris_zo: options must be IrisZoOptions, got {type(o)!r}")
+    seed, E, Qc = _validate(seed, domain, checker, o, starting_ellipsoid, containment_points)
+    gen = as_rng(rng)
+    f = o.parameterization
+    n_checks = 0
+    tm = dict(sampling=0.0, particle_checks=0.0, bisection=0.0, planes=0.0, ellipsoid=0.0)
+
+    def free(Q: np.ndarray) -> np.ndarray:
+        nonlocal n_checks
+        n_checks += Q.shape[0]
+        out = np.asarray(checker.are_free(Q if f is None else f(Q)), dtype=bool)
+        if out.shape != (Q.shape[0],):
+            raise InvalidInputError(f"iris_zo: checker.are_free returned shape {out.shape}, expected ({Q.shape[0]},)")
+        return out
+
+    if not free(seed[None, :])[0]:
+        raise InCollisionError(f"iris_zo: the seed {seed.tolist()} is in collision")
+    containment = None
+    if Qc is not None:
+        bad = ~free(Qc)
+        if np.any(bad):
+            raise InCollisionError(f"iris_zo: containment points {np.flatnonzero(bad).tolist()} are in collision")
+        containment = _Containment(Qc, o.qp_solver, o.qp_solver_options)
+        if float(np.linalg.norm(containment.project(seed) - seed)) > 1e-5:
+            raise InvalidInputError("iris_zo: the seed is not in the convex hull of the containment points")
+
+    K = o.max_iterations_separating_planes
+    max_outer = max(1, o.max_iterations)
+    rounds: list[IrisZoRound] = []
+    outers: list[_Outer] = []
+    prev_vol = 0.0
+    status = IrisZoStatus.MAX_ITERATIONS
+    i = 0
+    while True:
+        # -- separating planes (inner rounds); the polytope restarts from the domain (QUIRK 5, kept: it is the
+        #    algorithm's definition, only the ellipsoid carries over)
+        P = domain
+        d_outer = outer_delta(o.delta, i, o.max_iterations)
+        kind = "search"
+        last_test: IrisZoRound | None = None
+        k = 1
+        while True:
+            d_k = inner_delta(d_outer, k)
+            n_test = sample_count(o.epsilon, d_k, o.tau)
+            n_draw = max(n_test, o.num_particles)
+            t0 = time.perf_counter()
+            try:
+                S = P.hit_and_run(n_draw, rng=gen, mixing_steps=o.mixing_steps)
+            except UnboundedSetError:
+                raise
+            t1 = time.perf_counter()
+            ok = free(S)
+            t2 = time.perf_counter()
+            tm["sampling"] += t1 - t0
+            tm["particle_checks"] += t2 - t1
+            bad_idx = np.flatnonzero(~ok)
+            x, thr, passed = unadaptive_test(bad_idx.shape[0], n_test, o.epsilon, o.tau)
+            cand_idx = bad_idx[: o.num_particles]
+            if o.drake_compat_uint8_argsort:
+                cand_idx = cand_idx[:256]  # QUIRK 1: indices wrap modulo 256
+            add = kind != "verify" and not (
+                passed and (kind == "retest" or not o.remove_all_collisions_possible)
+            )
+            if o.drake_compat_no_retest and k == K and not passed:
+                logger.warning(
+                    "iris_zo: the test failed in the last separating-plane round (%d collisions of %d, threshold "
+                    "%.3f); this voids the probabilistic guarantee", x, n_test, thr
+                )
+            A_new = np.zeros((0, P.ambient_dimension))
+            b_new = np.zeros(0)
+            if add and cand_idx.shape[0] > 0:
+                t3 = time.perf_counter()
+                Cb = bisect_toward_center(E.center, S[cand_idx], free, o.bisection_steps)
+                t4 = time.perf_counter()
+                A_new, b_new = greedy_separating_planes(
+                    E,
+                    Cb,
+                    margin=o.configuration_space_margin,
+                    relax_margin=o.relax_margin,
+                    max_planes=o.max_separating_planes_per_iteration,
+                    containment=containment,
+                )
+                tm["bisection"] += t4 - t3
+                tm["planes"] += time.perf_counter() - t4
+            rec = IrisZoRound(
+                outer_iteration=i, round=k, delta=d_k, num_test=n_test, num_draw=n_draw,
+                num_collisions=int(bad_idx.shape[0]), num_counted=x, threshold=thr, passed=passed,
+                num_candidates=int(cand_idx.shape[0]), num_planes_added=int(A_new.shape[0]), kind=kind,
+            )
+            rounds.append(rec)
+            if o.verbose:
+                logger.info(
+                    "iris_zo: outer %d round %d (%s): N_test %d, N_col %d, thresh %g, passed %s, planes %d",
+                    i, k, kind, n_test, x, thr, passed, A_new.shape[0],
+                )
+            if A_new.shape[0] > 0:
+                P = P.add_halfspaces(A_new, b_new)
+                last_test = None  # the tested polytope is not P any more
+            else:
+                last_test = rec
+            if o.drake_compat_no_retest:  # Drake: stop after a passed test or the last round, untested or not
+                if passed or k >= K:
+                    break
+                k += 1
+                continue
+            if kind == "verify" or (passed and A_new.shape[0] == 0):
+                break
+            if passed:
+                kind = "retest"  # clean-up planes were added: test the new polytope (QUIRK 9 fixed)
+            elif k >= K:
+                kind = "verify"  # out of rounds: test the final polytope once more, without adding planes
+            else:
+                kind = "search"
+            k += 1
+
+        # -- ellipsoid update: maximum-volume inscribed ellipsoid (reference 1.5d)
+        t5 = time.perf_counter()
+        E = P.max_volume_inscribed_ellipsoid(solver=o.solver, solver_options=o.solver_options)
+        tm["ellipsoid"] += time.perf_counter() - t5
+        vol = E.volume()
+        outers.append(
+            _Outer(i, P, E, vol, last_test, bool(P.contains(seed, tol=1e-8)))
+        )
+        dv = vol - prev_vol
+        if dv <= o.termination_threshold:
+            status = IrisZoStatus.CONVERGED
+            break
+        if dv / (prev_vol + 1e-6) <= o.relative_termination_threshold:
+            status = IrisZoStatus.CONVERGED_RELATIVE
+            break
+        i += 1
+        if i >= max_outer:
+            status = IrisZoStatus.MAX_ITERATIONS
+            break
+        if not free(E.center[None, :])[0]:
+            logger.info("iris_zo: the new ellipsoid centre is in collision; lower epsilon or delta to avoid this")
+            status = IrisZoStatus.CENTER_IN_COLLISION
+            break
+        if o.require_sample_point_is_contained and not outers[-1].contains_seed:
+            status = IrisZoStatus.SEED_NOT_CONTAINED
+            break
+        prev_vol = vol
+
+    chosen = _choose(outers, status, o)
+    seconds = time.perf_counter() - t_start
+    timings = IrisZoTimings(total=seconds, **tm)
+    cert = IrisZoCertificate(
+        epsilon=o.epsilon, delta=o.delta, tau=o.tau, rounds=tuple(rounds), final_round=chosen.final_round,
+        certified=chosen.certified, delta_spent=float(sum(r.delta for r in rounds)), num_checks=n_checks,
+        timings=timings, ellipsoid=chosen.ellipsoid, status=status,
+    )
+    if not cert.certified:
+        logger.warning("iris_zo: the returned region has no passed test (certificate.certified is False)")
+    return IrisZoResult(
+        region=chosen.region, ellipsoid=chosen.ellipsoid, certificate=cert, status=status, seed=seed,
+        num_outer_iterations=len(outers), returned_iteration=chosen.index,
+        mve_volumes=tuple(r.volume for r in outers), num_checks=n_checks, seconds=seconds, options=o,
+    )
+
+
+def _choose(outers: list[_Outer], status: IrisZoStatus, o: IrisZoOptions) -> _Outer:
+    """Pick the polytope to return (reference 1.4 exits; QUIRKS 3 and 4 fixed unless the compat flags are set)."""
+    current = outers[-1]
+    if o.drake_compat_return_current:
+        if status is IrisZoStatus.SEED_NOT_CONTAINED:
+            if len(outers) < 2:
+                raise SolverError("iris_zo: the first polytope lost the seed (Drake would return the domain)")
+            chosen = outers[-2]
+        else:
+            chosen = current
+        if o.drake_compat_seed_check or not o.require_sample_point_is_contained or chosen.contains_seed:
+            return chosen
+    eligible = outers[:-1] if status is IrisZoStatus.SEED_NOT_CONTAINED else outers
+    if o.require_sample_point_is_contained and not o.drake_compat_seed_check:
+        eligible = [r for r in eligible if r.contains_seed]
+        if not eligible:
+            raise SolverError("iris_zo: no polytope found contains the seed (numerical trouble at the margin?)")
+    if o.drake_compat_return_current:
+        return eligible[-1]
+    # best: certified first, then the largest MVE volume, then the latest
+    return max(eligible, key=lambda r: (r.certified, r.volume, r.index))
+
+
+# ---------------------------------------------------------------------------------------------------- inflator
+class IrisZoInflator:
+    """:class:`~gcsbridge.iris.base.RegionInflator` running :func:`iris_zo` with a fixed checker and options.
+
+    Parameters
+    ----------
+    checker : CollisionChecker
+    options : IrisZoOptions, optional
+
+    Picklable whenever the checker (and ``options.parameterization``) is, so it can be shipped to worker processes.
+    The :class:`~gcsbridge.iris.base.InflationResult`'s ``certificate`` is the :class:`IrisZoCertificate`.
+    """
+
+    name = "iris_zo"
+
+    def __init__(self, checker, options: IrisZoOptions | None = None) -> None:
+        if not hasattr(checker, "are_free"):
+            raise InvalidInputError(f"IrisZoInflator: checker {type(checker)!r} has no are_free(Q) method")
+        self.checker = checker
+        self.options = options if options is not None else IrisZoOptions()
+        if not isinstance(self.options, IrisZoOptions):
+            raise InvalidInputError(f"IrisZoInflator: options must be IrisZoOptions, got {type(self.options)!r}")
+
+    def inflate(self, seed, domain: HPolyhedron, *, rng: RngLike = None, containment_points=None):
+        """Run :func:`iris_zo` at ``seed`` in ``domain``; returns an :class:`~gcsbridge.iris.base.InflationResult`."""
+        from .base import InflationResult
+
+        res = iris_zo(seed, domain, self.checker, options=self.options, containment_points=containment_points,
+                      rng=rng)
+        return InflationResult(
+            region=res.region, seed=res.seed, certificate=res.certificate, num_checks=res.num_checks,
+            seconds=res.seconds, generator=self.name,
+        )
+
+    def __repr__(self) -> str:
+        return f"IrisZoInflator(checker={type(self.checker).__name__}, epsilon={self.options.epsilon})"
