@@ -1,0 +1,114 @@
+"""Region maps with known answers for GCS tests, examples and benchmarks.
+
+* :func:`simple_env_2d`: Drake's ``SimpleEnv2D`` fixture of ``gcs_trajectory_optimization_test.cc`` (twelve
+  polygons in ``[0, 5]^2`` that only touch along their boundaries), facts taken from the Drake reference notes
+  (Drake v1.51.1, BSD-3-Clause). Drake's reported optima on it (Clarabel, region path
+  0→1→2→3→4→6→9→10→11): 10.9572 for order 1, path length, ``h_min = 1``; 21.7572 for order 3, path length + time,
+  ``|v| <= 1`` per axis (:data:`SIMPLE_ENV_2D_REFERENCE`).
+* :func:`synthetic_region_chain`: a random branching chain of overlapping polytopes in ``n`` dimensions (a stand-in
+  for a 7-D Panda map in benchmarks).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.optimize
+
+from ..errors import InvalidInputError
+from ..sets import HPolyhedron
+from ..typing import RngLike, as_rng
+
+__all__ = ["simple_env_2d", "SIMPLE_ENV_2D_VERTICES", "SIMPLE_ENV_2D_REFERENCE", "synthetic_region_chain"]
+
+# (x coordinates, y coordinates) of each polygon; the region is the convex hull.
+SIMPLE_ENV_2D_VERTICES: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] = (
+    ((0.4, 0.4, 0.0, 0.0), (0.0, 5.0, 5.0, 0.0)),
+    ((0.4, 1.0, 1.0, 0.4), (2.4, 2.4, 2.6, 2.6)),
+    ((1.4, 1.4, 1.0, 1.0), (2.2, 4.6, 4.6, 2.2)),
+    ((1.4, 2.4, 2.4, 1.4), (2.2, 2.6, 2.8, 2.8)),
+    ((2.2, 2.4, 2.4, 2.2), (2.8, 2.8, 4.6, 4.6)),
+    ((1.4, 1.0, 1.0, 3.8, 3.8), (2.2, 2.2, 0.0, 0.0, 0.2)),
+    ((3.8, 3.8, 1.0, 1.0), (4.6, 5.0, 5.0, 4.6)),
+    ((5.0, 5.0, 4.8, 3.8, 3.8), (0.0, 1.2, 1.2, 0.2, 0.0)),
+    ((3.4, 4.8, 5.0, 5.0), (2.6, 1.2, 1.2, 2.6)),
+    ((3.4, 3.8, 3.8, 3.4), (2.6, 2.6, 4.6, 4.6)),
+    ((3.8, 4.4, 4.4, 3.8), (2.8, 2.8, 3.0, 3.0)),
+    ((5.0, 5.0, 4.4, 4.4), (2.8, 5.0, 5.0, 2.8)),
+)
+
+SIMPLE_ENV_2D_REFERENCE = {
+    "region_path": (0, 1, 2, 3, 4, 6, 9, 10, 11),
+    "order1_path_length_hmin1": 10.9572,
+    "order3_length_plus_time_v1": 21.7572,
+}
+"""Drake's optimal costs on :func:`simple_env_2d` (Clarabel), from the Drake reference notes §3.7."""
+
+
+def simple_env_2d() -> tuple[list[HPolyhedron], np.ndarray, np.ndarray]:
+    """Drake's SimpleEnv2D: ``(regions, start, goal)`` with start ``(0.2, 0.2)`` and goal ``(4.8, 4.8)``."""
+    regions = [HPolyhedron.from_vertices(np.column_stack([x, y])) for x, y in SIMPLE_ENV_2D_VERTICES]
+    return regions, np.array([0.2, 0.2]), np.array([4.8, 4.8])
+
+
+def _overlap(P: HPolyhedron, Q: HPolyhedron) -> bool:
+    A = np.vstack([P.A, Q.A])
+    b = np.concatenate([P.b, Q.b])
+    norms = np.linalg.norm(A, axis=1)
+    # positive-radius overlap: max r s.t. A x + ||a|| r <= b
+    c = np.zeros(A.shape[1] + 1)
+    c[-1] = -1.0
+    res = scipy.optimize.linprog(c, A_ub=np.hstack([A, norms[:, None]]), b_ub=b,
+                                 bounds=[(None, None)] * A.shape[1] + [(0, 1)], method="highs")
+    return res.status == 0 and -res.fun > 1e-3
+
+
+def synthetic_region_chain(
+    dim: int = 7,
+    num_regions: int = 40,
+    *,
+    rng: RngLike = 0,
+    step: float = 0.45,
+    half_width: tuple[float, float] = (0.3, 0.5),
+    num_cuts: int = 4,
+    branch_probability: float = 0.3,
+    limit: float = 2.8,
+) -> tuple[list[HPolyhedron], np.ndarray, np.ndarray]:
+    """A random branching chain of overlapping polytopes in ``[-limit, limit]^dim``.
+
+    Region ``k`` is a box of random half-widths around a centre one random ``step`` away from its parent's centre
+    (the previous region, or with ``branch_probability`` a random earlier one), with ``num_cuts`` random corner
+    cuts; each region is redrawn until it overlaps its parent with a positive Chebyshev radius. Other overlaps
+    (loops) appear by chance. The start is the first centre and the goal the centre farthest (in tree hops) from it.
+
+    Returns
+    -------
+    regions : list of HPolyhedron
+    start, goal : numpy.ndarray, shape (dim,)
+    """
+    if dim < 1 or num_regions < 2:
+        raise InvalidInputError(f"synthetic_region_chain: need dim >= 1 and num_regions >= 2, got {dim}, {num_regions}")
+    gen = as_rng(rng)
+    centers = [np.zeros(dim)]
+    hw0 = gen.uniform(*half_width, dim)
+    regions = [HPolyhedron.from_box(-hw0, hw0)]
+    depth = [0]
+    while len(regions) < num_regions:
+        parent = len(regions) - 1 if gen.random() > branch_probability else int(gen.integers(len(regions)))
+        for _ in range(100):
+            d = gen.standard_normal(dim)
+            c = np.clip(centers[parent] + step * d / np.linalg.norm(d), -limit + 0.5, limit - 0.5)
+            hw = gen.uniform(*half_width, dim)
+            R = HPolyhedron.from_box(c - hw, c + hw)
+            a = gen.standard_normal((num_cuts, dim))
+            a /= np.linalg.norm(a, axis=1, keepdims=True)
+            r = 0.75 * np.abs(a) @ hw  # cut a corner: the box's support along a is |a| . hw
+            R = R.add_halfspaces(a, a @ c + r)
+            if _overlap(R, regions[parent]):
+                break
+        else:  # pragma: no cover - practically unreachable with the defaults
+            raise InvalidInputError("synthetic_region_chain: could not place a region overlapping its parent")
+        regions.append(R)
+        centers.append(c)
+        depth.append(depth[parent] + 1)
+    goal = centers[int(np.argmax(depth))]
+    return regions, centers[0].copy(), goal.copy()

@@ -1,0 +1,626 @@
+"""GCS trajectory optimization (Marcucci et al. 2023) through a list of convex regions: the paper's Eq. (5).
+
+``solve_gcs_trajopt`` solves
+
+    minimize_{q, T}  a L(q) + b T   s.t.  q(t) in R_1 ∪ ... ∪ R_nr,  q(0) = q_s,  q(T) = q_g          (Eq. 5)
+
+with ``q`` piecewise Bézier (one segment per visited region), ``L`` the control-polygon length (Drake's
+``AddPathLengthCost``) and ``T = sum h``; ``a = b = 1`` is the paper's trajectory cost, Eq. (11). Steps:
+
+1. overlap graph of the regions (both directions of every intersecting pair), source and target edges
+   (:meth:`GcsTrajectoryOptimizer.solve`);
+2. connectivity test on the region graph: start and goal in different components -> status ``DISCONNECTED``
+   without building anything (the situation GCS-Bridging repairs);
+3. preprocessing (:func:`~gcsbridge.gcs.preprocessing.preprocess_edges`), convex relaxation
+   (:class:`~gcsbridge.gcs.relaxation.GcsConvexProgram`), randomized rounding and convex restrictions
+   (:mod:`gcsbridge.gcs.rounding`); or the exact mixed-integer program when ``convex_relaxation=False``.
+
+This module knows nothing about IRIS or bridging: it takes ``HPolyhedron`` regions.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import logging
+import math
+import time
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..sets import HPolyhedron
+from ..typing import RngLike, as_config, as_rng
+from .preprocessing import preprocess_edges
+from .relaxation import SOURCE, TARGET, Formulation, GcsConvexProgram, vertex_set_matrix
+from .rounding import sample_paths, solve_convex_restrictions
+from .trajectory import Trajectory
+
+__all__ = [
+    "GcsTrajoptStatus",
+    "GcsTrajoptOptions",
+    "GcsTrajoptResult",
+    "GcsTrajectoryOptimizer",
+    "solve_gcs_trajopt",
+    "region_edges",
+]
+
+log = logging.getLogger(__name__)
+
+
+class GcsTrajoptStatus(enum.Enum):
+    """Outcome of :func:`solve_gcs_trajopt`."""
+
+    SUCCESS = "success"
+    """A trajectory was found (rounded relaxation or exact MICP)."""
+    DISCONNECTED = "disconnected"
+    """No region containing the start is connected to a region containing the goal."""
+    INFEASIBLE = "infeasible"
+    """The (relaxed) program is infeasible, e.g. velocity bounds with a too small ``h_max``."""
+    ROUNDING_FAILED = "rounding_failed"
+    """The relaxation was solved but no sampled path had a feasible convex restriction."""
+    SOLVER_FAILED = "solver_failed"
+    """The solver reported an error or an unexpected status."""
+
+
+def _bound_tuple(value, name: str) -> tuple[float, ...] | float | None:
+    if value is None:
+        return None
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        if math.isnan(float(arr)):
+            raise InvalidInputError(f"GcsTrajoptOptions: {name} is NaN")
+        return float(arr)
+    if arr.ndim != 1 or arr.size == 0:
+        raise InvalidInputError(f"GcsTrajoptOptions: {name} must be a scalar or a 1-D sequence, got shape {arr.shape}")
+    if np.any(np.isnan(arr)):
+        raise InvalidInputError(f"GcsTrajoptOptions: {name} contains NaN")
+    return tuple(float(x) for x in arr)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class GcsTrajoptOptions:
+    """Options of :func:`solve_gcs_trajopt` (Drake's names where the concept is the same).
+
+    Attributes
+    ----------
+    order : int
+        Bézier order ``N`` of every segment (Drake ``AddRegions(order=...)``). Default 3.
+    h_min, h_max : float
+        Segment duration bounds (s). ``h_min > 0`` is required when ``order >= 1`` (Drake issue #21722).
+        Defaults 1e-6 and 20 (Drake's Python defaults).
+    path_length_weight : float
+        ``a`` in Eq. (5): weight of ``sum_k ||p_{k+1} - p_k||`` (``AddPathLengthCost``; no ``1/N``). Default 1.
+    time_weight : float
+        ``b`` in Eq. (5): weight of ``T = sum h`` (``AddTimeCost``). Default 1.
+    energy_weight : float
+        Weight ``w`` of ``sum_k ||p_{k+1} - p_k||^2`` (``AddPathEnergyCost``; acts on ``r``, not on ``q``).
+        Default 0.
+    drake_compat_energy_weight_squared : bool
+        Reproduce Drake's scalar ``AddPathEnergyCost(w)`` quirk (effective weight ``w^2``). Default False.
+    velocity_lower, velocity_upper : float or sequence of float, optional
+        Per-axis velocity bounds (units/s): ``lb h <= N (p_{k+1} - p_k) <= ub h`` (``AddVelocityBounds``);
+        a scalar applies to every axis. Default unbounded.
+    continuity_order : int
+        Path derivatives ``r^(1)..r^(d)`` continuous across region boundaries (``AddPathContinuityConstraints``;
+        linear, on ``r``, so ``q'`` may still jump when durations differ). Default 0 (position only).
+    convex_relaxation : bool
+        Solve the convex relaxation and round (True, Drake ``SolvePath`` default) or the exact mixed-integer program
+        (False; needs a mixed-integer solver for the problem class, passed explicitly). Default True.
+    preprocessing : bool
+        Prune edges no simple s–t path can use (App. A.2). Default True.
+    preprocessing_solver : str
+        LP solver of the preprocessing: ``"highs"`` (highspy) or a ``scipy.optimize.linprog`` method.
+    max_rounded_paths : int
+        Distinct paths to sample and restrict (Drake default for SolvePath: 5). 0 -> follow the largest flow.
+    max_rounding_trials : int
+        Random depth-first searches at most (100).
+    flow_tolerance : float
+        Edges with ``phi_e <= flow_tolerance`` are ignored by rounding (1e-5).
+    intersection_tolerance : float
+        LP tolerance of the overlap test when ``edges`` are not given (1e-7, touching regions count).
+    containment_tolerance : float
+        ``q`` is in ``R_i`` iff ``A_i q <= b_i + tol`` (1e-9).
+    """
+
+    order: int = 3
+    h_min: float = 1e-6
+    h_max: float = 20.0
+    path_length_weight: float = 1.0
+    time_weight: float = 1.0
+    energy_weight: float = 0.0
+    drake_compat_energy_weight_squared: bool = False
+    velocity_lower: float | tuple[float, ...] | None = None
+    velocity_upper: float | tuple[float, ...] | None = None
+    continuity_order: int = 0
+    convex_relaxation: bool = True
+    preprocessing: bool = True
+    preprocessing_solver: str = "highs"
+    max_rounded_paths: int = 5
+    max_rounding_trials: int = 100
+    flow_tolerance: float = 1e-5
+    intersection_tolerance: float = 1e-7
+    containment_tolerance: float = 1e-9
+
+    def __post_init__(self) -> None:
+        def fail(msg: str):
+            raise InvalidInputError(f"GcsTrajoptOptions: {msg}")
+
+        if isinstance(self.order, bool) or int(self.order) != self.order or self.order < 0:
+            fail(f"order must be a non-negative integer, got {self.order!r}")
+        object.__setattr__(self, "order", int(self.order))
+        for name in ("h_min", "h_max", "path_length_weight", "time_weight", "energy_weight", "flow_tolerance",
+                     "intersection_tolerance", "containment_tolerance"):
+            v = float(getattr(self, name))
+            if not math.isfinite(v):
+                fail(f"{name} must be finite, got {v!r}")
+            if v < 0:
+                fail(f"{name} must be >= 0, got {v!r}")
+            object.__setattr__(self, name, v)
+        if self.order >= 1 and self.h_min <= 0:
+            fail(f"h_min must be > 0 when order >= 1 (a zero-duration Bézier segment is degenerate), got {self.h_min}")
+        if self.h_max < self.h_min or self.h_max <= 0:
+            fail(f"need 0 < h_max and h_min <= h_max, got h_min={self.h_min}, h_max={self.h_max}")
+        if self.order == 0 and (self.path_length_weight > 0 or self.energy_weight > 0):
+            fail("path_length_weight and energy_weight need order >= 1 (an order-0 segment has no length)")
+        if self.intersection_tolerance <= 0:
+            fail("intersection_tolerance must be > 0")
+        if self.flow_tolerance >= 1:
+            fail(f"flow_tolerance must be in [0, 1), got {self.flow_tolerance}")
+        for name in ("continuity_order", "max_rounded_paths", "max_rounding_trials"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or int(v) != v or v < 0:
+                fail(f"{name} must be a non-negative integer, got {v!r}")
+            object.__setattr__(self, name, int(v))
+        if self.max_rounding_trials < 1:
+            fail("max_rounding_trials must be >= 1")
+        if self.continuity_order > self.order:
+            fail(f"continuity_order ({self.continuity_order}) cannot exceed order ({self.order})")
+        lo = _bound_tuple(self.velocity_lower, "velocity_lower")
+        hi = _bound_tuple(self.velocity_upper, "velocity_upper")
+        if (lo is not None or hi is not None) and self.order < 1:
+            fail("velocity bounds need order >= 1")
+        if isinstance(lo, tuple) and isinstance(hi, tuple) and len(lo) != len(hi):
+            fail(f"velocity_lower has {len(lo)} entries but velocity_upper has {len(hi)}; they must match")
+        if lo is not None and hi is not None and np.any(np.asarray(lo) > np.asarray(hi)):
+            fail(f"velocity_lower must be <= velocity_upper, got {lo} and {hi}")
+        if lo is not None and np.any(np.asarray(lo) > 0):
+            fail(f"velocity_lower must be <= 0 (a trajectory may need to stand still), got {lo}")
+        if hi is not None and np.any(np.asarray(hi) < 0):
+            fail(f"velocity_upper must be >= 0, got {hi}")
+        object.__setattr__(self, "velocity_lower", lo)
+        object.__setattr__(self, "velocity_upper", hi)
+        for name in ("convex_relaxation", "preprocessing", "drake_compat_energy_weight_squared"):
+            if not isinstance(getattr(self, name), bool):
+                fail(f"{name} must be a bool, got {getattr(self, name)!r}")
+
+    def velocity_bounds(self, dim: int) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The velocity bounds as arrays of shape ``(dim,)`` (``None`` when unset); checks their length."""
+        out = []
+        for name in ("velocity_lower", "velocity_upper"):
+            v = getattr(self, name)
+            if v is None:
+                out.append(None)
+                continue
+            arr = np.broadcast_to(np.asarray(v, dtype=float), (dim,)) if np.ndim(v) == 0 else np.asarray(v, float)
+            if arr.shape != (dim,):
+                raise InvalidInputError(f"GcsTrajoptOptions: {name} has {arr.size} entries but the regions are {dim}-D")
+            out.append(np.array(arr))
+        return out[0], out[1]
+
+
+@dataclasses.dataclass(frozen=True)
+class GcsTrajoptResult:
+    """Outcome of :func:`solve_gcs_trajopt`.
+
+    Attributes
+    ----------
+    status : GcsTrajoptStatus
+    trajectory : Trajectory or None
+        Piecewise Bézier trajectory from ``q_s`` to ``q_g`` (through every goal of a sequence).
+    cost : float
+        ``a L + b T (+ energy)`` of the returned trajectory (the rounded cost); ``nan`` on failure.
+    relaxation_cost : float
+        Optimal value of the convex relaxation (a lower bound on the optimum); for the exact MICP equal to ``cost``.
+    gap : float
+        ``(cost - relaxation_cost) / relaxation_cost``, Marcucci et al.'s relaxation gap (``nan`` if undefined).
+    region_path : tuple of int
+        Region index of every trajectory segment.
+    build_seconds : float
+        Time spent building programs, Python side plus CVXPY compilation (s).
+    solve_seconds : float
+        Time inside the solvers (s).
+    preprocessing_seconds : float
+    num_paths_tried : int
+        Distinct region paths whose convex restriction was solved.
+    num_edges, num_edges_pruned : int
+        Directed edges of the program (source/target edges included) and edges removed by preprocessing.
+    start_components, goal_components : tuple of frozenset of int
+        Components of the region graph holding the start / goal regions (always filled).
+    message : str
+    legs : tuple of GcsTrajoptResult
+        One result per start -> goal leg when a sequence of goals was given (empty otherwise).
+    solver : str
+    options : GcsTrajoptOptions
+    """
+
+    status: GcsTrajoptStatus
+    trajectory: Trajectory | None
+    cost: float
+    relaxation_cost: float
+    gap: float
+    region_path: tuple[int, ...]
+    build_seconds: float
+    solve_seconds: float
+    preprocessing_seconds: float = 0.0
+    num_paths_tried: int = 0
+    num_edges: int = 0
+    num_edges_pruned: int = 0
+    start_components: tuple[frozenset[int], ...] = ()
+    goal_components: tuple[frozenset[int], ...] = ()
+    message: str = ""
+    legs: tuple["GcsTrajoptResult", ...] = ()
+    solver: str = ""
+    options: GcsTrajoptOptions | None = None
+
+    @property
+    def success(self) -> bool:
+        return self.status is GcsTrajoptStatus.SUCCESS
+
+    @property
+    def seconds(self) -> float:
+        """Total wall time of the phases (build + solve + preprocessing)."""
+        return self.build_seconds + self.solve_seconds + self.preprocessing_seconds
+
+
+def _lp_intersections(regions: Sequence[HPolyhedron], tol: float) -> list[tuple[int, int]]:
+    """Fallback overlap test (box prefilter + one LP per candidate pair) when ``gcsbridge.overlap`` is missing."""
+    import scipy.optimize
+
+    boxes = [R.bounding_box() for R in regions]
+    lo = np.array([b[0] for b in boxes])
+    hi = np.array([b[1] for b in boxes])
+    out = []
+    for i in range(len(regions)):
+        for j in range(i + 1, len(regions)):
+            if np.any(lo[i] > hi[j] + tol) or np.any(lo[j] > hi[i] + tol):
+                continue
+            A = np.vstack([regions[i].A, regions[j].A])
+            b = np.concatenate([regions[i].b, regions[j].b]) + tol
+            res = scipy.optimize.linprog(np.zeros(A.shape[1]), A_ub=A, b_ub=b, bounds=(None, None), method="highs")
+            if res.status == 0:
+                out.append((i, j))
+    return out
+
+
+def region_edges(regions: Sequence[HPolyhedron], tol: float = 1e-7) -> list[tuple[int, int]]:
+    """Unordered intersecting pairs ``(i, j)``, ``i < j`` (``gcsbridge.overlap.pairwise_intersections``)."""
+    try:
+        from ..overlap import pairwise_intersections
+    except ImportError:  # pragma: no cover - only while the foundation module is absent
+        return _lp_intersections(regions, tol)
+    return [(int(i), int(j)) for i, j in pairwise_intersections(list(regions), tol=tol)]
+
+
+class GcsTrajectoryOptimizer:
+    """A GCS trajectory optimizer over fixed regions, reusable across queries (like Drake's class of this name).
+
+    Programs are cached per ``(source regions, target regions)``: a second query whose endpoints lie in the same
+    regions only updates the CVXPY parameters ``q_s``, ``q_g`` (no rebuild, no recompilation).
+
+    Parameters
+    ----------
+    regions : sequence of HPolyhedron
+        Bounded convex regions ``R_i``, all of the same dimension.
+    edges : sequence of (int, int), optional
+        Intersecting pairs; both directions are used. Default: computed by LP overlap tests.
+    options : GcsTrajoptOptions, optional
+    solver : str
+        CVXPY solver for the relaxation and the restrictions (default ``"CLARABEL"``; never chosen implicitly).
+    solver_options : mapping, optional
+        Passed to ``cvxpy.Problem.solve``.
+    """
+
+    def __init__(
+        self,
+        regions: Sequence[HPolyhedron],
+        *,
+        edges: Sequence[tuple[int, int]] | None = None,
+        options: GcsTrajoptOptions | None = None,
+        solver: str = "CLARABEL",
+        solver_options: Mapping[str, Any] | None = None,
+    ) -> None:
+        t0 = time.perf_counter()
+        regions = list(regions)
+        if not regions:
+            raise InvalidInputError("solve_gcs_trajopt: need at least one region")
+        for k, R in enumerate(regions):
+            if not isinstance(R, HPolyhedron):
+                raise InvalidInputError(f"solve_gcs_trajopt: regions[{k}] is a {type(R).__name__}, not an HPolyhedron")
+            if R.ambient_dimension != regions[0].ambient_dimension:
+                raise InvalidInputError(
+                    f"solve_gcs_trajopt: regions[{k}] is {R.ambient_dimension}-D but regions[0] is "
+                    f"{regions[0].ambient_dimension}-D"
+                )
+        if options is None:
+            options = GcsTrajoptOptions()
+        if not isinstance(options, GcsTrajoptOptions):
+            raise InvalidInputError(f"solve_gcs_trajopt: options must be GcsTrajoptOptions, got {type(options)!r}")
+        if not isinstance(solver, str) or not solver:
+            raise InvalidInputError(f"solve_gcs_trajopt: solver must be a CVXPY solver name, got {solver!r}")
+        self.regions = regions
+        self.options = options
+        self.solver = solver.upper()
+        self.solver_options = dict(solver_options or {})
+        self.dim = regions[0].ambient_dimension
+        lb, ub = options.velocity_bounds(self.dim)
+        if edges is None:
+            pairs = region_edges(regions, options.intersection_tolerance)
+        else:
+            pairs = []
+            for e in edges:
+                if len(e) != 2:
+                    raise InvalidInputError(f"solve_gcs_trajopt: an edge must be a pair (i, j), got {e!r}")
+                i, j = int(e[0]), int(e[1])
+                if not (0 <= i < len(regions) and 0 <= j < len(regions)) or i == j:
+                    raise InvalidInputError(
+                        f"solve_gcs_trajopt: edge {e!r} must join two different regions in 0..{len(regions) - 1}"
+                    )
+                pairs.append((min(i, j), max(i, j)))
+        self.pairs = sorted(set(pairs))
+        self.directed_edges = [e for (i, j) in self.pairs for e in ((i, j), (j, i))]
+        import networkx as nx
+
+        G = nx.Graph()
+        G.add_nodes_from(range(len(regions)))
+        G.add_edges_from(self.pairs)
+        self.graph = G
+        comp_of: dict[int, int] = {}
+        self.components = sorted((frozenset(c) for c in nx.connected_components(G)), key=min)
+        for k, c in enumerate(self.components):
+            for v in c:
+                comp_of[v] = k
+        self._comp_of = comp_of
+        energy = options.energy_weight**2 if options.drake_compat_energy_weight_squared else options.energy_weight
+        HG = [vertex_set_matrix(R, options.order, options.h_min, options.h_max, lb, ub) for R in regions]
+        self.formulation = Formulation(
+            dim=self.dim,
+            order=options.order,
+            H=tuple(h for h, _ in HG),
+            g=tuple(g for _, g in HG),
+            path_length_weight=options.path_length_weight,
+            time_weight=options.time_weight,
+            energy_weight=energy,
+            continuity_order=options.continuity_order,
+        )
+        self._programs: dict[tuple[frozenset[int], frozenset[int]], tuple[GcsConvexProgram, Any]] = {}
+        self.setup_seconds = time.perf_counter() - t0
+
+    # ------------------------------------------------------------------ helpers
+    def regions_containing(self, q: np.ndarray) -> list[int]:
+        """Indices of the regions with ``A_i q <= b_i + containment_tolerance`` (batched over regions)."""
+        tol = self.options.containment_tolerance
+        return [k for k, R in enumerate(self.regions) if R.contains(q, tol=tol)]
+
+    def _endpoint(self, q, name: str) -> tuple[np.ndarray, list[int]]:
+        q = as_config(q, dim=self.dim, name=name)
+        return q, self.regions_containing(q)
+
+    # ------------------------------------------------------------------ queries
+    def solve(self, q_start, q_goal=None, *, goals=None, rng: RngLike = None) -> GcsTrajoptResult:
+        """Plan ``q_start -> q_goal`` or ``q_start -> goals[0] -> goals[1] -> ...``.
+
+        A sequence of goals is solved leg by leg. Because every waypoint is a fixed point, the program of the whole
+        sequence separates into independent legs (no cost or constraint couples two legs), so this equals a single
+        solve through the sequence.
+
+        Raises
+        ------
+        InvalidInputError
+            Start or a goal outside every region (the message names which), wrong shapes or NaN.
+        """
+        if (q_goal is None) == (goals is None):
+            raise InvalidInputError("solve_gcs_trajopt: give exactly one of q_goal or goals")
+        if goals is None:
+            g = np.asarray(q_goal, dtype=float)
+            goal_list = [g] if g.ndim == 1 else list(g)
+        else:
+            goal_list = [np.asarray(x, dtype=float) for x in goals]
+        if not goal_list:
+            raise InvalidInputError("solve_gcs_trajopt: goals is empty")
+        points = [self._endpoint(q_start, "q_start")]
+        names = ["q_start"] + (["q_goal"] if len(goal_list) == 1 and goals is None else
+                               [f"goals[{k}]" for k in range(len(goal_list))])
+        points += [self._endpoint(g, names[k + 1]) for k, g in enumerate(goal_list)]
+        outside = [names[k] for k, (_, regs) in enumerate(points) if not regs]
+        if outside:
+            raise InvalidInputError(
+                f"solve_gcs_trajopt: {' and '.join(outside)} {'is' if len(outside) == 1 else 'are'} outside every "
+                f"region (containment tolerance {self.options.containment_tolerance:g})"
+            )
+        gen = as_rng(rng)
+        leg_rngs = gen.spawn(len(goal_list)) if len(goal_list) > 1 else [gen]
+        legs = [self._solve_leg(points[k], points[k + 1], leg_rngs[k]) for k in range(len(goal_list))]
+        if len(legs) == 1:
+            return legs[0]
+        return self._combine(legs)
+
+    def _combine(self, legs: list[GcsTrajoptResult]) -> GcsTrajoptResult:
+        failed = next((r for r in legs if not r.success), None)
+        ok = failed is None
+        traj = Trajectory.concatenate([r.trajectory for r in legs]) if ok else None  # type: ignore[misc]
+        cost = float(sum(r.cost for r in legs)) if ok else float("nan")
+        relax = float(sum(r.relaxation_cost for r in legs)) if ok else float("nan")
+        return GcsTrajoptResult(
+            status=GcsTrajoptStatus.SUCCESS if ok else failed.status,  # type: ignore[union-attr]
+            trajectory=traj,
+            cost=cost,
+            relaxation_cost=relax,
+            gap=_gap(cost, relax),
+            region_path=tuple(v for r in legs for v in r.region_path) if ok else (),
+            build_seconds=sum(r.build_seconds for r in legs),
+            solve_seconds=sum(r.solve_seconds for r in legs),
+            preprocessing_seconds=sum(r.preprocessing_seconds for r in legs),
+            num_paths_tried=sum(r.num_paths_tried for r in legs),
+            num_edges=sum(r.num_edges for r in legs),
+            num_edges_pruned=sum(r.num_edges_pruned for r in legs),
+            start_components=legs[0].start_components,
+            goal_components=legs[-1].goal_components,
+            message="" if ok else f"leg {legs.index(failed)}: {failed.message}",  # type: ignore[arg-type]
+            legs=tuple(legs),
+            solver=self.solver,
+            options=self.options,
+        )
+
+    def _fail(self, status, msg, Sc, Tc, *, relaxation_cost: float = float("nan"), build_seconds: float = 0.0,
+              solve_seconds: float = 0.0, **kw) -> GcsTrajoptResult:
+        return GcsTrajoptResult(
+            status=status, trajectory=None, cost=float("nan"), relaxation_cost=relaxation_cost, gap=float("nan"),
+            region_path=(), build_seconds=build_seconds, solve_seconds=solve_seconds, start_components=Sc,
+            goal_components=Tc, message=msg, solver=self.solver, options=self.options, **kw,
+        )
+
+    def _solve_leg(self, start, goal, rng: np.random.Generator) -> GcsTrajoptResult:
+        (q_s, S), (q_g, T) = start, goal
+        opts = self.options
+        Sc = tuple(self.components[k] for k in sorted({self._comp_of[v] for v in S}))
+        Tc = tuple(self.components[k] for k in sorted({self._comp_of[v] for v in T}))
+        # Connectivity (the paper's Sec. II): no component holds both a start and a goal region -> infeasible.
+        if not set(Sc) & set(Tc):
+            msg = (f"start regions {sorted(S)} (components {[sorted(c) for c in Sc]}) and goal regions {sorted(T)} "
+                   f"(components {[sorted(c) for c in Tc]}) are not connected")
+            return self._fail(GcsTrajoptStatus.DISCONNECTED, msg, Sc, Tc)
+        key = (frozenset(S), frozenset(T))
+        t_pre = 0.0
+        n_pruned = 0
+        if key not in self._programs:
+            edges = self.directed_edges + [(SOURCE, v) for v in S] + [(u, TARGET) for u in T]
+            if opts.preprocessing:
+                pre = preprocess_edges(edges, solver=opts.preprocessing_solver)
+                kept = list(pre.edges)
+                t_pre = pre.seconds
+            else:
+                kept = edges
+            n_pruned = len(edges) - len(kept)
+            prog = GcsConvexProgram(self.formulation, kept, integer=not opts.convex_relaxation)
+            self._programs[key] = (prog, n_pruned)
+            py_build = prog.build_seconds
+        else:
+            prog, n_pruned = self._programs[key]
+            py_build = 0.0
+        sol = prog.solve(q_s, q_g, solver=self.solver, solver_options=self.solver_options)
+        build = py_build + prog.last_compile_seconds
+        solve = sol.solve_seconds
+        common = dict(start_components=Sc, goal_components=Tc, num_edges=len(prog.edges), num_edges_pruned=n_pruned,
+                      preprocessing_seconds=t_pre)
+        if not sol.ok:
+            status = GcsTrajoptStatus.INFEASIBLE if sol.status in ("infeasible", "infeasible_inaccurate") \
+                else GcsTrajoptStatus.SOLVER_FAILED
+            return self._fail(status, f"{'MICP' if prog.integer else 'relaxation'}: {self.solver} returned "
+                              f"{sol.status} {sol.message}".strip(), Sc, Tc, build_seconds=build, solve_seconds=solve,
+                              **{k: v for k, v in common.items() if k not in ("start_components", "goal_components")})
+        # Rounding (or read off the MICP path), then the convex restriction on each path.
+        if prog.integer or opts.max_rounded_paths == 0:
+            paths = [_max_flow_path(prog.edges, sol.phi)]
+        else:
+            paths = sample_paths(prog.edges, sol.phi, rng, max_rounded_paths=opts.max_rounded_paths,
+                                 max_rounding_trials=opts.max_rounding_trials, flow_tolerance=opts.flow_tolerance)
+        paths = [p for p in paths if p]
+        rest, rb, rs = solve_convex_restrictions(self.formulation, paths, q_s, q_g, solver=self.solver,
+                                                 solver_options=self.solver_options)
+        build += rb
+        solve += rs
+        good = [r for r in rest if r.ok]
+        kw = {k: v for k, v in common.items() if k not in ("start_components", "goal_components")}
+        if not good:
+            return self._fail(GcsTrajoptStatus.ROUNDING_FAILED,
+                              f"none of the {len(paths)} rounded paths had a feasible convex restriction", Sc, Tc,
+                              build_seconds=build, solve_seconds=solve, relaxation_cost=sol.cost,
+                              num_paths_tried=len(paths), **kw)
+        best = min(good, key=lambda r: r.cost)
+        form = self.formulation
+        n, K = form.dim, form.order + 1
+        X = best.X
+        assert X is not None
+        traj = Trajectory(X[:, : n * K].reshape(-1, K, n), np.maximum(X[:, form.h_index], 0.0), 0.0, best.path)
+        relax = best.cost if prog.integer else sol.cost
+        return GcsTrajoptResult(
+            status=GcsTrajoptStatus.SUCCESS, trajectory=traj, cost=best.cost, relaxation_cost=relax,
+            gap=_gap(best.cost, relax), region_path=best.path, build_seconds=build, solve_seconds=solve,
+            num_paths_tried=len(paths), message="", solver=self.solver, options=self.options,
+            start_components=Sc, goal_components=Tc, **kw,
+        )
+
+
+def _gap(cost: float, relax: float) -> float:
+    if not (math.isfinite(cost) and math.isfinite(relax)) or abs(relax) < 1e-12:
+        return float("nan")
+    return (cost - relax) / abs(relax)
+
+
+def _max_flow_path(edges: Sequence[tuple[int, int]], phi: np.ndarray) -> tuple[int, ...]:
+    """Follow the largest outgoing flow from ``s`` without revisiting (Drake's ``GetSolutionPath``)."""
+    out: dict[int, list[int]] = {}
+    for k, (u, _) in enumerate(edges):
+        out.setdefault(u, []).append(k)
+    path, v, seen = [], SOURCE, {SOURCE}
+    while v != TARGET:
+        cand = [k for k in out.get(v, ()) if edges[k][1] not in seen]
+        if not cand:
+            return ()
+        k = max(cand, key=lambda k: phi[k])
+        v = edges[k][1]
+        seen.add(v)
+        if v != TARGET:
+            path.append(v)
+    return tuple(path)
+
+
+def solve_gcs_trajopt(
+    regions: Sequence[HPolyhedron],
+    q_start,
+    q_goal=None,
+    *,
+    goals=None,
+    options: GcsTrajoptOptions | None = None,
+    edges: Sequence[tuple[int, int]] | None = None,
+    solver: str = "CLARABEL",
+    solver_options: Mapping[str, Any] | None = None,
+    rng: RngLike = None,
+) -> GcsTrajoptResult:
+    """GCS trajectory optimization from ``q_start`` to ``q_goal`` (or through ``goals``): Eq. (5), cost Eq. (11).
+
+    Parameters
+    ----------
+    regions : sequence of HPolyhedron
+        The map ``R = {R_1, ..., R_nr}`` (Eq. 1).
+    q_start : array_like, shape (n,)
+        ``q_s``.
+    q_goal : array_like, shape (n,) or (k, n)
+        ``q_g``; a 2-D array is a sequence of goals visited in order.
+    goals : sequence of array_like, optional
+        Sequence of goals (instead of ``q_goal``): ``q_s -> goals[0] -> goals[1] -> ...``.
+    options : GcsTrajoptOptions, optional
+    edges : sequence of (int, int), optional
+        Intersecting region pairs (Eq. 4); computed by LP overlap tests if omitted.
+    solver, solver_options :
+        CVXPY solver name (default Clarabel) and its options.
+    rng : int, Generator or None
+        Randomness of the rounding.
+
+    Returns
+    -------
+    GcsTrajoptResult
+
+    Examples
+    --------
+    >>> from gcsbridge import HPolyhedron
+    >>> regions = [HPolyhedron.from_box([0, 0], [2, 1]), HPolyhedron.from_box([1, 0], [3, 3])]
+    >>> res = solve_gcs_trajopt(regions, [0.5, 0.5], [2.5, 2.5], options=GcsTrajoptOptions(order=1, time_weight=0))
+    >>> res.status.name, res.region_path, round(res.cost, 4)
+    ('SUCCESS', (0, 1), 2.8284)
+    """
+    opt = GcsTrajectoryOptimizer(regions, edges=edges, options=options, solver=solver, solver_options=solver_options)
+    res = opt.solve(q_start, q_goal, goals=goals, rng=rng)
+    return dataclasses.replace(res, build_seconds=res.build_seconds + opt.setup_seconds)
