@@ -1,5 +1,6 @@
 """Collision checking: the :class:`CollisionChecker` protocol, toy worlds, sphere-robot and FCL checkers."""
 
 from .base import BatchCollisionChecker, CollisionChecker, interpolate_edges
+from .spheres import SphereRobotChecker
 
-__all__ = ["BatchCollisionChecker", "CollisionChecker", "interpolate_edges"]
+__all__ = ["BatchCollisionChecker", "CollisionChecker", "interpolate_edges", "SphereRobotChecker"]

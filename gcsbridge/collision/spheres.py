@@ -1,0 +1,682 @@
+"""Vectorized collision checking of a sphere-model robot among primitive obstacles (:class:`SphereRobotChecker`).
+
+Collision semantics (those of VAMP and of the MotionBenchMaker files shipped in ``gcsbridge/scenes/data``): a
+robot sphere of radius ``r`` at ``x`` hits an obstacle iff ``dist(x, obstacle)^2 - (r + padding)^2 < 0`` (strict:
+touching is free), where ``dist`` is the exact Euclidean distance to the obstacle's solid (box, sphere, capsule,
+finite cylinder); two robot spheres hit iff ``|x1 - x2|^2 - (r1 + r2 + padding)^2 < 0``. Cylinder obstacles are
+checked as the ``cylinder_model`` says: ``"capsule"`` (segment of the cylinder's length along its axis, radius r;
+VAMP's model), ``"box"`` (half extents ``(r, r, length/2)``) or ``"cylinder"`` (the exact finite cylinder).
+
+Algorithm (per chunk of configurations, everything batched over the chunk):
+
+1. forward kinematics of the *bodies* (links merged with everything welded to them) in float32 (or float64);
+2. coarse pass: one bounding sphere per body against every obstacle (exact distance to the obstacle), and one
+   bounding sphere pair per body pair for self-collision;
+3. fine pass: only for the (configuration, body, obstacle) and (configuration, body pair) triples the coarse pass
+   flags, all spheres of the body against that obstacle / all enabled sphere pairs of the body pair;
+4. configurations already found in collision are dropped from later passes.
+
+Obstacles that no body can reach (farther from the body's static pivot than its reach) are discarded per body at
+construction; bodies rigidly attached to the world (e.g. a welded base) are checked against the obstacles once, at
+construction. Non-sphere robot primitives (boxes and cylinders, e.g. the iiwa's base cylinder and WSG gripper
+boxes) are checked exactly: sphere-box and sphere-cylinder in closed form, box-box by the separating-axis theorem,
+and the remaining rare pairs (box or cylinder vs capsule/cylinder) by python-fcl on the flagged instances.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..scenes.obstacles import Obstacle
+from .base import BatchCollisionChecker
+
+__all__ = ["SphereRobotChecker", "CYLINDER_MODELS", "as_obstacles"]
+
+CYLINDER_MODELS = ("capsule", "box", "cylinder")
+
+
+def as_obstacles(obstacles) -> list[Obstacle]:
+    """A list of :class:`~gcsbridge.scenes.obstacles.Obstacle` from Obstacles or their dictionaries."""
+    if obstacles is None:
+        return []
+    out = []
+    for i, o in enumerate(obstacles):
+        if isinstance(o, Obstacle):
+            out.append(o)
+        elif isinstance(o, dict):
+            out.append(Obstacle.from_dict(o))
+        else:
+            raise InvalidInputError(f"obstacles[{i}] must be an Obstacle or a dict, got {type(o).__name__}")
+    return out
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# primitive distance kernels. X: (3, ...) points; parameters broadcast against X[0].
+# ----------------------------------------------------------------------------------------------------------------
+def _sq_box(X, c, Rt, h):
+    """Squared distance from points to solid boxes. ``Rt`` (3, 3, ...) maps world offsets to box coordinates."""
+    s = None
+    for j in range(3):
+        d = Rt[j, 0] * (X[0] - c[0])
+        d += Rt[j, 1] * (X[1] - c[1])
+        d += Rt[j, 2] * (X[2] - c[2])
+        np.abs(d, out=d)
+        d -= h[j]
+        np.maximum(d, 0, out=d)
+        d *= d
+        s = d if s is None else s + d
+    return s
+
+
+def _sq_sphere(X, c):
+    d = X[0] - c[0]
+    s = d * d
+    d = X[1] - c[1]
+    s += d * d
+    d = X[2] - c[2]
+    s += d * d
+    return s
+
+
+def _sq_capsule(X, a, u, L):
+    """Squared distance from points to segments ``a + t u``, ``t in [0, L]`` (``u`` unit)."""
+    d0, d1, d2 = X[0] - a[0], X[1] - a[1], X[2] - a[2]
+    t = d0 * u[0] + d1 * u[1] + d2 * u[2]
+    np.clip(t, 0, L, out=t)
+    d0 -= t * u[0]
+    d1 -= t * u[1]
+    d2 -= t * u[2]
+    return d0 * d0 + d1 * d1 + d2 * d2
+
+
+def _sq_cylinder(X, c, u, hl, r):
+    """Squared distance from points to solid finite cylinders (centre c, unit axis u, half length hl, radius r)."""
+    d0, d1, d2 = X[0] - c[0], X[1] - c[1], X[2] - c[2]
+    z = d0 * u[0] + d1 * u[1] + d2 * u[2]
+    rad2 = d0 * d0 + d1 * d1 + d2 * d2 - z * z
+    np.maximum(rad2, 0, out=rad2)
+    dr = np.sqrt(rad2) - r
+    np.maximum(dr, 0, out=dr)
+    np.abs(z, out=z)
+    z -= hl
+    np.maximum(z, 0, out=z)
+    return dr * dr + z * z
+
+
+def _obb_overlap(ca, Ra, ha, cb, Rb, hb, eps=1e-9):
+    """Separating-axis test of oriented boxes, batched over the last axis. ``Ra`` (3, 3, K): columns = box axes in
+    the world. Returns ``bool[K]``: True where the boxes intersect (touching counts as intersecting)."""
+    R = np.einsum("ji...,jk...->ik...", Ra, Rb)  # Ra^T Rb
+    t = np.einsum("ji...,j...->i...", Ra, cb - ca)  # Ra^T (cb - ca)
+    AR = np.abs(R) + eps
+    sep = np.zeros(t.shape[1:], dtype=bool)
+    for i in range(3):
+        sep |= np.abs(t[i]) > ha[i] + (hb[0] * AR[i, 0] + hb[1] * AR[i, 1] + hb[2] * AR[i, 2])
+    for j in range(3):
+        proj = t[0] * R[0, j] + t[1] * R[1, j] + t[2] * R[2, j]
+        sep |= np.abs(proj) > (ha[0] * AR[0, j] + ha[1] * AR[1, j] + ha[2] * AR[2, j]) + hb[j]
+    for i in range(3):
+        i1, i2 = (i + 1) % 3, (i + 2) % 3
+        for j in range(3):
+            j1, j2 = (j + 1) % 3, (j + 2) % 3
+            lhs = np.abs(t[i2] * R[i1, j] - t[i1] * R[i2, j])
+            rhs = ha[i1] * AR[i2, j] + ha[i2] * AR[i1, j] + hb[j1] * AR[i, j2] + hb[j2] * AR[i, j1]
+            sep |= lhs > rhs
+    return ~sep
+
+
+class _ObstacleSet:
+    """Obstacles grouped by kernel type, as arrays of the checker's dtype (world frame)."""
+
+    def __init__(self, obstacles: list[Obstacle], cylinder_model: str, dtype) -> None:
+        boxes, spheres, capsules, cylinders = [], [], [], []
+        order = {"box": [], "sphere": [], "capsule": [], "cylinder": []}
+        for i, o in enumerate(obstacles):
+            order[_kernel_kind(o, cylinder_model)].append(i)
+        self.order = order["box"] + order["sphere"] + order["capsule"] + order["cylinder"]
+        for o in obstacles:
+            R = o.rotation
+            if o.type == "box":
+                boxes.append((o.center, R, o.half_extents))
+            elif o.type == "sphere":
+                spheres.append((o.center, o.radius))
+            elif o.type == "capsule" or (o.type == "cylinder" and cylinder_model == "capsule"):
+                capsules.append((o.center, R[:, 2], o.length, o.radius))
+            elif o.type == "cylinder" and cylinder_model == "box":
+                boxes.append((o.center, R, np.array([o.radius, o.radius, o.length / 2])))
+            else:
+                cylinders.append((o.center, R[:, 2], o.length / 2, o.radius))
+        self.obstacles = obstacles
+        f = lambda a: np.asarray(a, dtype=dtype)  # noqa: E731
+        self.box_c = f([b[0] for b in boxes]).reshape(-1, 3)
+        self.box_R = f([b[1] for b in boxes]).reshape(-1, 3, 3)  # columns = axes
+        self.box_h = f([b[2] for b in boxes]).reshape(-1, 3)
+        self.sph_c = f([s[0] for s in spheres]).reshape(-1, 3)
+        self.sph_r = f([s[1] for s in spheres]).reshape(-1)
+        cu = np.array([c[1] for c in capsules], dtype=float).reshape(-1, 3)
+        cc = np.array([c[0] for c in capsules], dtype=float).reshape(-1, 3)
+        cl = np.array([c[2] for c in capsules], dtype=float).reshape(-1)
+        self.cap_a = f(cc - cu * cl[:, None] / 2)
+        self.cap_u = f(cu)
+        self.cap_L = f(cl)
+        self.cap_r = f([c[3] for c in capsules]).reshape(-1)
+        self.cyl_c = f([c[0] for c in cylinders]).reshape(-1, 3)
+        self.cyl_u = f([c[1] for c in cylinders]).reshape(-1, 3)
+        self.cyl_hl = f([c[2] for c in cylinders]).reshape(-1)
+        self.cyl_r = f([c[3] for c in cylinders]).reshape(-1)
+        # bounding spheres (for reach culling), in float64
+        bc, br = [], []
+        for c, R, h in boxes:
+            bc.append(c)
+            br.append(float(np.linalg.norm(h)))
+        for c, r in spheres:
+            bc.append(c)
+            br.append(r)
+        for c, u, L, r in capsules:
+            bc.append(c)
+            br.append(L / 2 + r)
+        for c, u, hl, r in cylinders:
+            bc.append(c)
+            br.append(float(np.hypot(hl, r)))
+        self.bound_c = np.array(bc, dtype=float).reshape(-1, 3)
+        self.bound_r = np.array(br, dtype=float)
+        self.kinds = ["box"] * len(boxes) + ["sphere"] * len(spheres) + ["capsule"] * len(capsules) + [
+            "cylinder"] * len(cylinders)
+        self.local_index = list(range(len(boxes))) + list(range(len(spheres))) + list(range(len(capsules))) + list(
+            range(len(cylinders)))
+        self.n = len(self.kinds)
+
+    def sqdist(self, kind: str, X, idx, dense: bool):
+        """Squared distance and the obstacle's own radius (0 for boxes) for points ``X`` and obstacles ``idx``.
+
+        ``dense``: X (3, M), idx int[O] -> (O, M); else X (3, S, K), idx int[K] -> (S, K).
+        """
+        if dense:
+            g = lambda a: np.moveaxis(a[idx], 0, -1)[..., :, None]  # noqa: E731  (…, O, 1)
+            Xb = X[:, None, :]
+        else:
+            g = lambda a: np.moveaxis(a[idx], 0, -1)[..., None, :]  # noqa: E731  (…, 1, K)
+            Xb = X
+        if kind == "box":
+            Rt = np.swapaxes(self.box_R[idx], 1, 2)
+            Rt = np.moveaxis(Rt, 0, -1)[..., :, None] if dense else np.moveaxis(Rt, 0, -1)[..., None, :]
+            return _sq_box(Xb, g(self.box_c), Rt, g(self.box_h)), 0.0
+        if kind == "sphere":
+            return _sq_sphere(Xb, g(self.sph_c)), g(self.sph_r)
+        if kind == "capsule":
+            return _sq_capsule(Xb, g(self.cap_a), g(self.cap_u), g(self.cap_L)), g(self.cap_r)
+        return _sq_cylinder(Xb, g(self.cyl_c), g(self.cyl_u), g(self.cyl_hl), g(self.cyl_r)), 0.0
+
+
+class SphereRobotChecker(BatchCollisionChecker):
+    """Collision checker of a robot's sphere (and primitive) model among box/sphere/cylinder/capsule obstacles.
+
+    Parameters
+    ----------
+    robot : RobotModel or str
+        A :class:`~gcsbridge.robots.RobotModel` or a name for :func:`~gcsbridge.robots.load_robot`.
+    obstacles : sequence of Obstacle (or their dicts)
+        World-frame obstacles (see :mod:`gcsbridge.scenes.obstacles`).
+    padding : float
+        Safety margin (m) added to every distance threshold (robot-obstacle and robot-robot pairs), >= 0... or
+        negative down to minus the smallest sphere radius.
+    self_collision : bool
+        Check the robot's enabled self-collision pairs (:attr:`RobotModel.collision_link_pairs`).
+    cylinder_model : {"capsule", "box", "cylinder"}
+        How cylinder obstacles are checked (see the module docstring).
+    resolution : float
+        Default C-space step of :meth:`edges_free` (rad).
+    base_pose : optional
+        Pose of the robot's root link in the world (see :func:`gcsbridge.robots.as_pose`).
+    dtype : numpy.float32 or numpy.float64
+        Arithmetic precision (float32, as VAMP, is the fast default).
+    chunk_size : int
+        Configurations per internal batch (bounds memory: O(chunk_size x spheres)).
+    lower, upper : array_like, optional
+        Joint limits (default: the robot's).
+    check_limits : bool
+        Raise :class:`~gcsbridge.errors.InvalidInputError` for configurations outside ``[lower, upper]`` (+1e-6).
+    """
+
+    def __init__(self, robot, obstacles: Sequence[Obstacle] = (), *, padding: float = 0.0,
+                 self_collision: bool = True, cylinder_model: str = "capsule", resolution: float = 0.05,
+                 base_pose=None, dtype=np.float32, chunk_size: int = 2048, lower=None, upper=None,
+                 check_limits: bool = True, ignored_obstacle_links: Sequence[tuple[str, str]] = ()) -> None:
+        from ..robots import RobotModel, as_pose, load_robot
+
+        if not isinstance(robot, RobotModel):
+            robot = load_robot(robot)
+        if cylinder_model not in CYLINDER_MODELS:
+            raise InvalidInputError(f"cylinder_model must be one of {CYLINDER_MODELS}, got {cylinder_model!r}")
+        dtype = np.dtype(dtype).type
+        if dtype not in (np.float32, np.float64):
+            raise InvalidInputError(f"dtype must be float32 or float64, got {dtype!r}")
+        if not np.isfinite(padding):
+            raise InvalidInputError(f"padding must be finite, got {padding!r}")
+        if int(chunk_size) < 1:
+            raise InvalidInputError(f"chunk_size must be >= 1, got {chunk_size!r}")
+        super().__init__(robot.lower if lower is None else lower, robot.upper if upper is None else upper,
+                         resolution)
+        if self.dim != robot.dim:
+            raise InvalidInputError(f"lower/upper have dimension {self.dim}, robot {robot.name!r} has {robot.dim}")
+        self.robot = robot
+        self.padding = float(padding)
+        self.self_collision = bool(self_collision)
+        self.cylinder_model = cylinder_model
+        self.dtype = dtype
+        self.chunk_size = int(chunk_size)
+        self.check_limits = bool(check_limits)
+        self.base_pose = as_pose(base_pose)
+        self.obstacles = as_obstacles(obstacles)
+        self.ignored_obstacle_links = frozenset((str(o), str(l)) for o, l in ignored_obstacle_links)
+        for o, l in self.ignored_obstacle_links:
+            if l not in robot.link_names:
+                raise InvalidInputError(f"ignored_obstacle_links: robot {robot.name!r} has no link {l!r}")
+        self._obs = _ObstacleSet(self.obstacles, cylinder_model, dtype)
+        self._build_bodies()
+        self._build_pairs()
+        self._precheck_static()
+
+    # ------------------------------------------------------------------------------------------------------------
+    def _build_bodies(self) -> None:
+        """Merge welded links into bodies; express primitives in body frames; bounding spheres; reach culling."""
+        rb = self.robot
+        parent = {s.link: s for s in rb._steps}
+        body_of = {}
+        for i, name in enumerate(rb.link_names):
+            j = i
+            T = np.eye(4)
+            while j in parent and parent[j].kind == "fixed":
+                s = parent[j]
+                Tj = np.eye(4)
+                Tj[:3, :3] = s.M
+                Tj[:3, 3] = s.t
+                T = Tj @ T
+                j = s.parent
+            body_of[i] = (j, T)  # body root link, pose of link i in the body frame
+        self._link_body = body_of
+        roots = sorted({b for b, _ in body_of.values()})
+        static = set(rb.link_names.index(n) for n in rb.static_links)
+        prims = [p for p in rb.primitives if p.kind != "mesh"]
+        dt = self.dtype
+        bodies = []
+        for root in roots:
+            sp_c, sp_r, sp_link, extras = [], [], [], []
+            for p in prims:
+                li = rb.link_index(p.link)
+                b, T = body_of[li]
+                if b != root:
+                    continue
+                P = T @ p.origin
+                if p.kind == "sphere":
+                    sp_c.append(P[:3, 3])
+                    sp_r.append(p.radius)
+                    sp_link.append(p.link)
+                else:
+                    extras.append((p, P))
+            if not sp_c and not extras:
+                continue
+            centers = np.array(sp_c, dtype=float).reshape(-1, 3)
+            radii = np.array(sp_r, dtype=float)
+            pts = [centers] + [P[:3, 3][None] for _, P in extras]
+            rads = [radii] + [np.array([p.bounding_radius]) for p, _ in extras]
+            allc, allr = np.concatenate(pts), np.concatenate(rads)
+            lo, hi = (allc - allr[:, None]).min(0), (allc + allr[:, None]).max(0)
+            bc = (lo + hi) / 2
+            br = float(np.max(np.linalg.norm(allc - bc, axis=1) + allr))
+            bodies.append(dict(root=root, static=root in static, centers=centers, radii=radii, links=sp_link,
+                               extras=extras, bc=bc, br=br,
+                               C=np.asarray(centers, dtype=dt), r=np.asarray(radii, dtype=dt)))
+        self._bodies = bodies
+        self._fk_links = sorted({b["root"] for b in bodies})
+        # reach culling: a static pivot point (origin of the first moving joint above the body) and the reach
+        pivot = self._pivots()
+        obs = self._obs
+        for b in bodies:
+            piv, reach = pivot(b)
+            if obs.n:
+                d = np.linalg.norm(obs.bound_c - piv, axis=1) - obs.bound_r
+                keep = d < reach + max(self.padding, 0) + 1e-6
+            else:
+                keep = np.zeros(0, dtype=bool)
+            blinks = {p.link for p, _ in b["extras"]} | set(b["links"])
+            for k in range(obs.n):
+                name = obs.obstacles[obs.order[k]].name
+                if blinks and all((name, ln) in self.ignored_obstacle_links for ln in blinks):
+                    keep[k] = False
+            b["obs_by_kind"] = {}
+            for kind in ("box", "sphere", "capsule", "cylinder"):
+                idx = [obs.local_index[k] for k in range(obs.n) if obs.kinds[k] == kind and keep[k]]
+                if idx:
+                    b["obs_by_kind"][kind] = np.array(idx, dtype=np.int64)
+
+    def _pivots(self):
+        """For a body: (world point fixed for all configurations, upper bound of the distance of any body point)."""
+        rb = self.robot
+        parent = {s.link: s for s in rb._steps}
+        T0 = self.base_pose
+        # world poses of the static links, and the chain lengths
+        def static_pose_and_chain(root):
+            chain = []
+            j = root
+            while j in parent:
+                chain.append(parent[j])
+                j = parent[j].parent
+            chain.reverse()  # from the base to the body root
+            T = T0.copy()
+            k = 0
+            while k < len(chain) and chain[k].kind == "fixed":
+                Tj = np.eye(4)
+                Tj[:3, :3] = chain[k].M
+                Tj[:3, 3] = chain[k].t
+                T = T @ Tj
+                k += 1
+            rest = chain[k:]
+            return T, rest
+
+        def pivot(b):
+            T, rest = static_pose_and_chain(b["root"])
+            if not rest:
+                return T[:3, 3], float(np.linalg.norm(b["bc"] - 0) * 0 + b["br"] + np.linalg.norm(
+                    (T[:3, :3] @ b["bc"] + T[:3, 3]) - T[:3, 3]))
+            # first moving joint: its origin is fixed in the world
+            first = rest[0]
+            piv = T[:3, :3] @ first.t + T[:3, 3]
+            reach = sum(float(np.linalg.norm(s.t)) for s in rest[1:])
+            if any(s.kind == "prismatic" for s in rest):
+                span = (self.upper - self.lower)
+                reach += float(np.sum(np.abs(span)))
+            reach += float(np.linalg.norm(b["bc"])) + b["br"]
+            return piv, reach
+
+        return pivot
+
+    def _build_pairs(self) -> None:
+        """Self-collision work list: body pairs with their enabled sphere pairs and extra-primitive pairs."""
+        rb = self.robot
+        enabled = {frozenset(p) for p in rb.collision_link_pairs}
+        self._pairs = []
+        if not self.self_collision:
+            return
+        B = self._bodies
+        for i in range(len(B)):
+            for j in range(i + 1, len(B)):
+                a, b = B[i], B[j]
+                if a["static"] and b["static"]:
+                    kind_static = True
+                else:
+                    kind_static = False
+                ia, ib = [], []
+                for s, la in enumerate(a["links"]):
+                    for t, lb in enumerate(b["links"]):
+                        if frozenset((la, lb)) in enabled:
+                            ia.append(s)
+                            ib.append(t)
+                ex = []  # (which body holds the extra, extra index, other kind, other index)
+                for e, (p, _) in enumerate(a["extras"]):
+                    for t, lb in enumerate(b["links"]):
+                        if frozenset((p.link, lb)) in enabled:
+                            ex.append(("a", e, "sphere", t))
+                    for f, (q, _) in enumerate(b["extras"]):
+                        if frozenset((p.link, q.link)) in enabled:
+                            ex.append(("a", e, "extra", f))
+                for f, (q, _) in enumerate(b["extras"]):
+                    for s, la in enumerate(a["links"]):
+                        if frozenset((q.link, la)) in enabled:
+                            ex.append(("b", f, "sphere", s))
+                if not ia and not ex:
+                    continue
+                self._pairs.append(dict(a=i, b=j, ia=np.array(ia, dtype=np.int64), ib=np.array(ib, dtype=np.int64),
+                                        extras=ex, static=kind_static))
+        self.num_self_sphere_pairs = int(sum(len(p["ia"]) for p in self._pairs))
+
+    def _precheck_static(self) -> None:
+        """Static bodies vs obstacles, and static-static body pairs: constant, checked once."""
+        self._always_colliding = False
+        self._static_reason = ""
+        Q0 = ((self.lower + self.upper) / 2)[None, :]
+        frames = self._body_frames(Q0)
+        for bi, b in enumerate(self._bodies):
+            if not b["static"]:
+                continue
+            free = self._env_body(bi, frames, np.zeros(1, dtype=np.int64), np.ones(1, dtype=bool), coarse=False)
+            if not free[0]:
+                self._always_colliding = True
+                self._static_reason = f"static body {self.robot.link_names[b['root']]!r} touches an obstacle"
+        for pr in self._pairs:
+            if pr["static"]:
+                free = self._self_pair(pr, frames, np.zeros(1, dtype=np.int64), np.ones(1, dtype=bool), coarse=False)
+                if not free[0]:
+                    self._always_colliding = True
+                    self._static_reason = "static bodies collide with each other"
+
+    # ------------------------------------------------------------------------------------------------------------
+    def _body_frames(self, Q):
+        R, p = self.robot._fk_soa(Q, self.dtype, self.base_pose, links=self._fk_links,
+                                  zero_tol=1e-12 if self.dtype == np.float32 else 0.0)
+        return R, p
+
+    def _body_points(self, b, frames, cols=None):
+        """World positions (3, S, K) of body ``b``'s spheres at configurations ``cols`` (all if None)."""
+        R, p = frames
+        Rb, pb = R[b["root"]], p[b["root"]]
+        if cols is not None:
+            Rb, pb = Rb[:, :, cols], pb[:, cols]
+        X = np.matmul(b["C"], Rb)  # (3, S, K): X[i, s] = sum_k C[s, k] R[i, k]
+        X += pb[:, None, :]
+        return X
+
+    def _body_center(self, b, frames):
+        R, p = frames
+        c = b["bc"].astype(self.dtype)
+        Rb = R[b["root"]]
+        return p[b["root"]] + Rb[:, 0] * c[0] + Rb[:, 1] * c[1] + Rb[:, 2] * c[2]
+
+    def _env_body(self, bi, frames, cols, free, coarse=True):
+        """Environment check of body ``bi`` at configurations ``cols`` (int[K], chunk-local); returns free[K]."""
+        b = self._bodies[bi]
+        obs = self._obs
+        pad = self.dtype(self.padding)
+        out = np.ones(len(cols), dtype=bool)
+        if not b["obs_by_kind"]:
+            return out
+        X = None
+        centre = None
+        for kind, oidx in b["obs_by_kind"].items():
+            if coarse:
+                if centre is None:
+                    centre = self._body_center(b, frames)[:, cols]
+                s, ro = obs.sqdist(kind, centre, oidx, dense=True)  # (O, K)
+                thr = ro + self.dtype(b["br"]) + pad
+                o_loc, k_loc = np.nonzero(s < thr * thr)
+            else:
+                o_loc = np.repeat(np.arange(len(oidx)), len(cols))
+                k_loc = np.tile(np.arange(len(cols)), len(oidx))
+            if len(k_loc) == 0:
+                continue
+            if len(b["C"]):
+                if X is None:
+                    X = self._body_points(b, frames, cols)
+                s, ro = obs.sqdist(kind, X[:, :, k_loc], oidx[o_loc], dense=False)  # (S, F)
+                thr = ro + b["r"][:, None] + pad
+                hit = np.any(s < thr * thr, axis=0)
+                out[k_loc[hit]] = False
+            for e, (prim, P) in enumerate(b["extras"]):
+                hit = self._extra_vs_obstacles(b, prim, P, frames, cols[k_loc], kind, oidx[o_loc])
+                out[k_loc[hit]] = False
+        return out
+
+    def _extra_pose(self, b, P, frames, cols):
+        """World pose of an extra primitive: centre (3, K) and axes (3, 3, K)."""
+        R, p = frames
+        Rb, pb = R[b["root"]][:, :, cols], p[b["root"]][:, cols]
+        Pr = P[:3, :3].astype(self.dtype)
+        t = P[:3, 3].astype(self.dtype)
+        c = pb + Rb[:, 0] * t[0] + Rb[:, 1] * t[1] + Rb[:, 2] * t[2]
+        A = np.einsum("ikn,kj->ijn", Rb, Pr)
+        return c, A
+
+    def _extra_vs_obstacles(self, b, prim, P, frames, cols, kind, oidx):
+        """bool[F]: extra primitive ``prim`` of body ``b`` hits obstacle ``oidx[f]`` at configuration ``cols[f]``."""
+        if len(cols) == 0:
+            return np.zeros(0, dtype=bool)
+        obs = self._obs
+        pad = self.padding
+        c, A = self._extra_pose(b, P, frames, cols)
+        if prim.kind == "box" and kind == "box":
+            h = (prim.half_extents + max(pad, 0)).astype(self.dtype)
+            return _obb_overlap(c, A, h[:, None], obs.box_c[oidx].T, np.moveaxis(obs.box_R[oidx], 0, -1),
+                                obs.box_h[oidx].T)
+        if kind == "sphere" and prim.kind in ("box", "cylinder"):
+            At = np.swapaxes(A, 0, 1)  # world -> primitive coordinates
+            X = obs.sph_c[oidx].T
+            loc = np.einsum("ijn,jn->in", At, X - c)
+            if prim.kind == "box":
+                s = _sq_box(loc, np.zeros(3, self.dtype), np.eye(3, dtype=self.dtype), prim.half_extents)
+            else:
+                s = _sq_cylinder(loc, np.zeros(3), np.array([0.0, 0.0, 1.0]), prim.length / 2, prim.radius)
+            thr = obs.sph_r[oidx] + pad
+            return s < thr * thr
+        return self._fcl_pairs(prim, c, A, [("obstacle", kind, int(o)) for o in oidx])
+
+    def _fcl_pairs(self, prim, c, A, others, other_poses=None):
+        """Fallback: python-fcl collision of a robot primitive (poses c, A over K) with K other geometries."""
+        import fcl
+
+        from .fcl_checker import obstacle_geometry, primitive_geometry
+
+        ga = primitive_geometry(prim, self.padding)
+        out = np.zeros(len(others), dtype=bool)
+        req = fcl.CollisionRequest()
+        for k, spec in enumerate(others):
+            oa = fcl.CollisionObject(ga, fcl.Transform(np.asarray(A[:, :, k], float), np.asarray(c[:, k], float)))
+            if spec[0] == "obstacle":
+                o = self._obs_by_kind_index(spec[1], spec[2])
+                gb, Tb = obstacle_geometry(o, self.cylinder_model)
+                ob = fcl.CollisionObject(gb, fcl.Transform(Tb[:3, :3], Tb[:3, 3]))
+            else:
+                qprim, cb, Ab = spec[1], other_poses[0][:, k], other_poses[1][:, :, k]
+                ob = fcl.CollisionObject(primitive_geometry(qprim, 0.0),
+                                         fcl.Transform(np.asarray(Ab, float), np.asarray(cb, float)))
+            out[k] = fcl.collide(oa, ob, req, fcl.CollisionResult()) > 0
+        return out
+
+    def _obs_by_kind_index(self, kind, idx):
+        k = [i for i in range(self._obs.n) if self._obs.kinds[i] == kind][idx]
+        return self.obstacles[self._obs.order[k]]
+
+    def _self_pair(self, pr, frames, cols, free, coarse=True):
+        """Self-collision of one body pair at configurations ``cols``; returns free[K]."""
+        a, b = self._bodies[pr["a"]], self._bodies[pr["b"]]
+        pad = self.dtype(self.padding)
+        out = np.ones(len(cols), dtype=bool)
+        if coarse:
+            ca = self._body_center(a, frames)[:, cols]
+            cb = self._body_center(b, frames)[:, cols]
+            s = _sq_sphere(ca, cb)
+            thr = self.dtype(a["br"] + b["br"]) + pad
+            k_loc = np.flatnonzero(s < thr * thr)
+        else:
+            k_loc = np.arange(len(cols))
+        if len(k_loc) == 0:
+            return out
+        sub = cols[k_loc]
+        if len(pr["ia"]):
+            Xa = self._body_points(a, frames, sub)
+            Xb = self._body_points(b, frames, sub)
+            d = Xa[:, pr["ia"], :] - Xb[:, pr["ib"], :]
+            s = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+            thr = (a["r"][pr["ia"]] + b["r"][pr["ib"]] + pad)[:, None]
+            hit = np.any(s < thr * thr, axis=0)
+            out[k_loc[hit]] = False
+        for side, e, other, t in pr["extras"]:
+            holder, partner = (a, b) if side == "a" else (b, a)
+            prim, P = holder["extras"][e]
+            c, A = self._extra_pose(holder, P, frames, sub)
+            if other == "sphere":
+                X = self._body_points(partner, frames, sub)[:, t, :]
+                loc = np.einsum("jin,jn->in", A, X - c)
+                r = partner["r"][t]
+                if prim.kind == "box":
+                    s = _sq_box(loc, np.zeros(3, self.dtype), np.eye(3, dtype=self.dtype), prim.half_extents)
+                elif prim.kind == "cylinder":
+                    s = _sq_cylinder(loc, np.zeros(3), np.array([0.0, 0.0, 1.0]), prim.length / 2, prim.radius)
+                else:  # capsule
+                    s = _sq_capsule(loc, np.array([0.0, 0.0, -prim.length / 2]), np.array([0.0, 0.0, 1.0]),
+                                    prim.length)
+                    r = r + prim.radius
+                thr = r + pad
+                hit = s < thr * thr
+            else:
+                qprim, Q_ = partner["extras"][t]
+                cb, Ab = self._extra_pose(partner, Q_, frames, sub)
+                if prim.kind == "box" and qprim.kind == "box":
+                    hit = _obb_overlap(c, A, (prim.half_extents + max(self.padding, 0))[:, None], cb, Ab,
+                                       qprim.half_extents[:, None])
+                else:
+                    hit = self._fcl_pairs(prim, c, A, [("prim", qprim)] * len(sub), (cb, Ab))
+            out[k_loc[hit]] = False
+        return out
+
+    # ------------------------------------------------------------------------------------------------------------
+    def _are_free(self, Q: np.ndarray) -> np.ndarray:
+        if self.check_limits:
+            bad = (Q < self.lower - 1e-6) | (Q > self.upper + 1e-6)
+            if np.any(bad):
+                r, c = np.argwhere(bad)[0]
+                raise InvalidInputError(
+                    f"Q[{r}]: joint {self.robot.joint_names[c]!r} = {Q[r, c]!r} is outside the joint limits "
+                    f"[{self.lower[c]!r}, {self.upper[c]!r}] (pass check_limits=False to allow it)")
+        N = Q.shape[0]
+        if self._always_colliding:
+            return np.zeros(N, dtype=bool)
+        out = np.empty(N, dtype=bool)
+        for s in range(0, N, self.chunk_size):
+            out[s:s + self.chunk_size] = self._chunk(Q[s:s + self.chunk_size])
+        return out
+
+    def _chunk(self, Q):
+        n = Q.shape[0]
+        frames = self._body_frames(Q)
+        free = np.ones(n, dtype=bool)
+        for bi, b in enumerate(self._bodies):
+            if b["static"]:
+                continue
+            cols = np.flatnonzero(free)
+            if len(cols) == 0:
+                return free
+            free[cols] = self._env_body(bi, frames, cols, free)
+        for pr in self._pairs:
+            if pr["static"]:
+                continue
+            cols = np.flatnonzero(free)
+            if len(cols) == 0:
+                return free
+            free[cols] = self._self_pair(pr, frames, cols, free)
+        return free
+
+    # ------------------------------------------------------------------------------------------------------------
+    def sphere_centers(self, Q) -> tuple[np.ndarray, np.ndarray]:
+        """World centres ``(N, S, 3)`` and radii ``(S,)`` of all robot spheres (body order), float64."""
+        Q = self.robot.validate_configs(Q, check_limits=False)
+        R, p = self.robot._fk_soa(Q, np.float64, self.base_pose)
+        Xs, rs = [], []
+        for b in self._bodies:
+            X = np.matmul(b["centers"], R[b["root"]]) + p[b["root"]][:, None, :]
+            Xs.append(X)
+            rs.append(b["radii"])
+        return np.concatenate(Xs, axis=1).transpose(2, 1, 0), np.concatenate(rs)
+
+    def __repr__(self) -> str:
+        return (f"SphereRobotChecker({self.robot.name!r}, {len(self.obstacles)} obstacles, padding={self.padding}, "
+                f"self_collision={self.self_collision}, cylinder_model={self.cylinder_model!r}, "
+                f"dtype={np.dtype(self.dtype).name})")
+
+
+def _kernel_kind(o: Obstacle, cylinder_model: str) -> str:
+    if o.type == "cylinder":
+        return {"capsule": "capsule", "box": "box", "cylinder": "cylinder"}[cylinder_model]
+    return o.type
