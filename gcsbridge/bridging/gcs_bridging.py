@@ -228,8 +228,8 @@ class PairAttempt:
     q_a, q_b : numpy.ndarray
         The witness points.
     method : str
-        How the bridge was found: ``"rrtc"``, ``"direct_line"``, or for the hybrid strategy whichever of the two
-        produced the path (``"hybrid"`` when none did).
+        How the bridge was found: ``"local_rrtc"`` or ``"direct_line"`` (for the hybrid strategy whichever of the
+        two produced the result).
     outcome : PairOutcome
     seconds : float
         Wall time of the attempt (s).
@@ -243,6 +243,8 @@ class PairAttempt:
         The bridge path (before resampling).
     inflation : BinaryInflationResult or None
         Algorithm 3's result (its ``graph`` dropped to save memory).
+    num_components : int
+        Number of connected components of the map after this attempt.
     detail : str
         A short human-readable reason.
     """
@@ -264,6 +266,7 @@ class PairAttempt:
     added_ids: tuple[int, ...]
     path: np.ndarray | None
     inflation: BinaryInflationResult | None
+    num_components: int = 0
     detail: str = ""
 
 
@@ -651,7 +654,6 @@ def gcs_bridging(
                 if not ranked:
                     status = BridgingStatus.NO_UNTRIED_PAIRS
                     break
-                bridged = False
                 out_of_budget = False
                 for cand in ranked:  # line 9
                     if budget_spent():
@@ -667,19 +669,20 @@ def gcs_bridging(
                     t_rrt += attempt.seconds_bridge
                     t_inf += attempt.seconds_inflation
                     t_con += attempt.seconds_connectivity
-                    log_entries.append(attempt)
-                    emit("pair_done", attempt)
                     if attempt.outcome is PairOutcome.BRIDGED:  # lines 17-21
                         assert new_graph is not None
                         graph = new_graph
+                    attempt = dataclasses.replace(attempt, num_components=graph.num_components)
+                    log_entries.append(attempt)
+                    emit("pair_done", attempt)
+                    if attempt.outcome is PairOutcome.BRIDGED:
                         added.extend(zip(attempt.added_ids, attempt.inflation.committed))  # type: ignore[union-attr]
-                        bridged = True
                         break  # re-rank with the updated components
                     failed.add((min(cand.i, cand.j), max(cand.i, cand.j)))  # lines 12, 23
                 if out_of_budget:
                     status = BridgingStatus.BUDGET_EXHAUSTED
                     break
-                del bridged  # either re-rank after a bridge or rank the next pairs (FailedPairs grew)
+                # next round: re-rank after a bridge, or rank the remaining pairs (FailedPairs grew)
     finally:
         if owned:
             runner.shutdown()
