@@ -5,6 +5,8 @@ MotionBenchMaker loader (:mod:`gcsbridge.scenes.mbm`), the generators (:mod:`gcs
 bimanual scenes (:mod:`gcsbridge.scenes.bimanual`).
 """
 
+from .format import SCENE_FORMAT, Pose, Scene, read_scene, write_scene
+from .mbm import load_mbm_problem, load_mbm_problems, mbm_scene_names
 from .obstacles import OBSTACLE_TYPES, Obstacle, quat_wxyz_to_rotation
 from .toys import (
     ToyScene,
@@ -17,6 +19,14 @@ from .toys import (
 )
 
 __all__ = [
+    "SCENE_FORMAT",
+    "Pose",
+    "Scene",
+    "read_scene",
+    "write_scene",
+    "load_mbm_problem",
+    "load_mbm_problems",
+    "mbm_scene_names",
     "OBSTACLE_TYPES",
     "Obstacle",
     "quat_wxyz_to_rotation",
