@@ -271,7 +271,7 @@ def test_process_pool_matches_serial_and_worker_errors_propagate():
     # a worker exception is re-raised, chained, naming the task; the graph is unchanged
     bad = FailingInflator(fail_at=0)
     before = (graph.ids(), graph.edges())
-    with InflationPool(bad, max_workers=2) as pool:
+    with InflationPool(bad, max_workers=2, mp_context="fork") as pool:
         with pytest.raises(ParallelInflationError, match="boom") as info:
             binary_inflation(path, 0, 1, graph, bad, domain=dom, options=opts, executor=pool, rng=5)
     assert "inflation task" in str(info.value) and isinstance(info.value.__cause__, RuntimeError)

@@ -1,0 +1,273 @@
+"""Tests of Algorithm 1 (gcs_bridging): invariants on random toy worlds, safety by construction, stopping rules,
+determinism across executors, bad input, and inputs left unchanged by a failing worker."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from _bridging_worlds import FailingInflator, TinyInflator, random_box_world, small_free_boxes
+from gcsbridge.bridging import (
+    BinaryInflationOptions,
+    BridgingStatus,
+    GcsBridgingOptions,
+    InflationPool,
+    LocalRRTCOptions,
+    PairOutcome,
+    ParallelInflationError,
+    gcs_bridging,
+)
+from gcsbridge.collision.toys import Box, PointWorld
+from gcsbridge.errors import InvalidInputError
+from gcsbridge.graph import RegionGraph
+from gcsbridge.iris.convex_iris import ConvexIrisOptions, ConvexObstacleIris
+from gcsbridge.overlap import intersection_chebyshev_radius, intersects
+from gcsbridge.rrt_connect import RRTConnectOptions
+from gcsbridge.sets import HPolyhedron
+
+FAST_RRT = LocalRRTCOptions(n_maxiter=2, n_restart=2, rrt=RRTConnectOptions(max_iterations=400, max_seconds=5.0))
+FAST = GcsBridgingOptions(local_rrtc=FAST_RRT, binary_inflation=BinaryInflationOptions(batch_size=2))
+FINE = dataclasses.replace(FAST, binary_inflation=BinaryInflationOptions(batch_size=4, max_step=0.15))
+IRIS2 = ConvexIrisOptions(max_iterations=2)  # two plane/ellipsoid rounds: exact regions, fast enough for tests
+
+
+def _check_invariants(res, regions_in, world, inflator_name, *, exact_obstacles=None):
+    """The safety and consistency properties of the end of Section III, checked independently of the code."""
+    n0 = len(regions_in)
+    # the input regions come first, unchanged, in order
+    assert res.regions[:n0] == tuple(regions_in)
+    assert len(res.regions) == n0 + res.num_added
+    # components never increase along the run
+    counts = [res.num_components_before] + [p.num_components for p in res.pair_log] + [res.num_components_after]
+    assert all(b <= a for a, b in zip(counts[:-1], counts[1:]))
+    assert res.num_components_after == res.graph.num_components
+    # [O, R, I] and R + I + C are the sums of the per-pair log
+    assert res.iterations.outer == len(res.pair_log)
+    assert res.iterations.rrt == sum(p.num_rrt_calls for p in res.pair_log)
+    assert res.iterations.inflation == sum(p.num_batches for p in res.pair_log)
+    assert res.num_inflations == sum(p.num_inflations for p in res.pair_log)
+    assert sum(res.times.as_tuple()) <= res.times.total + 1e-6
+    # every committed region comes from the inflator with its certificate
+    assert len(res.added_inflations) == res.num_added
+    for R, inf in zip(res.added_regions, res.added_inflations):
+        assert R is inf.region and inf.generator == inflator_name
+    # every edge of the final graph is a real overlap (re-verified by an LP here)
+    for i, j in res.graph.edges():
+        assert intersects(res.graph.region(i), res.graph.region(j))
+    # each added region lies on a chain connecting the pair it was made for; failures commit nothing
+    added_by_pairs = []
+    for p in res.pair_log:
+        if p.outcome is PairOutcome.BRIDGED:
+            chain = p.inflation.chain
+            assert chain[0] == p.pair[0] and chain[-1] == p.pair[1]
+            for i, j in zip(chain[:-1], chain[1:]):
+                assert intersects(res.graph.region(i), res.graph.region(j))
+            assert set(p.added_ids) <= set(chain) and len(p.added_ids) >= 1
+            added_by_pairs.extend(p.added_ids)
+            # the bridge path was densely collision-free
+            P = p.path
+            assert bool(np.all(world.edges_free(P[:-1], P[1:], world.resolution)))
+        else:
+            assert p.added_ids == ()
+    assert tuple(added_by_pairs) == res.added_ids
+    # exact free space for the convex inflator: no added region overlaps an obstacle (beyond touching)
+    if exact_obstacles is not None:
+        for R in res.added_regions:
+            for O in exact_obstacles:
+                assert intersection_chebyshev_radius(R, O) <= 1e-6
+    # success means connected, checked on a graph rebuilt from scratch
+    if res.status in (BridgingStatus.CONNECTED, BridgingStatus.ALREADY_CONNECTED) and res.start_goal_connected is None:
+        assert RegionGraph(res.regions).num_components == 1
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**31), dim=st.sampled_from([2, 3]), strategy=st.sampled_from(["rrtc", "direct_line",
+                                                                                           "hybrid"]))
+def test_random_toy_worlds_invariants(seed, dim, strategy):
+    rng = np.random.default_rng(seed)
+    world, seeds = random_box_world(rng, dim, num_boxes=3 if dim == 2 else 2, num_seeds=4)
+    regions = small_free_boxes(world, seeds)
+    inflator = ConvexObstacleIris.from_checker(world, IRIS2)
+    start, goal = seeds[0], seeds[1]
+    regions_copy = [HPolyhedron(R.A.copy(), R.b.copy()) for R in regions]
+    res = gcs_bridging(regions, world, inflator, seeds=seeds, strategy=strategy, options=FAST, executor="serial",
+                       rng=seed, start=start, goal=goal)
+    assert [R == S for R, S in zip(regions, regions_copy)] == [True] * len(regions)  # inputs untouched
+    _check_invariants(res, regions, world, "convex", exact_obstacles=world.obstacle_polytopes())
+    if res.success:
+        G = RegionGraph(res.regions)
+        si = G.regions_containing(start, tol=1e-6)
+        gi = G.regions_containing(goal, tol=1e-6)
+        assert any(G.connected(i, j) for i in si for j in gi)
+    if res.status is BridgingStatus.NO_UNTRIED_PAIRS:
+        assert res.num_components_after > 1 and len(res.failed_pairs) >= 1
+
+
+def _three_islands():
+    """An obstacle-free strip with three separated regions: A (start) and B (goal) close, C far away."""
+    world = PointWorld([0.0, 0.0], [6.0, 1.0], [], resolution=0.01)
+    regions = [HPolyhedron.from_box([0.0, 0.3], [0.4, 0.7]), HPolyhedron.from_box([1.0, 0.3], [1.4, 0.7]),
+               HPolyhedron.from_box([5.6, 0.3], [6.0, 0.7])]
+    seeds = [[0.2, 0.5], [1.2, 0.5], [5.8, 0.5]]
+    return world, regions, seeds
+
+
+def test_worked_example_connects_everything():
+    world, regions, seeds = _three_islands()
+    inflator = ConvexObstacleIris([], None)
+    res = gcs_bridging(regions, world, inflator, seeds=seeds, strategy="direct_line", executor="serial", rng=0)
+    assert res.status is BridgingStatus.CONNECTED and res.success
+    assert res.num_components_before == 3 and res.num_components_after == 1
+    # obstacle-free: one inflation gives the whole domain, which overlaps all regions; two pairs bridged
+    assert [p.outcome for p in res.pair_log] == [PairOutcome.BRIDGED]
+    assert res.pair_log[0].pair == (0, 1) and res.pair_log[0].method == "direct_line"
+    assert res.iterations.as_list() == [1, 0, 1]
+    _check_invariants(res, regions, world, "convex")
+    assert res.options["strategy"] == "direct_line" and "binary_inflation" in res.options
+
+
+def test_stop_when_start_goal_connected():
+    world, regions, seeds = _three_islands()
+    # small regions: each bridge connects only its pair
+    opts = dataclasses.replace(FINE, stop_when_start_goal_connected=True)
+    from _bridging_worlds import RandomBoxInflator
+
+    inflator = RandomBoxInflator(0.17, 0.22)
+    res = gcs_bridging(regions, world, inflator, seeds=seeds, strategy="rrtc", options=opts, executor="serial",
+                       rng=0, start=[0.1, 0.5], goal=[1.3, 0.5], domain=HPolyhedron.from_box(world.lower, world.upper))
+    assert res.status is BridgingStatus.START_GOAL_CONNECTED and res.start_goal_connected and res.success
+    assert res.num_components_after == 2 and res.iterations.outer == 1
+    # without the option the run goes on to one component
+    res2 = gcs_bridging(regions, world, inflator, seeds=seeds, strategy="rrtc", options=FINE, executor="serial",
+                        rng=0, start=[0.1, 0.5], goal=[1.3, 0.5], domain=HPolyhedron.from_box(world.lower, world.upper))
+    assert res2.status is BridgingStatus.CONNECTED and res2.num_components_after == 1
+
+
+def test_already_connected_and_budget_and_no_untried_pairs():
+    world, regions, seeds = _three_islands()
+    one = gcs_bridging(regions[:1], world, TinyInflator(), executor="serial")
+    assert one.status is BridgingStatus.ALREADY_CONNECTED and one.iterations.as_list() == [0, 0, 0]
+    # budget: one outer iteration only
+    res = gcs_bridging(regions, world, TinyInflator(), seeds=seeds, options=dataclasses.replace(FAST, max_iterations=1),
+                       executor="serial", rng=0, domain=HPolyhedron.from_box(world.lower, world.upper))
+    assert res.status is BridgingStatus.BUDGET_EXHAUSTED and res.iterations.outer == 1 and res.num_added == 0
+    # tiny regions never chain: every pair fails, nothing is added
+    res = gcs_bridging(regions, world, TinyInflator(), seeds=seeds, strategy="direct_line", options=FAST,
+                       executor="serial", rng=0, domain=HPolyhedron.from_box(world.lower, world.upper))
+    assert res.status is BridgingStatus.NO_UNTRIED_PAIRS
+    assert set(res.failed_pairs) == {(0, 1), (0, 2), (1, 2)} and res.num_added == 0
+    assert all(p.outcome is PairOutcome.INFLATION_FAILED for p in res.pair_log)
+
+
+def test_walled_off_regions_fail_without_adding_regions():
+    # a wall across the whole strip: no bridge exists
+    world = PointWorld([0.0, 0.0], [2.0, 1.0], [Box.from_bounds([0.9, 0.0], [1.1, 1.0])], resolution=0.01)
+    regions = [HPolyhedron.from_box([0.2, 0.3], [0.5, 0.7]), HPolyhedron.from_box([1.5, 0.3], [1.8, 0.7])]
+    for strategy in ("direct_line", "hybrid"):
+        res = gcs_bridging(regions, world, ConvexObstacleIris.from_checker(world, IRIS2), strategy=strategy, options=FAST,
+                           executor="serial", rng=0)
+        assert res.status is BridgingStatus.NO_UNTRIED_PAIRS and not res.success
+        assert res.pair_log[0].outcome is PairOutcome.NO_PATH and res.num_added == 0
+
+
+def test_callback_events_and_determinism():
+    world, regions, seeds = _three_islands()
+    events = []
+    from _bridging_worlds import RandomBoxInflator
+
+    inflator = RandomBoxInflator(0.17, 0.22)
+    dom = HPolyhedron.from_box(world.lower, world.upper)
+    res = gcs_bridging(regions, world, inflator, seeds=seeds, options=FINE, executor="serial", rng=7,
+                       callback=events.append, domain=dom)
+    kinds = [e.kind for e in events]
+    assert kinds[0] == "start" and kinds[-1] == "finish" and "ranked" in kinds and "inflation_batch" in kinds
+    assert kinds.count("pair_done") == res.iterations.outer
+    again = gcs_bridging(regions, world, inflator, seeds=seeds, options=FINE, executor="serial", rng=7, domain=dom)
+    assert again.regions == res.regions and again.added_ids == res.added_ids
+    other = gcs_bridging(regions, world, inflator, seeds=seeds, options=FINE, executor="serial", rng=8, domain=dom)
+    assert other.regions != res.regions
+
+
+def test_serial_and_process_executors_give_the_same_result():
+    world, regions, seeds = _three_islands()
+    from _bridging_worlds import RandomBoxInflator
+
+    inflator = RandomBoxInflator(0.17, 0.22)
+    dom = HPolyhedron.from_box(world.lower, world.upper)
+    ref = gcs_bridging(regions, world, inflator, seeds=seeds, options=FINE, executor="serial", rng=3, domain=dom)
+    assert ref.success and ref.num_added >= 2
+    with InflationPool(inflator, max_workers=2, mp_context="fork") as pool:  # fork: fast start in tests
+        par = gcs_bridging(regions, world, inflator, seeds=seeds, options=FINE, executor=pool, rng=3, domain=dom)
+    assert par.regions == ref.regions and par.added_ids == ref.added_ids and par.status is ref.status
+    assert par.iterations == ref.iterations
+
+
+def test_iris_zo_regions_are_free_by_monte_carlo():
+    from gcsbridge.iris.iris_zo import IrisZoInflator, IrisZoOptions
+
+    world = PointWorld([0.0, 0.0], [2.0, 1.0], [Box.from_bounds([0.9, 0.0], [1.1, 0.6])], resolution=0.01)
+    regions = [HPolyhedron.from_box([0.05, 0.3], [0.35, 0.7]), HPolyhedron.from_box([1.65, 0.3], [1.95, 0.7])]
+    eps = 0.05
+    inflator = IrisZoInflator(world, IrisZoOptions(epsilon=eps, max_iterations=2))
+    res = gcs_bridging(regions, world, inflator, strategy="rrtc", options=FAST, executor="serial", rng=0,
+                       start=[0.2, 0.5], goal=[1.8, 0.5])
+    _check_invariants(res, regions, world, "iris_zo")
+    assert res.success and res.num_added >= 1
+    rng = np.random.default_rng(0)
+    for R in res.added_regions:
+        Q = R.hit_and_run(400, rng=rng, mixing_steps=20)
+        frac = 1.0 - float(np.mean(world.are_free(Q)))
+        assert frac <= 2 * eps  # IRIS-ZO's (epsilon, delta) guarantee, with Monte Carlo slack
+
+
+# ------------------------------------------------------------------------------------------ bad input
+def test_bad_input_raises_clear_errors():
+    world, regions, seeds = _three_islands()
+    inf = TinyInflator()
+    with pytest.raises(InvalidInputError, match="mixed dimension"):
+        gcs_bridging(regions + [HPolyhedron.from_box([0, 0, 0], [1, 1, 1])], world, inf)
+    world3 = PointWorld([0, 0, 0], [1, 1, 1], [])
+    with pytest.raises(InvalidInputError, match="checker has dimension 3"):
+        gcs_bridging(regions, world3, inf)
+    with pytest.raises(InvalidInputError, match="start is not inside any region"):
+        gcs_bridging(regions, world, inf, start=[3.0, 0.9], goal=[0.2, 0.5])
+    with pytest.raises(InvalidInputError, match="goal is not inside any region"):
+        gcs_bridging(regions, world, inf, start=[0.2, 0.5], goal=[3.0, 0.9])
+    with pytest.raises(InvalidInputError, match="both start and goal"):
+        gcs_bridging(regions, world, inf, start=[0.2, 0.5])
+    with pytest.raises(InvalidInputError, match="needs start"):
+        gcs_bridging(regions, world, inf, options=GcsBridgingOptions(stop_when_start_goal_connected=True))
+    with pytest.raises(InvalidInputError, match="strategy"):
+        gcs_bridging(regions, world, inf, strategy="prm")
+    with pytest.raises(InvalidInputError, match="empty"):
+        gcs_bridging([], world, inf)
+    with pytest.raises(InvalidInputError, match="seeds"):
+        gcs_bridging(regions, world, inf, seeds=seeds[:2])
+    with pytest.raises(InvalidInputError, match="HPolyhedron"):
+        gcs_bridging([regions[0], "box"], world, inf)
+    for bad in (dict(max_iterations=0), dict(max_time=-1.0), dict(max_ranked_pairs=0), dict(local_rrtc=3)):
+        with pytest.raises(InvalidInputError):
+            GcsBridgingOptions(**bad)
+
+
+@pytest.mark.parametrize("executor", ["serial", "process"])
+def test_exception_in_worker_leaves_inputs_unchanged(executor):
+    world, regions, seeds = _three_islands()
+    graph = RegionGraph(regions, seeds)
+    before = (graph.ids(), graph.edges(), [graph.region(i) for i in graph.ids()])
+    copies = [HPolyhedron(R.A.copy(), R.b.copy()) for R in regions]
+    bad = FailingInflator(fail_at=0)
+    runner = InflationPool(bad, max_workers=2, mp_context="fork") if executor == "process" else "serial"
+    try:
+        with pytest.raises(ParallelInflationError, match="boom"):
+            gcs_bridging(graph, world, bad, strategy="direct_line", options=FAST, executor=runner, rng=0,
+                         domain=HPolyhedron.from_box(world.lower, world.upper))
+    finally:
+        if executor == "process":
+            runner.shutdown()
+    assert (graph.ids(), graph.edges(), [graph.region(i) for i in graph.ids()]) == before
+    assert [R == S for R, S in zip(regions, copies)] == [True] * 3
