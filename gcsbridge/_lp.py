@@ -51,6 +51,7 @@ class LPSolution:
 
 
 _local = threading.local()
+_HIGHS_INF = np.inf  # highspy.kHighsInf
 
 
 def _highs_cls():
@@ -93,27 +94,37 @@ def _as_arrays(c, A_ub, b_ub, lb, ub):
     return c, A_ub, b_ub, lb, ub
 
 
-def _pass_model(h, c, A_ub, b_ub, lb, ub) -> None:
-    import highspy
+_INDEX_CACHE: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
 
-    inf = highspy.kHighsInf
+
+def _dense_rowwise_index(m: int, n: int):
+    key = (m, n)
+    idx = _INDEX_CACHE.get(key)
+    if idx is None:
+        idx = (np.arange(0, m * n, n, dtype=np.int32), np.tile(np.arange(n, dtype=np.int32), m))
+        if len(_INDEX_CACHE) < 4096:
+            _INDEX_CACHE[key] = idx
+    return idx
+
+
+def _pass_model(h, c, A_ub, b_ub, lb, ub) -> None:
+    """Load ``min c^T x, A_ub x <= b_ub, lb <= x <= ub`` (dense, row-wise) into HiGHS in one call."""
     m, n = A_ub.shape
-    lp = highspy.HighsLp()
-    lp.num_col_ = n
-    lp.num_row_ = m
-    lp.col_cost_ = c
-    lp.col_lower_ = np.where(np.isfinite(lb), lb, -inf)
-    lp.col_upper_ = np.where(np.isfinite(ub), ub, inf)
-    lp.row_lower_ = np.full(m, -inf)
-    lp.row_upper_ = b_ub
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kRowwise
-    lp.a_matrix_.num_col_ = n
-    lp.a_matrix_.num_row_ = m
-    lp.a_matrix_.start_ = np.arange(0, m * n + 1, n, dtype=np.int32)
-    lp.a_matrix_.index_ = np.tile(np.arange(n, dtype=np.int32), m)
-    lp.a_matrix_.value_ = A_ub.ravel()
+    inf = _HIGHS_INF
+    start, index = _dense_rowwise_index(m, n)
     h.clearModel()
-    status = h.passModel(lp)
+    status = h.passModel(
+        n, m, m * n, 2, 1, 0.0,  # rowwise format, minimize, no offset
+        c,
+        lb,
+        ub,
+        np.full(m, -inf),
+        b_ub,
+        start,
+        index,
+        np.ascontiguousarray(A_ub).ravel(),
+        np.zeros(n, dtype=np.int32),  # continuous
+    )
     if int(status) < 0:  # kError == -1 (a warning, 1, is fine)
         raise SolverError(f"HiGHS could not load the LP (status {status})")
 
@@ -266,6 +277,9 @@ def box_lps(A, b, *, solver: str = "highs", solver_options: Mapping[str, Any] | 
     Returns
     -------
     lower, upper : numpy.ndarray, shape (n,)
+    points : numpy.ndarray, shape (2 n, n)
+        The minimizers and maximizers (``points[2k]`` attains ``lower[k]``, ``points[2k+1]`` ``upper[k]``):
+        points of the set (to the solver's feasibility tolerance), reused as cheap witnesses of overlap.
     num_lps : int
         LPs solved (``2 n`` unless the set is found empty or unbounded first).
 
@@ -281,6 +295,7 @@ def box_lps(A, b, *, solver: str = "highs", solver_options: Mapping[str, Any] | 
     n = A.shape[1]
     lo = np.empty(n)
     hi = np.empty(n)
+    X = np.empty((2 * n, n))
     count = 0
     if solver.lower() == "highs":
         h = _new_highs(solver_options) if solver_options else _shared_highs()
@@ -295,7 +310,9 @@ def box_lps(A, b, *, solver: str = "highs", solver_options: Mapping[str, Any] | 
                 count += 1
                 status = _highs_status(h, "bounding_box")
                 if status == "optimal":
-                    out[k] = float(h.getSolution().col_value[k])
+                    x = np.asarray(h.getSolution().col_value, dtype=float)
+                    out[k] = x[k]
+                    X[2 * k + (sign < 0)] = x
                     continue
                 sol = solve_lp(cost, A, b, solver="highs", what="bounding_box")  # resolve the ambiguity
                 if sol.status == "infeasible":
@@ -303,8 +320,9 @@ def box_lps(A, b, *, solver: str = "highs", solver_options: Mapping[str, Any] | 
                 if sol.status == "unbounded":
                     raise UnboundedSetError(f"bounding_box: the polyhedron is unbounded along axis {k}")
                 out[k] = float(sol.x[k])  # pragma: no cover - HiGHS disagreed with itself
+                X[2 * k + (sign < 0)] = sol.x
                 _pass_model(h, cost, A, b, np.full(n, -np.inf), np.full(n, np.inf))
-        return lo, hi, count
+        return lo, hi, X, count
     for k in range(n):
         for sign, out in ((1.0, lo), (-1.0, hi)):
             cost = np.zeros(n)
@@ -316,4 +334,5 @@ def box_lps(A, b, *, solver: str = "highs", solver_options: Mapping[str, Any] | 
             if sol.status == "unbounded":
                 raise UnboundedSetError(f"bounding_box: the polyhedron is unbounded along axis {k}")
             out[k] = float(sol.x[k])
-    return lo, hi, count
+            X[2 * k + (sign < 0)] = sol.x
+    return lo, hi, X, count

@@ -31,7 +31,7 @@ import networkx as nx
 import numpy as np
 
 from .errors import InvalidInputError
-from .overlap import WitnessPoints, box_distance, box_overlap_matrix, closest_points_qp, intersects
+from .overlap import WitnessPoints, box_distance, box_overlap_matrix, closest_points_qp, decide_pairs
 from .sets import HPolyhedron
 from .typing import as_config
 
@@ -90,18 +90,21 @@ class RegionGraph:
         CVXPY solver for the witness-point QPs (default ``"CLARABEL"``).
     qp_solver_options : mapping, optional
         Keywords for the QP solver.
+    prefilter : bool
+        Decide candidate pairs by :func:`gcsbridge.overlap.prefilter_pairs` certificates where possible
+        (default); ``False`` solves an LP for every pair whose boxes overlap (as Drake).
 
     Attributes
     ----------
     num_lps : int
-        Intersection LPs solved (pairs whose bounding boxes overlapped).
+        Intersection LPs solved (pairs whose bounding boxes overlapped and that no cheap certificate decided).
     num_box_lps : int
         Bounding-box LPs solved (``2 n`` per region whose box was not cached).
     num_qps : int
         Witness-point QPs solved.
     num_pairs_pruned : int
-        Pairs never given to a solver: rejected by the bounding-box test (no LP) or skipped by the box-distance
-        lower bound in :meth:`rank_cross_component_pairs` (no QP).
+        Pairs never given to a solver: decided by the bounding-box test or a prefilter certificate (no LP), or
+        skipped by the box-distance lower bound in :meth:`rank_cross_component_pairs` (no QP).
     num_qps_pruned : int
         The part of ``num_pairs_pruned`` that is skipped QPs.
     seconds_lps, seconds_qps : float
@@ -128,6 +131,7 @@ class RegionGraph:
         solver: str = "highs",
         qp_solver: str = "CLARABEL",
         qp_solver_options: Mapping[str, Any] | None = None,
+        prefilter: bool = True,
     ) -> None:
         tol = float(tol)
         if not (np.isfinite(tol) and tol >= 0):
@@ -138,6 +142,7 @@ class RegionGraph:
         self.solver = solver
         self.qp_solver = qp_solver
         self.qp_solver_options = dict(qp_solver_options or {})
+        self.prefilter = bool(prefilter)
         self.dim: int | None = None
         self._regions: dict[int, HPolyhedron] = {}
         self._seeds: dict[int, np.ndarray | None] = {}
@@ -354,11 +359,18 @@ class RegionGraph:
             I, J = np.nonzero(M)
             pairs += [(new_ids[a], new_ids[c]) for a, c in zip(I.tolist(), J.tolist())]
         num_new_pairs = len(old_ids) * len(new_ids) + len(new_ids) * (len(new_ids) - 1) // 2
-        self.num_pairs_pruned += num_new_pairs - len(pairs)
-        for i, j in pairs:
-            self.num_lps += 1
-            if intersects(self._regions[i], self._regions[j], self.tol, solver=self.solver):
-                self._graph.add_edge(i, j)
+        if pairs:
+            involved = sorted({v for pr in pairs for v in pr})
+            pos = {v: k for k, v in enumerate(involved)}
+            local = [self._regions[v] for v in involved]
+            I = np.array([pos[a] for a, _ in pairs])
+            J = np.array([pos[c] for _, c in pairs])
+            hits, n_lps = decide_pairs(local, I, J, self.tol, solver=self.solver, prefilter=self.prefilter)
+            self.num_lps += n_lps
+            self.num_pairs_pruned += num_new_pairs - n_lps
+            self._graph.add_edges_from(pr for pr, hit in zip(pairs, hits.tolist()) if hit)
+        else:
+            self.num_pairs_pruned += num_new_pairs
         self._invalidate()
         self.seconds_lps += time.perf_counter() - t0
         return new_ids

@@ -46,6 +46,8 @@ __all__ = [
     "box_distance",
     "PairwiseIntersectionStats",
     "pairwise_intersections_with_stats",
+    "prefilter_pairs",
+    "decide_pairs",
 ]
 
 
@@ -89,6 +91,28 @@ def _margin_lp(A: np.ndarray, b: np.ndarray, upper: float, solver: str, solver_o
     return float(sol.x[-1]), sol.x[:n].copy()
 
 
+def _unit_margin(P: HPolyhedron, Q: HPolyhedron, upper: float, solver: str, solver_options, what: str):
+    """:func:`_margin_lp` on the cached unit rows of ``P`` and ``Q`` (no re-normalization)."""
+    AP, bP = P._unit_rows()
+    AQ, bQ = Q._unit_rows()
+    mP, mQ, n = AP.shape[0], AQ.shape[0], AP.shape[1]
+    A_ub = np.empty((mP + mQ, n + 1))
+    A_ub[:mP, :n] = AP
+    A_ub[mP:, :n] = AQ
+    A_ub[:, n] = 1.0
+    c = np.zeros(n + 1)
+    c[-1] = -1.0
+    ub = np.full(n + 1, np.inf)
+    ub[-1] = upper
+    sol = solve_lp(c, A_ub, np.concatenate([bP, bQ]), np.full(n + 1, -np.inf), ub, solver=solver,
+                   solver_options=solver_options, what=what)
+    if sol.status == "unbounded":
+        return np.inf, None
+    if sol.status != "optimal":  # cannot be infeasible: r -> -inf is always feasible
+        raise SolverError(f"{what}: margin LP returned {sol.status}")
+    return float(sol.x[-1]), sol.x[:n].copy()
+
+
 def intersection_margin(
     P: HPolyhedron, Q: HPolyhedron, *, solver: str = "highs", solver_options: Mapping[str, Any] | None = None
 ) -> float:
@@ -99,10 +123,7 @@ def intersection_margin(
     intersection contains arbitrarily large balls.
     """
     _check_pair(P, Q, "intersection_margin")
-    r, _ = _margin_lp(
-        np.vstack([P.A, Q.A]), np.concatenate([P.b, Q.b]), np.inf, solver, solver_options, "intersection_margin"
-    )
-    return r
+    return _unit_margin(P, Q, np.inf, solver, solver_options, "intersection_margin")[0]
 
 
 def intersects(
@@ -146,8 +167,7 @@ def intersects(
     """
     _check_pair(P, Q, "intersects")
     tol = _check_tol(tol, "intersects")
-    r, _ = _margin_lp(np.vstack([P.A, Q.A]), np.concatenate([P.b, Q.b]), 0.0, solver, solver_options, "intersects")
-    return bool(r >= -tol)
+    return bool(_unit_margin(P, Q, 0.0, solver, solver_options, "intersects")[0] >= -tol)
 
 
 def intersection_chebyshev_radius(
@@ -283,11 +303,9 @@ def witness_points(
     """
     _check_pair(P, Q, "witness_points")
     tol = _check_tol(tol, "witness_points")
-    A = np.vstack([P.A, Q.A])
-    b = np.concatenate([P.b, Q.b])
-    r, x = _margin_lp(A, b, np.inf, lp_solver, None, "witness_points")
+    r, x = _unit_margin(P, Q, np.inf, lp_solver, None, "witness_points")
     if r == np.inf:  # unbounded intersection: any feasible point
-        r, x = _margin_lp(A, b, 0.0, lp_solver, None, "witness_points")
+        r, x = _unit_margin(P, Q, 0.0, lp_solver, None, "witness_points")
     if r >= -tol:
         return WitnessPoints(p=_ro(x), q=_ro(x), distance=0.0)
     return closest_points_qp(P, Q, solver=solver, solver_options=solver_options)
@@ -315,9 +333,109 @@ def box_distance(lo_a, hi_a, lo_b, hi_b) -> np.ndarray:
     return np.linalg.norm(gap, axis=-1)
 
 
+def _padded_unit_rows(regions: Sequence[HPolyhedron]):
+    """Unit rows of all regions stacked into ``(N, m_max, n)`` / ``(N, m_max)``, padded with ``0 x <= 1``."""
+    n = regions[0].ambient_dimension
+    m_max = max(R.num_faces for R in regions)
+    A = np.zeros((len(regions), m_max, n))
+    b = np.ones((len(regions), m_max))
+    for k, R in enumerate(regions):
+        An, bn = R._unit_rows()
+        A[k, : An.shape[0]] = An
+        b[k, : An.shape[0]] = bn
+    return A, b
+
+
+def prefilter_pairs(regions: Sequence[HPolyhedron], I, J, tol: float = 1e-7, *, chunk: int = 2048) -> np.ndarray:
+    """Decide pairs ``(I[k], J[k])`` without an LP where a cheap certificate exists (vectorized).
+
+    Returns an ``int8`` array: ``+1`` intersecting, ``-1`` disjoint, ``0`` undecided (needs the LP).
+
+    * **Accept** (certificate: a point). Each region carries ``4 n + 1`` of its own points: the ``2 n`` points
+      where its bounding-box LPs attain their optima, their mean, and the midpoints between the mean and each of
+      them (convex combinations, so inside the region). If one of them, ``x``, violates the unit
+      rows of both regions by at most ``tol`` (``max_i â_i^T x - b̂_i <= tol``), then ``(x, r = -tol)`` is
+      feasible in the margin LP of :func:`intersects`, so that LP would answer ``True`` as well.
+    * **Reject** (certificate: a face). If some face ``â^T x <= b̂`` of one region has the other region's whole
+      bounding box beyond it by more than ``2 tol``
+      (``min_{x in box} â^T x = â⁺·lo + â⁻·hi > b̂ + 2 tol``), the regions are separated by that face.
+
+    Both tests only use data cached on the regions (no solver call).
+    """
+    I = np.asarray(I, dtype=int)
+    J = np.asarray(J, dtype=int)
+    out = np.zeros(len(I), dtype=np.int8)
+    if len(I) == 0:
+        return out
+    A, b = _padded_unit_rows(regions)
+    boxes = [R.bounding_box() for R in regions]
+    LO = np.array([bx[0] for bx in boxes])
+    HI = np.array([bx[1] for bx in boxes])
+    pts = []
+    for k, R in enumerate(regions):
+        X = R.bounding_box_points()
+        mean = X.mean(axis=0, keepdims=True)
+        pts.append(np.vstack([X, mean, 0.5 * (X + mean)]))  # convex combinations: all in R
+    X = np.array(pts)  # (N, 4n+1, n)
+    self_viol = np.max(np.einsum("kpn,kmn->kpm", X, A) - b[:, None, :], axis=2)  # (N, 4n+1)
+    Ap, An_ = np.maximum(A, 0.0), np.minimum(A, 0.0)
+    # min over region j's box of each row of region i: (N_i, m, N_j) would be too big; do it per chunk
+    for s0 in range(0, len(I), chunk):
+        i = I[s0 : s0 + chunk]
+        j = J[s0 : s0 + chunk]
+        # reject: rows of i against box of j, and rows of j against box of i
+        g_ij = np.einsum("kmn,kn->km", Ap[i], LO[j]) + np.einsum("kmn,kn->km", An_[i], HI[j]) - b[i]
+        g_ji = np.einsum("kmn,kn->km", Ap[j], LO[i]) + np.einsum("kmn,kn->km", An_[j], HI[i]) - b[j]
+        reject = (g_ij.max(axis=1) > 2 * tol) | (g_ji.max(axis=1) > 2 * tol)
+        # accept: points of i in j, points of j in i
+        v_ij = np.maximum(self_viol[i], np.max(np.einsum("kpn,kmn->kpm", X[i], A[j]) - b[j][:, None, :], axis=2))
+        v_ji = np.maximum(self_viol[j], np.max(np.einsum("kpn,kmn->kpm", X[j], A[i]) - b[i][:, None, :], axis=2))
+        accept = (v_ij.min(axis=1) <= tol) | (v_ji.min(axis=1) <= tol)
+        res = np.zeros(len(i), dtype=np.int8)
+        res[accept] = 1
+        res[reject & ~accept] = -1
+        out[s0 : s0 + chunk] = res
+    return out
+
+
+def decide_pairs(
+    regions: Sequence[HPolyhedron],
+    I,
+    J,
+    tol: float = 1e-7,
+    *,
+    solver: str = "highs",
+    solver_options: Mapping[str, Any] | None = None,
+    prefilter: bool = True,
+):
+    """``intersects(regions[I[k]], regions[J[k]])`` for candidate pairs: :func:`prefilter_pairs`, then LPs.
+
+    Returns
+    -------
+    hits : numpy.ndarray of bool
+    num_lps : int
+        LPs solved (pairs the prefilter left undecided).
+    """
+    I = np.asarray(I, dtype=int)
+    J = np.asarray(J, dtype=int)
+    if prefilter:
+        dec = prefilter_pairs(regions, I, J, tol)
+    else:
+        dec = np.zeros(len(I), dtype=np.int8)
+    hits = dec > 0
+    todo = np.flatnonzero(dec == 0)
+    for k in todo.tolist():
+        hits[k] = intersects(regions[I[k]], regions[J[k]], tol, solver=solver, solver_options=solver_options)
+    return hits, len(todo)
+
+
 @dataclasses.dataclass(frozen=True)
 class PairwiseIntersectionStats:
-    """Counts and timings of one :func:`pairwise_intersections_with_stats` call."""
+    """Counts and timings of one :func:`pairwise_intersections_with_stats` call.
+
+    ``num_candidates`` pairs passed the bounding-box test; of those, ``num_lps`` needed an LP (the rest were
+    decided by :func:`prefilter_pairs`); ``num_pairs_pruned = num_pairs - num_lps`` pairs cost no LP.
+    """
 
     num_regions: int
     num_pairs: int
@@ -343,8 +461,12 @@ def pairwise_intersections_with_stats(
     solver: str = "highs",
     solver_options: Mapping[str, Any] | None = None,
     box_slack: float | None = None,
+    prefilter: bool = True,
 ):
-    """:func:`pairwise_intersections` plus a :class:`PairwiseIntersectionStats`."""
+    """:func:`pairwise_intersections` plus a :class:`PairwiseIntersectionStats`.
+
+    ``prefilter=False`` skips :func:`prefilter_pairs` (an LP for every box-overlapping pair, as Drake does).
+    """
     regions = list(regions)
     tol = _check_tol(tol, "pairwise_intersections")
     for k, R in enumerate(regions):
@@ -367,21 +489,22 @@ def pairwise_intersections_with_stats(
     t1 = time.perf_counter()
     edges: list[tuple[int, int]] = []
     n_cand = 0
+    n_lps = 0
     if N > 1:
         M = box_overlap_matrix(LO, HI, LO, HI, slack)
         I, J = np.nonzero(np.triu(M, 1))
         n_cand = len(I)
-        for i, j in zip(I.tolist(), J.tolist()):
-            if intersects(regions[i], regions[j], tol, solver=solver, solver_options=solver_options):
-                edges.append((i, j))
+        hits, n_lps = decide_pairs(regions, I, J, tol, solver=solver, solver_options=solver_options,
+                                   prefilter=prefilter)
+        edges = [(int(i), int(j)) for i, j in zip(I[hits], J[hits])]
     t2 = time.perf_counter()
     num_pairs = N * (N - 1) // 2
     stats = PairwiseIntersectionStats(
         num_regions=N,
         num_pairs=num_pairs,
         num_candidates=n_cand,
-        num_pairs_pruned=num_pairs - n_cand,
-        num_lps=n_cand,
+        num_pairs_pruned=num_pairs - n_lps,
+        num_lps=n_lps,
         num_box_lps=n_box,
         seconds_boxes=t1 - t0,
         seconds_lps=t2 - t1,
@@ -400,7 +523,9 @@ def pairwise_intersections(
 
     1. Bounding box of every region (``2 n`` LPs each, one HiGHS model per region, cached on the region).
     2. Candidates: pairs whose boxes overlap or touch (a gap up to ``tol`` is allowed), one vectorized test.
-    3. One :func:`intersects` LP per candidate.
+    3. :func:`prefilter_pairs`: a point of one region inside the other (accept) or a face of one region with
+       the other's box beyond it (reject) decides a candidate without an LP.
+    4. One :func:`intersects` LP per remaining candidate.
 
     As Drake's ``ComputePairwiseIntersections``, but the edge list is undirected (``i < j``).
     """

@@ -320,9 +320,35 @@ class HPolyhedron:
         if "bbox" in self._cache:
             lo, hi = self._cache["bbox"]
             return lo.copy(), hi.copy()
-        lo, hi = _bounding_box_lps(self._A, self._b, solver)
+        lo, hi, X = _bounding_box_lps(self._A, self._b, solver)
         self._cache["bbox"] = (_readonly(lo), _readonly(hi))
+        self._cache["bbox_points"] = _readonly(X)
         return lo, hi
+
+    def bounding_box_points(self, solver: str = "highs") -> np.ndarray:
+        """``2 n`` points of the set attaining its bounding box (``[2k]``: min of ``q_k``, ``[2k+1]``: max).
+
+        By-products of :meth:`bounding_box` (no extra LP when that was computed by LPs); for a set built with
+        :meth:`from_box` the face centres. Used as cheap overlap witnesses by :mod:`gcsbridge.overlap`.
+        """
+        if "bbox_points" not in self._cache:
+            lo, hi = self.bounding_box(solver=solver)
+            if "bbox_points" not in self._cache:  # box known without LPs (from_box)
+                n = lo.shape[0]
+                mid = 0.5 * (lo + hi)
+                X = np.repeat(mid[None, :], 2 * n, axis=0)
+                X[0::2][np.arange(n), np.arange(n)] = lo
+                X[1::2][np.arange(n), np.arange(n)] = hi
+                self._cache["bbox_points"] = _readonly(X)
+        return self._cache["bbox_points"]
+
+    def _unit_rows(self):
+        """Rows scaled to unit normals ``(Â, b̂)`` (an all-zero row kept as is); cached, read-only."""
+        if "unit_rows" not in self._cache:
+            norms = np.linalg.norm(self._A, axis=1)
+            norms = np.where(norms > 0, norms, 1.0)
+            self._cache["unit_rows"] = (_readonly(self._A / norms[:, None]), _readonly(self._b / norms))
+        return self._cache["unit_rows"]
 
     def has_cached_bounding_box(self) -> bool:
         """``True`` iff :meth:`bounding_box` is already known (no LP needed); used to count LPs."""
@@ -460,8 +486,8 @@ def _bounding_box_lps(A: np.ndarray, b: np.ndarray, solver: str):
     """
     from ._lp import box_lps
 
-    lo, hi, _ = box_lps(A, b, solver=solver)
-    return lo, hi
+    lo, hi, X, _ = box_lps(A, b, solver=solver)
+    return lo, hi, X
 
 
 class Hyperellipsoid:

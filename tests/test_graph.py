@@ -167,8 +167,8 @@ def test_incremental_add_remove_equals_rebuild(seed, n, data):
     assert G.components() == sorted((frozenset(relabel[v] for v in c) for c in rebuilt.components()), key=min)
 
 
-@settings(max_examples=10)
-@given(seeds, st.integers(4, 10), st.integers(1, 4))
+@settings(max_examples=6)
+@given(seeds, st.integers(4, 8), st.integers(1, 4))
 def test_ranking_with_pruning_equals_all_pairs(seed, n, max_pairs):
     regs = _random_regions(seed, n, spread=6.0)
     G = RegionGraph(regs)

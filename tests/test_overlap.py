@@ -66,8 +66,10 @@ def test_pairwise_known_chain():
     regs = [box([0.0], [1.0]), box([1.0], [2.0]), box([2.5], [3.0]), box([0.5], [0.7])]
     assert pairwise_intersections(regs) == [(0, 1), (0, 3)]
     edges, stats = pairwise_intersections_with_stats(regs)
-    assert stats.num_pairs == 6 and stats.num_lps == stats.num_candidates
-    assert stats.num_pairs_pruned == 6 - stats.num_candidates
+    assert stats.num_pairs == 6 and stats.num_lps <= stats.num_candidates
+    _, raw = pairwise_intersections_with_stats(regs, prefilter=False)
+    assert raw.num_lps == raw.num_candidates == stats.num_candidates
+    assert stats.num_pairs_pruned == 6 - stats.num_lps
     assert pairwise_intersections([]) == [] and pairwise_intersections(regs[:1]) == []
 
 
