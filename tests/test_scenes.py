@@ -216,3 +216,154 @@ def test_mbm_problem_index_and_errors():
         load_mbm_problem("kitchen", 0)
     with pytest.raises(InvalidInputError, match="cylinders"):
         load_mbm_problems("cage", cylinders="mesh")
+
+
+# ------------------------------------------------------------------------------------------------ generators
+from gcsbridge.scenes import (  # noqa: E402
+    FAMILIES as GEN_FAMILIES,
+    bimanual_obstacles,
+    bimanual_shelves_scene,
+    dual_panda_scene,
+    family_ranges,
+    generate_scene,
+    make_checker,
+)
+
+try:  # the Panda sphere checker (robots engineer); scene validity tests need it
+    import gcsbridge.collision.spheres  # noqa: F401
+
+    HAVE_SPHERES = True
+except ImportError:  # pragma: no cover
+    HAVE_SPHERES = False
+needs_spheres = pytest.mark.skipif(not HAVE_SPHERES, reason="gcsbridge.collision.spheres not available")
+
+
+def test_generate_scene_deterministic_without_checker():
+    for family in GEN_FAMILIES:
+        a = generate_scene(family, 11, checker_factory=None)
+        b = generate_scene(family, 11, checker_factory=None)
+        c = generate_scene(family, 12, checker_factory=None)
+        assert a == b and a != c
+        assert a.metadata["family"] == family and not a.metadata["validated"]
+
+
+@pytest.mark.parametrize("family", GEN_FAMILIES)
+def test_generated_scene_within_sample_ranges(family):
+    info = family_ranges(family)
+    scene = generate_scene(family, 3, checker_factory=None)
+    obs = {o.name: o for o in scene.obstacles}
+    ref = obs[info["reference"]]
+    az = float(np.arctan2(ref.center[1], ref.center[0]))
+    lo_az, hi_az = info["azimuth"]
+    assert lo_az - 0.05 <= az <= hi_az + 0.05
+    R0 = ref.rotation
+    assert sorted(obs) == sorted(info["objects"])
+    for name, o in obs.items():
+        rng_o = info["objects"][name]
+        p = R0.T @ (o.center - ref.center)
+        # within the samples' local range, up to the furniture jitter (1 cm, 0.02 rad: <= 2.5 cm at 1 m)
+        assert np.all(p >= rng_o["lo"][:3] - 0.03) and np.all(p <= rng_o["hi"][:3] + 0.03), name
+        assert o.type in ("box", "capsule")
+    lower, upper = scene.joint_limits
+    assert np.all(scene.start >= lower) and np.all(scene.start <= upper)
+
+
+@needs_spheres
+@pytest.mark.parametrize("family", GEN_FAMILIES)
+def test_generated_scene_valid_and_deterministic(family):
+    a = generate_scene(family, 5)
+    assert a == generate_scene(family, 5)
+    checker = make_checker(a)
+    assert checker.is_free(a.start)
+    assert np.all(checker.are_free(np.array(a.goals)))
+    assert a.metadata["validated"]
+    # the JSON round trip keeps everything the checker needs
+    assert Scene.from_json(a.to_json()) == a
+
+
+def test_generate_scene_bad_input():
+    with pytest.raises(InvalidInputError, match="unknown scene family"):
+        generate_scene("kitchen", 0)
+    with pytest.raises(InvalidInputError, match="max_attempts"):
+        generate_scene("cage", 0, max_attempts=0)
+    with pytest.raises(InvalidInputError, match="move_probability"):
+        generate_scene("cage", 0, move_probability=2.0)
+
+
+def test_generate_scene_gives_up_with_in_collision_error():
+    from gcsbridge.errors import InCollisionError
+
+    class AlwaysColliding:
+        def are_free(self, Q):
+            return np.zeros(len(Q), dtype=bool)
+
+    with pytest.raises(InCollisionError, match="3 attempts"):
+        generate_scene("cage", 0, checker_factory=lambda s: AlwaysColliding(), max_attempts=3)
+
+
+@needs_spheres
+@pytest.mark.parametrize("family", ["box", "table_pick", "bookshelf_thin"])
+def test_mbm_flags_agree_with_sphere_checker(family):
+    for scene in load_mbm_problems(family):
+        c = make_checker(scene)
+        assert c.is_free(scene.start) == scene.metadata["start_valid"]
+        assert c.are_free(np.array(scene.goals)).tolist() == scene.metadata["goals_valid"]
+
+
+# ------------------------------------------------------------------------------------------------ bimanual
+def test_bimanual_scene_facts():
+    s = bimanual_shelves_scene()
+    assert s.robot == "dual_iiwa14" and s.dim == 14
+    assert len(s.goals) == 3 and s.seeds.shape == (22, 14)
+    assert len(s.metadata["seed_names"]) == 22 and s.metadata["seed_names"][-1] == "shelf_2_cross/top_shelf_cross"
+    # milestone q0 is the neutral pose and equals seed neutral/neutral
+    np.testing.assert_allclose(s.start, [0, -0.2, 0, -1.2, 0, 1.6, 0] * 2)
+    np.testing.assert_allclose(s.seeds[s.metadata["seed_names"].index("neutral/neutral")], s.start)
+    lo, hi = s.joint_limits
+    np.testing.assert_allclose(hi[:7], [2.96706, 2.09440, 2.96706, 2.09440, 2.96706, 2.09440, 3.05433])
+    np.testing.assert_allclose(lo, -hi)
+    # world AABBs of bimanual_iiwa.md Sec. 3.2
+    obs = {o.name: o for o in bimanual_obstacles()}
+    expect = {
+        "shelves_right_wall": ([0.65, 0.534, 0.0085], [0.95, 0.55, 0.7915]),
+        "shelves_left_wall": ([0.65, -0.05, 0.0085], [0.95, -0.034, 0.7915]),
+        "shelves_top": ([0.65, -0.05, 0.7915], [0.95, 0.55, 0.8075]),
+        "shelves_upper_shelf": ([0.65, -0.05, 0.5232], [0.95, 0.55, 0.5392]),
+        "shelves_lower_shelf": ([0.65, -0.05, 0.2609], [0.95, 0.55, 0.2769]),
+        "table": ([-0.85, -1.0, -0.2], [1.65, 1.5, 0.0]),
+    }
+    for name, (lo_, hi_) in expect.items():
+        o = obs[name]
+        np.testing.assert_allclose(o.center - o.half_extents, lo_, atol=1e-4)
+        np.testing.assert_allclose(o.center + o.half_extents, hi_, atol=1e-4)
+    for bin_name, (lo_, hi_) in {"binR": ([-0.315, -0.845, 0], [0.315, -0.355, 0.21]),
+                                 "binL": ([-0.315, 0.855, 0], [0.315, 1.345, 0.21])}.items():
+        parts = [o for n, o in obs.items() if n.startswith(bin_name)]
+        assert len(parts) == 5
+        np.testing.assert_allclose(np.min([o.center - o.half_extents for o in parts], axis=0), lo_, atol=1e-9)
+        np.testing.assert_allclose(np.max([o.center + o.half_extents for o in parts], axis=0), hi_, atol=1e-9)
+
+
+@needs_spheres
+def test_bimanual_milestones_and_seeds_free_with_filters():
+    s = bimanual_shelves_scene()
+    c = make_checker(s)
+    assert np.all(c.are_free(np.vstack([s.start, *s.goals])))
+    assert np.all(c.are_free(s.seeds))
+    # without the obstacle-link filters the base links touch the table: the filters matter
+    assert not np.any(make_checker(s.replace(metadata={})).are_free(s.seeds))
+
+
+@needs_spheres
+def test_dual_panda_scene():
+    a = dual_panda_scene()
+    assert a == dual_panda_scene(0) and a.robot == "dual_panda" and a.dim == 14 and len(a.goals) == 2
+    c = make_checker(a)
+    assert np.all(c.are_free(np.vstack([a.start, *a.goals, a.seeds])))
+    from gcsbridge.robots import load_robot
+
+    robot = load_robot("dual_panda")
+    T = robot.fk(np.array(a.goals))
+    tips = [robot.link_names.index(f"panda{k}_panda_grasptarget") for k in (1, 2)]
+    z = T[:, tips, 2, 3]
+    assert z[0, 0] < 0.6 < z[0, 1] and z[1, 0] > 0.6 > z[1, 1]  # lower/upper and swapped

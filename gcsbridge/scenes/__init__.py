@@ -5,7 +5,9 @@ MotionBenchMaker loader (:mod:`gcsbridge.scenes.mbm`), the generators (:mod:`gcs
 bimanual scenes (:mod:`gcsbridge.scenes.bimanual`).
 """
 
+from .bimanual import bimanual_configurations, bimanual_obstacles, bimanual_shelves_scene, dual_panda_scene
 from .format import SCENE_FORMAT, Pose, Scene, read_scene, write_scene
+from .generators import FAMILIES, family_ranges, generate_scene, make_checker
 from .mbm import load_mbm_problem, load_mbm_problems, mbm_scene_names
 from .obstacles import OBSTACLE_TYPES, Obstacle, quat_wxyz_to_rotation
 from .toys import (
@@ -19,6 +21,14 @@ from .toys import (
 )
 
 __all__ = [
+    "bimanual_configurations",
+    "bimanual_obstacles",
+    "bimanual_shelves_scene",
+    "dual_panda_scene",
+    "FAMILIES",
+    "family_ranges",
+    "generate_scene",
+    "make_checker",
     "SCENE_FORMAT",
     "Pose",
     "Scene",
