@@ -105,6 +105,12 @@ class RRTConnectOptions:
         nodes; ``None``: always brute force (vectorized).
     initial_capacity : int
         Initial number of preallocated node rows per tree (grown by doubling), ``>= 2``.
+    connect_chunk_steps : int
+        Steps of the greedy CONNECT checked in its first checker call (then 2x, 4x, ...), ``>= 1``. Larger values
+        mean fewer calls and more wasted checks when CONNECT is trapped early.
+    fuse_extend_connect : bool
+        Check EXTEND's step and CONNECT's first chunk (towards the would-be new node) in one checker call. The trees
+        are exactly those of separate calls; only wasted checks (when EXTEND is trapped) and the call count change.
     """
 
     range: float | None = None
@@ -117,6 +123,8 @@ class RRTConnectOptions:
     shortcut_iterations: int = 50
     kdtree_min_nodes: int | None = 4096
     initial_capacity: int = 1024
+    connect_chunk_steps: int = 2
+    fuse_extend_connect: bool = True
 
     def __post_init__(self) -> None:
         if self.range is not None and not (math.isfinite(self.range) and self.range > 0):
@@ -137,6 +145,10 @@ class RRTConnectOptions:
             )
         if self.kdtree_min_nodes is not None and self.kdtree_min_nodes < 1:
             raise InvalidInputError(f"RRTConnectOptions.kdtree_min_nodes must be >= 1 or None, got {self.kdtree_min_nodes!r}")
+        if int(self.connect_chunk_steps) != self.connect_chunk_steps or self.connect_chunk_steps < 1:
+            raise InvalidInputError(
+                f"RRTConnectOptions.connect_chunk_steps must be an int >= 1, got {self.connect_chunk_steps!r}"
+            )
         if self.initial_capacity < 2:
             raise InvalidInputError(f"RRTConnectOptions.initial_capacity must be >= 2, got {self.initial_capacity!r}")
 
@@ -295,6 +307,100 @@ def _num_checks(checker: Any) -> int:
 # ---------------------------------------------------------------------------------------------------------------
 # EXTEND / CONNECT
 # ---------------------------------------------------------------------------------------------------------------
+class _Extension:
+    """The state of one :func:`extend_towards` call, split into "next points to check" and "commit the answer".
+
+    The split lets :func:`rrt_connect` check the EXTEND step of one tree and the first CONNECT chunk of the other
+    in ONE checker call (the CONNECT target, the new EXTEND node, is known before it is checked); the trees grow
+    exactly as with two separate calls.
+    """
+
+    __slots__ = ("tree", "q_target", "q_near", "u", "dist", "step", "k_full", "resolution", "n_total", "n_steps",
+                 "done", "chunk", "parent", "added", "status", "_pending")
+
+    def __init__(self, tree: _ArrayTree, q_target: np.ndarray, *, step: float, resolution: float,
+                 max_steps: int | float, first_chunk: int = 1) -> None:
+        self.tree = tree
+        self.q_target = q_target
+        i_near = tree.nearest(q_target)
+        self.parent = i_near
+        self.q_near = tree.nodes[i_near].copy()
+        delta = q_target - self.q_near
+        self.dist = math.sqrt(float(delta @ delta))
+        self.step = step
+        self.resolution = resolution
+        self.added = False
+        self.done = 0
+        self.chunk = max(1, int(first_chunk))
+        self._pending = None
+        if self.dist <= 1e-12:
+            self.status = ExtendStatus.REACHED
+            self.n_total = self.n_steps = 0
+            return
+        self.status = None
+        self.u = delta / self.dist
+        self.n_total = math.ceil(self.dist / step - 1e-12)  # steps to reach the target
+        self.n_steps = int(min(self.n_total, max_steps))
+        self.k_full = max(1, math.ceil(step / resolution - 1e-12))  # check points per full step
+
+    def first_end(self) -> np.ndarray | None:
+        """The node the first step would add (``None`` if the target is already in the tree)."""
+        if self.status is not None:
+            return None
+        if self.n_total == 1:
+            return self.q_target
+        return self.q_near + min(self.step, self.dist) * self.u
+
+    def next_points(self) -> np.ndarray | None:
+        """Interpolation points of the next chunk of steps (each step's start excluded, its end included)."""
+        if self.status is not None:
+            return None
+        s_steps = min(self.chunk, self.n_steps - self.done)
+        ends = np.minimum(self.step * np.arange(self.done + 1, self.done + s_steps + 1), self.dist)
+        starts = np.concatenate(([self.step * self.done], ends[:-1]))
+        lens = ends - starts
+        k = np.where(lens >= self.step - 1e-12, self.k_full,
+                     np.maximum(1, np.ceil(lens / self.resolution - 1e-12))).astype(np.int64)
+        seg = np.repeat(np.arange(s_steps), k)
+        first = np.concatenate(([0], np.cumsum(k)[:-1]))
+        local = np.arange(int(k.sum())) - np.repeat(first, k) + 1
+        s = starts[seg] + lens[seg] * (local / k[seg])
+        self._pending = (s_steps, ends, np.cumsum(k))
+        return self.q_near + s[:, None] * self.u
+
+    def commit(self, free: np.ndarray) -> None:
+        """Add the whole collision-free steps of the pending chunk; set ``status`` when the extension ends."""
+        s_steps, ends, cum_k = self._pending
+        self._pending = None
+        free = np.asarray(free, dtype=bool)
+        if free.all():
+            n_ok = s_steps
+        else:
+            bad = int(np.argmin(free))  # first colliding point
+            n_ok = int(np.searchsorted(cum_k, bad, side="right"))  # steps whose last point precedes it
+        if n_ok > 0:
+            ends_pts = self.q_near + ends[:n_ok, None] * self.u
+            if self.done + n_ok == self.n_total:
+                ends_pts[-1] = self.q_target  # exact target, no round-off
+            self.parent = self.tree.add_chain(ends_pts, self.parent)
+            self.added = True
+            self.done += n_ok
+        if n_ok < s_steps:
+            self.status = ExtendStatus.ADVANCED if self.added else ExtendStatus.TRAPPED
+        elif self.done == self.n_total:
+            self.status = ExtendStatus.REACHED
+        elif self.done == self.n_steps:
+            self.status = ExtendStatus.ADVANCED
+        else:
+            self.chunk *= 2
+
+    def run(self, checker: Any) -> tuple[ExtendStatus, int]:
+        """Check and commit chunks until the extension ends; return ``(status, last index)``."""
+        while self.status is None:
+            self.commit(checker.are_free(self.next_points()))
+        return self.status, self.parent
+
+
 def extend_towards(
     tree: _ArrayTree,
     q_target: np.ndarray,
@@ -303,6 +409,7 @@ def extend_towards(
     step: float,
     resolution: float,
     max_steps: int | float = 1,
+    first_chunk: int = 1,
 ) -> tuple[ExtendStatus, int]:
     """Grow ``tree`` from its nearest node towards ``q_target`` by up to ``max_steps`` steps of length ``step``.
 
@@ -310,8 +417,8 @@ def extend_towards(
     LaValle (2000). The new nodes lie on the segment nearest -> target at arc lengths ``step, 2 step, ...`` (the
     last one at the target if it is reached). Each chunk of steps is checked in ONE batched ``checker.are_free``
     call on all its interpolation points (spacing ``<= resolution``, the nearest node excluded); chunks hold
-    1, 2, 4, ... steps, so a long CONNECT costs O(log) calls and checks at most twice the configurations it needs.
-    Only whole collision-free steps are added.
+    ``first_chunk``, then twice as many, ... steps, so a long CONNECT costs O(log) calls and checks at most about
+    twice the configurations it needs. Only whole collision-free steps are added.
 
     Parameters
     ----------
@@ -325,6 +432,8 @@ def extend_towards(
         Edge-check spacing, configuration units, ``> 0``.
     max_steps : int or float
         ``1`` for EXTEND, ``math.inf`` for CONNECT.
+    first_chunk : int
+        Steps checked in the first call (then doubled).
 
     Returns
     -------
@@ -333,53 +442,8 @@ def extend_towards(
         Index of the last node added (``REACHED`` / ``ADVANCED``) or of the nearest node (``TRAPPED``, or a target
         already in the tree).
     """
-    i_near = tree.nearest(q_target)
-    q_near = tree.nodes[i_near].copy()
-    delta = q_target - q_near
-    dist = math.sqrt(float(delta @ delta))
-    if dist <= 1e-12:
-        return ExtendStatus.REACHED, i_near
-    u = delta / dist
-    n_total = math.ceil(dist / step - 1e-12)  # steps to reach the target
-    n_steps = int(min(n_total, max_steps))
-    k_full = max(1, math.ceil(step / resolution - 1e-12))  # check points per full step
-    parent = i_near
-    done = 0  # steps added so far
-    chunk = 1
-    added_any = False
-    while done < n_steps:
-        s_steps = min(chunk, n_steps - done)
-        # arc lengths of the step ends in this chunk
-        ends = np.minimum(step * np.arange(done + 1, done + s_steps + 1), dist)
-        starts = np.concatenate(([step * done], ends[:-1]))
-        lens = ends - starts
-        k = np.where(lens >= step - 1e-12, k_full, np.maximum(1, np.ceil(lens / resolution - 1e-12)).astype(np.int64))
-        k = np.asarray(k, dtype=np.int64)
-        # all interpolation points of the chunk (excluding each step's start, including its end)
-        seg = np.repeat(np.arange(s_steps), k)
-        first = np.concatenate(([0], np.cumsum(k)[:-1]))
-        local = np.arange(int(k.sum())) - np.repeat(first, k) + 1
-        s = starts[seg] + lens[seg] * (local / k[seg])
-        points = q_near + s[:, None] * u
-        free = np.asarray(checker.are_free(points), dtype=bool)
-        if free.all():
-            n_ok = s_steps
-        else:
-            bad = int(np.argmin(free))  # first colliding point
-            n_ok = int(np.searchsorted(np.cumsum(k), bad, side="right"))  # steps whose end index < bad
-        if n_ok > 0:
-            ends_pts = q_near + ends[:n_ok, None] * u
-            if done + n_ok == n_total:
-                ends_pts[-1] = q_target  # exact target, no round-off
-            parent = tree.add_chain(ends_pts, parent)
-            added_any = True
-            done += n_ok
-        if n_ok < s_steps:
-            return (ExtendStatus.ADVANCED if added_any else ExtendStatus.TRAPPED), parent
-        chunk *= 2
-    if done == n_total:
-        return ExtendStatus.REACHED, parent
-    return ExtendStatus.ADVANCED, parent
+    return _Extension(tree, q_target, step=step, resolution=resolution, max_steps=max_steps,
+                      first_chunk=first_chunk).run(checker)
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -586,6 +650,7 @@ def rrt_connect(
     deadline = t0 + max_seconds
     connected = None
     iterations = 0
+    connect_chunk = int(options.connect_chunk_steps)
     for it in range(int(options.max_iterations)):
         if it and time.perf_counter() > deadline:
             break
@@ -601,11 +666,38 @@ def rrt_connect(
         else:
             target = samples[pos]
         pos += 1
-        status, i_new = extend_towards(grow, target, checker, step=step, resolution=resolution, max_steps=1)
+        ext = _Extension(grow, target, step=step, resolution=resolution, max_steps=1)
+        q_cand = ext.first_end()
+        if q_cand is None:  # the target is already a node of `grow`
+            status, i_new = ext.status, ext.parent
+        elif not options.fuse_extend_connect:
+            status, i_new = ext.run(checker)
+        else:
+            # EXTEND's step and CONNECT's first chunk towards the candidate node in one checker call
+            con = _Extension(other, q_cand, step=step, resolution=resolution, max_steps=math.inf,
+                             first_chunk=connect_chunk)
+            pts_a = ext.next_points()
+            pts_b = con.next_points()
+            if pts_b is None:
+                free = np.asarray(checker.are_free(pts_a), dtype=bool)
+            else:
+                free = np.asarray(checker.are_free(np.vstack([pts_a, pts_b])), dtype=bool)
+            ext.commit(free[: pts_a.shape[0]])
+            if ext.status is ExtendStatus.TRAPPED:
+                continue
+            i_new = ext.parent
+            if pts_b is not None:
+                con.commit(free[pts_a.shape[0]:])
+            status_b, j = con.run(checker)
+            if status_b is ExtendStatus.REACHED:
+                connected = (side, i_new, j)
+                break
+            continue
         if status is ExtendStatus.TRAPPED:
             continue
         q_new = grow.nodes[i_new]
-        status_b, j = extend_towards(other, q_new, checker, step=step, resolution=resolution, max_steps=math.inf)
+        status_b, j = extend_towards(other, q_new, checker, step=step, resolution=resolution, max_steps=math.inf,
+                                     first_chunk=connect_chunk)
         if status_b is ExtendStatus.REACHED:
             connected = (side, i_new, j)
             break

@@ -223,7 +223,8 @@ def test_hybrid_uses_direct_line_first():
     assert h.success and h.method == "direct_line" and h.path.shape == (2, 2) and h.stats.rrt_calls == 0
     qa, qb = np.array([0.3, 0.6]), np.array([0.7, 0.6])
     Ra, Rb, sa, sb = _regions_around(qa, qb)
-    h = hybrid(qa, qb, Ra, Rb, world, seeds=(sa, sb), options=OPTS, rng=0)
+    opts = LocalRRTCOptions(n_maxiter=3, n_restart=1, rrt=RRTConnectOptions(range=0.1, max_iterations=300))
+    h = hybrid(qa, qb, Ra, Rb, world, seeds=(sa, sb), options=opts, rng=0)
     assert h.success and h.method == "local_rrtc" and h.stats.rrt_calls >= 1
 
 
@@ -287,12 +288,14 @@ def test_witness_statuses_exactly_when_they_apply():
     res = local_rrtc([0.46, 0.5], [0.54, 0.5], Ra, Rb, world, seeds=([0.455, 0.5], [0.545, 0.5]), options=opts)
     assert res.status is BridgeStatus.WITNESS_INVALID and res.path is None and res.stats.rrt_calls == 0
     # repaired endpoints are where the returned path starts and ends
-    res = local_rrtc([0.46, 0.5], [0.54, 0.6], Ra, Rb, world, seeds=([0.35, 0.5], [0.65, 0.5]),
-                     options=dataclasses.replace(opts, rrt=RRTConnectOptions(range=0.1, max_iterations=2000)), rng=0)
+    gap = wall_world(gap=True)
+    res = local_rrtc([0.46, 0.5], [0.54, 0.6], Ra, Rb, gap, seeds=([0.35, 0.5], [0.65, 0.5]),
+                     options=dataclasses.replace(opts, n_restart=1, rrt=RRTConnectOptions(range=0.1, max_iterations=300)),
+                     rng=0)
     assert res.witness.status is WitnessStatus.REPAIRED
-    if res.success:
-        np.testing.assert_array_equal(res.path[0], res.witness.q_a)
-        np.testing.assert_array_equal(res.path[-1], res.witness.q_b)
+    assert res.success
+    np.testing.assert_array_equal(res.path[0], res.witness.q_a)
+    np.testing.assert_array_equal(res.path[-1], res.witness.q_b)
 
 
 def test_witness_outside_joint_limits_is_reported():
@@ -382,3 +385,16 @@ def test_on_pointworld_if_available():
     assert res.success and res.method == "local_rrtc"
     assert np.all(world.distance_to_obstacles(res.path) > 0)
     assert dense_collision_check(res.path, world, 0.001)
+
+
+def test_example_runs(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    pytest.importorskip("matplotlib")
+    src = Path(__file__).resolve().parents[1] / "examples" / "local_rrtc_2d.py"
+    spec = importlib.util.spec_from_file_location("local_rrtc_2d_example", src)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = mod.main(out_dir=tmp_path)
+    assert out.exists() and out.stat().st_size > 10_000

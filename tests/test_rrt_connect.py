@@ -258,3 +258,30 @@ def test_options_are_frozen_and_keyword_only():
         o.range = 1.0  # type: ignore[misc]
     with pytest.raises(TypeError):
         RRTConnectOptions(0.1)  # type: ignore[misc]
+
+
+class _CountingCalls(BoxWorld):
+    calls = 0
+
+    def _are_free(self, Q):
+        self.calls += 1
+        return super()._are_free(Q)
+
+
+@given(box_worlds(), st.integers(0, 2**31 - 1), st.integers(1, 4))
+@settings(max_examples=15)
+def test_fused_extend_connect_grows_the_same_trees_with_fewer_calls(data, seed, chunk):
+    world, qs, qg = data
+    w1 = _CountingCalls(world.lower, world.upper, np.stack([world.box_lo, world.box_hi], axis=1), world.resolution)
+    w2 = _CountingCalls(world.lower, world.upper, np.stack([world.box_lo, world.box_hi], axis=1), world.resolution)
+    opts = dataclasses.replace(FAST, max_iterations=300, connect_chunk_steps=chunk, shortcut=False)
+    fused = rrt_connect(qs, qg, w1, lower=world.lower, upper=world.upper, options=opts, rng=seed)
+    plain = rrt_connect(qs, qg, w2, lower=world.lower, upper=world.upper,
+                        options=dataclasses.replace(opts, fuse_extend_connect=False), rng=seed)
+    assert fused.status is plain.status and fused.stats.iterations == plain.stats.iterations
+    for a, b in zip(fused.trees, plain.trees):
+        np.testing.assert_array_equal(a.nodes, b.nodes)
+        np.testing.assert_array_equal(a.parents, b.parents)
+    if fused.success:
+        np.testing.assert_array_equal(fused.path, plain.path)
+    assert w1.calls <= w2.calls
