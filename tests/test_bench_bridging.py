@@ -1,0 +1,128 @@
+"""``gcsbridge bench bridging`` end to end on a 2-D toy family (fast), plus resume, bad input and Dask."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import gcsbridge.bridging as bridging_pkg
+from gcsbridge.bench import bridging as bench
+from gcsbridge.bench import harness
+from gcsbridge.cli import main
+from gcsbridge.errors import InvalidInputError
+
+# a 2-D narrow passage: start and goal regions on either side of a wall, 2 random seeds; fast RRT budgets
+FAST = {"local_rrtc": {"n_maxiter": 3, "n_restart": 1, "rrt": {"max_iterations": 3000}}, "max_iterations": 3}
+ARGS = ["bench", "bridging", "--scene", "narrow_passage_2d", "--inflator", "convex", "--num-random-seeds", "2",
+        "--no-progress", "--no-figure"]
+
+
+def _sweep(out, trials, strategies, **kw):
+    return bench.run_bridging_sweep("narrow_passage_2d", trials=trials, strategies=strategies, seed=0, out=out,
+                                    inflator="convex", num_random_seeds=2, bridging_options=FAST,
+                                    progress=False, figure=kw.pop("figure", False), **kw)
+
+
+def test_all_strategies_paired_on_the_same_initial_map(tmp_path):
+    files = _sweep(tmp_path, 1, ["direct_line", "rrtc", "hybrid"], figure=True)
+    sf = harness.read_results(tmp_path / harness.RESULTS_NAME)
+    by_trial: dict[int, list[dict]] = {}
+    for r in sf.results:
+        by_trial.setdefault(r["trial"], []).append(r)
+    assert len(sf.skips) + len(by_trial) == 1
+    assert by_trial, "trial 0 was skipped: the toy protocol no longer gives it a disconnected map"
+    for t, recs in by_trial.items():
+        assert sorted(r["strategy"] for r in recs) == ["direct_line", "hybrid", "rrtc"]
+        # paired: identical initial map for every strategy
+        assert len({(r["n_regions_init"], r["n_components_init"]) for r in recs}) == 1
+        for r in recs:
+            assert r["n_components_init"] >= 2 and r["seconds"] >= 0
+            assert r["n_regions_final"] == r["n_regions_init"] + r["delta_regions"]
+            assert len(r["iterations"]) == 3 and r["status"] in {
+                "connected", "start_goal_connected", "no_untried_pairs", "budget_exhausted"}
+            if r["success"]:
+                assert r["delta_regions"] >= 1
+        dl = next(r for r in recs if r["strategy"] == "direct_line")
+        assert dl["iterations"][1] == 0  # DirectLine never calls RRT-Connect
+    md = files.markdown.read_text()
+    assert "| point | narrow_passage_2d | RRT-C |" in md and "skipped" in md
+    assert files.csv.exists() and files.figure is not None and files.figure.exists()
+    # the same seed gives the same records (timings aside)
+    again = _sweep(tmp_path / "again", 1, ["direct_line"])
+    strip = lambda rs: sorted((r["trial"], r["n_regions_init"], r.get("delta_regions"), r.get("success"))  # noqa
+                              for r in rs if r.get("strategy", "direct_line") == "direct_line")
+    assert strip(harness.read_results(again.markdown.parent / harness.RESULTS_NAME).records) == strip(sf.records)
+
+
+def test_interrupted_sweep_resumes(tmp_path, monkeypatch):
+    real = bridging_pkg.gcs_bridging
+    calls = {"n": 0}
+
+    def stub(*a, **kw):  # raises KeyboardInterrupt at the 2nd bridging call
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return real(*a, **kw)
+
+    monkeypatch.setattr(bridging_pkg, "gcs_bridging", stub)
+    with pytest.raises(KeyboardInterrupt):
+        _sweep(tmp_path, 4, ["direct_line"])
+    first = harness.read_results(tmp_path / harness.RESULTS_NAME)
+    assert len(first.results) == 1  # one finished trial (plus any skipped ones before the interruption)
+    monkeypatch.setattr(bridging_pkg, "gcs_bridging", real)
+    _sweep(tmp_path, 4, ["direct_line"])
+    sf = harness.read_results(tmp_path / harness.RESULTS_NAME)
+    assert sorted({r["trial"] for r in sf.records}) == list(range(4))
+    assert sf.records[: len(first.records)] == first.records  # earlier lines untouched
+    assert len(sf.results) + len(sf.skips) == 4  # nothing run twice
+
+
+def test_cli_bad_input_and_config_mismatch(tmp_path, capsys):
+    assert main(["bench", "bridging", "--scene", "nowhere", "--out", str(tmp_path)]) == 2
+    assert "unknown scene ['nowhere']" in capsys.readouterr().err
+    assert main(["bench", "bridging", "--strategies", "rrtc,teleport", "--out", str(tmp_path)]) == 2
+    assert "unknown strategy ['teleport']" in capsys.readouterr().err
+    assert main(["bench", "bridging", "--inflator", "magic", "--out", str(tmp_path)]) == 2
+    assert "inflator 'magic'" in capsys.readouterr().err
+    out = tmp_path / "run"
+    assert main(ARGS + ["--trials", "1", "--strategies", "direct_line", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "| point | narrow_passage_2d | DirectLine |" in text
+    before = (out / harness.RESULTS_NAME).read_bytes()
+    assert main(ARGS + ["--trials", "1", "--strategies", "direct_line", "--seed", "1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "another configuration" in err and "seed" in err
+    # a corrupt line
+    p = out / harness.RESULTS_NAME
+    p.write_bytes(before + b'{"kind": "result", "trial": 5\n')
+    corrupt = p.read_bytes()
+    assert main(ARGS + ["--trials", "2", "--strategies", "direct_line", "--out", str(out)]) == 2
+    assert "line 3" in capsys.readouterr().err and p.read_bytes() == corrupt
+
+
+def test_options_from_dict():
+    from gcsbridge.bridging import GcsBridgingOptions
+
+    o = bench.options_from_dict(GcsBridgingOptions, FAST)
+    assert o.local_rrtc.n_maxiter == 3 and o.local_rrtc.rrt.max_iterations == 3000 and o.max_iterations == 3
+    with pytest.raises(InvalidInputError, match="no option 'nope'"):
+        bench.options_from_dict(GcsBridgingOptions, {"nope": 1})
+    with pytest.raises(InvalidInputError):
+        bench.make_config("moon")
+    with pytest.raises(InvalidInputError):
+        bench.parse_strategies("rrtc,,warp")
+
+
+def test_dask_local_cluster(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        files = _sweep(tmp_path, 2, ["direct_line"], executor=client.get_executor())
+    recs = harness.read_results(tmp_path / harness.RESULTS_NAME).records
+    assert sorted(r["trial"] for r in recs) == [0, 1]
+    ref = _sweep(tmp_path / "serial", 2, ["direct_line"])
+    strip = lambda rs: sorted((r["trial"], r["kind"], r["n_regions_init"], r.get("success")) for r in rs)  # noqa
+    assert strip(recs) == strip(harness.read_results(ref.markdown.parent / harness.RESULTS_NAME).records)
+    assert files.rows[0].trials + files.rows[0].skipped == 2
+    json.dumps([r for r in recs])  # every record is plain JSON
