@@ -67,18 +67,20 @@ def synthetic_region_chain(
     num_regions: int = 40,
     *,
     rng: RngLike = 0,
-    step: float = 0.45,
-    half_width: tuple[float, float] = (0.3, 0.5),
+    step: float = 0.6,
+    half_width: tuple[float, float] = (0.25, 0.4),
     num_cuts: int = 4,
-    branch_probability: float = 0.3,
+    branch_probability: float = 0.25,
     limit: float = 2.8,
 ) -> tuple[list[HPolyhedron], np.ndarray, np.ndarray]:
     """A random branching chain of overlapping polytopes in ``[-limit, limit]^dim``.
 
-    Region ``k`` is a box of random half-widths around a centre one random ``step`` away from its parent's centre
-    (the previous region, or with ``branch_probability`` a random earlier one), with ``num_cuts`` random corner
-    cuts; each region is redrawn until it overlaps its parent with a positive Chebyshev radius. Other overlaps
-    (loops) appear by chance. The start is the first centre and the goal the centre farthest (in tree hops) from it.
+    Each branch walks in a persistent direction (two random axes, with noise; reflected at the limits): region
+    ``k`` is a box of random half-widths around a centre ``step`` away from its parent's centre (the previous region,
+    or with ``branch_probability`` a random earlier one, which starts a new branch in a new direction), with
+    ``num_cuts`` random corner cuts; each region is redrawn until it overlaps its parent with a positive Chebyshev
+    radius. Regions two steps apart rarely overlap, so the overlap graph is sparse, with loops where branches
+    cross. The start is the first centre and the goal the centre farthest (in tree hops) from it.
 
     Returns
     -------
@@ -88,15 +90,30 @@ def synthetic_region_chain(
     if dim < 1 or num_regions < 2:
         raise InvalidInputError(f"synthetic_region_chain: need dim >= 1 and num_regions >= 2, got {dim}, {num_regions}")
     gen = as_rng(rng)
-    centers = [np.zeros(dim)]
+
+    def new_direction() -> np.ndarray:
+        d = np.zeros(dim)
+        axes = gen.choice(dim, size=min(2, dim), replace=False)
+        d[axes] = gen.choice([-1.0, 1.0], size=axes.size)
+        return d / np.linalg.norm(d)
+
     hw0 = gen.uniform(*half_width, dim)
+    centers = [np.zeros(dim)]
     regions = [HPolyhedron.from_box(-hw0, hw0)]
     depth = [0]
+    drift = [new_direction()]
     while len(regions) < num_regions:
-        parent = len(regions) - 1 if gen.random() > branch_probability else int(gen.integers(len(regions)))
+        branch = gen.random() < branch_probability
+        parent = int(gen.integers(len(regions))) if branch else len(regions) - 1
+        base = new_direction() if branch else drift[parent]
         for _ in range(100):
-            d = gen.standard_normal(dim)
-            c = np.clip(centers[parent] + step * d / np.linalg.norm(d), -limit + 0.5, limit - 0.5)
+            d = base + 0.3 * gen.standard_normal(dim) / np.sqrt(dim)
+            d /= np.linalg.norm(d)
+            c = centers[parent] + step * d
+            out = np.abs(c) > limit - 0.5
+            if np.any(out):  # reflect at the limits
+                base = np.where(out, -base, base)
+                continue
             hw = gen.uniform(*half_width, dim)
             R = HPolyhedron.from_box(c - hw, c + hw)
             a = gen.standard_normal((num_cuts, dim))
@@ -110,5 +127,6 @@ def synthetic_region_chain(
         regions.append(R)
         centers.append(c)
         depth.append(depth[parent] + 1)
+        drift.append(base)
     goal = centers[int(np.argmax(depth))]
     return regions, centers[0].copy(), goal.copy()

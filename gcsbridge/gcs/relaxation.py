@@ -94,16 +94,26 @@ def vertex_set_matrix(
     g : numpy.ndarray, shape (r,)
     """
     A, b = region.A, region.b
-    n = A.shape[1]
+    m, n = A.shape
     N = int(order)
     K = N + 1
-    blocks = [sp.hstack([sp.kron(sp.identity(K), sp.csr_matrix(A)), sp.csr_matrix((K * A.shape[0], 1))])]
-    rhs = [np.tile(b, K)]
-    eh = sp.csr_matrix(([1.0], ([0], [n * K])), shape=(1, n * K + 1))
-    blocks += [eh, -eh]
-    rhs += [np.array([h_max]), np.array([-h_min])]
+    dx = n * K + 1
+    blocks = []
+    rhs = []
+    Hr = np.zeros((K * m, dx))  # (I_K ⊗ A) p <= 1 ⊗ b, built densely (small) and converted once
+    for k in range(K):
+        Hr[k * m : (k + 1) * m, k * n : (k + 1) * n] = A
+    blocks.append(Hr)
+    rhs.append(np.tile(b, K))
+    eh = np.zeros((2, dx))
+    eh[0, -1], eh[1, -1] = 1.0, -1.0
+    blocks.append(eh)
+    rhs.append(np.array([h_max, -h_min]))
     if N >= 1 and (velocity_lower is not None or velocity_upper is not None):
-        D = N * difference_matrix(N, n)  # (N n, K n): derivative control points of r'
+        D = np.zeros((N * n, dx))  # derivative control points of r': N (p_{k+1} - p_k)
+        idx = np.arange(N * n)
+        D[idx, idx] = -N
+        D[idx, idx + n] = N
         axis = np.tile(np.arange(n), N)
         for sign, bound in ((1.0, velocity_upper), (-1.0, velocity_lower)):
             if bound is None:
@@ -112,10 +122,11 @@ def vertex_set_matrix(
             keep = np.isfinite(bound[axis])
             if not np.any(keep):
                 continue
-            rows = sp.hstack([sign * D[keep], sp.csr_matrix(-sign * bound[axis][keep][:, None])])
+            rows = sign * D[keep]
+            rows[:, -1] = -sign * bound[axis][keep]
             blocks.append(rows)
             rhs.append(np.zeros(int(keep.sum())))
-    return sp.vstack(blocks, format="csr"), np.concatenate(rhs)
+    return sp.csr_matrix(np.vstack(blocks)), np.concatenate(rhs)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -132,6 +143,9 @@ class Formulation:
         ``a``, ``b`` and the energy weight ``w`` (already squared when Drake's quirk is requested).
     continuity_order : int
         Path derivatives ``r^(d)``, ``d = 1..continuity_order``, are continuous across edges (position always).
+    num_set_rows : tuple of int
+        Per region, how many leading rows of ``H_i`` describe ``R_i^(N+1) x [h_min, h_max]`` (the rest are the
+        homogeneous velocity rows). The two-cycle cuts use only these rows, as Drake does.
     """
 
     dim: int
@@ -142,6 +156,7 @@ class Formulation:
     time_weight: float
     energy_weight: float
     continuity_order: int
+    num_set_rows: tuple = ()
 
     @property
     def dx(self) -> int:
@@ -381,12 +396,17 @@ class GcsConvexProgram:
             (In - Out) @ phi == 0,
             In @ phi <= 1,
         ]
-        # Spatial conservation: sum_in z_e = sum_out y_e at every region.
+        # Spatial conservation: sum_in z_e = sum_out y_e at every region. The common value W_v = sum_out y_e and
+        # psi_v = sum_out phi_e get their own variables so that the two-cycle cuts below stay sparse.
         OutY = sp.csr_matrix((np.ones(Ey), (tails[:Ey], np.arange(Ey))), shape=(V, Ey))
         InZ = sp.csr_matrix((np.ones(Ez), (heads[z_phi], np.arange(Ez))), shape=(V, Ez))
-        cons.append(sp.kron(InZ, sp.identity(dx), format="csr") @ Z == sp.kron(OutY, sp.identity(dx), format="csr") @ Y)
+        self.W = W = cp.Variable(V * dx)
+        Iy = sp.identity(dx, format="csr")
+        cons.append(sp.kron(OutY, Iy, format="csr") @ Y == W)
+        cons.append(sp.kron(InZ, Iy, format="csr") @ Z == W)
 
-        # Two-cycle cuts for every pair u <-> w (both directions present), at u and at w.
+        # Two-cycle cuts for every pair u <-> w (both directions present), at u and at w:
+        #   psi_u - phi_uw - phi_wu >= 0,   H_u (W_u - y_uw - z_wu) <= (psi_u - phi_uw - phi_wu) g_u.
         pos = {e: k for k, e in enumerate(R)}
         cut_u, cut_a, cut_b = [], [], []
         for k, (u, w) in enumerate(R):
@@ -399,19 +419,20 @@ class GcsConvexProgram:
         if cut_u and not integer:
             C = len(cut_u)
             cu = np.array(cut_u)
-            OutRows = Out[cu]  # (C, E): sum_out phi_u
-            Wphi = OutRows - sp.csr_matrix((np.ones(C), (np.arange(C), cut_a)), shape=(C, E)) \
-                - sp.csr_matrix((np.ones(C), (np.arange(C), cut_b)), shape=(C, E))
-            cons.append(Wphi @ phi >= 0)
-            Wy = OutY[cu] - sp.csr_matrix((np.ones(C), (np.arange(C), cut_a)), shape=(C, Ey))
-            Wz = sp.csr_matrix((np.ones(C), (np.arange(C), cut_b)), shape=(C, Ez))
-            Hb = _block_diag([form.H[u] for u in cut_u])
-            rows = np.concatenate([np.full(form.g[u].shape[0], k) for k, u in enumerate(cut_u)])
-            G = sp.csr_matrix((np.concatenate([form.g[u] for u in cut_u]), (np.arange(rows.size), rows)),
+            psi = cp.Variable(V)
+            cons.append(Out @ phi == psi)
+            r = np.arange(C)
+            Sel = lambda cols, width: sp.csr_matrix((np.ones(C), (r, cols)), shape=(C, width))  # noqa: E731
+            cut_scalar = Sel(cu, V) @ psi - Sel(cut_a, E) @ phi - Sel(cut_b, E) @ phi
+            cons.append(cut_scalar >= 0)
+            nset = form.num_set_rows or tuple(g.shape[0] for g in form.g)
+            Hb = _block_diag([form.H[u][: nset[u]] for u in cut_u])
+            rows = np.concatenate([np.full(nset[u], k) for k, u in enumerate(cut_u)])
+            G = sp.csr_matrix((np.concatenate([form.g[u][: nset[u]] for u in cut_u]), (np.arange(rows.size), rows)),
                               shape=(rows.size, C))
-            Iy = sp.identity(dx, format="csr")
-            cons.append(Hb @ sp.kron(Wy, Iy, format="csr") @ Y - Hb @ sp.kron(Wz, Iy, format="csr") @ Z
-                        <= (G @ Wphi) @ phi)
+            combo = (sp.kron(Sel(cu, V), Iy, format="csr") @ W - sp.kron(Sel(cut_a, Ey), Iy, format="csr") @ Y
+                     - sp.kron(Sel(cut_b, Ez), Iy, format="csr") @ Z)
+            cons.append(Hb @ combo <= G @ cut_scalar)
 
         # Objective: perspective vertex costs on every edge leaving a region (its y copy).
         obj, extra = _cost_expression(form, Y, Ey, phi[:Ey] if form.energy_weight else None)

@@ -58,11 +58,11 @@ def sample_paths(
     phi = np.asarray(phi, dtype=float)
     if phi.shape != (len(edges),):
         raise InvalidInputError(f"sample_paths: phi has shape {phi.shape}, expected ({len(edges)},)")
-    out: dict[int, list[int]] = {}
-    for k, (u, _) in enumerate(edges):
+    # adjacency restricted to edges with flow above the tolerance; plain Python floats (small graphs, many steps)
+    out: dict[int, list[tuple[int, float]]] = {}
+    for k, (u, v) in enumerate(edges):
         if phi[k] > flow_tolerance:
-            out.setdefault(u, []).append(k)
-    heads = [v for _, v in edges]
+            out.setdefault(u, []).append((v, float(phi[k])))
     paths: list[tuple[int, ...]] = []
     seen: set[tuple[int, ...]] = set()
     for _ in range(int(max_rounding_trials)):
@@ -71,14 +71,21 @@ def sample_paths(
         visited = {SOURCE}
         stack = [SOURCE]
         while stack and stack[-1] != TARGET:
-            cand = [k for k in out.get(stack[-1], ()) if heads[k] not in visited]
+            cand = [(v, w) for v, w in out.get(stack[-1], ()) if v not in visited]
             if not cand:
                 stack.pop()  # dead end: the vertex stays visited
                 continue
-            w = phi[cand]
-            k = cand[int(np.searchsorted(np.cumsum(w), rng.random() * w.sum(), side="right").clip(0, len(cand) - 1))]
-            visited.add(heads[k])
-            stack.append(heads[k])
+            # pick an edge with probability phi_e / sum(phi) (one uniform draw, as Drake does)
+            x = float(rng.random()) * sum(w for _, w in cand)
+            acc = 0.0
+            nxt = cand[-1][0]
+            for v, w in cand:
+                acc += w
+                if x < acc:
+                    nxt = v
+                    break
+            visited.add(nxt)
+            stack.append(nxt)
         if not stack:
             break  # no s-t path in the support of phi
         path = tuple(stack[1:-1])

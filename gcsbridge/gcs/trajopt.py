@@ -393,6 +393,7 @@ class GcsTrajectoryOptimizer:
             time_weight=options.time_weight,
             energy_weight=energy,
             continuity_order=options.continuity_order,
+            num_set_rows=tuple(R.num_faces * (options.order + 1) + 2 for R in regions),
         )
         self._programs: dict[tuple[frozenset[int], frozenset[int]], tuple[GcsConvexProgram, Any]] = {}
         self.setup_seconds = time.perf_counter() - t0

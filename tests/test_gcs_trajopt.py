@@ -1,0 +1,285 @@
+"""GCS trajectory optimization: known answers, brute force over simple paths, properties, errors (issue 7)."""
+
+from __future__ import annotations
+
+import time
+
+import cvxpy as cp
+import networkx as nx
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gcsbridge.errors import InvalidInputError
+from gcsbridge.gcs import (
+    SOURCE,
+    TARGET,
+    GcsTrajectoryOptimizer,
+    GcsTrajoptOptions,
+    GcsTrajoptStatus,
+    preprocess_edges,
+    sample_paths,
+    simple_env_2d,
+    solve_convex_restrictions,
+    solve_gcs_trajopt,
+)
+from gcsbridge.gcs.fixtures import SIMPLE_ENV_2D_REFERENCE, synthetic_region_chain
+from gcsbridge.sets import HPolyhedron
+
+REF_PATH = SIMPLE_ENV_2D_REFERENCE["region_path"]
+CONIC_SOLVERS = [s for s in ("CLARABEL", "SCS", "ECOS") if s in cp.installed_solvers()]
+# looser tolerances for first-order solvers
+SOLVER_OPTIONS = {"SCS": {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iters": 200000}}
+SOLVER_RTOL = {"CLARABEL": 1e-6, "ECOS": 1e-5, "SCS": 1e-3}
+
+
+# ------------------------------------------------------------------ fixtures
+def ring():
+    """Five boxes around a hole: start in R0, goal in R2 and R4; two homotopy classes of different cost."""
+    boxes = [([0, 0], [1, 1]), ([0.8, 0], [4, 1]), ([3, 0], [4, 4]), ([0, 0.8], [1, 4]), ([0, 3], [4, 4])]
+    regions = [HPolyhedron.from_box(lo, hi) for lo, hi in boxes]
+    return regions, np.array([0.5, 0.5]), np.array([3.5, 3.2])
+
+
+def brute_force(regions, q_s, q_g, options, solver="CLARABEL"):
+    """Optimum by solving the convex restriction of every simple region path (the known answer)."""
+    opt = GcsTrajectoryOptimizer(regions, options=options, solver=solver)
+    S, T = opt.regions_containing(q_s), opt.regions_containing(q_g)
+    paths = []
+    for s in S:
+        for t in T:
+            paths += [tuple([s])] if s == t else [tuple(p) for p in nx.all_simple_paths(opt.graph, s, t)]
+    sols, _, _ = solve_convex_restrictions(opt.formulation, sorted(set(paths)), q_s, q_g, solver=solver)
+    good = [r for r in sols if r.ok]
+    best = min(good, key=lambda r: r.cost)
+    return best.cost, best.path, len(paths)
+
+
+# ------------------------------------------------------------------ known answers (Drake, reference §3.7)
+@pytest.mark.parametrize("solver", CONIC_SOLVERS)
+def test_simple_env_order1_path_length(solver):
+    regions, s, g = simple_env_2d()
+    opts = GcsTrajoptOptions(order=1, h_min=1.0, time_weight=0.0, path_length_weight=1.0, max_rounded_paths=3)
+    res = solve_gcs_trajopt(regions, s, g, options=opts, solver=solver, solver_options=SOLVER_OPTIONS.get(solver), rng=0)
+    assert res.success, res.message
+    assert res.region_path == REF_PATH
+    assert res.cost == pytest.approx(SIMPLE_ENV_2D_REFERENCE["order1_path_length_hmin1"], rel=max(1e-4, SOLVER_RTOL[solver]))
+    assert res.relaxation_cost <= res.cost + 1e-6
+    np.testing.assert_allclose(res.trajectory.value(res.trajectory.start_time), s, atol=1e-6)
+    np.testing.assert_allclose(res.trajectory.value(res.trajectory.end_time), g, atol=1e-6)
+
+
+def test_simple_env_order3_length_plus_time_velocity_bounds():
+    regions, s, g = simple_env_2d()
+    opts = GcsTrajoptOptions(order=3, h_min=1e-6, velocity_lower=-1.0, velocity_upper=[1.0, 1.0])
+    res = solve_gcs_trajopt(regions, s, g, options=opts, rng=0)
+    assert res.success and res.region_path == REF_PATH
+    assert res.cost == pytest.approx(SIMPLE_ENV_2D_REFERENCE["order3_length_plus_time_v1"], rel=1e-4)
+    traj = res.trajectory
+    # cost = control-polygon length + T; velocity bounds hold at sampled times
+    assert res.cost == pytest.approx(traj.control_polygon_length() + traj.duration, rel=1e-6)
+    _, V = traj.derivative(1).sample(0.01)
+    assert np.max(np.abs(V)) <= 1.0 + 1e-5
+    assert 0.0 <= res.gap < 0.1
+    assert res.build_seconds > 0 and res.solve_seconds > 0 and res.num_paths_tried >= 1
+
+
+def test_simple_env_same_answer_with_and_without_preprocessing():
+    regions, s, g = simple_env_2d()
+    opts = GcsTrajoptOptions(order=1, h_min=1.0, time_weight=0.0)
+    a = solve_gcs_trajopt(regions, s, g, options=opts, rng=1)
+    b = solve_gcs_trajopt(regions, s, g, options=GcsTrajoptOptions(order=1, h_min=1.0, time_weight=0.0,
+                                                                    preprocessing=False), rng=1)
+    assert a.num_edges_pruned > 0 and b.num_edges_pruned == 0
+    assert a.cost == pytest.approx(b.cost, rel=1e-6)
+    assert a.relaxation_cost == pytest.approx(b.relaxation_cost, rel=1e-5)
+
+
+# ------------------------------------------------------------------ hand-made fixture: optimum by enumeration
+@pytest.mark.parametrize(
+    "opts",
+    [
+        GcsTrajoptOptions(order=1, h_min=0.1, time_weight=0.0),
+        GcsTrajoptOptions(order=2, velocity_lower=-2.0, velocity_upper=2.0),
+        GcsTrajoptOptions(order=3, time_weight=0.5, energy_weight=0.2, continuity_order=1),
+    ],
+)
+def test_ring_matches_brute_force(opts):
+    regions, s, g = ring()
+    best, path, num_paths = brute_force(regions, s, g, opts)
+    assert num_paths >= 4
+    res = solve_gcs_trajopt(regions, s, g, options=opts, rng=0)
+    assert res.success
+    assert res.cost == pytest.approx(best, rel=1e-4)
+    assert res.relaxation_cost <= best + 1e-6
+
+
+@pytest.mark.skipif("HIGHS" not in cp.installed_solvers(), reason="needs a MILP solver")
+def test_exact_micp_with_milp_solver_matches_brute_force():
+    # time cost with velocity bounds and no path length: the exact program is a MILP
+    regions, s, g = ring()
+    opts = GcsTrajoptOptions(order=1, path_length_weight=0.0, time_weight=1.0, velocity_lower=-1.0,
+                             velocity_upper=1.0, convex_relaxation=False)
+    best, _, _ = brute_force(regions, s, g, opts, solver="CLARABEL")
+    res = solve_gcs_trajopt(regions, s, g, options=opts, solver="HIGHS")
+    assert res.success, res.message
+    assert res.cost == pytest.approx(best, rel=1e-5)
+    assert res.gap == pytest.approx(0.0, abs=1e-9)
+
+
+# ------------------------------------------------------------------ properties on random box chains
+@st.composite
+def box_chains(draw):
+    seed = draw(st.integers(0, 2**31 - 1))
+    rng = np.random.default_rng(seed)
+    k = draw(st.integers(2, 4))
+    lo = np.zeros(2)
+    regions = []
+    for i in range(k):
+        size = rng.uniform(0.6, 1.5, 2)
+        regions.append(HPolyhedron.from_box(lo, lo + size))
+        lo = lo + size * rng.uniform(0.3, 0.8, 2)  # next box overlaps this one
+    s = regions[0].chebyshev_center()[0] + rng.uniform(-0.1, 0.1, 2)
+    g = regions[-1].chebyshev_center()[0] + rng.uniform(-0.1, 0.1, 2)
+    order = draw(st.integers(1, 3))
+    vmax = draw(st.sampled_from([None, 1.5]))
+    opts = GcsTrajoptOptions(order=order, velocity_lower=None if vmax is None else -vmax,
+                             velocity_upper=vmax, h_min=1e-3)
+    return regions, s, g, opts
+
+
+@settings(max_examples=8)
+@given(box_chains(), st.integers(0, 100))
+def test_properties_on_random_chains(case, seed):
+    regions, s, g, opts = case
+    res = solve_gcs_trajopt(regions, s, g, options=opts, rng=seed)
+    assert res.success, res.message
+    traj = res.trajectory
+    # every control point lies in its region
+    for P, i in zip(traj.control_points, traj.region_sequence):
+        assert np.all(regions[i].contains(P, tol=1e-6))
+    np.testing.assert_allclose(traj.value(traj.start_time), s, atol=1e-6)
+    np.testing.assert_allclose(traj.value(traj.end_time), g, atol=1e-6)
+    assert res.cost >= res.relaxation_cost - 1e-6 * max(1.0, abs(res.cost))
+    if opts.velocity_upper is not None:
+        _, V = traj.derivative(1).sample(0.01)
+        assert np.max(np.abs(V)) <= 1.5 + 1e-5
+    # determinism under a seed
+    again = solve_gcs_trajopt(regions, s, g, options=opts, rng=seed)
+    assert again.region_path == res.region_path and again.cost == pytest.approx(res.cost, rel=1e-9)
+
+
+# ------------------------------------------------------------------ reuse, sequences, disconnected
+def test_second_query_reuses_the_compiled_program():
+    regions, s, g = simple_env_2d()
+    opt = GcsTrajectoryOptimizer(regions, options=GcsTrajoptOptions(order=3, velocity_lower=-1, velocity_upper=1))
+    first = opt.solve(s, g, rng=0)
+    prog = next(iter(opt._programs.values()))[0]
+    second = opt.solve(s + 0.05, g - 0.05, rng=0)
+    assert len(opt._programs) == 1 and next(iter(opt._programs.values()))[0] is prog
+    fresh = solve_gcs_trajopt(regions, s + 0.05, g - 0.05, options=opt.options, rng=0)
+    assert second.cost == pytest.approx(fresh.cost, rel=1e-6)
+    assert second.cost != pytest.approx(first.cost, rel=1e-3)
+
+
+def test_goal_sequence_visits_every_goal():
+    regions, s, g = simple_env_2d()
+    mid = np.array([2.3, 4.0])  # in region 4
+    opts = GcsTrajoptOptions(order=1, h_min=0.1, time_weight=0.0)
+    res = solve_gcs_trajopt(regions, s, goals=[mid, g], options=opts, rng=0)
+    assert res.success and len(res.legs) == 2
+    traj = res.trajectory
+    t_mid = res.legs[0].trajectory.duration
+    np.testing.assert_allclose(traj.value(t_mid), mid, atol=1e-6)
+    np.testing.assert_allclose(traj.value(traj.end_time), g, atol=1e-6)
+    assert res.cost == pytest.approx(sum(leg.cost for leg in res.legs))
+    legs = [solve_gcs_trajopt(regions, a, b, options=opts, rng=0).cost for a, b in ((s, mid), (mid, g))]
+    assert res.cost == pytest.approx(sum(legs), rel=1e-6)
+    # a 2-D array as q_goal is the same sequence
+    res2 = solve_gcs_trajopt(regions, s, np.array([mid, g]), options=opts, rng=0)
+    assert res2.cost == pytest.approx(res.cost, rel=1e-9)
+
+
+def test_disconnected_start_and_goal_are_reported_quickly():
+    regions = [HPolyhedron.from_box([0, 0], [1, 1]), HPolyhedron.from_box([0.5, 0], [2, 1]),
+               HPolyhedron.from_box([3, 0], [4, 1])]
+    opt = GcsTrajectoryOptimizer(regions, options=GcsTrajoptOptions(order=1))
+    t0 = time.perf_counter()
+    res = opt.solve([0.2, 0.5], [3.5, 0.5])
+    assert time.perf_counter() - t0 < 0.5
+    assert res.status is GcsTrajoptStatus.DISCONNECTED and not res.success
+    assert res.start_components == (frozenset({0, 1}),) and res.goal_components == (frozenset({2}),)
+    assert "[0, 1]" in res.message and "[2]" in res.message
+    assert opt._programs == {} and res.trajectory is None
+
+
+# ------------------------------------------------------------------ infeasible and bad input
+def test_infeasible_velocity_bounds_give_typed_status():
+    regions, s, g = ring()
+    opts = GcsTrajoptOptions(order=1, h_max=0.1, velocity_lower=-1.0, velocity_upper=1.0)
+    res = solve_gcs_trajopt(regions, s, g, options=opts)
+    assert res.status is GcsTrajoptStatus.INFEASIBLE and res.trajectory is None
+
+
+def test_bad_input_raises_clear_errors():
+    regions, s, g = ring()
+    with pytest.raises(InvalidInputError, match="q_start"):
+        solve_gcs_trajopt(regions, [10.0, 10.0], g)
+    with pytest.raises(InvalidInputError, match="q_goal"):
+        solve_gcs_trajopt(regions, s, [-5.0, 2.0])
+    with pytest.raises(InvalidInputError, match=r"goals\[1\]"):
+        solve_gcs_trajopt(regions, s, goals=[g, [9.0, 9.0]])
+    with pytest.raises(InvalidInputError, match="h_min"):
+        GcsTrajoptOptions(order=3, h_min=0.0)
+    with pytest.raises(InvalidInputError, match="h_min"):
+        GcsTrajoptOptions(order=1, h_min=-1.0)
+    GcsTrajoptOptions(order=0, h_min=0.0, path_length_weight=0.0)  # fine: order 0 allows h_min = 0
+    with pytest.raises(InvalidInputError, match="must match"):
+        GcsTrajoptOptions(velocity_lower=[-1, -1, -1], velocity_upper=[1, 1])
+    with pytest.raises(InvalidInputError, match="2-D"):
+        solve_gcs_trajopt(regions, s, g, options=GcsTrajoptOptions(velocity_upper=[1, 1, 1]))
+    with pytest.raises(InvalidInputError, match="<="):
+        GcsTrajoptOptions(velocity_lower=[-1, 2], velocity_upper=[1, 1])
+    with pytest.raises(InvalidInputError):
+        GcsTrajoptOptions(continuity_order=4, order=3)
+    with pytest.raises(InvalidInputError):
+        GcsTrajoptOptions(max_rounding_trials=0)
+    with pytest.raises(InvalidInputError, match="dimension"):
+        solve_gcs_trajopt(regions, [0.5, 0.5, 0.5], g)
+    with pytest.raises(InvalidInputError, match="NaN"):
+        solve_gcs_trajopt(regions, [np.nan, 0.5], g)
+    with pytest.raises(InvalidInputError, match="HPolyhedron"):
+        solve_gcs_trajopt([np.eye(2)], s, g)
+    with pytest.raises(InvalidInputError, match="edge"):
+        solve_gcs_trajopt(regions, s, g, edges=[(0, 7)])
+    with pytest.raises(InvalidInputError, match="exactly one"):
+        solve_gcs_trajopt(regions, s, g, goals=[g])
+
+
+# ------------------------------------------------------------------ rounding and preprocessing units
+def test_sample_paths_follows_positive_flow_and_is_deterministic():
+    edges = [(SOURCE, 0), (0, 1), (0, 2), (1, TARGET), (2, TARGET), (1, 2), (2, 1)]
+    phi = np.array([1.0, 0.7, 0.3, 0.7, 0.3, 0.0, 0.0])
+    a = sample_paths(edges, phi, np.random.default_rng(3), max_rounded_paths=5)
+    b = sample_paths(edges, phi, np.random.default_rng(3), max_rounded_paths=5)
+    assert a == b and set(a) == {(0, 1), (0, 2)}
+    only = sample_paths(edges, np.array([1.0, 1.0, 1e-7, 1.0, 1e-7, 0, 0]), np.random.default_rng(0))
+    assert only == [(0, 1)]
+    assert sample_paths([(SOURCE, 0), (1, TARGET)], np.array([1.0, 1.0]), np.random.default_rng(0)) == []
+
+
+def test_preprocessing_prunes_dead_ends_only():
+    # s -> 0 <-> 1 -> t, and a dead-end leaf 2 hanging off 0
+    edges = [(SOURCE, 0), (0, 1), (1, 0), (0, 2), (2, 0), (1, TARGET)]
+    kept = set(preprocess_edges(edges).edges)
+    assert kept == {(SOURCE, 0), (0, 1), (1, TARGET)}
+    kept_scipy = set(preprocess_edges(edges, solver="highs-ds").edges)
+    assert kept_scipy == kept
+
+
+def test_synthetic_7d_chain_solves():
+    regions, s, g = synthetic_region_chain(7, 12, rng=0)
+    res = solve_gcs_trajopt(regions, s, g, options=GcsTrajoptOptions(order=1, h_min=0.01, time_weight=0.0), rng=0)
+    assert res.success and res.trajectory.dim == 7
+    assert res.cost >= np.linalg.norm(g - s) - 1e-6
