@@ -18,6 +18,7 @@ from .errors import (
 from .sets import HPolyhedron, Hyperellipsoid
 from .overlap import WitnessPoints, intersects, pairwise_intersections, witness_points
 from .graph import CandidatePair, RegionGraph
+from .regions_io import load_regions_yaml, save_regions_yaml
 
 __version__ = "0.1.0"
 
@@ -26,6 +27,8 @@ __all__ = [
     "RegionGraph",
     "WitnessPoints",
     "intersects",
+    "load_regions_yaml",
+    "save_regions_yaml",
     "pairwise_intersections",
     "witness_points",
     "EmptySetError",

@@ -13,6 +13,7 @@ linear programs that depend only on the set (Chebyshev centre, bounding box) are
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any, Mapping
 
@@ -20,10 +21,11 @@ import numpy as np
 import scipy.optimize
 from scipy.special import gammaln
 
+from ._lp import solve_lp
 from .errors import EmptySetError, InvalidInputError, SolverError, UnboundedSetError
 from .typing import RngLike, as_config, as_configs, as_rng
 
-__all__ = ["HPolyhedron", "Hyperellipsoid", "unit_ball_log_volume"]
+__all__ = ["HPolyhedron", "Hyperellipsoid", "VolumeEstimate", "unit_ball_log_volume"]
 
 
 def unit_ball_log_volume(dim: int) -> float:
@@ -223,7 +225,8 @@ class HPolyhedron:
     def chebyshev_center(self, solver: str = "highs", solver_options: Mapping[str, Any] | None = None):
         """Centre and radius of the largest Euclidean ball inside the set (one LP).
 
-        Solves ``max r  s.t.  a_i^T x + ||a_i|| r <= b_i,  r >= 0`` with :func:`scipy.optimize.linprog`.
+        Solves ``max r  s.t.  a_i^T x + ||a_i|| r <= b_i,  r >= 0`` (``solver``: ``"highs"`` = highspy, a SciPy
+        ``linprog`` method or a CVXPY solver name; see :func:`gcsbridge._lp.solve_lp`).
 
         Returns
         -------
@@ -252,34 +255,33 @@ class HPolyhedron:
         A_ub = np.hstack([self._A, norms[:, None]])
         cost = np.zeros(n + 1)
         cost[-1] = -1.0
-        bounds = [(None, None)] * n + [(0.0, None)]
-        res = _linprog(cost, A_ub, self._b, bounds, solver, "chebyshev_center", solver_options)
-        if res.status == 2:
-            raise EmptySetError(f"chebyshev_center: the polyhedron is empty (infeasible LP: {res.message})")
-        if res.status == 3:
+        lb = np.full(n + 1, -np.inf)
+        lb[n] = 0.0
+        sol = solve_lp(cost, A_ub, self._b, lb, None, solver=solver, solver_options=solver_options,
+                       what="chebyshev_center")
+        if sol.status == "infeasible":
+            raise EmptySetError("chebyshev_center: the polyhedron is empty (infeasible LP)")
+        if sol.status == "unbounded":
             raise UnboundedSetError("chebyshev_center: the polyhedron contains arbitrarily large balls (unbounded)")
-        if res.status != 0:
-            raise SolverError(f"chebyshev_center: linprog({solver}) failed with status {res.status}: {res.message}")
-        center = np.asarray(res.x[:n], dtype=float)
-        radius = max(float(res.x[n]), 0.0)
+        center = np.asarray(sol.x[:n], dtype=float)
+        radius = max(float(sol.x[n]), 0.0)
         if solver_options is None:
             self._cache[key] = (center.copy(), radius)
         return center, radius
 
     def is_empty(self, solver: str = "highs") -> bool:
-        """``True`` iff no point satisfies ``A q <= b`` (LP feasibility)."""
+        """``True`` iff no point satisfies ``A q <= b`` (one feasibility LP, cached; a 0-row set is ``R^n``)."""
         if "empty" in self._cache:
             return self._cache["empty"]
         n = self.ambient_dimension
         if self.num_faces == 0:
             return False
-        res = _linprog(np.zeros(n), self._A, self._b, [(None, None)] * n, solver, "is_empty")
-        if res.status == 2:
-            empty = True
-        elif res.status == 0:
-            empty = False
-        else:
-            raise SolverError(f"is_empty: linprog({solver}) failed with status {res.status}: {res.message}")
+        if "bbox" in self._cache or any(k[0] == "cheb" for k in self._cache if isinstance(k, tuple)):
+            return False  # a box or a Chebyshev centre was found: non-empty
+        sol = solve_lp(np.zeros(n), self._A, self._b, None, None, solver=solver, what="is_empty")
+        if sol.status == "unbounded":  # pragma: no cover - zero cost cannot be unbounded
+            raise SolverError("is_empty: a feasibility LP was reported unbounded")
+        empty = sol.status == "infeasible"
         self._cache["empty"] = empty
         return empty
 
@@ -291,12 +293,15 @@ class HPolyhedron:
         """
         if "bounded" in self._cache:
             return self._cache["bounded"]
+        if "bbox" in self._cache:
+            return True
         n, m = self.ambient_dimension, self.num_faces
         if m <= n or np.linalg.matrix_rank(self._A) < n:
             bounded = False
         else:
+            method = {"highs": "highs", "scipy": "highs", "scipy-highs": "highs"}.get(solver.lower(), solver)
             res = scipy.optimize.linprog(
-                np.zeros(m), A_eq=self._A.T, b_eq=np.zeros(n), bounds=[(1.0, None)] * m, method=solver
+                np.zeros(m), A_eq=self._A.T, b_eq=np.zeros(n), bounds=[(1.0, None)] * m, method=method
             )
             if res.status == 0:
                 bounded = True
@@ -306,6 +311,116 @@ class HPolyhedron:
                 raise SolverError(f"is_bounded: linprog({solver}) failed with status {res.status}: {res.message}")
         self._cache["bounded"] = bounded
         return bounded
+
+    def reduce_redundant(self, tol: float = 1e-9, *, solver: str = "highs") -> "HPolyhedron":
+        """The same set with redundant rows removed (one LP per row, kept rows in their original order).
+
+        Row ``i`` is redundant if ``max a_i^T x  s.t.  (kept rows other than i),  a_i^T x <= b_i + 1`` is at most
+        ``b_i + tol`` (the extra row keeps the LP bounded; the same test as Drake's ``ReduceInequalities``). Rows
+        are tested in order and a redundant row is dropped at once, so of two identical rows the first is
+        dropped and the second kept. All-zero rows ``0 <= b_i`` (with ``b_i >= 0``) are always redundant.
+
+        Parameters
+        ----------
+        tol : float
+            Redundancy tolerance (units of ``b``), >= 0.
+        solver : str
+            LP solver (see :func:`gcsbridge._lp.solve_lp`).
+
+        Raises
+        ------
+        EmptySetError
+            If the set is empty (every row would be "redundant").
+        """
+        tol = float(tol)
+        if not (math.isfinite(tol) and tol >= 0):
+            raise InvalidInputError(f"reduce_redundant: tol must be finite and >= 0, got {tol!r}")
+        if self.is_empty(solver=solver):
+            raise EmptySetError("reduce_redundant: the polyhedron is empty")
+        A, b = self._A, self._b
+        keep = np.ones(self.num_faces, dtype=bool)
+        norms = np.linalg.norm(A, axis=1)
+        keep &= ~((norms == 0) & (b >= 0))
+        for i in range(self.num_faces):
+            if not keep[i]:
+                continue
+            others = keep.copy()
+            others[i] = False
+            A_ub = np.vstack([A[others], A[i : i + 1]])
+            b_ub = np.concatenate([b[others], [b[i] + 1.0]])
+            sol = solve_lp(-A[i], A_ub, b_ub, None, None, solver=solver, what="reduce_redundant")
+            if sol.status != "optimal":
+                raise SolverError(f"reduce_redundant: row {i}: LP returned {sol.status}")
+            if -sol.fun <= b[i] + tol:
+                keep[i] = False
+        out = HPolyhedron(A[keep], b[keep])
+        if "bbox" in self._cache:
+            out._cache["bbox"] = self._cache["bbox"]
+        return out
+
+    def volume(self, *, rng: RngLike = None, num_samples: int = 100_000, solver: str = "highs") -> float:
+        """Volume (Lebesgue measure) of the set; exact in 1-D to 3-D, a Monte Carlo estimate above.
+
+        The value of :meth:`volume_estimate` (which also gives the standard error). Exact: the interval length in
+        1-D; in 2-D / 3-D the vertices by :class:`scipy.spatial.HalfspaceIntersection` (around the Chebyshev
+        centre) and the volume of their :class:`scipy.spatial.ConvexHull`. A set without interior has volume 0.
+
+        Raises
+        ------
+        UnboundedSetError
+            If the set is unbounded. (An empty set has volume 0.)
+        """
+        return self.volume_estimate(rng=rng, num_samples=num_samples, solver=solver).value
+
+    def volume_estimate(
+        self, *, rng: RngLike = None, num_samples: int = 100_000, solver: str = "highs"
+    ) -> "VolumeEstimate":
+        """Volume with its standard error: exact (``stderr = 0``, ``exact=True``) up to 3-D, Monte Carlo above.
+
+        Monte Carlo (``dim > 3``): ``num_samples`` uniform points in the bounding box ``B``; the estimate is
+        ``vol(B) p̂`` with ``p̂`` the fraction inside, and standard error ``vol(B) sqrt(p̂ (1 - p̂) / N)``.
+        (Thin sets in high dimension fill little of their box; raise ``num_samples`` until ``stderr`` is small
+        enough for your use.) Deterministic under ``rng``.
+        """
+        if int(num_samples) != num_samples or num_samples < 1:
+            raise InvalidInputError(f"volume: num_samples must be a positive integer, got {num_samples!r}")
+        n = self.ambient_dimension
+        if self.num_faces == 0 or not self.is_bounded(solver=solver):
+            if not self.is_empty(solver=solver):
+                raise UnboundedSetError("volume: the polyhedron is unbounded")
+        if self.is_empty(solver=solver):
+            return VolumeEstimate(value=0.0, stderr=0.0, exact=True, num_samples=0)
+        lo, hi = self.bounding_box(solver=solver)
+        if n == 1:
+            return VolumeEstimate(value=float(hi[0] - lo[0]), stderr=0.0, exact=True, num_samples=0)
+        center, radius = self.chebyshev_center(solver=solver)
+        if radius <= 1e-12 * max(1.0, float(np.max(hi - lo))):
+            return VolumeEstimate(value=0.0, stderr=0.0, exact=True, num_samples=0)
+        if n <= 3:
+            from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
+
+            try:
+                hs = HalfspaceIntersection(np.hstack([self._A, -self._b[:, None]]), center)
+                V = hs.intersections
+                V = V[np.all(np.isfinite(V), axis=1)]
+                vol = float(ConvexHull(V).volume)
+            except QhullError as exc:
+                raise SolverError(f"volume: Qhull failed on the vertices ({exc})") from exc
+            return VolumeEstimate(value=vol, stderr=0.0, exact=True, num_samples=0)
+        gen = as_rng(rng)
+        box_vol = float(np.prod(hi - lo))
+        inside = 0
+        N = int(num_samples)
+        chunk = 65536
+        done = 0
+        while done < N:
+            k = min(chunk, N - done)
+            X = lo + (hi - lo) * gen.random((k, n))
+            inside += int(np.count_nonzero(self.contains(X, tol=0.0)))
+            done += k
+        p = inside / N
+        return VolumeEstimate(value=box_vol * p, stderr=box_vol * math.sqrt(p * (1 - p) / N), exact=False,
+                              num_samples=N)
 
     def bounding_box(self, solver: str = "highs"):
         """Tight axis-aligned bounding box ``(lower, upper)`` by ``2 n`` LPs (cached).
@@ -477,6 +592,28 @@ class HPolyhedron:
             raise SolverError("max_volume_inscribed_ellipsoid: the solver returned a singular shape matrix")
         A_ell = (V / w) @ V.T  # C^{-1}
         return Hyperellipsoid(A_ell, dv)
+
+
+@dataclasses.dataclass(frozen=True)
+class VolumeEstimate:
+    """A volume and its standard error (:meth:`HPolyhedron.volume_estimate`).
+
+    Attributes
+    ----------
+    value : float
+        Volume (configuration-space units to the power ``dim``).
+    stderr : float
+        Standard error of ``value`` (0 when exact).
+    exact : bool
+        ``True`` for the exact computation (dim <= 3), ``False`` for Monte Carlo.
+    num_samples : int
+        Monte Carlo samples used (0 when exact).
+    """
+
+    value: float
+    stderr: float
+    exact: bool
+    num_samples: int
 
 
 def _bounding_box_lps(A: np.ndarray, b: np.ndarray, solver: str):
