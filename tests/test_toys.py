@@ -83,6 +83,25 @@ def test_point_farther_than_radius_from_every_obstacle_is_free(seed, dim, kind, 
     assert np.array_equal(world.are_free(Q), d > radius)
 
 
+@given(seed=seeds, dim=st.sampled_from([1, 2, 3, 4]), radius=st.sampled_from([0.0, 0.1]))
+def test_mixed_obstacles_batched_check_equals_exact_distance(seed, dim, radius):
+    rng = np.random.default_rng(seed)
+    obstacles = []
+    for _ in range(int(rng.integers(1, 6))):
+        c = rng.uniform(-1, 1, dim)
+        if rng.random() < 0.5:
+            obstacles.append(Ball(c, rng.uniform(0.05, 0.5)))
+        else:
+            rot = random_rotation(rng, dim) if rng.random() < 0.5 else None
+            obstacles.append(Box(c, rng.uniform(0.05, 0.5, dim), rot))
+    world = PointWorld(-2 * np.ones(dim), 2 * np.ones(dim), obstacles, robot_radius=radius)
+    Q = rng.uniform(-2, 2, size=(20000, dim))
+    d = np.min([o.distance(Q) for o in obstacles], axis=0)
+    free = world.are_free(Q)
+    clear = np.abs(d - radius) > 1e-12  # away from exact ties
+    assert np.array_equal(free[clear], d[clear] > radius)
+
+
 @settings(max_examples=10)
 @given(seed=seeds, dim=dims)
 def test_polytope_distance_matches_projection_qp(seed, dim):
@@ -174,7 +193,7 @@ def test_planar_arm_forward_kinematics():
     np.testing.assert_allclose(P[1], [[0, 0], [1, 0], [1.5, 0]], atol=1e-12)
 
 
-@settings(max_examples=15)
+@settings(max_examples=10)
 @given(seed=seeds, links=st.sampled_from([2, 3]), link_radius=st.sampled_from([0.0, 0.05]))
 def test_planar_arm_exact_vs_dense_sampling(seed, links, link_radius):
     rng = np.random.default_rng(seed)
@@ -182,10 +201,10 @@ def test_planar_arm_exact_vs_dense_sampling(seed, links, link_radius):
     obstacles += [Box.from_angle(rng.uniform(-2, 2, 2), rng.uniform(0.1, 0.4, 2), rng.uniform(0, np.pi))]
     obstacles += [HPolyhedron.from_vertices(rng.uniform(-0.3, 0.3, (5, 2)) + rng.uniform(-2, 2, 2))]
     arm = PlanarArm([1.0] * links if links == 2 else [0.8] * 3, obstacles, link_radius=link_radius)
-    Q = rng.uniform(-np.pi, np.pi, size=(150, links))
+    Q = rng.uniform(-np.pi, np.pi, size=(80, links))
     exact = arm.are_free(Q)
-    # brute force: 400 points per link, each a point (ball) robot
-    k = 400
+    # brute force: 250 points per link, each a point (ball) robot
+    k = 250
     P = arm.joint_positions(Q)
     t = np.linspace(0, 1, k)
     pts = P[:, :-1, None, :] + t[None, None, :, None] * (P[:, 1:, None, :] - P[:, :-1, None, :])

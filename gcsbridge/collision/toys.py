@@ -396,6 +396,7 @@ class PointWorld(BatchCollisionChecker):
                 raise InvalidInputError(f"PointWorld: obstacle {k} has dimension {od}, the world has {self.dim}")
             if isinstance(obs, HPolyhedron):
                 self._polys[k] = _PolytopeDistance(obs, solver=qp_solver)
+        self._build_groups()
 
     def obstacle_polytopes(self, *, inflate: bool = False) -> list[HPolyhedron]:
         """The polytopic obstacles (boxes converted) as HPolyhedra, in order; balls are excluded.
@@ -443,29 +444,75 @@ class PointWorld(BatchCollisionChecker):
         d = D.min(axis=1) if D.shape[1] else np.full(D.shape[0], np.inf)
         return float(d[0]) if single else d
 
+    def _build_groups(self) -> None:
+        """Stack balls and boxes into arrays so each kind is tested for all obstacles in one numpy expression."""
+        balls = [o for o in self.obstacles if isinstance(o, Ball)]
+        boxes = [o for o in self.obstacles if isinstance(o, Box)]
+        self._ball_c = np.array([o.center for o in balls]).reshape(len(balls), self.dim)
+        self._ball_r = np.array([o.radius for o in balls])
+        self._box_c = np.array([o.center for o in boxes]).reshape(len(boxes), self.dim)
+        self._box_h = np.array([o.half_extents for o in boxes]).reshape(len(boxes), self.dim)
+        self._box_R = np.array([o.rotation for o in boxes]).reshape(len(boxes), self.dim, self.dim)
+        self._box_aligned = bool(np.all(self._box_R == np.eye(self.dim)))
+
+    def _hits_balls_boxes(self, Q: np.ndarray) -> np.ndarray:
+        """``bool[n]``: configurations whose ball touches some Ball or Box obstacle.
+
+        Works on chunks of 8192 configurations and one coordinate at a time, so every temporary is a
+        ``(chunk, num_obstacles)`` array (cache-friendly, bounded memory).
+        """
+        r = self.robot_radius
+        n, dim = Q.shape
+        hit = np.zeros(n, dtype=bool)
+        nb, nx = self._ball_c.shape[0], self._box_c.shape[0]
+        chunk = 8192
+        for s in range(0, n, chunk):
+            X = Q[s : s + chunk]
+            h = np.zeros(X.shape[0], dtype=bool)
+            if nb:
+                d2 = np.zeros((X.shape[0], nb))
+                for d in range(dim):
+                    d2 += (X[:, d : d + 1] - self._ball_c[None, :, d]) ** 2
+                h |= np.any(d2 <= (self._ball_r + r) ** 2, axis=1)
+            if nx:
+                D = [X[:, d : d + 1] - self._box_c[None, :, d] for d in range(dim)]  # each (chunk, m)
+                if self._box_aligned:
+                    U = D
+                else:  # local coordinates u_e = sum_d D_d R[d, e]
+                    U = [sum(D[d] * self._box_R[None, :, d, e] for d in range(dim)) for e in range(dim)]
+                if r == 0:
+                    inside = np.ones((X.shape[0], nx), dtype=bool)
+                    for e in range(dim):
+                        inside &= np.abs(U[e]) <= self._box_h[None, :, e]
+                    h |= np.any(inside, axis=1)
+                else:
+                    ex2 = np.zeros((X.shape[0], nx))
+                    for e in range(dim):
+                        ex2 += np.maximum(np.abs(U[e]) - self._box_h[None, :, e], 0.0) ** 2
+                    h |= np.any(ex2 <= r * r, axis=1)
+            hit[s : s + chunk] = h
+        return hit
+
     def _are_free(self, Q: np.ndarray) -> np.ndarray:
         r = self.robot_radius
-        hit = np.zeros(Q.shape[0], dtype=bool)
+        hit = self._hits_balls_boxes(Q)
         for k, obs in enumerate(self.obstacles):
+            if not isinstance(obs, HPolyhedron):
+                continue
             todo = ~hit
             if not np.any(todo):
                 break
             Qt = Q[todo]
-            if isinstance(obs, Ball):
-                h = np.linalg.norm(Qt - obs.center, axis=1) <= obs.radius + r
-            elif isinstance(obs, Box):
-                h = obs.contains(Qt) if r == 0 else obs.distance(Qt) <= r
+            pd = self._polys[k]
+            if r == 0:
+                h = pd.inside(Qt)
             else:
-                pd = self._polys[k]
-                if r == 0:
-                    h = pd.inside(Qt)
-                else:
-                    # the face lower bound decides most points without the exact distance
-                    lb = pd.lower_bound(Qt)
-                    h = np.zeros(Qt.shape[0], dtype=bool)
-                    amb = lb <= r
-                    if np.any(amb):
-                        h[amb] = pd.distance(Qt[amb]) <= r
+                # the face lower bound decides most points without the exact distance
+                lb = pd.lower_bound(Qt)
+                h = np.zeros(Qt.shape[0], dtype=bool)
+                amb = lb <= r
+                if np.any(amb):
+                    h[amb] = pd.distance(Qt[amb]) <= r
             hit[todo] = h
         return ~hit
 
