@@ -224,7 +224,10 @@ def closest_points_qp(
     solver: str = "CLARABEL",
     solver_options: Mapping[str, Any] | None = None,
 ) -> WitnessPoints:
-    """The closest-pair QP ``min ||p - q||^2  s.t.  A_P p <= b_P,  A_Q q <= b_Q`` in CVXPY, always solved.
+    """The closest-pair program ``min ||p - q||  s.t.  A_P p <= b_P,  A_Q q <= b_Q`` in CVXPY, always solved.
+
+    The QP ``min ||p - q||^2`` of the paper, solved in its equivalent second-order-cone form (same minimizers;
+    the distance is then accurate to the solver's tolerance even when it is small).
 
     The problem is translated by the midpoint of the two Chebyshev centres (for conditioning); the solution is
     translated back. Use :func:`witness_points`, which first checks intersection, unless you know the sets are
@@ -250,7 +253,10 @@ def closest_points_qp(
     bQ = Q.b - Q.A @ x0
     p = cp.Variable(n)
     q = cp.Variable(n)
-    prob = cp.Problem(cp.Minimize(cp.sum_squares(p - q)), [P.A @ p <= bP, Q.A @ q <= bQ])
+    # min ||p - q||_2 has the minimizers of min ||p - q||^2; as a second-order cone program its optimal value is
+    # the distance itself, accurate to the solver tolerance (~1e-8) even when the distance is small, where the
+    # squared objective loses half the digits (an error e in d^2 is an error e / 2d in d).
+    prob = cp.Problem(cp.Minimize(cp.norm(p - q, 2)), [P.A @ p <= bP, Q.A @ q <= bQ])
     try:
         prob.solve(solver=solver, **dict(solver_options or {}))
     except cp.error.SolverError as exc:
