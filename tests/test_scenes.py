@@ -69,7 +69,8 @@ def scenes(draw):
 def test_json_round_trip(scene):
     again = Scene.from_json(scene.to_json())
     assert again == scene
-    assert again.to_dict() == scene.to_dict()
+    assert again.to_dict().keys() == scene.to_dict().keys()
+    assert Scene.from_json(again.to_json()) == scene
     for a, b in zip(again.obstacles, scene.obstacles):
         np.testing.assert_array_equal(a.rotation, b.rotation)
     if scene.start is not None:
@@ -302,12 +303,14 @@ def test_generate_scene_gives_up_with_in_collision_error():
 
 
 @needs_spheres
-@pytest.mark.parametrize("family", ["box", "table_pick", "bookshelf_thin"])
+@pytest.mark.parametrize("family", FAMILIES)
 def test_mbm_flags_agree_with_sphere_checker(family):
     for scene in load_mbm_problems(family):
         c = make_checker(scene)
         assert c.is_free(scene.start) == scene.metadata["start_valid"]
         assert c.are_free(np.array(scene.goals)).tolist() == scene.metadata["goals_valid"]
+    # Scene.checker is make_checker(scene), built once
+    assert scene.checker is scene.checker and scene.checker.is_free(scene.start) == scene.metadata["start_valid"]
 
 
 # ------------------------------------------------------------------------------------------------ bimanual

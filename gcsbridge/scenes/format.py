@@ -15,6 +15,7 @@ no half-written file behind.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import os
@@ -264,12 +265,16 @@ class Scene:
             return int(self.seeds.shape[1])
         return None
 
-    @property
-    def goal(self) -> np.ndarray:
-        """The first goal (raises if there is none)."""
-        if not self.goals:
-            raise InvalidInputError(f"scene {self.name!r} has no goal")
-        return self.goals[0]
+    @functools.cached_property
+    def checker(self):
+        """The scene's default collision checker, ``make_checker(self)`` (built on first access, then cached).
+
+        A :class:`~gcsbridge.collision.spheres.SphereRobotChecker` with the scene's base pose, joint limits and
+        collision filters; call :func:`gcsbridge.scenes.make_checker` directly for other options.
+        """
+        from .generators import make_checker
+
+        return make_checker(self)
 
     def replace(self, **changes) -> "Scene":
         """A copy with some fields changed (validated again)."""
@@ -381,15 +386,29 @@ class Scene:
 
     # ------------------------------------------------------------------ comparison
     def __eq__(self, other: object) -> bool:
+        """Same fields, every number equal to 1e-12 (quaternions are re-normalized when read back)."""
         if not isinstance(other, Scene):
             return NotImplemented
-        return self.to_dict() == other.to_dict()
+        return _close(self.to_dict(), other.to_dict())
 
     def __repr__(self) -> str:
         return (
             f"Scene(name={self.name!r}, robot={self.robot!r}, dim={self.dim}, obstacles={len(self.obstacles)}, "
             f"goals={len(self.goals)}, seeds={0 if self.seeds is None else len(self.seeds)})"
         )
+
+
+def _close(a: Any, b: Any, tol: float = 1e-12) -> bool:
+    """Structural equality of JSON-like values with floats compared to ``tol``."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_close(a[k], b[k], tol) for k in a)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_close(x, y, tol) for x, y in zip(a, b))
+    if isinstance(a, bool) or isinstance(b, bool) or a is None or b is None:
+        return a is b or a == b
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return abs(a - b) <= tol
+    return a == b
 
 
 def _rotation_to_quat(R: np.ndarray) -> np.ndarray:
