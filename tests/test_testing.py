@@ -197,3 +197,23 @@ def test_non_strict_edges_accepts_conservative_edge_checker():
     # but the end-point rule still holds without strict_edges
     with pytest.raises(AssertionError, match="end points"):
         check_collision_checker(cross_world(AlwaysFreeEdges), strict_edges=False)
+
+
+# ---------------------------------------------------------------- third-party-style checkers of the package
+@pytest.mark.parametrize("which", ["cage", "bimanual"])
+def test_passes_on_sphere_robot_checkers(which):
+    pytest.importorskip("gcsbridge.collision.spheres")
+    from gcsbridge.scenes import bimanual_shelves_scene, load_mbm_problem, make_checker
+
+    scene = load_mbm_problem("cage", 0) if which == "cage" else bimanual_shelves_scene()
+    report = check_collision_checker(make_checker(scene), rng=1, num_samples=48, num_edges=16)
+    assert 0.0 < report.free_fraction < 1.0
+
+
+def test_passes_on_fcl_checker():
+    fcl_mod = pytest.importorskip("gcsbridge.collision.fcl_checker")
+    from gcsbridge.scenes import load_mbm_problem
+
+    scene = load_mbm_problem("cage", 0)
+    checker = fcl_mod.FclChecker("panda", scene.obstacles)
+    check_collision_checker(checker, rng=2, num_samples=24, num_edges=8)
