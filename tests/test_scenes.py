@@ -248,10 +248,12 @@ def test_generate_scene_deterministic_without_checker():
         assert a.metadata["family"] == family and not a.metadata["validated"]
 
 
+@settings(max_examples=4)
+@given(seed=st.integers(0, 2**32 - 1))
 @pytest.mark.parametrize("family", GEN_FAMILIES)
-def test_generated_scene_within_sample_ranges(family):
+def test_generated_scene_within_sample_ranges(family, seed):
     info = family_ranges(family)
-    scene = generate_scene(family, 3, checker_factory=None)
+    scene = generate_scene(family, seed, checker_factory=None)
     obs = {o.name: o for o in scene.obstacles}
     ref = obs[info["reference"]]
     az = float(np.arctan2(ref.center[1], ref.center[0]))
