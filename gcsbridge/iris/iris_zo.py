@@ -498,7 +498,7 @@ class _Containment:
         self.V = V
         self._lam = cp.Variable(V.shape[0], nonneg=True)
         self._p = cp.Parameter(n)
-        self._prob = cp.Problem(cp.Minimize(cp.sum_squares(V.T @ self._lam - self._p)), [cp.sum(self._lam) == 1])
+        self._prob = cp.Problem(cp.Minimize(cp.norm(V.T @ self._lam - self._p, 2)), [cp.sum(self._lam) == 1])
         self._solver = solver
         self._solver_options = dict(solver_options or {})
 
