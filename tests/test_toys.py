@@ -327,3 +327,23 @@ def test_toy_scene_bad_input():
         narrow_passage_2d(-0.1)
     with pytest.raises(InvalidInputError):
         planar_arm_scene(4)
+
+
+# ------------------------------------------------------------------------------------------------ peer cross-check
+def test_point_world_agrees_with_drake():
+    pytest.importorskip("pydrake")
+    from gcsbridge.iris.drake_adapter import build_drake_checker
+
+    rng = np.random.default_rng(0)
+    worlds = [cross_cspace().checker,
+              PointWorld(-np.ones(3), np.ones(3), [Box([0.2, 0.1, 0.0], [0.3, 0.2, 0.25], random_rotation(rng, 3)),
+                                                   Ball([-0.5, 0.4, 0.3], 0.25)], robot_radius=0.05)]
+    for world in worlds:
+        drake = build_drake_checker(world)
+        Q = rng.uniform(world.lower, world.upper, size=(4000, world.dim))
+        ours = world.are_free(Q)
+        theirs = np.array(drake.CheckConfigsCollisionFree(list(Q)), dtype=bool)
+        clearance = world.distance_to_obstacles(Q) - world.robot_radius
+        bad = ours != theirs
+        assert bad.mean() <= 1e-3 and np.all(np.abs(clearance[bad]) < 1e-6)
+        assert 0.05 < ours.mean() < 0.99
