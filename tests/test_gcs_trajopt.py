@@ -253,6 +253,8 @@ def test_bad_input_raises_clear_errors():
         solve_gcs_trajopt([np.eye(2)], s, g)
     with pytest.raises(InvalidInputError, match="edge"):
         solve_gcs_trajopt(regions, s, g, edges=[(0, 7)])
+    with pytest.raises(InvalidInputError, match="not installed"):
+        solve_gcs_trajopt(regions, s, g, solver="NO_SUCH_SOLVER")
     with pytest.raises(InvalidInputError, match="exactly one"):
         solve_gcs_trajopt(regions, s, g, goals=[g])
 
@@ -280,6 +282,39 @@ def test_preprocessing_prunes_dead_ends_only():
 
 def test_synthetic_7d_chain_solves():
     regions, s, g = synthetic_region_chain(7, 12, rng=0)
-    res = solve_gcs_trajopt(regions, s, g, options=GcsTrajoptOptions(order=1, h_min=0.01, time_weight=0.0), rng=0)
+    res = solve_gcs_trajopt(regions, s, g, options=GcsTrajoptOptions(order=1, h_min=0.01), rng=0)
     assert res.success and res.trajectory.dim == 7
     assert res.cost >= np.linalg.norm(g - s) - 1e-6
+
+
+def test_micp_with_a_continuous_solver_is_a_typed_failure():
+    regions, s, g = ring()
+    res = solve_gcs_trajopt(regions, s, g, options=GcsTrajoptOptions(order=1, convex_relaxation=False))
+    assert res.status is GcsTrajoptStatus.SOLVER_FAILED and res.trajectory is None
+    assert "CLARABEL" in res.message
+
+
+def test_example_runs(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "gcs_2d.py"
+    spec = importlib.util.spec_from_file_location("gcs_2d_example", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = mod.main(out_dir=tmp_path)
+    assert out.exists() and out.stat().st_size > 1000
+
+
+def test_path_continuity_constraints_hold_at_region_boundaries():
+    regions, s, g = ring()
+    res = solve_gcs_trajopt(regions, s, g, options=GcsTrajoptOptions(order=3, continuity_order=2), rng=0)
+    assert res.success and res.trajectory.num_segments >= 2
+    P = res.trajectory.control_points
+    d1 = np.diff(P, axis=1)
+    d2 = np.diff(P, n=2, axis=1)
+    np.testing.assert_allclose(P[:-1, -1], P[1:, 0], atol=1e-6)
+    np.testing.assert_allclose(d1[:-1, -1], d1[1:, 0], atol=1e-5)  # r' continuous
+    np.testing.assert_allclose(d2[:-1, -1], d2[1:, 0], atol=1e-5)  # r'' continuous
+    free = solve_gcs_trajopt(regions, s, g, options=GcsTrajoptOptions(order=3), rng=0)
+    assert free.cost <= res.cost + 1e-6  # constraints can only cost more

@@ -33,7 +33,9 @@ re-uses the compiled problem.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import time
+import warnings
 from typing import Any, Mapping, Sequence
 
 import cvxpy as cp
@@ -60,6 +62,7 @@ TARGET = -2
 """Vertex id of the target point ``q_g`` in edge lists."""
 
 _OK = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
+log = logging.getLogger(__name__)
 
 
 def vertex_set_matrix(
@@ -265,8 +268,12 @@ def solve_cvxpy(
     t0 = time.perf_counter()
     msg = ""
     try:
-        prob.solve(solver=solver, **dict(solver_options or {}))
+        with warnings.catch_warnings():  # reported through the status (and the log) instead
+            warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+            prob.solve(solver=solver, **dict(solver_options or {}))
         status = prob.status
+        if status == cp.OPTIMAL_INACCURATE:
+            log.info("%s returned optimal_inaccurate (%d variables)", solver, prob.size_metrics.num_scalar_variables)
     except cp.error.SolverError as exc:
         status, msg = "solver_error", str(exc)
     except cp.error.DCPError as exc:  # pragma: no cover - a formulation bug
