@@ -1,0 +1,128 @@
+"""Exact IRIS among convex obstacles (Deits & Tedrake 2015): regions avoid every obstacle exactly."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gcsbridge.errors import InCollisionError, InvalidInputError, UnboundedSetError
+from gcsbridge.iris import ConvexIrisOptions, ConvexIrisStatus, ConvexObstacleIris, convex_iris
+from gcsbridge.iris.base import InflationResult, RegionInflator
+from gcsbridge.sets import HPolyhedron
+
+
+def _overlap_radius(P: HPolyhedron, Q: HPolyhedron) -> float:
+    """Chebyshev radius of P ∩ Q (-1 if empty): > 0 means a full-dimensional overlap."""
+    from gcsbridge.errors import EmptySetError
+
+    try:
+        return P.intersection(Q).chebyshev_center()[1]
+    except EmptySetError:
+        return -1.0
+
+
+def test_single_box_known_answer():
+    dom = HPolyhedron.from_box([-1.0, -1.0], [1.0, 1.0])
+    box = HPolyhedron.from_box([0.5, -0.5], [1.0, 0.5])
+    res = convex_iris([0.0, 0.0], dom, [box])
+    assert res.status is ConvexIrisStatus.CONVERGED
+    # the only non-trivial plane is x <= 0.5 (tangent to the seed ball, then to the MVE)
+    np.testing.assert_allclose(res.region.A[4], [1.0, 0.0], atol=1e-6)
+    assert res.region.b[4] == pytest.approx(0.5, abs=1e-6)
+    assert res.ellipsoid.volume() == pytest.approx(np.pi * 0.75 * 1.0, rel=1e-3)  # MVE of [-1,0.5]x[-1,1]
+    assert res.num_qps >= 1
+
+
+def test_cross_with_inflated_boxes_is_free():
+    from gcsbridge.scenes.toys import cross_cspace
+
+    sc = cross_cspace()
+    inf = ConvexObstacleIris.from_checker(sc.checker)
+    dom = HPolyhedron.from_box(sc.checker.lower, sc.checker.upper)
+    for seed in ([0.0, 0.0], [-1.8, 0.0], [0.0, 1.0]):
+        out = inf.inflate(np.array(seed), dom)
+        assert isinstance(out, InflationResult) and out.generator == "convex"
+        S = out.region.hit_and_run(3000, rng=0)
+        assert np.all(sc.checker.are_free(S))
+        assert out.region.contains(seed)
+    out = inf.inflate(np.array([-1.8, 0.0]), dom)
+    assert out.region.max_volume_inscribed_ellipsoid().volume() > 2.0  # the whole horizontal arm
+
+
+def _world(seed: int, dim: int):
+    rng = np.random.default_rng(seed)
+    obstacles = []
+    for _ in range(int(rng.integers(1, 6))):
+        c = rng.uniform(-1.5, 1.5, dim)
+        h = rng.uniform(0.05, 0.5, dim)
+        obstacles.append(HPolyhedron.from_box(c - h, c + h))
+    cand = rng.uniform(-2.0, 2.0, (400, dim))
+    inside = np.zeros(len(cand), bool)
+    for O in obstacles:
+        inside |= O.contains(cand, tol=1e-3)
+    return obstacles, cand[~inside]
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), dim=st.sampled_from([2, 3]))
+def test_property_region_is_obstacle_free_and_contains_seed(seed, dim):
+    obstacles, free = _world(seed, dim)
+    if len(free) == 0:
+        return
+    dom = HPolyhedron.from_box([-2.0] * dim, [2.0] * dim)
+    res = convex_iris(free[0], dom, obstacles, options=ConvexIrisOptions(max_iterations=5))
+    assert res.region.contains(free[0], tol=1e-7)
+    lo, hi = res.region.bounding_box()
+    assert np.all(lo >= -2 - 1e-7) and np.all(hi <= 2 + 1e-7)
+    for O in obstacles:  # exact: at most touching
+        assert _overlap_radius(res.region, O) <= 1e-5
+    assert res.ellipsoid.log_volume() > -np.inf
+    again = convex_iris(free[0], dom, obstacles, options=ConvexIrisOptions(max_iterations=5))
+    assert again.region == res.region  # deterministic
+
+
+def test_seed_not_contained_returns_previous():
+    # a long obstacle close to a seed off the centre: later MVE centres move away; seed must stay inside
+    dom = HPolyhedron.from_box([-2.0, -2.0], [2.0, 2.0])
+    obs = [HPolyhedron.from_box([-2.0, 0.05], [2.0, 0.3])]
+    res = convex_iris([1.9, 0.0], dom, obs)
+    assert res.region.contains([1.9, 0.0])
+
+
+def test_bad_inputs():
+    dom = HPolyhedron.from_box([-1.0, -1.0], [1.0, 1.0])
+    box = HPolyhedron.from_box([-0.2, -0.2], [0.2, 0.2])
+    with pytest.raises(InCollisionError):
+        convex_iris([0.0, 0.0], dom, [box])
+    with pytest.raises(InvalidInputError, match="outside the domain"):
+        convex_iris([2.0, 0.0], dom, [box])
+    with pytest.raises(UnboundedSetError):
+        convex_iris([0.5, 0.5], HPolyhedron(np.eye(2), np.ones(2)), [box])
+    with pytest.raises(InvalidInputError):
+        convex_iris([0.5, 0.5, 0.5], dom, [box])
+    with pytest.raises(InvalidInputError):
+        convex_iris([0.5, 0.5], dom, [HPolyhedron.from_box([0.0] * 3, [1.0] * 3)])
+    with pytest.raises(InvalidInputError):
+        ConvexIrisOptions(max_iterations=0)
+    with pytest.raises(InvalidInputError):
+        ConvexObstacleIris(["not a polytope"])  # type: ignore[list-item]
+
+
+def test_from_checker_rejects_balls():
+    from gcsbridge.collision.toys import Ball, PointWorld
+
+    world = PointWorld([-1.0, -1.0], [1.0, 1.0], [Ball([0.5, 0.5], 0.1)])
+    with pytest.raises(InvalidInputError, match="polytopes"):
+        ConvexObstacleIris.from_checker(world)
+
+
+def test_inflator_protocol_and_pickle():
+    inf = ConvexObstacleIris([HPolyhedron.from_box([0.5, -0.5], [1.0, 0.5])])
+    assert isinstance(inf, RegionInflator)
+    inf2 = pickle.loads(pickle.dumps(inf))
+    out = inf2.inflate([0.0, 0.0], HPolyhedron.from_box([-1.0, -1.0], [1.0, 1.0]))
+    assert out.region.contains([0.0, 0.0]) and not out.region.contains([0.6, 0.0])

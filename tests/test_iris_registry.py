@@ -1,0 +1,91 @@
+"""Registry of region generators and the Drake adapter (Drake cross-checks skip when pydrake is missing)."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+from gcsbridge.errors import InvalidInputError
+from gcsbridge.iris import (
+    ConvexObstacleIris,
+    IrisZoInflator,
+    IrisZoOptions,
+    available_inflators,
+    iris_zo,
+    make_inflator,
+    register_inflator,
+)
+from gcsbridge.iris.base import RegionInflator, as_inflation_result
+from gcsbridge.sets import HPolyhedron
+
+
+@pytest.fixture(scope="module")
+def cross():
+    from gcsbridge.scenes.toys import cross_cspace
+
+    sc = cross_cspace()
+    return sc.checker, HPolyhedron.from_box(sc.checker.lower, sc.checker.upper)
+
+
+def test_available_and_make(cross):
+    checker, dom = cross
+    names = available_inflators()
+    assert {"iris_zo", "convex"} <= set(names)
+    zo = make_inflator("iris_zo", checker, num_particles=200, epsilon=0.05, max_iterations=1)
+    assert isinstance(zo, IrisZoInflator) and isinstance(zo, RegionInflator)
+    assert zo.options.num_particles == 200
+    cv = make_inflator("convex", checker)
+    assert isinstance(cv, ConvexObstacleIris)
+    for inf in (zo, cv):
+        out = as_inflation_result(pickle.loads(pickle.dumps(inf)).inflate(np.zeros(2), dom, rng=0), np.zeros(2))
+        assert out.region.contains(np.zeros(2))
+        assert out.generator == inf.name
+
+
+def test_make_errors(cross):
+    checker, _ = cross
+    with pytest.raises(InvalidInputError, match="unknown inflator"):
+        make_inflator("nope", checker)
+    with pytest.raises(InvalidInputError, match="checker"):
+        make_inflator("iris_zo")
+    with pytest.raises(InvalidInputError, match="not both"):
+        make_inflator("iris_zo", checker, options=IrisZoOptions(), tau=0.3)
+    with pytest.raises(InvalidInputError):
+        make_inflator("iris_zo", checker, tau=3.0)
+
+
+def test_register_custom():
+    class Boxer:
+        name = "boxer"
+
+        def inflate(self, seed, domain, *, rng=None):
+            return HPolyhedron.from_box(np.asarray(seed) - 0.1, np.asarray(seed) + 0.1)
+
+    from gcsbridge.iris.registry import _REGISTRY
+
+    register_inflator("boxer", lambda checker, **kw: Boxer())
+    try:
+        inf = make_inflator("boxer")
+        assert "boxer" in available_inflators()
+        out = as_inflation_result(inf.inflate([0.0, 0.0], None), [0.0, 0.0], "boxer")
+        assert out.region.contains([0.05, 0.05])
+    finally:
+        _REGISTRY.pop("boxer", None)
+    with pytest.raises(InvalidInputError):
+        register_inflator("", lambda checker: None)
+
+
+@pytest.mark.peers
+def test_drake_iris_zo_matches_ours_on_the_cross(cross):
+    pytest.importorskip("pydrake")
+    checker, dom = cross
+    ours = iris_zo([0.0, 0.0], dom, checker, rng=0)
+    d = make_inflator("drake_iris_zo", checker, parallelism=1)
+    out = pickle.loads(pickle.dumps(d)).inflate(np.zeros(2), dom, rng=0)
+    assert out.generator == "drake_iris_zo"
+    assert out.region.num_faces == ours.region.num_faces == 8
+    vol_d = out.region.max_volume_inscribed_ellipsoid().volume()
+    assert vol_d == pytest.approx(ours.ellipsoid.volume(), rel=0.05)
+    np.testing.assert_array_equal(out.region.A[:4], dom.A)
