@@ -168,8 +168,10 @@ def plot_regions(
             V = polytope_vertices(R)
             if len(V) < 3:
                 continue
-            patch = Polygon(V, closed=True, facecolor=color, edgecolor=ec, alpha=alpha, lw=lw, gid=f"region:{i}")
+            patch = Polygon(V, closed=True, facecolor=color, edgecolor=color, alpha=alpha, lw=1.0, gid=f"region:{i}")
             ax.add_patch(patch)
+            if i in highlight:
+                ax.add_patch(Polygon(V, closed=True, fill=False, edgecolor=ec, lw=lw, gid=f"highlight:{i}"))
             center = V.mean(axis=0)
         elif three_d:
             from mpl_toolkits.mplot3d.art3d import Poly3DCollection
@@ -194,7 +196,7 @@ def plot_regions(
                 ax.text(center[0], center[1], f"R{i}", fontsize=7, ha="center", va="center")
     if not three_d:
         ax.autoscale_view()
-        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_aspect("equal", adjustable="box")
         if d > 3:
             ax.set_title(f"bounding-box projections on coordinates {tuple(dims)}", fontsize=9)
     else:

@@ -1,0 +1,270 @@
+"""``plan(...)``: the whole pipeline in one call — regions (or seeds) -> GCS-Bridging if needed -> GCS trajectory.
+
+The explicit pipeline it wraps (see ``docs/tutorial.md``)::
+
+    checker -> inflate seeds (RegionInflator) -> RegionGraph -> gcs_bridging (Algorithm 1), only when start and
+    goal lie in different components -> solve_gcs_trajopt (Eq. 5, cost Eq. 11) -> Trajectory
+
+Every part can be swapped by passing an object (or a registry name): the checker, the inflator, the bridging
+strategy and its options, the trajectory options, the convex solver and the inflation executor.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import time
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .errors import InvalidInputError
+from .sets import HPolyhedron
+from .typing import RngLike, as_config, as_rng
+
+__all__ = ["PlanStatus", "PlanResult", "plan", "inflate_seeds"]
+
+
+class PlanStatus(enum.Enum):
+    """Outcome of :func:`plan`."""
+
+    SUCCESS = "success"
+    """A trajectory from start through every goal was found."""
+    BRIDGING_FAILED = "bridging_failed"
+    """GCS-Bridging could not connect start and goal within its budget (no trajectory was attempted)."""
+    TRAJOPT_FAILED = "trajopt_failed"
+    """The map was connected but GCS trajectory optimization failed (see ``trajopt.status``)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class PlanResult:
+    """Result of :func:`plan`.
+
+    Attributes
+    ----------
+    status : PlanStatus
+    trajectory : gcsbridge.gcs.Trajectory or None
+    cost : float
+        ``a L + b T`` (Eq. 11) of the trajectory; ``nan`` without one.
+    regions : tuple of HPolyhedron
+        The final map (initial regions, then the ones bridging added).
+    graph : gcsbridge.graph.RegionGraph
+        Overlap graph of ``regions``.
+    bridging : tuple of GcsBridgingResult
+        One per leg that needed bridging (empty when the initial map already connected everything).
+    trajopt : GcsTrajoptResult or None
+    num_regions_initial : int
+    num_components_initial : int
+    seconds : dict
+        ``{"inflate", "bridge", "trajopt", "total"}`` (s).
+    """
+
+    status: PlanStatus
+    trajectory: Any
+    cost: float
+    regions: tuple[HPolyhedron, ...]
+    graph: Any
+    bridging: tuple[Any, ...]
+    trajopt: Any
+    num_regions_initial: int
+    num_components_initial: int
+    seconds: dict
+
+    @property
+    def success(self) -> bool:
+        return self.status is PlanStatus.SUCCESS
+
+    @property
+    def num_added(self) -> int:
+        """Regions added by bridging (``ΔN_R``)."""
+        return len(self.regions) - self.num_regions_initial
+
+
+def inflate_seeds(seeds, checker, inflator, *, domain: HPolyhedron | None = None, rng: RngLike = None,
+                  skip_covered: bool = True) -> tuple[list[HPolyhedron], list[np.ndarray]]:
+    """Inflate a region at each seed, in order (one spawned stream per seed).
+
+    ``skip_covered``: a seed already inside an earlier region of this call is skipped. Returns ``(regions,
+    seeds_used)``.
+    """
+    from .iris.base import as_inflation_result
+
+    S = np.atleast_2d(np.asarray(seeds, dtype=float))
+    if S.ndim != 2 or S.shape[1] != int(checker.dim):
+        raise InvalidInputError(f"seeds must have shape (k, {checker.dim}), got {S.shape}")
+    domain = domain if domain is not None else HPolyhedron.from_box(checker.lower, checker.upper)
+    streams = as_rng(rng).spawn(len(S))
+    regions: list[HPolyhedron] = []
+    used: list[np.ndarray] = []
+    for s, g in zip(S, streams):
+        if skip_covered and any(R.contains(s) for R in regions):
+            continue
+        res = as_inflation_result(inflator.inflate(s, domain, rng=g), s, getattr(inflator, "name", ""))
+        regions.append(res.region)
+        used.append(s)
+    return regions, used
+
+
+def _resolve_inflator(inflator: Any, checker: Any, inflator_options: Mapping[str, Any] | None):
+    if isinstance(inflator, str):
+        from .iris.registry import make_inflator
+
+        return make_inflator(inflator, checker, **dict(inflator_options or {}))
+    if inflator_options:
+        raise InvalidInputError("inflator_options are only for an inflator given by name")
+    if not hasattr(inflator, "inflate"):
+        raise InvalidInputError(f"inflator must be a registry name or a RegionInflator, got {type(inflator)!r}")
+    return inflator
+
+
+def plan(
+    scene: Any = None,
+    *,
+    checker: Any = None,
+    start=None,
+    goal=None,
+    goals: Sequence[Any] | None = None,
+    regions: Any = None,
+    seeds=None,
+    inflator: Any = "iris_zo",
+    inflator_options: Mapping[str, Any] | None = None,
+    strategy: str = "hybrid",
+    bridging_options: Any = None,
+    trajopt_options: Any = None,
+    solver: str = "CLARABEL",
+    solver_options: Mapping[str, Any] | None = None,
+    executor: Any = "serial",
+    rng: RngLike = None,
+) -> PlanResult:
+    """Plan a trajectory from ``start`` through ``goal`` (or ``goals``), repairing the map when it is disconnected.
+
+    Parameters
+    ----------
+    scene : optional
+        Anything with ``checker``, ``start``, ``goal`` (or ``goals``) and ``seeds`` attributes (a
+        :class:`~gcsbridge.scenes.toys.ToyScene`); explicit keywords override its fields.
+    checker : CollisionChecker
+        Needed for bridging and inflation.
+    start, goal, goals
+        ``q_s`` and ``q_g`` (or a sequence of goals visited in order, as in the paper's Table I).
+    regions : sequence of HPolyhedron or RegionGraph, optional
+        The initial map. If omitted it is built by inflating ``seeds`` (start and goal first).
+    seeds : (k, dim) array, optional
+        Seeds to inflate when ``regions`` is omitted, and the seeds ``s_i`` of Eq. (6) when regions are given.
+    inflator : str or RegionInflator
+        Region generator for the initial map and for bridging ("iris_zo", "convex", ...).
+    strategy : {"rrtc", "direct_line", "hybrid"}
+        Reconnection strategy of Algorithm 1, line 10.
+    bridging_options : GcsBridgingOptions, optional
+        Default: stop as soon as the current start and goal connect.
+    trajopt_options : GcsTrajoptOptions, optional
+    solver, solver_options
+        The convex solver of the trajectory optimization (CVXPY name).
+    executor
+        How bridging's inflation batches run ("serial", "process", an Executor...).
+    rng
+        One seed for everything; split into independent streams for inflation, bridging and rounding.
+
+    Returns
+    -------
+    PlanResult
+
+    Examples
+    --------
+    >>> from gcsbridge.api import plan
+    >>> from gcsbridge.scenes.toys import narrow_passage_2d
+    >>> res = plan(narrow_passage_2d(), inflator="convex", rng=0)
+    >>> res.success, res.num_added > 0
+    (True, True)
+    """
+    from .bridging import GcsBridgingOptions, gcs_bridging
+    from .gcs import solve_gcs_trajopt
+    from .graph import RegionGraph
+
+    t_begin = time.perf_counter()
+    if scene is not None:
+        checker = checker if checker is not None else getattr(scene, "checker", None)
+        start = start if start is not None else getattr(scene, "start", None)
+        if goal is None and goals is None:
+            if getattr(scene, "goal", None) is not None:
+                goal = scene.goal
+            elif getattr(scene, "goals", None) is not None:
+                goals = list(scene.goals)
+        if seeds is None and regions is None:
+            seeds = getattr(scene, "seeds", None)
+    if checker is None:
+        raise InvalidInputError("plan: a collision checker is needed (checker= or a scene)")
+    dim = int(checker.dim)
+    if start is None:
+        raise InvalidInputError("plan: start is required")
+    q_s = as_config(start, dim, "start")
+    if goals is not None and goal is not None:
+        raise InvalidInputError("plan: give goal or goals, not both")
+    if goals is None:
+        if goal is None:
+            raise InvalidInputError("plan: goal (or goals) is required")
+        goals = [goal]
+    G = [as_config(g, dim, f"goals[{k}]") for k, g in enumerate(goals)]
+    if not G:
+        raise InvalidInputError("plan: goals is empty")
+    rng_inflate, rng_bridge, rng_gcs = as_rng(rng).spawn(3)
+    inflator = _resolve_inflator(inflator, checker, inflator_options)
+
+    # ---- initial map
+    t0 = time.perf_counter()
+    if regions is None:
+        S = [q_s, *G] + ([] if seeds is None else list(np.atleast_2d(np.asarray(seeds, float))))
+        regs, used = inflate_seeds(np.vstack(S), checker, inflator, rng=rng_inflate)
+        graph = RegionGraph(regs, used)
+    elif isinstance(regions, RegionGraph):
+        graph = regions.copy()
+    else:
+        graph = RegionGraph(list(regions), None if seeds is None else list(np.asarray(seeds, float)))
+    t_inflate = time.perf_counter() - t0
+    n_init, v_init = len(graph), graph.num_components
+
+    # ---- bridging, leg by leg (q_s -> g_1 -> g_2 ...), only where the leg's end points are disconnected
+    t0 = time.perf_counter()
+    points = [q_s, *G]
+    for k, q in enumerate(points):
+        if graph.region_containing(q) is None:
+            raise InvalidInputError(f"plan: {'start' if k == 0 else f'goal {k - 1}'} {q.tolist()} lies in no region")
+    if bridging_options is None:
+        bridging_options = GcsBridgingOptions(stop_when_start_goal_connected=True)
+    results = []
+    ok = True
+    streams = rng_bridge.spawn(len(points) - 1)
+    for a, b, g in zip(points[:-1], points[1:], streams):
+        if graph.connected(graph.region_containing(a), graph.region_containing(b)):
+            continue
+        res = gcs_bridging(graph, checker, inflator, strategy=strategy, options=bridging_options,
+                           executor=executor, rng=g, start=a, goal=b)
+        results.append(res)
+        graph = res.graph
+        if not res.success:
+            ok = False
+            break
+    t_bridge = time.perf_counter() - t0
+    ids = graph.ids()
+    final_regions = tuple(graph.region(i) for i in ids)
+
+    def done(status, traj=None, cost=float("nan"), trajopt=None, t_gcs=0.0) -> PlanResult:
+        return PlanResult(status, traj, cost, final_regions, graph, tuple(results), trajopt, n_init, v_init,
+                          {"inflate": t_inflate, "bridge": t_bridge, "trajopt": t_gcs,
+                           "total": time.perf_counter() - t_begin})
+
+    if not ok:
+        return done(PlanStatus.BRIDGING_FAILED)
+
+    # ---- GCS trajectory optimization through the connected map
+    t0 = time.perf_counter()
+    index = {i: k for k, i in enumerate(ids)}
+    edges = [(index[i], index[j]) for i, j in graph.edges()]
+    kw: dict[str, Any] = {"goals": G} if len(G) > 1 else {}
+    tr = solve_gcs_trajopt(list(final_regions), q_s, None if len(G) > 1 else G[0], options=trajopt_options,
+                           edges=edges, solver=solver, solver_options=solver_options, rng=rng_gcs, **kw)
+    t_gcs = time.perf_counter() - t0
+    if tr.trajectory is None:
+        return done(PlanStatus.TRAJOPT_FAILED, trajopt=tr, t_gcs=t_gcs)
+    return done(PlanStatus.SUCCESS, tr.trajectory, float(tr.cost), tr, t_gcs)
