@@ -36,6 +36,7 @@ from .base import BatchCollisionChecker
 __all__ = ["SphereRobotChecker", "CYLINDER_MODELS", "as_obstacles"]
 
 CYLINDER_MODELS = ("capsule", "box", "cylinder")
+_PRUNE_CACHE: dict = {}  # (robot files, bodies, padding, limits, step) -> bool mask of kept sphere pairs
 
 
 def as_obstacles(obstacles) -> list[Obstacle]:
@@ -126,6 +127,18 @@ def _obb_overlap(ca, Ra, ha, cb, Rb, hb, eps=1e-9):
             rhs = ha[i1] * AR[i2, j] + ha[i2] * AR[i1, j] + hb[j1] * AR[i, j2] + hb[j2] * AR[i, j1]
             sep |= lhs > rhs
     return ~sep
+
+
+class _Frames:
+    """FK result of one chunk (``R`` (L, 3, 3, n), ``p`` (L, 3, n)) with a cache of derived per-body arrays."""
+
+    __slots__ = ("R", "p", "cache")
+
+    def __init__(self, R, p) -> None:
+        self.R, self.p, self.cache = R, p, {}
+
+    def __iter__(self):
+        return iter((self.R, self.p))
 
 
 class _ObstacleSet:
@@ -238,7 +251,7 @@ class SphereRobotChecker(BatchCollisionChecker):
     lower, upper : array_like, optional
         Joint limits (default: the robot's).
     check_limits : bool
-        Raise :class:`~gcsbridge.errors.InvalidInputError` for configurations outside ``[lower, upper]`` (+1e-6).
+        Raise :class:`~gcsbridge.errors.InvalidInputError` for configurations outside ``[lower, upper]`` (+1e-5).
     """
 
     def __init__(self, robot, obstacles: Sequence[Obstacle] = (), *, padding: float = 0.0,
@@ -279,6 +292,7 @@ class SphereRobotChecker(BatchCollisionChecker):
         self._build_bodies()
         self._build_pairs()
         self._precheck_static()
+        self._build_dense()
 
     # ------------------------------------------------------------------------------------------------------------
     def _build_bodies(self) -> None:
@@ -331,6 +345,7 @@ class SphereRobotChecker(BatchCollisionChecker):
                                extras=extras, bc=bc, br=br,
                                C=np.asarray(centers, dtype=dt), r=np.asarray(radii, dtype=dt)))
         self._bodies = bodies
+        self._body_br = np.array([b["br"] for b in bodies], dtype=dt)
         self._fk_links = sorted({b["root"] for b in bodies})
         # reach culling: a static pivot point (origin of the first moving joint above the body) and the reach
         pivot = self._pivots()
@@ -431,7 +446,74 @@ class SphereRobotChecker(BatchCollisionChecker):
                     continue
                 self._pairs.append(dict(a=i, b=j, ia=np.array(ia, dtype=np.int64), ib=np.array(ib, dtype=np.int64),
                                         extras=ex, static=kind_static))
+        for pr in self._pairs:
+            self._prune_chain_pairs(pr)
+        self._pairs = [pr for pr in self._pairs if len(pr["ia"]) or pr["extras"]]
         self.num_self_sphere_pairs = int(sum(len(p["ia"]) for p in self._pairs))
+
+    def _prune_chain_pairs(self, pr, max_joints: int = 2, step: float = 0.05) -> None:
+        """Drop sphere pairs that can never collide, for body pairs joined by <= ``max_joints`` moving joints.
+
+        The relative pose of two bodies on one chain depends only on the joints between them. Over a grid of those
+        joints (spacing ``step`` rad) the smallest centre distance of each sphere pair is computed; between grid
+        points a centre moves by at most ``sum_j lever_j * step / 2`` (``lever_j`` bounds its distance to joint
+        ``j``'s origin), so a pair whose grid minimum minus that margin is >= ``r_a + r_b + padding`` is provably
+        never in collision and is removed (exact pruning, no approximation of the semantics).
+        """
+        rb = self.robot
+        if len(pr["ia"]) <= 16:
+            return
+        parent = {s.link: s for s in rb._steps}
+        a, b = self._bodies[pr["a"]], self._bodies[pr["b"]]
+        up, down = (a, b)
+        chain = []
+        j = down["root"]
+        while j in parent and j != up["root"]:
+            chain.append(parent[j])
+            j = parent[j].parent
+        if j != up["root"]:
+            up, down = b, a
+            chain = []
+            j = down["root"]
+            while j in parent and j != up["root"]:
+                chain.append(parent[j])
+                j = parent[j].parent
+            if j != up["root"]:
+                return
+        moving = [s for s in chain if s.kind != "fixed"]
+        if not moving or len(moving) > max_joints or any(s.kind != "revolute" for s in moving):
+            return
+        dofs = sorted({s.dof for s in moving})
+        if len(dofs) != len(moving):
+            return
+        key = (rb.urdf_path, rb.srdf_path, rb.link_names[a["root"]], rb.link_names[b["root"]], self.padding,
+               tuple(self.lower), tuple(self.upper), step)
+        cache = _PRUNE_CACHE
+        if key not in cache:
+            axes = [np.arange(self.lower[d], self.upper[d] + step, step).clip(self.lower[d], self.upper[d])
+                    for d in dofs]
+            grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, len(dofs))
+            Q = np.tile((self.lower + self.upper) / 2, (len(grid), 1))
+            Q[:, dofs] = grid
+            R, p = rb._fk_soa(Q, np.float64, None, links=[up["root"], down["root"]])
+            Xu = np.matmul(up["centers"], R[up["root"]]) + p[up["root"]][:, None, :]
+            Xd = np.matmul(down["centers"], R[down["root"]]) + p[down["root"]][:, None, :]
+            margin = 0.0
+            for s_ in moving:
+                o = p[s_.link][:, None, :]
+                lever = float(np.sqrt(((Xd - o) ** 2).sum(0)).max()) * 1.05 + 0.01
+                margin += lever * step / 2
+            ia, ib = pr["ia"], pr["ib"]
+            iu, idn = (ia, ib) if up is a else (ib, ia)
+            d2 = np.full(len(iu), np.inf)
+            for g0 in range(0, len(grid), 2048):
+                D = Xu[:, iu, g0:g0 + 2048] - Xd[:, idn, g0:g0 + 2048]
+                d2 = np.minimum(d2, np.einsum("ipg,ipg->pg", D, D).min(axis=1))
+            dmin = np.sqrt(d2)
+            ru, rd = up["radii"][iu], down["radii"][idn]
+            cache[key] = dmin - margin < ru + rd + max(self.padding, 0.0)
+        keep = cache[key]
+        pr["ia"], pr["ib"] = pr["ia"][keep], pr["ib"][keep]
 
     def _precheck_static(self) -> None:
         """Static bodies vs obstacles, and static-static body pairs: constant, checked once."""
@@ -457,23 +539,32 @@ class SphereRobotChecker(BatchCollisionChecker):
     def _body_frames(self, Q):
         R, p = self.robot._fk_soa(Q, self.dtype, self.base_pose, links=self._fk_links,
                                   zero_tol=1e-12 if self.dtype == np.float32 else 0.0)
-        return R, p
+        return _Frames(R, p)
 
     def _body_points(self, b, frames, cols=None):
         """World positions (3, S, K) of body ``b``'s spheres at configurations ``cols`` (all if None)."""
         R, p = frames
-        Rb, pb = R[b["root"]], p[b["root"]]
-        if cols is not None:
-            Rb, pb = Rb[:, :, cols], pb[:, cols]
-        X = np.matmul(b["C"], Rb)  # (3, S, K): X[i, s] = sum_k C[s, k] R[i, k]
-        X += pb[:, None, :]
+        n = R.shape[-1]
+        key = ("X", id(b))
+        if key in frames.cache or cols is None or 8 * len(cols) > n:
+            if key not in frames.cache:
+                X = np.matmul(b["C"], R[b["root"]])  # (3, S, n): X[i, s] = sum_k C[s, k] R[i, k]
+                X += p[b["root"]][:, None, :]
+                frames.cache[key] = X
+            X = frames.cache[key]
+            return X if cols is None else X[:, :, cols]
+        X = np.matmul(b["C"], R[b["root"]][:, :, cols])
+        X += p[b["root"]][:, None, cols]
         return X
 
     def _body_center(self, b, frames):
-        R, p = frames
-        c = b["bc"].astype(self.dtype)
-        Rb = R[b["root"]]
-        return p[b["root"]] + Rb[:, 0] * c[0] + Rb[:, 1] * c[1] + Rb[:, 2] * c[2]
+        key = ("c", id(b))
+        if key not in frames.cache:
+            R, p = frames
+            c = b["bc"].astype(self.dtype)
+            Rb = R[b["root"]]
+            frames.cache[key] = p[b["root"]] + Rb[:, 0] * c[0] + Rb[:, 1] * c[1] + Rb[:, 2] * c[2]
+        return frames.cache[key]
 
     def _env_body(self, bi, frames, cols, free, coarse=True):
         """Environment check of body ``bi`` at configurations ``cols`` (int[K], chunk-local); returns free[K]."""
@@ -511,13 +602,17 @@ class SphereRobotChecker(BatchCollisionChecker):
 
     def _extra_pose(self, b, P, frames, cols):
         """World pose of an extra primitive: centre (3, K) and axes (3, 3, K)."""
-        R, p = frames
-        Rb, pb = R[b["root"]][:, :, cols], p[b["root"]][:, cols]
-        Pr = P[:3, :3].astype(self.dtype)
-        t = P[:3, 3].astype(self.dtype)
-        c = pb + Rb[:, 0] * t[0] + Rb[:, 1] * t[1] + Rb[:, 2] * t[2]
-        A = np.einsum("ikn,kj->ijn", Rb, Pr)
-        return c, A
+        key = ("e", id(P))
+        if key not in frames.cache:
+            R, p = frames
+            Rb, pb = R[b["root"]], p[b["root"]]
+            Pr = P[:3, :3].astype(self.dtype)
+            t = P[:3, 3].astype(self.dtype)
+            c = pb + Rb[:, 0] * t[0] + Rb[:, 1] * t[1] + Rb[:, 2] * t[2]
+            A = np.einsum("ikn,kj->ijn", Rb, Pr)
+            frames.cache[key] = (c, A)
+        c, A = frames.cache[key]
+        return c[:, cols], A[:, :, cols]
 
     def _extra_vs_obstacles(self, b, prim, P, frames, cols, kind, oidx):
         """bool[F]: extra primitive ``prim`` of body ``b`` hits obstacle ``oidx[f]`` at configuration ``cols[f]``."""
@@ -548,7 +643,11 @@ class SphereRobotChecker(BatchCollisionChecker):
 
         from .fcl_checker import obstacle_geometry, primitive_geometry
 
-        ga = primitive_geometry(prim, self.padding)
+        key = (id(prim), self.padding)
+        cache = self.__dict__.setdefault("_fcl_cache", {})
+        if key not in cache:
+            cache[key] = (prim, primitive_geometry(prim, self.padding))
+        ga = cache[key][1]
         out = np.zeros(len(others), dtype=bool)
         req = fcl.CollisionRequest()
         for k, spec in enumerate(others):
@@ -559,7 +658,10 @@ class SphereRobotChecker(BatchCollisionChecker):
                 ob = fcl.CollisionObject(gb, fcl.Transform(Tb[:3, :3], Tb[:3, 3]))
             else:
                 qprim, cb, Ab = spec[1], other_poses[0][:, k], other_poses[1][:, :, k]
-                ob = fcl.CollisionObject(primitive_geometry(qprim, 0.0),
+                kq = (id(qprim), 0.0)
+                if kq not in cache:
+                    cache[kq] = (qprim, primitive_geometry(qprim, 0.0))
+                ob = fcl.CollisionObject(cache[kq][1],
                                          fcl.Transform(np.asarray(Ab, float), np.asarray(cb, float)))
             out[k] = fcl.collide(oa, ob, req, fcl.CollisionResult()) > 0
         return out
@@ -587,10 +689,30 @@ class SphereRobotChecker(BatchCollisionChecker):
         if len(pr["ia"]):
             Xa = self._body_points(a, frames, sub)
             Xb = self._body_points(b, frames, sub)
-            d = Xa[:, pr["ia"], :] - Xb[:, pr["ib"], :]
-            s = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-            thr = (a["r"][pr["ia"]] + b["r"][pr["ib"]] + pad)[:, None]
-            hit = np.any(s < thr * thr, axis=0)
+            ia, ib = pr["ia"], pr["ib"]
+            if len(ia) <= 16:
+                d = Xa[:, ia, :] - Xb[:, ib, :]
+                s = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+                thr = (a["r"][ia] + b["r"][ib] + pad)[:, None]
+                hit = np.any(s < thr * thr, axis=0)
+            else:
+                # second level: each sphere against the other body's bounding sphere, then exact pairs only where
+                # both spheres pass
+                R, p = frames
+                ca = self._body_center(a, frames)[:, sub]
+                cb = self._body_center(b, frames)[:, sub]
+                ta = a["r"] + self.dtype(b["br"]) + pad
+                tb = b["r"] + self.dtype(a["br"]) + pad
+                ma = _sq_sphere(Xa, cb[:, None, :]) < (ta * ta)[:, None]  # (Sa, K)
+                mb = _sq_sphere(Xb, ca[:, None, :]) < (tb * tb)[:, None]
+                pi, ki = np.nonzero(ma[ia] & mb[ib])
+                hit = np.zeros(len(sub), dtype=bool)
+                if len(pi):
+                    u, v = ia[pi], ib[pi]
+                    d = Xa[:, u, ki] - Xb[:, v, ki]
+                    s = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+                    thr = a["r"][u] + b["r"][v] + pad
+                    hit[ki[s < thr * thr]] = True
             out[k_loc[hit]] = False
         for side, e, other, t in pr["extras"]:
             holder, partner = (a, b) if side == "a" else (b, a)
@@ -617,14 +739,26 @@ class SphereRobotChecker(BatchCollisionChecker):
                     hit = _obb_overlap(c, A, (prim.half_extents + max(self.padding, 0))[:, None], cb, Ab,
                                        qprim.half_extents[:, None])
                 else:
-                    hit = self._fcl_pairs(prim, c, A, [("prim", qprim)] * len(sub), (cb, Ab))
+                    # prefilter with exact tests against the bounding spheres, then fcl on what is left
+                    rq = qprim.bounding_radius + self.padding
+                    if prim.kind == "box":
+                        loc = np.einsum("jin,jn->in", A, cb - c)
+                        s2 = _sq_box(loc, np.zeros(3), np.eye(3), prim.half_extents)
+                    else:
+                        s2 = _sq_sphere(cb, c)
+                        rq += prim.bounding_radius
+                    hit = np.zeros(len(sub), dtype=bool)
+                    cand = np.flatnonzero(s2 < rq * rq)
+                    if len(cand):
+                        hit[cand] = self._fcl_pairs(prim, c[:, cand], A[:, :, cand], [("prim", qprim)] * len(cand),
+                                                    (cb[:, cand], Ab[:, :, cand]))
             out[k_loc[hit]] = False
         return out
 
     # ------------------------------------------------------------------------------------------------------------
     def _are_free(self, Q: np.ndarray) -> np.ndarray:
         if self.check_limits:
-            bad = (Q < self.lower - 1e-6) | (Q > self.upper + 1e-6)
+            bad = (Q < self.lower - 1e-5) | (Q > self.upper + 1e-5)
             if np.any(bad):
                 r, c = np.argwhere(bad)[0]
                 raise InvalidInputError(
@@ -633,10 +767,75 @@ class SphereRobotChecker(BatchCollisionChecker):
         N = Q.shape[0]
         if self._always_colliding:
             return np.zeros(N, dtype=bool)
+        if N <= self.dense_max and self._dense is not None:
+            return self._dense_free(Q)
         out = np.empty(N, dtype=bool)
         for s in range(0, N, self.chunk_size):
             out[s:s + self.chunk_size] = self._chunk(Q[s:s + self.chunk_size])
         return out
+
+    dense_max = 12
+    """Batches of at most this many configurations take the dense path (all spheres x all obstacles, 4x4 FK)."""
+
+    def _build_dense(self) -> None:
+        """Arrays for :meth:`_dense_free` (robots without non-sphere primitives only)."""
+        self._dense = None
+        if any(b["extras"] for b in self._bodies):
+            return
+        dt = self.dtype
+        offs = np.cumsum([0] + [len(b["C"]) for b in self._bodies])
+        root = np.concatenate([[b["root"]] * len(b["C"]) for b in self._bodies]).astype(np.int64)
+        C = np.concatenate([b["centers"] for b in self._bodies]).astype(dt)
+        r = np.concatenate([b["radii"] for b in self._bodies]).astype(dt)
+        moving = np.concatenate([[not b["static"]] * len(b["C"]) for b in self._bodies]).astype(bool)
+        ia = [offs[pr["a"]] + pr["ia"] for pr in self._pairs if not pr["static"]]
+        ib = [offs[pr["b"]] + pr["ib"] for pr in self._pairs if not pr["static"]]
+        ia = np.concatenate(ia).astype(np.int64) if ia else np.zeros(0, np.int64)
+        ib = np.concatenate(ib).astype(np.int64) if ib else np.zeros(0, np.int64)
+        mv = np.flatnonzero(moving)
+        pad = self.padding
+        o = self._obs
+        self._dense = dict(root=root[mv], C=C[mv], r=r[mv] + dt(pad), ia=ia, ib=ib, r_all=r, root_all=root,
+                           C_all=C, thr_self=(r[ia] + r[ib] + dt(pad)) ** 2, mv=mv,
+                           boxR=o.box_R, boxc=o.box_c, boxh=o.box_h, sphc=o.sph_c, sphr=o.sph_r,
+                           capa=o.cap_a, capu=o.cap_u, capL=o.cap_L, capr=o.cap_r,
+                           cylc=o.cyl_c, cylu=o.cyl_u, cylhl=o.cyl_hl, cylr=o.cyl_r)
+
+    def _dense_free(self, Q: np.ndarray) -> np.ndarray:
+        """All moving spheres against all obstacles and all enabled sphere pairs: few numpy calls, for tiny N."""
+        D = self._dense
+        dt = self.dtype
+        T = self.robot._fk_small(Q, self.base_pose).astype(dt)
+        Tb = T[:, D["root_all"]]  # (n, S, 4, 4)
+        X = np.einsum("nsij,sj->nsi", Tb[:, :, :3, :3], D["C_all"]) + Tb[:, :, :3, 3]
+        hit = np.zeros(Q.shape[0], dtype=bool)
+        Xm = X[:, D["mv"], None, :]  # (n, S, 1, 3)
+        r2 = (D["r"] ** 2)[None, :, None]
+        if len(D["boxc"]):
+            loc = np.einsum("nsbj,bji->nsbi", Xm - D["boxc"], D["boxR"])
+            q = np.maximum(np.abs(loc) - D["boxh"], 0)
+            hit |= np.any(np.einsum("nsbi,nsbi->nsb", q, q) < r2, axis=(1, 2))
+        if len(D["sphc"]):
+            d = Xm - D["sphc"]
+            thr = D["r"][:, None] + D["sphr"][None, :]
+            hit |= np.any(np.einsum("nsbi,nsbi->nsb", d, d) < thr * thr, axis=(1, 2))
+        if len(D["capa"]):
+            d = Xm - D["capa"]
+            t = np.clip(np.einsum("nsbi,bi->nsb", d, D["capu"]), 0, D["capL"])
+            d = d - t[..., None] * D["capu"]
+            thr = D["r"][:, None] + D["capr"][None, :]
+            hit |= np.any(np.einsum("nsbi,nsbi->nsb", d, d) < thr * thr, axis=(1, 2))
+        if len(D["cylc"]):
+            d = Xm - D["cylc"]
+            z = np.einsum("nsbi,bi->nsb", d, D["cylu"])
+            rad = np.sqrt(np.maximum(np.einsum("nsbi,nsbi->nsb", d, d) - z * z, 0))
+            dr = np.maximum(rad - D["cylr"], 0)
+            dz = np.maximum(np.abs(z) - D["cylhl"], 0)
+            hit |= np.any(dr * dr + dz * dz < r2, axis=(1, 2))
+        if len(D["ia"]):
+            d = X[:, D["ia"]] - X[:, D["ib"]]
+            hit |= np.any(np.einsum("npi,npi->np", d, d) < D["thr_self"], axis=1)
+        return ~hit
 
     def _chunk(self, Q):
         n = Q.shape[0]
@@ -649,13 +848,26 @@ class SphereRobotChecker(BatchCollisionChecker):
             if len(cols) == 0:
                 return free
             free[cols] = self._env_body(bi, frames, cols, free)
-        for pr in self._pairs:
-            if pr["static"]:
+        pairs = [pr for pr in self._pairs if not pr["static"]]
+        if not pairs:
+            return free
+        cols = np.flatnonzero(free)
+        if len(cols) == 0:
+            return free
+        # coarse pass over all body pairs at once
+        C = np.stack([self._body_center(b, frames)[:, cols] for b in self._bodies])  # (B, 3, K)
+        pa = np.array([pr["a"] for pr in pairs])
+        pb = np.array([pr["b"] for pr in pairs])
+        d = C[pa] - C[pb]
+        s = np.einsum("pik,pik->pk", d, d)
+        thr = self._body_br[pa] + self._body_br[pb] + self.dtype(self.padding)
+        flag = s < (thr * thr)[:, None]
+        for k in np.flatnonzero(flag.any(axis=1)):
+            sel = np.flatnonzero(flag[k] & free[cols])
+            if len(sel) == 0:
                 continue
-            cols = np.flatnonzero(free)
-            if len(cols) == 0:
-                return free
-            free[cols] = self._self_pair(pr, frames, cols, free)
+            sub = cols[sel]
+            free[sub] = self._self_pair(pairs[k], frames, sub, free, coarse=False)
         return free
 
     # ------------------------------------------------------------------------------------------------------------

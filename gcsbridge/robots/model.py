@@ -386,12 +386,17 @@ class RobotModel:
         p[0] = T0[:3, 3, None]
         need = None
         if links is not None:
-            need = set()
-            parent = {s.link: s.parent for s in self._steps}
-            for li in links:
-                while li in parent and li not in need:
-                    need.add(li)
-                    li = parent[li]
+            key = tuple(links)
+            cache = self.__dict__.setdefault("_need_cache", {})
+            if key not in cache:
+                need = set()
+                parent = {s.link: s.parent for s in self._steps}
+                for li in links:
+                    while li in parent and li not in need:
+                        need.add(li)
+                        li = parent[li]
+                cache[key] = frozenset(need)
+            need = cache[key]
         Qt = np.ascontiguousarray(Q.T, dtype=dtype)
         for s in self._steps:
             if need is not None and s.link not in need:
@@ -420,6 +425,44 @@ class RobotModel:
                     if abs(s.axis[k]) > zero_tol:
                         out += R[s.link][:, k] * (d * dtype(s.axis[k]))
         return R, p
+
+    def _fk_small(self, Q: np.ndarray, base_pose: np.ndarray | None = None) -> np.ndarray:
+        """Forward kinematics as ``(N, L, 4, 4)`` homogeneous transforms by chained 4x4 products (no validation).
+
+        Fewer, larger numpy calls than :meth:`_fk_soa`: the faster choice for a handful of configurations.
+        """
+        N = Q.shape[0]
+        L = len(self.link_names)
+        consts = self.__dict__.get("_small_consts")
+        if consts is None:
+            consts = []
+            for s in self._steps:
+                C = np.eye(4)
+                C[:3, :3] = s.M
+                C[:3, 3] = s.t
+                At = None
+                if s.At is not None:
+                    At = np.eye(4)
+                    At[:3, :3] = s.At
+                consts.append((C, At))
+            self._small_consts = consts
+        T = np.empty((N, L, 4, 4))
+        T[:, 0] = np.eye(4) if base_pose is None else base_pose
+        for s, (C, At) in zip(self._steps, consts):
+            Tc = T[:, s.parent] @ C
+            if s.kind == "revolute":
+                th = Q[:, s.dof] * s.multiplier + s.offset
+                c, sn = np.cos(th), np.sin(th)
+                c0, c1 = Tc[:, :, 0].copy(), Tc[:, :, 1]
+                Tc[:, :, 0] = c0 * c[:, None] + c1 * sn[:, None]
+                Tc[:, :, 1] = c1 * c[:, None] - c0 * sn[:, None]
+                if At is not None:
+                    Tc = Tc @ At
+            elif s.kind == "prismatic":
+                d = Q[:, s.dof] * s.multiplier + s.offset
+                Tc[:, :3, 3] += (Tc[:, :3, :3] @ s.axis) * d[:, None]
+            T[:, s.link] = Tc
+        return T
 
     def fk(self, Q, *, base_pose=None, check_limits: bool = False) -> np.ndarray:
         """World poses of all links for a batch of configurations.

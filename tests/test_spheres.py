@@ -1,0 +1,216 @@
+"""SphereRobotChecker: MotionBenchMaker flags, equality with a brute-force reference, semantics, bad input."""
+
+from __future__ import annotations
+
+import json
+from importlib import resources
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gcsbridge.collision import SphereRobotChecker
+from gcsbridge.errors import InvalidInputError
+from gcsbridge.robots import load_robot
+from gcsbridge.scenes.obstacles import Obstacle
+
+PANDA = load_robot("panda")
+MBM = resources.files("gcsbridge.scenes").joinpath("data", "mbm_sample")
+FAMILIES = ["bookshelf_small", "bookshelf_tall", "bookshelf_thin", "box", "cage", "table_pick", "table_under_pick"]
+
+
+def mbm_problems(family):
+    d = json.loads(MBM.joinpath(f"{family}.json").read_text())
+    out = []
+    for p in d["problems"]:
+        obs = [Obstacle.from_dict(o) for o in p["obstacles"]]
+        models = {o["vamp_model"] for o in p["obstacles"] if o["type"] == "cylinder"}
+        assert len(models) <= 1
+        out.append((p, obs, models.pop() if models else "capsule"))
+    return out
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# an independent, slow reference: every sphere vs every obstacle and every enabled sphere pair, float64
+# ----------------------------------------------------------------------------------------------------------------
+def reference_free(robot, obstacles, Q, cylinder_model="capsule", padding=0.0, self_collision=True):
+    li, C, r = robot.spheres
+    T = robot.fk(Q)[:, li]
+    X = np.einsum("nsij,sj->nsi", T[:, :, :3, :3], C) + T[:, :, :3, 3]
+    coll = np.zeros(len(Q), dtype=bool)
+    for o in obstacles:
+        loc = (X - o.center) @ o.rotation  # world -> obstacle frame
+        kind = o.type if o.type != "cylinder" else cylinder_model
+        if kind == "box":
+            h = o.half_extents if o.type == "box" else np.array([o.radius, o.radius, o.length / 2])
+            s, thr = (np.maximum(np.abs(loc) - h, 0) ** 2).sum(-1), r + padding
+        elif kind == "sphere":
+            s, thr = (loc**2).sum(-1), r + o.radius + padding
+        elif kind == "capsule":
+            z = np.clip(loc[..., 2], -o.length / 2, o.length / 2)
+            s, thr = loc[..., 0] ** 2 + loc[..., 1] ** 2 + (loc[..., 2] - z) ** 2, r + o.radius + padding
+        else:
+            dr = np.maximum(np.hypot(loc[..., 0], loc[..., 1]) - o.radius, 0)
+            dz = np.maximum(np.abs(loc[..., 2]) - o.length / 2, 0)
+            s, thr = dr**2 + dz**2, r + padding
+        coll |= np.any(s < thr**2, axis=1)
+    if self_collision:
+        P = robot.self_collision_sphere_pairs()
+        d = X[:, P[:, 0]] - X[:, P[:, 1]]
+        coll |= np.any((d**2).sum(-1) < (r[P[:, 0]] + r[P[:, 1]] + padding) ** 2, axis=1)
+    return ~coll
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_mbm_starts_and_goals_agree_with_file_flags(family):
+    for p, obs, model in mbm_problems(family):
+        for dtype in (np.float32, np.float64):
+            ch = SphereRobotChecker(PANDA, obs, cylinder_model=model, dtype=dtype)
+            assert ch.is_free(p["start"]) == p["start_valid"], (family, p["index"], "start")
+            got = ch.are_free(np.array(p["goals"]))
+            assert got.tolist() == list(p["goals_valid"]), (family, p["index"], "goals")
+
+
+def test_mbm_goals_are_close_to_obstacles():
+    """Not vacuous: a few cm of padding puts some goals in collision (they sit mm from obstacles)."""
+    hit = 0
+    for family in FAMILIES:
+        for p, obs, model in mbm_problems(family):
+            ch = SphereRobotChecker(PANDA, obs, cylinder_model=model, padding=0.03, self_collision=False)
+            hit += int(not ch.are_free(np.array(p["goals"])).all())
+    assert hit >= 20
+
+
+@pytest.mark.parametrize("family", ["cage", "box", "bookshelf_thin", "table_under_pick"])
+def test_equals_reference_on_random_configurations(family):
+    p, obs, model = mbm_problems(family)[1]
+    Q = PANDA.sample_uniform(1500, rng=11)
+    ref = reference_free(PANDA, obs, Q, model)
+    assert 0.05 < ref.mean() < 0.99  # both outcomes occur
+    for dtype in (np.float32, np.float64):
+        got = SphereRobotChecker(PANDA, obs, cylinder_model=model, dtype=dtype, chunk_size=333).are_free(Q)
+        assert np.array_equal(got, ref), (family, dtype, int((got != ref).sum()))
+
+
+@st.composite
+def obstacle_lists(draw):
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    out = []
+    for k in range(draw(st.integers(1, 6))):
+        kind = ["box", "sphere", "capsule", "cylinder"][int(rng.integers(4))]
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        c = rng.uniform([-0.8, -0.8, -0.1], [0.8, 0.8, 1.1])
+        if kind == "box":
+            out.append(Obstacle("box", c, q, half_extents=rng.uniform(0.02, 0.3, 3)))
+        elif kind == "sphere":
+            out.append(Obstacle("sphere", c, q, radius=rng.uniform(0.02, 0.2)))
+        else:
+            out.append(Obstacle(kind, c, q, radius=rng.uniform(0.02, 0.15), length=rng.uniform(0.05, 0.6)))
+    return out
+
+
+@settings(max_examples=12, deadline=None)
+@given(obs=obstacle_lists(), seed=st.integers(0, 2**16), model=st.sampled_from(["capsule", "box", "cylinder"]),
+       padding=st.sampled_from([0.0, 0.02]))
+def test_random_obstacles_equal_reference(obs, seed, model, padding):
+    Q = PANDA.sample_uniform(300, rng=seed)
+    ref = reference_free(PANDA, obs, Q, model, padding)
+    got = SphereRobotChecker(PANDA, obs, cylinder_model=model, padding=padding, dtype=np.float64).are_free(Q)
+    assert np.array_equal(got, ref)
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**16))
+def test_padding_and_self_collision_monotone(seed):
+    p, obs, model = mbm_problems("table_pick")[0]
+    Q = PANDA.sample_uniform(400, rng=seed)
+    f0 = SphereRobotChecker(PANDA, obs).are_free(Q)
+    f1 = SphereRobotChecker(PANDA, obs, padding=0.02).are_free(Q)
+    fs = SphereRobotChecker(PANDA, obs, self_collision=False).are_free(Q)
+    assert not np.any(f1 & ~f0)  # more padding never frees a configuration
+    assert not np.any(f0 & ~fs)  # dropping self-collision never adds a collision
+
+
+def test_strict_contact_semantics():
+    """A sphere obstacle at exactly r1 + r2 from a robot sphere is free; 1 um closer is not."""
+    q = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    ch0 = SphereRobotChecker(PANDA, [], dtype=np.float64)
+    X, r = ch0.sphere_centers(q[None])
+    k = int(np.argmax(X[0, :, 0]))  # the sphere farthest along +x
+    for gap, free in ((1e-6, True), (-1e-6, False)):
+        c = X[0, k] + np.array([r[k] + 0.05 + gap, 0, 0])
+        ch = SphereRobotChecker(PANDA, [Obstacle("sphere", c, radius=0.05)], dtype=np.float64, self_collision=False)
+        assert ch.is_free(q) == free
+
+
+def test_chunking_and_determinism():
+    p, obs, model = mbm_problems("cage")[0]
+    Q = PANDA.sample_uniform(500, rng=5)
+    a = SphereRobotChecker(PANDA, obs, chunk_size=7).are_free(Q)
+    b = SphereRobotChecker(PANDA, obs, chunk_size=4096).are_free(Q)
+    assert np.array_equal(a, b)
+    ch = SphereRobotChecker(PANDA, obs)
+    assert np.array_equal(ch.are_free(Q), ch.are_free(Q))
+    assert ch.num_checks == 1000
+
+
+def test_protocol_kit():
+    from gcsbridge.testing import check_collision_checker
+
+    p, obs, model = mbm_problems("bookshelf_small")[0]
+    check_collision_checker(SphereRobotChecker(PANDA, obs))
+
+
+def test_base_pose_shifts_world():
+    obs = [Obstacle("box", [0.5, 0.0, 0.5], half_extents=[0.05, 0.3, 0.5])]
+    Q = PANDA.sample_uniform(300, rng=2)
+    moved = SphereRobotChecker(PANDA, [Obstacle("box", [1.5, 2.0, 0.5], half_extents=[0.05, 0.3, 0.5])],
+                               base_pose=[1.0, 2.0, 0.0])
+    assert np.array_equal(SphereRobotChecker(PANDA, obs).are_free(Q), moved.are_free(Q))
+
+
+def test_static_base_collision_makes_everything_collide():
+    ch = SphereRobotChecker(PANDA, [Obstacle("sphere", [0, 0, 0.05], radius=0.01)])
+    assert not ch.are_free(PANDA.sample_uniform(10, rng=0)).any()
+
+
+def test_dual_iiwa_bimanual_neutral_free_and_fcl_agreement():
+    from gcsbridge.bench.collision import bimanual_world
+    from gcsbridge.collision.fcl_checker import FclChecker
+
+    r = load_robot("dual_iiwa14")
+    obs, filters = bimanual_world()
+    ch = SphereRobotChecker(r, obs, ignored_obstacle_links=filters)
+    neutral = np.tile([0, -0.2, 0, -1.2, 0, 1.6, 0], 2)
+    assert ch.is_free(neutral)
+    # without the scene's filters the base cylinders sink into the table top (z < 0)
+    assert not SphereRobotChecker(r, obs).is_free(neutral)
+    Q = r.sample_uniform(300, rng=4)
+    a = SphereRobotChecker(r, obs, ignored_obstacle_links=filters, dtype=np.float64).are_free(Q)
+    b = FclChecker(r, obs, ignored_obstacle_links=filters).are_free(Q)
+    assert 0.1 < a.mean() < 0.9
+    assert (a != b).sum() <= 1
+
+
+def test_bad_input():
+    with pytest.raises(InvalidInputError, match="cylinder_model"):
+        SphereRobotChecker(PANDA, [], cylinder_model="cone")
+    with pytest.raises(InvalidInputError, match="dtype"):
+        SphereRobotChecker(PANDA, [], dtype=np.int32)
+    with pytest.raises(InvalidInputError, match="type"):
+        SphereRobotChecker(PANDA, [{"type": "cone", "center": [0, 0, 0]}])
+    with pytest.raises(InvalidInputError, match="unit quaternion"):
+        SphereRobotChecker(PANDA, [{"type": "box", "center": [0, 0, 0], "quat_wxyz": [1, 1, 0, 0],
+                                    "half_extents": [1, 1, 1]}])
+    ch = SphereRobotChecker(PANDA, [])
+    with pytest.raises(InvalidInputError, match="columns"):
+        ch.are_free(np.zeros((3, 6)))
+    with pytest.raises(InvalidInputError, match="NaN"):
+        ch.are_free(np.full((1, 7), np.nan))
+    with pytest.raises(InvalidInputError, match="panda_joint4"):
+        ch.is_free([0, 0, 0, 0.5, 0, 1, 0])
+    assert SphereRobotChecker(PANDA, [], check_limits=False).are_free([[0, 0, 0, 0.5, 0, 1, 0]]).shape == (1,)
+    with pytest.raises(InvalidInputError, match="no link"):
+        SphereRobotChecker(PANDA, [], ignored_obstacle_links=[("a", "ghost")])
