@@ -271,3 +271,40 @@ def test_exception_in_worker_leaves_inputs_unchanged(executor):
             runner.shutdown()
     assert (graph.ids(), graph.edges(), [graph.region(i) for i in graph.ids()]) == before
     assert [R == S for R, S in zip(regions, copies)] == [True] * 3
+
+
+# ------------------------------------------------------------------------------------------ initial map protocol
+def test_build_initial_map_protocol():
+    from gcsbridge.bridging import build_initial_map
+    from gcsbridge.errors import InCollisionError
+
+    world = PointWorld([0.0, 0.0], [4.0, 2.0], [Box.from_bounds([1.0, 0.0], [1.4, 1.6]),
+                                                 Box.from_bounds([2.6, 0.4], [3.0, 2.0])], resolution=0.01)
+    inflator = ConvexObstacleIris.from_checker(world, IRIS2)
+    start, goal = np.array([0.3, 0.3]), np.array([3.7, 1.7])
+    m = build_initial_map(world, start, goal, inflator, num_random_seeds=3, rng=0)
+    assert m.num_regions == 5 and m.start_id == 0 and m.goal_id == 1
+    assert m.graph.region(0).contains(start) and m.graph.region(1).contains(goal)
+    assert m.start_goal_connected == m.graph.connected(0, 1)
+    seeds = np.array([m.graph.seed(i) for i in m.graph.ids()[2:]])
+    assert bool(np.all(world.are_free(seeds)))
+    assert not np.any(m.graph.region(0).contains(seeds)) and not np.any(m.graph.region(1).contains(seeds))
+    assert m.num_samples >= 3 + m.num_rejected_collision + m.num_rejected_covered
+    again = build_initial_map(world, start, goal, inflator=inflator, num_random_seeds=3, rng=0)
+    assert again.regions == m.regions
+    assert build_initial_map(world, start, goal, inflator, num_random_seeds=0, rng=0).num_regions == 2
+    with pytest.raises(InCollisionError, match="start"):
+        build_initial_map(world, [1.2, 0.5], goal, inflator, rng=0)
+    with pytest.raises(InvalidInputError):
+        build_initial_map(world, start, goal, None)
+    with pytest.raises(InvalidInputError):
+        build_initial_map(world, start, goal, inflator, num_random_seeds=-1)
+    # the map feeds gcs_bridging directly (as a RegionGraph, which is copied, not modified)
+    ids_before = m.graph.ids()
+    res = gcs_bridging(m.graph, world, inflator, strategy="rrtc", options=dataclasses.replace(
+        FAST, stop_when_start_goal_connected=True), executor="serial", rng=1, start=start, goal=goal)
+    assert m.graph.ids() == ids_before
+    if m.start_goal_connected:
+        assert res.status is BridgingStatus.ALREADY_CONNECTED and res.success
+    else:
+        assert res.success == (res.status is BridgingStatus.START_GOAL_CONNECTED)

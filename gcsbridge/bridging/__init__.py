@@ -34,6 +34,7 @@ from .gcs_bridging import (
     gcs_bridging,
     verify_bridge_path,
 )
+from .initial_map import InitialMap, build_initial_map, sample_free_seeds
 from .local_rrtc import (
     BridgeResult,
     BridgeStats,
@@ -77,6 +78,7 @@ __all__ = [
     "InflationOutcome",
     "InflationPool",
     "InflationTask",
+    "InitialMap",
     "IterationCounts",
     "LocalRRTCOptions",
     "PairAttempt",
@@ -89,6 +91,7 @@ __all__ = [
     "binary_inflation",
     "binary_midpoint_order",
     "bridge_witness_points",
+    "build_initial_map",
     "consecutive_batches",
     "default_domain",
     "default_num_workers",
@@ -103,6 +106,7 @@ __all__ = [
     "resolve_executor",
     "retract_witness_point",
     "run_inflation_tasks",
+    "sample_free_seeds",
     "validate_witness_points",
     "verify_bridge_path",
 ]

@@ -1,0 +1,226 @@
+"""The paper's initial-map protocol (Section IV.A/IV.C and IV.D): the disconnected map GCS-Bridging starts from.
+
+"Convex regions containing the start [and] goal [...] are first generated. Additional convex regions are then
+randomly initialized [...], producing an initial GCS map in which the start-to-goal regions are not fully
+connected" (Section IV.D); trials whose start and goal are already connected are "initialization failures" that
+Table II excludes and counts. :func:`build_initial_map` implements this protocol once, so that the tests, the
+end-to-end runs and the benchmark harness (``gcsbridge bench bridging``) use the same one:
+
+1. inflate a region at ``start`` and one at ``goal``;
+2. draw configurations uniformly in the joint limits, keep the collision-free ones (rejection sampling; optionally
+   also rejecting those already inside a region) until ``num_random_seeds`` seeds are found or ``max_samples``
+   draws are spent;
+3. inflate a region at each seed (all seeds of step 2 in one parallel batch);
+4. build the overlap graph and report whether start and goal are already connected (the caller excludes and
+   counts such trials).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any
+
+import numpy as np
+
+from ..errors import InCollisionError, InvalidInputError
+from ..graph import RegionGraph
+from ..iris.base import InflationResult
+from ..sets import HPolyhedron
+from ..typing import RngLike, as_config, as_rng
+from .parallel import ExecutorLike, InflationTask, resolve_executor, run_inflation_tasks
+
+__all__ = ["InitialMap", "build_initial_map", "sample_free_seeds"]
+
+
+@dataclasses.dataclass(frozen=True)
+class InitialMap:
+    """An initial map built by :func:`build_initial_map`.
+
+    Attributes
+    ----------
+    graph : RegionGraph
+        The regions (start region id 0, goal region id 1, then the random seeds' regions) with their seeds.
+    inflations : tuple of InflationResult
+        The inflator's results, aligned with the graph ids.
+    start, goal : numpy.ndarray
+    start_id, goal_id : int
+        Ids of the start and goal regions (0 and 1).
+    start_goal_connected : bool
+        Whether start and goal are already connected (a Table II "initialization failure": exclude and count).
+    num_samples : int
+        Uniform draws spent in step 2.
+    num_rejected_collision, num_rejected_covered : int
+        Draws rejected because in collision / already inside a region.
+    num_failed_inflations : int
+        Seeds the inflator reported in collision (no region made).
+    seconds : float
+        Wall time (s); ``seconds_inflation`` of it in the inflator.
+    """
+
+    graph: RegionGraph
+    inflations: tuple[InflationResult, ...]
+    start: np.ndarray
+    goal: np.ndarray
+    start_id: int
+    goal_id: int
+    start_goal_connected: bool
+    num_samples: int
+    num_rejected_collision: int
+    num_rejected_covered: int
+    num_failed_inflations: int
+    seconds: float
+    seconds_inflation: float
+
+    @property
+    def regions(self) -> list[HPolyhedron]:
+        """The regions in id order."""
+        return self.graph.regions
+
+    @property
+    def num_regions(self) -> int:
+        """``N_R^init``."""
+        return len(self.graph)
+
+    @property
+    def num_components(self) -> int:
+        """``N_V^init``."""
+        return self.graph.num_components
+
+
+def sample_free_seeds(checker: Any, num: int, *, rng: RngLike = None, max_samples: int = 100_000,
+                      batch: int = 256, exclude: list[HPolyhedron] | None = None):
+    """Uniform collision-free configurations in ``[checker.lower, checker.upper]`` by rejection sampling.
+
+    Draws are made ``batch`` at a time (one batched ``are_free`` call each) and kept in draw order; with
+    ``exclude``, draws inside any of those regions are rejected too.
+
+    Returns
+    -------
+    seeds : numpy.ndarray, shape (k, dim), ``k <= num``
+    num_samples, num_rejected_collision, num_rejected_covered : int
+    """
+    gen = as_rng(rng)
+    lo, hi = np.asarray(checker.lower, float), np.asarray(checker.upper, float)
+    out: list[np.ndarray] = []
+    n_samples = n_coll = n_cov = 0
+    while len(out) < num and n_samples < max_samples:
+        k = min(batch, max_samples - n_samples)
+        Q = lo + (hi - lo) * gen.random((k, lo.shape[0]))
+        n_samples += k
+        free = np.asarray(checker.are_free(Q), dtype=bool)
+        covered = np.zeros(k, dtype=bool)
+        for R in exclude or ():
+            covered |= np.asarray(R.contains(Q), dtype=bool)
+        n_coll += int(np.sum(~free))
+        n_cov += int(np.sum(free & covered))
+        for q in Q[free & ~covered]:
+            if len(out) < num:
+                out.append(q)
+    seeds = np.array(out) if out else np.empty((0, lo.shape[0]))
+    return seeds, n_samples, n_coll, n_cov
+
+
+def build_initial_map(
+    scene_checker: Any,
+    start,
+    goal,
+    inflator: Any = None,
+    *,
+    num_random_seeds: int = 10,
+    rng: RngLike = None,
+    reject_covered_seeds: bool = True,
+    max_samples: int = 100_000,
+    executor: ExecutorLike = "serial",
+    domain: HPolyhedron | None = None,
+) -> InitialMap:
+    """The initial map of the paper's experiments: regions at start, goal and random collision-free seeds.
+
+    Parameters
+    ----------
+    scene_checker : CollisionChecker
+        The scene's checker; its joint limits are the sampling box and (by default) the inflation domain.
+    start, goal : array_like, shape (dim,)
+        Collision-free start and goal configurations.
+    inflator : RegionInflator
+        The region generator (IRIS-ZO in the paper's Table II). Required (positional or keyword).
+    num_random_seeds : int
+        Random seeds besides start and goal (>= 0). Table II's maps have about 13–19 regions in total.
+    rng : int, Generator or None
+        Split into a sampling stream and one stream per inflation (``rng.spawn``); same seed, same map.
+    reject_covered_seeds : bool
+        Reject random draws already inside the start or goal region (they would mostly reproduce it).
+    max_samples : int
+        Budget of uniform draws for the random seeds (fewer seeds are returned if it runs out).
+    executor : "serial", None, "process", InflationPool or Executor
+        How the random seeds' regions are inflated (one parallel batch); default in this process.
+    domain : HPolyhedron, optional
+        Inflation domain (default the joint-limit box).
+
+    Returns
+    -------
+    InitialMap
+
+    Raises
+    ------
+    InvalidInputError
+        Wrong dimensions, no inflator, negative counts.
+    InCollisionError
+        ``start`` or ``goal`` is in collision, or the inflator's region does not contain it.
+    """
+    t_begin = time.perf_counter()
+    if inflator is None or not hasattr(inflator, "inflate"):
+        raise InvalidInputError(f"build_initial_map: inflator must be a RegionInflator, got {type(inflator)!r}")
+    dim = int(scene_checker.dim)
+    q_s = as_config(start, dim=dim, name="start")
+    q_g = as_config(goal, dim=dim, name="goal")
+    if isinstance(num_random_seeds, bool) or int(num_random_seeds) != num_random_seeds or num_random_seeds < 0:
+        raise InvalidInputError(f"build_initial_map: num_random_seeds must be an integer >= 0, "
+                                f"got {num_random_seeds!r}")
+    free = np.asarray(scene_checker.are_free(np.vstack([q_s, q_g])), dtype=bool)
+    if not free[0]:
+        raise InCollisionError("build_initial_map: start is in collision")
+    if not free[1]:
+        raise InCollisionError("build_initial_map: goal is in collision")
+    dom = HPolyhedron.from_box(scene_checker.lower, scene_checker.upper) if domain is None else domain
+    gen = as_rng(rng)
+    sample_rng, sg_rng, seed_rng = gen.spawn(3)
+    runner, owned = resolve_executor(executor, inflator)
+    t_inf = 0.0
+    try:
+        # 1. regions at start and goal
+        sg_streams = sg_rng.spawn(2)
+        tasks = [InflationTask(index=k, path_index=k, seed=q, domain=dom, rng=sg_streams[k])
+                 for k, q in enumerate((q_s, q_g))]
+        t0 = time.perf_counter()
+        outs = run_inflation_tasks(inflator, tasks, runner)
+        t_inf += time.perf_counter() - t0
+        for name, q, o in zip(("start", "goal"), (q_s, q_g), outs):
+            if o.result is None:
+                raise InCollisionError(f"build_initial_map: the inflator found the {name} in collision ({o.reason})")
+            if not o.result.region.contains(q, tol=1e-6):
+                raise InCollisionError(f"build_initial_map: the {name} region does not contain the {name}")
+        base = [o.result for o in outs]
+        # 2. random collision-free seeds
+        exclude = [r.region for r in base] if reject_covered_seeds else None
+        seeds, n_samp, n_coll, n_cov = sample_free_seeds(scene_checker, int(num_random_seeds), rng=sample_rng,
+                                                         max_samples=max_samples, exclude=exclude)
+        # 3. their regions, one batch
+        streams = seed_rng.spawn(len(seeds)) if len(seeds) else []
+        tasks = [InflationTask(index=k, path_index=k, seed=s, domain=dom, rng=streams[k]) for k, s in enumerate(seeds)]
+        t0 = time.perf_counter()
+        outs = run_inflation_tasks(inflator, tasks, runner)
+        t_inf += time.perf_counter() - t0
+    finally:
+        if owned:
+            runner.shutdown()
+    made = base + [o.result for o in outs if o.result is not None]
+    n_failed = sum(1 for o in outs if o.result is None)
+    # 4. the overlap graph
+    graph = RegionGraph([r.region for r in made], [np.asarray(r.seed, float) for r in made])
+    return InitialMap(
+        graph=graph, inflations=tuple(made), start=q_s, goal=q_g, start_id=0, goal_id=1,
+        start_goal_connected=bool(graph.connected(0, 1)), num_samples=n_samp, num_rejected_collision=n_coll,
+        num_rejected_covered=n_cov, num_failed_inflations=n_failed, seconds=time.perf_counter() - t_begin,
+        seconds_inflation=t_inf,
+    )
