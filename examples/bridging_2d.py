@@ -68,6 +68,11 @@ def run(rng: int = 0):
 
 def main(out_dir: str | Path = ".", *, rng: int = 0) -> list[Path]:
     """Run the example and write the five figures into ``out_dir``; returns their paths."""
+    return draw(out_dir, run(rng))
+
+
+def draw(out_dir: str | Path, run_output) -> list[Path]:
+    """Write the five figures of a :func:`run` output into ``out_dir``; returns their paths."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -78,7 +83,7 @@ def main(out_dir: str | Path = ".", *, rng: int = 0) -> list[Path]:
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    world, seeds, regions, res, events = run(rng)
+    world, seeds, regions, res, events = run_output
     initial = RegionGraph(regions, seeds)
     ranked = next(e.data for e in events if e.kind == "ranked")
     first = next(p for p in res.pair_log if p.outcome is PairOutcome.BRIDGED)

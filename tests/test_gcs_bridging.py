@@ -308,3 +308,19 @@ def test_build_initial_map_protocol():
         assert res.status is BridgingStatus.ALREADY_CONNECTED and res.success
     else:
         assert res.success == (res.status is BridgingStatus.START_GOAL_CONNECTED)
+
+
+def test_example_bridging_2d(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "bridging_2d.py"
+    spec = importlib.util.spec_from_file_location("bridging_2d_example", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = mod.run()
+    figures = mod.draw(tmp_path, out)
+    assert len(figures) == 5 and all(p.exists() and p.stat().st_size > 0 for p in figures)
+    world, seeds, regions, res, events = out
+    assert res.status is BridgingStatus.CONNECTED and res.num_components_before == 5
+    _check_invariants(res, regions, world, "convex", exact_obstacles=world.obstacle_polytopes())
