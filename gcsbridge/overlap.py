@@ -25,6 +25,7 @@ Witness points (one QP)
 from __future__ import annotations
 
 import dataclasses
+import threading
 import time
 from typing import Any, Mapping, Sequence
 
@@ -230,7 +231,8 @@ def closest_points_qp(
     the distance is then accurate to the solver's tolerance even when it is small).
 
     The problem is translated by the midpoint of the two Chebyshev centres (for conditioning); the solution is
-    translated back. Use :func:`witness_points`, which first checks intersection, unless you know the sets are
+    translated back. The CVXPY problem is parametrized and cached per (padded) shape, so repeated calls skip
+    CVXPY's compilation. Use :func:`witness_points`, which first checks intersection, unless you know the sets are
     disjoint.
 
     Raises
@@ -249,14 +251,11 @@ def closest_points_qp(
         x0 = 0.5 * (cP + cQ)
     except Exception:  # noqa: BLE001 - unbounded / degenerate sets: no shift
         x0 = np.zeros(n)
-    bP = P.b - P.A @ x0
-    bQ = Q.b - Q.A @ x0
-    p = cp.Variable(n)
-    q = cp.Variable(n)
-    # min ||p - q||_2 has the minimizers of min ||p - q||^2; as a second-order cone program its optimal value is
-    # the distance itself, accurate to the solver tolerance (~1e-8) even when the distance is small, where the
-    # squared objective loses half the digits (an error e in d^2 is an error e / 2d in d).
-    prob = cp.Problem(cp.Minimize(cp.norm(p - q, 2)), [P.A @ p <= bP, Q.A @ q <= bQ])
+    swap = P.num_faces > Q.num_faces  # canonical order: fewer cached problem shapes
+    S, T = (Q, P) if swap else (P, Q)
+    prob, (AS, bS, AT, bT), (p, q) = _closest_pair_problem(_pad(S.num_faces), _pad(T.num_faces), n, solver)
+    AS.value, bS.value = _padded(S, x0, AS.shape[0])
+    AT.value, bT.value = _padded(T, x0, AT.shape[0])
     try:
         prob.solve(solver=solver, **dict(solver_options or {}))
     except cp.error.SolverError as exc:
@@ -265,7 +264,53 @@ def closest_points_qp(
         raise SolverError(f"witness_points: solver {solver} returned status {prob.status}")
     pv = np.asarray(p.value, dtype=float) + x0
     qv = np.asarray(q.value, dtype=float) + x0
+    if swap:
+        pv, qv = qv, pv
     return WitnessPoints(p=_ro(pv), q=_ro(qv), distance=float(np.linalg.norm(pv - qv)))
+
+
+_qp_cache = threading.local()
+
+
+def _pad(m: int) -> int:
+    """Row counts are padded (with rows ``0 x <= 1``) to a multiple of 8 so that few problem shapes exist."""
+    return max(8, -(-m // 8) * 8)
+
+
+def _padded(R: HPolyhedron, x0: np.ndarray, m: int):
+    A = np.zeros((m, R.ambient_dimension))
+    b = np.ones(m)
+    A[: R.num_faces] = R.A
+    b[: R.num_faces] = R.b - R.A @ x0
+    return A, b
+
+
+def _closest_pair_problem(mS: int, mT: int, n: int, solver: str):
+    """A parametrized (DPP) CVXPY problem ``min ||p - q||  s.t.  A_S p <= b_S, A_T q <= b_T``, cached per shape.
+
+    CVXPY compiles a parametrized problem once; later solves only update the parameter values (~5 ms instead of
+    ~50 ms per pair). The cache is per thread (parameters are mutable) and holds at most 64 shapes.
+    """
+    import cvxpy as cp
+
+    cache = getattr(_qp_cache, "problems", None)
+    if cache is None:
+        cache = _qp_cache.problems = {}
+    key = (mS, mT, n, solver)
+    hit = cache.get(key)
+    if hit is None:
+        AS, AT = cp.Parameter((mS, n)), cp.Parameter((mT, n))
+        bS, bT = cp.Parameter(mS), cp.Parameter(mT)
+        p, q = cp.Variable(n), cp.Variable(n)
+        # min ||p - q||_2 has the minimizers of min ||p - q||^2; as a second-order cone program its optimal value
+        # is the distance itself, accurate to the solver tolerance (~1e-8) even when the distance is small, where
+        # the squared objective loses half the digits (an error e in d^2 is an error e / 2d in d).
+        prob = cp.Problem(cp.Minimize(cp.norm(p - q, 2)), [AS @ p <= bS, AT @ q <= bT])
+        hit = (prob, (AS, bS, AT, bT), (p, q))
+        if len(cache) >= 64:
+            cache.pop(next(iter(cache)))
+        cache[key] = hit
+    return hit
 
 
 def witness_points(
