@@ -35,9 +35,10 @@ from gcsbridge.scenes.generators import make_checker
 from gcsbridge.scenes.mbm import load_mbm_problems, mbm_scene_names
 
 MODEST_IRIS_ZO = IrisZoOptions(max_iterations=1, num_particles=200, epsilon=0.05, max_iterations_separating_planes=8,
-                               mixing_steps=20)
+                               mixing_steps=20, relax_margin=True)
 """IRIS-ZO options of this run: one outer iteration, 200 particles, epsilon 0.05, 8 inner rounds (about 1–2 s per
-region on one core; the regions pass IRIS-ZO's statistical test)."""
+region on one core; the regions pass IRIS-ZO's statistical test). ``relax_margin=True`` (Drake's option) because
+bridge-path points and random seeds may lie closer than ``configuration_space_margin`` to an obstacle."""
 
 BRIDGING = GcsBridgingOptions(
     local_rrtc=LocalRRTCOptions(n_maxiter=3, n_restart=2, witness_step=0.02, max_witness_repairs=50,

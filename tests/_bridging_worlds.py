@@ -107,3 +107,14 @@ class RandomBoxInflator:
         h = float(np.random.default_rng(rng).uniform(self.lo, self.hi))
         box = HPolyhedron.from_box(s - h, s + h).intersection(domain)
         return InflationResult(box, s, certificate=("random_box", h), generator=self.name)
+
+
+class RefusingInflator:
+    """Raises a plain ``InvalidInputError`` about the seed (like IRIS-ZO's margin check) for every seed."""
+
+    name = "refusing"
+
+    def inflate(self, seed, domain, *, rng=None):
+        from gcsbridge.errors import InvalidInputError
+
+        raise InvalidInputError("the centre is within configuration_space_margin of an obstacle")

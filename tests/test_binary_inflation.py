@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from _bridging_worlds import CollidingInflator, FailingInflator, RandomBoxInflator, TinyInflator
+from _bridging_worlds import CollidingInflator, FailingInflator, RandomBoxInflator, RefusingInflator, TinyInflator
 from gcsbridge.bridging import (
     BinaryInflationOptions,
     BinaryInflationStatus,
@@ -182,6 +182,12 @@ def test_binary_inflation_budget_and_colliding_seeds():
     res = binary_inflation(path, 0, 1, graph, CollidingInflator(), domain=dom, executor="serial")
     assert res.status is BinaryInflationStatus.PATH_EXHAUSTED
     assert res.failed_indices == res.inflated_indices and res.staged == ()
+    # other input errors of the inflator are fatal unless skip_invalid_seeds
+    with pytest.raises(ParallelInflationError, match="configuration_space_margin"):
+        binary_inflation(path, 0, 1, graph, RefusingInflator(), domain=dom, executor="serial")
+    res = binary_inflation(path, 0, 1, graph, RefusingInflator(), domain=dom, executor="serial",
+                           options=BinaryInflationOptions(skip_invalid_seeds=True))
+    assert res.status is BinaryInflationStatus.PATH_EXHAUSTED and res.failed_indices == res.inflated_indices
 
 
 def test_skip_covered_points():

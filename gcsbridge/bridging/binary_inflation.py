@@ -78,6 +78,10 @@ class BinaryInflationOptions:
         reproduce that region). Default ``False``: the paper inflates every point in binary order.
     max_inflations : int or None
         Budget: at most this many inflations in this call (``None``: the whole order).
+    skip_invalid_seeds : bool
+        If ``True``, a path point at which the inflator raises an input error (other than a seed in collision,
+        which is always skipped) is skipped too, e.g. IRIS-ZO's "centre within ``configuration_space_margin`` of
+        an obstacle". Default ``False``: such an error stops the run (:class:`ParallelInflationError`).
     endpoint_tolerance : float
         Tolerance of the checks ``q_0 in R_a`` and ``q_{m-1} in R_b`` (configuration units).
     """
@@ -87,6 +91,7 @@ class BinaryInflationOptions:
     min_num_points: int = 9
     skip_covered_points: bool = False
     max_inflations: int | None = None
+    skip_invalid_seeds: bool = False
     endpoint_tolerance: float = 1e-6
 
     def __post_init__(self) -> None:
@@ -151,7 +156,8 @@ class BinaryInflationResult:
     skipped_indices : tuple of int
         Path indices skipped because ``skip_covered_points`` found them inside a region.
     failed_indices : tuple of int
-        Path indices at which the inflator reported the seed in collision.
+        Path indices at which the inflator reported the seed in collision (or refused it, see
+        ``skip_invalid_seeds``).
     num_batches : int
         Parallel batches run (the paper's inflation iteration count ``I``).
     seconds_inflation, seconds_connectivity, seconds : float
@@ -471,7 +477,7 @@ def binary_inflation(
                      for pos, k in batch]
             # line 4: R_new <- ParallelInflation(M)
             t0 = time.perf_counter()
-            outcomes = run_inflation_tasks(inflator, tasks, runner)
+            outcomes = run_inflation_tasks(inflator, tasks, runner, skip_invalid_seeds=options.skip_invalid_seeds)
             t_inf += time.perf_counter() - t0
             num_batches += 1
             inflated.extend(k for _, k in batch)

@@ -53,7 +53,8 @@ class InitialMap:
     num_rejected_collision, num_rejected_covered : int
         Draws rejected because in collision / already inside a region.
     num_failed_inflations : int
-        Seeds the inflator reported in collision (no region made).
+        Random seeds the inflator refused (in collision, or another input error such as IRIS-ZO's margin check):
+        dropped, no region made.
     seconds : float
         Wall time (s); ``seconds_inflation`` of it in the inflator.
     """
@@ -209,7 +210,7 @@ def build_initial_map(
         streams = seed_rng.spawn(len(seeds)) if len(seeds) else []
         tasks = [InflationTask(index=k, path_index=k, seed=s, domain=dom, rng=streams[k]) for k, s in enumerate(seeds)]
         t0 = time.perf_counter()
-        outs = run_inflation_tasks(inflator, tasks, runner)
+        outs = run_inflation_tasks(inflator, tasks, runner, skip_invalid_seeds=True)  # a refused random seed is dropped
         t_inf += time.perf_counter() - t0
     finally:
         if owned:

@@ -18,7 +18,8 @@ task's position in the binary order, see :func:`gcsbridge.bridging.binary_inflat
 outcomes are returned in submission order, so the same seed gives the same regions whatever the executor.
 
 Errors: a seed found in collision by the inflator (:class:`~gcsbridge.errors.InCollisionError`) is not fatal, the
-task yields no region and the outcome says why; any other exception in a worker is re-raised in the caller as
+task yields no region and the outcome says why (so are other input errors of the inflator about a seed when the
+caller passes ``skip_invalid_seeds=True``); any other exception in a worker is re-raised in the caller as
 :class:`ParallelInflationError`, chained to the original, naming the task and the seed. Nothing is committed by
 this module, so an error here leaves every input unchanged.
 """
@@ -96,11 +97,14 @@ class InflationOutcome:
     index, path_index : int
         Copied from the task.
     result : InflationResult or None
-        The region with its certificate, or ``None`` when the inflator reported the seed in collision.
+        The region with its certificate, or ``None`` when the inflator refused the seed.
     reason : str
         Empty on success; otherwise why no region was made.
     seconds : float
         Wall time of the inflation inside the worker (s).
+    error : InvalidInputError or None
+        The inflator's input error for this seed (``InCollisionError`` or another
+        :class:`~gcsbridge.errors.InvalidInputError`, e.g. IRIS-ZO's "centre within the margin of an obstacle").
     """
 
     index: int
@@ -108,6 +112,7 @@ class InflationOutcome:
     result: InflationResult | None
     reason: str = ""
     seconds: float = 0.0
+    error: Exception | None = None
 
 
 def _execute(inflator: Any, task: InflationTask) -> InflationOutcome:
@@ -115,9 +120,10 @@ def _execute(inflator: Any, task: InflationTask) -> InflationOutcome:
     t0 = time.perf_counter()
     try:
         out = inflator.inflate(task.seed, task.domain, rng=task.rng)
-    except InCollisionError as exc:
-        return InflationOutcome(task.index, task.path_index, None, f"seed in collision: {exc}",
-                                time.perf_counter() - t0)
+    except InvalidInputError as exc:  # the inflator refuses this seed; the caller decides whether that is fatal
+        what = "seed in collision" if isinstance(exc, InCollisionError) else "inflator refused the seed"
+        return InflationOutcome(task.index, task.path_index, None, f"{what}: {exc}", time.perf_counter() - t0,
+                                exc)
     res = as_inflation_result(out, task.seed, getattr(inflator, "name", type(inflator).__name__))
     return InflationOutcome(task.index, task.path_index, res, "", time.perf_counter() - t0)
 
@@ -265,7 +271,16 @@ def _check_outcome(out: InflationOutcome, task: InflationTask, dim: int) -> Infl
     return out
 
 
-def run_inflation_tasks(inflator: Any, tasks: Sequence[InflationTask], runner: Any) -> list[InflationOutcome]:
+def _settle(out: InflationOutcome, task: InflationTask, dim: int, skip_invalid_seeds: bool,
+            where: str) -> InflationOutcome:
+    if out.error is not None and not isinstance(out.error, InCollisionError) and not skip_invalid_seeds:
+        raise ParallelInflationError(
+            f"{_describe(task)} failed{where}: {type(out.error).__name__}: {out.error}") from out.error
+    return _check_outcome(out, task, dim)
+
+
+def run_inflation_tasks(inflator: Any, tasks: Sequence[InflationTask], runner: Any, *,
+                        skip_invalid_seeds: bool = False) -> list[InflationOutcome]:
     """``ParallelInflation(M)`` (Algorithm 3, line 4): run ``tasks`` and return their outcomes in task order.
 
     Parameters
@@ -276,6 +291,11 @@ def run_inflation_tasks(inflator: Any, tasks: Sequence[InflationTask], runner: A
         One batch ``M`` of the binary order.
     runner : ``"serial"``, InflationPool or concurrent.futures.Executor
         As returned by :func:`resolve_executor`.
+    skip_invalid_seeds : bool
+        A seed the inflator reports in collision (:class:`~gcsbridge.errors.InCollisionError`) never stops the
+        batch: its outcome has no region. With ``True``, any other
+        :class:`~gcsbridge.errors.InvalidInputError` of the inflator about a seed is treated the same way;
+        with ``False`` (default) it raises :class:`ParallelInflationError`.
 
     Returns
     -------
@@ -299,7 +319,7 @@ def run_inflation_tasks(inflator: Any, tasks: Sequence[InflationTask], runner: A
                 out = _execute(inflator, task)
             except Exception as exc:
                 raise ParallelInflationError(f"{_describe(task)} failed: {type(exc).__name__}: {exc}") from exc
-            outs.append(_check_outcome(out, task, dim))
+            outs.append(_settle(out, task, dim, skip_invalid_seeds, ""))
         return outs
     if isinstance(runner, InflationPool):
         futures = [runner.submit(task) for task in tasks]
@@ -316,7 +336,7 @@ def run_inflation_tasks(inflator: Any, tasks: Sequence[InflationTask], runner: A
                 raise ParallelInflationError(
                     f"{_describe(task)} failed in a worker of {type(runner).__name__}: {type(exc).__name__}: {exc}"
                 ) from exc
-            outs.append(_check_outcome(out, task, dim))
+            outs.append(_settle(out, task, dim, skip_invalid_seeds, f" in a worker of {type(runner).__name__}"))
     except BaseException:
         for fut in futures:
             fut.cancel()
