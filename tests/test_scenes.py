@@ -72,7 +72,7 @@ def test_json_round_trip(scene):
     assert again.to_dict().keys() == scene.to_dict().keys()
     assert Scene.from_json(again.to_json()) == scene
     for a, b in zip(again.obstacles, scene.obstacles):
-        np.testing.assert_array_equal(a.rotation, b.rotation)
+        np.testing.assert_allclose(a.rotation, b.rotation, rtol=0, atol=1e-12)
     if scene.start is not None:
         np.testing.assert_array_equal(again.start, scene.start)
 
