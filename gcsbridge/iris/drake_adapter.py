@@ -6,9 +6,10 @@ Drake's region generators need a Drake ``CollisionChecker`` (a C++ object; a Pyt
 * :class:`~gcsbridge.collision.toys.PointWorld` in 2-D or 3-D: a sphere of ``robot_radius`` (``1e-6`` for a point)
   on prismatic x/y(/z) joints among the world's boxes (rotated allowed) and balls; 2-D obstacles are extruded to
   1 m along z. General ``HPolyhedron`` obstacles are not supported (Drake would need meshes).
-* sphere-model robot checkers (``SphereRobotChecker``, anything with ``robot`` carrying ``urdf_path`` /
-  ``srdf_path`` and ``obstacles`` as :class:`~gcsbridge.scenes.obstacles.Obstacle`): the robot's spherized URDF
-  plus the obstacles welded to the world, the SRDF's disabled pairs filtered.
+* sphere-model robot checkers (``SphereRobotChecker``: ``robot`` with ``urdf_path``, ``base_link``,
+  ``primitives``, ``collision_link_pairs``; ``obstacles`` as :class:`~gcsbridge.scenes.obstacles.Obstacle`): the
+  robot's spherized URDF welded at ``base_pose`` plus one welded body per obstacle, self-collision restricted to
+  the robot model's enabled link pairs (the same construction as ``gcsbridge bench collision``).
 * or pass your own pydrake checker (``drake_checker=``), e.g. one built from a full Drake model.
 
 :class:`DrakeInflator` implements :class:`~gcsbridge.iris.base.RegionInflator` and is picklable: the Drake objects
@@ -116,25 +117,6 @@ def _point_world_urdfs(world) -> tuple[str, str]:
     return robot, obstacles
 
 
-def _obstacle_geometry(obs) -> str:
-    """URDF collision element of a :class:`~gcsbridge.scenes.obstacles.Obstacle`."""
-    R = obs.rotation
-    c = np.asarray(obs.center, float)
-    t = obs.type
-    if t == "box":
-        h = np.asarray(obs.half_extents, float)
-        g = f'<box size="{2 * h[0]:.17g} {2 * h[1]:.17g} {2 * h[2]:.17g}"/>'
-    elif t == "sphere":
-        g = f'<sphere radius="{obs.radius:.17g}"/>'
-    elif t == "cylinder":
-        g = f'<cylinder radius="{obs.radius:.17g}" length="{obs.length:.17g}"/>'
-    elif t == "capsule":
-        g = f'<capsule radius="{obs.radius:.17g}" length="{obs.length:.17g}"/>'
-    else:
-        raise InvalidInputError(f"build_drake_checker: unknown obstacle type {t!r}")
-    return f'<collision name="{getattr(obs, "name", "") or "obs"}">{_origin(c, R)}<geometry>{g}</geometry></collision>'
-
-
 def build_drake_checker(checker, *, edge_step_size: float | None = None):
     """A pydrake ``SceneGraphCollisionChecker`` with the same geometry as ``checker`` (see the module docstring).
 
@@ -156,34 +138,13 @@ def build_drake_checker(checker, *, edge_step_size: float | None = None):
     parser = builder.parser()
     parser.SetAutoRenaming(True)
     robot_instances = []
-    disabled: list[tuple[str, str]] = []
     robot_model = getattr(checker, "robot", None)
     if hasattr(checker, "robot_radius") and hasattr(checker, "obstacles") and robot_model is None:
         robot_urdf, obst_urdf = _point_world_urdfs(checker)
         robot_instances = list(parser.AddModelsFromString(robot_urdf, "urdf"))
         parser.AddModelsFromString(obst_urdf, "urdf")
     elif robot_model is not None and getattr(robot_model, "urdf_path", None):
-        import xml.etree.ElementTree as ET
-
-        robot_instances = list(parser.AddModels(str(robot_model.urdf_path)))
-        plant = builder.plant()
-        base = plant.GetBodyByName(_root_link(robot_model.urdf_path), robot_instances[0])
-        from pydrake.math import RigidTransform
-
-        pose = getattr(checker, "base_pose", None)
-        pose = np.eye(4) if pose is None else np.asarray(pose, float)
-        plant.WeldFrames(plant.world_frame(), base.body_frame(), RigidTransform(pose))
-        geoms = "".join(_obstacle_geometry(o) for o in checker.obstacles)
-        if geoms:
-            parser.AddModelsFromString(
-                '<?xml version="1.0"?><robot name="obstacles"><link name="obstacles">' + geoms
-                + '</link><joint name="weld_obstacles" type="fixed"><parent link="world"/>'
-                '<child link="obstacles"/></joint></robot>', "urdf"
-            )
-        srdf = getattr(robot_model, "srdf_path", None)
-        if srdf:
-            root = ET.parse(str(srdf)).getroot()
-            disabled = [(e.get("link1"), e.get("link2")) for e in root.iter("disable_collisions")]
+        return _sphere_robot_drake_checker(checker, step)
     else:
         raise InvalidInputError(
             f"build_drake_checker: cannot convert {type(checker).__name__} to Drake; pass drake_checker= instead"
@@ -193,29 +154,65 @@ def build_drake_checker(checker, *, edge_step_size: float | None = None):
         model=diagram, robot_model_instances=robot_instances, edge_step_size=step,
         env_collision_padding=float(getattr(checker, "padding", 0.0) or 0.0), self_collision_padding=0.0,
     )
-    if disabled:
-        plant = dchecker.plant()
-        for a, b in disabled:
-            try:
-                dchecker.SetCollisionFilteredBetween(
-                    plant.GetBodyByName(a, robot_instances[0]), plant.GetBodyByName(b, robot_instances[0]), True
-                )
-            except RuntimeError:  # a link of the SRDF that the URDF lacks
-                continue
     return dchecker
 
 
-def _root_link(urdf_path) -> str:
-    """Name of the URDF's root link (the one never a joint's child)."""
-    import xml.etree.ElementTree as ET
+def _sphere_robot_drake_checker(checker, step: float):
+    """Drake checker for a sphere-model robot checker (``SphereRobotChecker``): the robot's URDF primitives (its
+    spherized URDF) welded at ``base_pose``, one welded body per obstacle (cylinders as the checker models them),
+    self-collision only between the link pairs the robot model enables, and the checker's ignored
+    (obstacle, link) pairs filtered."""
+    from pydrake.geometry import Box, Capsule, Cylinder, Sphere
+    from pydrake.math import RigidTransform, RotationMatrix
+    from pydrake.multibody.plant import CoulombFriction
+    from pydrake.multibody.tree import SpatialInertia
+    from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
 
-    root = ET.parse(str(urdf_path)).getroot()
-    links = [e.get("name") for e in root.findall("link")]
-    children = {j.find("child").get("link") for j in root.findall("joint")}
-    for name in links:
-        if name not in children:
-            return name
-    raise InvalidInputError(f"{urdf_path}: no root link")
+    robot = checker.robot
+    cylinder_model = getattr(checker, "cylinder_model", "capsule")
+    builder = RobotDiagramBuilder(time_step=0.0)
+    plant = builder.plant()
+    (inst,) = builder.parser().AddModels(str(robot.urdf_path))
+    base_link = getattr(robot, "base_link", None)
+    pose = getattr(checker, "base_pose", None)
+    pose = np.eye(4) if pose is None else np.asarray(getattr(pose, "matrix", pose), float)
+    if base_link and base_link != "world":
+        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(base_link, inst), RigidTransform(pose))
+    env = plant.AddModelInstance("environment")
+    bodies: dict[str, list] = {}
+    for k, o in enumerate(checker.obstacles):
+        name = o.name or f"obstacle_{k}"
+        body = plant.AddRigidBody(f"{name}_{k}", env, SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1))
+        plant.WeldFrames(plant.world_frame(), body.body_frame(), RigidTransform(RotationMatrix(o.rotation), o.center))
+        if o.type == "box" or (o.type == "cylinder" and cylinder_model == "box"):
+            h = o.half_extents if o.type == "box" else np.array([o.radius, o.radius, o.length / 2])
+            shape = Box(*(2 * np.asarray(h, float)))
+        elif o.type == "sphere":
+            shape = Sphere(o.radius)
+        elif o.type == "capsule" or cylinder_model == "capsule":
+            shape = Capsule(o.radius, o.length)
+        else:
+            shape = Cylinder(o.radius, o.length)
+        plant.RegisterCollisionGeometry(body, RigidTransform(), shape, f"{name}_{k}", CoulombFriction())
+        bodies.setdefault(o.name, []).append(body)
+    plant.Finalize()
+    diagram = builder.Build()
+    padding = float(getattr(checker, "padding", 0.0) or 0.0)
+    dchecker = SceneGraphCollisionChecker(model=diagram, robot_model_instances=[inst], edge_step_size=step,
+                                          env_collision_padding=padding, self_collision_padding=0.0)
+    if getattr(checker, "self_collision", True):
+        enabled = {frozenset(p) for p in robot.collision_link_pairs}
+    else:
+        enabled = set()
+    with_geom = sorted({p.link for p in robot.primitives if p.kind != "mesh"})
+    for i, a in enumerate(with_geom):
+        for b in with_geom[i + 1:]:
+            if frozenset((a, b)) not in enabled:
+                dchecker.SetCollisionFilteredBetween(plant.GetBodyByName(a, inst), plant.GetBodyByName(b, inst), True)
+    for oname, link in getattr(checker, "ignored_obstacle_links", ()):
+        for body in bodies.get(oname, []):
+            dchecker.SetCollisionFilteredBetween(body, plant.GetBodyByName(link, inst), True)
+    return dchecker
 
 
 def _fill_sampled(dst, o: IrisZoOptions, random_seed: int) -> None:

@@ -59,6 +59,7 @@ __all__ = [
     "inner_delta",
     "iris_zo_schedule",
     "unadaptive_test",
+    "hit_and_run_samples",
     "bisect_toward_center",
     "tangent_plane",
     "greedy_separating_planes",
@@ -434,6 +435,54 @@ def unadaptive_test(num_collisions: int, num_test: int, epsilon: float, tau: flo
 
 
 # ---------------------------------------------------------------------------------------------------- steps
+def hit_and_run_samples(
+    P: HPolyhedron, n: int, *, rng: np.random.Generator, mixing_steps: int = 50, lp_solver: str = "highs"
+) -> np.ndarray:
+    """``n`` approximately uniform samples of the polytope ``P`` by hit-and-run (reference 1.5a; Smith 1984).
+
+    The same step as :meth:`HPolyhedron.hit_and_run <gcsbridge.sets.HPolyhedron.hit_and_run>` (a direction
+    ``u ~ N(0, I)``, the chord ``[theta_min, theta_max]`` through ``x``, ``theta ~ U[theta_min, theta_max]``): ``n``
+    independent chains of ``mixing_steps`` steps from the Chebyshev centre, run in lock-step. Two changes make it
+    several times faster in the IRIS-ZO hot path: the slack ``s = b - A x`` is updated incrementally
+    (``s -= theta A u``) instead of recomputed, both chord ends come from one division ``w = (A u) / s``
+    (``theta_max = 1 / max w``, ``theta_min = 1 / min w``), and chains are processed in cache-sized chunks.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, dim)
+    """
+    A = np.asarray(P.A, dtype=float)
+    b = np.asarray(P.b, dtype=float)
+    dim = A.shape[1]
+    x0, _ = P.chebyshev_center(solver=lp_solver)
+    s0 = b - A @ x0
+    At = np.ascontiguousarray(A.T)
+    chunk = int(np.clip(2**16 // max(A.shape[0], 1), 64, 2048))
+    out = np.empty((n, dim))
+    for i0 in range(0, n, chunk):
+        m = min(chunk, n - i0)
+        X = np.repeat(x0[None, :], m, axis=0)
+        S = np.repeat(s0[None, :], m, axis=0)
+        AU = np.empty_like(S)
+        W = np.empty_like(S)
+        for _ in range(mixing_steps):
+            U = rng.standard_normal((m, dim))
+            np.matmul(U, At, out=AU)
+            np.maximum(S, 1e-300, out=S)
+            np.divide(AU, S, out=W)
+            w_max = W.max(axis=1)
+            w_min = W.min(axis=1)
+            if not (np.all(w_max > 0) and np.all(w_min < 0)):
+                raise UnboundedSetError("iris_zo: hit-and-run found an unbounded chord (the polytope is unbounded)")
+            t_min = 1.0 / w_min
+            theta = t_min + (1.0 / w_max - t_min) * rng.random(m)
+            X += theta[:, None] * U
+            np.multiply(AU, theta[:, None], out=AU)
+            S -= AU
+        out[i0:i0 + m] = X
+    return out
+
+
 def bisect_toward_center(center: np.ndarray, particles: np.ndarray, free_fn, steps: int) -> np.ndarray:
     """Move in-collision particles toward the (collision-free) centre by bisection (reference 1.5b).
 
@@ -754,10 +803,7 @@ def iris_zo(
             n_test = sample_count(o.epsilon, d_k, o.tau)
             n_draw = max(n_test, o.num_particles)
             t0 = time.perf_counter()
-            try:
-                S = P.hit_and_run(n_draw, rng=gen, mixing_steps=o.mixing_steps)
-            except UnboundedSetError:
-                raise
+            S = hit_and_run_samples(P, n_draw, rng=gen, mixing_steps=o.mixing_steps, lp_solver=o.lp_solver)
             t1 = time.perf_counter()
             ok = free(S)
             t2 = time.perf_counter()
