@@ -311,6 +311,9 @@ def test_mbm_flags_agree_with_sphere_checker(family):
         c = make_checker(scene)
         assert c.is_free(scene.start) == scene.metadata["start_valid"]
         assert c.are_free(np.array(scene.goals)).tolist() == scene.metadata["goals_valid"]
+    fcl = make_checker(scene, backend="fcl")
+    assert fcl.are_free(np.vstack([scene.start, *scene.goals])).tolist() == [
+        scene.metadata["start_valid"], *scene.metadata["goals_valid"]]
     # Scene.checker is make_checker(scene), built once
     assert scene.checker is scene.checker and scene.checker.is_free(scene.start) == scene.metadata["start_valid"]
 
@@ -355,6 +358,14 @@ def test_bimanual_milestones_and_seeds_free_with_filters():
     c = make_checker(s)
     assert np.all(c.are_free(np.vstack([s.start, *s.goals])))
     assert np.all(c.are_free(s.seeds))
+    try:  # the FCL reference on the same primitives agrees
+        fcl = make_checker(s, backend="fcl")
+    except ImportError:  # pragma: no cover
+        fcl = None
+    if fcl is not None:
+        assert np.all(fcl.are_free(np.vstack([s.start, *s.goals, s.seeds])))
+    with pytest.raises(InvalidInputError, match="backend"):
+        make_checker(s, backend="vamp")
     # without the obstacle-link filters the base links touch the table: the filters matter
     assert not np.any(make_checker(s.replace(metadata={})).are_free(s.seeds))
 

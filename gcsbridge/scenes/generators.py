@@ -49,16 +49,27 @@ _REFERENCE = {
 }
 
 
-def make_checker(scene: Scene, **kw):
-    """A :class:`~gcsbridge.collision.spheres.SphereRobotChecker` for ``scene``.
+def make_checker(scene: Scene, *, backend: str = "spheres", **kw):
+    """A collision checker for ``scene``: :class:`~gcsbridge.collision.spheres.SphereRobotChecker` by default.
 
     Passes the scene's robot, obstacles, base pose, joint limits (when given), ``metadata["cylinder_model"]``
     (default ``"capsule"``) and ``metadata["ignored_obstacle_links"]`` (``[obstacle name, link name]`` pairs that
     are not checked, e.g. the bimanual scene's collision filters); keyword arguments override any of them
     (``padding=...``, ``dtype=...``, ``resolution=...``).
-    """
-    from ..collision.spheres import SphereRobotChecker  # robots layer, imported lazily
 
+    Parameters
+    ----------
+    scene : Scene
+    backend : {"spheres", "fcl"}
+        ``"spheres"``: the vectorized sphere checker; ``"fcl"``:
+        :class:`~gcsbridge.collision.fcl_checker.FclChecker` (pass ``geometry="meshes"`` for the mesh re-check).
+    """
+    if backend == "spheres":
+        from ..collision.spheres import SphereRobotChecker as Checker  # robots layer, imported lazily
+    elif backend == "fcl":
+        from ..collision.fcl_checker import FclChecker as Checker
+    else:
+        raise InvalidInputError(f"make_checker: backend must be 'spheres' or 'fcl', got {backend!r}")
     opts: dict[str, Any] = {
         "base_pose": scene.base_pose.matrix,
         "cylinder_model": scene.metadata.get("cylinder_model", "capsule"),
@@ -69,7 +80,7 @@ def make_checker(scene: Scene, **kw):
     if scene.joint_limits is not None:
         opts["lower"], opts["upper"] = scene.joint_limits
     opts.update(kw)
-    return SphereRobotChecker(scene.robot, scene.obstacles, **opts)
+    return Checker(scene.robot, scene.obstacles, **opts)
 
 
 def _rz(a: float) -> np.ndarray:
