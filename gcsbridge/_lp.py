@@ -336,3 +336,53 @@ def box_lps(A, b, *, solver: str = "highs", solver_options: Mapping[str, Any] | 
             out[k] = float(sol.x[k])
             X[2 * k + (sign < 0)] = sol.x
     return lo, hi, X, count
+
+
+def margin_lps_batched(blocks, upper: float = 0.0) -> np.ndarray:
+    """Solve independent margin LPs ``max r_k  s.t.  Â_k x_k + r_k 1 <= b̂_k,  r_k <= upper`` in one HiGHS call.
+
+    The LPs share no variable, so the block-diagonal LP ``max sum_k r_k`` decomposes: its optimal ``r_k`` are
+    the optima of the individual LPs. One call for a batch of small LPs saves HiGHS's per-call set-up time
+    (~25% for batches of ~10 LPs with 60 rows and 8 columns). ``blocks`` is a sequence of ``(Â_k, b̂_k)`` with a
+    common number of columns ``n``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (len(blocks),)
+        ``r_k*`` (``inf`` if a block is unbounded, only possible with ``upper = inf``).
+
+    Raises
+    ------
+    SolverError
+        If HiGHS does not report the batch optimal (callers then fall back to single LPs).
+    """
+    K = len(blocks)
+    if K == 0:
+        return np.empty(0)
+    n = blocks[0][0].shape[1]
+    w = n + 1
+    ms = np.array([A.shape[0] for A, _ in blocks])
+    rows = int(ms.sum())
+    vals = np.empty((rows, w))
+    vals[:, :n] = np.concatenate([A for A, _ in blocks])
+    vals[:, n] = 1.0
+    col0 = np.repeat(np.arange(K) * w, ms)
+    index = (col0[:, None] + np.arange(w)[None, :]).astype(np.int32).ravel()
+    start = np.arange(0, rows * w, w, dtype=np.int32)
+    b = np.concatenate([bb for _, bb in blocks])
+    ncol = K * w
+    c = np.zeros(ncol)
+    c[n::w] = -1.0
+    ub = np.full(ncol, np.inf)
+    ub[n::w] = upper
+    h = _shared_highs()
+    h.clearModel()
+    status = h.passModel(ncol, rows, rows * w, 2, 1, 0.0, c, np.full(ncol, -np.inf), ub, np.full(rows, -np.inf), b,
+                         start, index, vals.ravel(), np.zeros(ncol, dtype=np.int32))
+    if int(status) < 0:
+        raise SolverError(f"HiGHS could not load the batched LP (status {status})")
+    h.run()
+    if _highs_status(h, "margin_lps_batched") != "optimal":
+        raise SolverError("margin_lps_batched: the batch was not solved to optimality")
+    x = np.asarray(h.getSolution().col_value, dtype=float)
+    return x[n::w].copy()

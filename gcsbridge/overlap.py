@@ -31,7 +31,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ._lp import solve_lp
+from ._lp import margin_lps_batched, solve_lp
 from .errors import InvalidInputError, SolverError
 from .sets import HPolyhedron
 
@@ -458,8 +458,13 @@ def decide_pairs(
     solver: str = "highs",
     solver_options: Mapping[str, Any] | None = None,
     prefilter: bool = True,
+    batch_size: int = 12,
 ):
     """``intersects(regions[I[k]], regions[J[k]])`` for candidate pairs: :func:`prefilter_pairs`, then LPs.
+
+    With ``solver="highs"`` the remaining LPs are solved ``batch_size`` at a time as one block-diagonal LP
+    (:func:`gcsbridge._lp.margin_lps_batched`; the blocks share no variable, so the answers are those of the
+    single LPs).
 
     Returns
     -------
@@ -475,6 +480,22 @@ def decide_pairs(
         dec = np.zeros(len(I), dtype=np.int8)
     hits = dec > 0
     todo = np.flatnonzero(dec == 0)
+    if solver.lower() == "highs" and not solver_options:
+        # independent LPs, solved in block-diagonal batches (one HiGHS call each; same optima as single LPs)
+        for s0 in range(0, len(todo), batch_size):
+            ks = todo[s0 : s0 + batch_size]
+            blocks = []
+            for k in ks.tolist():
+                AP, bP = regions[I[k]]._unit_rows()
+                AQ, bQ = regions[J[k]]._unit_rows()
+                blocks.append((np.concatenate([AP, AQ]), np.concatenate([bP, bQ])))
+            try:
+                r = margin_lps_batched(blocks, 0.0)
+            except SolverError:  # pragma: no cover - fall back to one LP per pair
+                r = np.array([_unit_margin(regions[I[k]], regions[J[k]], 0.0, solver, None, "intersects")[0]
+                              for k in ks.tolist()])
+            hits[ks] = r >= -tol
+        return hits, len(todo)
     for k in todo.tolist():
         hits[k] = intersects(regions[I[k]], regions[J[k]], tol, solver=solver, solver_options=solver_options)
     return hits, len(todo)
