@@ -214,3 +214,21 @@ def test_bad_input():
     assert SphereRobotChecker(PANDA, [], check_limits=False).are_free([[0, 0, 0, 0.5, 0, 1, 0]]).shape == (1,)
     with pytest.raises(InvalidInputError, match="no link"):
         SphereRobotChecker(PANDA, [], ignored_obstacle_links=[("a", "ghost")])
+
+
+def test_ignored_obstacle_links_on_every_path():
+    """Filters apply to single configurations (dense path) and batches alike."""
+    q = np.array([0.0, 0.3, 0.0, -1.5, 0.0, 1.8, 0.0])
+    ch0 = SphereRobotChecker(PANDA, [])
+    X, r = ch0.sphere_centers(q[None])
+    hand = PANDA.link_index("panda_hand")
+    li = np.concatenate([[b["root"]] * len(b["C"]) for b in ch0._bodies])
+    k = int(np.flatnonzero(li == PANDA.link_index("panda_link7"))[0])
+    box = Obstacle("box", X[0, k], half_extents=[0.01, 0.01, 0.01], name="peg")
+    assert hand > 0
+    links = ["panda_link7", "panda_hand", "panda_leftfinger", "panda_rightfinger"]
+    full = SphereRobotChecker(PANDA, [box])
+    filt = SphereRobotChecker(PANDA, [box], ignored_obstacle_links=[("peg", ln) for ln in links])
+    Q = np.tile(q, (40, 1))
+    assert not full.is_free(q) and not full.are_free(Q).any()
+    assert filt.is_free(q) and filt.are_free(Q).all()

@@ -795,7 +795,20 @@ class SphereRobotChecker(BatchCollisionChecker):
         mv = np.flatnonzero(moving)
         pad = self.padding
         o = self._obs
-        self._dense = dict(root=root[mv], C=C[mv], r=r[mv] + dt(pad), ia=ia, ib=ib, r_all=r, root_all=root,
+        # (moving sphere, obstacle) pairs to check: those of the body's (reach-culled, filtered) obstacle lists
+        counts = {"box": len(o.box_c), "sphere": len(o.sph_c), "capsule": len(o.cap_a), "cylinder": len(o.cyl_c)}
+        masks = {}
+        for kind, n_k in counts.items():
+            rows = []
+            for b in self._bodies:
+                if b["static"]:
+                    continue
+                m = np.zeros(n_k, dtype=bool)
+                m[b["obs_by_kind"].get(kind, np.zeros(0, np.int64))] = True
+                rows += [m] * len(b["C"])
+            M = np.array(rows, dtype=bool).reshape(len(mv), n_k)
+            masks[kind] = None if M.all() else M[None]
+        self._dense = dict(masks=masks, root=root[mv], C=C[mv], r=r[mv] + dt(pad), ia=ia, ib=ib, r_all=r, root_all=root,
                            C_all=C, thr_self=(r[ia] + r[ib] + dt(pad)) ** 2, mv=mv,
                            boxR=o.box_R, boxc=o.box_c, boxh=o.box_h, sphc=o.sph_c, sphr=o.sph_r,
                            capa=o.cap_a, capu=o.cap_u, capL=o.cap_L, capr=o.cap_r,
@@ -814,24 +827,24 @@ class SphereRobotChecker(BatchCollisionChecker):
         if len(D["boxc"]):
             loc = np.einsum("nsbj,bji->nsbi", Xm - D["boxc"], D["boxR"])
             q = np.maximum(np.abs(loc) - D["boxh"], 0)
-            hit |= np.any(np.einsum("nsbi,nsbi->nsb", q, q) < r2, axis=(1, 2))
+            hit |= _any_masked(np.einsum("nsbi,nsbi->nsb", q, q) < r2, D["masks"]["box"])
         if len(D["sphc"]):
             d = Xm - D["sphc"]
             thr = D["r"][:, None] + D["sphr"][None, :]
-            hit |= np.any(np.einsum("nsbi,nsbi->nsb", d, d) < thr * thr, axis=(1, 2))
+            hit |= _any_masked(np.einsum("nsbi,nsbi->nsb", d, d) < thr * thr, D["masks"]["sphere"])
         if len(D["capa"]):
             d = Xm - D["capa"]
             t = np.clip(np.einsum("nsbi,bi->nsb", d, D["capu"]), 0, D["capL"])
             d = d - t[..., None] * D["capu"]
             thr = D["r"][:, None] + D["capr"][None, :]
-            hit |= np.any(np.einsum("nsbi,nsbi->nsb", d, d) < thr * thr, axis=(1, 2))
+            hit |= _any_masked(np.einsum("nsbi,nsbi->nsb", d, d) < thr * thr, D["masks"]["capsule"])
         if len(D["cylc"]):
             d = Xm - D["cylc"]
             z = np.einsum("nsbi,bi->nsb", d, D["cylu"])
             rad = np.sqrt(np.maximum(np.einsum("nsbi,nsbi->nsb", d, d) - z * z, 0))
             dr = np.maximum(rad - D["cylr"], 0)
             dz = np.maximum(np.abs(z) - D["cylhl"], 0)
-            hit |= np.any(dr * dr + dz * dz < r2, axis=(1, 2))
+            hit |= _any_masked(dr * dr + dz * dz < r2, D["masks"]["cylinder"])
         if len(D["ia"]):
             d = X[:, D["ia"]] - X[:, D["ib"]]
             hit |= np.any(np.einsum("npi,npi->np", d, d) < D["thr_self"], axis=1)
@@ -886,6 +899,13 @@ class SphereRobotChecker(BatchCollisionChecker):
         return (f"SphereRobotChecker({self.robot.name!r}, {len(self.obstacles)} obstacles, padding={self.padding}, "
                 f"self_collision={self.self_collision}, cylinder_model={self.cylinder_model!r}, "
                 f"dtype={np.dtype(self.dtype).name})")
+
+
+def _any_masked(hits: np.ndarray, mask) -> np.ndarray:
+    """``any`` over the last two axes of ``hits`` (n, S, O), restricted to ``mask`` (1, S, O) if given."""
+    if mask is not None:
+        hits &= mask
+    return hits.any(axis=(1, 2))
 
 
 def _kernel_kind(o: Obstacle, cylinder_model: str) -> str:
