@@ -19,6 +19,7 @@ BENCHMARKS = {
     "gcs": "GCS trajectory optimization build and solve time, vs Drake's GcsTrajectoryOptimization",
     "bridging": "Table II: GCS-Bridging strategies on randomized single-arm scenes",
     "iris-compat": "Table I: GCS-Bridging with different region generators on the bimanual iiwa scene",
+    "toys": "configurations checked per second by the exact toy checkers, vs Drake's SceneGraphCollisionChecker",
 }
 
 

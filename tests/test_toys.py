@@ -347,3 +347,14 @@ def test_point_world_agrees_with_drake():
         bad = ours != theirs
         assert bad.mean() <= 1e-3 and np.all(np.abs(clearance[bad]) < 1e-6)
         assert 0.05 < ours.mean() < 0.99
+
+
+def test_bench_toys_smoke(tmp_path, capsys):
+    from gcsbridge.cli import main
+
+    assert main(["bench", "toys", "--n", "300", "--no-drake", "--out", str(tmp_path)]) == 0
+    import json
+
+    rows = json.loads((tmp_path / "toys.json").read_text())["rows"]
+    assert [r["scene"] for r in rows][0] == "cross" and all(r["gcsbridge_per_s"] > 0 for r in rows)
+    assert "cross" in capsys.readouterr().out
