@@ -72,6 +72,7 @@ def run_trial(problem, strategies, *, num_random_seeds: int, rng: int, executor=
             "seconds": res.times.total, "seconds_RIC": list(res.times.as_tuple()),
             "num_inflations": res.num_inflations,
             "outcomes": [p.outcome.value for p in res.pair_log],
+            "details": [p.detail for p in res.pair_log],
         }
     return rec
 
