@@ -206,3 +206,26 @@ def test_pruning_skips_qps():
     G = RegionGraph(regs)
     G.rank_cross_component_pairs(max_pairs=3)
     assert G.num_qps_pruned > 0 and G.num_qps < 30 * 29 // 2
+
+
+def test_accepts_inflation_results_and_keeps_their_seeds():
+    from gcsbridge.iris.base import InflationResult
+
+    res = [InflationResult(region=box([0.0, 0.0], [1.0, 1.0]), seed=np.array([0.5, 0.5])),
+           InflationResult(region=box([1.0, 0.0], [2.0, 1.0]), seed=np.array([1.5, 0.5]))]
+    G = RegionGraph(res)
+    assert G.edges() == [(0, 1)]
+    np.testing.assert_array_equal(G.seed(1), [1.5, 0.5])
+
+
+def test_counters_and_caching():
+    regs = _random_regions(5, 12, spread=6.0)
+    G = RegionGraph(regs)
+    assert G.num_box_lps == 12 * 2 * 2  # 2 n LPs per region, boxes cached afterwards
+    H = RegionGraph(regs)
+    assert H.num_box_lps == 0 and H.edges() == G.edges()
+    G.rank_cross_component_pairs()
+    q = G.num_qps
+    G.rank_cross_component_pairs()
+    assert G.num_qps == q  # witness pairs are cached per pair
+    assert G.seconds_lps > 0 and G.seconds_qps >= 0

@@ -193,3 +193,25 @@ def test_pairwise_equals_brute_force(seed, dim, n):
     brute = [(i, j) for i in range(n) for j in range(i + 1, n) if intersects(regs[i], regs[j])]
     assert pairwise_intersections(regs) == brute
     assert pairwise_intersections(regs, solver="scipy") == brute
+
+
+@settings(max_examples=8)
+@given(seeds, st.integers(2, 7), st.integers(5, 20))
+def test_certificates_and_batching_never_change_answers(seed, dim, n):
+    from gcsbridge.overlap import decide_pairs, intersection_margin, prefilter_pairs
+
+    rng = np.random.default_rng(seed)
+    regs = [random_polytope(rng, dim, center=rng.uniform(-1.5, 1.5, dim), min_slack=0.3, max_slack=1.5)[0]
+            for _ in range(n)]
+    I, J = np.triu_indices(n, 1)
+    margins = np.array([intersection_margin(regs[i], regs[j]) for i, j in zip(I, J)])
+    dec = prefilter_pairs(regs, I, J)
+    assert np.all(margins[dec > 0] >= -1e-7)  # an accept certificate is never wrong
+    assert np.all(margins[dec < 0] < -1e-7)  # nor a reject certificate
+    single, n1 = decide_pairs(regs, I, J, prefilter=False, batch_size=1)
+    batched, n2 = decide_pairs(regs, I, J, prefilter=True, batch_size=5)
+    scipy_, _ = decide_pairs(regs, I, J, solver="scipy")
+    clear = np.abs(margins) > 1e-6
+    assert np.array_equal(single[clear], (margins >= -1e-7)[clear])
+    assert np.array_equal(single[clear], batched[clear]) and np.array_equal(single[clear], scipy_[clear])
+    assert n1 == len(I) and n2 == np.count_nonzero(dec == 0)
