@@ -37,6 +37,10 @@ import numpy as np
 from ..errors import FileFormatError, InvalidInputError
 from . import harness, summary
 
+__all__ = ["SCENES", "MBM_FAMILIES", "TOY_FAMILIES", "STRATEGIES", "make_config", "parse_strategies", "parse_scenes",
+           "TrialProblem", "make_problem", "make_trial_inflator", "bridging_options", "options_from_dict",
+           "build_initial", "bridging_trial", "run_bridging_sweep", "add_arguments", "run"]
+
 logger = logging.getLogger(__name__)
 
 NAME = "bridging"

@@ -48,6 +48,10 @@ import numpy as np
 
 from ..errors import FileFormatError, InvalidInputError
 
+__all__ = ["FORMAT", "RESULTS_NAME", "LOG_NAME", "TrialFn", "SweepFile", "SweepReport", "Progress", "ResultsWriter",
+           "config_hash", "trial_seed", "to_jsonable", "read_results", "open_results", "make_executor", "run_sweep",
+           "iter_units", "resolve_fn", "synthetic_trial"]
+
 logger = logging.getLogger(__name__)
 
 FORMAT = "gcsbridge-sweep/1"

@@ -30,6 +30,9 @@ import numpy as np
 from ..errors import InvalidInputError
 from .harness import SweepFile, read_results
 
+__all__ = ["Describe", "describe", "Table2Row", "table2_rows", "TABLE2_COLUMNS", "CSV_FIELDS", "STRATEGY_LABELS",
+           "row_cells", "to_markdown", "to_csv", "box_figure", "SummaryFiles", "write_summary", "PAPER_TABLE_II"]
+
 
 @dataclasses.dataclass(frozen=True)
 class Describe:
