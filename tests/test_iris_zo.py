@@ -458,3 +458,18 @@ def test_options_are_frozen_keyword_only():
         o.tau = 0.3  # type: ignore[misc]
     with pytest.raises(TypeError):
         IrisZoOptions(1000)  # type: ignore[misc]
+
+
+# ---------------------------------------------------------------------------------------------------- example
+def test_example_draws_png(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "iris_zo_2d.py"
+    spec = importlib.util.spec_from_file_location("iris_zo_2d_example", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    png = mod.main(str(tmp_path))
+    assert Path(png).is_file() and Path(png).stat().st_size > 10_000
+    V = mod.polygon_vertices(HPolyhedron.from_box([0.0, 0.0], [1.0, 2.0]))
+    assert len(V) == 4
