@@ -71,6 +71,8 @@ def make_config(
     """The hashed configuration of one scene's sweep (validated; unknown scene -> InvalidInputError)."""
     if scene not in SCENES:
         raise InvalidInputError(f"unknown scene {scene!r}; choose from {', '.join(SCENES)}")
+    if quick and inflator == "iris_zo" and not inflator_options:
+        inflator_options = QUICK_IRIS_ZO  # stored in the config, so the hash changes with these options
     return {
         "protocol": PROTOCOL_VERSION,
         "scene": scene,
@@ -145,13 +147,14 @@ def make_trial_inflator(config: Mapping[str, Any], problem: TrialProblem):
     from ..iris.registry import make_inflator
 
     opts = dict(config.get("inflator_options") or {})
-    if config.get("quick") and config["inflator"] == "iris_zo" and not opts:
-        opts = QUICK_IRIS_ZO
     return make_inflator(config["inflator"], problem.checker, **opts)
 
 
-QUICK_IRIS_ZO = {"num_particles": 200, "max_iterations": 2, "max_iterations_separating_planes": 10}
-"""IRIS-ZO options of ``--quick`` (smaller and faster regions than Drake's defaults)."""
+QUICK_IRIS_ZO = {"max_iterations": 1, "num_particles": 200, "epsilon": 0.05, "max_iterations_separating_planes": 8,
+                 "mixing_steps": 20, "relax_margin": True}
+"""IRIS-ZO options of ``--quick``: one outer iteration, 200 particles, epsilon 0.05, 8 inner rounds (the modest
+options of ``examples/panda_bridging_mbm.py``: about 1–2 s per Panda region on one core, against minutes with
+Drake's defaults; smaller, less certain regions)."""
 
 
 def bridging_options(config: Mapping[str, Any]):

@@ -65,7 +65,9 @@ def available() -> list[str]:
 def inflator_options(quick: bool) -> dict:
     """IRIS options of the run: Drake's defaults (high fidelity), or small budgets with ``quick``."""
     if quick:
-        return {"num_particles": 300, "max_iterations": 2, "max_iterations_separating_planes": 20}
+        from .bridging import QUICK_IRIS_ZO
+
+        return dict(QUICK_IRIS_ZO)
     return {}
 
 
