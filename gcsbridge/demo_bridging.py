@@ -252,7 +252,9 @@ def run_demo_robot(robot: str = "panda", scene: str = "cage", out: str | Path = 
     sc = load_mbm_problem(scene, 0)
     checker = make_checker(sc)
     start, goal = np.asarray(sc.start, float), np.asarray(sc.goals[0], float)
-    inflator = make_inflator("iris_zo", checker, num_particles=300, max_iterations=2)
+    from .bench.bridging import QUICK_IRIS_ZO
+
+    inflator = make_inflator("iris_zo", checker, **QUICK_IRIS_ZO)  # modest budgets: ~1-2 s per region
     g_map, g_plan = np.random.default_rng(seed).spawn(2)
     init = build_initial_map(checker, start, goal, inflator, num_random_seeds=num_random_seeds, rng=g_map)
     if verbose:
