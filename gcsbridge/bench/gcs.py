@@ -34,7 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dim", type=int, default=7, help="dimension of the synthetic chains")
     parser.add_argument("--seed", type=int, default=0, help="seed of the synthetic chains and of the rounding")
     parser.add_argument("--solver", default="CLARABEL", help="CVXPY solver for gcsbridge (default CLARABEL)")
-    parser.add_argument("--repeats", type=int, default=1, help="repeat each timing and keep the fastest")
+    parser.add_argument("--repeats", type=int, default=1,
+                        help="repeat each timing and keep the fastest (at least 3 for cases under 20 regions)")
     parser.add_argument("--no-drake", action="store_true", help="skip Drake even when pydrake is importable")
     parser.add_argument("--out", type=Path, default=None, help="folder for gcs_bench.json")
 
@@ -133,13 +134,12 @@ def _drake(regions, directed, s, g, opts, repeats):
         traj, result = gcs.SolvePath(src, tgt, o)
         t2 = time.perf_counter()
         path = []
-        if result.is_success():
-            for k in range(traj.get_number_of_segments()):
-                P = np.asarray(traj.segment(k).control_points()).T  # (N+1, n)
-                if P.shape[0] != opts.order + 1:
-                    continue  # a Point segment
-                inside = [i for i, R in enumerate(regions) if np.all(R.contains(P, tol=1e-5))]
-                path.append(inside[0] if inside else -1)
+        if result.is_success():  # Drake's vertex path (flows of the winning restriction), as region indices
+            ids = {v.id(): k for k, v in enumerate(regs.Vertices())}
+            G = gcs.graph_of_convex_sets()
+            for e in G.GetSolutionPath(src.Vertices()[0], tgt.Vertices()[0], result, 0.5):
+                if e.v().id() in ids:
+                    path.append(ids[e.v().id()])
         rec = dict(success=bool(result.is_success()), cost=float(result.get_optimal_cost()), build_s=t1 - t0,
                    solve_s=t2 - t1, wall_s=t2 - t0, region_path=path)
         if best is None or rec["wall_s"] < best["wall_s"]:
@@ -166,12 +166,14 @@ def run(args) -> int:
     for name, regions, s, g, opts in _cases(args):
         probe = GcsTrajectoryOptimizer(regions, options=opts)
         pairs = probe.pairs
-        ours = _ours(regions, pairs, s, g, opts, args.solver, args.seed, args.repeats)
+        # small cases: best of 3 (first calls pay one-time import and initialization costs on both sides)
+        reps = max(args.repeats, 3) if len(regions) < 20 else args.repeats
+        ours = _ours(regions, pairs, s, g, opts, args.solver, args.seed, reps)
         opt = ours.pop("_opt")
         rec = dict(case=name, num_regions=len(regions), dim=regions[0].ambient_dimension, num_pairs=len(pairs),
                    ours=ours)
         if have_drake:
-            dr = _drake(regions, probe.directed_edges, s, g, opts, args.repeats)
+            dr = _drake(regions, probe.directed_edges, s, g, opts, reps)
             rec["drake"] = dr
             same = dr["region_path"] == ours["region_path"]
             ref = dr["cost"]

@@ -63,6 +63,10 @@ TARGET = -2
 
 _OK = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
 log = logging.getLogger(__name__)
+_AUX_CUTS = True
+"""Give ``W_v = sum_out y_e`` and ``psi_v = sum_out phi_e`` their own variables (fewer nonzeros in the two-cycle
+cuts: each cut touches 3 vectors instead of the whole out-neighbourhood). Measured on 7-D chains of 20 and 40
+regions the Clarabel time is within noise either way; on dense maps it halves the nonzeros."""
 
 
 def vertex_set_matrix(
@@ -407,10 +411,14 @@ class GcsConvexProgram:
         # psi_v = sum_out phi_e get their own variables so that the two-cycle cuts below stay sparse.
         OutY = sp.csr_matrix((np.ones(Ey), (tails[:Ey], np.arange(Ey))), shape=(V, Ey))
         InZ = sp.csr_matrix((np.ones(Ez), (heads[z_phi], np.arange(Ez))), shape=(V, Ez))
-        self.W = W = cp.Variable(V * dx)
         Iy = sp.identity(dx, format="csr")
-        cons.append(sp.kron(OutY, Iy, format="csr") @ Y == W)
-        cons.append(sp.kron(InZ, Iy, format="csr") @ Z == W)
+        if _AUX_CUTS:
+            self.W = W = cp.Variable(V * dx)
+            cons.append(sp.kron(OutY, Iy, format="csr") @ Y == W)
+            cons.append(sp.kron(InZ, Iy, format="csr") @ Z == W)
+        else:
+            W = sp.kron(OutY, Iy, format="csr") @ Y
+            cons.append(sp.kron(InZ, Iy, format="csr") @ Z == W)
 
         # Two-cycle cuts for every pair u <-> w (both directions present), at u and at w:
         #   psi_u - phi_uw - phi_wu >= 0,   H_u (W_u - y_uw - z_wu) <= (psi_u - phi_uw - phi_wu) g_u.
@@ -426,8 +434,11 @@ class GcsConvexProgram:
         if cut_u and not integer:
             C = len(cut_u)
             cu = np.array(cut_u)
-            psi = cp.Variable(V)
-            cons.append(Out @ phi == psi)
+            if _AUX_CUTS:
+                psi = cp.Variable(V)
+                cons.append(Out @ phi == psi)
+            else:
+                psi = Out @ phi
             r = np.arange(C)
             Sel = lambda cols, width: sp.csr_matrix((np.ones(C), (r, cols)), shape=(C, width))  # noqa: E731
             cut_scalar = Sel(cu, V) @ psi - Sel(cut_a, E) @ phi - Sel(cut_b, E) @ phi

@@ -489,6 +489,10 @@ class GcsTrajectoryOptimizer:
         )
 
     def _solve_leg(self, start, goal, rng: np.random.Generator) -> GcsTrajoptResult:
+        """One ``q_s -> q_g`` query: connectivity test, preprocessing, relaxation (or MICP), rounding, restrictions.
+
+        Eq. (5) of the paper via Marcucci et al. 2023, Sec. 4–5 (relaxation Eq. (5) there, rounding Sec. 4.2).
+        """
         (q_s, S), (q_g, T) = start, goal
         opts = self.options
         Sc = tuple(self.components[k] for k in sorted({self._comp_of[v] for v in S}))
@@ -519,14 +523,13 @@ class GcsTrajectoryOptimizer:
         sol = prog.solve(q_s, q_g, solver=self.solver, solver_options=self.solver_options)
         build = py_build + prog.last_compile_seconds
         solve = sol.solve_seconds
-        common = dict(start_components=Sc, goal_components=Tc, num_edges=len(prog.edges), num_edges_pruned=n_pruned,
-                      preprocessing_seconds=t_pre)
+        kw = dict(num_edges=len(prog.edges), num_edges_pruned=n_pruned, preprocessing_seconds=t_pre)
         if not sol.ok:
             status = GcsTrajoptStatus.INFEASIBLE if sol.status in ("infeasible", "infeasible_inaccurate") \
                 else GcsTrajoptStatus.SOLVER_FAILED
             return self._fail(status, f"{'MICP' if prog.integer else 'relaxation'}: {self.solver} returned "
                               f"{sol.status} {sol.message}".strip(), Sc, Tc, build_seconds=build, solve_seconds=solve,
-                              **{k: v for k, v in common.items() if k not in ("start_components", "goal_components")})
+                              **kw)
         # Rounding (or read off the MICP path), then the convex restriction on each path.
         if prog.integer or opts.max_rounded_paths == 0:
             paths = [_max_flow_path(prog.edges, sol.phi)]
@@ -539,7 +542,6 @@ class GcsTrajectoryOptimizer:
         build += rb
         solve += rs
         good = [r for r in rest if r.ok]
-        kw = {k: v for k, v in common.items() if k not in ("start_components", "goal_components")}
         if not good:
             return self._fail(GcsTrajoptStatus.ROUNDING_FAILED,
                               f"none of the {len(paths)} rounded paths had a feasible convex restriction", Sc, Tc,
