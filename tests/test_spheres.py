@@ -192,6 +192,11 @@ def test_dual_iiwa_bimanual_neutral_free_and_fcl_agreement():
     b = FclChecker(r, obs, ignored_obstacle_links=filters).are_free(Q)
     assert 0.1 < a.mean() < 0.9
     assert (a != b).sum() <= 1
+    # single configurations (dense path, also for the gripper boxes and base cylinders) = batched chunks
+    ch.dense_max = 48
+    single = np.array([ch.is_free(q) for q in Q[:150]])
+    ch.dense_max = 0
+    assert np.array_equal(single, ch.are_free(Q[:150]))
 
 
 def test_bad_input():

@@ -293,6 +293,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         self._build_pairs()
         self._precheck_static()
         self._build_dense()
+        if self._dense is not None and self._dense["extras"] is not None:
+            self.dense_max = 48
 
     # ------------------------------------------------------------------------------------------------------------
     def _build_bodies(self) -> None:
@@ -780,7 +782,8 @@ class SphereRobotChecker(BatchCollisionChecker):
     def _build_dense(self) -> None:
         """Arrays for :meth:`_dense_free` (robots without non-sphere primitives only)."""
         self._dense = None
-        if any(b["extras"] for b in self._bodies):
+        ex = self._build_dense_extras()
+        if ex is False:
             return
         dt = self.dtype
         offs = np.cumsum([0] + [len(b["C"]) for b in self._bodies])
@@ -808,7 +811,7 @@ class SphereRobotChecker(BatchCollisionChecker):
                 rows += [m] * len(b["C"])
             M = np.array(rows, dtype=bool).reshape(len(mv), n_k)
             masks[kind] = None if M.all() else M[None]
-        self._dense = dict(masks=masks, root=root[mv], C=C[mv], r=r[mv] + dt(pad), ia=ia, ib=ib, r_all=r, root_all=root,
+        self._dense = dict(extras=ex, offs=offs, masks=masks, root=root[mv], C=C[mv], r=r[mv] + dt(pad), ia=ia, ib=ib, r_all=r, root_all=root,
                            C_all=C, thr_self=(r[ia] + r[ib] + dt(pad)) ** 2, mv=mv,
                            boxR=o.box_R, boxc=o.box_c, boxh=o.box_h, sphc=o.sph_c, sphr=o.sph_r,
                            capa=o.cap_a, capu=o.cap_u, capL=o.cap_L, capr=o.cap_r,
@@ -848,7 +851,140 @@ class SphereRobotChecker(BatchCollisionChecker):
         if len(D["ia"]):
             d = X[:, D["ia"]] - X[:, D["ib"]]
             hit |= np.any(np.einsum("npi,npi->np", d, d) < D["thr_self"], axis=1)
+        if D["extras"] is not None:
+            hit |= self._dense_extras_hit(D["extras"], T, X)
         return ~hit
+
+    def _build_dense_extras(self):
+        """Tables of the non-sphere primitives for the dense path: None if there are none, False if some pair
+        needs the fcl fallback against obstacles (then the dense path is not used)."""
+        E = [(bi, e, prim, P) for bi, b in enumerate(self._bodies) for e, (prim, P) in enumerate(b["extras"])]
+        if not E:
+            return None
+        obs = self._obs
+        gid = {(bi, e): k for k, (bi, e, _, _) in enumerate(E)}
+        env_bb, env_bs = [], []  # (extra id, obstacle kind-local index)
+        for k, (bi, e, prim, P) in enumerate(E):
+            b = self._bodies[bi]
+            if b["static"]:
+                continue
+            for kind, idx in b["obs_by_kind"].items():
+                if prim.kind == "box" and kind == "box":
+                    env_bb += [(k, int(i)) for i in idx]
+                elif prim.kind in ("box", "cylinder") and kind == "sphere":
+                    env_bs += [(k, int(i)) for i in idx]
+                else:
+                    return False
+        xs, xx = [], []  # extra-vs-sphere (extra id, global sphere index); extra-vs-extra (id, id)
+        offs = np.cumsum([0] + [len(b["C"]) for b in self._bodies])
+        for pr in self._pairs:
+            if pr["static"]:
+                continue
+            for side, e, other, t in pr["extras"]:
+                holder, partner = (pr["a"], pr["b"]) if side == "a" else (pr["b"], pr["a"])
+                if other == "sphere":
+                    xs.append((gid[(holder, e)], int(offs[partner] + t)))
+                else:
+                    xx.append((gid[(holder, e)], gid[(partner, t)]))
+        roots = np.array([self._bodies[bi]["root"] for bi, _, _, _ in E], dtype=np.int64)
+        P = np.array([P for _, _, _, P in E])
+        prims = [prim for _, _, prim, _ in E]
+        dt = self.dtype
+        # one separating-axis batch: robot box vs obstacle box, robot box vs robot box
+        bb = [(ka, kb) for ka, kb in xx if prims[ka].kind == "box" and prims[kb].kind == "box"]
+        sa = [k for k, _ in env_bb] + [a for a, _ in bb]
+        n_env = len(env_bb)
+        sat = None
+        if sa:
+            ha = np.array([prims[k].half_extents for k in sa]) + max(self.padding, 0)
+            hb = np.array([obs.box_h[o] for _, o in env_bb] + [prims[b].half_extents for _, b in bb]).reshape(-1, 3)
+            sat = dict(a=np.array(sa, np.int64), b_rob=np.array([b for _, b in bb], np.int64), n_env=n_env,
+                       cb_env=obs.box_c[[o for _, o in env_bb]].astype(dt).reshape(-1, 3),
+                       Rb_env=obs.box_R[[o for _, o in env_bb]].astype(dt).reshape(-1, 3, 3),
+                       ha=ha.astype(dt), hb=hb.astype(dt))
+        return dict(E=E, roots=roots, P=P, env_bb=np.array(env_bb, np.int64).reshape(-1, 2),
+                    env_bs=np.array(env_bs, np.int64).reshape(-1, 2), xs=np.array(xs, np.int64).reshape(-1, 2),
+                    xx=xx, prims=prims, sat=sat)
+
+    def _dense_extras_hit(self, D, T, X) -> np.ndarray:
+        """bool[n]: a non-sphere primitive collides (obstacles, robot spheres, other primitives); dense path."""
+        n = T.shape[0]
+        dt = self.dtype
+        pad = self.padding
+        TE = T[:, D["roots"]] @ D["P"].astype(dt)  # (n, E, 4, 4)
+        hit = np.zeros(n, dtype=bool)
+        obs = self._obs
+        prims = D["prims"]
+        sat = D["sat"]
+        if sat is not None:
+            K = len(sat["a"])
+            Ta = TE[:, sat["a"]]
+            cb = np.empty((n, K, 3), dtype=dt)
+            Rb = np.empty((n, K, 3, 3), dtype=dt)
+            ne = sat["n_env"]
+            cb[:, :ne] = sat["cb_env"]
+            Rb[:, :ne] = sat["Rb_env"]
+            if K > ne:
+                Tr = TE[:, sat["b_rob"]]
+                cb[:, ne:] = Tr[:, :, :3, 3]
+                Rb[:, ne:] = Tr[:, :, :3, :3]
+            ov = _obb_overlap(Ta[:, :, :3, 3].reshape(-1, 3).T, Ta[:, :, :3, :3].reshape(-1, 3, 3).transpose(1, 2, 0),
+                              np.broadcast_to(sat["ha"], (n, K, 3)).reshape(-1, 3).T, cb.reshape(-1, 3).T,
+                              Rb.reshape(-1, 3, 3).transpose(1, 2, 0),
+                              np.broadcast_to(sat["hb"], (n, K, 3)).reshape(-1, 3).T)
+            hit |= ov.reshape(n, K).any(axis=1)
+        for kind_rows, centres, radii in ((D["env_bs"], obs.sph_c, obs.sph_r), (D["xs"], None, None)):
+            if not len(kind_rows):
+                continue
+            e, j = kind_rows[:, 0], kind_rows[:, 1]
+            A = TE[:, e, :3, :3]
+            c = TE[:, e][:, :, :3, 3]
+            pts = centres[j][None] if centres is not None else X[:, j]  # (n or 1, K, 3)
+            rs = radii[j] if radii is not None else self._dense["r_all"][j]
+            loc = np.einsum("nkji,nkj->nki", A, pts - c)  # A^T (x - c)
+            s2 = np.empty(loc.shape[:2], dtype=dt)
+            for kind in ("box", "cylinder"):
+                sel = np.array([prims[k].kind == kind for k in e])
+                if not sel.any():
+                    continue
+                L = loc[:, sel]
+                if kind == "box":
+                    h = np.array([prims[k].half_extents for k in e[sel]], dtype=dt)
+                    q = np.maximum(np.abs(L) - h, 0)
+                    s2[:, sel] = (q * q).sum(-1)
+                else:
+                    rc = np.array([prims[k].radius for k in e[sel]], dtype=dt)
+                    hl = np.array([prims[k].length / 2 for k in e[sel]], dtype=dt)
+                    dr = np.maximum(np.hypot(L[..., 0], L[..., 1]) - rc, 0)
+                    dz = np.maximum(np.abs(L[..., 2]) - hl, 0)
+                    s2[:, sel] = dr * dr + dz * dz
+            thr = rs + dt(pad)
+            hit |= (s2 < thr * thr).any(axis=1)
+        bo = []  # (box, other) or (other, other) pairs: exact bounding-sphere prefilter, then fcl
+        for ka, kb in D["xx"]:
+            if prims[ka].kind == "box" and prims[kb].kind == "box":
+                continue
+            bo.append((kb, ka) if prims[ka].kind != "box" else (ka, kb))
+        if bo:
+            ka = np.array([a for a, _ in bo])
+            kb = np.array([b for _, b in bo])
+            Ta, Tb_ = TE[:, ka], TE[:, kb]  # (n, P, 4, 4)
+            d = Tb_[:, :, :3, 3] - Ta[:, :, :3, 3]
+            loc = np.einsum("npji,npj->npi", Ta[:, :, :3, :3], d)
+            isbox = np.array([prims[a].kind == "box" for a in ka])
+            h = np.array([prims[a].half_extents if prims[a].kind == "box" else np.zeros(3) for a in ka])
+            q = np.maximum(np.abs(loc) - h, 0)
+            s2 = np.where(isbox, (q * q).sum(-1), (loc * loc).sum(-1))
+            rq = np.array([prims[b].bounding_radius + (0 if prims[a].kind == "box" else prims[a].bounding_radius)
+                           for a, b in bo]) + pad
+            ni, pi = np.nonzero((s2 < rq * rq) & ~hit[:, None])
+            for i, k in zip(ni, pi):
+                if hit[i]:
+                    continue
+                a, b = bo[k]
+                hit[i] = self._fcl_pairs(prims[a], TE[i, a, :3, 3][:, None], TE[i, a, :3, :3][:, :, None],
+                                         [("prim", prims[b])], (TE[i, b, :3, 3][:, None], TE[i, b, :3, :3][:, :, None]))[0]
+        return hit
 
     def _chunk(self, Q):
         n = Q.shape[0]
