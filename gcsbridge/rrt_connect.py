@@ -15,6 +15,10 @@ Design (see ``docs/algorithms/local_rrtc.md``):
 * Edge checks are batched at the checker's ``resolution``: every interpolation point of one extension goes to the
   checker in ONE ``are_free`` call; ``CONNECT`` checks its greedy multi-step extension in chunks of 1, 2, 4, ...
   steps (one call per chunk) and keeps the longest collision-free prefix of whole steps.
+* ``batch_size = m > 1`` (the default, 8) runs rounds of ``m`` targets: their EXTEND steps and the first
+  CONNECT step towards each candidate go to the checker in one call (parallel RRT-Connect in the spirit of
+  pRRTC); ``batch_size = 1`` is the classic algorithm, whose EXTEND step and first CONNECT chunk are fused into
+  one call (``fuse_extend_connect``) without changing the trees.
 * Randomness comes only from ``rng`` (``gcsbridge.typing.as_rng``); the tree stream and the shortcut stream are
   split with ``rng.spawn(2)`` so that turning shortcutting on or off does not change the trees.
 """
@@ -111,6 +115,13 @@ class RRTConnectOptions:
     fuse_extend_connect : bool
         Check EXTEND's step and CONNECT's first chunk (towards the would-be new node) in one checker call. The trees
         are exactly those of separate calls; only wasted checks (when EXTEND is trapped) and the call count change.
+    batch_size : int
+        Targets per round, ``>= 1``. ``1`` is classic RRT-Connect. With ``m > 1`` each round draws ``m`` targets,
+        EXTENDs the active tree towards all of them from the tree as it was at the start of the round, and checks
+        the ``m`` EXTEND steps together with the first CONNECT step of the other tree towards each candidate in ONE
+        checker call (in the spirit of parallel RRT-Connect, e.g. pRRTC); CONNECTs that advance continue one by
+        one. Each target counts as one iteration. Pays off when a checker call costs much more than a
+        configuration.
     """
 
     range: float | None = None
@@ -123,8 +134,9 @@ class RRTConnectOptions:
     shortcut_iterations: int = 50
     kdtree_min_nodes: int | None = 4096
     initial_capacity: int = 1024
-    connect_chunk_steps: int = 2
+    connect_chunk_steps: int = 4
     fuse_extend_connect: bool = True
+    batch_size: int = 8
 
     def __post_init__(self) -> None:
         if self.range is not None and not (math.isfinite(self.range) and self.range > 0):
@@ -149,6 +161,8 @@ class RRTConnectOptions:
             raise InvalidInputError(
                 f"RRTConnectOptions.connect_chunk_steps must be an int >= 1, got {self.connect_chunk_steps!r}"
             )
+        if int(self.batch_size) != self.batch_size or self.batch_size < 1:
+            raise InvalidInputError(f"RRTConnectOptions.batch_size must be an int >= 1, got {self.batch_size!r}")
         if self.initial_capacity < 2:
             raise InvalidInputError(f"RRTConnectOptions.initial_capacity must be >= 2, got {self.initial_capacity!r}")
 
@@ -523,6 +537,66 @@ def shortcut_path(
 # ---------------------------------------------------------------------------------------------------------------
 # RRT-Connect
 # ---------------------------------------------------------------------------------------------------------------
+def _batched_rounds(trees, roots, checker, options: RRTConnectOptions, step: float, resolution: float,
+                    lower: np.ndarray, span: np.ndarray, rng: np.random.Generator, deadline: float):
+    """The main loop of :func:`rrt_connect` with ``batch_size = m > 1`` targets per round.
+
+    Returns ``(connected, iterations)`` with ``connected = (side, i_new, j)`` or ``None``.
+    """
+    m = int(options.batch_size)
+    dim = lower.shape[0]
+    max_it = int(options.max_iterations)
+    iterations = 0
+    rnd = 0
+    while iterations < max_it:
+        if rnd and time.perf_counter() > deadline:
+            break
+        mm = min(m, max_it - iterations)
+        targets = lower + rng.random((mm, dim)) * span
+        coins = rng.random(mm)
+        side = rnd & 1
+        grow, other = trees[side], trees[1 - side]
+        biased = coins < options.goal_bias
+        if rnd == 0 and options.connect_first:
+            biased[0] = True
+        targets[biased] = roots[side]
+        iterations += mm
+        rnd += 1
+        # EXTEND candidates from the tree as it is now, and a speculative first CONNECT step towards each
+        exts, cons, pts, sizes = [], [], [], []
+        for t in targets:
+            ext = _Extension(grow, t, step=step, resolution=resolution, max_steps=1)
+            q_cand = ext.first_end()
+            if q_cand is None:
+                continue
+            con = _Extension(other, q_cand, step=step, resolution=resolution, max_steps=math.inf, first_chunk=1)
+            pa = ext.next_points()
+            pb = con.next_points()
+            exts.append(ext)
+            cons.append(con)
+            pts.append(pa)
+            sizes.append(pa.shape[0])
+            if pb is not None:
+                pts.append(pb)
+                sizes.append(pb.shape[0])
+            else:
+                sizes.append(0)
+        if not exts:
+            continue
+        free = np.asarray(checker.are_free(np.vstack(pts)), dtype=bool)
+        bounds = np.concatenate(([0], np.cumsum(sizes)))
+        for idx, (ext, con) in enumerate(zip(exts, cons)):
+            ext.commit(free[bounds[2 * idx] : bounds[2 * idx + 1]])
+            if ext.status is ExtendStatus.TRAPPED:
+                continue
+            if con.status is None:
+                con.commit(free[bounds[2 * idx + 1] : bounds[2 * idx + 2]])
+            status_b, j = con.run(checker)
+            if status_b is ExtendStatus.REACHED:
+                return (side, ext.parent, j), iterations
+    return None, iterations
+
+
 def _validate_box(lower, upper, dim: int) -> tuple[np.ndarray, np.ndarray]:
     lower = as_config(lower, dim=dim, name="lower")
     upper = as_config(upper, dim=dim, name="upper")
@@ -555,7 +629,8 @@ def rrt_connect(
     This is ``RRTConnect(q_a, q_b, B_k)`` of Algorithm 2, line 9. Each iteration picks a target (the other tree's
     root with probability ``goal_bias``, else a uniform sample of the box), EXTENDs the active tree one step of
     length ``range`` towards it and, if that step was free, CONNECTs the other tree greedily towards the new node;
-    the trees swap roles every iteration. Both use :func:`extend_towards`. Samples are drawn in blocks, nearest
+    the trees swap roles every iteration (every round of ``batch_size`` targets, whose EXTEND steps and first
+    CONNECT steps share one checker call). Both use :func:`extend_towards` / its ``_Extension`` state. Samples are drawn in blocks, nearest
     neighbours are vectorized, and edges are checked in batches at ``resolution``.
 
     Parameters
@@ -651,7 +726,10 @@ def rrt_connect(
     connected = None
     iterations = 0
     connect_chunk = int(options.connect_chunk_steps)
-    for it in range(int(options.max_iterations)):
+    if options.batch_size > 1:
+        connected, iterations = _batched_rounds(trees, roots, checker, options, step, resolution, lower, span,
+                                                rng_tree, deadline)
+    for it in range(int(options.max_iterations) if options.batch_size == 1 else 0):
         if it and time.perf_counter() > deadline:
             break
         iterations = it + 1

@@ -398,3 +398,30 @@ def test_example_runs(tmp_path):
     spec.loader.exec_module(mod)
     out = mod.main(out_dir=tmp_path)
     assert out.exists() and out.stat().st_size > 10_000
+
+
+@given(box_worlds(max_boxes=4), st.integers(0, 2**31 - 1))
+@settings(max_examples=30)
+def test_witness_status_valid_exactly_when_both_points_pass(data, seed):
+    world, _, _ = data
+    rng = np.random.default_rng(seed)
+    qa, qb = rng.uniform(-0.05, 1.05, (2, world.dim))  # sometimes outside the limits
+    Ra = HPolyhedron.from_box(np.full(world.dim, 0.0), np.full(world.dim, 0.6))
+    Rb = HPolyhedron.from_box(np.full(world.dim, 0.4), np.full(world.dim, 1.0))
+    opts = LocalRRTCOptions(witness_step=0.02, max_witness_repairs=int(rng.integers(0, 5)))
+    in_lim = lambda q: bool(np.all((q >= 0) & (q <= 1)))  # noqa: E731
+    ok_a = in_lim(qa) and Ra.contains(qa, tol=opts.region_tolerance) and world.is_free(qa)
+    ok_b = in_lim(qb) and Rb.contains(qb, tol=opts.region_tolerance) and world.is_free(qb)
+    wv = validate_witness_points(qa, qb, Ra, Rb, [0.3] * world.dim, [0.7] * world.dim, world, options=opts)
+    assert (wv.status is WitnessStatus.VALID) == (ok_a and ok_b)
+    if wv.status is WitnessStatus.VALID:
+        np.testing.assert_array_equal(wv.q_a, qa)
+        np.testing.assert_array_equal(wv.q_b, qb)
+    for q, R, defect, reps in ((wv.q_a, Ra, wv.defect_a, wv.repairs_a), (wv.q_b, Rb, wv.defect_b, wv.repairs_b)):
+        assert reps <= opts.max_witness_repairs
+        if q is not None:  # every returned point passes all three tests
+            assert defect is WitnessDefect.NONE and in_lim(q) and R.contains(q, tol=opts.region_tolerance)
+            assert world.is_free(q)
+        else:
+            assert defect is not WitnessDefect.NONE
+    assert wv.ok == (wv.q_a is not None and wv.q_b is not None)

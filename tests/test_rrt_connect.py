@@ -24,7 +24,7 @@ from gcsbridge.rrt_connect import (
     subdivide_path,
 )
 
-FAST = RRTConnectOptions(range=0.1, max_iterations=3000, max_seconds=60.0)
+FAST = RRTConnectOptions(range=0.1, max_iterations=3000, max_seconds=60.0, batch_size=1)  # classic RRT-Connect
 
 
 def _assert_valid_path(res, q_start, q_goal, world, lower, upper, step):
@@ -245,7 +245,7 @@ def test_bad_input():
     "kw",
     [dict(range=0.0), dict(range=-1.0), dict(range=math.inf), dict(goal_bias=1.5), dict(max_iterations=0),
      dict(max_seconds=0.0), dict(resolution=0.0), dict(resolution=float("nan")), dict(shortcut_iterations=-1),
-     dict(kdtree_min_nodes=0), dict(initial_capacity=1)],
+     dict(kdtree_min_nodes=0), dict(initial_capacity=1), dict(batch_size=0), dict(connect_chunk_steps=0)],
 )
 def test_bad_options(kw):
     with pytest.raises(InvalidInputError):
@@ -285,3 +285,70 @@ def test_fused_extend_connect_grows_the_same_trees_with_fewer_calls(data, seed, 
     if fused.success:
         np.testing.assert_array_equal(fused.path, plain.path)
     assert w1.calls <= w2.calls
+
+
+@given(box_worlds(max_boxes=4), st.integers(0, 2**31 - 1))
+@settings(max_examples=30)
+def test_endpoint_statuses_exactly_when_they_apply(data, seed):
+    world, _, _ = data
+    rng = np.random.default_rng(seed)
+    # endpoints anywhere (often inside a box)
+    qs, qg = rng.uniform(0, 1, (2, world.dim))
+    if world.box_lo.shape[0] and rng.random() < 0.5:
+        qs = np.clip((world.box_lo[0] + world.box_hi[0]) / 2, 0, 1)  # a box centre collides
+    opts = dataclasses.replace(FAST, max_iterations=50)
+    res = rrt_connect(qs, qg, world, lower=world.lower, upper=world.upper, options=opts, rng=seed)
+    s_free, g_free = world.is_free(qs), world.is_free(qg)
+    if not s_free:
+        assert res.status is RRTStatus.START_IN_COLLISION
+    elif not g_free:
+        assert res.status is RRTStatus.GOAL_IN_COLLISION
+    else:
+        assert res.status in (RRTStatus.SUCCESS, RRTStatus.BUDGET_EXHAUSTED)
+        assert (res.status is RRTStatus.BUDGET_EXHAUSTED) == (res.stats.iterations == 50 and res.path is None)
+
+
+def test_bench_rrtc_smoke(tmp_path):
+    pytest.importorskip("gcsbridge.collision.spheres")
+    pytest.importorskip("gcsbridge.scenes.mbm")
+    import argparse
+
+    from gcsbridge.bench import rrtc
+
+    parser = argparse.ArgumentParser()
+    rrtc.add_arguments(parser)
+    args = parser.parse_args(["--out", str(tmp_path), "--scenes", "table_pick", "--problems", "1",
+                              "--planners", "gcsbridge", "--max-seconds", "5"])
+    assert rrtc.run(args) == 0
+    text = (tmp_path / "rrtc_summary.md").read_text()
+    assert "| ALL | gcsbridge | 1 |" in text
+    assert (tmp_path / "rrtc_runs.jsonl").read_text().count("\n") == 1
+
+
+@given(box_worlds(), st.integers(0, 2**31 - 1), st.integers(2, 8))
+@settings(max_examples=20)
+def test_batched_rounds_give_valid_paths_and_are_deterministic(data, seed, m):
+    world, qs, qg = data
+    opts = dataclasses.replace(FAST, batch_size=m, max_iterations=2000)
+    a = rrt_connect(qs, qg, world, lower=world.lower, upper=world.upper, options=opts, rng=seed)
+    b = rrt_connect(qs, qg, world, lower=world.lower, upper=world.upper, options=opts, rng=seed)
+    assert a.status is b.status and a.stats.iterations == b.stats.iterations
+    assert a.status in (RRTStatus.SUCCESS, RRTStatus.BUDGET_EXHAUSTED)
+    assert a.stats.iterations <= opts.max_iterations
+    if a.success:
+        np.testing.assert_array_equal(a.path, b.path)
+        _assert_valid_path(a, qs, qg, world, world.lower, world.upper, world.resolution)
+    if world.segment_free_exact(qs, qg):  # connect_first: the first round targets the goal
+        assert a.success and a.stats.iterations <= m
+    for tree in a.trees:
+        Qa, Qb = tree.edges()
+        if len(Qa):
+            assert world.edges_free(Qa, Qb, world.resolution).all()
+            assert np.all(np.linalg.norm(Qb - Qa, axis=1) <= opts.range + 1e-9)
+
+
+def test_batched_blocked_wall_exhausts_budget():
+    blocked = wall_world(gap=False)
+    opts = RRTConnectOptions(range=0.1, batch_size=8, max_iterations=203)
+    res = rrt_connect([0.1, 0.1], [0.9, 0.1], blocked, lower=blocked.lower, upper=blocked.upper, options=opts, rng=0)
+    assert res.status is RRTStatus.BUDGET_EXHAUSTED and res.stats.iterations == 203

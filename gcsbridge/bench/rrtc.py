@@ -47,12 +47,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-iterations", type=int, default=100_000, help="iteration budget (ours)")
     parser.add_argument("--planners", nargs="*", default=["gcsbridge", "ompl"], choices=["gcsbridge", "ompl"])
     parser.add_argument("--shortcut", action="store_true", help="shortcut our paths (OMPL's are never simplified)")
+    parser.add_argument("--connect-chunk", type=int, default=None,
+                        help="ours: CONNECT steps in the first checker call (default: RRTConnectOptions')")
+    parser.add_argument("--batch-size", type=int, default=None,
+                        help="ours: targets per round (RRTConnectOptions.batch_size; default: its default)")
+    parser.add_argument("--no-fuse", action="store_true", help="ours: separate EXTEND and CONNECT checker calls")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--quick", action="store_true", help="2 problems per family, 5 s budget")
 
 
 # ---------------------------------------------------------------------------------------------------------------
 def _scene_checker(scene, resolution: float):
+    try:  # the scenes layer's factory (cylinder model, ignored links, limits) when present
+        from ..scenes.generators import make_checker
+    except ImportError:
+        make_checker = None
+    if make_checker is not None:
+        return make_checker(scene, resolution=resolution)
     from ..collision.spheres import SphereRobotChecker
 
     base = None if scene.base_pose is None else getattr(scene.base_pose, "matrix", scene.base_pose)
@@ -118,8 +129,15 @@ def _run_ours(checker, q0, q1, args, seed) -> dict:
     from ..rrt_connect import RRTConnectOptions, rrt_connect
 
     cc = _CallCounter(checker)
+    extra: dict[str, Any] = {}
+    if getattr(args, "connect_chunk", None):
+        extra["connect_chunk_steps"] = int(args.connect_chunk)
+    if getattr(args, "batch_size", None):
+        extra["batch_size"] = int(args.batch_size)
+    if getattr(args, "no_fuse", False):
+        extra["fuse_extend_connect"] = False
     opts = RRTConnectOptions(range=args.range, resolution=args.resolution, max_seconds=args.max_seconds,
-                             max_iterations=args.max_iterations, shortcut=args.shortcut)
+                             max_iterations=args.max_iterations, shortcut=args.shortcut, **extra)
     t0 = time.perf_counter()
     res = rrt_connect(q0, q1, cc, lower=checker.lower, upper=checker.upper, options=opts, rng=seed)
     dt = time.perf_counter() - t0
