@@ -299,6 +299,22 @@ def test_choose_seed_check_and_best():
 
 
 # ---------------------------------------------------------------------------------------------------- steps
+def test_hit_and_run_samples_uniform_inside_and_deterministic():
+    from gcsbridge.iris.iris_zo import hit_and_run_samples
+
+    P = HPolyhedron.from_box([0.0, -1.0, 2.0], [1.0, 1.0, 5.0])
+    X = hit_and_run_samples(P, 6000, rng=np.random.default_rng(0))
+    assert X.shape == (6000, 3) and np.all(P.contains(X, tol=1e-9))
+    np.testing.assert_allclose(X.mean(axis=0), [0.5, 0.0, 3.5], atol=0.05)
+    np.testing.assert_allclose(X.var(axis=0), np.array([1.0, 2.0, 3.0]) ** 2 / 12, rtol=0.08)  # uniform variances
+    Y = hit_and_run_samples(P, 6000, rng=np.random.default_rng(0))
+    np.testing.assert_array_equal(X, Y)
+    # a triangle: the fraction of samples in the corner triangle x + y >= 1.5 is its area share (1/8 / 1/2)
+    T = HPolyhedron(np.array([[-1.0, 0.0], [0.0, -1.0], [1.0, 1.0]]), np.array([0.0, 0.0, 2.0]))
+    Z = hit_and_run_samples(T, 8000, rng=np.random.default_rng(1))
+    assert np.mean(Z.sum(axis=1) >= 1.5) == pytest.approx(0.4375, abs=0.03)
+
+
 def test_bisection_batched_and_on_the_colliding_side():
     calls = []
 

@@ -8,7 +8,8 @@ is grown at the start and at the first goal inside the joint-limit box, with the
   (:func:`gcsbridge.iris.drake_adapter.build_drake_checker`), single-threaded by default, when pydrake imports.
 
 Per region: seconds, faces, log-volume of the maximum-volume inscribed ellipsoid, Chebyshev radius, and a Monte Carlo
-collision fraction from ``--mc-samples`` hit-and-run samples (rng independent of the algorithm's, 100 mixing steps)
+collision fraction from ``--mc-samples`` hit-and-run samples (rng independent of the algorithm's, ``--mc-mixing``
+= 250 steps per sample, five times IRIS-ZO's default)
 checked with our sphere checker (both generators are judged by the same checker; the two agree exactly on the
 sphere model). Rows go to ``<out>/iris.jsonl``; a summary table (medians) is printed and written to
 ``<out>/iris_summary.json``.
@@ -43,6 +44,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed-radius", type=float, default=0.01, help="starting ball radius (rad)")
     parser.add_argument("--drake-compat", action="store_true", help="turn every drake_compat_* flag on (ours)")
     parser.add_argument("--mc-samples", type=int, default=4000, help="Monte Carlo samples per region")
+    parser.add_argument("--mc-mixing", type=int, default=250,
+                        help="hit-and-run steps per Monte Carlo sample (5x IRIS-ZO's default, for an independent check)")
     parser.add_argument("--no-drake", action="store_true", help="skip Drake even if pydrake imports")
     parser.add_argument("--drake-threads", type=int, default=1, help="Drake's parallelism (default 1)")
     parser.add_argument("--seed", type=int, default=0, help="rng seed (ours) / random_seed source (Drake)")
@@ -50,7 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="bench_results/iris", help="output folder")
 
 
-def measure_region(region, checker, *, mc_samples: int, rng) -> dict:
+def measure_region(region, checker, *, mc_samples: int, rng, mc_mixing: int = 250) -> dict:
     """Faces, MVE log-volume, Chebyshev radius and Monte Carlo collision fraction of ``region``."""
     from ..iris.iris_zo import hit_and_run_samples
 
@@ -62,7 +65,7 @@ def measure_region(region, checker, *, mc_samples: int, rng) -> dict:
         row["log_volume"] = float("nan")
         row["mve_error"] = str(exc)
     row["chebyshev_radius"] = float(region.chebyshev_center()[1])
-    S = hit_and_run_samples(region, mc_samples, rng=np.random.default_rng(rng), mixing_steps=100)
+    S = hit_and_run_samples(region, mc_samples, rng=np.random.default_rng(rng), mixing_steps=mc_mixing)
     row["collision_fraction"] = float(np.mean(~checker.are_free(S)))
     return row
 
@@ -128,7 +131,8 @@ def run(args) -> int:
                            "certified": res.certified, "num_checks": res.num_checks,
                            "contains_seed": bool(res.region.contains(q, tol=1e-8)),
                            "sampling_seconds": res.certificate.timings.sampling,
-                           **measure_region(res.region, checker, mc_samples=args.mc_samples, rng=rm)}
+                           **measure_region(res.region, checker, mc_samples=args.mc_samples, rng=rm,
+                                            mc_mixing=args.mc_mixing)}
                     rows.append(row)
                     fh.write(json.dumps(row) + "\n")
                     fh.flush()
@@ -138,7 +142,8 @@ def run(args) -> int:
                             out = dinf.inflate(q, domain, rng=rd)
                             row = {**base, "generator": "drake", "seconds": out.seconds,
                                    "contains_seed": bool(out.region.contains(q, tol=1e-8)),
-                                   **measure_region(out.region, checker, mc_samples=args.mc_samples, rng=rm)}
+                                   **measure_region(out.region, checker, mc_samples=args.mc_samples, rng=rm,
+                                            mc_mixing=args.mc_mixing)}
                         except Exception as exc:  # noqa: BLE001 - record Drake's failure and go on
                             row = {**base, "generator": "drake", "error": f"{type(exc).__name__}: {exc}"}
                         rows.append(row)

@@ -7,6 +7,7 @@
 """
 
 from .base import InflationResult, RegionInflator, as_inflation_result
+from .drake_adapter import DrakeInflator, drake_available
 from .convex_iris import ConvexIrisOptions, ConvexIrisResult, ConvexIrisStatus, ConvexObstacleIris, convex_iris
 from .iris_zo import (
     IrisZoCertificate,
@@ -27,6 +28,7 @@ __all__ = [
     "ConvexIrisResult",
     "ConvexIrisStatus",
     "ConvexObstacleIris",
+    "DrakeInflator",
     "InflationResult",
     "IrisZoCertificate",
     "IrisZoInflator",
@@ -39,6 +41,7 @@ __all__ = [
     "as_inflation_result",
     "available_inflators",
     "convex_iris",
+    "drake_available",
     "iris_zo",
     "iris_zo_schedule",
     "make_inflator",
