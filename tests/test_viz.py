@@ -68,6 +68,19 @@ def test_plot_regions_3d_and_high_dim():
         plot_regions([HPolyhedron.from_box([0, 0], [1, 1]), HPolyhedron.from_box([0, 0, 0], [1, 1, 1])])
 
 
+def test_plot_graph_draws_one_line_per_edge():
+    from gcsbridge.graph import RegionGraph
+    from gcsbridge.viz import plot_graph
+
+    g = RegionGraph(_boxes())
+    ax = plot_graph(g)
+    edges = artists_with_gid(ax, "edge:")
+    assert [e.get_gid() for e in edges] == [f"edge:{i}-{j}" for i, j in g.edges()] == ["edge:0-1"]
+    assert len(artists_with_gid(ax, "region:")) == 3
+    with pytest.raises(InvalidInputError):
+        plot_graph(_boxes())
+
+
 def test_plot_bridge_and_trajectory_artists():
     path = np.array([[2.5, 1.0], [3.5, 2.5], [4.5, 4.0], [5.5, 5.5]])
     ax = plot_regions(_boxes(), components=[{0, 1}, {2}])
