@@ -237,3 +237,21 @@ def test_ignored_obstacle_links_on_every_path():
     Q = np.tile(q, (40, 1))
     assert not full.is_free(q) and not full.are_free(Q).any()
     assert filt.is_free(q) and filt.are_free(Q).all()
+
+
+def test_pair_pruning_and_free_cells_are_exact_near_self_contact():
+    """Configurations sampled near the joint-6/7 limits (where link 5 meets the hand) equal the brute force."""
+    rng = np.random.default_rng(9)
+    Q = PANDA.sample_uniform(3000, rng=rng)
+    Q[:, 5] = rng.choice([PANDA.lower[5], PANDA.upper[5]], 3000) + rng.normal(0, 0.3, 3000)
+    Q[:, 5] = np.clip(Q[:, 5], PANDA.lower[5], PANDA.upper[5])
+    ref = reference_free(PANDA, [], Q)
+    ch = SphereRobotChecker(PANDA, [])
+    assert ch.num_self_sphere_pairs < 690  # provably-never-colliding pairs were removed
+    assert 0.05 < ref.mean() < 0.99
+    assert np.array_equal(ch.are_free(Q), ref)
+    # outside the joint limits (check_limits=False) the free-cell table is not used
+    Qo = Q[:200].copy()
+    Qo[:, 5] = PANDA.upper[5] + 0.3
+    ch2 = SphereRobotChecker(PANDA, [], check_limits=False)
+    assert np.array_equal(ch2.are_free(Qo), reference_free(PANDA, [], Qo))

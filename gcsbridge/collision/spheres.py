@@ -234,8 +234,8 @@ class SphereRobotChecker(BatchCollisionChecker):
     obstacles : sequence of Obstacle (or their dicts)
         World-frame obstacles (see :mod:`gcsbridge.scenes.obstacles`).
     padding : float
-        Safety margin (m) added to every distance threshold (robot-obstacle and robot-robot pairs), >= 0... or
-        negative down to minus the smallest sphere radius.
+        Safety margin (m) added to every distance threshold, once per pair (robot-obstacle and robot-robot).
+        Negative values shrink the robot, down to minus the smallest robot sphere radius.
     self_collision : bool
         Check the robot's enabled self-collision pairs (:attr:`RobotModel.collision_link_pairs`).
     cylinder_model : {"capsule", "box", "cylinder"}
@@ -288,6 +288,10 @@ class SphereRobotChecker(BatchCollisionChecker):
         for o, l in self.ignored_obstacle_links:
             if l not in robot.link_names:
                 raise InvalidInputError(f"ignored_obstacle_links: robot {robot.name!r} has no link {l!r}")
+        radii = [p.radius for p in robot.primitives if p.kind == "sphere"]
+        if radii and self.padding < -min(radii):
+            raise InvalidInputError(f"padding {self.padding!r} is below minus the smallest sphere radius "
+                                    f"({min(radii)!r})")
         self._obs = _ObstacleSet(self.obstacles, cylinder_model, dtype)
         self._build_bodies()
         self._build_pairs()
@@ -396,9 +400,8 @@ class SphereRobotChecker(BatchCollisionChecker):
 
         def pivot(b):
             T, rest = static_pose_and_chain(b["root"])
-            if not rest:
-                return T[:3, 3], float(np.linalg.norm(b["bc"] - 0) * 0 + b["br"] + np.linalg.norm(
-                    (T[:3, :3] @ b["bc"] + T[:3, 3]) - T[:3, 3]))
+            if not rest:  # static body: its geometry lies within |bc| + br of its frame origin
+                return T[:3, 3], float(np.linalg.norm(b["bc"]) + b["br"])
             # first moving joint: its origin is fixed in the world
             first = rest[0]
             piv = T[:3, :3] @ first.t + T[:3, 3]
@@ -507,15 +510,24 @@ class SphereRobotChecker(BatchCollisionChecker):
                 margin += lever * step / 2
             ia, ib = pr["ia"], pr["ib"]
             iu, idn = (ia, ib) if up is a else (ib, ia)
+            ru, rd = up["radii"][iu], down["radii"][idn]
+            thr = ru + rd + max(self.padding, 0.0)
             d2 = np.full(len(iu), np.inf)
+            slack = np.empty(len(grid))  # per grid point: min over pairs of (distance - threshold)
             for g0 in range(0, len(grid), 2048):
                 D = Xu[:, iu, g0:g0 + 2048] - Xd[:, idn, g0:g0 + 2048]
-                d2 = np.minimum(d2, np.einsum("ipg,ipg->pg", D, D).min(axis=1))
-            dmin = np.sqrt(d2)
-            ru, rd = up["radii"][iu], down["radii"][idn]
-            cache[key] = dmin - margin < ru + rd + max(self.padding, 0.0)
-        keep = cache[key]
+                dd = np.einsum("ipg,ipg->pg", D, D)
+                d2 = np.minimum(d2, dd.min(axis=1))
+                slack[g0:g0 + 2048] = (np.sqrt(dd) - thr[:, None]).min(axis=0)
+            keep = np.sqrt(d2) - margin < thr
+            # cells whose every configuration is provably free of this body pair's collisions
+            table = dict(dofs=np.array(dofs), lo=self.lower[dofs].astype(float), hi=self.upper[dofs].astype(float),
+                         step=step,
+                         shape=tuple(len(ax) for ax in axes), free=slack - margin > 0)
+            cache[key] = (keep, table)
+        keep, table = cache[key]
         pr["ia"], pr["ib"] = pr["ia"][keep], pr["ib"][keep]
+        pr["table"] = table
 
     def _precheck_static(self) -> None:
         """Static bodies vs obstacles, and static-static body pairs: constant, checked once."""
@@ -1012,6 +1024,13 @@ class SphereRobotChecker(BatchCollisionChecker):
         thr = self._body_br[pa] + self._body_br[pb] + self.dtype(self.padding)
         flag = s < (thr * thr)[:, None]
         for k in np.flatnonzero(flag.any(axis=1)):
+            tab = pairs[k].get("table")
+            if tab is not None:  # drop configurations in provably free cells of the joints between the bodies
+                qd = Q[cols][:, tab["dofs"]]
+                idx = np.rint((qd - tab["lo"]) / tab["step"]).astype(np.int64)
+                np.clip(idx, 0, np.array(tab["shape"]) - 1, out=idx)
+                inside = np.all((qd >= tab["lo"]) & (qd <= tab["hi"]), axis=1)  # the table covers the limits only
+                flag[k] &= ~(tab["free"][np.ravel_multi_index(idx.T, tab["shape"])] & inside)
             sel = np.flatnonzero(flag[k] & free[cols])
             if len(sel) == 0:
                 continue
