@@ -14,7 +14,8 @@ Convex relaxation (Marcucci et al. 2023, Eq. (5); Drake's ``SolveShortestPath`` 
 edge ``e = (u, v)`` a flow ``phi_e in [0, 1]`` and perspective copies ``y_e`` (of ``x_u``) and ``z_e`` (of
 ``x_v``):
 
-* perspective sets:        ``H_u y_e <= phi_e g_u``,  ``H_v z_e <= phi_e g_v``
+* perspective sets:        ``H_u y_e <= phi_e g_u``,  ``H_v^set z_e <= phi_e g_v^set`` (the velocity rows of the
+  head copy are implied for the flow through ``v`` by its outgoing copies)
 * edge constraints:        ``last(y_e) = first(z_e)`` (position, and path derivatives up to ``continuity_order``),
   ``first(z_e) = phi_e q_s`` on source edges, ``last(y_e) = phi_e q_g`` on target edges
 * flow conservation:       ``sum_out phi - sum_in phi = [v = s] - [v = t]``; degree ``sum_in phi_v <= 1``
@@ -365,18 +366,23 @@ class GcsConvexProgram:
         if not integer:
             cons += [phi >= 0, phi <= 1]
 
-        # Perspective vertex sets: H_u y_e <= phi_e g_u, H_v z_e <= phi_e g_v.
-        def persp(tails: Sequence[int], phi_idx: np.ndarray, var):
+        # Perspective vertex sets: H_u y_e <= phi_e g_u (all rows: set and velocity), and for the head copies only the
+        # set rows of X_v = R_v^(N+1) x [h_min, h_max]. The homogeneous vertex constraints (velocity bounds) are
+        # enforced on the outgoing copies y_e, which every unit of flow through v uses (as Drake does).
+        nset = form.num_set_rows or tuple(g.shape[0] for g in form.g)
+
+        def persp(tails: Sequence[int], phi_idx: np.ndarray, var, only_set: bool):
             if not tails:
                 return []
-            Hb = _block_diag([form.H[u] for u in tails])
-            rows = np.concatenate([np.full(form.g[u].shape[0], k) for k, u in enumerate(tails)])
-            G = sp.csr_matrix((np.concatenate([form.g[u] for u in tails]), (np.arange(rows.size), phi_idx[rows])),
-                              shape=(rows.size, E))
+            nr = [nset[u] if only_set else form.g[u].shape[0] for u in tails]
+            Hb = _block_diag([form.H[u][:r] for u, r in zip(tails, nr)])
+            rows = np.concatenate([np.full(r, k) for k, r in enumerate(nr)])
+            G = sp.csr_matrix((np.concatenate([form.g[u][:r] for u, r in zip(tails, nr)]),
+                               (np.arange(rows.size), phi_idx[rows])), shape=(rows.size, E))
             return [Hb @ var <= G @ phi]
 
-        cons += persp([u for u, _ in y_edges], np.arange(Ey), Y)
-        cons += persp([v for _, v in z_edges], z_phi, Z)
+        cons += persp([u for u, _ in y_edges], np.arange(Ey), Y, False)
+        cons += persp([v for _, v in z_edges], z_phi, Z, True)
 
         # Edge constraints (position and path-derivative continuity): L y_e = F z_e on region->region edges.
         L, F = form.continuity()
@@ -443,7 +449,6 @@ class GcsConvexProgram:
             Sel = lambda cols, width: sp.csr_matrix((np.ones(C), (r, cols)), shape=(C, width))  # noqa: E731
             cut_scalar = Sel(cu, V) @ psi - Sel(cut_a, E) @ phi - Sel(cut_b, E) @ phi
             cons.append(cut_scalar >= 0)
-            nset = form.num_set_rows or tuple(g.shape[0] for g in form.g)
             Hb = _block_diag([form.H[u][: nset[u]] for u in cut_u])
             rows = np.concatenate([np.full(nset[u], k) for k, u in enumerate(cut_u)])
             G = sp.csr_matrix((np.concatenate([form.g[u][: nset[u]] for u in cut_u]), (np.arange(rows.size), rows)),
