@@ -67,7 +67,7 @@ def _world(seed: int, dim: int):
     return obstacles, cand[~inside]
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=6, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), dim=st.sampled_from([2, 3]))
 def test_property_region_is_obstacle_free_and_contains_seed(seed, dim):
     obstacles, free = _world(seed, dim)

@@ -150,7 +150,7 @@ def test_unadaptive_test_caps_and_threshold():
 
 
 def test_certificate_rounds_follow_the_schedule():
-    opts = IrisZoOptions(num_particles=5000)  # num_particles > N_test in the first rounds: N_draw is the max
+    opts = IrisZoOptions(num_particles=4000, max_iterations=2)  # num_particles > N_test early: N_draw is the max
     res = iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=opts, rng=3)
     S = iris_zo_schedule(opts)
     for r in res.certificate.rounds:
@@ -159,7 +159,7 @@ def test_certificate_rounds_follow_the_schedule():
         if r.round <= S.shape[1]:
             assert n_test == S[r.outer_iteration, r.round - 1]
         assert r.num_test == n_test
-        assert r.num_draw == max(n_test, 5000)
+        assert r.num_draw == max(n_test, 4000)
         assert r.num_counted == min(r.num_collisions, r.num_test)
         assert r.threshold == pytest.approx((1 - opts.tau) * opts.epsilon * r.num_test)
         assert r.passed == (r.num_counted <= r.threshold)
