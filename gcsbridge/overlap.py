@@ -397,7 +397,7 @@ def _padded_unit_rows(regions: Sequence[HPolyhedron]):
     return A, b
 
 
-def prefilter_pairs(regions: Sequence[HPolyhedron], I, J, tol: float = 1e-7, *, chunk: int = 2048) -> np.ndarray:
+def prefilter_pairs(regions: Sequence[HPolyhedron], I, J, tol: float = 1e-7) -> np.ndarray:
     """Decide pairs ``(I[k], J[k])`` without an LP where a cheap certificate exists (vectorized).
 
     Returns an ``int8`` array: ``+1`` intersecting, ``-1`` disjoint, ``0`` undecided (needs the LP).
@@ -418,34 +418,43 @@ def prefilter_pairs(regions: Sequence[HPolyhedron], I, J, tol: float = 1e-7, *, 
     out = np.zeros(len(I), dtype=np.int8)
     if len(I) == 0:
         return out
-    A, b = _padded_unit_rows(regions)
+    A, b = _padded_unit_rows(regions)  # (N, m, n), (N, m)
+    N, m, n = A.shape
     boxes = [R.bounding_box() for R in regions]
     LO = np.array([bx[0] for bx in boxes])
     HI = np.array([bx[1] for bx in boxes])
     pts = []
-    for k, R in enumerate(regions):
+    for R in regions:
         X = R.bounding_box_points()
         mean = X.mean(axis=0, keepdims=True)
         pts.append(np.vstack([X, mean, 0.5 * (X + mean)]))  # convex combinations: all in R
-    X = np.array(pts)  # (N, 4n+1, n)
-    self_viol = np.max(np.einsum("kpn,kmn->kpm", X, A) - b[:, None, :], axis=2)  # (N, 4n+1)
+    X = np.array(pts)  # (N, k, n), k = 4n + 1
+    k = X.shape[1]
+    self_viol = np.max(np.einsum("ikn,imn->ikm", X, A) - b[:, None, :], axis=2)  # (N, k)
     Ap, An_ = np.maximum(A, 0.0), np.minimum(A, 0.0)
-    # min over region j's box of each row of region i: (N_i, m, N_j) would be too big; do it per chunk
-    for s0 in range(0, len(I), chunk):
-        i = I[s0 : s0 + chunk]
-        j = J[s0 : s0 + chunk]
-        # reject: rows of i against box of j, and rows of j against box of i
-        g_ij = np.einsum("kmn,kn->km", Ap[i], LO[j]) + np.einsum("kmn,kn->km", An_[i], HI[j]) - b[i]
-        g_ji = np.einsum("kmn,kn->km", Ap[j], LO[i]) + np.einsum("kmn,kn->km", An_[j], HI[i]) - b[j]
-        reject = (g_ij.max(axis=1) > 2 * tol) | (g_ji.max(axis=1) > 2 * tol)
-        # accept: points of i in j, points of j in i
-        v_ij = np.maximum(self_viol[i], np.max(np.einsum("kpn,kmn->kpm", X[i], A[j]) - b[j][:, None, :], axis=2))
-        v_ji = np.maximum(self_viol[j], np.max(np.einsum("kpn,kmn->kpm", X[j], A[i]) - b[i][:, None, :], axis=2))
-        accept = (v_ij.min(axis=1) <= tol) | (v_ji.min(axis=1) <= tol)
-        res = np.zeros(len(i), dtype=np.int8)
+    order = np.argsort(I, kind="stable")
+    I_s, J_s = I[order], J[order]
+    cuts = np.flatnonzero(np.diff(I_s)) + 1
+    for grp in np.split(np.arange(len(I_s)), cuts):  # all candidate partners of one region i at once (BLAS)
+        i = int(I_s[grp[0]])
+        Js = J_s[grp]
+        nj = len(Js)
+        # reject: the rows of i against the boxes of the js, and the rows of each j against the box of i
+        # (einsum, not BLAS: these products are small, and threaded BLAS is slow for them on a loaded machine)
+        g_ij = (np.einsum("mn,jn->mj", Ap[i], LO[Js]) + np.einsum("mn,jn->mj", An_[i], HI[Js])
+                - b[i][:, None]).max(axis=0)
+        g_ji = (np.einsum("jmn,n->jm", Ap[Js], LO[i]) + np.einsum("jmn,n->jm", An_[Js], HI[i]) - b[Js]).max(axis=1)
+        reject = (g_ij > 2 * tol) | (g_ji > 2 * tol)
+        # accept: a point of i inside every j (up to tol), or a point of some j inside i
+        V = (np.einsum("kn,rn->kr", X[i], A[Js].reshape(nj * m, n)) - b[Js].reshape(-1)).reshape(k, nj, m).max(axis=2)
+        acc_ij = np.maximum(V, self_viol[i][:, None]).min(axis=0) <= tol
+        W = (np.einsum("pn,mn->pm", X[Js].reshape(nj * k, n), A[i]) - b[i]).max(axis=1).reshape(nj, k)
+        acc_ji = np.maximum(W, self_viol[Js]).min(axis=1) <= tol
+        accept = acc_ij | acc_ji
+        res = np.zeros(nj, dtype=np.int8)
         res[accept] = 1
         res[reject & ~accept] = -1
-        out[s0 : s0 + chunk] = res
+        out[order[grp]] = res
     return out
 
 

@@ -62,7 +62,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--faces", type=int, default=30, help="rows per polytope")
     parser.add_argument("--spread", type=float, default=2.0, help="centres uniform in [-spread, spread]^dim")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--repeats", type=int, default=1, help="timing repeats (the minimum is reported)")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="timing repeats for N <= 100 (the minimum is reported; N > 100 runs once)")
     parser.add_argument("--baseline-max", type=int, default=100, help="run the naive SciPy path up to this N")
     parser.add_argument("--no-drake", action="store_true", help="skip Drake even if installed")
     parser.add_argument("--quick", action="store_true", help="sizes 10,30,100 only")
@@ -108,14 +109,20 @@ def run(args: argparse.Namespace) -> int:
     if have_drake:
         hdr += f" {'drake1 s':>9} {'drake2 s':>9} {'same':>5} {'ours/d1':>8} {'ours/d2':>8}"
     print(hdr)
+    warm = random_polytopes(6, args.dim, args.faces, rng=1, spread=args.spread)  # first-call costs, untimed
+    RegionGraph(_fresh(warm)).rank_cross_component_pairs(max_pairs=2)
+    RegionGraph(_fresh(warm), prefilter=False)
+    if have_drake:
+        _drake(warm, 1)
     for N in sizes:
+        reps = args.repeats if N <= 100 else 1
         base = random_polytopes(N, args.dim, args.faces, rng=np.random.default_rng([args.seed, N]),
                                 spread=args.spread)
         row: dict = {"N": N, "dim": args.dim, "faces": args.faces}
-        t, G = _time(lambda: RegionGraph(_fresh(base)), args.repeats)
+        t, G = _time(lambda: RegionGraph(_fresh(base)), reps)
         row.update(seconds=t, num_box_lps=G.num_box_lps, num_lps=G.num_lps, num_pairs=N * (N - 1) // 2,
                    num_pairs_pruned=G.num_pairs_pruned, num_edges=len(G.edges()), num_components=G.num_components)
-        t2, G2 = _time(lambda: RegionGraph(_fresh(base), prefilter=False), args.repeats)
+        t2, G2 = _time(lambda: RegionGraph(_fresh(base), prefilter=False), reps)
         assert G2.edges() == G.edges(), "prefilter changed the edge set"
         row.update(seconds_no_prefilter=t2, num_lps_no_prefilter=G2.num_lps)
         if N <= args.baseline_max:
@@ -128,8 +135,8 @@ def run(args: argparse.Namespace) -> int:
         row.update(seconds_rank=t4, num_qps=Gr.num_qps, num_qps_pruned=Gr.num_qps_pruned,
                    num_cross_pairs=Gr.num_qps + Gr.num_qps_pruned)
         if have_drake:
-            td1, ed1 = _time(lambda: _drake(base, 1), args.repeats)
-            td2, ed2 = _time(lambda: _drake(base, 2), args.repeats)
+            td1, ed1 = _time(lambda: _drake(base, 1), reps)
+            td2, ed2 = _time(lambda: _drake(base, 2), reps)
             row.update(seconds_drake_1thread=td1, seconds_drake_2threads=td2, drake_edges_equal=ed1 == G.edges(),
                        num_drake_edges=len(ed1), ratio_ours_over_drake_1thread=t / td1,
                        ratio_ours_over_drake_2threads=t / td2)
