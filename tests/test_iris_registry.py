@@ -89,3 +89,24 @@ def test_drake_iris_zo_matches_ours_on_the_cross(cross):
     vol_d = out.region.max_volume_inscribed_ellipsoid().volume()
     assert vol_d == pytest.approx(ours.ellipsoid.volume(), rel=0.05)
     np.testing.assert_array_equal(out.region.A[:4], dom.A)
+
+
+@pytest.mark.peers
+def test_drake_checker_agrees_with_point_world_3d():
+    pytest.importorskip("pydrake")
+    from scipy.spatial.transform import Rotation
+
+    from gcsbridge.collision.toys import Ball, Box, PointWorld
+    from gcsbridge.iris.drake_adapter import build_drake_checker
+
+    R = Rotation.from_euler("xyz", [0.3, -0.2, 0.7]).as_matrix()
+    world = PointWorld([-1.0] * 3, [1.0] * 3, [Box([0.3, 0.2, 0.0], [0.2, 0.3, 0.25], R), Ball([-0.4, -0.3, 0.2], 0.25)],
+                       robot_radius=0.05)
+    d = build_drake_checker(world)
+    Q = np.random.default_rng(0).uniform(-1.0, 1.0, (3000, 3))
+    ours = world.are_free(Q)
+    theirs = np.array(d.CheckConfigsCollisionFree(Q, parallelize=False))
+    dist = world.distance_to_obstacles(Q)
+    clear = np.abs(dist - 0.05) > 1e-6  # ignore configurations within round-off of touching
+    assert 0.5 < ours.mean() < 0.99 and (~ours).sum() > 50
+    np.testing.assert_array_equal(ours[clear], theirs[clear])
