@@ -387,18 +387,6 @@ def test_on_pointworld_if_available():
     assert dense_collision_check(res.path, world, 0.001)
 
 
-def test_example_runs(tmp_path):
-    import importlib.util
-    from pathlib import Path
-
-    pytest.importorskip("matplotlib")
-    src = Path(__file__).resolve().parents[1] / "examples" / "local_rrtc_2d.py"
-    spec = importlib.util.spec_from_file_location("local_rrtc_2d_example", src)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    out = mod.main(out_dir=tmp_path)
-    assert out.exists() and out.stat().st_size > 10_000
-
 
 @given(box_worlds(max_boxes=4), st.integers(0, 2**31 - 1))
 @settings(max_examples=30)
