@@ -73,6 +73,8 @@ def make_config(
         raise InvalidInputError(f"unknown scene {scene!r}; choose from {', '.join(SCENES)}")
     if quick and inflator == "iris_zo" and not inflator_options:
         inflator_options = QUICK_IRIS_ZO  # stored in the config, so the hash changes with these options
+    if quick:
+        bridging_options = {**QUICK_BRIDGING, **dict(bridging_options or {})}
     return {
         "protocol": PROTOCOL_VERSION,
         "scene": scene,
@@ -156,6 +158,12 @@ QUICK_IRIS_ZO = {"max_iterations": 1, "num_particles": 200, "epsilon": 0.05, "ma
 options of ``examples/panda_bridging_mbm.py``: about 1–2 s per Panda region on one core, against minutes with
 Drake's defaults; smaller, less certain regions)."""
 
+QUICK_BRIDGING = {"max_iterations": 20, "max_time": 120.0,
+                  "local_rrtc": {"n_maxiter": 3, "n_restart": 2, "witness_step": 0.02, "max_witness_repairs": 50,
+                                 "rrt": {"max_iterations": 1500, "max_seconds": 4.0}}}
+"""GCS-Bridging budgets of ``--quick`` (those of ``examples/panda_bridging_mbm.py``, plus at most 20 pairs): at most
+120 s per strategy and trial, RRT-Connect calls of at most 1500 iterations / 4 s, 3 box doublings x 2 restarts."""
+
 
 def bridging_options(config: Mapping[str, Any]):
     """:class:`~gcsbridge.bridging.GcsBridgingOptions` of the config: stop as soon as start and goal connect (the
@@ -163,8 +171,6 @@ def bridging_options(config: Mapping[str, Any]):
     from ..bridging import GcsBridgingOptions
 
     kw: dict[str, Any] = {"stop_when_start_goal_connected": True}
-    if config.get("quick"):
-        kw["max_iterations"] = 20
     kw.update(config.get("bridging_options") or {})
     return options_from_dict(GcsBridgingOptions, kw)
 
@@ -306,7 +312,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-time", type=float, default=None, help="bridging budget per strategy (s)")
     parser.add_argument("--max-iterations", type=int, default=None, help="bridging budget: outer iterations O")
     parser.add_argument("--quick", action="store_true",
-                        help="small IRIS-ZO budgets and at most 20 outer iterations (a fast, less faithful run)")
+                        help="small IRIS-ZO and bridging budgets (QUICK_IRIS_ZO, QUICK_BRIDGING): fast, less faithful")
     parser.add_argument("--jobs", type=int, default=1, help="local worker processes (trials run in parallel)")
     parser.add_argument("--executor", default=None,
                         help="dask.distributed scheduler address (tcp://host:8786), or local[:N] for a LocalCluster")
