@@ -72,6 +72,27 @@ def _sq_box(X, c, Rt, h):
     return s
 
 
+def _sq_box_local(loc, h):
+    """Squared distance from points ``loc`` (3, ...) given in a box's own frame to the box of half extents h."""
+    s = None
+    for j in range(3):
+        d = np.abs(loc[j]) - loc.dtype.type(h[j])
+        np.maximum(d, 0, out=d)
+        d *= d
+        s = d if s is None else s + d
+    return s
+
+
+def _sq_cylinder_local(loc, hl, r):
+    """Squared distance from points ``loc`` (3, ...) in a cylinder's frame (axis z) to the solid cylinder."""
+    t = loc.dtype.type
+    dr = np.sqrt(loc[0] * loc[0] + loc[1] * loc[1]) - t(r)
+    np.maximum(dr, 0, out=dr)
+    dz = np.abs(loc[2]) - t(hl)
+    np.maximum(dz, 0, out=dz)
+    return dr * dr + dz * dz
+
+
 def _sq_sphere(X, c):
     d = X[0] - c[0]
     s = d * d
@@ -298,7 +319,7 @@ class SphereRobotChecker(BatchCollisionChecker):
         self._precheck_static()
         self._build_dense()
         if self._dense is not None and self._dense["extras"] is not None:
-            self.dense_max = 48
+            self.dense_max = 64
 
     # ------------------------------------------------------------------------------------------------------------
     def _build_bodies(self) -> None:
@@ -644,9 +665,9 @@ class SphereRobotChecker(BatchCollisionChecker):
             X = obs.sph_c[oidx].T
             loc = np.einsum("ijn,jn->in", At, X - c)
             if prim.kind == "box":
-                s = _sq_box(loc, np.zeros(3, self.dtype), np.eye(3, dtype=self.dtype), prim.half_extents)
+                s = _sq_box_local(loc, prim.half_extents)
             else:
-                s = _sq_cylinder(loc, np.zeros(3), np.array([0.0, 0.0, 1.0]), prim.length / 2, prim.radius)
+                s = _sq_cylinder_local(loc, prim.length / 2, prim.radius)
             thr = obs.sph_r[oidx] + pad
             return s < thr * thr
         return self._fcl_pairs(prim, c, A, [("obstacle", kind, int(o)) for o in oidx])
@@ -737,9 +758,9 @@ class SphereRobotChecker(BatchCollisionChecker):
                 loc = np.einsum("jin,jn->in", A, X - c)
                 r = partner["r"][t]
                 if prim.kind == "box":
-                    s = _sq_box(loc, np.zeros(3, self.dtype), np.eye(3, dtype=self.dtype), prim.half_extents)
+                    s = _sq_box_local(loc, prim.half_extents)
                 elif prim.kind == "cylinder":
-                    s = _sq_cylinder(loc, np.zeros(3), np.array([0.0, 0.0, 1.0]), prim.length / 2, prim.radius)
+                    s = _sq_cylinder_local(loc, prim.length / 2, prim.radius)
                 else:  # capsule
                     s = _sq_capsule(loc, np.array([0.0, 0.0, -prim.length / 2]), np.array([0.0, 0.0, 1.0]),
                                     prim.length)
@@ -757,7 +778,7 @@ class SphereRobotChecker(BatchCollisionChecker):
                     rq = qprim.bounding_radius + self.padding
                     if prim.kind == "box":
                         loc = np.einsum("jin,jn->in", A, cb - c)
-                        s2 = _sq_box(loc, np.zeros(3), np.eye(3), prim.half_extents)
+                        s2 = _sq_box_local(loc, prim.half_extents)
                     else:
                         s2 = _sq_sphere(cb, c)
                         rq += prim.bounding_radius
@@ -788,7 +809,7 @@ class SphereRobotChecker(BatchCollisionChecker):
             out[s:s + self.chunk_size] = self._chunk(Q[s:s + self.chunk_size])
         return out
 
-    dense_max = 12
+    dense_max = 24
     """Batches of at most this many configurations take the dense path (all spheres x all obstacles, 4x4 FK)."""
 
     def _build_dense(self) -> None:
@@ -998,17 +1019,70 @@ class SphereRobotChecker(BatchCollisionChecker):
                                          [("prim", prims[b])], (TE[i, b, :3, 3][:, None], TE[i, b, :3, :3][:, :, None]))[0]
         return hit
 
+    def _coarse_tables(self):
+        """Per obstacle kind: the obstacles any moving body may hit, and the (body, obstacle) mask."""
+        if "_ct" not in self.__dict__:
+            mb = [bi for bi, b in enumerate(self._bodies) if not b["static"] and b["obs_by_kind"]]
+            tables = {}
+            for kind in ("box", "sphere", "capsule", "cylinder"):
+                U = sorted({int(i) for bi in mb for i in self._bodies[bi]["obs_by_kind"].get(kind, ())})
+                if not U:
+                    continue
+                pos = {o: j for j, o in enumerate(U)}
+                M = np.zeros((len(U), len(mb)), dtype=bool)
+                for j, bi in enumerate(mb):
+                    for o in self._bodies[bi]["obs_by_kind"].get(kind, ()):
+                        M[pos[int(o)], j] = True
+                tables[kind] = (np.array(U, dtype=np.int64), M[:, :, None])
+            br = np.array([self._bodies[bi]["br"] for bi in mb], dtype=self.dtype)[None, :, None]
+            self._ct = (mb, tables, br)
+        return self._ct
+
+    def _env_all(self, frames, free):
+        """Environment pass of all moving bodies: one coarse test of every body's bounding sphere against every
+        obstacle per kind, then the fine pass per body on the flagged (configuration, obstacle) pairs."""
+        mb, tables, br = self._coarse_tables()
+        if not mb:
+            return free
+        obs = self._obs
+        pad = self.dtype(self.padding)
+        n = free.shape[0]
+        C = np.stack([self._body_center(self._bodies[bi], frames) for bi in mb], axis=1)  # (3, Bm, n)
+        Cf = C.reshape(3, -1)
+        for kind, (U, M) in tables.items():
+            s, ro = obs.sqdist(kind, Cf, U, dense=True)  # (O, Bm * n)
+            s = s.reshape(len(U), len(mb), n)
+            thr = (ro[..., None] if np.ndim(ro) else ro) + br + pad
+            F = (s < thr * thr) & M
+            F &= free
+            o_i, b_i, k_i = np.nonzero(F)
+            if len(k_i) == 0:
+                continue
+            for j in np.unique(b_i):
+                sel = b_i == j
+                b = self._bodies[mb[j]]
+                oo, kk = U[o_i[sel]], k_i[sel]
+                live = free[kk]
+                oo, kk = oo[live], kk[live]
+                if len(kk) == 0:
+                    continue
+                if len(b["C"]):
+                    X = self._body_points(b, frames, kk)
+                    s2, ro2 = obs.sqdist(kind, X, oo, dense=False)  # (S, F)
+                    t2 = ro2 + b["r"][:, None] + pad
+                    hit = np.any(s2 < t2 * t2, axis=0)
+                    free[kk[hit]] = False
+                for prim, P in b["extras"]:
+                    live = free[kk]
+                    hit = self._extra_vs_obstacles(b, prim, P, frames, kk[live], kind, oo[live])
+                    free[kk[live][hit]] = False
+        return free
+
     def _chunk(self, Q):
         n = Q.shape[0]
         frames = self._body_frames(Q)
         free = np.ones(n, dtype=bool)
-        for bi, b in enumerate(self._bodies):
-            if b["static"]:
-                continue
-            cols = np.flatnonzero(free)
-            if len(cols) == 0:
-                return free
-            free[cols] = self._env_body(bi, frames, cols, free)
+        free = self._env_all(frames, free)
         pairs = [pr for pr in self._pairs if not pr["static"]]
         if not pairs:
             return free
