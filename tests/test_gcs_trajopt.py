@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gcsbridge.errors import InvalidInputError
+from gcsbridge.errors import InvalidInputError, UnboundedSetError
 from gcsbridge.gcs import (
     SOURCE,
     TARGET,
@@ -253,6 +253,8 @@ def test_bad_input_raises_clear_errors():
         solve_gcs_trajopt([np.eye(2)], s, g)
     with pytest.raises(InvalidInputError, match="edge"):
         solve_gcs_trajopt(regions, s, g, edges=[(0, 7)])
+    with pytest.raises(UnboundedSetError, match=r"regions\[1\]"):
+        solve_gcs_trajopt([regions[0], HPolyhedron(np.array([[1.0, 0.0]]), np.array([1.0]))], s, g)
     with pytest.raises(InvalidInputError, match="not installed"):
         solve_gcs_trajopt(regions, s, g, solver="NO_SUCH_SOLVER")
     with pytest.raises(InvalidInputError, match="exactly one"):

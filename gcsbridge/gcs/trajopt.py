@@ -29,7 +29,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, UnboundedSetError
 from ..sets import HPolyhedron
 from ..typing import RngLike, as_config, as_rng
 from .preprocessing import preprocess_edges
@@ -343,6 +343,11 @@ class GcsTrajectoryOptimizer:
                     f"solve_gcs_trajopt: regions[{k}] is {R.ambient_dimension}-D but regions[0] is "
                     f"{regions[0].ambient_dimension}-D"
                 )
+        for k, R in enumerate(regions):
+            if not _is_bounded(R):
+                raise UnboundedSetError(
+                    f"solve_gcs_trajopt: regions[{k}] is unbounded (the perspective relaxation needs bounded regions)"
+                )
         if options is None:
             options = GcsTrajoptOptions()
         if not isinstance(options, GcsTrajoptOptions):
@@ -560,6 +565,26 @@ class GcsTrajectoryOptimizer:
             num_paths_tried=len(paths), message="", solver=self.solver, options=self.options,
             start_components=Sc, goal_components=Tc, **kw,
         )
+
+
+def _is_bounded(R: HPolyhedron) -> bool:
+    """Boundedness: a fast sufficient test (rows ``+e_k`` and ``-e_k`` for every axis, as IRIS regions have from
+    their domain), else the LP of :meth:`HPolyhedron.is_bounded` (cached on the region)."""
+    A = R.A
+    nrm = np.linalg.norm(A, axis=1)
+    nrm[nrm == 0] = 1.0
+    U = A / nrm[:, None]
+    axis_rows = np.isclose(np.abs(U).max(axis=1), 1.0) & (np.count_nonzero(np.abs(U) > 1e-12, axis=1) == 1)
+    pos = np.zeros(A.shape[1], bool)
+    neg = np.zeros(A.shape[1], bool)
+    if np.any(axis_rows):
+        k = np.argmax(np.abs(U[axis_rows]), axis=1)
+        sign = U[axis_rows][np.arange(k.size), k] > 0
+        pos[k[sign]] = True
+        neg[k[~sign]] = True
+    if np.all(pos) and np.all(neg):
+        return True
+    return R.is_bounded()
 
 
 def _gap(cost: float, relax: float) -> float:
