@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import cvxpy as cp
@@ -168,6 +169,9 @@ def test_properties_on_random_chains(case, seed):
     # determinism under a seed
     again = solve_gcs_trajopt(regions, s, g, options=opts, rng=seed)
     assert again.region_path == res.region_path and again.cost == pytest.approx(res.cost, rel=1e-9)
+    # preprocessing removes only edges no simple path uses: it can only tighten the relaxation
+    loose = solve_gcs_trajopt(regions, s, g, options=dataclasses.replace(opts, preprocessing=False), rng=seed)
+    assert res.relaxation_cost >= loose.relaxation_cost - 1e-6 * max(1.0, abs(res.cost))
 
 
 # ------------------------------------------------------------------ reuse, sequences, disconnected
@@ -320,3 +324,24 @@ def test_path_continuity_constraints_hold_at_region_boundaries():
     np.testing.assert_allclose(d2[:-1, -1], d2[1:, 0], atol=1e-5)  # r'' continuous
     free = solve_gcs_trajopt(regions, s, g, options=GcsTrajoptOptions(order=3), rng=0)
     assert free.cost <= res.cost + 1e-6  # constraints can only cost more
+
+
+def test_trajectory_stays_in_the_union_of_regions():
+    regions, s, g = simple_env_2d()
+    res = solve_gcs_trajopt(regions, s, g, options=GcsTrajoptOptions(order=3, velocity_lower=-1, velocity_upper=1))
+
+    class UnionOfRegions:  # free iff inside some region (tolerance for points on shared boundaries)
+        resolution = 0.01
+
+        def are_free(self, Q):
+            return np.any([R.contains(Q, tol=1e-6) for R in regions], axis=0)
+
+    assert res.trajectory.verify(UnionOfRegions()) == 0.0
+
+    class Obstacle:  # a disc the trajectory must cross near (2.3, 3.7)
+        resolution = 0.01
+
+        def are_free(self, Q):
+            return np.linalg.norm(np.asarray(Q) - [2.3, 3.7], axis=1) > 0.3
+
+    assert 0.0 < res.trajectory.verify(Obstacle()) < 0.2
