@@ -19,6 +19,7 @@ from gcsbridge.gcs import (
     GcsTrajectoryOptimizer,
     GcsTrajoptOptions,
     GcsTrajoptStatus,
+    mixed_integer_solvers,
     preprocess_edges,
     sample_paths,
     simple_env_2d,
@@ -116,14 +117,17 @@ def test_ring_matches_brute_force(opts):
     assert res.relaxation_cost <= best + 1e-6
 
 
-@pytest.mark.skipif("HIGHS" not in cp.installed_solvers(), reason="needs a MILP solver")
-def test_exact_micp_with_milp_solver_matches_brute_force():
+MILP_SOLVERS = [s for s in mixed_integer_solvers(conic=False) if s in ("HIGHS", "SCIPY", "SCIP", "GLPK_MI", "CBC")]
+
+
+@pytest.mark.parametrize("solver", MILP_SOLVERS or [pytest.param("HIGHS", marks=pytest.mark.skip("no MILP solver"))])
+def test_exact_micp_with_milp_solver_matches_brute_force(solver):
     # time cost with velocity bounds and no path length: the exact program is a MILP
     regions, s, g = ring()
     opts = GcsTrajoptOptions(order=1, path_length_weight=0.0, time_weight=1.0, velocity_lower=-1.0,
                              velocity_upper=1.0, convex_relaxation=False)
     best, _, _ = brute_force(regions, s, g, opts, solver="CLARABEL")
-    res = solve_gcs_trajopt(regions, s, g, options=opts, solver="HIGHS")
+    res = solve_gcs_trajopt(regions, s, g, options=opts, solver=solver)
     assert res.success, res.message
     assert res.cost == pytest.approx(best, rel=1e-5)
     assert res.gap == pytest.approx(0.0, abs=1e-9)

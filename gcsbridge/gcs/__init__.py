@@ -16,6 +16,7 @@ from .trajopt import (
     GcsTrajoptOptions,
     GcsTrajoptResult,
     GcsTrajoptStatus,
+    mixed_integer_solvers,
     region_edges,
     solve_gcs_trajopt,
 )
@@ -33,6 +34,7 @@ __all__ = [
     "bernstein_basis",
     "bezier_value",
     "derivative_control_points",
+    "mixed_integer_solvers",
     "preprocess_edges",
     "region_edges",
     "sample_paths",

@@ -44,6 +44,7 @@ __all__ = [
     "GcsTrajectoryOptimizer",
     "solve_gcs_trajopt",
     "region_edges",
+    "mixed_integer_solvers",
 ]
 
 log = logging.getLogger(__name__)
@@ -565,6 +566,21 @@ class GcsTrajectoryOptimizer:
             num_paths_tried=len(paths), message="", solver=self.solver, options=self.options,
             start_components=Sc, goal_components=Tc, **kw,
         )
+
+
+def mixed_integer_solvers(conic: bool = True) -> list[str]:
+    """Installed CVXPY solvers for the exact program (``convex_relaxation=False``).
+
+    ``conic=True``: mixed-integer SOCP solvers (needed with a path-length or energy cost); ``conic=False``:
+    mixed-integer LP solvers (enough for a time-only cost with linear constraints). Commercial solvers appear when
+    their Python package is importable, licensed or not (MOSEK is importable here without a licence); nothing is
+    ever chosen implicitly: pass one as ``solver``.
+    """
+    import cvxpy as cp
+    from cvxpy.reductions.solvers import defines
+
+    names = defines.MI_SOCP_SOLVERS if conic else defines.MI_SOLVERS
+    return [s for s in cp.installed_solvers() if s in names]
 
 
 def _is_bounded(R: HPolyhedron) -> bool:
