@@ -73,10 +73,11 @@ def run_demo_2d(out: str | Path | None = "gcsbridge-out", *, seed: int = 0, stra
                 verbose: bool = True) -> Demo2DResult:
     """Run the 2-D demo (see the module docstring); ``out=None`` draws the figures but writes no files."""
     from .api import inflate_seeds
-    from .bridging import BinaryInflationOptions, GcsBridgingOptions, gcs_bridging
+    from .bridging import BinaryInflationOptions, GcsBridgingOptions, LocalRRTCOptions, gcs_bridging
     from .gcs import GcsTrajoptOptions, solve_gcs_trajopt
     from .graph import RegionGraph
     from .iris.registry import make_inflator
+    from .rrt_connect import RRTConnectOptions
 
     t_all = time.perf_counter()
     rng_inflate, rng_bridge, rng_gcs = np.random.default_rng(seed).spawn(3)
@@ -90,7 +91,9 @@ def run_demo_2d(out: str | Path | None = "gcsbridge-out", *, seed: int = 0, stra
     t_inflate = time.perf_counter() - t0
 
     # Algorithm 1 with the hybrid strategy; batches of 2 inflations keep the demo fast on 2 cores (paper: 8)
-    options = GcsBridgingOptions(binary_inflation=BinaryInflationOptions(batch_size=2, skip_covered_points=True))
+    # RRT-Connect's wall-clock budget is lifted (iteration budgets only) so that the demo is deterministic
+    options = GcsBridgingOptions(binary_inflation=BinaryInflationOptions(batch_size=2, skip_covered_points=True),
+                                 local_rrtc=LocalRRTCOptions(rrt=RRTConnectOptions(max_seconds=3600.0)))
     res = gcs_bridging(graph0, world.checker, inflator, strategy=strategy, options=options, executor="serial",
                        rng=rng_bridge, start=world.start, goal=world.goal)
 
