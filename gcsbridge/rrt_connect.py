@@ -15,10 +15,11 @@ Design (see ``docs/algorithms/local_rrtc.md``):
 * Edge checks are batched at the checker's ``resolution``: every interpolation point of one extension goes to the
   checker in ONE ``are_free`` call; ``CONNECT`` checks its greedy multi-step extension in chunks of 1, 2, 4, ...
   steps (one call per chunk) and keeps the longest collision-free prefix of whole steps.
-* ``batch_size = m > 1`` (the default, 8) runs rounds of ``m`` targets: their EXTEND steps and the first
-  CONNECT step towards each candidate go to the checker in one call (parallel RRT-Connect in the spirit of
-  pRRTC); ``batch_size = 1`` is the classic algorithm, whose EXTEND step and first CONNECT chunk are fused into
-  one call (``fuse_extend_connect``) without changing the trees.
+* ``batch_size = m > 1`` (opt-in; ``gcsbridge bench rrtc`` runs it as ``gcsbridge-batched``, m = 8) runs
+  rounds of ``m`` targets: their EXTEND steps and the first CONNECT step towards each candidate go to the
+  checker in one call (parallel RRT-Connect in the spirit of pRRTC). ``batch_size = 1`` (the default) is the
+  classic algorithm, whose EXTEND step and first CONNECT chunk are fused into one call (``fuse_extend_connect``)
+  without changing the trees.
 * Randomness comes only from ``rng`` (``gcsbridge.typing.as_rng``); the tree stream and the shortcut stream are
   split with ``rng.spawn(2)`` so that turning shortcutting on or off does not change the trees.
 """
@@ -136,7 +137,7 @@ class RRTConnectOptions:
     initial_capacity: int = 1024
     connect_chunk_steps: int = 4
     fuse_extend_connect: bool = True
-    batch_size: int = 8
+    batch_size: int = 1
 
     def __post_init__(self) -> None:
         if self.range is not None and not (math.isfinite(self.range) and self.range > 0):

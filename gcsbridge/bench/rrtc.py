@@ -45,12 +45,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--resolution", type=float, default=0.05, help="edge-check resolution, rad (both planners)")
     parser.add_argument("--max-seconds", type=float, default=10.0, help="time budget per solve, s")
     parser.add_argument("--max-iterations", type=int, default=100_000, help="iteration budget (ours)")
-    parser.add_argument("--planners", nargs="*", default=["gcsbridge", "ompl"], choices=["gcsbridge", "ompl"])
+    parser.add_argument("--planners", nargs="*", default=["gcsbridge", "gcsbridge-batched", "ompl"],
+                        choices=["gcsbridge", "gcsbridge-batched", "ompl"],
+                        help="gcsbridge: default RRTConnectOptions (classic); gcsbridge-batched: batch_size "
+                             "targets per round (--batch-size); ompl: OMPL's RRTConnect")
     parser.add_argument("--shortcut", action="store_true", help="shortcut our paths (OMPL's are never simplified)")
     parser.add_argument("--connect-chunk", type=int, default=None,
                         help="ours: CONNECT steps in the first checker call (default: RRTConnectOptions')")
-    parser.add_argument("--batch-size", type=int, default=None,
-                        help="ours: targets per round (RRTConnectOptions.batch_size; default: its default)")
+    parser.add_argument("--batch-size", type=int, default=8,
+                        help="gcsbridge-batched: targets per round (RRTConnectOptions.batch_size)")
     parser.add_argument("--no-fuse", action="store_true", help="ours: separate EXTEND and CONNECT checker calls")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--quick", action="store_true", help="2 problems per family, 5 s budget")
@@ -125,14 +128,14 @@ class _CallCounter:
         return self._c.edges_free(Qa, Qb, step)
 
 
-def _run_ours(checker, q0, q1, args, seed) -> dict:
+def _run_ours(checker, q0, q1, args, seed, batched: bool = False) -> dict:
     from ..rrt_connect import RRTConnectOptions, rrt_connect
 
     cc = _CallCounter(checker)
     extra: dict[str, Any] = {}
     if getattr(args, "connect_chunk", None):
         extra["connect_chunk_steps"] = int(args.connect_chunk)
-    if getattr(args, "batch_size", None):
+    if batched:
         extra["batch_size"] = int(args.batch_size)
     if getattr(args, "no_fuse", False):
         extra["fuse_extend_connect"] = False
@@ -242,13 +245,15 @@ def run(args: argparse.Namespace) -> int:
             for trial in range(args.trials):
                 seed = int(np.random.SeedSequence([args.seed, trial, len(rows)]).generate_state(1)[0])
                 for planner in planners:
-                    rec = _run_ours(checker, q0, q1, args, seed) if planner == "gcsbridge" else _run_ompl(
-                        checker, q0, q1, args)
+                    if planner == "ompl":
+                        rec = _run_ompl(checker, q0, q1, args)
+                    else:
+                        rec = _run_ours(checker, q0, q1, args, seed, batched=planner == "gcsbridge-batched")
                     rec.update(planner=planner, family=family, problem=name, trial=trial)
                     rows.append(rec)
                     fh.write(json.dumps(rec) + "\n")
                     fh.flush()
-                    print(f"{name:24s} {planner:9s} ok={int(rec['success'])} {rec['seconds']:7.3f}s "
+                    print(f"{name:24s} {planner:17s} ok={int(rec['success'])} {rec['seconds']:7.3f}s "
                           f"checks={rec['checks']:7d} calls={rec['calls']:6d}")
                     sys.stdout.flush()
     families = list(dict.fromkeys(r["family"] for r in rows))
@@ -272,11 +277,12 @@ def run(args: argparse.Namespace) -> int:
     if not summary:
         print("[rrtc] nothing ran")
         return 1
-    if "ALL/gcsbridge" in summary and "ALL/ompl" in summary:
-        ours, peer = summary["ALL/gcsbridge"], summary["ALL/ompl"]
-        ratio = ours["median_s"] / peer["median_s"] if peer["median_s"] > 0 else math.nan
-        lines += ["", f"median time ratio gcsbridge / OMPL: {ratio:.3f} (target <= 0.5); success "
-                      f"{100 * ours['success']:.0f}% vs {100 * peer['success']:.0f}% (target >=)"]
+    for mine in ("gcsbridge", "gcsbridge-batched"):
+        if f"ALL/{mine}" in summary and "ALL/ompl" in summary:
+            ours, peer = summary[f"ALL/{mine}"], summary["ALL/ompl"]
+            ratio = ours["median_s"] / peer["median_s"] if peer["median_s"] > 0 else math.nan
+            lines += ["", f"median time ratio {mine} / OMPL: {ratio:.3f} (target <= 0.5); success "
+                          f"{100 * ours['success']:.0f}% vs {100 * peer['success']:.0f}% (target >=)"]
     lines += ["", f"total wall time {time.perf_counter() - t_all:.1f} s"]
     text = "\n".join(lines)
     print(text)
