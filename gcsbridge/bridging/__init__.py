@@ -53,6 +53,7 @@ from .local_rrtc import (
     validate_witness_points,
 )
 from .parallel import (
+    ExecutorLike,
     InflationOutcome,
     InflationPool,
     InflationTask,
@@ -73,6 +74,7 @@ __all__ = [
     "BridgeStatus",
     "BridgingEvent",
     "BridgingStatus",
+    "ExecutorLike",
     "GcsBridgingOptions",
     "GcsBridgingResult",
     "InflationOutcome",
