@@ -66,6 +66,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="timing repeats for N <= 100 (the minimum is reported; N > 100 runs once)")
     parser.add_argument("--baseline-max", type=int, default=100, help="run the naive SciPy path up to this N")
     parser.add_argument("--no-drake", action="store_true", help="skip Drake even if installed")
+    parser.add_argument("--rank-spread", type=float, default=6.0,
+                        help="spread of the sparser sets used for the ranking benchmark (many components)")
+    parser.add_argument("--rank-pairs", type=int, default=10, help="max_pairs of the ranking benchmark")
     parser.add_argument("--quick", action="store_true", help="sizes 10,30,100 only")
     parser.add_argument("--out", type=Path, default=Path("gcsbridge-out/bench"), help="folder for overlap.json")
 
@@ -152,10 +155,32 @@ def run(args: argparse.Namespace) -> int:
             line += (f" {td1:>9.3f} {td2:>9.3f} {str(row['drake_edges_equal']):>5} "
                      f"{t / td1:>8.2f} {t / td2:>8.2f}")
         print(line, flush=True)
+    # ranking (Algorithm 1 line 8) on sparser sets with many components: QPs solved vs all cross pairs
+    print(f"\nrank_cross_component_pairs(max_pairs={args.rank_pairs}) on sets with spread={args.rank_spread}")
+    print(f"{'N':>5} {'comp':>5} {'cross':>7} {'QPs':>5} {'pruned':>7} {'rank s':>7} {'2nd call s':>10} {'best d':>8}")
+    rank_rows = []
+    for N in [n for n in sizes if n <= 300]:
+        base = random_polytopes(N, args.dim, args.faces, rng=np.random.default_rng([args.seed, N, 1]),
+                                spread=args.rank_spread)
+        G = RegionGraph(base)
+        t0 = time.perf_counter()
+        L = G.rank_cross_component_pairs(max_pairs=args.rank_pairs)
+        t1 = time.perf_counter()
+        n_qps = G.num_qps
+        G.rank_cross_component_pairs(max_pairs=args.rank_pairs)  # cached witness pairs
+        t2 = time.perf_counter()
+        assert G.num_qps == n_qps, "the second call should solve no new QP"
+        cross = (N * N - sum(len(c) ** 2 for c in G.components())) // 2
+        rr = {"N": N, "num_components": G.num_components, "num_cross_pairs": cross, "num_qps": G.num_qps,
+              "num_qps_pruned_first_call": cross - G.num_qps, "seconds_rank": t1 - t0,
+              "seconds_rank_cached": t2 - t1, "best_distance": L[0].distance if L else None}
+        rank_rows.append(rr)
+        print(f"{N:>5} {G.num_components:>5} {cross:>7} {G.num_qps:>5} {cross - G.num_qps:>7} {t1 - t0:>7.3f} "
+              f"{t2 - t1:>10.3f} {(L[0].distance if L else float('nan')):>8.3f}", flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "overlap.json"
     meta = {"python": platform.python_version(), "machine": platform.machine(), "args": {
         k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}}
-    path.write_text(json.dumps({"meta": meta, "rows": rows}, indent=2))
+    path.write_text(json.dumps({"meta": meta, "rows": rows, "rank_rows": rank_rows}, indent=2))
     print(f"wrote {path}")
     return 0
