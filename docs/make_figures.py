@@ -11,7 +11,7 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from gcsbridge.demo_bridging import demo_world_2d, run_demo_2d
+from gcsbridge.demo_bridging import run_demo_2d
 from gcsbridge.viz import plot_bridge, plot_obstacles, plot_regions, plot_trajectory
 from gcsbridge.viz.plots import component_colors
 
