@@ -164,3 +164,22 @@ def test_chromium_probe_catches_errors_and_empty_pages(tmp_path):
     r = load_in_chromium(bad, budget_ms=2000)
     assert any("boom" in e for e in r["errors"]) and any("nope" in e for e in r["errors"])
     assert r["render"]["ok"] is False and r["summary"] is None
+
+
+def test_animate_a_real_panda_among_mbm_obstacles(tmp_path):
+    """The sphere model of the Panda (SphereRobotChecker.sphere_centers) animated in a MotionBenchMaker scene."""
+    from gcsbridge.scenes import load_mbm_problem, make_checker
+
+    scene = load_mbm_problem("cage", 0)
+    checker = make_checker(scene)
+    Q = np.vstack([scene.start, scene.goals[0]])
+    out = tmp_path / "panda.html"
+    fig = animate_robot(checker, Q, list(scene.obstacles), out, num_frames=6)
+    centers, radii = checker.sphere_centers(Q[:1])
+    robot = next(t for t in fig.data if t.name == "robot")
+    assert len(robot.x) == 52 * len(radii) and len(fig.frames) == 6
+    assert len([t for t in fig.data if t.type == "mesh3d"]) == len(scene.obstacles) + 1
+    # frame 0 is the start configuration: the mesh's vertices surround the first sphere's centre
+    V = np.c_[robot.x, robot.y, robot.z][:52]
+    assert np.allclose(V.mean(axis=0), centers[0, 0], atol=1e-6)
+    assert out.stat().st_size > 3_000_000
