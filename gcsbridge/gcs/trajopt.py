@@ -320,7 +320,7 @@ class GcsTrajectoryOptimizer:
     solver : str
         CVXPY solver for the relaxation and the restrictions (default ``"CLARABEL"``; never chosen implicitly).
     solver_options : mapping, optional
-        Passed to ``cvxpy.Problem.solve``.
+        Passed to ``cvxpy.Problem.solve``. For Clarabel, ``direct_solve_method`` defaults to ``"qdldl"``.
     """
 
     def __init__(
@@ -365,6 +365,10 @@ class GcsTrajectoryOptimizer:
         self.options = options
         self.solver = solver.upper()
         self.solver_options = dict(solver_options or {})
+        if self.solver == "CLARABEL":
+            # Clarabel's single-threaded QDLDL factorization (Drake's configuration); CVXPY's Clarabel defaults to
+            # faer, measured ~2.4x slower per iteration on 60-region 7-D relaxations here (equal on small ones).
+            self.solver_options.setdefault("direct_solve_method", "qdldl")
         self.dim = regions[0].ambient_dimension
         lb, ub = options.velocity_bounds(self.dim)
         if edges is None:
