@@ -10,7 +10,7 @@ written once as the sparse matrix inequality ``H_i x <= g_i`` (:func:`vertex_set
 target ``t`` are the fixed points ``q_s``, ``q_g``; edge ``s -> i`` exists for every region containing ``q_s`` and
 edge ``i -> t`` for every region containing ``q_g``.
 
-Convex relaxation (Marcucci et al. 2023, Eq. (5); Drake's ``SolveShortestPath`` with ``convex_relaxation``): per
+Convex relaxation (Marcucci et al. 2023; Drake's ``SolveShortestPath`` with ``convex_relaxation``): per
 edge ``e = (u, v)`` a flow ``phi_e in [0, 1]`` and perspective copies ``y_e`` (of ``x_u``) and ``z_e`` (of
 ``x_v``):
 
@@ -21,7 +21,7 @@ edge ``e = (u, v)`` a flow ``phi_e in [0, 1]`` and perspective copies ``y_e`` (o
 * flow conservation:       ``sum_out phi - sum_in phi = [v = s] - [v = t]``; degree ``sum_in phi_v <= 1``
 * spatial conservation:    ``sum_in z_e = sum_out y_e`` at every region vertex
 * two-cycle cuts (u <-> w): ``sum_out phi_u - phi_uw - phi_wu >= 0`` and
-  ``H_u (sum_out y_u - y_uw - z_wu) <= (sum_out phi_u - phi_uw - phi_wu) g_u``
+  ``H_u^set (sum_out y_u - y_uw - z_wu) <= (sum_out phi_u - phi_uw - phi_wu) g_u^set``
 * objective:               ``sum_e c~(y_e, phi_e)`` with the perspective of the vertex cost of ``u``:
   ``a sum_k ||Δy_k|| + b y_h`` (+ energy ``w sum_k ||Δy_k||^2 / phi_e`` as a rotated cone).
 

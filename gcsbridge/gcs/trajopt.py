@@ -501,7 +501,8 @@ class GcsTrajectoryOptimizer:
     def _solve_leg(self, start, goal, rng: np.random.Generator) -> GcsTrajoptResult:
         """One ``q_s -> q_g`` query: connectivity test, preprocessing, relaxation (or MICP), rounding, restrictions.
 
-        Eq. (5) of the paper via Marcucci et al. 2023, Sec. 4–5 (relaxation Eq. (5) there, rounding Sec. 4.2).
+        Eq. (5) of the paper via Marcucci et al. 2023 (convex relaxation, rounding as in their Sec. 4.2,
+        preprocessing as in their App. A.2).
         """
         (q_s, S), (q_g, T) = start, goal
         opts = self.options
