@@ -854,7 +854,7 @@ class SphereRobotChecker(BatchCollisionChecker):
         """All moving spheres against all obstacles and all enabled sphere pairs: few numpy calls, for tiny N."""
         D = self._dense
         dt = self.dtype
-        T = self.robot._fk_small(Q, self.base_pose).astype(dt)
+        T = self.robot._fk_small(Q, self.base_pose, links=self._fk_links).astype(dt)
         Tb = T[:, D["root_all"]]  # (n, S, 4, 4)
         X = np.einsum("nsij,sj->nsi", Tb[:, :, :3, :3], D["C_all"]) + Tb[:, :, :3, 3]
         hit = np.zeros(Q.shape[0], dtype=bool)

@@ -426,7 +426,22 @@ class RobotModel:
                         out += R[s.link][:, k] * (d * dtype(s.axis[k]))
         return R, p
 
-    def _fk_small(self, Q: np.ndarray, base_pose: np.ndarray | None = None) -> np.ndarray:
+    def _need(self, links) -> frozenset:
+        """The links whose poses are needed to get those of ``links`` (their ancestors, themselves included)."""
+        key = tuple(links)
+        cache = self.__dict__.setdefault("_need_cache", {})
+        if key not in cache:
+            need = set()
+            parent = {s.link: s.parent for s in self._steps}
+            for li in links:
+                while li in parent and li not in need:
+                    need.add(li)
+                    li = parent[li]
+            cache[key] = frozenset(need)
+        return cache[key]
+
+    def _fk_small(self, Q: np.ndarray, base_pose: np.ndarray | None = None,
+                  links: Sequence[int] | None = None) -> np.ndarray:
         """Forward kinematics as ``(N, L, 4, 4)`` homogeneous transforms by chained 4x4 products (no validation).
 
         Fewer, larger numpy calls than :meth:`_fk_soa`: the faster choice for a handful of configurations.
@@ -448,7 +463,10 @@ class RobotModel:
             self._small_consts = consts
         T = np.empty((N, L, 4, 4))
         T[:, 0] = np.eye(4) if base_pose is None else base_pose
+        need = None if links is None else self._need(links)
         for s, (C, At) in zip(self._steps, consts):
+            if need is not None and s.link not in need:
+                continue
             Tc = T[:, s.parent] @ C
             if s.kind == "revolute":
                 th = Q[:, s.dof] * s.multiplier + s.offset
