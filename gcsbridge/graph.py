@@ -91,8 +91,9 @@ class RegionGraph:
     qp_solver_options : mapping, optional
         Keywords for the QP solver.
     prefilter : bool
-        Decide candidate pairs by :func:`gcsbridge.overlap.prefilter_pairs` certificates where possible
-        (default); ``False`` solves an LP for every pair whose boxes overlap (as Drake).
+        Decide candidate pairs by :func:`gcsbridge.overlap.prefilter_pairs` certificates where possible before
+        solving LPs. Off by default (an LP for every pair whose boxes overlap, as Drake): on random 7-D polytopes
+        the certificates cost more than the LPs they save. The edges are the same either way.
 
     Attributes
     ----------
@@ -131,7 +132,7 @@ class RegionGraph:
         solver: str = "highs",
         qp_solver: str = "CLARABEL",
         qp_solver_options: Mapping[str, Any] | None = None,
-        prefilter: bool = True,
+        prefilter: bool = False,
     ) -> None:
         tol = float(tol)
         if not (np.isfinite(tol) and tol >= 0):

@@ -466,7 +466,7 @@ def decide_pairs(
     *,
     solver: str = "highs",
     solver_options: Mapping[str, Any] | None = None,
-    prefilter: bool = True,
+    prefilter: bool = False,
     batch_size: int = 12,
 ):
     """``intersects(regions[I[k]], regions[J[k]])`` for candidate pairs: :func:`prefilter_pairs`, then LPs.
@@ -542,11 +542,13 @@ def pairwise_intersections_with_stats(
     solver: str = "highs",
     solver_options: Mapping[str, Any] | None = None,
     box_slack: float | None = None,
-    prefilter: bool = True,
+    prefilter: bool = False,
 ):
     """:func:`pairwise_intersections` plus a :class:`PairwiseIntersectionStats`.
 
-    ``prefilter=False`` skips :func:`prefilter_pairs` (an LP for every box-overlapping pair, as Drake does).
+    ``prefilter=True`` first tries :func:`prefilter_pairs` certificates; by default (as Drake) every
+    box-overlapping pair gets an LP, because on random 7-D polytopes the certificates cost more time than the LPs
+    they save (measured by ``gcsbridge bench overlap``: same edges, ~30% slower with them).
     """
     regions = list(regions)
     tol = _check_tol(tol, "pairwise_intersections")
@@ -604,9 +606,9 @@ def pairwise_intersections(
 
     1. Bounding box of every region (``2 n`` LPs each, one HiGHS model per region, cached on the region).
     2. Candidates: pairs whose boxes overlap or touch (a gap up to ``tol`` is allowed), one vectorized test.
-    3. :func:`prefilter_pairs`: a point of one region inside the other (accept) or a face of one region with
-       the other's box beyond it (reject) decides a candidate without an LP.
-    4. One :func:`intersects` LP per remaining candidate.
+    3. One :func:`intersects` LP per candidate, solved in block-diagonal batches (one HiGHS call per batch).
+
+    (``pairwise_intersections_with_stats(..., prefilter=True)`` adds cheap certificates before the LPs.)
 
     As Drake's ``ComputePairwiseIntersections``, but the edge list is undirected (``i < j``).
     """

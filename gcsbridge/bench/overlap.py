@@ -4,7 +4,7 @@ For each size ``N`` (default 10, 30, 100, 300) it draws ``N`` random bounded pol
 with ``faces`` (30) rows each, around centres uniform in ``[-spread, spread]^dim``, and reports:
 
 * ``RegionGraph(regions)``: seconds, bounding-box LPs, intersection LPs, pairs pruned (no LP), edges,
-  components; the same without the certificate prefilter (an LP for every box-overlapping pair, like Drake);
+  components; the same with the optional certificate prefilter (``prefilter=True``, columns ``PF``);
 * the naive SciPy path for ``N <= --baseline-max`` (``linprog`` for every LP, no prefilter);
 * ``rank_cross_component_pairs(max_pairs=10)``: seconds, QPs solved, QPs pruned;
 * when ``pydrake`` is importable, Drake's ``ComputePairwiseIntersections`` on the same sets in the same run,
@@ -108,13 +108,13 @@ def run(args: argparse.Namespace) -> int:
     rows = []
     print(f"gcsbridge bench overlap: dim={args.dim}, faces={args.faces}, spread={args.spread}, seed={args.seed}")
     hdr = (f"{'N':>5} {'edges':>6} {'comp':>5} {'ours s':>8} {'boxLP':>6} {'LPs':>6} {'pruned':>7} "
-           f"{'noPF s':>8} {'noPF LPs':>8} {'scipy s':>8} {'rank s':>7} {'QPs':>5} {'QPprun':>7}")
+           f"{'PF s':>8} {'PF LPs':>8} {'scipy s':>8} {'rank s':>7} {'QPs':>5} {'QPprun':>7}")
     if have_drake:
         hdr += f" {'drake1 s':>9} {'drake2 s':>9} {'same':>5} {'ours/d1':>8} {'ours/d2':>8}"
     print(hdr)
     warm = random_polytopes(6, args.dim, args.faces, rng=1, spread=args.spread)  # first-call costs, untimed
     RegionGraph(_fresh(warm)).rank_cross_component_pairs(max_pairs=2)
-    RegionGraph(_fresh(warm), prefilter=False)
+    RegionGraph(_fresh(warm), prefilter=True)
     if have_drake:
         _drake(warm, 1)
     for N in sizes:
@@ -125,9 +125,9 @@ def run(args: argparse.Namespace) -> int:
         t, G = _time(lambda: RegionGraph(_fresh(base)), reps)
         row.update(seconds=t, num_box_lps=G.num_box_lps, num_lps=G.num_lps, num_pairs=N * (N - 1) // 2,
                    num_pairs_pruned=G.num_pairs_pruned, num_edges=len(G.edges()), num_components=G.num_components)
-        t2, G2 = _time(lambda: RegionGraph(_fresh(base), prefilter=False), reps)
+        t2, G2 = _time(lambda: RegionGraph(_fresh(base), prefilter=True), reps)
         assert G2.edges() == G.edges(), "prefilter changed the edge set"
-        row.update(seconds_no_prefilter=t2, num_lps_no_prefilter=G2.num_lps)
+        row.update(seconds_prefilter=t2, num_lps_prefilter=G2.num_lps)
         if N <= args.baseline_max:
             t3, (e3, _) = _time(lambda: pairwise_intersections_with_stats(_fresh(base), solver="scipy",
                                                                             prefilter=False), 1)
@@ -148,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
                 row.update(only_ours=sorted(a - b)[:20], only_drake=sorted(b - a)[:20])
         rows.append(row)
         line = (f"{N:>5} {row['num_edges']:>6} {row['num_components']:>5} {t:>8.3f} {row['num_box_lps']:>6} "
-                f"{row['num_lps']:>6} {row['num_pairs_pruned']:>7} {t2:>8.3f} {row['num_lps_no_prefilter']:>8} "
+                f"{row['num_lps']:>6} {row['num_pairs_pruned']:>7} {t2:>8.3f} {row['num_lps_prefilter']:>8} "
                 f"{row.get('seconds_scipy', float('nan')):>8.3f} {t4:>7.3f} {row['num_qps']:>5} "
                 f"{row['num_qps_pruned']:>7}")
         if have_drake:
