@@ -532,7 +532,9 @@ def gcs_bridging(
     options : GcsBridgingOptions, optional
     executor : None, "serial", "process", InflationPool or concurrent.futures.Executor
         How inflation batches run (see :mod:`gcsbridge.bridging.parallel`). ``None`` creates one process pool
-        sized to the machine (started at the first inflation, shut down at the end).
+        sized to the machine (started at the first inflation, shut down at the end). Its workers start with
+        ``multiprocessing``'s ``"spawn"`` method, so a script that uses it must guard its entry point with
+        ``if __name__ == "__main__":``; use ``"serial"`` in notebooks and for tiny problems.
     rng : int, Generator or None
         Randomness; one stream is spawned per pair attempt (split into a bridge and an inflation stream).
     callback : callable, optional

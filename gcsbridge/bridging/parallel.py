@@ -167,7 +167,10 @@ class InflationPool:
         Number of worker processes (default :func:`default_num_workers`).
     mp_context : str
         Start method of :mod:`multiprocessing` (default ``"spawn"``: workers do not inherit the parent's threads
-        or locks, which is safe with BLAS / HiGHS / Clarabel threads; ``"fork"`` starts faster on Linux).
+        or locks, which is safe with BLAS / HiGHS / Clarabel threads; ``"fork"`` starts faster on Linux). With
+        ``"spawn"`` the workers re-import the main module, so scripts need an ``if __name__ == "__main__":``
+        guard, and the inflator's class must be importable (defined in a module, not in ``__main__`` of a
+        notebook).
 
     Examples
     --------
