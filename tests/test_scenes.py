@@ -230,13 +230,7 @@ from gcsbridge.scenes import (  # noqa: E402
     make_checker,
 )
 
-try:  # the Panda sphere checker (robots engineer); scene validity tests need it
-    import gcsbridge.collision.spheres  # noqa: F401
-
-    HAVE_SPHERES = True
-except ImportError:  # pragma: no cover
-    HAVE_SPHERES = False
-needs_spheres = pytest.mark.skipif(not HAVE_SPHERES, reason="gcsbridge.collision.spheres not available")
+import gcsbridge.collision.spheres  # noqa: F401  (ships with the package: a broken import must fail, not skip)
 
 
 def test_generate_scene_deterministic_without_checker():
@@ -271,7 +265,6 @@ def test_generated_scene_within_sample_ranges(family, seed):
     assert np.all(scene.start >= lower) and np.all(scene.start <= upper)
 
 
-@needs_spheres
 @pytest.mark.parametrize("family", GEN_FAMILIES)
 def test_generated_scene_valid_and_deterministic(family):
     a = generate_scene(family, 5)
@@ -304,7 +297,6 @@ def test_generate_scene_gives_up_with_in_collision_error():
         generate_scene("cage", 0, checker_factory=lambda s: AlwaysColliding(), max_attempts=3)
 
 
-@needs_spheres
 @pytest.mark.parametrize("family", FAMILIES)
 def test_mbm_flags_agree_with_sphere_checker(family):
     for scene in load_mbm_problems(family):
@@ -352,7 +344,6 @@ def test_bimanual_scene_facts():
         np.testing.assert_allclose(np.max([o.center + o.half_extents for o in parts], axis=0), hi_, atol=1e-9)
 
 
-@needs_spheres
 def test_bimanual_milestones_and_seeds_free_with_filters():
     s = bimanual_shelves_scene()
     c = make_checker(s)
@@ -370,7 +361,6 @@ def test_bimanual_milestones_and_seeds_free_with_filters():
     assert not np.any(make_checker(s.replace(metadata={})).are_free(s.seeds))
 
 
-@needs_spheres
 def test_dual_panda_scene():
     a = dual_panda_scene()
     assert a == dual_panda_scene(0) and a.robot == "dual_panda" and a.dim == 14 and len(a.goals) == 2

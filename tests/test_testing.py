@@ -202,7 +202,6 @@ def test_non_strict_edges_accepts_conservative_edge_checker():
 # ---------------------------------------------------------------- third-party-style checkers of the package
 @pytest.mark.parametrize("which", ["cage", "bimanual"])
 def test_passes_on_sphere_robot_checkers(which):
-    pytest.importorskip("gcsbridge.collision.spheres")
     from gcsbridge.scenes import bimanual_shelves_scene, load_mbm_problem, make_checker
 
     scene = load_mbm_problem("cage", 0) if which == "cage" else bimanual_shelves_scene()
@@ -211,7 +210,7 @@ def test_passes_on_sphere_robot_checkers(which):
 
 
 def test_passes_on_fcl_checker():
-    fcl_mod = pytest.importorskip("gcsbridge.collision.fcl_checker")
+    import gcsbridge.collision.fcl_checker as fcl_mod
     from gcsbridge.scenes import load_mbm_problem
 
     scene = load_mbm_problem("cage", 0)

@@ -275,32 +275,10 @@ class GcsTrajoptResult:
         return self.build_seconds + self.solve_seconds + self.preprocessing_seconds
 
 
-def _lp_intersections(regions: Sequence[HPolyhedron], tol: float) -> list[tuple[int, int]]:
-    """Fallback overlap test (box prefilter + one LP per candidate pair) when ``gcsbridge.overlap`` is missing."""
-    import scipy.optimize
-
-    boxes = [R.bounding_box() for R in regions]
-    lo = np.array([b[0] for b in boxes])
-    hi = np.array([b[1] for b in boxes])
-    out = []
-    for i in range(len(regions)):
-        for j in range(i + 1, len(regions)):
-            if np.any(lo[i] > hi[j] + tol) or np.any(lo[j] > hi[i] + tol):
-                continue
-            A = np.vstack([regions[i].A, regions[j].A])
-            b = np.concatenate([regions[i].b, regions[j].b]) + tol
-            res = scipy.optimize.linprog(np.zeros(A.shape[1]), A_ub=A, b_ub=b, bounds=(None, None), method="highs")
-            if res.status == 0:
-                out.append((i, j))
-    return out
-
-
 def region_edges(regions: Sequence[HPolyhedron], tol: float = 1e-7) -> list[tuple[int, int]]:
     """Unordered intersecting pairs ``(i, j)``, ``i < j`` (``gcsbridge.overlap.pairwise_intersections``)."""
-    try:
-        from ..overlap import pairwise_intersections
-    except ImportError:  # pragma: no cover - only while the foundation module is absent
-        return _lp_intersections(regions, tol)
+    from ..overlap import pairwise_intersections
+
     return [(int(i), int(j)) for i, j in pairwise_intersections(list(regions), tol=tol)]
 
 
