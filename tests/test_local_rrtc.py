@@ -372,13 +372,11 @@ def test_bad_options(kw):
         LocalRRTCOptions(**kw)
 
 
-# ------------------------------------------------------------------------------------------------ toys (optional)
-def test_on_pointworld_if_available():
-    toys = pytest.importorskip("gcsbridge.collision.toys")
-    try:
-        world = toys.PointWorld([0, 0], [1, 1], [toys.Ball([0.5, 0.5], 0.2)], resolution=0.01)
-    except Exception as exc:  # pragma: no cover - the toys API is still settling
-        pytest.skip(f"PointWorld API differs: {exc}")
+# ------------------------------------------------------------------------------------------------ toys
+def test_on_pointworld():
+    from gcsbridge.collision import toys
+
+    world = toys.PointWorld([0, 0], [1, 1], [toys.Ball([0.5, 0.5], 0.2)], resolution=0.01)
     qa, qb = np.array([0.2, 0.5]), np.array([0.8, 0.5])
     Ra, Rb, sa, sb = _regions_around(qa, qb)
     res = hybrid(qa, qb, Ra, Rb, world, seeds=(sa, sb), options=OPTS, rng=0)

@@ -309,8 +309,6 @@ def test_endpoint_statuses_exactly_when_they_apply(data, seed):
 
 
 def test_bench_rrtc_smoke(tmp_path):
-    pytest.importorskip("gcsbridge.collision.spheres")
-    pytest.importorskip("gcsbridge.scenes.mbm")
     import argparse
 
     from gcsbridge.bench import rrtc
