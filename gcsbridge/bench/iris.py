@@ -4,6 +4,7 @@ For every selected problem (Panda, 59-sphere model through :class:`~gcsbridge.co
 is grown at the start and at the first goal inside the joint-limit box, with the same :class:`IrisZoOptions` for
 
 * ``ours``: :func:`gcsbridge.iris.iris_zo` (QUIRKS fixed; ``--drake-compat`` turns every compatibility flag on);
+* ``drake_np2`` (with ``--np2``): Drake's ``IrisNp2`` on the same checker;
 * ``drake``: Drake's ``IrisZo`` on a ``SceneGraphCollisionChecker`` built from the same sphere model and obstacles
   (:func:`gcsbridge.iris.drake_adapter.build_drake_checker`), single-threaded by default, when pydrake imports.
 
@@ -48,6 +49,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="hit-and-run steps per Monte Carlo sample (5x IRIS-ZO's default, for an independent check)")
     parser.add_argument("--no-drake", action="store_true", help="skip Drake even if pydrake imports")
     parser.add_argument("--drake-threads", type=int, default=1, help="Drake's parallelism (default 1)")
+    parser.add_argument("--np2", action="store_true", help="also run Drake's IrisNp2 (SNOPT/IPOPT) on each seed")
     parser.add_argument("--seed", type=int, default=0, help="rng seed (ours) / random_seed source (Drake)")
     parser.add_argument("--quick", action="store_true", help="cage, box, table_pick; 1 problem each; start + goal")
     parser.add_argument("--out", default="bench_results/iris", help="output folder")
@@ -105,12 +107,17 @@ def run(args) -> int:
             for scene in problems:
                 checker = scene.checker
                 domain = HPolyhedron.from_box(checker.lower, checker.upper)
-                dinf = None
+                drake_runs = []
                 if use_drake:
                     from ..iris.drake_adapter import DrakeInflator
 
                     dinf = DrakeInflator("iris_zo", checker, options=options, parallelism=args.drake_threads,
                                          edge_step_size=0.05)
+                    drake_runs.append(("drake", dinf))
+                    if getattr(args, "np2", False):
+                        np2 = DrakeInflator("iris_np2", checker, drake_checker=dinf.drake_checker, options=options,
+                                            parallelism=args.drake_threads)
+                        drake_runs.append(("drake_np2", np2))
                 seeds = []
                 if which in ("start", "both"):
                     seeds.append(("start", np.asarray(scene.start, float)))
@@ -137,15 +144,15 @@ def run(args) -> int:
                     fh.write(json.dumps(row) + "\n")
                     fh.flush()
                     print(_fmt(row), flush=True)
-                    if dinf is not None:
+                    for gen, dinf in drake_runs:
                         try:
                             out = dinf.inflate(q, domain, rng=rd)
-                            row = {**base, "generator": "drake", "seconds": out.seconds,
+                            row = {**base, "generator": gen, "seconds": out.seconds,
                                    "contains_seed": bool(out.region.contains(q, tol=1e-8)),
                                    **measure_region(out.region, checker, mc_samples=args.mc_samples, rng=rm,
-                                            mc_mixing=args.mc_mixing)}
+                                                    mc_mixing=args.mc_mixing)}
                         except Exception as exc:  # noqa: BLE001 - record Drake's failure and go on
-                            row = {**base, "generator": "drake", "error": f"{type(exc).__name__}: {exc}"}
+                            row = {**base, "generator": gen, "error": f"{type(exc).__name__}: {exc}"}
                         rows.append(row)
                         fh.write(json.dumps(row) + "\n")
                         fh.flush()
@@ -159,8 +166,8 @@ def run(args) -> int:
 
 def _fmt(row: dict) -> str:
     if "error" in row:
-        return f"{row['scene']:32s} {row['seed_kind']:5s} {row['generator']:5s} ERROR {row['error']}"
-    return (f"{row['scene']:32s} {row['seed_kind']:5s} {row['generator']:5s} {row['seconds']:7.2f} s "
+        return f"{row['scene']:32s} {row['seed_kind']:5s} {row['generator']:9s} ERROR {row['error']}"
+    return (f"{row['scene']:32s} {row['seed_kind']:5s} {row['generator']:9s} {row['seconds']:7.2f} s "
             f"faces {row['faces']:4d} logvol {row['log_volume']:8.2f} cheb {row['chebyshev_radius']:.3f} "
             f"col {row['collision_fraction']:.4f} seed_in {row['contains_seed']}")
 
@@ -168,7 +175,7 @@ def _fmt(row: dict) -> str:
 def _summary(rows: list[dict], options) -> dict:
     out: dict = {"options": {k: v for k, v in dataclasses.asdict(options).items()
                              if isinstance(v, (int, float, bool, str))}}
-    for gen in ("ours", "drake"):
+    for gen in ("ours", "drake", "drake_np2"):
         rs = [r for r in rows if r.get("generator") == gen and "error" not in r]
         if not rs:
             continue
@@ -193,7 +200,7 @@ def _print_summary(summary: dict) -> None:
     print("\nmedians per region (MVE log-volume; Monte Carlo collision fraction with our sphere checker)")
     print(f"{'generator':9s} {'seeds':6s} {'n':>3s} {'sec':>8s} {'faces':>6s} {'logvol':>8s} {'max col':>8s} "
           f"{'>eps':>5s} {'seed in':>7s}")
-    for gen in ("ours", "drake"):
+    for gen in ("ours", "drake", "drake_np2"):
         if gen not in summary:
             continue
         for kind in ("all", "start", "goal"):
