@@ -212,6 +212,20 @@ def test_cross_arm_seed(max_iterations, volume, faces):
         assert res.region.bounding_box()[1][0] == pytest.approx(-0.89, abs=0.05)
 
 
+def test_cross_vertical_arm_seed():
+    # Drake: seed (0,1), default options -> 8 faces, MVE 2.532, y in [-2, 2] (the whole vertical arm)
+    vols, faces = [], []
+    for s in range(3):
+        res = iris_zo([0.0, 1.0], CROSS_DOMAIN, CROSS, rng=s)
+        vols.append(res.ellipsoid.volume())
+        faces.append(res.region.num_faces)
+        lo, hi = res.region.bounding_box()
+        assert lo[1] == pytest.approx(-2.0) and hi[1] == pytest.approx(2.0)
+        assert abs(lo[0]) < 0.45 and abs(hi[0]) < 0.45
+    assert np.median(vols) == pytest.approx(2.532, rel=0.10)
+    assert np.median(faces) == 8
+
+
 def test_cross_containment_points_like_drakes_python_test():
     # Drake's iris_test.py: containment_points [[0,0],[1,0]] (a 2 x m matrix: points (0,1) and (0,0))
     Q = np.array([[0.0, 1.0], [0.0, 0.0]])
