@@ -182,12 +182,14 @@ def test_binary_inflation_budget_and_colliding_seeds():
     res = binary_inflation(path, 0, 1, graph, CollidingInflator(), domain=dom, executor="serial")
     assert res.status is BinaryInflationStatus.PATH_EXHAUSTED
     assert res.failed_indices == res.inflated_indices and res.staged == ()
-    # other input errors of the inflator are fatal unless skip_invalid_seeds
-    with pytest.raises(ParallelInflationError, match="configuration_space_margin"):
-        binary_inflation(path, 0, 1, graph, RefusingInflator(), domain=dom, executor="serial")
-    res = binary_inflation(path, 0, 1, graph, RefusingInflator(), domain=dom, executor="serial",
-                           options=BinaryInflationOptions(skip_invalid_seeds=True))
+    # other input errors of the inflator are skipped by default (recorded as failed points) ...
+    res = binary_inflation(path, 0, 1, graph, RefusingInflator(), domain=dom, executor="serial")
     assert res.status is BinaryInflationStatus.PATH_EXHAUSTED and res.failed_indices == res.inflated_indices
+    assert graph.ids() == [0, 1]
+    # ... and fatal when skip_invalid_seeds=False
+    with pytest.raises(ParallelInflationError, match="configuration_space_margin"):
+        binary_inflation(path, 0, 1, graph, RefusingInflator(), domain=dom, executor="serial",
+                         options=BinaryInflationOptions(skip_invalid_seeds=False))
 
 
 def test_skip_covered_points():

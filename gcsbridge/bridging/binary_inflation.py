@@ -79,9 +79,13 @@ class BinaryInflationOptions:
     max_inflations : int or None
         Budget: at most this many inflations in this call (``None``: the whole order).
     skip_invalid_seeds : bool
-        If ``True``, a path point at which the inflator raises an input error (other than a seed in collision,
-        which is always skipped) is skipped too, e.g. IRIS-ZO's "centre within ``configuration_space_margin`` of
-        an obstacle". Default ``False``: such an error stops the run (:class:`ParallelInflationError`).
+        If ``True`` (default), a path point at which the inflator raises an input error (other than a seed in
+        collision, which is always skipped) or a solver error is skipped too and recorded in ``failed_indices``,
+        e.g. IRIS-ZO's "centre within ``configuration_space_margin`` of an obstacle" for a bridge point that grazes
+        an obstacle, or a maximum-volume-ellipsoid failure on a tiny region. One bad path point then costs one
+        inflation, not the whole run (if no chain forms, the pair is recorded as failed, as in Algorithm 1 line
+        24). ``False``: such an error stops the run (:class:`ParallelInflationError`); errors of any other type
+        always do.
     endpoint_tolerance : float
         Tolerance of the checks ``q_0 in R_a`` and ``q_{m-1} in R_b`` (configuration units).
     """
@@ -91,7 +95,7 @@ class BinaryInflationOptions:
     min_num_points: int = 9
     skip_covered_points: bool = False
     max_inflations: int | None = None
-    skip_invalid_seeds: bool = False
+    skip_invalid_seeds: bool = True
     endpoint_tolerance: float = 1e-6
 
     def __post_init__(self) -> None:

@@ -19,7 +19,7 @@ line 8  ``L <- RankCrossComponentPairs``                  :meth:`RegionGraph.ran
 line 9  ``for (R_a, R_b, q_a, q_b) in L``                 the pair loop, :func:`attempt_pair`
 line 10  ``P <- LocalRRTC | DirectLine & LocalRRTC``      :func:`bridge_witness_points` (strategies)
 lines 11-13  ``P = {}`` -> FailedPairs                    outcome ``NO_PATH``
-line 16  ``(R_P, Connected) <- BinaryInflation``          :func:`gcsbridge.bridging.binary_inflation`
+line 15  ``(R_P, Connected) <- BinaryInflation``          :func:`gcsbridge.bridging.binary_inflation`
 lines 17-21  commit, record, update ``G`` and ``V``      ``graph = bi.graph`` (incremental), then re-rank
 line 23  not connected -> FailedPairs                     outcome ``INFLATION_FAILED``
 line 26  return ``R``                                     :class:`GcsBridgingResult`
@@ -773,7 +773,7 @@ def _attempt_pair(
             log.warning("gcs_bridging: bridge path for pair (%d, %d) rejected: %s", a, b, why)
             return make(PairOutcome.PATH_REJECTED, method=br.method, path=br.path, t_bridge=t_bridge,
                         rrt_calls=br.num_rrt_calls, detail=why), None
-    # line 16: (R_P, Connected) <- BinaryInflation(P, R_a, R_b)
+    # line 15: (R_P, Connected) <- BinaryInflation(P, R_a, R_b); line 16: if Connected
     bi = binary_inflation(br.path, a, b, graph, inflator, domain=domain, options=options.binary_inflation,
                           executor=runner, rng=inflation_rng,
                           callback=lambda ev: emit("inflation_batch", ev))

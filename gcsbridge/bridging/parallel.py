@@ -36,7 +36,7 @@ from typing import Any, Sequence, Union
 
 import numpy as np
 
-from ..errors import GcsBridgeError, InCollisionError, InvalidInputError
+from ..errors import GcsBridgeError, InCollisionError, InvalidInputError, SolverError
 from ..iris.base import InflationResult, as_inflation_result
 from ..sets import HPolyhedron
 
@@ -120,8 +120,13 @@ def _execute(inflator: Any, task: InflationTask) -> InflationOutcome:
     t0 = time.perf_counter()
     try:
         out = inflator.inflate(task.seed, task.domain, rng=task.rng)
-    except InvalidInputError as exc:  # the inflator refuses this seed; the caller decides whether that is fatal
-        what = "seed in collision" if isinstance(exc, InCollisionError) else "inflator refused the seed"
+    except (InvalidInputError, SolverError) as exc:  # refused seed or failed program; the caller decides if fatal
+        if isinstance(exc, InCollisionError):
+            what = "seed in collision"
+        elif isinstance(exc, SolverError):
+            what = "inflator's convex program failed"
+        else:
+            what = "inflator refused the seed"
         return InflationOutcome(task.index, task.path_index, None, f"{what}: {exc}", time.perf_counter() - t0,
                                 exc)
     res = as_inflation_result(out, task.seed, getattr(inflator, "name", type(inflator).__name__))
@@ -297,8 +302,9 @@ def run_inflation_tasks(inflator: Any, tasks: Sequence[InflationTask], runner: A
     skip_invalid_seeds : bool
         A seed the inflator reports in collision (:class:`~gcsbridge.errors.InCollisionError`) never stops the
         batch: its outcome has no region. With ``True``, any other
-        :class:`~gcsbridge.errors.InvalidInputError` of the inflator about a seed is treated the same way;
-        with ``False`` (default) it raises :class:`ParallelInflationError`.
+        :class:`~gcsbridge.errors.InvalidInputError` of the inflator about a seed, or a
+        :class:`~gcsbridge.errors.SolverError` of its convex programs at that seed, is treated the same way; with
+        ``False`` (the default of this low-level function) it raises :class:`ParallelInflationError`.
 
     Returns
     -------
