@@ -118,6 +118,31 @@ def _resolve_inflator(inflator: Any, checker: Any, inflator_options: Mapping[str
     return inflator
 
 
+def _endpoints_connected(graph: Any, a, b) -> bool:
+    """Whether some region containing ``a`` and some region containing ``b`` lie in one component."""
+    comps_a = {graph.component_of(i) for i in graph.regions_containing(a)}
+    return any(graph.component_of(j) in comps_a for j in graph.regions_containing(b))
+
+
+def default_trajopt_options(checker: Any = None):
+    """``GcsTrajoptOptions`` used by :func:`plan`: cost ``L + T`` with velocity bounds.
+
+    The bounds are ``checker.robot.velocity_limits`` when the checker carries a robot model with finite positive
+    limits, else 1 per axis.
+    """
+    from .gcs import GcsTrajoptOptions
+
+    vel = getattr(getattr(checker, "robot", None), "velocity_limits", None)
+    dim = int(getattr(checker, "dim", 0) or 0)
+    if vel is not None:
+        vel = np.asarray(vel, dtype=float)
+        if not (vel.ndim == 1 and (dim == 0 or vel.shape[0] == dim) and np.all(np.isfinite(vel)) and np.all(vel > 0)):
+            vel = None
+    if vel is None:
+        return GcsTrajoptOptions(velocity_lower=-1.0, velocity_upper=1.0)
+    return GcsTrajoptOptions(velocity_lower=tuple(-vel), velocity_upper=tuple(vel))
+
+
 def plan(
     scene: Any = None,
     *,
@@ -159,6 +184,10 @@ def plan(
     bridging_options : GcsBridgingOptions, optional
         Default: stop as soon as the current start and goal connect.
     trajopt_options : GcsTrajoptOptions, optional
+        Default: cost ``L + T`` (Eq. 5 with a = b = 1) under velocity bounds, so that the time term is meaningful:
+        the robot's joint velocity limits when the checker has a robot model (``checker.robot.velocity_limits``),
+        else ``|v_l| <= 1`` per axis (configuration units per second). Without velocity bounds the minimum time
+        collapses to ``h_min``.
     solver, solver_options
         The convex solver of the trajectory optimization (CVXPY name).
     executor
@@ -174,9 +203,10 @@ def plan(
     --------
     >>> from gcsbridge.api import plan
     >>> from gcsbridge.scenes.toys import narrow_passage_2d
-    >>> res = plan(narrow_passage_2d(), inflator="convex", rng=0)
-    >>> res.success, res.num_added > 0
-    (True, True)
+    >>> scene = narrow_passage_2d()
+    >>> res = plan(scene, seeds=scene.seeds[:6], inflator="convex", rng=0)  # a map that needs bridging
+    >>> res.success, res.num_added > 0, res.trajectory.duration > 0.1
+    (True, True, True)
     """
     from .bridging import GcsBridgingOptions, gcs_bridging
     from .gcs import solve_gcs_trajopt
@@ -236,7 +266,7 @@ def plan(
     ok = True
     streams = rng_bridge.spawn(len(points) - 1)
     for a, b, g in zip(points[:-1], points[1:], streams):
-        if graph.connected(graph.region_containing(a), graph.region_containing(b)):
+        if _endpoints_connected(graph, a, b):
             continue
         res = gcs_bridging(graph, checker, inflator, strategy=strategy, options=bridging_options,
                            executor=executor, rng=g, start=a, goal=b)
@@ -259,6 +289,8 @@ def plan(
 
     # ---- GCS trajectory optimization through the connected map
     t0 = time.perf_counter()
+    if trajopt_options is None:
+        trajopt_options = default_trajopt_options(checker)
     index = {i: k for k, i in enumerate(ids)}
     edges = [(index[i], index[j]) for i, j in graph.edges()]
     kw: dict[str, Any] = {"goals": G} if len(G) > 1 else {}
