@@ -461,7 +461,7 @@ class RobotModel:
                     At[:3, :3] = s.At
                 consts.append((C, At))
             self._small_consts = consts
-        T = np.empty((N, L, 4, 4))
+        T = np.zeros((N, L, 4, 4))  # links skipped below stay 0 (np.empty left garbage that overflowed in casts)
         T[:, 0] = np.eye(4) if base_pose is None else base_pose
         need = None if links is None else self._need(links)
         for s, (C, At) in zip(self._steps, consts):
