@@ -352,11 +352,11 @@ class RegionGraph:
         new_HI = np.array([bx[1] for bx in boxes])
         pairs: list[tuple[int, int]] = []
         if len(old_ids):
-            M = box_overlap_matrix(old_LO, old_HI, new_LO, new_HI, self.tol)
+            M = box_overlap_matrix(old_LO, old_HI, new_LO, new_HI, 2.0 * self.tol)  # as intersects(): gaps <= 2 tol
             I, J = np.nonzero(M)
             pairs += [(int(old_ids[a]), new_ids[c]) for a, c in zip(I.tolist(), J.tolist())]
         if len(new_ids) > 1:
-            M = np.triu(box_overlap_matrix(new_LO, new_HI, new_LO, new_HI, self.tol), 1)
+            M = np.triu(box_overlap_matrix(new_LO, new_HI, new_LO, new_HI, 2.0 * self.tol), 1)
             I, J = np.nonzero(M)
             pairs += [(new_ids[a], new_ids[c]) for a, c in zip(I.tolist(), J.tolist())]
         num_new_pairs = len(old_ids) * len(new_ids) + len(new_ids) * (len(new_ids) - 1) // 2

@@ -32,7 +32,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ._lp import margin_lps_batched, solve_lp
-from .errors import InvalidInputError, SolverError
+from .errors import InvalidInputError, SolverError, UnboundedSetError
 from .sets import HPolyhedron
 
 __all__ = [
@@ -249,7 +249,7 @@ def closest_points_qp(
         cP, _ = P.chebyshev_center()
         cQ, _ = Q.chebyshev_center()
         x0 = 0.5 * (cP + cQ)
-    except Exception:  # noqa: BLE001 - unbounded / degenerate sets: no shift
+    except (UnboundedSetError, SolverError):  # unbounded / degenerate sets: no shift (empty sets raise)
         x0 = np.zeros(n)
     swap = P.num_faces > Q.num_faces  # canonical order: fewer cached problem shapes
     S, T = (Q, P) if swap else (P, Q)
@@ -561,7 +561,8 @@ def pairwise_intersections_with_stats(
                 f"regions[0] has {regions[0].ambient_dimension}"
             )
     N = len(regions)
-    slack = tol if box_slack is None else float(box_slack)
+    # intersects() accepts gaps up to 2 tol between parallel faces, so the box test must not reject those
+    slack = 2.0 * tol if box_slack is None else float(box_slack)
     t0 = time.perf_counter()
     n_box = 0
     if N:

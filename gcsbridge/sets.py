@@ -656,6 +656,10 @@ class Hyperellipsoid:
             )
         if not (np.all(np.isfinite(A)) and np.all(np.isfinite(center))):
             raise InvalidInputError("Hyperellipsoid: A or center contains NaN or inf")
+        if A.shape[0] < A.shape[1] or np.linalg.matrix_rank(A) < A.shape[1]:
+            raise UnboundedSetError(
+                f"Hyperellipsoid: A {A.shape} must have full column rank {A.shape[1]} (else the set is unbounded)"
+            )
         self._A = _readonly(A)
         self._center = _readonly(center)
 

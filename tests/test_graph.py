@@ -229,3 +229,16 @@ def test_counters_and_caching():
     G.rank_cross_component_pairs()
     assert G.num_qps == q  # witness pairs are cached per pair
     assert G.seconds_lps > 0 and G.seconds_qps >= 0
+
+
+def test_graph_edges_agree_with_intersects_for_small_gaps():
+    """A gap accepted by intersects() (<= 2 tol) must not be rejected by the bounding-box prefilter."""
+    from gcsbridge.overlap import intersects, pairwise_intersections
+
+    A = HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0])
+    for gap in (0.0, 0.5e-7, 1.5e-7, 1e-5):
+        B = HPolyhedron.from_box([1.0 + gap, 0.0], [2.0, 1.0])
+        expected = intersects(A, B)
+        assert expected == (gap <= 1.5e-7)
+        assert (RegionGraph([A, B]).edges() == [(0, 1)]) == expected
+        assert (pairwise_intersections([A, B]) == [(0, 1)]) == expected

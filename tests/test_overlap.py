@@ -215,3 +215,11 @@ def test_certificates_and_batching_never_change_answers(seed, dim, n):
     assert np.array_equal(single[clear], (margins >= -1e-7)[clear])
     assert np.array_equal(single[clear], batched[clear]) and np.array_equal(single[clear], scipy_[clear])
     assert n1 == len(I) and n2 == np.count_nonzero(dec == 0)
+
+
+def test_witness_points_of_an_empty_set_is_an_empty_set_error():
+    from gcsbridge.errors import EmptySetError
+
+    empty = HPolyhedron(np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]), np.array([-1.0, -1.0, 1.0, 1.0]))
+    with pytest.raises(EmptySetError):
+        witness_points(empty, HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0]))

@@ -200,3 +200,12 @@ def test_max_volume_ellipsoid_inside(P):
     boundary = E.center + np.linalg.solve(E.A, u.T).T  # A (x - c) = u
     assert P.contains(boundary, tol=1e-5).all()
     assert E.volume() <= P.volume(rng=0, num_samples=20000) * 1.05 + 1e-9
+
+
+def test_singular_ellipsoid_is_rejected():
+    from gcsbridge.errors import UnboundedSetError
+
+    with pytest.raises(UnboundedSetError, match="full column rank"):
+        Hyperellipsoid(np.zeros((2, 2)), [0.0, 0.0])
+    with pytest.raises(UnboundedSetError):
+        Hyperellipsoid(np.array([[1.0, 0.0]]), [0.0, 0.0])
