@@ -486,7 +486,8 @@ class HPolyhedron:
         ``x + theta u`` with the polytope, ``theta_min = max_{(Au)_i < 0} (b - Ax)_i / (Au)_i``,
         ``theta_max = min_{(Au)_i > 0} (b - Ax)_i / (Au)_i``, and moves to ``theta ~ U[theta_min, theta_max]``
         (the same step as Drake's ``UniformSample``). Drake runs one long chain whose samples are correlated; we
-        run ``n`` independent chains in lock-step, which is one numpy operation per step for the whole batch.
+        run ``n`` independent chains in lock-step, which is one numpy operation per step for a whole chunk of
+        chains (see :func:`_hit_and_run_chains` for the kernel).
 
         Parameters
         ----------
@@ -524,23 +525,9 @@ class HPolyhedron:
                 raise InvalidInputError("hit_and_run: start is not inside the polyhedron")
         if n == 0:
             return np.empty((0, dim))
-        A, b = self._A, self._b
-        X = np.repeat(x0[None, :], n, axis=0)
-        for _ in range(int(mixing_steps)):
-            U = gen.standard_normal((n, dim))
-            AU = U @ A.T
-            slack = np.maximum(b[None, :] - X @ A.T, 0.0)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ratio = slack / AU
-            pos = AU > 0
-            neg = AU < 0
-            theta_max = np.min(np.where(pos, ratio, np.inf), axis=1)
-            theta_min = np.max(np.where(neg, ratio, -np.inf), axis=1)
-            if not (np.all(np.isfinite(theta_max)) and np.all(np.isfinite(theta_min))):
-                raise UnboundedSetError("hit_and_run: the polyhedron is unbounded (a chord has infinite length)")
-            theta = theta_min + (theta_max - theta_min) * gen.random(n)
-            X = X + theta[:, None] * U
-        return X
+        if self.num_faces == 0:
+            raise UnboundedSetError("hit_and_run: a polyhedron without rows is the whole space (unbounded)")
+        return _hit_and_run_chains(self._A, self._b, x0, n, int(mixing_steps), gen)
 
     # ------------------------------------------------------------------ ellipsoids
     def max_volume_inscribed_ellipsoid(
@@ -614,6 +601,45 @@ class VolumeEstimate:
     stderr: float
     exact: bool
     num_samples: int
+
+
+def _hit_and_run_chains(
+    A: np.ndarray, b: np.ndarray, x0: np.ndarray, n: int, mixing_steps: int, gen: np.random.Generator
+) -> np.ndarray:
+    """Kernel of :meth:`HPolyhedron.hit_and_run`: ``n`` independent chains of ``mixing_steps`` steps from ``x0``.
+
+    Three things make it fast (it is the hot path of IRIS-ZO): the slack ``S = b - A x`` is updated incrementally
+    (``S -= theta A u``) instead of recomputed; both chord ends come from one division ``W = (A u) / S``
+    (``theta_max = 1 / max W`` over the rows, ``theta_min = 1 / min W``); and chains run in cache-sized chunks.
+    Randomness per chunk and step: ``U ~ N(0, I)`` of shape ``(m, dim)``, then ``m`` uniforms.
+    """
+    dim = A.shape[1]
+    s0 = b - A @ x0
+    At = np.ascontiguousarray(A.T)
+    chunk = int(np.clip(2**16 // max(A.shape[0], 1), 64, 2048))
+    out = np.empty((n, dim))
+    for i0 in range(0, n, chunk):
+        m = min(chunk, n - i0)
+        X = np.repeat(x0[None, :], m, axis=0)
+        S = np.repeat(s0[None, :], m, axis=0)
+        AU = np.empty_like(S)
+        W = np.empty_like(S)
+        for _ in range(mixing_steps):
+            U = gen.standard_normal((m, dim))
+            np.matmul(U, At, out=AU)
+            np.maximum(S, 1e-300, out=S)
+            np.divide(AU, S, out=W)
+            w_max = W.max(axis=1)
+            w_min = W.min(axis=1)
+            if not (np.all(w_max > 0) and np.all(w_min < 0)):
+                raise UnboundedSetError("hit_and_run: the polyhedron is unbounded (a chord has infinite length)")
+            t_min = 1.0 / w_min
+            theta = t_min + (1.0 / w_max - t_min) * gen.random(m)
+            X += theta[:, None] * U
+            np.multiply(AU, theta[:, None], out=AU)
+            S -= AU
+        out[i0 : i0 + m] = X
+    return out
 
 
 def _bounding_box_lps(A: np.ndarray, b: np.ndarray, solver: str):

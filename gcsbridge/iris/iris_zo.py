@@ -440,47 +440,18 @@ def hit_and_run_samples(
 ) -> np.ndarray:
     """``n`` approximately uniform samples of the polytope ``P`` by hit-and-run (reference 1.5a; Smith 1984).
 
-    The same step as :meth:`HPolyhedron.hit_and_run <gcsbridge.sets.HPolyhedron.hit_and_run>` (a direction
-    ``u ~ N(0, I)``, the chord ``[theta_min, theta_max]`` through ``x``, ``theta ~ U[theta_min, theta_max]``): ``n``
-    independent chains of ``mixing_steps`` steps from the Chebyshev centre, run in lock-step. Two changes make it
-    several times faster in the IRIS-ZO hot path: the slack ``s = b - A x`` is updated incrementally
-    (``s -= theta A u``) instead of recomputed, both chord ends come from one division ``w = (A u) / s``
-    (``theta_max = 1 / max w``, ``theta_min = 1 / min w``), and chains are processed in cache-sized chunks.
+    :meth:`HPolyhedron.hit_and_run <gcsbridge.sets.HPolyhedron.hit_and_run>` started at the Chebyshev centre
+    (computed with ``lp_solver``): ``n`` independent chains of ``mixing_steps`` steps, run in lock-step.
 
     Returns
     -------
     numpy.ndarray, shape (n, dim)
     """
-    A = np.asarray(P.A, dtype=float)
-    b = np.asarray(P.b, dtype=float)
-    dim = A.shape[1]
     x0, _ = P.chebyshev_center(solver=lp_solver)
-    s0 = b - A @ x0
-    At = np.ascontiguousarray(A.T)
-    chunk = int(np.clip(2**16 // max(A.shape[0], 1), 64, 2048))
-    out = np.empty((n, dim))
-    for i0 in range(0, n, chunk):
-        m = min(chunk, n - i0)
-        X = np.repeat(x0[None, :], m, axis=0)
-        S = np.repeat(s0[None, :], m, axis=0)
-        AU = np.empty_like(S)
-        W = np.empty_like(S)
-        for _ in range(mixing_steps):
-            U = rng.standard_normal((m, dim))
-            np.matmul(U, At, out=AU)
-            np.maximum(S, 1e-300, out=S)
-            np.divide(AU, S, out=W)
-            w_max = W.max(axis=1)
-            w_min = W.min(axis=1)
-            if not (np.all(w_max > 0) and np.all(w_min < 0)):
-                raise UnboundedSetError("iris_zo: hit-and-run found an unbounded chord (the polytope is unbounded)")
-            t_min = 1.0 / w_min
-            theta = t_min + (1.0 / w_max - t_min) * rng.random(m)
-            X += theta[:, None] * U
-            np.multiply(AU, theta[:, None], out=AU)
-            S -= AU
-        out[i0:i0 + m] = X
-    return out
+    try:
+        return P.hit_and_run(n, rng=rng, mixing_steps=mixing_steps, start=x0)
+    except UnboundedSetError as exc:
+        raise UnboundedSetError(f"iris_zo: {exc} (the polytope is unbounded)") from exc
 
 
 def bisect_toward_center(center: np.ndarray, particles: np.ndarray, free_fn, steps: int) -> np.ndarray:
