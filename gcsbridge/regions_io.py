@@ -29,12 +29,12 @@ from __future__ import annotations
 import math
 import os
 import re
-import tempfile
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
+from ._io import atomic_write_text
 from .errors import FileFormatError, InvalidInputError
 from .sets import HPolyhedron
 
@@ -149,19 +149,7 @@ def save_regions_yaml(path, regions: Mapping[str, HPolyhedron], child_name: str 
         A name is not a string, a value is not an HPolyhedron, or a region has no rows. Nothing is written.
     """
     text = dump_regions_yaml(regions, child_name)
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    atomic_write_text(path, text)
 
 
 def _loader():

@@ -19,12 +19,12 @@ import functools
 import json
 import math
 import os
-import tempfile
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .._io import atomic_write_text
 from ..errors import FileFormatError, InvalidInputError
 from .obstacles import Obstacle, quat_wxyz_to_rotation
 
@@ -435,21 +435,7 @@ def write_scene(scene: Scene, path) -> Path:
     """Write ``scene`` as JSON to ``path`` atomically: nothing is left behind if anything fails."""
     path = Path(path)
     text = scene.to_json()  # serialize first: errors here touch no file
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.write("\n")
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    atomic_write_text(path, text + "\n")
     return path
 
 
