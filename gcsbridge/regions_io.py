@@ -27,7 +27,6 @@ half-written file.
 from __future__ import annotations
 
 import math
-import os
 import re
 from pathlib import Path
 from typing import Any, Mapping

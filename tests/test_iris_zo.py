@@ -273,6 +273,8 @@ def test_uint8_argsort_flag_limits_candidates():
     assert r_fixed.num_collisions > 256
     assert r_fixed.num_candidates == min(r_fixed.num_collisions, 1000)
     assert all(r.num_candidates <= 256 for r in compat.certificate.rounds)
+    # same stream, same first round: only the candidate cap differs
+    assert r_compat.num_collisions == r_fixed.num_collisions and r_compat.num_candidates == 256
 
 
 def test_return_best_vs_current():

@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pytest
 from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from gcsbridge.errors import EmptySetError, InvalidInputError, UnboundedSetError
 from gcsbridge.sets import HPolyhedron, Hyperellipsoid, VolumeEstimate

@@ -123,7 +123,7 @@ class RestrictionSolution:
 
 def _restriction_problem(form: Formulation, paths: Sequence[tuple[int, ...]], q_start, q_goal):
     """One CVXPY problem holding the restrictions of all ``paths`` side by side (block-separable)."""
-    n, dx = form.dim, form.dx
+    dx = form.dx
     verts = [v for p in paths for v in p]
     M = len(verts)
     X = cp.Variable(M * dx)
