@@ -1,9 +1,16 @@
-"""``gcsbridge demo``: the main demo. It shows what the library can do at each stage of the pipeline.
+"""``gcsbridge demo``: the main demo — GCS-Bridging end to end, with pictures.
 
-Stage 1 (foundation, :func:`foundation_stage`): a 2-D set of convex regions, its overlap graph (Eq. 4; Algorithm 1
-lines 3–4), the connected components, and the ranked cross-component witness pairs (Algorithm 1 line 8), printed
-and drawn to ``<out>/foundation.png``. Later stages (bridging, the GCS trajectory) build on its
-:class:`FoundationStage` result.
+``gcsbridge demo`` runs the embedded 2-D scenario of :func:`gcsbridge.demo_bridging.run_demo_2d`: an initial map
+of exact convex-IRIS regions that is disconnected (start and goal in different components), GCS-Bridging (hybrid
+strategy), and the GCS trajectory; it prints a short summary (regions, components before and after, the bridge
+log, the trajectory cost) and writes five PNGs to ``--out``: regions coloured by component, witness pairs, bridge
+paths, binary-inflation order, final trajectory. ``gcsbridge demo --robot panda --scene cage`` does the same for the
+7-DoF Panda in a MotionBenchMaker scene and writes a self-contained HTML animation (``--check-html`` then loads it
+in headless Chromium and reports console errors).
+
+Stage 1 (foundation, :func:`foundation_stage`, ``--stage foundation``): a 2-D set of convex regions, its overlap
+graph (Eq. 4; Algorithm 1 lines 3–4), the connected components, and the ranked cross-component witness pairs
+(Algorithm 1 line 8), printed and drawn to ``<out>/foundation.png``.
 """
 
 from __future__ import annotations
@@ -26,6 +33,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("gcsbridge-out"), help="folder for the figures")
     parser.add_argument("--seed", type=int, default=0, help="random seed")
     parser.add_argument("--no-figures", action="store_true", help="print only, write no figures")
+    parser.add_argument("--robot", default=None, choices=["panda"], help="run the 7-DoF demo for this robot")
+    parser.add_argument("--scene", default="cage", help="MotionBenchMaker scene of the robot demo (default cage)")
+    parser.add_argument("--strategy", default="hybrid", choices=["hybrid", "rrtc", "direct_line"],
+                        help="bridge strategy of the 2-D demo")
+    parser.add_argument("--stage", default="full", choices=["full", "foundation"],
+                        help="'foundation': only stage 1 (region graph, components, witness pairs)")
+    parser.add_argument("--check-html", action="store_true",
+                        help="robot demo: load the HTML page in headless Chromium and report console errors")
 
 
 def demo_regions() -> tuple[list[HPolyhedron], list[np.ndarray]]:
@@ -152,6 +167,29 @@ def draw_foundation(stage: FoundationStage, path: Path) -> Path | None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from .errors import InvalidInputError
+
     print("gcsbridge demo")
-    foundation_stage(out=None if args.no_figures else args.out)
-    return 0
+    if args.stage == "foundation":
+        foundation_stage(out=None if args.no_figures else args.out)
+        return 0
+    from .demo_bridging import run_demo_2d, run_demo_robot
+
+    if args.robot is not None:
+        try:
+            out = run_demo_robot(args.robot, args.scene, args.out, seed=args.seed)
+        except InvalidInputError as exc:
+            print(f"gcsbridge demo: {exc}")
+            return 2
+        if args.check_html and out["html"] is not None:
+            from .viz.browser import find_chromium, load_in_chromium
+
+            if find_chromium() is None:
+                print("--check-html: no chromium installed (apt-get install chromium)")
+            else:
+                r = load_in_chromium(out["html"])
+                print(f"headless Chromium: {len(r['errors'])} console errors, render {r['render']}")
+                return 1 if r["errors"] else 0
+        return 0 if out["plan"].success else 1
+    res = run_demo_2d(None if args.no_figures else args.out, seed=args.seed, strategy=args.strategy)
+    return 0 if res.bridging.success and res.trajopt.trajectory is not None else 1
