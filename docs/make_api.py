@@ -32,6 +32,7 @@ MODULES = [
     ("gcsbridge.bench.summary", "Table statistics"),
     ("gcsbridge.bench.bridging", "Table II benchmark"),
     ("gcsbridge.bench.iris_compat", "Table I benchmark"),
+    ("gcsbridge.demo_bridging", "The demos behind gcsbridge demo"),
 ]
 
 
