@@ -198,7 +198,8 @@ def test_skip_covered_points():
     # a path whose first interior points lie inside R_a
     P = np.vstack([[0.1, 0.5], [0.3, 0.5], [0.45, 0.5], path[1:]])
     res = binary_inflation(P, 0, 1, graph, inflator, domain=DOM,
-                           options=BinaryInflationOptions(skip_covered_points=True), executor="serial")
+                           options=BinaryInflationOptions(skip_covered_points=True, max_step_fraction=None),
+                           executor="serial")  # the path's own points (no resampling)
     assert res.connected
     for k in res.skipped_indices:
         assert graph.region(0).contains(res.path[k]) or any(
@@ -307,3 +308,21 @@ def test_resolve_executor():
         resolve_executor(3, inf)
     with pytest.raises(InvalidInputError):
         InflationPool(inf, max_workers=0)
+
+
+def test_max_step_fraction_sets_the_spacing_of_inflation_points():
+    world, graph, path = _corridor()
+    inflator = ConvexObstacleIris.from_checker(world)
+    lo, hi = DOM.bounding_box()
+    for frac in (0.02, 0.05):
+        res = binary_inflation(path, 0, 1, graph, inflator, domain=DOM,
+                               options=BinaryInflationOptions(max_step_fraction=frac), executor="serial")
+        steps = np.linalg.norm(np.diff(res.path, axis=0), axis=1)
+        assert steps.max() <= frac * np.linalg.norm(hi - lo) + 1e-12
+    explicit = binary_inflation(path, 0, 1, graph, inflator, domain=DOM,
+                                options=BinaryInflationOptions(max_step=0.3, max_step_fraction=0.01),
+                                executor="serial")
+    assert np.linalg.norm(np.diff(explicit.path, axis=0), axis=1).max() <= 0.3 + 1e-12  # max_step wins
+    for bad in (0.0, -0.1, 2.0, float("nan")):
+        with pytest.raises(InvalidInputError, match="max_step_fraction"):
+            BinaryInflationOptions(max_step_fraction=bad)

@@ -66,7 +66,17 @@ class BinaryInflationOptions:
         (Section IV.B).
     max_step : float or None
         If set, the path is first resampled so that consecutive points are at most ``max_step`` apart (Euclidean,
-        configuration units, e.g. rad). ``None`` keeps the path's own points.
+        configuration units, e.g. rad). ``None``: use ``max_step_fraction`` (if that is ``None`` too, the path's
+        own points are kept).
+    max_step_fraction : float or None
+        When ``max_step`` is ``None``, the spacing is ``max_step_fraction`` times the diagonal of the inflation
+        domain's bounding box (default 0.0075: 0.10 rad for the Panda's joint limits). The paper inflates at
+        the points of the RRT-C path (Eq. 9) without fixing their density; the vertices of an RRT-Connect path
+        are up to one ``range`` apart (0.5 rad), and regions grown at seeds that far apart near obstacles often do
+        not overlap, so no chain (Eq. 10) forms. Points inserted on the densely checked path cost nothing unless
+        the binary order reaches them. Measured on the generated cage scenes (``--quick`` budgets): trials 0, 1
+        and 3 of seed 0 failed with the path's own points (``inflation_failed`` on every bridged pair) and
+        succeeded in 1.1-13 s per bridged pair with resampling.
     min_num_points : int
         If the (resampled) path has fewer points, points are inserted uniformly by arc length so that it has at
         least this many (>= 3, so that there is an interior point to inflate). A DirectLine bridge is only the
@@ -92,6 +102,7 @@ class BinaryInflationOptions:
 
     batch_size: int = 8
     max_step: float | None = None
+    max_step_fraction: float | None = 0.0075
     min_num_points: int = 9
     skip_covered_points: bool = False
     max_inflations: int | None = None
@@ -105,6 +116,11 @@ class BinaryInflationOptions:
         if self.max_step is not None and not (np.isfinite(self.max_step) and self.max_step > 0):
             raise InvalidInputError(f"BinaryInflationOptions.max_step must be positive and finite or None, "
                                     f"got {self.max_step!r}")
+        if self.max_step_fraction is not None and not (
+            np.isfinite(self.max_step_fraction) and 0 < self.max_step_fraction <= 1
+        ):
+            raise InvalidInputError(f"BinaryInflationOptions.max_step_fraction must be in (0, 1] or None, "
+                                    f"got {self.max_step_fraction!r}")
         if int(self.min_num_points) != self.min_num_points or self.min_num_points < 3:
             raise InvalidInputError(f"BinaryInflationOptions.min_num_points must be an integer >= 3, "
                                     f"got {self.min_num_points!r}")
@@ -434,7 +450,11 @@ def binary_inflation(
     if not isinstance(dom, HPolyhedron) or dom.ambient_dimension != dim:
         raise InvalidInputError(f"binary_inflation: domain must be an HPolyhedron of dimension {dim}")
 
-    Q = resample_path(P, max_step=options.max_step, min_num_points=options.min_num_points)
+    max_step = options.max_step
+    if max_step is None and options.max_step_fraction is not None:
+        lo, hi = dom.bounding_box()
+        max_step = float(options.max_step_fraction * np.linalg.norm(hi - lo))
+    Q = resample_path(P, max_step=max_step, min_num_points=options.min_num_points)
     order = binary_midpoint_order(Q.shape[0])  # line 1
     streams = gen.spawn(len(order)) if order else []
 
