@@ -175,19 +175,20 @@ def bridging_options(config: Mapping[str, Any]):
     return options_from_dict(GcsBridgingOptions, kw)
 
 
-def options_from_dict(cls, values: Mapping[str, Any]):
-    """Build an options dataclass from a JSON dict; a dict value for a field whose default is itself an options
-    dataclass builds that nested dataclass (``{"local_rrtc": {"rrt": {"max_iterations": 2000}}}``)."""
-    base = cls()
+def options_from_dict(cls, values: Mapping[str, Any], base: Any = None):
+    """Build an options dataclass from a JSON dict of overrides over ``base`` (default ``cls()``); a dict value for
+    a field whose value is itself an options dataclass overrides that nested dataclass field by field, keeping its
+    other defaults (``{"local_rrtc": {"rrt": {"max_iterations": 2000}}}`` keeps the default ``batch_size``)."""
+    base = cls() if base is None else base
     kw: dict[str, Any] = {}
     for key, v in values.items():
         if not hasattr(base, key):
             raise InvalidInputError(f"{cls.__name__} has no option {key!r}")
         cur = getattr(base, key)
         if isinstance(v, Mapping) and dataclasses.is_dataclass(cur):
-            v = options_from_dict(type(cur), v)
+            v = options_from_dict(type(cur), v, base=cur)
         kw[key] = v
-    return cls(**kw)
+    return dataclasses.replace(base, **kw)
 
 
 def build_initial(config: Mapping[str, Any], problem: TrialProblem, inflator, rng: np.random.Generator):
