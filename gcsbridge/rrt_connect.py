@@ -599,6 +599,7 @@ def _batched_rounds(trees, roots, checker, options: RRTConnectOptions, step: flo
 
 
 def _validate_box(lower, upper, dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """Validated finite bounds of dimension ``dim`` with ``lower <= upper``."""
     lower = as_config(lower, dim=dim, name="lower")
     upper = as_config(upper, dim=dim, name="upper")
     if np.any(lower > upper):
@@ -606,11 +607,13 @@ def _validate_box(lower, upper, dim: int) -> tuple[np.ndarray, np.ndarray]:
     return lower, upper
 
 
-def _check_inside(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, name: str, tol: float = 1e-9) -> None:
+def _check_inside(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, name: str, tol: float = 1e-9,
+                  what: str = "the box [lower, upper]") -> None:
+    """Raise :class:`InvalidInputError` naming the coordinates where ``q`` leaves ``[lower, upper]``."""
     out = np.flatnonzero((q < lower - tol) | (q > upper + tol))
     if out.size:
         raise InvalidInputError(
-            f"{name} lies outside the box [lower, upper] at indices {out.tolist()}: "
+            f"{name} lies outside {what} at indices {out.tolist()}: "
             f"{name}={q[out].tolist()}, lower={lower[out].tolist()}, upper={upper[out].tolist()}"
         )
 

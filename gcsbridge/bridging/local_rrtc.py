@@ -24,8 +24,18 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..errors import InvalidInputError
-from ..rrt_connect import RRTConnectOptions, RRTConnectResult, RRTStatus, rrt_connect, subdivide_path
+from ..rrt_connect import (
+    RRTConnectOptions,
+    RRTConnectResult,
+    RRTStatus,
+    _check_inside,
+    _validate_box,
+    rrt_connect,
+    subdivide_path,
+)
 from ..typing import RngLike, as_config, as_rng
+
+_LIMITS = "the joint limits [Q_min, Q_max]"
 
 __all__ = [
     "BridgeResult",
@@ -266,23 +276,6 @@ def _num_checks(checker: Any) -> int:
     return int(getattr(checker, "num_checks", 0))
 
 
-def _limits(lower, upper, dim: int) -> tuple[np.ndarray, np.ndarray]:
-    lower = as_config(lower, dim=dim, name="lower")
-    upper = as_config(upper, dim=dim, name="upper")
-    if np.any(lower > upper):
-        raise InvalidInputError(f"joint limits: lower > upper at indices {np.flatnonzero(lower > upper).tolist()}")
-    return lower, upper
-
-
-def _inside_limits(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, name: str, tol: float = 1e-9) -> None:
-    out = np.flatnonzero((q < lower - tol) | (q > upper + tol))
-    if out.size:
-        raise InvalidInputError(
-            f"{name} lies outside the joint limits at indices {out.tolist()}: {name}={q[out].tolist()}, "
-            f"Q_min={lower[out].tolist()}, Q_max={upper[out].tolist()}"
-        )
-
-
 def _checker_dim(checker: Any) -> int:
     try:
         return int(checker.dim)
@@ -426,7 +419,7 @@ def validate_witness_points(
     q_b = as_config(q_b, dim=dim, name="q_b").copy()
     _region_dim_check(R_a, dim, "R_a")
     _region_dim_check(R_b, dim, "R_b")
-    lower, upper = _limits(checker.lower if lower is None else lower, checker.upper if upper is None else upper, dim)
+    lower, upper = _validate_box(checker.lower if lower is None else lower, checker.upper if upper is None else upper, dim)
     s_a = _seed_of(R_a, s_a, dim, "s_a")
     s_b = _seed_of(R_b, s_b, dim, "s_b")
     c0 = _num_checks(checker)
@@ -482,9 +475,9 @@ def initial_local_margin(q_a, q_b, lower, upper) -> np.ndarray:
     q_a = as_config(q_a, name="q_a")
     dim = q_a.shape[0]
     q_b = as_config(q_b, dim=dim, name="q_b")
-    lower, upper = _limits(lower, upper, dim)
-    _inside_limits(q_a, lower, upper, "q_a")
-    _inside_limits(q_b, lower, upper, "q_b")
+    lower, upper = _validate_box(lower, upper, dim)
+    _check_inside(q_a, lower, upper, "q_a", what=_LIMITS)
+    _check_inside(q_b, lower, upper, "q_b", what=_LIMITS)
     Q = np.abs(upper - lower)  # Q_l
     d_ab = float(np.linalg.norm(q_a - q_b))
     inner = np.maximum(np.maximum(d_ab, 0.5 * np.abs(q_a - q_b)), 0.005 * Q)
@@ -525,9 +518,9 @@ def local_box(q_a, q_b, rho, lower, upper) -> tuple[np.ndarray, np.ndarray]:
     q_a = as_config(q_a, name="q_a")
     dim = q_a.shape[0]
     q_b = as_config(q_b, dim=dim, name="q_b")
-    lower, upper = _limits(lower, upper, dim)
-    _inside_limits(q_a, lower, upper, "q_a")
-    _inside_limits(q_b, lower, upper, "q_b")
+    lower, upper = _validate_box(lower, upper, dim)
+    _check_inside(q_a, lower, upper, "q_a", what=_LIMITS)
+    _check_inside(q_b, lower, upper, "q_b", what=_LIMITS)
     rho_arr = np.asarray(rho, dtype=float)
     if rho_arr.ndim == 0:
         rho_arr = np.full(dim, float(rho_arr))
@@ -610,9 +603,9 @@ def _prepare(q_a, q_b, R_a, R_b, checker, seeds, options, lower, upper):
     dim = _checker_dim(checker)
     q_a = as_config(q_a, dim=dim, name="q_a")
     q_b = as_config(q_b, dim=dim, name="q_b")
-    lower, upper = _limits(checker.lower if lower is None else lower, checker.upper if upper is None else upper, dim)
-    _inside_limits(q_a, lower, upper, "q_a")
-    _inside_limits(q_b, lower, upper, "q_b")
+    lower, upper = _validate_box(checker.lower if lower is None else lower, checker.upper if upper is None else upper, dim)
+    _check_inside(q_a, lower, upper, "q_a", what=_LIMITS)
+    _check_inside(q_b, lower, upper, "q_b", what=_LIMITS)
     if seeds is None:
         seeds = (None, None)
     if len(seeds) != 2:

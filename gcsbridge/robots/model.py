@@ -384,19 +384,7 @@ class RobotModel:
         T0 = np.eye(4) if base_pose is None else base_pose
         R[0] = T0[:3, :3, None]
         p[0] = T0[:3, 3, None]
-        need = None
-        if links is not None:
-            key = tuple(links)
-            cache = self.__dict__.setdefault("_need_cache", {})
-            if key not in cache:
-                need = set()
-                parent = {s.link: s.parent for s in self._steps}
-                for li in links:
-                    while li in parent and li not in need:
-                        need.add(li)
-                        li = parent[li]
-                cache[key] = frozenset(need)
-            need = cache[key]
+        need = None if links is None else self._need(links)
         Qt = np.ascontiguousarray(Q.T, dtype=dtype)
         for s in self._steps:
             if need is not None and s.link not in need:
