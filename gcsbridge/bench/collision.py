@@ -94,54 +94,6 @@ def _rate(fn, Q, repeats: int = 3, per_config: bool = False):
     return n / max(best_w, 1e-12), n / max(best_c, 1e-12), np.asarray(out, dtype=bool)
 
 
-def _drake_checker(robot, obstacles, cylinder_model, ignored=()):
-    """Drake ``SceneGraphCollisionChecker`` on the robot's URDF primitives + one welded body per obstacle."""
-    from pydrake.geometry import Box, Capsule, Cylinder, Sphere
-    from pydrake.math import RigidTransform, RotationMatrix
-    from pydrake.multibody.plant import CoulombFriction
-    from pydrake.multibody.tree import SpatialInertia
-    from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
-
-    builder = RobotDiagramBuilder(time_step=0.0)
-    plant = builder.plant()
-    parser = builder.parser()
-    (inst,) = parser.AddModels(robot.urdf_path)
-    if robot.base_link != "world":  # a URDF link named "world" is Drake's world body
-        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(robot.base_link, inst))
-    env = plant.AddModelInstance("environment")
-    bodies = {}
-    for k, o in enumerate(obstacles):
-        name = o.name or f"obstacle_{k}"
-        body = plant.AddRigidBody(f"{name}_{k}", env, SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1))
-        X = RigidTransform(RotationMatrix(o.rotation), o.center)
-        plant.WeldFrames(plant.world_frame(), body.body_frame(), X)
-        if o.type == "box" or (o.type == "cylinder" and cylinder_model == "box"):
-            h = o.half_extents if o.type == "box" else np.array([o.radius, o.radius, o.length / 2])
-            shape = Box(*(2 * h))
-        elif o.type == "sphere":
-            shape = Sphere(o.radius)
-        elif o.type == "capsule" or cylinder_model == "capsule":
-            shape = Capsule(o.radius, o.length)
-        else:
-            shape = Cylinder(o.radius, o.length)
-        plant.RegisterCollisionGeometry(body, RigidTransform(), shape, f"{name}_{k}", CoulombFriction())
-        bodies.setdefault(o.name, []).append(body)
-    plant.Finalize()
-    diagram = builder.Build()
-    checker = SceneGraphCollisionChecker(model=diagram, robot_model_instances=[inst], edge_step_size=0.05,
-                                         env_collision_padding=0.0, self_collision_padding=0.0)
-    enabled = {frozenset(p) for p in robot.collision_link_pairs}
-    with_geom = sorted({p.link for p in robot.primitives if p.kind != "mesh"})
-    for i, a in enumerate(with_geom):
-        for b in with_geom[i + 1:]:
-            if frozenset((a, b)) not in enabled:
-                checker.SetCollisionFilteredBetween(plant.GetBodyByName(a, inst), plant.GetBodyByName(b, inst), True)
-    for oname, link in ignored:
-        for body in bodies.get(oname, []):
-            checker.SetCollisionFilteredBetween(body, plant.GetBodyByName(link, inst), True)
-    return checker
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Command-line options of ``gcsbridge bench collision``."""
     parser.add_argument("--n", type=int, nargs="+", default=[1, 100, 10000], help="batch sizes (default 1 100 10000)")
@@ -216,7 +168,9 @@ def run(args) -> int:
             try:
                 from pydrake.common import Parallelism
 
-                dk = _drake_checker(robot, obs, model, ignored)
+                from ..iris.drake_adapter import build_drake_checker
+
+                dk = build_drake_checker(ch, edge_step_size=0.05)  # the same sphere model, base pose and filters
                 nd = min(args.drake_n, nmax)
                 cfgs = list(Q[:nd])
                 fn = lambda Qd: np.array(dk.CheckConfigsCollisionFree(list(Qd), Parallelism(False)))  # noqa: E731
