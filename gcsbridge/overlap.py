@@ -33,7 +33,7 @@ import numpy as np
 
 from ._lp import margin_lps_batched, solve_lp
 from .errors import InvalidInputError, SolverError, UnboundedSetError
-from .sets import HPolyhedron
+from .sets import HPolyhedron, as_region_list
 
 __all__ = [
     "WitnessPoints",
@@ -550,16 +550,8 @@ def pairwise_intersections_with_stats(
     box-overlapping pair gets an LP, because on random 7-D polytopes the certificates cost more time than the LPs
     they save (measured by ``gcsbridge bench overlap``: same edges, ~30% slower with them).
     """
-    regions = list(regions)
+    regions = as_region_list(regions, "pairwise_intersections", allow_empty=True)
     tol = _check_tol(tol, "pairwise_intersections")
-    for k, R in enumerate(regions):
-        if not isinstance(R, HPolyhedron):
-            raise InvalidInputError(f"pairwise_intersections: regions[{k}] is a {type(R).__name__}, not HPolyhedron")
-        if R.ambient_dimension != regions[0].ambient_dimension:
-            raise InvalidInputError(
-                f"pairwise_intersections: regions[{k}] has dimension {R.ambient_dimension}, "
-                f"regions[0] has {regions[0].ambient_dimension}"
-            )
     N = len(regions)
     # intersects() accepts gaps up to 2 tol between parallel faces, so the box test must not reject those
     slack = 2.0 * tol if box_slack is None else float(box_slack)

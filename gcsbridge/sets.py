@@ -603,6 +603,32 @@ class VolumeEstimate:
     num_samples: int
 
 
+def as_region_list(regions, caller: str, *, allow_empty: bool = False) -> list["HPolyhedron"]:
+    """Validate a sequence of regions of one dimension and return it as a list.
+
+    Raises :class:`InvalidInputError` naming ``caller`` when ``regions`` is a single polytope or not iterable, is
+    empty (unless ``allow_empty``), holds something other than an :class:`HPolyhedron`, or mixes dimensions (the
+    message names one region of each dimension).
+    """
+    if isinstance(regions, HPolyhedron):
+        raise InvalidInputError(f"{caller}: regions must be a sequence of HPolyhedron, got a single HPolyhedron")
+    try:
+        regions = list(regions)
+    except TypeError as exc:
+        raise InvalidInputError(f"{caller}: regions must be a sequence of HPolyhedron, got {type(regions)!r}") from exc
+    if not regions and not allow_empty:
+        raise InvalidInputError(f"{caller}: regions is empty (need at least one region)")
+    for k, R in enumerate(regions):
+        if not isinstance(R, HPolyhedron):
+            raise InvalidInputError(f"{caller}: regions[{k}] is a {type(R).__name__}, not an HPolyhedron")
+    dims = sorted({R.ambient_dimension for R in regions})
+    if len(dims) > 1:
+        first = {d: next(k for k, R in enumerate(regions) if R.ambient_dimension == d) for d in dims}
+        desc = ", ".join(f"dim {d} (e.g. regions[{k}])" for d, k in first.items())
+        raise InvalidInputError(f"{caller}: regions of mixed dimension: {desc}")
+    return regions
+
+
 def _hit_and_run_chains(
     A: np.ndarray, b: np.ndarray, x0: np.ndarray, n: int, mixing_steps: int, gen: np.random.Generator
 ) -> np.ndarray:

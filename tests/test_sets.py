@@ -208,3 +208,16 @@ def test_singular_ellipsoid_is_rejected():
         Hyperellipsoid(np.zeros((2, 2)), [0.0, 0.0])
     with pytest.raises(UnboundedSetError):
         Hyperellipsoid(np.array([[1.0, 0.0]]), [0.0, 0.0])
+
+
+def test_as_region_list_names_caller_and_problem():
+    from gcsbridge.sets import as_region_list
+
+    A = HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0])
+    assert as_region_list((A, A), "f") == [A, A]
+    assert as_region_list([], "f", allow_empty=True) == []
+    for bad, msg in (([], "f: regions is empty"), (A, "single HPolyhedron"), (3, "sequence"),
+                     ([A, "x"], r"regions\[1\] is a str"),
+                     ([A, HPolyhedron.from_box([0.0], [1.0])], "mixed dimension: dim 1 \\(e.g. regions\\[1\\]\\)")):
+        with pytest.raises(InvalidInputError, match=msg):
+            as_region_list(bad, "f")

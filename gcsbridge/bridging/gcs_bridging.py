@@ -39,7 +39,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..graph import CandidatePair, RegionGraph
 from ..iris.base import InflationResult
-from ..sets import HPolyhedron
+from ..sets import HPolyhedron, as_region_list
 from ..typing import RngLike, as_config, as_rng
 from .binary_inflation import (
     BinaryInflationOptions,
@@ -450,24 +450,8 @@ def verify_bridge_path(path: np.ndarray, R_a: HPolyhedron, R_b: HPolyhedron, che
 
 # ------------------------------------------------------------------------------------------------ helpers
 def _validate_regions(regions: Any) -> tuple[list[HPolyhedron], int]:
-    if isinstance(regions, HPolyhedron):
-        raise InvalidInputError("gcs_bridging: regions must be a sequence of HPolyhedron, got a single HPolyhedron")
-    try:
-        regions = list(regions)
-    except TypeError as exc:
-        raise InvalidInputError(f"gcs_bridging: regions must be a sequence of HPolyhedron, got {type(regions)!r}") \
-            from exc
-    if not regions:
-        raise InvalidInputError("gcs_bridging: regions is empty (need at least one region)")
-    for k, R in enumerate(regions):
-        if not isinstance(R, HPolyhedron):
-            raise InvalidInputError(f"gcs_bridging: regions[{k}] is {type(R)!r}, expected HPolyhedron")
-    dims = sorted({R.ambient_dimension for R in regions})
-    if len(dims) > 1:
-        first = {d: next(k for k, R in enumerate(regions) if R.ambient_dimension == d) for d in dims}
-        desc = ", ".join(f"dim {d} (e.g. regions[{k}])" for d, k in first.items())
-        raise InvalidInputError(f"gcs_bridging: regions of mixed dimension: {desc}")
-    return regions, dims[0]
+    regions = as_region_list(regions, "gcs_bridging")
+    return regions, regions[0].ambient_dimension
 
 
 def _region_seeds(regions: list[HPolyhedron], seeds: Any, dim: int) -> list[np.ndarray]:

@@ -30,7 +30,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..errors import InvalidInputError, UnboundedSetError
-from ..sets import HPolyhedron
+from ..sets import HPolyhedron, as_region_list
 from ..typing import RngLike, as_config, as_rng
 from .preprocessing import preprocess_edges
 from .relaxation import SOURCE, TARGET, Formulation, GcsConvexProgram, vertex_set_matrix
@@ -311,17 +311,7 @@ class GcsTrajectoryOptimizer:
         solver_options: Mapping[str, Any] | None = None,
     ) -> None:
         t0 = time.perf_counter()
-        regions = list(regions)
-        if not regions:
-            raise InvalidInputError("solve_gcs_trajopt: need at least one region")
-        for k, R in enumerate(regions):
-            if not isinstance(R, HPolyhedron):
-                raise InvalidInputError(f"solve_gcs_trajopt: regions[{k}] is a {type(R).__name__}, not an HPolyhedron")
-            if R.ambient_dimension != regions[0].ambient_dimension:
-                raise InvalidInputError(
-                    f"solve_gcs_trajopt: regions[{k}] is {R.ambient_dimension}-D but regions[0] is "
-                    f"{regions[0].ambient_dimension}-D"
-                )
+        regions = as_region_list(regions, "solve_gcs_trajopt")
         for k, R in enumerate(regions):
             if not _is_bounded(R):
                 raise UnboundedSetError(
