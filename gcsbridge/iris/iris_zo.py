@@ -42,7 +42,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from ..errors import InCollisionError, InvalidInputError, SolverError, UnboundedSetError
+from ..errors import EmptySetError, InCollisionError, InvalidInputError, SolverError, UnboundedSetError
 from ..sets import HPolyhedron, Hyperellipsoid
 from ..typing import RngLike, as_config, as_configs, as_rng
 
@@ -69,6 +69,9 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 _BASEL = 6.0 / math.pi**2
+
+SAMPLERS = ("rounded", "independent_chains", "drake_single_chain")
+"""Values of :attr:`IrisZoOptions.sampler`."""
 
 
 # ---------------------------------------------------------------------------------------------------- options
@@ -110,6 +113,16 @@ class IrisZoOptions:
         Still add planes for the collisions found in a round whose test passed. Default True.
     mixing_steps : int
         Hit-and-run steps per sample. Default 50.
+    sampler : {"rounded", "independent_chains", "drake_single_chain"}
+        How the particles of a round are drawn in the current polytope ``P`` (:func:`hit_and_run_samples`).
+        ``"rounded"`` (default): independent hit-and-run chains of ``mixing_steps`` steps in the rounded frame of
+        the maximum-volume inscribed ellipsoid of ``P`` (computed each round that changed ``P``; it is also the
+        ellipsoid update when the last round added no planes), started at its centre: near-uniform on thin,
+        elongated polytopes. ``"independent_chains"``: gcsbridge 0.1.0's sampler, independent chains from the
+        Chebyshev centre without rounding (fast, but chains of a few dozen steps do not leave the centre of a thin
+        polytope, so the test under-counts collisions there). ``"drake_single_chain"``: Drake's sampler, ONE
+        correlated chain from the Chebyshev centre, sample ``j`` ``mixing_steps`` steps after sample ``j - 1``
+        (a Python loop over steps: about 1 s per 3,000 samples in 7-D). Default ``"rounded"``.
     bisection_steps : int
         Bisection steps toward the ellipsoid centre. Default 10.
     starting_ellipsoid_radius : float
@@ -152,6 +165,7 @@ class IrisZoOptions:
     qp_solver: str = "CLARABEL"
     qp_solver_options: Mapping[str, Any] | None = None
     lp_solver: str = "highs"
+    sampler: str = "rounded"
     verbose: bool = False
     drake_compat_uint8_argsort: bool = False
     drake_compat_return_current: bool = False
@@ -200,6 +214,8 @@ class IrisZoOptions:
         for name in ("solver", "qp_solver", "lp_solver"):
             if not isinstance(getattr(self, name), str):
                 raise InvalidInputError(f"IrisZoOptions.{name} must be a string, got {getattr(self, name)!r}")
+        if self.sampler not in SAMPLERS:
+            raise InvalidInputError(f"IrisZoOptions.sampler must be one of {SAMPLERS}, got {self.sampler!r}")
         for name in ("solver_options", "qp_solver_options"):
             v = getattr(self, name)
             if v is not None and not isinstance(v, Mapping):
@@ -207,8 +223,10 @@ class IrisZoOptions:
 
     @classmethod
     def drake_compatible(cls, **kwargs: Any) -> "IrisZoOptions":
-        """Options with every ``drake_compat_*`` flag on (Drake 1.51.1 behaviour), other fields from ``kwargs``."""
+        """Drake 1.51.1 behaviour: every ``drake_compat_*`` flag on and Drake's single-chain sampler
+        (``sampler="drake_single_chain"``); other fields (or overrides of these) from ``kwargs``."""
         flags = dict(
+            sampler="drake_single_chain",
             drake_compat_uint8_argsort=True,
             drake_compat_return_current=True,
             drake_compat_seed_check=True,
@@ -262,6 +280,11 @@ class IrisZoRound:
     kind : str
         ``"search"`` (a regular round), ``"retest"`` (re-test after a clean-up pass) or ``"verify"`` (a final test of
         a polytope that no regular round tested).
+    rounding : str
+        Frame of this round's hit-and-run directions: ``"mve"`` (the MVE of the tested polytope), ``"ellipsoid"``
+        (that MVE failed; IRIS-ZO's current ellipsoid was used, still an unbiased sampler) or ``"none"``.
+    num_avoid : int
+        ``avoid_points`` still inside the tested polytope; they join the candidates for planes (not the test).
     """
 
     outer_iteration: int
@@ -276,13 +299,17 @@ class IrisZoRound:
     num_candidates: int
     num_planes_added: int
     kind: str = "search"
+    rounding: str = "none"
+    num_avoid: int = 0
 
 
 @dataclasses.dataclass(frozen=True)
 class IrisZoTimings:
-    """Wall time (s) per phase of :func:`iris_zo`."""
+    """Wall time (s) per phase of :func:`iris_zo` (``rounding``: the per-round MVEs of the ``"rounded"`` sampler;
+    ``sampling`` excludes it)."""
 
     sampling: float = 0.0
+    rounding: float = 0.0
     particle_checks: float = 0.0
     bisection: float = 0.0
     planes: float = 0.0
@@ -350,6 +377,9 @@ class IrisZoResult:
     num_checks : int
     seconds : float
     options : IrisZoOptions
+    avoid_points_inside : int
+        How many of the caller's ``avoid_points`` the returned region still contains (0 unless the plane budget ran
+        out or a containment point forced a plane past one; a warning is logged then).
     """
 
     region: HPolyhedron
@@ -363,6 +393,7 @@ class IrisZoResult:
     num_checks: int
     seconds: float
     options: IrisZoOptions
+    avoid_points_inside: int = 0
 
     @property
     def certified(self) -> bool:
@@ -436,20 +467,41 @@ def unadaptive_test(num_collisions: int, num_test: int, epsilon: float, tau: flo
 
 # ---------------------------------------------------------------------------------------------------- steps
 def hit_and_run_samples(
-    P: HPolyhedron, n: int, *, rng: np.random.Generator, mixing_steps: int = 50, lp_solver: str = "highs"
+    P: HPolyhedron,
+    n: int,
+    *,
+    rng: np.random.Generator,
+    mixing_steps: int = 50,
+    lp_solver: str = "highs",
+    sampler: str = "rounded",
+    rounding: Hyperellipsoid | None = None,
 ) -> np.ndarray:
     """``n`` approximately uniform samples of the polytope ``P`` by hit-and-run (reference 1.5a; Smith 1984).
 
-    :meth:`HPolyhedron.hit_and_run <gcsbridge.sets.HPolyhedron.hit_and_run>` started at the Chebyshev centre
-    (computed with ``lp_solver``): ``n`` independent chains of ``mixing_steps`` steps, run in lock-step.
+    :meth:`HPolyhedron.hit_and_run <gcsbridge.sets.HPolyhedron.hit_and_run>` with one of the :data:`SAMPLERS`:
+
+    * ``"rounded"``: ``n`` independent chains of ``mixing_steps`` steps in the frame of ``rounding`` (default: the
+      maximum-volume inscribed ellipsoid of ``P``, cached on ``P``), started at its centre (the Chebyshev centre,
+      computed with ``lp_solver``, if that centre is not inside ``P``);
+    * ``"independent_chains"``: ``n`` independent chains from the Chebyshev centre, isotropic directions;
+    * ``"drake_single_chain"``: one chain from the Chebyshev centre, ``mixing_steps`` steps between samples (Drake).
 
     Returns
     -------
     numpy.ndarray, shape (n, dim)
     """
-    x0, _ = P.chebyshev_center(solver=lp_solver)
+    if sampler not in SAMPLERS:
+        raise InvalidInputError(f"hit_and_run_samples: sampler must be one of {SAMPLERS}, got {sampler!r}")
     try:
-        return P.hit_and_run(n, rng=rng, mixing_steps=mixing_steps, start=x0)
+        if sampler == "rounded":
+            R = "mve" if rounding is None else rounding
+            x0 = None
+            if rounding is not None and not P.contains(rounding.center, tol=0.0):
+                x0, _ = P.chebyshev_center(solver=lp_solver)
+            return P.hit_and_run(n, rng=rng, mixing_steps=mixing_steps, start=x0, rounding=R)
+        x0, _ = P.chebyshev_center(solver=lp_solver)
+        chain = "single" if sampler == "drake_single_chain" else "independent"
+        return P.hit_and_run(n, rng=rng, mixing_steps=mixing_steps, start=x0, rounding=None, chain=chain)
     except UnboundedSetError as exc:
         raise UnboundedSetError(f"iris_zo: {exc} (the polytope is unbounded)") from exc
 
@@ -619,6 +671,28 @@ class _Outer:
         return self.final_round is not None and self.final_round.passed
 
 
+def _validate_avoid(avoid_points, seed: np.ndarray, margin: float) -> np.ndarray | None:
+    """``avoid_points`` as an ``(m, dim)`` float array (a copy), or None; names the argument in every error."""
+    if avoid_points is None:
+        return None
+    n = seed.shape[0]
+    V = np.array(avoid_points, dtype=float, copy=True)
+    if V.ndim == 1 and V.shape[0] == n:
+        V = V[None, :]
+    if V.ndim != 2 or V.shape[1] != n:
+        raise InvalidInputError(f"iris_zo: avoid_points must have shape (m, {n}) (one point per row), got {V.shape}")
+    if not np.all(np.isfinite(V)):
+        bad = np.flatnonzero(~np.all(np.isfinite(V), axis=1)).tolist()
+        raise InvalidInputError(f"iris_zo: avoid_points rows {bad} contain NaN or inf")
+    near = np.linalg.norm(V - seed, axis=1) <= max(margin, 1e-12)
+    if np.any(near):
+        raise InvalidInputError(
+            f"iris_zo: avoid_points rows {np.flatnonzero(near).tolist()} lie within configuration_space_margin "
+            f"({margin:g}) of the seed, so no region around the seed can exclude them"
+        )
+    return V
+
+
 def _validate(seed, domain, checker, options, starting_ellipsoid, containment_points):
     if not isinstance(domain, HPolyhedron):
         raise InvalidInputError(f"iris_zo: domain must be an HPolyhedron, got {type(domain)!r}")
@@ -672,6 +746,7 @@ def iris_zo(
     options: IrisZoOptions | None = None,
     starting_ellipsoid: Hyperellipsoid | None = None,
     containment_points=None,
+    avoid_points=None,
     rng: RngLike = None,
 ) -> IrisZoResult:
     """Grow a probabilistically collision-free polytope around ``seed`` by IRIS-ZO (Werner et al. 2024).
@@ -693,6 +768,14 @@ def iris_zo(
         Centred at ``seed``; default the ball of radius ``options.starting_ellipsoid_radius``.
     containment_points : array_like, shape (m, dim), optional
         Collision-free points whose convex hull contains the seed; the region will contain all of them.
+    avoid_points : array_like, shape (m, dim), optional
+        Configurations known to be in collision that the region must exclude (e.g. colliding configurations of a
+        trajectory, for repair). Every round, those still inside the current polytope join that round's in-collision
+        particles as candidates for separating planes (bisected toward the centre like particles; they do not enter
+        the statistical test, whose samples stay uniform). A round that adds planes for them is followed by another
+        test, so the returned polytope is tested and excludes them; ``result.avoid_points_inside`` counts any
+        left inside. Rows outside the domain are ignored; a row within ``configuration_space_margin`` of the seed
+        is an error.
     rng : int, Generator or None
         Randomness for hit-and-run (SPEC 7). Same ``rng`` seed, same region.
 
@@ -704,7 +787,8 @@ def iris_zo(
     ------
     InvalidInputError
         Wrong shapes, seed outside the domain, containment points outside the domain or not containing the seed,
-        centre within the margin of a collision (without ``relax_margin``).
+        centre within the margin of a collision (without ``relax_margin``), non-finite ``avoid_points`` or one at
+        the seed.
     UnboundedSetError
         Unbounded domain.
     InCollisionError
@@ -730,10 +814,34 @@ def iris_zo(
     if not isinstance(o, IrisZoOptions):
         raise InvalidInputError(f"iris_zo: options must be IrisZoOptions, got {type(o)!r}")
     seed, E, Qc = _validate(seed, domain, checker, o, starting_ellipsoid, containment_points)
+    avoid = _validate_avoid(avoid_points, seed, o.configuration_space_margin)
     gen = as_rng(rng)
     f = o.parameterization
     n_checks = 0
-    tm = dict(sampling=0.0, particle_checks=0.0, bisection=0.0, planes=0.0, ellipsoid=0.0)
+    tm = dict(sampling=0.0, rounding=0.0, particle_checks=0.0, bisection=0.0, planes=0.0, ellipsoid=0.0)
+    # MVEs already solved: the domain's (first round of every outer iteration) and the last polytope's (the
+    # rounding MVE of the last tested P is also the ellipsoid update when that round added no planes)
+    mve_memo: list[tuple[HPolyhedron, Hyperellipsoid]] = []
+
+    def mve(P: HPolyhedron) -> Hyperellipsoid:
+        for Pm, Em in mve_memo:
+            if Pm is P:
+                return Em
+        out = P.max_volume_inscribed_ellipsoid(solver=o.solver, solver_options=o.solver_options)
+        mve_memo[:] = [m for m in mve_memo if m[0] is domain][:1] + [(P, out)]
+        return out
+
+    def rounding_for(P: HPolyhedron) -> tuple[Hyperellipsoid | None, str]:
+        """The frame of a round's particles (``"rounded"`` sampler): the MVE of ``P``; IRIS-ZO's ellipsoid if it
+        fails (any invertible frame leaves hit-and-run unbiased; only the mixing suffers)."""
+        if o.sampler != "rounded":
+            return None, "none"
+        try:
+            return mve(P), "mve"
+        except (SolverError, EmptySetError) as exc:
+            logger.warning("iris_zo: the rounding MVE failed (%s); this round samples in the current ellipsoid's "
+                           "frame", exc)
+            return E, "ellipsoid"
 
     def free(Q: np.ndarray) -> np.ndarray:
         nonlocal n_checks
@@ -768,16 +876,21 @@ def iris_zo(
         d_outer = outer_delta(o.delta, i, o.max_iterations)
         kind = "search"
         last_test: IrisZoRound | None = None
+        avoid_only_rounds = 0
         k = 1
         while True:
             d_k = inner_delta(d_outer, k)
             n_test = sample_count(o.epsilon, d_k, o.tau)
             n_draw = max(n_test, o.num_particles)
+            tr = time.perf_counter()
+            R_frame, frame = rounding_for(P)
             t0 = time.perf_counter()
-            S = hit_and_run_samples(P, n_draw, rng=gen, mixing_steps=o.mixing_steps, lp_solver=o.lp_solver)
+            S = hit_and_run_samples(P, n_draw, rng=gen, mixing_steps=o.mixing_steps, lp_solver=o.lp_solver,
+                                    sampler=o.sampler, rounding=R_frame)
             t1 = time.perf_counter()
             ok = free(S)
             t2 = time.perf_counter()
+            tm["rounding"] += t0 - tr
             tm["sampling"] += t1 - t0
             tm["particle_checks"] += t2 - t1
             bad_idx = np.flatnonzero(~ok)
@@ -788,6 +901,10 @@ def iris_zo(
             add = kind != "verify" and not (
                 passed and (kind == "retest" or not o.remove_all_collisions_possible)
             )
+            cand = S[cand_idx] if add else S[:0]
+            avoid_in = avoid[P.contains(avoid, tol=0.0)] if avoid is not None else S[:0]
+            if avoid_in.shape[0] > 0:  # the caller's known collisions: always candidates, never test samples
+                cand = np.vstack([cand, avoid_in])
             if o.drake_compat_no_retest and k == K and not passed:
                 logger.warning(
                     "iris_zo: the test failed in the last separating-plane round (%d collisions of %d, threshold "
@@ -795,9 +912,9 @@ def iris_zo(
                 )
             A_new = np.zeros((0, P.ambient_dimension))
             b_new = np.zeros(0)
-            if add and cand_idx.shape[0] > 0:
+            if cand.shape[0] > 0:
                 t3 = time.perf_counter()
-                Cb = bisect_toward_center(E.center, S[cand_idx], free, o.bisection_steps)
+                Cb = bisect_toward_center(E.center, cand, free, o.bisection_steps)
                 t4 = time.perf_counter()
                 A_new, b_new = greedy_separating_planes(
                     E,
@@ -812,7 +929,8 @@ def iris_zo(
             rec = IrisZoRound(
                 outer_iteration=i, round=k, delta=d_k, num_test=n_test, num_draw=n_draw,
                 num_collisions=int(bad_idx.shape[0]), num_counted=x, threshold=thr, passed=passed,
-                num_candidates=int(cand_idx.shape[0]), num_planes_added=int(A_new.shape[0]), kind=kind,
+                num_candidates=int(cand.shape[0]), num_planes_added=int(A_new.shape[0]), kind=kind,
+                rounding=frame, num_avoid=int(avoid_in.shape[0]),
             )
             rounds.append(rec)
             if o.verbose:
@@ -830,9 +948,16 @@ def iris_zo(
                     break
                 k += 1
                 continue
-            if kind == "verify" or (passed and A_new.shape[0] == 0):
+            if A_new.shape[0] == 0 and (kind == "verify" or passed):
                 break
-            if passed:
+            if A_new.shape[0] > 0 and not (add and cand_idx.shape[0] > 0):
+                avoid_only_rounds += 1  # planes for avoid points alone: each such round excludes at least one
+                if avoid_only_rounds > avoid.shape[0] + 1:
+                    logger.warning("iris_zo: planes for avoid_points keep being added; stopping (untested polytope)")
+                    break
+            if kind == "verify":
+                pass  # planes for avoid points after the last round: verify the new polytope once more
+            elif passed:
                 kind = "retest"  # clean-up planes were added: test the new polytope (QUIRK 9 fixed)
             elif k >= K:
                 kind = "verify"  # out of rounds: test the final polytope once more, without adding planes
@@ -842,7 +967,7 @@ def iris_zo(
 
         # -- ellipsoid update: maximum-volume inscribed ellipsoid (reference 1.5d)
         t5 = time.perf_counter()
-        E = P.max_volume_inscribed_ellipsoid(solver=o.solver, solver_options=o.solver_options)
+        E = mve(P)  # free when the last round tested this P with the rounded sampler
         tm["ellipsoid"] += time.perf_counter() - t5
         vol = E.volume()
         outers.append(
@@ -878,10 +1003,14 @@ def iris_zo(
     )
     if not cert.certified:
         logger.warning("iris_zo: the returned region has no passed test (certificate.certified is False)")
+    n_avoid_in = int(np.count_nonzero(chosen.region.contains(avoid, tol=0.0))) if avoid is not None else 0
+    if n_avoid_in:
+        logger.warning("iris_zo: the returned region still contains %d of the avoid_points", n_avoid_in)
     return IrisZoResult(
         region=chosen.region, ellipsoid=chosen.ellipsoid, certificate=cert, status=status, seed=seed,
         num_outer_iterations=len(outers), returned_iteration=chosen.index,
         mve_volumes=tuple(r.volume for r in outers), num_checks=n_checks, seconds=seconds, options=o,
+        avoid_points_inside=n_avoid_in,
     )
 
 
@@ -931,12 +1060,16 @@ class IrisZoInflator:
         if not isinstance(self.options, IrisZoOptions):
             raise InvalidInputError(f"IrisZoInflator: options must be IrisZoOptions, got {type(self.options)!r}")
 
-    def inflate(self, seed, domain: HPolyhedron, *, rng: RngLike = None, containment_points=None):
-        """Run :func:`iris_zo` at ``seed`` in ``domain``; returns an :class:`~gcsbridge.iris.base.InflationResult`."""
+    def inflate(self, seed, domain: HPolyhedron, *, rng: RngLike = None, containment_points=None, avoid_points=None):
+        """Run :func:`iris_zo` at ``seed`` in ``domain``; returns an :class:`~gcsbridge.iris.base.InflationResult`.
+
+        ``avoid_points`` (``(m, dim)``, optional): configurations known to be in collision that the region must
+        exclude (see :func:`iris_zo`).
+        """
         from .base import InflationResult
 
         res = iris_zo(seed, domain, self.checker, options=self.options, containment_points=containment_points,
-                      rng=rng)
+                      avoid_points=avoid_points, rng=rng)
         return InflationResult(
             region=res.region, seed=res.seed, certificate=res.certificate, num_checks=res.num_checks,
             seconds=res.seconds, generator=self.name,
