@@ -217,10 +217,21 @@ class Trajectory:
         Segment ``j`` is sampled uniformly in ``s`` with ``ceil(N max_k ||p_{k+1} - p_k|| / step) + 1`` points: the
         speed ``||r'(s)||`` is at most ``N max_k ||p_{k+1} - p_k||``, so consecutive points are at most ``step`` apart.
         """
+        return self.verification_samples(step)[1]
+
+    def verification_samples(self, step: float) -> tuple[np.ndarray, np.ndarray]:
+        """Times and points of :meth:`verification_points` (the same points, in order).
+
+        Returns
+        -------
+        times : numpy.ndarray, shape (m,)
+            Non-decreasing; a segment boundary time appears twice (end of one segment, start of the next).
+        Q : numpy.ndarray, shape (m, dim)
+        """
         if not (np.isfinite(step) and step > 0):
             raise InvalidInputError(f"Trajectory.verification_points: step must be positive, got {step!r}")
         if self.order == 0:
-            return self._P[:, 0, :].copy()
+            return self._breaks[:-1].copy(), self._P[:, 0, :].copy()
         vmax = self.order * np.max(np.linalg.norm(np.diff(self._P, axis=1), axis=2), axis=1)  # (S,)
         counts = np.ceil(vmax / step).astype(int) + 1
         seg = np.repeat(np.arange(self.num_segments), counts)
@@ -228,7 +239,8 @@ class Trajectory:
         local = np.arange(seg.size) - np.repeat(starts, counts)
         s = local / np.maximum(np.repeat(counts, counts) - 1, 1)
         B = bernstein_basis(self.order, s)
-        return np.einsum("mk,mkd->md", B, self._P[seg])
+        times = self._breaks[seg] + s * self._h[seg]
+        return times, np.einsum("mk,mkd->md", B, self._P[seg])
 
     def verify(self, checker, step: float | None = None) -> float:
         """Fraction of sampled configurations that are in collision.
@@ -255,6 +267,64 @@ class Trajectory:
         return float(1.0 - np.mean(free))
 
     # ------------------------------------------------------------------ composition
+    def restrict(self, t0: float, t1: float) -> "Trajectory":
+        """The same curve on ``[t0, t1]`` only (de Casteljau subdivision of the segments it overlaps).
+
+        The result starts at time ``t0``; its segments are the parts of this trajectory's segments inside
+        ``[t0, t1]`` (same order, same region indices), so ``restrict(t0, t1).value(t) == value(t)`` there.
+        """
+        t0, t1 = float(t0), float(t1)
+        if not (np.isfinite(t0) and np.isfinite(t1)) or t1 < t0:
+            raise InvalidInputError(f"Trajectory.restrict: need finite t0 <= t1, got {t0!r}, {t1!r}")
+        t0 = min(max(t0, self.start_time), self.end_time)
+        t1 = min(max(t1, self.start_time), self.end_time)
+        j0 = int(np.clip(np.searchsorted(self._breaks, t0, side="right") - 1, 0, self.num_segments - 1))
+        j1 = int(np.clip(np.searchsorted(self._breaks, t1, side="left") - 1, j0, self.num_segments - 1))
+        P, h, regs = [], [], []
+        for j in range(j0, j1 + 1):
+            a, b = self._breaks[j], self._breaks[j + 1]
+            lo, hi = max(a, t0), min(b, t1)
+            if hi < lo or (hi == lo and j0 != j1):
+                continue
+            hj = self._h[j]
+            s0 = (lo - a) / hj if hj > 0 else 0.0
+            s1 = (hi - a) / hj if hj > 0 else 1.0
+            P.append(_bezier_piece(self._P[j], s0, s1))
+            h.append(hi - lo)
+            regs.append(None if self._regions is None else self._regions[j])
+        if not P:  # t0 == t1 at a breakpoint
+            q = self.value(t0)
+            P, h, regs = [np.repeat(q[None], self.order + 1, axis=0)], [0.0], [None if self._regions is None
+                                                                            else self._regions[j0]]
+        return Trajectory(np.array(P), np.array(h), t0, None if self._regions is None else regs)
+
+    @staticmethod
+    def from_polyline(points, order: int, velocity_limits=None, start_time: float = 0.0,
+                      min_duration: float = 1e-6) -> "Trajectory":
+        """Straight segments through ``points`` as Bézier segments of ``order`` (control points evenly spaced).
+
+        Segment ``k`` takes ``max_i |Δq_i| / v_i`` seconds with ``velocity_limits`` ``v`` (shape ``(dim,)``,
+        positive), else ``||Δq||`` (unit speed); at least ``min_duration``. Its velocity is constant, so it meets
+        the same velocity bounds.
+        """
+        Q = np.asarray(points, dtype=float)
+        if Q.ndim != 2 or Q.shape[0] < 2:
+            raise InvalidInputError(f"Trajectory.from_polyline: points must have shape (k >= 2, dim), got {Q.shape}")
+        if int(order) != order or order < 1:
+            raise InvalidInputError(f"Trajectory.from_polyline: order must be >= 1, got {order!r}")
+        D = np.diff(Q, axis=0)
+        if velocity_limits is None:
+            h = np.linalg.norm(D, axis=1)
+        else:
+            v = np.broadcast_to(np.asarray(velocity_limits, dtype=float), (Q.shape[1],))
+            if not np.all(v > 0):
+                raise InvalidInputError("Trajectory.from_polyline: velocity_limits must be positive")
+            h = np.max(np.abs(D) / v, axis=1)
+        h = np.maximum(h, float(min_duration))
+        w = np.arange(int(order) + 1) / int(order)
+        P = Q[:-1, None, :] + w[None, :, None] * D[:, None, :]
+        return Trajectory(P, h, start_time)
+
     @staticmethod
     def concatenate(trajectories: Sequence["Trajectory"]) -> "Trajectory":
         """Join trajectories end to end in time (each starts when the previous one ends)."""
@@ -271,3 +341,22 @@ class Trajectory:
         if all(t.region_sequence is not None for t in trajs):
             regions = [r for t in trajs for r in t.region_sequence]  # type: ignore[union-attr]
         return Trajectory(P, h, trajs[0].start_time, regions)
+
+
+def _bezier_piece(P: np.ndarray, s0: float, s1: float) -> np.ndarray:
+    """Control points of the Bézier curve ``P`` restricted to ``[s0, s1]`` (two de Casteljau splits)."""
+    def split(C, s):  # -> (left, right) control points at parameter s
+        left, right = [C[0]], [C[-1]]
+        W = C.copy()
+        for _ in range(C.shape[0] - 1):
+            W = (1.0 - s) * W[:-1] + s * W[1:]
+            left.append(W[0])
+            right.append(W[-1])
+        return np.array(left), np.array(right[::-1])
+
+    P = np.asarray(P, dtype=float)
+    left, _ = split(P, s1)
+    if s1 <= 0:
+        return np.repeat(P[:1], P.shape[0], axis=0)
+    _, piece = split(left, s0 / s1)
+    return piece

@@ -63,6 +63,8 @@ class GcsTrajoptStatus(enum.Enum):
     """The relaxation was solved but no sampled path had a feasible convex restriction."""
     SOLVER_FAILED = "solver_failed"
     """The solver reported an error or an unexpected status."""
+    IN_COLLISION = "in_collision"
+    """A trajectory was found but the dense check with ``checker`` found collisions (see ``verification``)."""
 
 
 def _bound_tuple(value, name: str) -> tuple[float, ...] | float | None:
@@ -244,6 +246,8 @@ class GcsTrajoptResult:
         One result per start -> goal leg when a sequence of goals was given (empty otherwise).
     solver : str
     options : GcsTrajoptOptions
+    verification : gcsbridge.repair.TrajectoryVerification or None
+        Dense check of the trajectory when a ``checker`` was given (colliding configurations, times, regions).
     """
 
     status: GcsTrajoptStatus
@@ -264,6 +268,7 @@ class GcsTrajoptResult:
     legs: tuple["GcsTrajoptResult", ...] = ()
     solver: str = ""
     options: GcsTrajoptOptions | None = None
+    verification: Any = None
 
     @property
     def success(self) -> bool:
@@ -611,6 +616,7 @@ def solve_gcs_trajopt(
     solver: str = "CLARABEL",
     solver_options: Mapping[str, Any] | None = None,
     rng: RngLike = None,
+    checker: Any = None,
 ) -> GcsTrajoptResult:
     """GCS trajectory optimization from ``q_start`` to ``q_goal`` (or through ``goals``): Eq. (5), cost Eq. (11).
 
@@ -631,6 +637,10 @@ def solve_gcs_trajopt(
         CVXPY solver name (default Clarabel) and its options.
     rng : int, Generator or None
         Randomness of the rounding.
+    checker : CollisionChecker, optional
+        When given, the trajectory is checked densely (:func:`gcsbridge.repair.verify_trajectory`: ``edges_free``
+        between points at most ``min(checker.resolution, 1/64)`` apart, endpoints included); a trajectory that
+        collides gets status ``IN_COLLISION`` (trajectory kept) and ``verification`` says where.
 
     Returns
     -------
@@ -644,6 +654,17 @@ def solve_gcs_trajopt(
     >>> res.status.name, res.region_path, round(res.cost, 4)
     ('SUCCESS', (0, 1), 2.8284)
     """
+    if checker is not None:
+        from ..repair import _require_edges_free
+
+        _require_edges_free(checker, "solve_gcs_trajopt")
     opt = GcsTrajectoryOptimizer(regions, edges=edges, options=options, solver=solver, solver_options=solver_options)
     res = opt.solve(q_start, q_goal, goals=goals, rng=rng)
-    return dataclasses.replace(res, build_seconds=res.build_seconds + opt.setup_seconds)
+    res = dataclasses.replace(res, build_seconds=res.build_seconds + opt.setup_seconds)
+    if checker is not None and res.trajectory is not None:
+        from ..repair import verify_trajectory
+
+        ver = verify_trajectory(res.trajectory, checker, regions=opt.regions)
+        res = dataclasses.replace(res, verification=ver, **({} if ver.ok else {
+            "status": GcsTrajoptStatus.IN_COLLISION, "message": ver.summary()}))
+    return res
