@@ -33,3 +33,34 @@ class SolverError(GcsBridgeError, RuntimeError):
 
 class FileFormatError(InvalidInputError):
     """A file (YAML, JSON, URDF, SRDF) is malformed or inconsistent."""
+
+
+class SolverFailedError(SolverError):
+    """Every solver of the fallback chain failed on a valid convex program (see ``docs/numerics.md``).
+
+    Raised by :func:`gcsbridge._lp.solve_lp` and :func:`gcsbridge._lp.solve_cvxpy` only after the whole chain
+    (rescaled rows, other settings, other installed solvers) gave no definite answer. The message names the
+    program's size and conditioning so that the input can be reproduced and diagnosed.
+
+    Attributes
+    ----------
+    what : str
+        The calling operation (e.g. ``"chebyshev_center"``).
+    shape : tuple of int
+        ``(m, n)``: constraint rows and variables of the program (or of the set it was built from).
+    row_norm_ratio : float
+        ``max ||a_i|| / min ||a_i||`` over the non-zero constraint rows (``nan`` if unknown).
+    chebyshev_radius : float or None
+        Chebyshev radius of the set, when the caller knew it.
+    attempts : tuple of (str, str)
+        ``(solver and settings, outcome)`` of every try, in order.
+    """
+
+    def __init__(self, message: str, *, what: str = "", shape: tuple = (), row_norm_ratio: float = float("nan"),
+                 chebyshev_radius: float | None = None, attempts: tuple = ()) -> None:
+        super().__init__(message)
+        self.what = what
+        self.shape = tuple(shape)
+        self.row_norm_ratio = float(row_norm_ratio)
+        self.chebyshev_radius = chebyshev_radius
+        self.attempts = tuple(attempts)

@@ -32,7 +32,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ._lp import margin_lps_batched, solve_lp
-from .errors import InvalidInputError, SolverError, UnboundedSetError
+from .errors import EmptySetError, InvalidInputError, SolverError, UnboundedSetError
 from .sets import HPolyhedron, as_region_list
 
 __all__ = [
@@ -92,8 +92,10 @@ def _margin_lp(A: np.ndarray, b: np.ndarray, upper: float, solver: str, solver_o
     return float(sol.x[-1]), sol.x[:n].copy()
 
 
-def _unit_margin(P: HPolyhedron, Q: HPolyhedron, upper: float, solver: str, solver_options, what: str):
-    """:func:`_margin_lp` on the cached unit rows of ``P`` and ``Q`` (no re-normalization)."""
+def _unit_margin(P: HPolyhedron, Q: HPolyhedron, upper: float, solver: str, solver_options, what: str,
+                 with_solver: bool = False):
+    """:func:`_margin_lp` on the cached unit rows of ``P`` and ``Q`` (no re-normalization), through
+    :func:`gcsbridge._lp.solve_lp` and its fallback chain; ``with_solver``: also return the solver that answered."""
     AP, bP = P._unit_rows()
     AQ, bQ = Q._unit_rows()
     mP, mQ, n = AP.shape[0], AQ.shape[0], AP.shape[1]
@@ -106,12 +108,13 @@ def _unit_margin(P: HPolyhedron, Q: HPolyhedron, upper: float, solver: str, solv
     ub = np.full(n + 1, np.inf)
     ub[-1] = upper
     sol = solve_lp(c, A_ub, np.concatenate([bP, bQ]), np.full(n + 1, -np.inf), ub, solver=solver,
-                   solver_options=solver_options, what=what)
+                   solver_options=solver_options, what=f"{what} ({mP}x{n} and {mQ}x{n} sets)")
     if sol.status == "unbounded":
-        return np.inf, None
+        return (np.inf, None, sol.solver) if with_solver else (np.inf, None)
     if sol.status != "optimal":  # cannot be infeasible: r -> -inf is always feasible
-        raise SolverError(f"{what}: margin LP returned {sol.status}")
-    return float(sol.x[-1]), sol.x[:n].copy()
+        raise SolverError(f"{what}: margin LP returned {sol.status} ({sol.solver})")
+    out = float(sol.x[-1]), sol.x[:n].copy()
+    return (*out, sol.solver) if with_solver else out
 
 
 def intersection_margin(
@@ -205,11 +208,15 @@ class WitnessPoints:
         Point of the second set.
     distance : float
         ``||p - q||_2`` (0 when the sets intersect, then ``p == q``).
+    solver : str
+        The solver that answered: the LP's (``"highs"``, or a fallback step) when the sets intersect, the QP's
+        (``"CLARABEL"``, or a fallback step) otherwise.
     """
 
     p: np.ndarray
     q: np.ndarray
     distance: float
+    solver: str = ""
 
 
 def _ro(x) -> np.ndarray:
@@ -230,43 +237,91 @@ def closest_points_qp(
     The QP ``min ||p - q||^2`` of the paper, solved in its equivalent second-order-cone form (same minimizers;
     the distance is then accurate to the solver's tolerance even when it is small).
 
-    The problem is translated by the midpoint of the two Chebyshev centres (for conditioning); the solution is
-    translated back. The CVXPY problem is parametrized and cached per (padded) shape, so repeated calls skip
-    CVXPY's compilation. Use :func:`witness_points`, which first checks intersection, unless you know the sets are
-    disjoint.
+    Conditioning (:func:`_qp_frame`): the rows are scaled to unit normals, and the problem is written in
+    ``y = (x - x0) / s`` with ``x0`` the midpoint of the two Chebyshev centres and ``s`` a length of the pair
+    (the larger Chebyshev radius or half the distance between the centres), so that the data are O(1) for sets of
+    any size and position; the solution is mapped back. The CVXPY problem is parametrized and cached per (padded)
+    shape, so repeated calls skip CVXPY's compilation. It is solved through :func:`gcsbridge._lp.solve_cvxpy`
+    (fallback chain: other Clarabel settings, then ECOS / SCS); an answer whose points leave their sets by more
+    than ``1e-6 s`` is rejected and the chain goes on. Use :func:`witness_points`, which first checks
+    intersection, unless you know the sets are disjoint.
+
+    Returns
+    -------
+    WitnessPoints
+        ``solver`` names the solver that answered.
 
     Raises
     ------
-    SolverError
-        If the solver fails or returns anything but an optimal (or optimal-inaccurate) solution.
+    EmptySetError
+        If a set is empty.
+    SolverFailedError
+        If no solver of the chain answers (names the sizes and conditioning of the two sets).
     """
-    import cvxpy as cp
+    from ._lp import row_norm_ratio, solve_cvxpy
 
     _check_pair(P, Q, "closest_points_qp")
     n = P.ambient_dimension
-    # conditioning: shift the origin to a point between the two sets
-    try:
-        cP, _ = P.chebyshev_center()
-        cQ, _ = Q.chebyshev_center()
-        x0 = 0.5 * (cP + cQ)
-    except (UnboundedSetError, SolverError):  # unbounded / degenerate sets: no shift (empty sets raise)
-        x0 = np.zeros(n)
+    x0, s = _qp_frame(P, Q)
     swap = P.num_faces > Q.num_faces  # canonical order: fewer cached problem shapes
     S, T = (Q, P) if swap else (P, Q)
-    prob, (AS, bS, AT, bT), (p, q) = _closest_pair_problem(_pad(S.num_faces), _pad(T.num_faces), n, solver)
-    AS.value, bS.value = _padded(S, x0, AS.shape[0])
-    AT.value, bT.value = _padded(T, x0, AT.shape[0])
-    try:
-        prob.solve(solver=solver, **dict(solver_options or {}))
-    except cp.error.SolverError as exc:
-        raise SolverError(f"witness_points: solver {solver} failed: {exc}") from exc
-    if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or p.value is None:
-        raise SolverError(f"witness_points: solver {solver} returned status {prob.status}")
-    pv = np.asarray(p.value, dtype=float) + x0
-    qv = np.asarray(q.value, dtype=float) + x0
+    prob, (AS, bS, AT, bT), (p, q) = _closest_pair_problem(_pad(S.num_faces), _pad(T.num_faces), n)
+    AS.value, bS.value = _padded(S, x0, s, AS.shape[0])
+    AT.value, bT.value = _padded(T, x0, s, AT.shape[0])
+
+    def check():  # both points inside their sets, to 1e-6 in the scaled units
+        if p.value is None or q.value is None:
+            return "no solution values"
+        vs = float(np.max(AS.value @ p.value - bS.value))
+        vt = float(np.max(AT.value @ q.value - bT.value))
+        if max(vs, vt) > 1e-6:
+            return f"witness points leave their sets by {max(vs, vt) * s:.3g}"
+        return None
+
+    what = f"witness_points ({P.num_faces}x{n} and {Q.num_faces}x{n} sets)"
+    ratio = max(row_norm_ratio(P.A), row_norm_ratio(Q.A))
+    sol = solve_cvxpy(prob, solver=solver, solver_options=solver_options, what=what, check=check,
+                      shape=(P.num_faces + Q.num_faces, 2 * n), row_norm_ratio=ratio)
+    if sol.status not in ("optimal", "optimal_inaccurate"):
+        from .errors import SolverFailedError
+
+        raise SolverFailedError(  # pragma: no cover - non-empty sets always have a closest pair
+            f"{what}: {sol.solver} reported the closest-pair program {sol.status}", what=what,
+            shape=(P.num_faces + Q.num_faces, 2 * n), row_norm_ratio=ratio)
+    pv = x0 + s * np.asarray(p.value, dtype=float)
+    qv = x0 + s * np.asarray(q.value, dtype=float)
     if swap:
         pv, qv = qv, pv
-    return WitnessPoints(p=_ro(pv), q=_ro(qv), distance=float(np.linalg.norm(pv - qv)))
+    return WitnessPoints(p=_ro(pv), q=_ro(qv), distance=float(np.linalg.norm(pv - qv)), solver=sol.solver)
+
+
+def _qp_frame(P: HPolyhedron, Q: HPolyhedron) -> tuple[np.ndarray, float]:
+    """Origin ``x0`` and length ``s`` of the scaled closest-pair problem ``y = (x - x0) / s``.
+
+    ``x0`` is the midpoint of the Chebyshev centres and ``s = max(r_P, r_Q, ||c_P - c_Q|| / 2)`` (``1`` if that is
+    0); for unbounded sets (no Chebyshev centre) a feasible point of each set and ``s = 1``.
+
+    Raises
+    ------
+    EmptySetError
+        If either set is empty.
+    """
+    n = P.ambient_dimension
+    try:
+        cP, rP = P.chebyshev_center()
+        cQ, rQ = Q.chebyshev_center()
+    except UnboundedSetError:
+        pts = []
+        for R in (P, Q):
+            sol = solve_lp(np.zeros(n), R.A, R.b, solver="highs", what="witness_points (feasible point)")
+            if sol.status != "optimal":
+                raise EmptySetError("witness_points: a set is empty")
+            pts.append(sol.x)
+        return 0.5 * (pts[0] + pts[1]), 1.0
+    s = max(rP, rQ, 0.5 * float(np.linalg.norm(cP - cQ)))
+    if not (np.isfinite(s) and s > 0):
+        s = 1.0
+    return 0.5 * (cP + cQ), float(s)
 
 
 _qp_cache = threading.local()
@@ -277,15 +332,17 @@ def _pad(m: int) -> int:
     return max(8, -(-m // 8) * 8)
 
 
-def _padded(R: HPolyhedron, x0: np.ndarray, m: int):
+def _padded(R: HPolyhedron, x0: np.ndarray, s: float, m: int):
+    """Unit rows of ``R`` in the frame ``y = (x - x0) / s``: ``â_i^T y <= (b̂_i - â_i^T x0) / s``, padded to ``m``."""
+    An, bn = R._unit_rows()
     A = np.zeros((m, R.ambient_dimension))
     b = np.ones(m)
-    A[: R.num_faces] = R.A
-    b[: R.num_faces] = R.b - R.A @ x0
+    A[: R.num_faces] = An
+    b[: R.num_faces] = (bn - An @ x0) / s
     return A, b
 
 
-def _closest_pair_problem(mS: int, mT: int, n: int, solver: str):
+def _closest_pair_problem(mS: int, mT: int, n: int):
     """A parametrized (DPP) CVXPY problem ``min ||p - q||  s.t.  A_S p <= b_S, A_T q <= b_T``, cached per shape.
 
     CVXPY compiles a parametrized problem once; later solves only update the parameter values (~5 ms instead of
@@ -296,7 +353,7 @@ def _closest_pair_problem(mS: int, mT: int, n: int, solver: str):
     cache = getattr(_qp_cache, "problems", None)
     if cache is None:
         cache = _qp_cache.problems = {}
-    key = (mS, mT, n, solver)
+    key = (mS, mT, n)
     hit = cache.get(key)
     if hit is None:
         AS, AT = cp.Parameter((mS, n)), cp.Parameter((mT, n))
@@ -354,11 +411,11 @@ def witness_points(
     """
     _check_pair(P, Q, "witness_points")
     tol = _check_tol(tol, "witness_points")
-    r, x = _unit_margin(P, Q, np.inf, lp_solver, None, "witness_points")
+    r, x, used = _unit_margin(P, Q, np.inf, lp_solver, None, "witness_points", with_solver=True)
     if r == np.inf:  # unbounded intersection: any feasible point
-        r, x = _unit_margin(P, Q, 0.0, lp_solver, None, "witness_points")
+        r, x, used = _unit_margin(P, Q, 0.0, lp_solver, None, "witness_points", with_solver=True)
     if r >= -tol:
-        return WitnessPoints(p=_ro(x), q=_ro(x), distance=0.0)
+        return WitnessPoints(p=_ro(x), q=_ro(x), distance=0.0, solver=used)
     return closest_points_qp(P, Q, solver=solver, solver_options=solver_options)
 
 
