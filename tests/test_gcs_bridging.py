@@ -25,7 +25,6 @@ from gcsbridge.collision.toys import Box, PointWorld
 from gcsbridge.errors import InvalidInputError
 from gcsbridge.graph import RegionGraph
 from gcsbridge.iris.convex_iris import ConvexIrisOptions, ConvexObstacleIris
-from gcsbridge.overlap import intersection_chebyshev_radius, intersects
 from gcsbridge.rrt_connect import RRTConnectOptions
 from gcsbridge.sets import HPolyhedron
 
@@ -35,7 +34,72 @@ FINE = dataclasses.replace(FAST, binary_inflation=BinaryInflationOptions(batch_s
 IRIS2 = ConvexIrisOptions(max_iterations=2)  # two plane/ellipsoid rounds: exact regions, fast enough for tests
 
 
-def _check_invariants(res, regions_in, world, inflator_name, *, exact_obstacles=None):
+def _lp_chebyshev_radius(A, b):
+    """Radius of the largest ball in ``{x : A x <= b}`` by scipy's HiGHS (independent of gcsbridge's LPs); -1 if empty."""
+    from scipy.optimize import linprog
+
+    A, b = np.asarray(A, float), np.asarray(b, float)
+    norms = np.linalg.norm(A, axis=1)
+    c = np.zeros(A.shape[1] + 1)
+    c[-1] = -1.0
+    out = linprog(c, A_ub=np.hstack([A, norms[:, None]]), b_ub=b, bounds=[(None, None)] * A.shape[1] + [(None, 1e3)],
+                  method="highs")
+    assert out.status in (0, 2), out.message
+    return -1.0 if out.status == 2 else float(out.x[-1])
+
+
+def _segment_hits_box(a, b, box, shrink=0.0):
+    """Exact: whether the closed segment ``a -> b`` meets the (rotated) box with half extents reduced by ``shrink``
+    (slab clipping in the box frame)."""
+    h = np.asarray(box.half_extents, float) - shrink
+    if np.any(h < 0):
+        return False
+    ua, ub = (np.asarray(a, float) - box.center) @ box.rotation, (np.asarray(b, float) - box.center) @ box.rotation
+    d = ub - ua
+    t0, t1 = 0.0, 1.0
+    for l in range(len(h)):
+        if abs(d[l]) < 1e-15:
+            if abs(ua[l]) > h[l]:
+                return False
+            continue
+        ta, tb = sorted(((-h[l] - ua[l]) / d[l], (h[l] - ua[l]) / d[l]))
+        t0, t1 = max(t0, ta), min(t1, tb)
+        if t0 > t1:
+            return False
+    return True
+
+
+def _area_2d(A, b):
+    """Exact area of the 2-D polytope ``{x : A x <= b}`` (scipy halfspace intersection + convex hull); 0 if thin."""
+    from scipy.optimize import linprog
+    from scipy.spatial import ConvexHull, HalfspaceIntersection
+
+    A, b = np.asarray(A, float), np.asarray(b, float)
+    norms = np.linalg.norm(A, axis=1)
+    out = linprog([0, 0, -1], A_ub=np.hstack([A, norms[:, None]]), b_ub=b, bounds=[(None, None)] * 2 + [(None, 1e3)],
+                  method="highs")
+    if out.status == 2 or out.x[-1] <= 1e-9:
+        return 0.0
+    hs = HalfspaceIntersection(np.hstack([A, -b[:, None]]), out.x[:2])
+    return float(ConvexHull(hs.intersections).volume)
+
+
+def _box_polytope(box):
+    """``(A, b)`` of a Box written here from its centre, rotation and half extents."""
+    R, c, h = box.rotation, box.center, box.half_extents
+    return np.vstack([R.T, -R.T]), np.concatenate([h + R.T @ c, h - R.T @ c])
+
+
+def _collision_fraction_2d(R, world):
+    """Exact fraction of the area of the 2-D region ``R`` inside the world's (disjoint) box obstacles."""
+    total = _area_2d(R.A, R.b)
+    inside = sum(_area_2d(np.vstack([R.A, Ab[0]]), np.concatenate([R.b, Ab[1]]))
+                 for Ab in (_box_polytope(O) for O in world.obstacles))
+    return inside / total
+
+
+def _check_invariants(res, regions_in, world, inflator_name, *, exact_obstacles=None, max_collision_fraction=None):
+
     """The safety and consistency properties of the end of Section III, checked independently of the code."""
     n0 = len(regions_in)
     # the input regions come first, unchanged, in order
@@ -55,9 +119,10 @@ def _check_invariants(res, regions_in, world, inflator_name, *, exact_obstacles=
     assert len(res.added_inflations) == res.num_added
     for R, inf in zip(res.added_regions, res.added_inflations):
         assert R is inf.region and inf.generator == inflator_name
-    # every edge of the final graph is a real overlap (re-verified by an LP here)
+    # every edge of the final graph is a real overlap (re-verified by scipy's LP here, not gcsbridge's)
     for i, j in res.graph.edges():
-        assert intersects(res.graph.region(i), res.graph.region(j))
+        Ri, Rj = res.graph.region(i), res.graph.region(j)
+        assert _lp_chebyshev_radius(np.vstack([Ri.A, Rj.A]), np.concatenate([Ri.b, Rj.b])) >= -1e-9
     # each added region lies on a chain connecting the pair it was made for; failures commit nothing
     added_by_pairs = []
     for p in res.pair_log:
@@ -65,20 +130,29 @@ def _check_invariants(res, regions_in, world, inflator_name, *, exact_obstacles=
             chain = p.inflation.chain
             assert chain[0] == p.pair[0] and chain[-1] == p.pair[1]
             for i, j in zip(chain[:-1], chain[1:]):
-                assert intersects(res.graph.region(i), res.graph.region(j))
+                Ri, Rj = res.graph.region(i), res.graph.region(j)
+                assert _lp_chebyshev_radius(np.vstack([Ri.A, Rj.A]), np.concatenate([Ri.b, Rj.b])) >= -1e-9
             assert set(p.added_ids) <= set(chain) and len(p.added_ids) >= 1
             added_by_pairs.extend(p.added_ids)
-            # the bridge path was densely collision-free
+            # the bridge path is collision-free, decided exactly: no segment meets an obstacle shrunk by just over
+            # half the checking resolution (a dense check at that step cannot miss such a crossing)
             P = p.path
-            assert bool(np.all(world.edges_free(P[:-1], P[1:], world.resolution)))
+            assert all(isinstance(O, Box) for O in world.obstacles)
+            for a, b in zip(P[:-1], P[1:]):
+                assert not any(_segment_hits_box(a, b, O, shrink=0.51 * world.resolution) for O in world.obstacles)
         else:
             assert p.added_ids == ()
     assert tuple(added_by_pairs) == res.added_ids
-    # exact free space for the convex inflator: no added region overlaps an obstacle (beyond touching)
+    # exact free space for the convex inflator: no added region overlaps an obstacle (beyond touching);
+    # exact_obstacles are (A, b) pairs written by the test (_box_polytope), not gcsbridge's conversions
     if exact_obstacles is not None:
         for R in res.added_regions:
-            for O in exact_obstacles:
-                assert intersection_chebyshev_radius(R, O) <= 1e-6
+            for OA, Ob in exact_obstacles:
+                assert _lp_chebyshev_radius(np.vstack([R.A, OA]), np.concatenate([R.b, Ob])) <= 1e-6
+    # probabilistic inflators (IRIS-ZO): the exact fraction of each added region's area in collision
+    if max_collision_fraction is not None:
+        for R in res.added_regions:
+            assert _collision_fraction_2d(R, world) <= max_collision_fraction
     # success means connected, checked on a graph rebuilt from scratch
     if res.status in (BridgingStatus.CONNECTED, BridgingStatus.ALREADY_CONNECTED) and res.start_goal_connected is None:
         assert RegionGraph(res.regions).num_components == 1
@@ -97,7 +171,7 @@ def test_random_toy_worlds_invariants(seed, dim, strategy):
     res = gcs_bridging(regions, world, inflator, seeds=seeds, strategy=strategy, options=FAST, executor="serial",
                        rng=seed, start=start, goal=goal)
     assert [R == S for R, S in zip(regions, regions_copy)] == [True] * len(regions)  # inputs untouched
-    _check_invariants(res, regions, world, "convex", exact_obstacles=world.obstacle_polytopes())
+    _check_invariants(res, regions, world, "convex", exact_obstacles=[_box_polytope(O) for O in world.obstacles])
     if res.success:
         G = RegionGraph(res.regions)
         si = G.regions_containing(start, tol=1e-6)
@@ -206,7 +280,9 @@ def test_serial_and_process_executors_give_the_same_result():
     assert par.iterations == ref.iterations
 
 
-def test_iris_zo_regions_are_free_by_monte_carlo():
+def test_iris_zo_regions_are_free_to_epsilon_by_exact_area():
+    """IRIS-ZO's (epsilon, delta) claim for the regions bridging adds, decided by exact areas (scipy halfspace
+    intersection of region and obstacle), not by sampling the region with IRIS-ZO's own sampler."""
     from gcsbridge.iris.iris_zo import IrisZoInflator, IrisZoOptions
 
     world = PointWorld([0.0, 0.0], [2.0, 1.0], [Box.from_bounds([0.9, 0.0], [1.1, 0.6])], resolution=0.01)
@@ -215,13 +291,10 @@ def test_iris_zo_regions_are_free_by_monte_carlo():
     inflator = IrisZoInflator(world, IrisZoOptions(epsilon=eps, max_iterations=2))
     res = gcs_bridging(regions, world, inflator, strategy="rrtc", options=FAST, executor="serial", rng=0,
                        start=[0.2, 0.5], goal=[1.8, 0.5])
-    _check_invariants(res, regions, world, "iris_zo")
     assert res.success and res.num_added >= 1
-    rng = np.random.default_rng(0)
-    for R in res.added_regions:
-        Q = R.hit_and_run(400, rng=rng, mixing_steps=20)
-        frac = 1.0 - float(np.mean(world.are_free(Q)))
-        assert frac <= 2 * eps  # IRIS-ZO's (epsilon, delta) guarantee, with Monte Carlo slack
+    _check_invariants(res, regions, world, "iris_zo", max_collision_fraction=eps)
+    # the oracle separates: the world box is 6 % in collision (it would pass a 2-epsilon Monte Carlo threshold)
+    assert _collision_fraction_2d(HPolyhedron.from_box(world.lower, world.upper), world) == pytest.approx(0.06)
 
 
 # ------------------------------------------------------------------------------------------ bad input
@@ -323,4 +396,4 @@ def test_example_bridging_2d(tmp_path):
     assert len(figures) == 5 and all(p.exists() and p.stat().st_size > 0 for p in figures)
     world, seeds, regions, res, events = out
     assert res.status is BridgingStatus.CONNECTED and res.num_components_before == 5
-    _check_invariants(res, regions, world, "convex", exact_obstacles=world.obstacle_polytopes())
+    _check_invariants(res, regions, world, "convex", exact_obstacles=[_box_polytope(O) for O in world.obstacles])
