@@ -26,7 +26,7 @@ from .graph import CandidatePair, RegionGraph
 from .overlap import intersection_chebyshev_radius
 from .sets import HPolyhedron
 
-__all__ = ["add_arguments", "run", "demo_regions", "foundation_stage", "FoundationStage", "draw_foundation"]
+__all__ = ["add_arguments", "prepare_args", "run", "demo_regions", "foundation_stage", "FoundationStage", "draw_foundation"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,13 +34,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="random seed")
     parser.add_argument("--no-figures", action="store_true", help="print only, write no figures")
     parser.add_argument("--robot", default=None, choices=["panda"], help="run the 7-DoF demo for this robot")
-    parser.add_argument("--scene", default="cage", help="MotionBenchMaker scene of the robot demo (default cage)")
+    parser.add_argument("--scene", default="cage", help="MotionBenchMaker scene of the robot demo")
     parser.add_argument("--strategy", default="hybrid", choices=["hybrid", "rrtc", "direct_line"],
                         help="bridge strategy of the 2-D demo")
     parser.add_argument("--stage", default="full", choices=["full", "foundation"],
                         help="'foundation': only stage 1 (region graph, components, witness pairs)")
     parser.add_argument("--check-html", action="store_true",
                         help="robot demo: load the HTML page in headless Chromium and report console errors")
+
+
+def prepare_args(args: argparse.Namespace) -> None:
+    """Check the demo's arguments before anything runs (called by ``gcsbridge demo``; raises InvalidInputError).
+
+    ``--scene`` must name a MotionBenchMaker family when ``--robot`` is given; ``--out`` is checked for writing
+    (by :func:`gcsbridge.cli.validate_args`) unless nothing is written (``--no-figures`` without ``--robot``).
+    """
+    from .errors import InvalidInputError
+
+    if args.robot is not None:
+        from .scenes.mbm import mbm_scene_names
+
+        if args.scene not in mbm_scene_names():
+            raise InvalidInputError(f"argument --scene: unknown MotionBenchMaker scene {args.scene!r}; choose from "
+                                    f"{', '.join(mbm_scene_names())}")
+    elif args.check_html:
+        raise InvalidInputError("argument --check-html: only for the robot demo (--robot panda)")
+    args.writes_output = not (args.no_figures and args.robot is None)
 
 
 def demo_regions() -> tuple[list[HPolyhedron], list[np.ndarray]]:

@@ -39,7 +39,7 @@ from . import harness, summary
 
 __all__ = ["SCENES", "MBM_FAMILIES", "TOY_FAMILIES", "STRATEGIES", "make_config", "parse_strategies", "parse_scenes",
            "TrialProblem", "make_problem", "make_trial_inflator", "bridging_options", "options_from_dict",
-           "build_initial", "bridging_trial", "run_bridging_sweep", "add_arguments", "run"]
+           "build_initial", "bridging_trial", "run_bridging_sweep", "add_arguments", "prepare_args", "run"]
 
 logger = logging.getLogger(__name__)
 
@@ -289,7 +289,7 @@ def run_bridging_sweep(
     rep = harness.run_sweep(NAME, bridging_trial, config, trials=trials, units=strategies, out=out,
                             executor=executor, jobs=jobs, progress=progress)
     if rep.num_errors:
-        logger.warning("%d trial(s) raised (see %s); rerun to retry them", rep.num_errors, rep.log_path)
+        logger.warning("%d trial(s) raised (tracebacks in %s); a rerun retries them", rep.num_errors, rep.log_path)
     sf = harness.read_results(rep.path)
     sf = harness.SweepFile(sf.path, sf.header, [r for r in sf.records if r["trial"] < trials])
     return summary.write_summary(sf, strategies=strategies, figure=figure)
@@ -301,24 +301,56 @@ def run_bridging_sweep(
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scene", default="cage",
                         help=f"scene family, or several separated by commas; one of {', '.join(SCENES)}")
-    parser.add_argument("--trials", type=int, default=10, help="trials per scene (the paper: 100)")
+    parser.add_argument("--trials", type=int, default=10, help="trials per scene, >= 1 (the paper: 100)")
     parser.add_argument("--strategies", default=",".join(STRATEGIES),
                         help="comma-separated reconnection strategies: direct_line, rrtc, hybrid")
     parser.add_argument("--seed", type=int, default=0, help="sweep seed; trial t uses SeedSequence(seed, (t, ...))")
-    parser.add_argument("--out", type=Path, default=Path("bench-results/bridging"), help="output folder")
+    parser.add_argument("--out", type=Path, default=Path("bench-results/bridging"),
+                        help="output folder (created; must be writable)")
     parser.add_argument("--inflator", default="iris_zo", help="region generator: iris_zo, convex (toys), "
                         "drake_iris_zo, drake_iris_np2")
     parser.add_argument("--num-random-seeds", type=int, default=None,
-                        help="random collision-free seeds of the initial map (default: the protocol's)")
-    parser.add_argument("--max-time", type=float, default=None, help="bridging budget per strategy (s)")
-    parser.add_argument("--max-iterations", type=int, default=None, help="bridging budget: outer iterations O")
+                        help="random collision-free seeds of the initial map, >= 0 (None: the protocol's)")
+    parser.add_argument("--max-time", type=float, default=None,
+                        help="bridging budget per strategy (s), > 0 (None: unlimited, or 120 with --quick)")
+    parser.add_argument("--max-iterations", type=int, default=None,
+                        help="bridging budget: outer iterations O, >= 1 (None: unlimited, or 20 with --quick)")
     parser.add_argument("--quick", action="store_true",
                         help="small IRIS-ZO and bridging budgets (QUICK_IRIS_ZO, QUICK_BRIDGING): fast, less faithful")
-    parser.add_argument("--jobs", type=int, default=1, help="local worker processes (trials run in parallel)")
+    parser.add_argument("--jobs", type=int, default=1, help="local worker processes (trials run in parallel), >= 1")
     parser.add_argument("--executor", default=None,
                         help="dask.distributed scheduler address (tcp://host:8786), or local[:N] for a LocalCluster")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-figure", action="store_true", help="no box-plot figure")
+
+
+def prepare_args(args: argparse.Namespace) -> None:
+    """Check the names in the arguments before anything runs (``gcsbridge bench bridging`` calls it first; the
+    numbers and ``--out`` are checked by :func:`gcsbridge.cli.validate_args`). Raises InvalidInputError."""
+    try:
+        parse_scenes(args.scene)
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"argument --scene: {exc}") from None
+    try:
+        parse_strategies(args.strategies)
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"argument --strategies: {exc}") from None
+    from ..iris.registry import available_inflators
+
+    if args.inflator not in available_inflators():
+        raise InvalidInputError(f"argument --inflator: unknown or unavailable inflator {args.inflator!r}; "
+                                f"available: {', '.join(available_inflators())}")
+
+
+def _unfinished_trials(path: Path, trials: int, strategies: Sequence[str]) -> list[int]:
+    """Trials ``< trials`` of a results file without a record for every strategy (and not skipped)."""
+    done = harness.read_results(path).done()
+    out = []
+    for t in range(trials):
+        d = done.get(t, set())
+        if d is not None and any(u not in d for u in strategies):
+            out.append(t)
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -341,6 +373,7 @@ def run(args: argparse.Namespace) -> int:
     if args.executor is None and args.jobs > 1:
         executor, close = harness.make_executor(None, args.jobs)
     rows: list[summary.Table2Row] = []
+    failed_trials: dict[str, list[int]] = {}
     try:
         for scene in scenes:
             out = args.out / scene if len(scenes) > 1 else args.out
@@ -356,6 +389,9 @@ def run(args: argparse.Namespace) -> int:
                 return 2
             rows += files.rows
             print(f"{scene}: results {out / harness.RESULTS_NAME}, summary {files.markdown}")
+            bad = _unfinished_trials(out / harness.RESULTS_NAME, args.trials, strategies)
+            if bad:
+                failed_trials[scene] = bad
     except KeyboardInterrupt:
         print("\ninterrupted: finished trials are saved; rerun the same command to resume", file=sys.stderr)
         return 130
@@ -367,4 +403,11 @@ def run(args: argparse.Namespace) -> int:
         (args.out / "table2.csv").write_text(summary.to_csv(rows), encoding="utf-8")
     print()
     print(table)
+    if failed_trials:
+        for scene, bad in failed_trials.items():
+            out = args.out / scene if len(scenes) > 1 else args.out
+            print(f"gcsbridge bench bridging: {scene}: {len(bad)} trial(s) raised and have no results "
+                  f"(trials {bad[:10]}{' ...' if len(bad) > 10 else ''}); the tracebacks are in "
+                  f"{out / harness.LOG_NAME}", file=sys.stderr)
+        return 1
     return 0

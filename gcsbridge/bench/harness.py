@@ -37,7 +37,6 @@ import json
 import logging
 import math
 import os
-import sys
 import time
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
@@ -47,6 +46,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from ..errors import FileFormatError, InvalidInputError
+from ..progress import Progress, ProgressLogHandler, hms
 
 __all__ = ["FORMAT", "RESULTS_NAME", "LOG_NAME", "TrialFn", "SweepFile", "SweepReport", "Progress", "ResultsWriter",
            "config_hash", "trial_seed", "to_jsonable", "read_results", "open_results", "make_executor", "run_sweep",
@@ -305,68 +305,9 @@ def _version() -> str:
 
 
 # ----------------------------------------------------------------------------------------------------------------
-# progress bar (stderr, no dependency)
+# progress bar: gcsbridge.progress.Progress (stderr, no dependency), re-exported here
 # ----------------------------------------------------------------------------------------------------------------
-class Progress:
-    """A tiny progress bar on ``stream`` (stderr): ``desc [#####-----] k/n  elapsed  eta``.
-
-    On a terminal it redraws in place (at most 5 times a second); otherwise it prints a line every 10 % or every
-    30 s. ``enabled=False`` makes it silent.
-    """
-
-    def __init__(self, total: int, desc: str = "", *, stream: TextIO | None = None, enabled: bool = True,
-                 width: int = 24) -> None:
-        self.total = max(int(total), 0)
-        self.desc = desc
-        self.stream = sys.stderr if stream is None else stream
-        self.enabled = enabled
-        self.width = width
-        self.n = 0
-        self.note = ""
-        self.t0 = time.perf_counter()
-        self._last = -1e9
-        self._last_frac = -1.0
-        self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
-
-    def text(self) -> str:
-        frac = 1.0 if self.total == 0 else self.n / self.total
-        fill = int(round(frac * self.width))
-        el = time.perf_counter() - self.t0
-        eta = "" if self.n == 0 or self.n >= self.total else f" eta {_hms(el / self.n * (self.total - self.n))}"
-        bar = "#" * fill + "-" * (self.width - fill)
-        note = f"  {self.note}" if self.note else ""
-        return f"{self.desc} [{bar}] {self.n}/{self.total} {_hms(el)}{eta}{note}"
-
-    def update(self, k: int = 1, note: str | None = None) -> None:
-        self.n += k
-        if note is not None:
-            self.note = note
-        self._draw()
-
-    def _draw(self, force: bool = False) -> None:
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        frac = 1.0 if self.total == 0 else self.n / self.total
-        if self._tty:
-            if force or now - self._last >= 0.2 or self.n >= self.total:
-                self.stream.write("\r" + self.text() + "\x1b[K")
-                self.stream.flush()
-                self._last = now
-        elif force or frac - self._last_frac >= 0.1 or now - self._last >= 30 or self.n >= self.total:
-            self.stream.write(self.text() + "\n")
-            self.stream.flush()
-            self._last, self._last_frac = now, frac
-
-    def close(self) -> None:
-        if self.enabled and self._tty:
-            self.stream.write("\r" + self.text() + "\x1b[K\n")
-            self.stream.flush()
-
-
-def _hms(s: float) -> str:
-    s = int(s)
-    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
+_hms = hms
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -511,7 +452,14 @@ def run_sweep(
         "sweep %s: %d trials x %s, %d already finished, %d to run, results in %s (config hash %s)",
         name, trials, units, n_before, len(todo), path, sf.header["config_hash"],
     )
-    bar = Progress(len(todo), f"{name}", stream=progress_stream, enabled=progress)
+    # the bar counts (trial, unit) items, drawn at once; its note is the latest INFO message of a gcsbridge.*
+    # logger (a heartbeat inside a trial, in this process) and a ticker moves its clock on a terminal
+    bar = Progress(sum(len(m) for _, m in todo), f"{name}", stream=progress_stream, enabled=progress,
+                   interval=10.0)
+    bar_handler = ProgressLogHandler(bar)
+    if progress:
+        root.addHandler(bar_handler)
+        bar.start()
     t0 = time.perf_counter()
     n_records = 0
     n_errors = 0
@@ -526,15 +474,21 @@ def run_sweep(
         try:
             if ex is None:
                 for t, missing in todo:
+                    n_units = 0
                     try:
                         for rec in trial_fn(config, t, missing):
                             writer.write(_stamp(rec, t, missing))
                             n_records += 1
+                            if rec.get("kind", "result") == "result":
+                                n_units += 1
+                                bar.update(1, note=f"trial {t} {rec.get('unit')} done"
+                                           + (f", errors {n_errors}" if n_errors else ""))
                         n_ok += 1
                     except Exception:  # a bug in a trial: log, continue, retry on the next run
                         n_errors += 1
                         logger.error("trial %d raised:\n%s", t, traceback.format_exc())
-                    bar.update(1, note=f"errors {n_errors}" if n_errors else None)
+                    if n_units < len(missing):  # skipped (or raised): its remaining units are done with
+                        bar.update(len(missing) - n_units, note=f"errors {n_errors}" if n_errors else None)
             else:
                 futures = {ex.submit(_collect, trial_fn, config, t, missing): (t, missing) for t, missing in todo}
                 try:
@@ -550,7 +504,8 @@ def run_sweep(
                                 writer.write(_stamp(rec, t, missing))
                                 n_records += 1
                             n_ok += 1
-                        bar.update(1, note=f"errors {n_errors}" if n_errors else None)
+                        bar.update(len(missing), note=f"trial {t} done" + (f", errors {n_errors}" if n_errors
+                                                                             else ""))
                 except BaseException:
                     for fut in futures:
                         fut.cancel()
@@ -562,6 +517,7 @@ def run_sweep(
         raise
     finally:
         writer.close()
+        root.removeHandler(bar_handler)
         bar.close()
         logger.info("sweep %s: %d trials run, %d records written, %d errors, %.1f s",
                     name, n_ok, n_records, n_errors, time.perf_counter() - t0)
