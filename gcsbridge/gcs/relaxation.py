@@ -26,9 +26,9 @@ edge ``e = (u, v)`` a flow ``phi_e in [0, 1]`` and perspective copies ``y_e`` (o
   ``a sum_k ||Δy_k|| + b y_h`` (+ energy ``w sum_k ||Δy_k||^2 / phi_e`` as a rotated cone).
 
 With ``phi`` boolean the same program is the exact mixed-integer formulation. Every group of constraints above is
-ONE CVXPY constraint built from block-sparse matrices (no Python loop over vertices or edges inside CVXPY), and
-``q_s``, ``q_g`` are CVXPY Parameters, so a second query on the same map and the same source/target regions
-re-uses the compiled problem.
+one block of sparse rows of the conic standard form (:mod:`gcsbridge.gcs.conic`, no modelling layer, no Python loop
+over vertices or edges), and ``q_s``, ``q_g`` are parameters written into the stored matrix, so a second query on
+the same map and the same source/target regions re-uses the built program.
 """
 
 from __future__ import annotations
@@ -36,16 +36,15 @@ from __future__ import annotations
 import dataclasses
 import logging
 import time
-import warnings
-from typing import Any, Mapping, Sequence
+from typing import Sequence
 
-import cvxpy as cp
 import numpy as np
 import scipy.sparse as sp
 
 from ..errors import InvalidInputError
 from ..sets import HPolyhedron
 from .bezier import derivative_matrix, difference_matrix
+from .conic import ConicBuilder, Coo, block_diag, coo, eye, hsum, kron, sel
 
 __all__ = [
     "SOURCE",
@@ -54,7 +53,7 @@ __all__ = [
     "vertex_set_matrix",
     "GcsConvexProgram",
     "RelaxationSolution",
-    "solve_cvxpy",
+    "add_vertex_costs",
 ]
 
 SOURCE = -1
@@ -62,12 +61,10 @@ SOURCE = -1
 TARGET = -2
 """Vertex id of the target point ``q_g`` in edge lists."""
 
-_OK = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
+_OK = ("optimal", "optimal_inaccurate")
 log = logging.getLogger(__name__)
-_AUX_CUTS = True
-"""Give ``W_v = sum_out y_e`` and ``psi_v = sum_out phi_e`` their own variables (fewer nonzeros in the two-cycle
-cuts: each cut touches 3 vectors instead of the whole out-neighbourhood). Measured on 7-D chains of 20 and 40
-regions the Clarabel time is within noise either way; on dense maps it halves the nonzeros."""
+# ``W_v = sum_out y_e`` and ``psi_v = sum_out phi_e`` have their own variables (fewer nonzeros in the two-cycle
+# cuts: each cut touches 3 vectors instead of the whole out-neighbourhood; on dense maps it halves the nonzeros).
 
 
 def vertex_set_matrix(
@@ -178,28 +175,38 @@ class Formulation:
     def num_regions(self) -> int:
         return len(self.H)
 
-    # ---- small selector matrices, all (rows, dx)
+    # ---- small selector matrices, all (rows, dx), built once per formulation
+    def cached(self, key, build):
+        """``build()`` memoized on this (immutable) formulation under ``key``."""
+        cache = self.__dict__.setdefault("_cache", {})
+        if key not in cache:
+            cache[key] = build()
+        return cache[key]
+
     def _pad(self, M: sp.spmatrix) -> sp.csr_matrix:
         return sp.hstack([M, sp.csr_matrix((M.shape[0], 1))], format="csr")
 
     def diff(self) -> sp.csr_matrix:
         """``Δp_k = p_{k+1} - p_k`` for ``k = 0..N-1``, stacked, shape ``(N n, dx)``."""
-        return self._pad(difference_matrix(self.order, self.dim))
+        return self.cached("diff", lambda: self._pad(difference_matrix(self.order, self.dim)))
 
     def first(self, d: int = 0) -> sp.csr_matrix:
         """First control point of ``r^(d)``, shape ``(n, dx)``."""
-        return self._pad(derivative_matrix(self.order, self.dim, d)[: self.dim])
+        return self.cached(("first", d), lambda: self._pad(derivative_matrix(self.order, self.dim, d)[: self.dim]))
 
     def last(self, d: int = 0) -> sp.csr_matrix:
         """Last control point of ``r^(d)``, shape ``(n, dx)``."""
-        M = derivative_matrix(self.order, self.dim, d)
-        return self._pad(M[M.shape[0] - self.dim :])
+        def build():
+            M = derivative_matrix(self.order, self.dim, d)
+            return self._pad(M[M.shape[0] - self.dim :])
+
+        return self.cached(("last", d), build)
 
     def continuity(self) -> tuple[sp.csr_matrix, sp.csr_matrix]:
         """``(L, F)`` with ``L x_u = F x_v`` the edge constraints (position and path derivatives)."""
-        L = sp.vstack([self.last(d) for d in range(self.continuity_order + 1)], format="csr")
-        F = sp.vstack([self.first(d) for d in range(self.continuity_order + 1)], format="csr")
-        return L, F
+        return self.cached("continuity", lambda: (
+            sp.vstack([self.last(d) for d in range(self.continuity_order + 1)], format="csr"),
+            sp.vstack([self.first(d) for d in range(self.continuity_order + 1)], format="csr")))
 
     def vertex_cost(self, X: np.ndarray) -> np.ndarray:
         """The cost of each vertex value, rows of ``X`` (shape ``(m, dx)``), evaluated in numpy."""
@@ -221,72 +228,75 @@ def _block_diag(blocks: Sequence[sp.spmatrix], shape_cols: int | None = None) ->
     return sp.block_diag(blocks, format="csr")
 
 
-def _cost_expression(form: Formulation, Yflat, num: int, phi_y=None):
-    """Objective ``sum_e cost(y_e)`` of ``num`` stacked vertex copies (perspective when ``phi_y`` is given).
+def _coo_of(form: Formulation, name: str, *args) -> Coo:
+    """Cached triplets of ``form.<name>(*args)`` (``"diff"``, ``"first"``, ``"last"``) or of ``form.continuity()``
+    (``"L"``, ``"F"``)."""
+    def build():
+        if name in ("L", "F"):
+            return coo(form.continuity()[0 if name == "L" else 1])
+        return coo(getattr(form, name)(*args))
 
-    Returns the CVXPY expression and the extra constraints (energy cones).
+    return form.cached(("coo", name) + args, build)
+
+
+def _vertex_set_coo(form: Formulation, v: int, nrows: int | None = None) -> Coo:
+    """Cached triplets of the first ``nrows`` rows of ``H_v`` (all rows when ``None``)."""
+    full = form.cached(("H_coo", v), lambda: coo(form.H[v]))
+    if nrows is None or nrows >= full.shape[0]:
+        return full
+    return form.cached(("H_coo", v, nrows), lambda: full.rows_below(nrows))
+
+
+def add_vertex_costs(builder: ConicBuilder, form: Formulation, y_off: int, num: int,
+                     phi_off: int | None = None) -> None:
+    """Objective ``sum_e c(y_e)`` of ``num`` stacked vertex copies at ``x[y_off:]`` (perspective when ``phi_off``).
+
+    * time: ``b h`` (linear);
+    * path length (Drake's ``AddPathLengthCost``): an epigraph variable ``t_{e,k} >= ||p_{k+1} - p_k||`` per
+      segment of every copy, one second-order cone ``(t, Δp)`` each (the norm is 1-homogeneous, so this is also
+      its perspective);
+    * energy ``w sum_k ||Δp_k||^2``: ``l_e phi_e >= ||W_e||^2`` as the cone ``||(2 W_e, l_e - phi_e)|| <= l_e +
+      phi_e`` (``phi_e = 1`` without perspective).
     """
     n, N, dx = form.dim, form.order, form.dx
-    terms = []
-    cons = []
     if num == 0:
-        return cp.Constant(0.0), cons
+        return
     if form.time_weight:
         c = np.zeros(dx)
         c[form.h_index] = form.time_weight
-        terms.append(np.tile(c, num) @ Yflat)
-    if N >= 1 and (form.path_length_weight or form.energy_weight):
-        D = sp.kron(sp.identity(num), form.diff(), format="csr")  # (num N n, num dx)
-        DY = D @ Yflat
-        if form.path_length_weight:
-            # Drake's AddPathLengthCost: sum_k ||p_{k+1} - p_k||_2 (perspective: the norm is 1-homogeneous).
-            terms.append(form.path_length_weight * cp.sum(cp.norm(cp.reshape(DY, (n, num * N), order="F"), 2, axis=0)))
-        if form.energy_weight:
-            W = cp.reshape(DY, (N * n, num), order="F")
-            if phi_y is None:
-                terms.append(form.energy_weight * cp.sum_squares(DY))
-            else:
-                # perspective of ||W_e||^2: l_e phi_e >= ||W_e||^2  <=>  ||(2 W_e, l_e - phi_e)|| <= l_e + phi_e
-                ell = cp.Variable(num, nonneg=True)
-                cons.append(cp.SOC(ell + phi_y, cp.vstack([2 * W, cp.reshape(ell - phi_y, (1, num), order="F")]), axis=0))
-                terms.append(form.energy_weight * cp.sum(ell))
-    if not terms:
-        return cp.Constant(0.0), cons
-    return cp.sum(cp.hstack([cp.reshape(t, (1,), order="F") for t in terms])), cons
-
-
-def solve_cvxpy(
-    prob: cp.Problem, solver: str, solver_options: Mapping[str, Any] | None
-) -> tuple[str, float, float, str]:
-    """Solve with an explicit solver, never raising on solver failure.
-
-    Returns
-    -------
-    status : str
-        CVXPY status, or ``"solver_error"``.
-    solve_seconds : float
-        Wall time of ``prob.solve`` minus CVXPY's compilation (the solver call plus unpacking).
-    compile_seconds : float
-        CVXPY's compilation time of this call (``~0`` for a cached parametrized problem).
-    message : str
-    """
-    t0 = time.perf_counter()
-    msg = ""
-    try:
-        with warnings.catch_warnings():  # reported through the status (and the log) instead
-            warnings.filterwarnings("ignore", message="Solution may be inaccurate")
-            prob.solve(solver=solver, **dict(solver_options or {}))
-        status = prob.status
-        if status == cp.OPTIMAL_INACCURATE:
-            log.info("%s returned optimal_inaccurate (%d variables)", solver, prob.size_metrics.num_scalar_variables)
-    except cp.error.SolverError as exc:
-        status, msg = "solver_error", str(exc)
-    except cp.error.DCPError as exc:  # pragma: no cover - a formulation bug
-        raise InvalidInputError(f"GCS program is not DCP: {exc}") from exc
-    wall = time.perf_counter() - t0
-    comp = float(getattr(prob, "compilation_time", None) or 0.0)
-    comp = min(comp, wall)
-    return status, wall - comp, comp, msg
+        builder.cost(y_off, np.tile(c, num))
+    if N < 1 or not (form.path_length_weight or form.energy_weight):
+        return
+    D = kron(eye(num), _coo_of(form, "diff"))  # (num N n, num dx), row e N n + k n + axis
+    if form.path_length_weight:
+        C = num * N
+        t_off = builder.variable(C)
+        builder.cost(t_off, np.full(C, form.path_length_weight))
+        i = np.arange(C)
+        Mt = sel(i * (n + 1), i, (C * (n + 1), C))
+        r = np.arange(C * n)
+        builder.soc([(Mt, t_off), (D.remap_rows((r // n) * (n + 1) + 1 + r % n, C * (n + 1)), y_off)],
+                    size=n + 1, count=C)
+    if form.energy_weight:
+        m = N * n
+        l_off = builder.variable(num)
+        builder.cost(l_off, np.full(num, form.energy_weight))
+        e = np.arange(num)
+        size = m + 2
+        top, bot = e * size, e * size + m + 1
+        Ml = sel(np.concatenate([top, bot]), np.concatenate([e, e]), (num * size, num))
+        r = np.arange(num * m)
+        W2 = D.remap_rows((r // m) * size + 1 + r % m, num * size).scale(2.0)
+        terms = [(Ml, l_off), (W2, y_off)]
+        const = None
+        if phi_off is not None:
+            Mp = sel(np.concatenate([top, bot]), np.concatenate([e, e]), (num * size, num),
+                     vals=np.concatenate([np.ones(num), -np.ones(num)]))
+            terms.append((Mp, phi_off))
+        else:
+            const = np.zeros(num * size)
+            const[top], const[bot] = 1.0, -1.0
+        builder.soc(terms, const, size=size, count=num)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -296,7 +306,7 @@ class RelaxationSolution:
     Attributes
     ----------
     status : str
-        CVXPY status string (``"optimal"``, ``"infeasible"``, ..., or ``"solver_error"``).
+        CVXPY-style status string (``"optimal"``, ``"infeasible"``, ..., or ``"solver_error"``).
     cost : float
         Optimal value (``nan`` unless solved).
     phi : numpy.ndarray, shape (E,)
@@ -321,7 +331,7 @@ class RelaxationSolution:
 
 
 class GcsConvexProgram:
-    """The relaxed (or exact, ``integer=True``) GCS program for a fixed edge list, compiled once.
+    """The relaxed (or exact, ``integer=True``) GCS program for a fixed edge list, built once in conic form.
 
     Parameters
     ----------
@@ -333,8 +343,9 @@ class GcsConvexProgram:
 
     Notes
     -----
-    ``q_s`` and ``q_g`` are CVXPY Parameters; :meth:`solve` sets them, so re-solving for new endpoints that lie in
-    the same regions does not rebuild anything (CVXPY caches the compiled problem, DPP).
+    The program is assembled as sparse matrices (:class:`~gcsbridge.gcs.conic.ConicBuilder`); ``q_s`` and ``q_g``
+    enter only as coefficients of ``phi`` on the source / target edges, written into the stored matrix by
+    :meth:`solve`, so re-solving for new endpoints that lie in the same regions rebuilds nothing.
     """
 
     def __init__(self, form: Formulation, edges: Sequence[tuple[int, int]], *, integer: bool = False) -> None:
@@ -354,79 +365,71 @@ class GcsConvexProgram:
         z_edges = R + S  # rows of Z: phi index 0..nR-1 then nR+nT..E-1
         z_phi = np.concatenate([np.arange(nR), nR + nT + np.arange(nS)]).astype(int)
         V = form.num_regions
-
-        # Variables: phi_e, Y = [y_e], Z = [z_e] (edge-major flat vectors).
-        self.phi = cp.Variable(E, boolean=True) if integer else cp.Variable(E)
-        self.Y = cp.Variable(Ey * dx)
-        self.Z = cp.Variable(Ez * dx)
-        self.q_start = cp.Parameter(n, name="q_start")
-        self.q_goal = cp.Parameter(n, name="q_goal")
-        phi, Y, Z = self.phi, self.Y, self.Z
-        cons = []
-        if not integer:
-            cons += [phi >= 0, phi <= 1]
+        bld = ConicBuilder()
+        # Variables: phi_e, Y = [y_e], Z = [z_e] (edge-major flat vectors), W_v = sum_out y_e.
+        PHI = bld.variable(E, boolean=integer)
+        YO = bld.variable(Ey * dx)
+        ZO = bld.variable(Ez * dx)
+        WO = bld.variable(V * dx)
+        self._phi_off, self._y_off, self._z_off = PHI, YO, ZO
+        bld.le([(-eye(E), PHI)], rows=E)
+        bld.le([(eye(E), PHI)], np.ones(E), rows=E)
 
         # Perspective vertex sets: H_u y_e <= phi_e g_u (all rows: set and velocity), and for the head copies only the
         # set rows of X_v = R_v^(N+1) x [h_min, h_max]. The homogeneous vertex constraints (velocity bounds) are
         # enforced on the outgoing copies y_e, which every unit of flow through v uses (as Drake does).
         nset = form.num_set_rows or tuple(g.shape[0] for g in form.g)
 
-        def persp(tails: Sequence[int], phi_idx: np.ndarray, var, only_set: bool):
+        def persp(tails: Sequence[int], phi_idx: np.ndarray, off: int, only_set: bool):
             if not tails:
-                return []
+                return
             nr = [nset[u] if only_set else form.g[u].shape[0] for u in tails]
-            Hb = _block_diag([form.H[u][:r] for u, r in zip(tails, nr)])
-            rows = np.concatenate([np.full(r, k) for k, r in enumerate(nr)])
-            G = sp.csr_matrix((np.concatenate([form.g[u][:r] for u, r in zip(tails, nr)]),
-                               (np.arange(rows.size), phi_idx[rows])), shape=(rows.size, E))
-            return [Hb @ var <= G @ phi]
+            Hb = block_diag([_vertex_set_coo(form, u, r) for u, r in zip(tails, nr)])
+            rows = np.repeat(np.arange(len(tails)), nr)
+            G = sel(np.arange(rows.size), phi_idx[rows], (rows.size, E),
+                    vals=np.concatenate([form.g[u][:r] for u, r in zip(tails, nr)]))
+            bld.le([(Hb, off), (-G, PHI)], rows=rows.size)
 
-        cons += persp([u for u, _ in y_edges], np.arange(Ey), Y, False)
-        cons += persp([v for _, v in z_edges], z_phi, Z, True)
+        persp([u for u, _ in y_edges], np.arange(Ey), YO, False)
+        persp([v for _, v in z_edges], z_phi, ZO, True)
 
         # Edge constraints (position and path-derivative continuity): L y_e = F z_e on region->region edges.
-        L, F = form.continuity()
+        Lc, Fc = _coo_of(form, "L"), _coo_of(form, "F")
         if nR:
-            SelY = sp.kron(sp.eye(nR, Ey), L, format="csr")
-            SelZ = sp.kron(sp.eye(nR, Ez), F, format="csr")
-            cons.append(SelY @ Y == SelZ @ Z)
-        # Source and target: first(z_e) = phi_e q_s, last(y_e) = phi_e q_g.
+            i = np.arange(nR)
+            SelY = kron(sel(i, i, (nR, Ey)), Lc)
+            SelZ = kron(sel(i, i, (nR, Ez)), Fc)
+            bld.eq([(SelY, YO), (-SelZ, ZO)], rows=SelY.shape[0])
+        # Source and target: first(z_e) = phi_e q_s, last(y_e) = phi_e q_g (q in the coefficients of phi).
         if nS:
-            Fs = sp.kron(sp.eye(nS, Ez, k=nR), form.first(0), format="csr")
-            cons.append(cp.reshape(Fs @ Z, (n, nS), order="F")
-                        == cp.reshape(self.q_start, (n, 1), order="F") @ cp.reshape(phi[nR + nT:], (1, nS), order="F"))
+            j = np.arange(nS)
+            Fs = kron(sel(j, nR + j, (nS, Ez)), _coo_of(form, "first", 0))
+            pa = [(jj * n + k, PHI + nR + nT + jj, ("q_start", k, -1.0)) for jj in range(nS) for k in range(n)]
+            bld.eq([(Fs, ZO)], rows=nS * n, param_a=pa)
         if nT:
-            Lt = sp.kron(sp.eye(nT, Ey, k=nR), form.last(0), format="csr")
-            cons.append(cp.reshape(Lt @ Y, (n, nT), order="F")
-                        == cp.reshape(self.q_goal, (n, 1), order="F") @ cp.reshape(phi[nR:nR + nT], (1, nT), order="F"))
+            j = np.arange(nT)
+            Lt = kron(sel(j, nR + j, (nT, Ey)), _coo_of(form, "last", 0))
+            pa = [(jj * n + k, PHI + nR + jj, ("q_goal", k, -1.0)) for jj in range(nT) for k in range(n)]
+            bld.eq([(Lt, YO)], rows=nT * n, param_a=pa)
 
         # Flow conservation and degree constraints.
         tails = np.array([u for u, _ in self.edges], dtype=int)
         heads = np.array([v for _, v in self.edges], dtype=int)
         eidx = np.arange(E)
         mt, mh = tails >= 0, heads >= 0
-        Out = sp.csr_matrix((np.ones(mt.sum()), (tails[mt], eidx[mt])), shape=(V, E))
-        In = sp.csr_matrix((np.ones(mh.sum()), (heads[mh], eidx[mh])), shape=(V, E))
-        cons += [
-            cp.sum(phi[nR + nT:]) == 1 if nS else cp.Constant(0) == 1,
-            cp.sum(phi[nR:nR + nT]) == 1 if nT else cp.Constant(0) == 1,
-            (In - Out) @ phi == 0,
-            In @ phi <= 1,
-        ]
-        # Spatial conservation: sum_in z_e = sum_out y_e at every region. The common value W_v = sum_out y_e and
-        # psi_v = sum_out phi_e get their own variables so that the two-cycle cuts below stay sparse.
-        OutY = sp.csr_matrix((np.ones(Ey), (tails[:Ey], np.arange(Ey))), shape=(V, Ey))
-        InZ = sp.csr_matrix((np.ones(Ez), (heads[z_phi], np.arange(Ez))), shape=(V, Ez))
-        Iy = sp.identity(dx, format="csr")
-        if _AUX_CUTS:
-            self.W = W = cp.Variable(V * dx)
-            cons.append(sp.kron(OutY, Iy, format="csr") @ Y == W)
-            cons.append(sp.kron(InZ, Iy, format="csr") @ Z == W)
-        else:
-            W = sp.kron(OutY, Iy, format="csr") @ Y
-            cons.append(sp.kron(InZ, Iy, format="csr") @ Z == W)
+        Out = sel(tails[mt], eidx[mt], (V, E))
+        In = sel(heads[mh], eidx[mh], (V, E))
+        bld.eq([(sel(np.zeros(nS), nR + nT + np.arange(nS), (1, E)), PHI)], 1.0, rows=1)  # 0 = 1 without source
+        bld.eq([(sel(np.zeros(nT), nR + np.arange(nT), (1, E)), PHI)], 1.0, rows=1)
+        bld.eq([(hsum(In, -Out), PHI)], rows=V)
+        bld.le([(In, PHI)], 1.0, rows=V)
+        # Spatial conservation: sum_in z_e = sum_out y_e = W_v at every region.
+        Iy = eye(dx)
+        IW = eye(V * dx)
+        bld.eq([(kron(sel(tails[:Ey], np.arange(Ey), (V, Ey)), Iy), YO), (-IW, WO)], rows=V * dx)
+        bld.eq([(kron(sel(heads[z_phi], np.arange(Ez), (V, Ez)), Iy), ZO), (-IW, WO)], rows=V * dx)
 
-        # Two-cycle cuts for every pair u <-> w (both directions present), at u and at w:
+        # Two-cycle cuts for every pair u <-> w (both directions present), at u and at w, with psi_v = sum_out phi_e:
         #   psi_u - phi_uw - phi_wu >= 0,   H_u (W_u - y_uw - z_wu) <= (psi_u - phi_uw - phi_wu) g_u.
         pos = {e: k for k, e in enumerate(R)}
         cut_u, cut_a, cut_b = [], [], []
@@ -439,49 +442,57 @@ class GcsConvexProgram:
         self.num_two_cycle_cuts = len(cut_u)
         if cut_u and not integer:
             C = len(cut_u)
-            cu = np.array(cut_u)
-            if _AUX_CUTS:
-                psi = cp.Variable(V)
-                cons.append(Out @ phi == psi)
-            else:
-                psi = Out @ phi
+            cu, ca, cb = np.array(cut_u), np.array(cut_a), np.array(cut_b)
+            PSI = bld.variable(V)
+            bld.eq([(Out, PHI), (-eye(V), PSI)], rows=V)
             r = np.arange(C)
-            Sel = lambda cols, width: sp.csr_matrix((np.ones(C), (r, cols)), shape=(C, width))  # noqa: E731
-            cut_scalar = Sel(cu, V) @ psi - Sel(cut_a, E) @ phi - Sel(cut_b, E) @ phi
-            cons.append(cut_scalar >= 0)
-            Hb = _block_diag([form.H[u][: nset[u]] for u in cut_u])
-            rows = np.concatenate([np.full(nset[u], k) for k, u in enumerate(cut_u)])
-            G = sp.csr_matrix((np.concatenate([form.g[u][: nset[u]] for u in cut_u]), (np.arange(rows.size), rows)),
-                              shape=(rows.size, C))
-            combo = (sp.kron(Sel(cu, V), Iy, format="csr") @ W - sp.kron(Sel(cut_a, Ey), Iy, format="csr") @ Y
-                     - sp.kron(Sel(cut_b, Ez), Iy, format="csr") @ Z)
-            cons.append(Hb @ combo <= G @ cut_scalar)
+            Su = sel(r, cu, (C, V))
+            Sab = sel(np.concatenate([r, r]), np.concatenate([ca, cb]), (C, E))
+            bld.le([(-Su, PSI), (Sab, PHI)], rows=C)
+            Hs = [_vertex_set_coo(form, u, nset[u]) for u in cut_u]
+            nrow = np.array([h.shape[0] for h in Hs])
+            ro = np.concatenate([[0], np.cumsum(nrow)[:-1]])
+            Rn = int(nrow.sum())
+
+            def placed(col_blocks, width):  # H_u of cut k at rows of cut k, columns of block col_blocks[k]
+                return Coo(np.concatenate([h.r + ro[k] for k, h in enumerate(Hs)]),
+                           np.concatenate([h.c + col_blocks[k] * dx for k, h in enumerate(Hs)]),
+                           np.concatenate([h.v for h in Hs]), (Rn, width * dx))
+
+            rows = np.repeat(r, nrow)
+            gv = np.concatenate([form.g[u][: nset[u]] for u in cut_u])
+            ii = np.arange(Rn)
+            bld.le([(placed(cu, V), WO), (-placed(ca, Ey), YO), (-placed(cb, Ez), ZO),
+                    (sel(ii, cu[rows], (Rn, V), vals=-gv), PSI),
+                    (sel(np.concatenate([ii, ii]), np.concatenate([ca[rows], cb[rows]]), (Rn, E),
+                         vals=np.concatenate([gv, gv])), PHI)], rows=Rn)
 
         # Objective: perspective vertex costs on every edge leaving a region (its y copy).
-        obj, extra = _cost_expression(form, Y, Ey, phi[:Ey] if form.energy_weight else None)
-        cons += extra
-        self.problem = cp.Problem(cp.Minimize(obj), cons)
+        add_vertex_costs(bld, form, YO, Ey, PHI if form.energy_weight else None)
+        self.program = bld.build()
         self._y_phi = np.arange(Ey)
         self._z_phi = z_phi
+        self._Ey, self._Ez = Ey, Ez
         self.integer = integer
-        self.num_constraints = len(cons)
+        self.num_constraints = self.program.num_rows
         self.build_seconds = time.perf_counter() - t0
+        self.last_compile_seconds = 0.0
         self.compiled = False
 
     def solve(self, q_start: np.ndarray, q_goal: np.ndarray, *, solver: str, solver_options=None) -> RelaxationSolution:
-        """Set ``q_s``, ``q_g`` and solve. The first call includes CVXPY's compilation."""
-        self.q_start.value = np.asarray(q_start, dtype=float)
-        self.q_goal.value = np.asarray(q_goal, dtype=float)
-        status, secs, comp, msg = solve_cvxpy(self.problem, solver, solver_options)
+        """Write ``q_s``, ``q_g`` into the program and solve it (Clarabel directly, other solvers through CVXPY)."""
+        params = {"q_start": np.asarray(q_start, dtype=float), "q_goal": np.asarray(q_goal, dtype=float)}
+        res = self.program.solve(solver, solver_options, params)
         self.compiled = True
-        self.last_compile_seconds = comp
-        if status not in _OK:
-            return RelaxationSolution(status, float("nan"), None, None, None, secs, msg)
+        self.last_compile_seconds = res.setup_seconds
+        if not res.ok:
+            return RelaxationSolution(res.status, float("nan"), None, None, None, res.solve_seconds, res.message)
         dx = self.form.dx
         E = len(self.edges)
-        phi = np.clip(np.asarray(self.phi.value, dtype=float), 0.0, 1.0)
+        x = res.x
+        phi = np.clip(x[self._phi_off : self._phi_off + E], 0.0, 1.0)
         Y = np.full((E, dx), np.nan)
         Z = np.full((E, dx), np.nan)
-        Y[self._y_phi] = np.asarray(self.Y.value).reshape(-1, dx)
-        Z[self._z_phi] = np.asarray(self.Z.value).reshape(-1, dx)
-        return RelaxationSolution(status, float(self.problem.value), phi, Y, Z, secs, msg)
+        Y[self._y_phi] = x[self._y_off : self._y_off + self._Ey * dx].reshape(-1, dx)
+        Z[self._z_phi] = x[self._z_off : self._z_off + self._Ez * dx].reshape(-1, dx)
+        return RelaxationSolution(res.status, res.cost, phi, Y, Z, res.solve_seconds, res.message)

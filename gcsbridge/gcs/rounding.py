@@ -1,28 +1,64 @@
-"""Rounding the GCS relaxation: randomized forward path search and the convex restriction on each path.
+"""Rounding the GCS relaxation: candidate paths from the flows, and the convex restriction on each path.
 
 Marcucci et al. 2023, Sec. 4.2 ("randomized rounding") as in Drake's ``SolveShortestPath``: repeated depth-first
 searches from ``s`` that pick each next edge with probability proportional to its flow ``phi_e`` (edges with
-``phi_e <= flow_tolerance`` or into an already visited vertex are skipped); dead ends are popped. Each distinct
-``s``-``t`` path found then gets its *convex restriction*: the trajectory program with the region sequence fixed,
-which is a small SOCP; the cheapest successful restriction is the rounded solution.
+``phi_e <= flow_tolerance`` or into an already visited vertex are skipped); dead ends are popped. The candidate set
+always starts with the greedy largest-flow path (:func:`max_flow_path`, Drake's ``GetSolutionPath``). Each distinct
+``s``-``t`` path then gets its *convex restriction*, the trajectory program with the region sequence fixed (a
+small SOCP), solved on its own (:func:`solve_convex_restrictions`); the cheapest is the rounded solution.
+
+Why the candidate set matters (issue 13, ``gcs_corridor3d_boxes.npz``): when many region paths are optimal (a
+straight segment that runs through the common intersection of several regions) and the time cost of an idle
+segment is only ``h_min`` per unit of flow, the relaxation's optimal flow is split over all optimal paths *and*
+over near-zero-cost circulations between overlapping regions (on that fixture 40 of the 42 edges carry flow
+0.05-0.6). A flow-weighted random walk then mostly draws long detours through those circulations, so five draws
+missed every optimal path in about one call in four, although the largest-flow path is optimal. Keeping the
+largest-flow path as a candidate, a fixed default seed, and solving every restriction on its own (exact per-path
+costs instead of one joint program solved to a tolerance on the sum) make the rounding deterministic and never
+worse than the largest-flow path.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import time
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping, MutableMapping, Sequence
 
-import cvxpy as cp
 import numpy as np
-import scipy.sparse as sp
 
 from ..errors import InvalidInputError
-from .relaxation import SOURCE, TARGET, Formulation, _block_diag, _cost_expression, solve_cvxpy
+from .conic import ConicBuilder, ConicProgram, Coo, block_diag, hsum, kron, sel
+from .relaxation import SOURCE, TARGET, Formulation, _coo_of, _vertex_set_coo, add_vertex_costs
 
-__all__ = ["sample_paths", "RestrictionSolution", "solve_convex_restrictions"]
+__all__ = ["sample_paths", "max_flow_path", "RestrictionSolution", "restriction_program",
+           "solve_convex_restrictions", "DEFAULT_ROUNDING_SEED"]
 
-_OK = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
+_OK = ("optimal", "optimal_inaccurate")
+
+DEFAULT_ROUNDING_SEED = 0
+"""Seed of the rounding when ``rng=None`` (Drake's ``GraphOfConvexSetsOptions.rounding_seed`` default)."""
+
+
+def max_flow_path(edges: Sequence[tuple[int, int]], phi: np.ndarray) -> tuple[int, ...]:
+    """Follow the largest outgoing flow from ``s`` without revisiting (Drake's ``GetSolutionPath``).
+
+    Ties are broken by the lower edge index. Returns the region sequence (``s`` and ``t`` removed), or ``()`` when the
+    greedy walk reaches a vertex whose every successor was visited.
+    """
+    out: dict[int, list[int]] = {}
+    for k, (u, _) in enumerate(edges):
+        out.setdefault(u, []).append(k)
+    path, v, seen = [], SOURCE, {SOURCE}
+    while v != TARGET:
+        cand = [k for k in out.get(v, ()) if edges[k][1] not in seen]
+        if not cand:
+            return ()
+        k = max(cand, key=lambda k: phi[k])
+        v = edges[k][1]
+        seen.add(v)
+        if v != TARGET:
+            path.append(v)
+    return tuple(path)
 
 
 def sample_paths(
@@ -33,8 +69,9 @@ def sample_paths(
     max_rounded_paths: int = 5,
     max_rounding_trials: int = 100,
     flow_tolerance: float = 1e-5,
+    include_max_flow: bool = True,
 ) -> list[tuple[int, ...]]:
-    """Randomized forward path search weighted by flow (Marcucci et al. 2023, Sec. 4.2).
+    """Candidate paths: the largest-flow path, then randomized forward searches weighted by flow (Sec. 4.2).
 
     Parameters
     ----------
@@ -44,11 +81,14 @@ def sample_paths(
         Relaxed flows ``phi_e``.
     rng : numpy.random.Generator
     max_rounded_paths : int
-        Stop once this many distinct paths are found.
+        Distinct randomized paths to find at most (the largest-flow path comes on top of these).
     max_rounding_trials : int
         Number of depth-first searches at most.
     flow_tolerance : float
-        Edges with ``phi_e <= flow_tolerance`` are never taken.
+        Edges with ``phi_e <= flow_tolerance`` are never taken by the randomized searches.
+    include_max_flow : bool
+        Put :func:`max_flow_path` first (default True; Drake's rounding does not, which is why it can miss the
+        relaxation's optimal path when the flow is split).
 
     Returns
     -------
@@ -58,15 +98,21 @@ def sample_paths(
     phi = np.asarray(phi, dtype=float)
     if phi.shape != (len(edges),):
         raise InvalidInputError(f"sample_paths: phi has shape {phi.shape}, expected ({len(edges)},)")
+    paths: list[tuple[int, ...]] = []
+    seen: set[tuple[int, ...]] = set()
+    if include_max_flow:
+        greedy = max_flow_path(edges, phi)
+        if greedy:
+            paths.append(greedy)
+            seen.add(greedy)
     # adjacency restricted to edges with flow above the tolerance; plain Python floats (small graphs, many steps)
     out: dict[int, list[tuple[int, float]]] = {}
     for k, (u, v) in enumerate(edges):
         if phi[k] > flow_tolerance:
             out.setdefault(u, []).append((v, float(phi[k])))
-    paths: list[tuple[int, ...]] = []
-    seen: set[tuple[int, ...]] = set()
+    found = 0
     for _ in range(int(max_rounding_trials)):
-        if len(paths) >= max_rounded_paths:
+        if found >= max_rounded_paths:
             break
         visited = {SOURCE}
         stack = [SOURCE]
@@ -92,6 +138,7 @@ def sample_paths(
         if path not in seen:
             seen.add(path)
             paths.append(path)
+            found += 1
     return paths
 
 
@@ -104,9 +151,9 @@ class RestrictionSolution:
     path : tuple of int
         Region sequence.
     status : str
-        CVXPY status.
+        Solver status (CVXPY's strings).
     cost : float
-        ``sum_i c(x_i)`` (``nan`` unless solved).
+        ``sum_i c(x_i)`` evaluated at the solution (``nan`` unless solved).
     X : numpy.ndarray or None, shape (len(path), dx)
         Vertex values ``(p_0..p_N, h)`` per region.
     """
@@ -121,29 +168,37 @@ class RestrictionSolution:
         return self.status in _OK
 
 
-def _restriction_problem(form: Formulation, paths: Sequence[tuple[int, ...]], q_start, q_goal):
-    """One CVXPY problem holding the restrictions of all ``paths`` side by side (block-separable)."""
+def _restriction_template(form: Formulation, M: int) -> ConicProgram:
+    """Everything of a length-``M`` restriction that does not depend on the regions: continuity, endpoints, costs."""
     dx = form.dx
-    verts = [v for p in paths for v in p]
-    M = len(verts)
-    X = cp.Variable(M * dx)
-    cons = [_block_diag([form.H[v] for v in verts]) @ X <= np.concatenate([form.g[v] for v in verts])]
-    starts = np.concatenate([[0], np.cumsum([len(p) for p in paths])[:-1]]).astype(int)
-    ends = starts + np.array([len(p) for p in paths]) - 1
-    # consecutive vertices of a path: L x_j = F x_{j+1}
-    inner = np.array([j for s, e in zip(starts, ends) for j in range(s, e)], dtype=int)
-    L, F = form.continuity()
-    if inner.size:
-        Sj = sp.csr_matrix((np.ones(inner.size), (np.arange(inner.size), inner)), shape=(inner.size, M))
-        Sj1 = sp.csr_matrix((np.ones(inner.size), (np.arange(inner.size), inner + 1)), shape=(inner.size, M))
-        cons.append(sp.kron(Sj, L, format="csr") @ X == sp.kron(Sj1, F, format="csr") @ X)
-    P = len(paths)
-    Ss = sp.csr_matrix((np.ones(P), (np.arange(P), starts)), shape=(P, M))
-    Se = sp.csr_matrix((np.ones(P), (np.arange(P), ends)), shape=(P, M))
-    cons.append(sp.kron(Ss, form.first(0), format="csr") @ X == np.tile(q_start, P))
-    cons.append(sp.kron(Se, form.last(0), format="csr") @ X == np.tile(q_goal, P))
-    obj, extra = _cost_expression(form, X, M, None)
-    return cp.Problem(cp.Minimize(obj), cons + extra), X, starts
+    bld = ConicBuilder()
+    XO = bld.variable(M * dx)
+    if M > 1:
+        j = np.arange(M - 1)
+        C = hsum(kron(sel(j, j, (M - 1, M)), _coo_of(form, "L")), -kron(sel(j, j + 1, (M - 1, M)), _coo_of(form, "F")))
+        bld.eq([(C, XO)], rows=C.shape[0])
+    n = form.dim
+    bld.eq([(_coo_of(form, "first", 0).shift(shape=(n, M * dx)), XO)], rows=n,
+           param_b=[(i, ("q_start", i, 1.0)) for i in range(n)])
+    bld.eq([(_coo_of(form, "last", 0).shift(cols=(M - 1) * dx, shape=(n, M * dx)), XO)], rows=n,
+           param_b=[(i, ("q_goal", i, 1.0)) for i in range(n)])
+    add_vertex_costs(bld, form, XO, M, None)
+    return bld.build()
+
+
+def restriction_program(form: Formulation, path: Sequence[int]) -> ConicProgram:
+    """The convex restriction on one region path as a conic program with parameters ``q_start``, ``q_goal``.
+
+    Variables ``x_j = (p_0..p_N, h)`` of the ``j``-th region of the path (first ``len(path) dx`` variables, then
+    the cost epigraphs): ``H_{v_j} x_j <= g_{v_j}``, ``L x_j = F x_{j+1}`` (continuity), ``first(x_0) = q_s``,
+    ``last(x_M) = q_g``, objective ``sum_j c(x_j)``. The region-independent rows are built once per path length
+    (:func:`_restriction_template`); only the vertex-set rows ``H_{v_j}`` are stacked per path.
+    """
+    M = len(path)
+    tmpl = form.cached(("restriction", M), lambda: _restriction_template(form, M))
+    Hb = block_diag([_vertex_set_coo(form, v) for v in path])
+    Hp = Coo(Hb.r, Hb.c, Hb.v, (Hb.shape[0], tmpl.num_vars)).tocsc()
+    return tmpl.with_nonneg_rows(Hp, np.concatenate([form.g[v] for v in path]))
 
 
 def solve_convex_restrictions(
@@ -154,12 +209,14 @@ def solve_convex_restrictions(
     *,
     solver: str,
     solver_options: Mapping[str, Any] | None = None,
+    cache: MutableMapping[tuple[int, ...], ConicProgram] | None = None,
 ) -> tuple[list[RestrictionSolution], float, float]:
-    """Convex restriction (the trajectory program on a fixed region sequence) for each path.
+    """Convex restriction (the trajectory program on a fixed region sequence) for each path, each solved on its own.
 
-    All paths are first solved together as ONE block-separable program (one compilation, one solve; its optimum is
-    the optimum of every block). If that joint program is not solved (some path is infeasible), each path is solved
-    on its own so that the feasible ones still count.
+    Every path is its own program (:func:`restriction_program`), so each cost is that path's optimum to the solver's
+    tolerance and paths are ranked by their exact costs (a joint block-separable program solved to a tolerance on
+    the *sum* of the costs could misrank two paths). ``cache`` (path -> program) keeps the built programs between
+    calls: a later query only writes the new ``q_s``, ``q_g``.
 
     Returns
     -------
@@ -167,26 +224,25 @@ def solve_convex_restrictions(
         In the order of ``paths``.
     build_seconds, solve_seconds : float
     """
-    if not paths:
-        return [], 0.0, 0.0
-    t0 = time.perf_counter()
-    prob, X, starts = _restriction_problem(form, paths, q_start, q_goal)
-    build = time.perf_counter() - t0
-    status, secs, comp, _ = solve_cvxpy(prob, solver, solver_options)
-    build += comp
-    if status in _OK:
-        Xv = np.asarray(X.value).reshape(-1, form.dx)
-        out = []
-        for p, s in zip(paths, starts):
-            Xp = Xv[s : s + len(p)]
-            out.append(RestrictionSolution(tuple(p), status, float(form.vertex_cost(Xp).sum()), Xp))
-        return out, build, secs
-    if len(paths) == 1:
-        return [RestrictionSolution(tuple(paths[0]), status, float("nan"), None)], build, secs
+    build = solve = 0.0
     out = []
+    params = {"q_start": np.asarray(q_start, dtype=float), "q_goal": np.asarray(q_goal, dtype=float)}
+    dx = form.dx
     for p in paths:
-        sols, b, s = solve_convex_restrictions(form, [p], q_start, q_goal, solver=solver, solver_options=solver_options)
-        out += sols
-        build += b
-        secs += s
-    return out, build, secs
+        p = tuple(int(v) for v in p)
+        t0 = time.perf_counter()
+        prog = cache.get(p) if cache is not None else None
+        if prog is None:
+            prog = restriction_program(form, p)
+            if cache is not None:
+                cache[p] = prog
+        build += time.perf_counter() - t0
+        res = prog.solve(solver, solver_options, params)
+        build += res.setup_seconds
+        solve += res.solve_seconds
+        if not res.ok:
+            out.append(RestrictionSolution(p, res.status, float("nan"), None))
+            continue
+        X = res.x[: len(p) * dx].reshape(len(p), dx)
+        out.append(RestrictionSolution(p, res.status, float(form.vertex_cost(X).sum()), X))
+    return out, build, solve

@@ -34,7 +34,7 @@ from ..sets import HPolyhedron, as_region_list
 from ..typing import RngLike, as_config, as_rng
 from .preprocessing import preprocess_edges
 from .relaxation import SOURCE, TARGET, Formulation, GcsConvexProgram, vertex_set_matrix
-from .rounding import sample_paths, solve_convex_restrictions
+from .rounding import DEFAULT_ROUNDING_SEED, max_flow_path, sample_paths, solve_convex_restrictions
 from .trajectory import Trajectory
 
 __all__ = [
@@ -116,7 +116,8 @@ class GcsTrajoptOptions:
     preprocessing_solver : str
         LP solver of the preprocessing: ``"highs"`` (highspy) or a ``scipy.optimize.linprog`` method.
     max_rounded_paths : int
-        Distinct paths to sample and restrict (Drake default for SolvePath: 5). 0 -> follow the largest flow.
+        Distinct random paths to sample and restrict (Drake default for SolvePath: 5); the largest-flow path is
+        always restricted as well. 0 -> only the largest-flow path.
     max_rounding_trials : int
         Random depth-first searches at most (100).
     flow_tolerance : float
@@ -290,8 +291,9 @@ def region_edges(regions: Sequence[HPolyhedron], tol: float = 1e-7) -> list[tupl
 class GcsTrajectoryOptimizer:
     """A GCS trajectory optimizer over fixed regions, reusable across queries (like Drake's class of this name).
 
-    Programs are cached per ``(source regions, target regions)``: a second query whose endpoints lie in the same
-    regions only updates the CVXPY parameters ``q_s``, ``q_g`` (no rebuild, no recompilation).
+    Programs are cached per ``(source regions, target regions)`` (the relaxation) and per region path (the convex
+    restrictions): a second query whose endpoints lie in the same regions only writes the new ``q_s``, ``q_g`` into
+    the built programs (no rebuild).
 
     Parameters
     ----------
@@ -385,6 +387,7 @@ class GcsTrajectoryOptimizer:
             num_set_rows=tuple(R.num_faces * (options.order + 1) + 2 for R in regions),
         )
         self._programs: dict[tuple[frozenset[int], frozenset[int]], tuple[GcsConvexProgram, Any]] = {}
+        self._restrictions: dict[tuple[int, ...], Any] = {}  # region path -> built convex restriction
         self.setup_seconds = time.perf_counter() - t0
 
     # ------------------------------------------------------------------ helpers
@@ -429,7 +432,7 @@ class GcsTrajectoryOptimizer:
                 f"solve_gcs_trajopt: {' and '.join(outside)} {'is' if len(outside) == 1 else 'are'} outside every "
                 f"region (containment tolerance {self.options.containment_tolerance:g})"
             )
-        gen = as_rng(rng)
+        gen = as_rng(DEFAULT_ROUNDING_SEED if rng is None else rng)
         leg_rngs = gen.spawn(len(goal_list)) if len(goal_list) > 1 else [gen]
         legs = [self._solve_leg(points[k], points[k + 1], leg_rngs[k]) for k in range(len(goal_list))]
         if len(legs) == 1:
@@ -516,13 +519,13 @@ class GcsTrajectoryOptimizer:
                               **kw)
         # Rounding (or read off the MICP path), then the convex restriction on each path.
         if prog.integer or opts.max_rounded_paths == 0:
-            paths = [_max_flow_path(prog.edges, sol.phi)]
+            paths = [max_flow_path(prog.edges, sol.phi)]
         else:
             paths = sample_paths(prog.edges, sol.phi, rng, max_rounded_paths=opts.max_rounded_paths,
                                  max_rounding_trials=opts.max_rounding_trials, flow_tolerance=opts.flow_tolerance)
         paths = [p for p in paths if p]
         rest, rb, rs = solve_convex_restrictions(self.formulation, paths, q_s, q_g, solver=self.solver,
-                                                 solver_options=self.solver_options)
+                                                 solver_options=self.solver_options, cache=self._restrictions)
         build += rb
         solve += rs
         good = [r for r in rest if r.ok]
@@ -587,24 +590,6 @@ def _gap(cost: float, relax: float) -> float:
     return (cost - relax) / abs(relax)
 
 
-def _max_flow_path(edges: Sequence[tuple[int, int]], phi: np.ndarray) -> tuple[int, ...]:
-    """Follow the largest outgoing flow from ``s`` without revisiting (Drake's ``GetSolutionPath``)."""
-    out: dict[int, list[int]] = {}
-    for k, (u, _) in enumerate(edges):
-        out.setdefault(u, []).append(k)
-    path, v, seen = [], SOURCE, {SOURCE}
-    while v != TARGET:
-        cand = [k for k in out.get(v, ()) if edges[k][1] not in seen]
-        if not cand:
-            return ()
-        k = max(cand, key=lambda k: phi[k])
-        v = edges[k][1]
-        seen.add(v)
-        if v != TARGET:
-            path.append(v)
-    return tuple(path)
-
-
 def solve_gcs_trajopt(
     regions: Sequence[HPolyhedron],
     q_start,
@@ -636,7 +621,8 @@ def solve_gcs_trajopt(
     solver, solver_options :
         CVXPY solver name (default Clarabel) and its options.
     rng : int, Generator or None
-        Randomness of the rounding.
+        Seed or generator of the rounding. ``None`` (default) is the fixed seed 0 (Drake's ``rounding_seed``), so
+        repeated calls give the same answer.
     checker : CollisionChecker, optional
         When given, the trajectory is checked densely (:func:`gcsbridge.repair.verify_trajectory`: ``edges_free``
         between points at most ``min(checker.resolution, 1/64)`` apart, endpoints included); a trajectory that

@@ -1,0 +1,458 @@
+"""Conic programs in matrix form, built once and re-solved with new start/goal data.
+
+The GCS relaxation and its convex restrictions are linear programs with second-order cones. Building them through
+CVXPY costs far more than solving them on small maps (measured with cProfile on SimpleEnv2D, order 3: ~0.12 s of
+CVXPY canonicalization for ~0.03 s of Clarabel iterations). This module builds the standard conic form directly,
+
+    minimize  c^T x   subject to   A x + s = b,   s in K = {0}^{m_0} x R_+^{m_1} x Q^{k_1} x ... x Q^{k_r}
+
+(Clarabel's and SCS's convention; ``Q^k`` the second-order cone ``{(t, u) : ||u||_2 <= t}``), from sparse blocks
+(:class:`ConicBuilder`), with *parametric* entries: coefficients of ``A`` or entries of ``b`` that are linear in a
+parameter vector (the start and goal configurations). :meth:`ConicProgram.solve` writes the parameter values into
+the stored sparse matrix (no rebuild) and calls the solver:
+
+* ``"CLARABEL"``: Clarabel's Python API directly (``clarabel.DefaultSolver``), no modelling layer;
+* any other CVXPY solver name (``"SCS"``, ``"ECOS"``, ``"MOSEK"``, a mixed-integer solver when some variables are
+  boolean): the same matrices as one CVXPY problem ``A_z x == b_z``, ``A_l x <= b_l``, ``SOC`` blocks, so the
+  solver stays a parameter and every solver sees the identical program.
+
+Statuses use CVXPY's strings (``"optimal"``, ``"optimal_inaccurate"``, ``"infeasible"``, ...,
+``"solver_error"``); a solver failure is a status, never an exception.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+import warnings
+from typing import Any, Mapping, NamedTuple, Sequence
+
+import numpy as np
+import scipy.sparse as sp
+
+__all__ = ["ConicBuilder", "ConicProgram", "ConicSolution", "CLARABEL_STATUS", "Coo", "coo", "kron", "sel", "eye",
+           "block_diag", "vstack"]
+
+log = logging.getLogger(__name__)
+
+CLARABEL_STATUS = {
+    "Solved": "optimal",
+    "AlmostSolved": "optimal_inaccurate",
+    "PrimalInfeasible": "infeasible",
+    "AlmostPrimalInfeasible": "infeasible_inaccurate",
+    "DualInfeasible": "unbounded",
+    "AlmostDualInfeasible": "unbounded_inaccurate",
+    "MaxIterations": "user_limit",
+    "MaxTime": "user_limit",
+    "NumericalError": "solver_error",
+    "InsufficientProgress": "solver_error",
+    "Unsolved": "solver_error",
+}
+"""Clarabel's ``SolverStatus`` names mapped to CVXPY's status strings (as CVXPY's own Clarabel interface does)."""
+
+_OK = ("optimal", "optimal_inaccurate")
+_CVXPY_ONLY_OPTIONS = ("accept_unknown", "use_quad_obj")
+
+
+class Coo(NamedTuple):
+    """A sparse matrix as plain COO triplets (numpy arrays); cheaper to combine than scipy objects for the many
+    small blocks of a GCS program (each scipy.sparse construction costs tens of microseconds of index checks)."""
+
+    r: np.ndarray
+    c: np.ndarray
+    v: np.ndarray
+    shape: tuple[int, int]
+
+    def __neg__(self) -> "Coo":
+        return Coo(self.r, self.c, -self.v, self.shape)
+
+    def scale(self, a: float) -> "Coo":
+        return Coo(self.r, self.c, a * self.v, self.shape)
+
+    def shift(self, rows: int = 0, cols: int = 0, shape=None) -> "Coo":
+        """Entries moved by ``(rows, cols)`` inside a matrix of ``shape``."""
+        return Coo(self.r + rows, self.c + cols, self.v, shape or self.shape)
+
+    def remap_rows(self, new_rows: np.ndarray, nrows: int) -> "Coo":
+        """Row ``i`` becomes row ``new_rows[i]`` of a matrix with ``nrows`` rows."""
+        return Coo(np.asarray(new_rows)[self.r], self.c, self.v, (nrows, self.shape[1]))
+
+    def rows_below(self, k: int) -> "Coo":
+        """The first ``k`` rows."""
+        m = self.r < k
+        return Coo(self.r[m], self.c[m], self.v[m], (k, self.shape[1]))
+
+    def tocsc(self) -> sp.csc_matrix:
+        return sp.csc_matrix((self.v, (self.r, self.c)), shape=self.shape)
+
+
+def coo(M) -> Coo:
+    """Triplets of a scipy sparse (or dense) matrix, or ``M`` itself if it is a :class:`Coo`."""
+    if isinstance(M, Coo):
+        return M
+    M = sp.coo_matrix(M)
+    return Coo(M.row.astype(np.int64), M.col.astype(np.int64), np.asarray(M.data, dtype=float), M.shape)
+
+
+def sel(rows, cols, shape, vals=None) -> Coo:
+    """Entries ``vals`` (default ones) at ``(rows[k], cols[k])``."""
+    rows = np.asarray(rows, dtype=np.int64).ravel()
+    cols = np.asarray(cols, dtype=np.int64).ravel()
+    vals = np.ones(rows.size) if vals is None else np.broadcast_to(np.asarray(vals, dtype=float), rows.shape).copy()
+    return Coo(rows, cols, vals, (int(shape[0]), int(shape[1])))
+
+
+def eye(n: int) -> Coo:
+    i = np.arange(n, dtype=np.int64)
+    return Coo(i, i, np.ones(n), (n, n))
+
+
+def kron(S: Coo, M: Coo) -> Coo:
+    """Kronecker product ``S ⊗ M``."""
+    S, M = coo(S), coo(M)
+    mr, mc = M.shape
+    r = (S.r[:, None] * mr + M.r[None, :]).ravel()
+    c = (S.c[:, None] * mc + M.c[None, :]).ravel()
+    v = (S.v[:, None] * M.v[None, :]).ravel()
+    return Coo(r, c, v, (S.shape[0] * mr, S.shape[1] * mc))
+
+
+def block_diag(blocks: Sequence[Coo]) -> Coo:
+    blocks = [coo(B) for B in blocks]
+    ro = np.concatenate([[0], np.cumsum([B.shape[0] for B in blocks])]).astype(np.int64)
+    co = np.concatenate([[0], np.cumsum([B.shape[1] for B in blocks])]).astype(np.int64)
+    if not blocks:
+        return Coo(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), (0, 0))
+    return Coo(np.concatenate([B.r + ro[k] for k, B in enumerate(blocks)]),
+               np.concatenate([B.c + co[k] for k, B in enumerate(blocks)]),
+               np.concatenate([B.v for B in blocks]), (int(ro[-1]), int(co[-1])))
+
+
+def vstack(blocks: Sequence[Coo]) -> Coo:
+    blocks = [coo(B) for B in blocks]
+    ro = np.concatenate([[0], np.cumsum([B.shape[0] for B in blocks])]).astype(np.int64)
+    return Coo(np.concatenate([B.r + ro[k] for k, B in enumerate(blocks)]), np.concatenate([B.c for B in blocks]),
+               np.concatenate([B.v for B in blocks]), (int(ro[-1]), blocks[0].shape[1]))
+
+
+def hsum(*blocks: Coo) -> Coo:
+    """Sum of matrices of the same shape (duplicates are summed when the program is built)."""
+    blocks = [coo(B) for B in blocks]
+    return Coo(np.concatenate([B.r for B in blocks]), np.concatenate([B.c for B in blocks]),
+               np.concatenate([B.v for B in blocks]), blocks[0].shape)
+
+
+@dataclasses.dataclass(frozen=True)
+class ConicSolution:
+    """Outcome of :meth:`ConicProgram.solve`.
+
+    Attributes
+    ----------
+    status : str
+        CVXPY-style status string.
+    x : numpy.ndarray or None
+        Primal solution (``None`` unless ``status`` is optimal or optimal_inaccurate).
+    cost : float
+        ``c^T x + offset`` (``nan`` without a solution).
+    solve_seconds : float
+        Time in the solver (for CVXPY solvers: ``prob.solve`` minus its compilation).
+    setup_seconds : float
+        Time spent writing the data and setting the solver up (for CVXPY solvers: its compilation).
+    message : str
+    """
+
+    status: str
+    x: np.ndarray | None
+    cost: float
+    solve_seconds: float
+    setup_seconds: float = 0.0
+    message: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.status in _OK
+
+
+class ConicBuilder:
+    """Accumulate variables, a linear objective and constraint blocks; :meth:`build` returns a :class:`ConicProgram`.
+
+    Constraint blocks are given as ``terms``: a list of ``(M, offset)`` pairs meaning ``sum M @ x[offset:offset +
+    M.shape[1]]``. Parametric coefficients (``param`` entries) are triples ``(local_row, column, (name, index,
+    scale))``: the coefficient of ``x[column]`` in that row is ``scale * params[name][index]``.
+    """
+
+    def __init__(self) -> None:
+        self.num_vars = 0
+        self._c: list[tuple[int, np.ndarray]] = []
+        self._blocks: dict[str, list] = {"zero": [], "nonneg": [], "soc": []}
+        self._integer: list[np.ndarray] = []
+        self.offset = 0.0
+
+    def variable(self, size: int, *, boolean: bool = False) -> int:
+        """Reserve ``size`` variables; returns their offset."""
+        off = self.num_vars
+        self.num_vars += int(size)
+        if boolean and size:
+            self._integer.append(off + np.arange(size))
+        return off
+
+    def cost(self, offset: int, coef: np.ndarray) -> None:
+        """Add ``coef @ x[offset:offset + len(coef)]`` to the objective."""
+        self._c.append((offset, np.asarray(coef, dtype=float)))
+
+    def _block(self, kind, terms, rhs, rows, param_a=(), param_b=(), cone_sizes=None, negate=False):
+        rhs = np.zeros(rows) if rhs is None else np.broadcast_to(np.asarray(rhs, dtype=float), (rows,)).copy()
+        coo_terms = []
+        for M, off in terms:
+            M = coo(M)
+            if M.shape[0] != rows:
+                raise ValueError(f"ConicBuilder: a term has {M.shape[0]} rows, expected {rows}")
+            coo_terms.append((M, off))
+        self._blocks[kind].append(dict(rows=rows, terms=coo_terms, rhs=rhs, param_a=list(param_a),
+                                       param_b=list(param_b), cone_sizes=cone_sizes, negate=negate))
+
+    def eq(self, terms, rhs=None, *, rows: int, param_a=(), param_b=()) -> None:
+        """``sum M x = rhs`` (+ parametric coefficients / right-hand sides ``param_b``: ``(row, (name, index,
+        scale))`` adds ``scale * params[name][index]`` to ``rhs[row]``)."""
+        self._block("zero", terms, rhs, rows, param_a, param_b)
+
+    def le(self, terms, rhs=None, *, rows: int, param_a=(), param_b=()) -> None:
+        """``sum M x <= rhs``."""
+        self._block("nonneg", terms, rhs, rows, param_a, param_b)
+
+    def soc(self, terms, const=None, *, size: int, count: int) -> None:
+        """``count`` second-order cones of dimension ``size``: rows ``j size .. (j+1) size - 1`` of
+        ``sum M x + const`` are ``(t, u)`` with ``||u|| <= t``."""
+        self._block("soc", terms, const, size * count, cone_sizes=(size, count), negate=True)
+
+    def build(self) -> "ConicProgram":
+        """Stack the blocks (zero cone, then nonnegative orthant, then second-order cones) into one CSC matrix."""
+        n = self.num_vars
+        rows_l, cols_l, vals_l, b_l = [], [], [], []
+        pa_rows, pa_cols, pa_spec = [], [], []
+        pb_rows, pb_spec = [], []
+        dims = {"zero": 0, "nonneg": 0}
+        soc_sizes: list[int] = []
+        r0 = 0
+        for kind in ("zero", "nonneg", "soc"):
+            for blk in self._blocks[kind]:
+                sgn = -1.0 if blk["negate"] else 1.0
+                for M, off in blk["terms"]:
+                    rows_l.append(M.r + r0)
+                    cols_l.append(M.c + off)
+                    vals_l.append(sgn * M.v)
+                for lr, col, spec in blk["param_a"]:
+                    pa_rows.append(r0 + lr)
+                    pa_cols.append(col)
+                    pa_spec.append((spec[0], spec[1], sgn * spec[2]))
+                for lr, spec in blk["param_b"]:
+                    pb_rows.append(r0 + lr)
+                    pb_spec.append(spec)
+                b_l.append(blk["rhs"])
+                if kind == "soc":
+                    size, count = blk["cone_sizes"]
+                    soc_sizes += [size] * count
+                else:
+                    dims[kind] += blk["rows"]
+                r0 += blk["rows"]
+        m = r0
+        # parametric entries are stored as explicit zeros so that they have a slot in the sparsity pattern
+        rows = np.concatenate(rows_l + [np.asarray(pa_rows, dtype=int)]) if rows_l or pa_rows else np.zeros(0, int)
+        cols = np.concatenate(cols_l + [np.asarray(pa_cols, dtype=int)]) if cols_l or pa_cols else np.zeros(0, int)
+        vals = np.concatenate(vals_l + [np.zeros(len(pa_rows))]) if vals_l or pa_rows else np.zeros(0)
+        A = sp.csc_matrix((vals, (rows, cols)), shape=(m, n))
+        A.sum_duplicates()
+        A.sort_indices()
+        pos = np.empty(len(pa_rows), dtype=np.int64)
+        for k, (r, cidx) in enumerate(zip(pa_rows, pa_cols)):
+            lo, hi = A.indptr[cidx], A.indptr[cidx + 1]
+            j = lo + int(np.searchsorted(A.indices[lo:hi], r))
+            assert j < hi and A.indices[j] == r
+            pos[k] = j
+        c = np.zeros(n)
+        for off, coef in self._c:
+            c[off : off + coef.size] += coef
+        b = np.concatenate(b_l) if b_l else np.zeros(0)
+        integer = np.concatenate(self._integer) if self._integer else np.zeros(0, dtype=int)
+        return ConicProgram(c=c, A=A, b=b, zero=dims["zero"], nonneg=dims["nonneg"], soc=tuple(soc_sizes),
+                            offset=self.offset, integer=integer, param_a=(pos, pa_spec),
+                            param_b=(np.asarray(pb_rows, dtype=int), pb_spec))
+
+
+class ConicProgram:
+    """``min c^T x + offset  s.t.  A x + s = b, s in K`` with parametric entries (see :class:`ConicBuilder`).
+
+    Attributes
+    ----------
+    c, A, b : numpy.ndarray, scipy.sparse.csc_matrix, numpy.ndarray
+    zero, nonneg : int
+        Row counts of the zero cone and of the nonnegative orthant (in this order, then the second-order cones).
+    soc : tuple of int
+        Dimensions of the second-order cones, in row order.
+    integer : numpy.ndarray of int
+        Indices of boolean variables (solvable only by a mixed-integer solver through CVXPY).
+    """
+
+    def __init__(self, *, c, A, b, zero, nonneg, soc, offset, integer, param_a, param_b) -> None:
+        self.c, self.A, self.b = c, A, b
+        self.zero, self.nonneg, self.soc = int(zero), int(nonneg), tuple(soc)
+        self.offset = float(offset)
+        self.integer = np.asarray(integer, dtype=int)
+        self._base_a = A.data.copy()
+        self._b0 = np.asarray(b, dtype=float).copy()
+        self._pa_pos, pa_spec = param_a
+        self._pb_rows, pb_spec = param_b
+        self._pa = self._spec_arrays(pa_spec)
+        self._pb = self._spec_arrays(pb_spec)
+
+    @staticmethod
+    def _spec_arrays(spec):
+        out: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        names = sorted({s[0] for s in spec})
+        for name in names:
+            sel = np.array([k for k, s in enumerate(spec) if s[0] == name], dtype=int)
+            idx = np.array([spec[k][1] for k in sel], dtype=int)
+            scale = np.array([spec[k][2] for k in sel], dtype=float)
+            out[name] = (sel, idx, scale)
+        return out
+
+    def with_nonneg_rows(self, G: sp.spmatrix, h: np.ndarray) -> "ConicProgram":
+        """A copy with the rows ``G x <= h`` put in front of the nonnegative orthant (needs no parametric ``A``
+        entries; parametric right-hand sides must lie in the zero cone)."""
+        if self._pa_pos.size or np.any(self._pb_rows >= self.zero):
+            raise ValueError("with_nonneg_rows: parametric entries outside the zero cone")
+        z = self.zero
+        A = self.A.tocsr()
+        A2 = sp.vstack([A[:z], sp.csr_matrix(G), A[z:]], format="csc")
+        A2.sort_indices()
+        b2 = np.concatenate([self._b0[:z], np.asarray(h, dtype=float), self._b0[z:]])
+        pb_spec = [(name, int(i), float(sc)) for name, (sel, idx, scale) in self._pb.items()
+                   for i, sc in zip(idx, scale)]
+        pb_rows = np.concatenate([self._pb_rows[sel] for sel, _, _ in self._pb.values()]) if self._pb \
+            else np.zeros(0, int)
+        return ConicProgram(c=self.c, A=A2, b=b2, zero=z, nonneg=self.nonneg + G.shape[0], soc=self.soc,
+                            offset=self.offset, integer=self.integer, param_a=(np.zeros(0, np.int64), []),
+                            param_b=(pb_rows, pb_spec))
+
+    @property
+    def num_vars(self) -> int:
+        return self.A.shape[1]
+
+    @property
+    def num_rows(self) -> int:
+        return self.A.shape[0]
+
+    def set_parameters(self, params: Mapping[str, np.ndarray]) -> None:
+        """Write the parameter values into ``A`` (in place, same sparsity pattern) and ``b``."""
+        data = self._base_a.copy()
+        for name, (sel, idx, scale) in self._pa.items():
+            v = np.asarray(params[name], dtype=float)
+            np.add.at(data, self._pa_pos[sel], scale * v[idx])
+        self.A.data[:] = data
+        bb = self._b0.copy()
+        for name, (sel, idx, scale) in self._pb.items():
+            v = np.asarray(params[name], dtype=float)
+            np.add.at(bb, self._pb_rows[sel], scale * v[idx])
+        self.b = bb
+
+    def solve(self, solver: str, solver_options: Mapping[str, Any] | None = None,
+              params: Mapping[str, np.ndarray] | None = None) -> ConicSolution:
+        """Solve with ``solver`` (``"CLARABEL"`` directly; anything else through CVXPY); never raises on failure."""
+        t0 = time.perf_counter()
+        if params is not None:
+            self.set_parameters(params)
+        opts = dict(solver_options or {})
+        if solver.upper() == "CLARABEL" and self.integer.size == 0:
+            return self._solve_clarabel(opts, t0)
+        return self._solve_cvxpy(solver, opts, t0)
+
+    def _solve_clarabel(self, opts: dict, t0: float) -> ConicSolution:
+        import clarabel
+
+        settings = clarabel.DefaultSettings()
+        settings.verbose = bool(opts.pop("verbose", False))
+        for key in _CVXPY_ONLY_OPTIONS:
+            opts.pop(key, None)
+        for key, val in opts.items():
+            try:
+                setattr(settings, key, val)
+            except (AttributeError, TypeError) as exc:
+                return ConicSolution("solver_error", None, float("nan"), 0.0, time.perf_counter() - t0,
+                                     f"Clarabel: bad setting {key!r}: {exc}")
+        cones = []
+        if self.zero:
+            cones.append(clarabel.ZeroConeT(self.zero))
+        if self.nonneg:
+            cones.append(clarabel.NonnegativeConeT(self.nonneg))
+        cones += [clarabel.SecondOrderConeT(k) for k in self.soc]
+        n = self.num_vars
+        P = sp.csc_matrix((n, n))
+        try:
+            s = clarabel.DefaultSolver(P, self.c, self.A, self.b, cones, settings)
+            t1 = time.perf_counter()
+            sol = s.solve()
+        except BaseException as exc:  # Clarabel panics surface as pyo3 PanicException (a BaseException)
+            if isinstance(exc, (KeyboardInterrupt, SystemExit)):
+                raise
+            return ConicSolution("solver_error", None, float("nan"), 0.0, time.perf_counter() - t0,
+                                 f"Clarabel raised {type(exc).__name__}: {exc}")
+        t2 = time.perf_counter()
+        status = CLARABEL_STATUS.get(str(sol.status), "solver_error")
+        if status not in _OK:
+            return ConicSolution(status, None, float("nan"), t2 - t1, t1 - t0, f"Clarabel: {sol.status}")
+        x = np.asarray(sol.x, dtype=float)
+        if status == "optimal_inaccurate":
+            log.info("Clarabel returned AlmostSolved (%d variables, %d rows)", n, self.num_rows)
+        return ConicSolution(status, x, float(self.c @ x) + self.offset, t2 - t1, t1 - t0)
+
+    def _solve_cvxpy(self, solver: str, opts: dict, t0: float) -> ConicSolution:
+        import cvxpy as cp
+
+        n = self.num_vars
+        x = cp.Variable(n)
+        A, b = self.A.tocsr(), self.b
+        z, l0 = self.zero, self.zero + self.nonneg
+        cons = []
+        if self.integer.size:
+            cons.append(x[self.integer] == cp.Variable(self.integer.size, boolean=True))
+        if z:
+            cons.append(A[:z] @ x == b[:z])
+        if self.nonneg:
+            cons.append(A[z:l0] @ x <= b[z:l0])
+        if self.soc:
+            S = b[l0:] - A[l0:] @ x
+            r = 0
+            sizes = np.asarray(self.soc)
+            k = 0
+            while k < sizes.size:  # runs of equal-size cones as one vectorized SOC constraint each
+                j = k
+                while j < sizes.size and sizes[j] == sizes[k]:
+                    j += 1
+                size, cnt = int(sizes[k]), j - k
+                blk = cp.reshape(S[r : r + size * cnt], (size, cnt), order="F")
+                cons.append(cp.SOC(blk[0, :], blk[1:, :], axis=0))
+                r += size * cnt
+                k = j
+        prob = cp.Problem(cp.Minimize(self.c @ x), cons)
+        t1 = time.perf_counter()
+        msg = ""
+        try:
+            with warnings.catch_warnings():
+                warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+                prob.solve(solver=solver, **opts)
+            status = prob.status
+        except cp.error.SolverError as exc:
+            status, msg = "solver_error", str(exc)
+        t2 = time.perf_counter()
+        comp = min(float(getattr(prob, "compilation_time", None) or 0.0), t2 - t1)
+        if status not in _OK or x.value is None:
+            return ConicSolution(status if status not in _OK else "solver_error", None, float("nan"),
+                                 t2 - t1 - comp, t1 - t0 + comp, msg)
+        xv = np.asarray(x.value, dtype=float)
+        return ConicSolution(status, xv, float(self.c @ xv) + self.offset, t2 - t1 - comp, t1 - t0 + comp, msg)
+
+
+def selector(rows, cols, shape, vals=None) -> Coo:
+    """Alias of :func:`sel`."""
+    return sel(rows, cols, shape, vals)
