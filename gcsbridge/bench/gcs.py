@@ -37,6 +37,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeats", type=int, default=1,
                         help="repeat each timing and keep the fastest (at least 3 for cases under 20 regions)")
     parser.add_argument("--no-drake", action="store_true", help="skip Drake even when pydrake is importable")
+    parser.add_argument("--corridors", type=int, default=0,
+                        help="instead of the map cases: this many random 3-D box corridors "
+                             "(gcs.fixtures.random_box_corridor, seeds 0..N-1), rounded cost vs Drake's")
+    parser.add_argument("--calls", type=int, default=2, help="calls of ours per corridor (all must agree)")
     parser.add_argument("--out", type=Path, default=None, help="folder for gcs_bench.json")
 
 
@@ -147,6 +151,64 @@ def _drake(regions, directed, s, g, opts, repeats):
     return best
 
 
+def corridor_case(seed: int):
+    """Regions, start, goal and options of random corridor ``seed`` (order 3, ``h_min = 1e-6``, ``|v| <= 1``, L+T)."""
+    from ..gcs import GcsTrajoptOptions
+    from ..gcs.fixtures import random_box_corridor
+    from ..sets import HPolyhedron
+
+    lo, hi, s, g = random_box_corridor(rng=seed)
+    regions = [HPolyhedron.from_box(a, b) for a, b in zip(lo, hi)]
+    return regions, s, g, GcsTrajoptOptions(order=3, h_min=1e-6, velocity_lower=-1.0, velocity_upper=1.0)
+
+
+def run_corridors(args, have_drake: bool) -> int:
+    """Random corridors: every call of ours vs Drake's ``SolvePath`` (same regions, edges, costs, bounds)."""
+    from ..gcs import GcsTrajectoryOptimizer, solve_gcs_trajopt
+
+    rows = []
+    print(f"gcsbridge bench gcs --corridors {args.corridors}: {args.calls} calls of ours per corridor, "
+          f"drake={'yes' if have_drake else 'no'}")
+    print(f"{'seed':>4s} {'ours cost':>11s} {'relax':>10s} {'calls agree':>11s} {'ours s':>7s} | "
+          f"{'drake cost':>11s} {'drake s':>7s} {'ours-drake':>11s}")
+    for seed in range(args.corridors):
+        regions, s, g, opts = corridor_case(seed)
+        costs, walls = [], []
+        for _ in range(max(1, args.calls)):
+            t0 = time.perf_counter()
+            res = solve_gcs_trajopt(regions, s, g, options=opts, solver=args.solver)
+            walls.append(time.perf_counter() - t0)
+            costs.append(res.cost)
+        rec = dict(seed=seed, ours_costs=costs, relaxation_cost=res.relaxation_cost, ours_wall_s=min(walls),
+                   region_path=list(res.region_path), agree=bool(np.ptp(costs) == 0.0))
+        tail = ""
+        if have_drake:
+            directed = GcsTrajectoryOptimizer(regions, options=opts).directed_edges
+            dr = _drake(regions, directed, s, g, opts, 1)
+            rec["drake"] = dr
+            rec["diff"] = max(costs) - dr["cost"]
+            tail = f"{dr['cost']:11.6f} {dr['wall_s']:7.3f} {rec['diff']:+11.2e}"
+        rows.append(rec)
+        print(f"{seed:4d} {costs[0]:11.6f} {res.relaxation_cost:10.6f} {'yes' if rec['agree'] else 'NO':>11s} "
+              f"{rec['ours_wall_s']:7.3f} | {tail}")
+    n = len(rows)
+    agree = sum(r["agree"] for r in rows)
+    print(f"{agree}/{n} corridors: all {args.calls} calls of ours returned the identical cost")
+    if have_drake:
+        d = np.array([r["diff"] for r in rows])
+        ours_t = sum(r["ours_wall_s"] for r in rows)
+        dr_t = sum(r["drake"]["wall_s"] for r in rows)
+        print(f"ours - drake: max {d.max():+.2e}, min {d.min():+.2e}; worse than drake by > 1e-4: "
+              f"{int(np.sum(d > 1e-4))}/{n}; better by > 1e-4: {int(np.sum(d < -1e-4))}/{n}; "
+              f"total wall ours {ours_t:.2f} s vs drake {dr_t:.2f} s (ratio {ours_t / dr_t:.2f})")
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        path = args.out / "gcs_corridors.json"
+        path.write_text(json.dumps(rows, indent=2, default=float))
+        print(f"wrote {path}")
+    return 0
+
+
 def run(args) -> int:
     from ..gcs import GcsTrajectoryOptimizer, solve_convex_restrictions
 
@@ -158,6 +220,8 @@ def run(args) -> int:
         have_drake = True
     except ImportError:
         have_drake = False
+    if getattr(args, "corridors", 0):
+        return run_corridors(args, have_drake)
     rows = []
     print(f"gcsbridge bench gcs: solver={args.solver}, drake={'yes' if have_drake else 'no'}")
     hdr = (f"{'case':14s} {'edges':>5s} {'ours cost':>11s} {'relax':>9s} {'wall s':>7s} {'build':>6s} {'solve':>6s}"

@@ -7,6 +7,8 @@
   ``|v| <= 1`` per axis (:data:`SIMPLE_ENV_2D_REFERENCE`).
 * :func:`synthetic_region_chain`: a random branching chain of overlapping polytopes in ``n`` dimensions (a stand-in
   for a 7-D Panda map in benchmarks).
+* :func:`random_box_corridor`: a short chain of strongly overlapping boxes, like the issue-13 regression fixture
+  ``gcs_corridor3d_boxes.npz``, on which many region paths are optimal (a hard case for rounding).
 """
 
 from __future__ import annotations
@@ -18,7 +20,8 @@ from ..errors import InvalidInputError
 from ..sets import HPolyhedron
 from ..typing import RngLike, as_rng
 
-__all__ = ["simple_env_2d", "SIMPLE_ENV_2D_VERTICES", "SIMPLE_ENV_2D_REFERENCE", "synthetic_region_chain"]
+__all__ = ["simple_env_2d", "SIMPLE_ENV_2D_VERTICES", "SIMPLE_ENV_2D_REFERENCE", "synthetic_region_chain",
+           "random_box_corridor"]
 
 # (x coordinates, y coordinates) of each polygon; the region is the convex hull.
 SIMPLE_ENV_2D_VERTICES: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] = (
@@ -130,3 +133,46 @@ def synthetic_region_chain(
         drift.append(base)
     goal = centers[int(np.argmax(depth))]
     return regions, centers[0].copy(), goal.copy()
+
+
+def random_box_corridor(
+    num_boxes: int = 8,
+    dim: int = 3,
+    *,
+    rng: RngLike = 0,
+    half_width: tuple[float, float] = (0.3, 0.8),
+    step: tuple[float, float] = (0.5, 1.0),
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A chain of overlapping axis-aligned boxes: box 0 centred at the origin, each next centre a random step away.
+
+    The walk keeps a persistent direction (a unit vector redrawn with noise at each step); a step is shortened until
+    the new box overlaps its predecessor with a positive margin on every axis. Boxes several steps apart usually
+    overlap too, so the overlap graph is dense and many region paths share the optimal trajectory. The start is the
+    origin, the goal a uniform point of the last box.
+
+    Returns
+    -------
+    lower, upper : numpy.ndarray, shape (num_boxes, dim)
+        Box corners (the layout of ``gcs_corridor3d_boxes.npz``).
+    start, goal : numpy.ndarray, shape (dim,)
+    """
+    if num_boxes < 2 or dim < 1:
+        raise InvalidInputError(f"random_box_corridor: need num_boxes >= 2 and dim >= 1, got {num_boxes}, {dim}")
+    gen = as_rng(rng)
+    hw = [gen.uniform(*half_width, dim)]
+    centers = [np.zeros(dim)]
+    d = gen.standard_normal(dim)
+    d /= np.linalg.norm(d)
+    while len(centers) < num_boxes:
+        d = d + 0.6 * gen.standard_normal(dim)
+        d /= np.linalg.norm(d)
+        h = gen.uniform(*half_width, dim)
+        length = gen.uniform(*step)
+        while np.any(np.abs(length * d) > 0.9 * (hw[-1] + h)):  # keep a positive overlap with the predecessor
+            length *= 0.8
+        centers.append(centers[-1] + length * d)
+        hw.append(h)
+    C, H = np.array(centers), np.array(hw)
+    lower, upper = C - H, C + H
+    goal = gen.uniform(lower[-1], upper[-1])
+    return lower, upper, np.zeros(dim), goal

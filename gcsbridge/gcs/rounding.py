@@ -30,7 +30,7 @@ from ..errors import InvalidInputError
 from .conic import ConicBuilder, ConicProgram, Coo, block_diag, hsum, kron, sel
 from .relaxation import SOURCE, TARGET, Formulation, _coo_of, _vertex_set_coo, add_vertex_costs
 
-__all__ = ["sample_paths", "max_flow_path", "RestrictionSolution", "restriction_program",
+__all__ = ["sample_paths", "max_flow_path", "cheapest_relaxed_path", "relaxed_edge_costs", "RestrictionSolution", "restriction_program",
            "solve_convex_restrictions", "DEFAULT_ROUNDING_SEED"]
 
 _OK = ("optimal", "optimal_inaccurate")
@@ -61,6 +61,66 @@ def max_flow_path(edges: Sequence[tuple[int, int]], phi: np.ndarray) -> tuple[in
     return tuple(path)
 
 
+def relaxed_edge_costs(form: Formulation, Y: np.ndarray) -> np.ndarray:
+    """``c(y_e)`` for every edge with a tail region (rows of ``Y`` that are not NaN), 0 for source edges.
+
+    Path length and time are 1-homogeneous, so ``c(y_e)`` is the perspective cost the relaxation pays on ``e``.
+    """
+    Y = np.asarray(Y, dtype=float)
+    out = np.zeros(Y.shape[0])
+    m = ~np.isnan(Y).any(axis=1)
+    if np.any(m):
+        out[m] = form.vertex_cost(Y[m])
+    return out
+
+
+def cheapest_relaxed_path(edges: Sequence[tuple[int, int]], phi: np.ndarray, edge_costs: np.ndarray,
+                          flow_tolerance: float = 1e-5) -> tuple[int, ...]:
+    """Shortest ``s``-``t`` path when edge ``e`` costs the relaxation's cost per unit of flow, ``c~_e / phi_e``.
+
+    Only edges with ``phi_e > flow_tolerance`` are used (Dijkstra; the weights are nonnegative). When the
+    relaxation is tight, the flow is a mixture of optimal paths and each edge's unit cost is the average segment
+    cost of the paths through it, so this path is a second deterministic candidate beside :func:`max_flow_path`
+    that does not depend on how the flow happens to be split.
+    """
+    import heapq
+
+    phi = np.asarray(phi, dtype=float)
+    w = np.where(phi > flow_tolerance, np.maximum(np.asarray(edge_costs, dtype=float), 0.0) / np.maximum(phi, 1e-300),
+                 np.inf)
+    out: dict[int, list[tuple[int, float]]] = {}
+    for k, (u, v) in enumerate(edges):
+        if np.isfinite(w[k]):
+            out.setdefault(u, []).append((v, float(w[k])))
+    dist = {SOURCE: 0.0}
+    prev: dict[int, int] = {}
+    heap = [(0.0, 0, SOURCE)]
+    tie = 1
+    done = set()
+    while heap:
+        d, _, u = heapq.heappop(heap)
+        if u in done:
+            continue
+        done.add(u)
+        if u == TARGET:
+            break
+        for v, wk in out.get(u, ()):
+            nd = d + wk
+            if nd < dist.get(v, np.inf):
+                dist[v] = nd
+                prev[v] = u
+                heapq.heappush(heap, (nd, tie, v))
+                tie += 1
+    if TARGET not in done:
+        return ()
+    path = []
+    v = prev[TARGET]
+    while v != SOURCE:
+        path.append(v)
+        v = prev[v]
+    return tuple(reversed(path))
+
+
 def sample_paths(
     edges: Sequence[tuple[int, int]],
     phi: np.ndarray,
@@ -70,8 +130,10 @@ def sample_paths(
     max_rounding_trials: int = 100,
     flow_tolerance: float = 1e-5,
     include_max_flow: bool = True,
+    edge_costs: np.ndarray | None = None,
 ) -> list[tuple[int, ...]]:
-    """Candidate paths: the largest-flow path, then randomized forward searches weighted by flow (Sec. 4.2).
+    """Candidate paths: the largest-flow path, the cheapest path under the relaxation's unit edge costs (when
+    ``edge_costs`` is given), then randomized forward searches weighted by flow (Sec. 4.2).
 
     Parameters
     ----------
@@ -89,6 +151,9 @@ def sample_paths(
     include_max_flow : bool
         Put :func:`max_flow_path` first (default True; Drake's rounding does not, which is why it can miss the
         relaxation's optimal path when the flow is split).
+    edge_costs : numpy.ndarray, shape (E,), optional
+        The relaxation's cost ``c~_e`` on each edge (``c(y_e)`` of its tail copy, 0 on source edges); adds
+        :func:`cheapest_relaxed_path` as the second candidate.
 
     Returns
     -------
@@ -100,11 +165,13 @@ def sample_paths(
         raise InvalidInputError(f"sample_paths: phi has shape {phi.shape}, expected ({len(edges)},)")
     paths: list[tuple[int, ...]] = []
     seen: set[tuple[int, ...]] = set()
-    if include_max_flow:
-        greedy = max_flow_path(edges, phi)
-        if greedy:
-            paths.append(greedy)
-            seen.add(greedy)
+    fixed = [max_flow_path(edges, phi)] if include_max_flow else []
+    if edge_costs is not None:
+        fixed.append(cheapest_relaxed_path(edges, phi, edge_costs, flow_tolerance))
+    for p in fixed:
+        if p and p not in seen:
+            paths.append(p)
+            seen.add(p)
     # adjacency restricted to edges with flow above the tolerance; plain Python floats (small graphs, many steps)
     out: dict[int, list[tuple[int, float]]] = {}
     for k, (u, v) in enumerate(edges):

@@ -34,7 +34,8 @@ from ..sets import HPolyhedron, as_region_list
 from ..typing import RngLike, as_config, as_rng
 from .preprocessing import preprocess_edges
 from .relaxation import SOURCE, TARGET, Formulation, GcsConvexProgram, vertex_set_matrix
-from .rounding import DEFAULT_ROUNDING_SEED, max_flow_path, sample_paths, solve_convex_restrictions
+from .rounding import (DEFAULT_ROUNDING_SEED, max_flow_path, relaxed_edge_costs, sample_paths,
+                       solve_convex_restrictions)
 from .trajectory import Trajectory
 
 __all__ = [
@@ -522,7 +523,8 @@ class GcsTrajectoryOptimizer:
             paths = [max_flow_path(prog.edges, sol.phi)]
         else:
             paths = sample_paths(prog.edges, sol.phi, rng, max_rounded_paths=opts.max_rounded_paths,
-                                 max_rounding_trials=opts.max_rounding_trials, flow_tolerance=opts.flow_tolerance)
+                                 max_rounding_trials=opts.max_rounding_trials, flow_tolerance=opts.flow_tolerance,
+                                 edge_costs=relaxed_edge_costs(self.formulation, sol.Y))
         paths = [p for p in paths if p]
         rest, rb, rs = solve_convex_restrictions(self.formulation, paths, q_s, q_g, solver=self.solver,
                                                  solver_options=self.solver_options, cache=self._restrictions)
