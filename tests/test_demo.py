@@ -11,6 +11,29 @@ from gcsbridge.viz import artists_with_gid
 from gcsbridge.viz.plots import trajectory_points
 
 
+def _lp_chebyshev_radius(A, b):
+    """Largest ball radius in ``{x : A x <= b}`` by scipy's HiGHS (not gcsbridge's LPs); -1 when empty."""
+    from scipy.optimize import linprog
+
+    norms = np.linalg.norm(A, axis=1)
+    c = np.zeros(A.shape[1] + 1)
+    c[-1] = -1.0
+    out = linprog(c, A_ub=np.hstack([A, norms[:, None]]), b_ub=b, bounds=[(None, None)] * A.shape[1] + [(None, 1e3)],
+                  method="highs")
+    assert out.status in (0, 2), out.message
+    return -1.0 if out.status == 2 else float(out.x[-1])
+
+
+def _obstacle_polytope(O):
+    """``(A, b)`` of a demo obstacle: a Box from its centre/rotation/half extents, or an HPolyhedron as is."""
+    from gcsbridge.collision.toys import Box
+
+    if isinstance(O, Box):
+        R, c, h = O.rotation, O.center, O.half_extents
+        return np.vstack([R.T, -R.T]), np.concatenate([h + R.T @ c, h - R.T @ c])
+    return np.asarray(O.A, float), np.asarray(O.b, float)
+
+
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo")
@@ -92,6 +115,19 @@ def test_trajectory_figure(demo):
     (tr,) = artists_with_gid(ax, "trajectory")
     xy = tr.get_xydata()
     assert np.allclose(xy[0], demo.world.start, atol=1e-5) and np.allclose(xy[-1], demo.world.goal, atol=1e-5)
-    # the drawn trajectory avoids the obstacles (dense check of the sampled curve)
-    assert demo.world.checker.are_free(xy).mean() > 0.99
+    # the drawn points and a dense re-check of the curve are all free
+    assert demo.world.checker.are_free(xy).all()
+    traj = demo.trajopt.trajectory
+    assert traj.verify(demo.world.checker, step=0.005) == 0.0
+    # exact certificate, independent of the checker: each Bezier piece lies in the convex hull of its control
+    # points, those lie in the piece's (convex-IRIS, exact) region, and that region meets no obstacle (scipy LP)
+    ids = demo.bridging.graph.ids()
+    regions = [demo.bridging.graph.region(i) for i in ids]
+    obstacles = [_obstacle_polytope(O) for O in demo.world.checker.obstacles]
+    assert traj.region_sequence is not None and len(traj.region_sequence) == traj.num_segments
+    for P, k in zip(traj.control_points, traj.region_sequence):
+        R = regions[k]
+        assert np.all(P @ R.A.T <= R.b + 1e-6)
+        for OA, Ob in obstacles:
+            assert _lp_chebyshev_radius(np.vstack([R.A, OA]), np.concatenate([R.b, Ob])) <= 1e-6
     assert "cost L + T" in ax.get_title()
