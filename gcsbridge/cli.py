@@ -34,6 +34,7 @@ BENCHMARKS = {
     "bridging": "Table II: GCS-Bridging strategies on randomized single-arm scenes",
     "iris-compat": "Table I: GCS-Bridging with different region generators on the bimanual iiwa scene",
     "toys": "configurations checked per second by the exact toy checkers, vs Drake's SceneGraphCollisionChecker",
+    "safety": "plan() end to end; every returned trajectory re-checked (spheres at 1/64 rad, FCL meshes): repair",
 }
 
 # Checks by argument name (argparse ``dest``), applied to whichever command defines the argument:

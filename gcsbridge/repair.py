@@ -697,6 +697,8 @@ class RepairResult:
     message : str
     seconds : float
     seconds_rounds, seconds_fallback : float
+    initial_trajectory : Trajectory or None
+        The trajectory that was given (before repair).
     """
 
     status: RepairStatus
@@ -713,6 +715,7 @@ class RepairResult:
     seconds: float
     seconds_rounds: float = 0.0
     seconds_fallback: float = 0.0
+    initial_trajectory: Any = None
 
     @property
     def ok(self) -> bool:
@@ -721,6 +724,14 @@ class RepairResult:
     @property
     def num_rounds(self) -> int:
         return len(self.rounds)
+
+
+def _result_with(initial_trajectory: Any):
+    """``RepairResult(...)`` with ``initial_trajectory`` filled in."""
+    def make(*args, **kw) -> RepairResult:
+        return RepairResult(*args, **kw, initial_trajectory=initial_trajectory)
+
+    return make
 
 
 def _legs_connected(graph: Any, points: Sequence[np.ndarray]) -> list[int]:
@@ -806,6 +817,7 @@ def repair_trajectory(
     from .typing import as_config, as_rng
 
     t_begin = time.perf_counter()
+    result = _result_with(trajectory)
     _require_edges_free(checker, "repair_trajectory")
     options = RepairOptions() if options is None else options
     if not isinstance(options, RepairOptions):
@@ -843,7 +855,7 @@ def repair_trajectory(
     ellipsoids: dict = {}
     message = ""
     if ver.ok:
-        return RepairResult(RepairStatus.VERIFIED, traj, ver, ver0, G, trajopt, (), (), (), (), "",
+        return result(RepairStatus.VERIFIED, traj, ver, ver0, G, trajopt, (), (), (), (), "",
                             time.perf_counter() - t_begin)
     if not options.has_budget:
         message = f"repair budget is zero (max_rounds={options.max_rounds}, max_seconds={options.max_seconds})"
@@ -918,13 +930,13 @@ def repair_trajectory(
         k += 1
     t_rounds = time.perf_counter() - t_begin
     if ver.ok:
-        return RepairResult(RepairStatus.REPAIRED, traj, ver, ver0, G, tr_last, tuple(rounds), tuple(planes), (),
+        return result(RepairStatus.REPAIRED, traj, ver, ver0, G, tr_last, tuple(rounds), tuple(planes), (),
                             tuple(bridging), "", time.perf_counter() - t_begin, t_rounds, 0.0)
     if not message:
         message = (f"budget exhausted after {len(rounds)} round(s) "
                    f"(max_rounds={options.max_rounds}, max_seconds={options.max_seconds:g})")
     if not options.fallback:
-        return RepairResult(RepairStatus.FAILED, traj, ver, ver0, G, tr_last, tuple(rounds), tuple(planes), (),
+        return result(RepairStatus.FAILED, traj, ver, ver0, G, tr_last, tuple(rounds), tuple(planes), (),
                             tuple(bridging), message + "; fallback off", time.perf_counter() - t_begin, t_rounds,
                             0.0)
     # the guaranteed fallback, on the trajectory with the fewest colliding edges
@@ -943,12 +955,12 @@ def repair_trajectory(
             break
     seconds_fb = time.perf_counter() - t_fb
     if ver_b.ok:
-        return RepairResult(RepairStatus.FALLBACK, patched, ver_b, ver0, G, tr_last, tuple(rounds), tuple(planes),
+        return result(RepairStatus.FALLBACK, patched, ver_b, ver0, G, tr_last, tuple(rounds), tuple(planes),
                             tuple(patches), tuple(bridging), message + f"; {len(patches)} stretch(es) replaced by "
                             "RRT-Connect paths", time.perf_counter() - t_begin, t_rounds, seconds_fb)
     bad = [p for p in patches if p.path is None]
     why = f"RRT-Connect failed on {len(bad)} stretch(es) ({', '.join(sorted({p.status for p in bad}))})" if bad \
         else "the patched trajectory still collides"
-    return RepairResult(RepairStatus.FAILED, traj_b, verify_trajectory(traj_b, checker, step=step), ver0, G, tr_last,
+    return result(RepairStatus.FAILED, traj_b, verify_trajectory(traj_b, checker, step=step), ver0, G, tr_last,
                         tuple(rounds), tuple(planes), tuple(patches), tuple(bridging), f"{message}; fallback: {why}",
                         time.perf_counter() - t_begin, t_rounds, seconds_fb)
