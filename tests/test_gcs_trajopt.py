@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from pathlib import Path
 
 import cvxpy as cp
 import networkx as nx
 import numpy as np
 import pytest
-from hypothesis import given, settings
+import scipy.optimize
+from hypothesis import given
 from hypothesis import strategies as st
 
 from gcsbridge.errors import InvalidInputError, UnboundedSetError
@@ -27,6 +29,7 @@ from gcsbridge.gcs import (
     solve_gcs_trajopt,
 )
 from gcsbridge.gcs.fixtures import SIMPLE_ENV_2D_REFERENCE, synthetic_region_chain
+from gcsbridge.gcs.rounding import cheapest_relaxed_path, max_flow_path
 from gcsbridge.sets import HPolyhedron
 
 REF_PATH = SIMPLE_ENV_2D_REFERENCE["region_path"]
@@ -44,18 +47,74 @@ def ring():
     return regions, np.array([0.5, 0.5]), np.array([3.5, 3.2])
 
 
-def brute_force(regions, q_s, q_g, options, solver="CLARABEL"):
-    """Optimum by solving the convex restriction of every simple region path (the known answer)."""
-    opt = GcsTrajectoryOptimizer(regions, options=options, solver=solver)
-    S, T = opt.regions_containing(q_s), opt.regions_containing(q_g)
-    paths = []
+def overlap_graph_by_linprog(regions):
+    """Region graph from scipy's LP feasibility test (independent of gcsbridge.overlap): R_i ∩ R_j ≠ ∅."""
+    G = nx.Graph()
+    G.add_nodes_from(range(len(regions)))
+    for i in range(len(regions)):
+        for j in range(i + 1, len(regions)):
+            A = np.vstack([regions[i].A, regions[j].A])
+            b = np.concatenate([regions[i].b, regions[j].b])
+            res = scipy.optimize.linprog(np.zeros(A.shape[1]), A_ub=A, b_ub=b + 1e-9, bounds=[(None, None)] * A.shape[1],
+                                         method="highs")
+            if res.status == 0:
+                G.add_edge(i, j)
+    return G
+
+
+def independent_path_cost(regions, path, q_s, q_g, opts):
+    """The trajectory program on a FIXED region sequence, written here from the paper's Eq. (5) and Drake's cost
+    definitions without any gcsbridge code: one Bézier segment of order N per region (control points P_j, duration
+    h_j), control points in their region, h_min <= h_j <= h_max, velocity bounds lb h <= N (p_{k+1} - p_k) <= ub h,
+    position continuity and continuity of the path derivatives r^(d) (d <= continuity_order), cost
+    a sum ||Δp|| + b sum h + w sum ||Δp||^2. Returns the optimal cost (inf if infeasible)."""
+    N, n = opts.order, len(q_s)
+    P = [cp.Variable((N + 1, n)) for _ in path]
+    h = cp.Variable(len(path))
+    cons = [h >= opts.h_min, h <= opts.h_max, P[0][0] == q_s, P[-1][N] == q_g]
+    lb = None if opts.velocity_lower is None else np.broadcast_to(opts.velocity_lower, (n,))
+    ub = None if opts.velocity_upper is None else np.broadcast_to(opts.velocity_upper, (n,))
+    cost = opts.time_weight * cp.sum(h)
+    for j, (Pj, i) in enumerate(zip(P, path)):
+        cons.append(Pj @ regions[i].A.T <= np.tile(regions[i].b, (N + 1, 1)))
+        dP = Pj[1:] - Pj[:-1]
+        if ub is not None:
+            cons.append(N * dP <= h[j] * np.tile(ub, (N, 1)))
+        if lb is not None:
+            cons.append(N * dP >= h[j] * np.tile(lb, (N, 1)))
+        cost = cost + opts.path_length_weight * cp.sum(cp.norm(dP, 2, axis=1)) + opts.energy_weight * cp.sum_squares(dP)
+    for j in range(len(path) - 1):
+        A, B = P[j], P[j + 1]
+        for d in range(opts.continuity_order + 1):  # r^(d) control points are N!/(N-d)! times the d-th differences
+            dA, dB = A, B
+            for _ in range(d):
+                dA, dB = dA[1:] - dA[:-1], dB[1:] - dB[:-1]
+            cons.append(dA[-1] == dB[0])
+    prob = cp.Problem(cp.Minimize(cost), cons)
+    prob.solve(solver="CLARABEL")
+    return prob.value if prob.status in ("optimal", "optimal_inaccurate") else np.inf
+
+
+def brute_force(regions, q_s, q_g, options):
+    """Optimum over every simple region path (independent model and independent overlap graph)."""
+    G = overlap_graph_by_linprog(regions)
+    S = [i for i, R in enumerate(regions) if np.all(R.A @ q_s <= R.b + 1e-9)]
+    T = [i for i, R in enumerate(regions) if np.all(R.A @ q_g <= R.b + 1e-9)]
+    paths = set()
     for s in S:
         for t in T:
-            paths += [tuple([s])] if s == t else [tuple(p) for p in nx.all_simple_paths(opt.graph, s, t)]
-    sols, _, _ = solve_convex_restrictions(opt.formulation, sorted(set(paths)), q_s, q_g, solver=solver)
-    good = [r for r in sols if r.ok]
-    best = min(good, key=lambda r: r.cost)
-    return best.cost, best.path, len(paths)
+            paths |= {(s,)} if s == t else {tuple(p) for p in nx.all_simple_paths(G, s, t)}
+    costs = {p: independent_path_cost(regions, p, q_s, q_g, options) for p in sorted(paths)}
+    best = min(costs, key=costs.get)
+    return costs[best], best, costs
+
+
+def drake_solve_path(regions, q_s, q_g, opts):
+    """Drake's GcsTrajectoryOptimization.SolvePath on the same regions/edges/costs/bounds (Clarabel)."""
+    from gcsbridge.bench.gcs import _drake
+
+    directed = GcsTrajectoryOptimizer(regions, options=opts).directed_edges
+    return _drake(regions, directed, q_s, q_g, opts, 1)
 
 
 # ------------------------------------------------------------------ known answers (Drake, reference §3.7)
@@ -99,22 +158,39 @@ def test_simple_env_same_answer_with_and_without_preprocessing():
 
 
 # ------------------------------------------------------------------ hand-made fixture: optimum by enumeration
-@pytest.mark.parametrize(
-    "opts",
-    [
-        GcsTrajoptOptions(order=1, h_min=0.1, time_weight=0.0),
-        GcsTrajoptOptions(order=2, velocity_lower=-2.0, velocity_upper=2.0),
-        GcsTrajoptOptions(order=3, time_weight=0.5, energy_weight=0.2, continuity_order=1),
-    ],
-)
+RING_OPTIONS = [
+    GcsTrajoptOptions(order=1, h_min=0.1, time_weight=0.0),
+    GcsTrajoptOptions(order=2, velocity_lower=-2.0, velocity_upper=2.0),
+    GcsTrajoptOptions(order=3, time_weight=0.5, energy_weight=0.2, continuity_order=1),
+]
+
+
+@pytest.mark.parametrize("opts", RING_OPTIONS)
 def test_ring_matches_brute_force(opts):
     regions, s, g = ring()
-    best, path, num_paths = brute_force(regions, s, g, opts)
-    assert num_paths >= 4
-    res = solve_gcs_trajopt(regions, s, g, options=opts, rng=0)
+    best, path, costs = brute_force(regions, s, g, opts)
+    finite = sorted(c for c in costs.values() if np.isfinite(c))
+    assert len(costs) >= 4
+    # the ring has two homotopy classes of clearly different cost: picking a wrong path cannot pass
+    assert finite[-1] > best * 1.05
+    res = solve_gcs_trajopt(regions, s, g, options=opts)
     assert res.success
-    assert res.cost == pytest.approx(best, rel=1e-4)
+    assert res.region_path == path
+    assert res.cost == pytest.approx(best, rel=1e-5)
     assert res.relaxation_cost <= best + 1e-6
+
+
+@pytest.mark.parametrize("opts", RING_OPTIONS[:2])  # Drake has no un-squared scalar energy weight (see options)
+def test_ring_matches_drake(opts):
+    pytest.importorskip("pydrake")
+    regions, s, g = ring()
+    dr = drake_solve_path(regions, s, g, opts)
+    assert dr["success"]
+    res = solve_gcs_trajopt(regions, s, g, options=opts)
+    best, _, _ = brute_force(regions, s, g, opts)
+    assert dr["cost"] >= best - 1e-5 * best  # Drake's rounded trajectory is feasible: never below the optimum
+    assert res.cost <= dr["cost"] + 1e-4
+    assert res.cost == pytest.approx(best, rel=1e-5)
 
 
 MILP_SOLVERS = [s for s in mixed_integer_solvers(conic=False) if s in ("HIGHS", "SCIPY", "SCIP", "GLPK_MI", "CBC")]
@@ -126,7 +202,7 @@ def test_exact_micp_with_milp_solver_matches_brute_force(solver):
     regions, s, g = ring()
     opts = GcsTrajoptOptions(order=1, path_length_weight=0.0, time_weight=1.0, velocity_lower=-1.0,
                              velocity_upper=1.0, convex_relaxation=False)
-    best, _, _ = brute_force(regions, s, g, opts, solver="CLARABEL")
+    best, _, _ = brute_force(regions, s, g, opts)
     res = solve_gcs_trajopt(regions, s, g, options=opts, solver=solver)
     assert res.success, res.message
     assert res.cost == pytest.approx(best, rel=1e-5)
@@ -154,7 +230,6 @@ def box_chains(draw):
     return regions, s, g, opts
 
 
-@settings(max_examples=8)
 @given(box_chains(), st.integers(0, 100))
 def test_properties_on_random_chains(case, seed):
     regions, s, g, opts = case
@@ -349,3 +424,120 @@ def test_trajectory_stays_in_the_union_of_regions():
             return np.linalg.norm(np.asarray(Q) - [2.3, 3.7], axis=1) > 0.3
 
     assert 0.0 < res.trajectory.verify(Obstacle()) < 0.2
+
+
+# ------------------------------------------------------------------ issue 13: deterministic rounding, never worse than Drake
+DATA = Path(__file__).resolve().parent / "data"
+CORRIDOR_OPTS = GcsTrajoptOptions(order=3, h_min=1e-6, velocity_lower=-1.0, velocity_upper=1.0)  # cost L + T
+
+
+def corridor_fixture():
+    d = np.load(DATA / "gcs_corridor3d_boxes.npz")
+    regions = [HPolyhedron.from_box(lo, hi) for lo, hi in zip(d["lower"], d["upper"])]
+    return regions, d["q_start"], d["q_goal"], float(d["drake_cost"])
+
+
+def drake_reference_cost(regions, s, g, opts, stored):
+    """Drake's SolvePath cost, live when pydrake is installed, else the stored value."""
+    try:
+        import pydrake  # noqa: F401
+    except ImportError:
+        return stored
+    dr = drake_solve_path(regions, s, g, opts)
+    assert dr["success"]
+    return dr["cost"]
+
+
+def test_corridor_fixture_20_calls_match_drake_and_are_identical():
+    regions, s, g, stored = corridor_fixture()
+    ref = drake_reference_cost(regions, s, g, CORRIDOR_OPTS, stored)
+    assert ref == pytest.approx(stored, abs=1e-6)
+    results = [solve_gcs_trajopt(regions, s, g, options=CORRIDOR_OPTS) for _ in range(20)]
+    costs = [r.cost for r in results]
+    assert all(r.success for r in results)
+    assert max(abs(c - ref) for c in costs) <= 1e-4, costs
+    # deterministic by default: the same region path and bit-identical cost on every call
+    assert len({r.region_path for r in results}) == 1 and len(set(costs)) == 1
+    # the relaxation is tight here, so the rounded cost must equal it
+    assert costs[0] == pytest.approx(results[0].relaxation_cost, rel=1e-6)
+
+
+def test_corridor_fixture_discriminates_the_old_candidate_set():
+    """The fixture can fail: random flow-weighted searches alone (gcsbridge 0.1.0's candidate set, Drake's rule)
+    miss every optimal path for some seeds, because the relaxed flow is split over many optimal paths."""
+    regions, s, g, stored = corridor_fixture()
+    opt = GcsTrajectoryOptimizer(regions, options=CORRIDOR_OPTS)
+    opt.solve(s, g)
+    prog = next(iter(opt._programs.values()))[0]
+    sol = prog.solve(s, g, solver=opt.solver, solver_options=opt.solver_options)
+    worst = 0.0
+    for seed in range(20):
+        paths = sample_paths(prog.edges, sol.phi, np.random.default_rng(seed), include_max_flow=False)
+        rest, _, _ = solve_convex_restrictions(opt.formulation, paths, s, g, solver="CLARABEL")
+        worst = max(worst, min(r.cost for r in rest if r.ok) - stored)
+    assert worst > 1e-2
+    # and the largest-flow path, always a candidate now, is optimal
+    best, = solve_convex_restrictions(opt.formulation, [max_flow_path(prog.edges, sol.phi)], s, g, solver="CLARABEL")[0]
+    assert best.cost == pytest.approx(stored, abs=1e-4)
+
+
+def test_rng_still_overrides_the_default_seed():
+    regions, s, g, _ = corridor_fixture()
+    default = solve_gcs_trajopt(regions, s, g, options=CORRIDOR_OPTS)
+    seeded = solve_gcs_trajopt(regions, s, g, options=CORRIDOR_OPTS, rng=0)
+    assert seeded.cost == default.cost and seeded.region_path == default.region_path
+    # a generator is consumed by the rounding: the candidates differ with the stream, the answer stays optimal
+    other = solve_gcs_trajopt(regions, s, g, options=CORRIDOR_OPTS, rng=np.random.default_rng(12345))
+    assert other.cost == pytest.approx(default.cost, abs=1e-4)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_random_corridors_never_worse_than_drake(seed):
+    pytest.importorskip("pydrake")
+    from gcsbridge.bench.gcs import corridor_case
+
+    regions, s, g, opts = corridor_case(seed)
+    dr = drake_solve_path(regions, s, g, opts)
+    assert dr["success"]
+    a = solve_gcs_trajopt(regions, s, g, options=opts)
+    b = solve_gcs_trajopt(regions, s, g, options=opts)
+    assert a.cost == b.cost and a.region_path == b.region_path
+    assert a.cost <= dr["cost"] + 1e-4
+
+
+@st.composite
+def small_corridors(draw):
+    from gcsbridge.gcs.fixtures import random_box_corridor
+
+    seed = draw(st.integers(0, 2**31 - 1))
+    k = draw(st.integers(2, 5))
+    dim = draw(st.integers(2, 3))
+    lo, hi, s, g = random_box_corridor(k, dim, rng=seed)
+    return [HPolyhedron.from_box(a, b) for a, b in zip(lo, hi)], s, g
+
+
+@given(small_corridors(), st.sampled_from([CORRIDOR_OPTS, GcsTrajoptOptions(order=1, h_min=1e-3, time_weight=0.0)]))
+def test_rounding_equals_relaxation_when_tight(case, opts):
+    regions, s, g = case
+    res = solve_gcs_trajopt(regions, s, g, options=opts)
+    assert res.success, res.message
+    tol = 1e-6 * max(1.0, abs(res.cost))
+    assert res.cost >= res.relaxation_cost - tol
+    # tightness by the oracle: some simple region path's program (independent model) attains the relaxation value
+    best, _, _ = brute_force(regions, s, g, opts)
+    assert res.cost >= best - 1e-5 * max(1.0, best)  # no trajectory beats the best path
+    if best <= res.relaxation_cost + 1e-5 * max(1.0, best):
+        assert res.cost == pytest.approx(res.relaxation_cost, rel=1e-5, abs=1e-7)
+
+
+def test_sample_paths_puts_the_deterministic_candidates_first():
+    # s -> 0 -> {1, 2} -> t with a heavy circulation 1 <-> 2; largest flow: 0 -> 1 -> t
+    edges = [(SOURCE, 0), (0, 1), (0, 2), (1, TARGET), (2, TARGET), (1, 2), (2, 1)]
+    phi = np.array([1.0, 0.6, 0.4, 0.6, 0.4, 0.3, 0.3])
+    costs = np.array([0.0, 0.6, 0.04, 0.6, 0.04, 0.3, 0.3])  # per unit: the 0 -> 2 -> t branch is cheap
+    assert max_flow_path(edges, phi) == (0, 1)
+    assert cheapest_relaxed_path(edges, phi, costs) == (0, 2)
+    paths = sample_paths(edges, phi, np.random.default_rng(0), max_rounded_paths=0, edge_costs=costs)
+    assert paths == [(0, 1), (0, 2)]
+    paths = sample_paths(edges, phi, np.random.default_rng(0), max_rounded_paths=5)
+    assert paths[0] == (0, 1) and set(paths) == {(0, 1), (0, 2), (0, 1, 2), (0, 2, 1)}
