@@ -255,3 +255,94 @@ def test_pair_pruning_and_free_cells_are_exact_near_self_contact():
     Qo[:, 5] = PANDA.upper[5] + 0.3
     ch2 = SphereRobotChecker(PANDA, [], check_limits=False)
     assert np.array_equal(ch2.are_free(Qo), reference_free(PANDA, [], Qo))
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# the small-batch path (_dense_free: fast FK, every sphere against every obstacle) equals the reference
+# ----------------------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("family", ["cage", "box", "bookshelf_thin", "table_pick"])
+def test_small_batch_path_equals_reference(family):
+    p, obs, model = mbm_problems(family)[2]
+    Q = PANDA.sample_uniform(600, rng=21)
+    ref = reference_free(PANDA, obs, Q, model)
+    assert 0.05 < ref.mean() < 0.99
+    for dtype in (np.float32, np.float64):
+        ch = SphereRobotChecker(PANDA, obs, cylinder_model=model, dtype=dtype)
+        assert ch._dense is not None
+        single = np.array([ch.is_free(q) for q in Q[:200]])  # N = 1
+        hundred = np.concatenate([ch.are_free(Q[i:i + 100]) for i in range(0, 600, 100)])  # N = 100
+        assert np.array_equal(single, ref[:200]), (family, dtype)
+        assert np.array_equal(hundred, ref), (family, dtype)
+    assert ch.num_checks == 800
+
+
+def test_small_batch_path_padding_and_obstacle_kinds():
+    """Every obstacle kernel (box, sphere, capsule, cylinder as capsule/box/cylinder), with padding."""
+    rng = np.random.default_rng(5)
+    unit = lambda q: np.asarray(q, float) / np.linalg.norm(q)  # noqa: E731
+    obs = [Obstacle("box", [0.5, 0.1, 0.5], unit([0.9, 0.1, 0.2, 0.3]), half_extents=[0.05, 0.1, 0.05]),
+           Obstacle("sphere", [-0.4, 0.3, 0.6], radius=0.08),
+           Obstacle("capsule", [0.2, -0.5, 0.3], unit([0.7, 0.7, 0.0, 0.0]), radius=0.04, length=0.3),
+           Obstacle("cylinder", [-0.3, -0.4, 0.8], [0.5, 0.5, 0.5, 0.5], radius=0.05, length=0.3)]
+    Q = PANDA.sample_uniform(400, rng=rng)
+    for model in ("capsule", "box", "cylinder"):
+        for padding, selfc in ((0.0, True), (0.03, False)):  # with padding the adjacent links' spheres always touch
+            ref = reference_free(PANDA, obs, Q, model, padding, self_collision=selfc)
+            ch = SphereRobotChecker(PANDA, obs, cylinder_model=model, padding=padding, self_collision=selfc)
+            got = np.concatenate([ch.are_free(Q[i:i + 50]) for i in range(0, 400, 50)])
+            assert 0.05 < ref.mean() < 0.99
+            assert np.array_equal(got, ref), (model, padding)
+
+
+def test_small_batch_path_dual_arms_equal_chunked_path_and_fcl():
+    from gcsbridge.bench.collision import bimanual_world
+    from gcsbridge.collision.fcl_checker import FclChecker
+
+    r = load_robot("dual_iiwa14")
+    obs, filters = bimanual_world()
+    Q = r.sample_uniform(400, rng=8)
+    chunk = SphereRobotChecker(r, obs, ignored_obstacle_links=filters, dtype=np.float64)
+    chunk.dense_max = 0
+    ref = chunk.are_free(Q)
+    ch = SphereRobotChecker(r, obs, ignored_obstacle_links=filters)
+    single = np.array([ch.is_free(q) for q in Q[:150]])
+    assert np.array_equal(single, ref[:150])
+    assert np.array_equal(ch.are_free(Q), ref)  # one small batch (dense_max is 1024 with gripper boxes)
+    assert (FclChecker(r, obs, ignored_obstacle_links=filters).are_free(Q[:200]) != ref[:200]).sum() <= 1
+    rp = load_robot("dual_panda")
+    Qp = rp.sample_uniform(300, rng=9)
+    assert np.array_equal(SphereRobotChecker(rp, []).are_free(Qp), reference_free(rp, [], Qp))
+
+
+@pytest.mark.parametrize("name", ["panda", "iiwa14", "dual_iiwa14", "dual_panda"])
+def test_fast_fk_equals_fk(name):
+    from gcsbridge.robots.model import as_pose
+
+    r = load_robot(name)
+    Q = r.sample_uniform(30, rng=3)
+    base = as_pose(([0.1, -0.2, 0.3], np.array([0.9, 0.1, -0.3, 0.2]) / np.linalg.norm([0.9, 0.1, -0.3, 0.2])))
+    n = len(r.link_names)
+    for links in (list(range(n)), [n - 1], [0, n // 2]):
+        plan = r._fk_plan(links, base)
+        ref = r.fk(Q, base_pose=base)[:, links]
+        assert np.allclose(r._fk_fast(Q, plan), ref, atol=1e-12)
+        assert np.allclose(r._fk_fast(Q[:1], plan), ref[:1], atol=1e-12)
+
+
+def test_vectorized_separating_axis_test_equals_fcl():
+    import fcl
+    from scipy.spatial.transform import Rotation
+
+    from gcsbridge.collision.spheres import _sat_overlap
+
+    rng = np.random.default_rng(2)
+    K = 400
+    Ra, Rb = Rotation.random(K, random_state=3).as_matrix(), Rotation.random(K, random_state=4).as_matrix()
+    ca, cb = rng.normal(size=(K, 3)) * 0.4, rng.normal(size=(K, 3)) * 0.4
+    ha, hb = rng.uniform(0.05, 0.4, (K, 3)), rng.uniform(0.05, 0.4, (K, 3))
+    got = _sat_overlap(ca, Ra, ha, cb, Rb, hb)
+    ref = np.array([fcl.collide(fcl.CollisionObject(fcl.Box(*(2 * ha[k])), fcl.Transform(Ra[k], ca[k])),
+                                fcl.CollisionObject(fcl.Box(*(2 * hb[k])), fcl.Transform(Rb[k], cb[k])),
+                                fcl.CollisionRequest(), fcl.CollisionResult()) > 0 for k in range(K)])
+    assert 0.1 < ref.mean() < 0.9
+    assert np.array_equal(got, ref)

@@ -150,6 +150,30 @@ def _obb_overlap(ca, Ra, ha, cb, Rb, hb, eps=1e-9):
     return ~sep
 
 
+_ONES3 = np.ones(3)
+_ONES4 = np.ones(4)
+_I1 = np.array([1, 2, 0])
+_I2 = np.array([2, 0, 1])
+
+
+def _sat_overlap(ca, Ra, ha, cb, Rb, hb, eps=1e-9):
+    """Separating-axis test of oriented boxes (the 15 axes of :func:`_obb_overlap`, all at once), batched over the
+    leading axes: centres ``(..., 3)``, axes ``(..., 3, 3)`` (columns = box axes in the world), half extents
+    ``(..., 3)``. Returns ``bool[...]``: True where the boxes intersect (touching counts as intersecting)."""
+    RaT = np.swapaxes(Ra, -1, -2)
+    R = np.matmul(RaT, Rb)  # Ra^T Rb
+    t = np.matmul(RaT, (cb - ca)[..., None])[..., 0]  # Ra^T (cb - ca)
+    AR = np.abs(R) + eps
+    sep = (np.abs(t) > ha + np.matmul(AR, hb[..., None])[..., 0]).any(-1)  # the axes of box a
+    tb = np.matmul(t[..., None, :], R)[..., 0, :]  # R^T t
+    sep |= (np.abs(tb) > np.matmul(ha[..., None, :], AR)[..., 0, :] + hb).any(-1)  # the axes of box b
+    lhs = np.abs(t[..., _I2, None] * R[..., _I1, :] - t[..., _I1, None] * R[..., _I2, :])  # cross products a_i x b_j
+    rhs = (ha[..., _I1, None] * AR[..., _I2, :] + ha[..., _I2, None] * AR[..., _I1, :]
+           + hb[..., None, _I1] * AR[..., :, _I2] + hb[..., None, _I2] * AR[..., :, _I1])
+    sep |= (lhs > rhs).any(axis=(-1, -2))
+    return ~sep
+
+
 class _Frames:
     """FK result of one chunk (``R`` (L, 3, 3, n), ``p`` (L, 3, n)) with a cache of derived per-body arrays."""
 
@@ -317,9 +341,11 @@ class SphereRobotChecker(BatchCollisionChecker):
         self._build_bodies()
         self._build_pairs()
         self._precheck_static()
+        self._lo_tol = self.lower - 1e-5
+        self._hi_tol = self.upper + 1e-5
         self._build_dense()
         if self._dense is not None and self._dense["extras"] is not None:
-            self.dense_max = 64
+            self.dense_max = 1024  # the chunked path is slower for non-sphere primitives (measured crossover)
 
     # ------------------------------------------------------------------------------------------------------------
     def _build_bodies(self) -> None:
@@ -799,6 +825,10 @@ class SphereRobotChecker(BatchCollisionChecker):
                 raise InvalidInputError(
                     f"Q[{r}]: joint {self.robot.joint_names[c]!r} = {Q[r, c]!r} is outside the joint limits "
                     f"[{self.lower[c]!r}, {self.upper[c]!r}] (pass check_limits=False to allow it)")
+        return self._free_valid(Q)
+
+    def _free_valid(self, Q: np.ndarray) -> np.ndarray:
+        """``bool[N]`` for a validated ``(N, dim)`` float array inside the limits."""
         N = Q.shape[0]
         if self._always_colliding:
             return np.zeros(N, dtype=bool)
@@ -809,83 +839,158 @@ class SphereRobotChecker(BatchCollisionChecker):
             out[s:s + self.chunk_size] = self._chunk(Q[s:s + self.chunk_size])
         return out
 
-    dense_max = 24
-    """Batches of at most this many configurations take the dense path (all spheres x all obstacles, 4x4 FK)."""
+    def are_free(self, Q) -> np.ndarray:
+        """``bool[n]``: which rows of ``Q`` (shape ``(n, dim)``) are collision-free. Counts ``n`` checks.
+
+        A float64 ``(n, dim)`` array inside the limits goes straight to the checker (one fused bounds test, which
+        NaN also fails); anything else takes the base class's full validation and its error messages.
+        """
+        if (self.check_limits and type(Q) is np.ndarray and Q.dtype == np.float64 and Q.ndim == 2
+                and Q.shape[1] == self.dim and Q.shape[0] and ((Q >= self._lo_tol) & (Q <= self._hi_tol)).all()):
+            self.num_checks += Q.shape[0]
+            return self._free_valid(Q)
+        return super().are_free(Q)
+
+    def is_free(self, q) -> bool:
+        """Whether the single configuration ``q`` (shape ``(dim,)``) is collision-free."""
+        if (self.check_limits and type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (self.dim,)
+                and ((q >= self._lo_tol) & (q <= self._hi_tol)).all()):
+            self.num_checks += 1
+            return bool(self._free_valid(q[None, :])[0])
+        return super().is_free(q)
+
+    dense_max = 128
+    """Batches of at most this many configurations (1024 for robots with non-sphere primitives) take the small-batch path (:meth:`_dense_free`: every moving
+    sphere against every obstacle it may hit and every enabled sphere pair, in float64, with a fixed number of numpy
+    calls); larger ones the chunked coarse-to-fine path. Both give the same answers (tests/test_spheres.py)."""
 
     def _build_dense(self) -> None:
-        """Arrays for :meth:`_dense_free` (robots without non-sphere primitives only)."""
+        """Precomputed float64 tables of :meth:`_dense_free` (``self._dense``; None if some non-sphere primitive
+        needs the fcl fallback against obstacles, then every batch takes the chunked path)."""
+        from ..robots.model import _axis_frame
+
         self._dense = None
         ex = self._build_dense_extras()
         if ex is False:
             return
-        dt = self.dtype
+        rb = self.robot
+        pad = self.padding
+        slot = {li: k for k, li in enumerate(self._fk_links)}
+        plan = rb._fk_plan(self._fk_links, self.base_pose)
         offs = np.cumsum([0] + [len(b["C"]) for b in self._bodies])
         root = np.concatenate([[b["root"]] * len(b["C"]) for b in self._bodies]).astype(np.int64)
-        C = np.concatenate([b["centers"] for b in self._bodies]).astype(dt)
-        r = np.concatenate([b["radii"] for b in self._bodies]).astype(dt)
+        C = np.concatenate([b["centers"] for b in self._bodies]).reshape(-1, 3).astype(float)
+        r = np.concatenate([b["radii"] for b in self._bodies]).astype(float)
         moving = np.concatenate([[not b["static"]] * len(b["C"]) for b in self._bodies]).astype(bool)
+        mv = np.flatnonzero(moving)
+        Ch = np.concatenate([C, np.ones((len(C), 1))], axis=1)[:, :, None]  # (S, 4, 1) homogeneous centres
         ia = [offs[pr["a"]] + pr["ia"] for pr in self._pairs if not pr["static"]]
         ib = [offs[pr["b"]] + pr["ib"] for pr in self._pairs if not pr["static"]]
         ia = np.concatenate(ia).astype(np.int64) if ia else np.zeros(0, np.int64)
         ib = np.concatenate(ib).astype(np.int64) if ib else np.zeros(0, np.int64)
-        mv = np.flatnonzero(moving)
-        pad = self.padding
-        o = self._obs
-        # (moving sphere, obstacle) pairs to check: those of the body's (reach-culled, filtered) obstacle lists
-        counts = {"box": len(o.box_c), "sphere": len(o.sph_c), "capsule": len(o.cap_a), "cylinder": len(o.cyl_c)}
-        masks = {}
-        for kind, n_k in counts.items():
-            rows = []
-            for b in self._bodies:
-                if b["static"]:
-                    continue
-                m = np.zeros(n_k, dtype=bool)
-                m[b["obs_by_kind"].get(kind, np.zeros(0, np.int64))] = True
-                rows += [m] * len(b["C"])
-            M = np.array(rows, dtype=bool).reshape(len(mv), n_k)
-            masks[kind] = None if M.all() else M[None]
-        self._dense = dict(extras=ex, offs=offs, masks=masks, root=root[mv], C=C[mv], r=r[mv] + dt(pad), ia=ia, ib=ib, r_all=r, root_all=root,
-                           C_all=C, thr_self=(r[ia] + r[ib] + dt(pad)) ** 2, mv=mv,
-                           boxR=o.box_R, boxc=o.box_c, boxh=o.box_h, sphc=o.sph_c, sphr=o.sph_r,
-                           capa=o.cap_a, capu=o.cap_u, capL=o.cap_L, capr=o.cap_r,
-                           cylc=o.cyl_c, cylu=o.cyl_u, cylhl=o.cyl_hl, cylr=o.cyl_r)
+        # every obstacle as an affine map world -> obstacle frame, all in one (4, 3 O) matrix: loc = [x, 1] @ W
+        o = _ObstacleSet(self.obstacles, self.cylinder_model, np.float64)
+        frames = []
+        for k in range(len(o.box_c)):
+            frames.append((o.box_R[k], o.box_c[k]))
+        for k in range(len(o.sph_c)):
+            frames.append((np.eye(3), o.sph_c[k]))
+        for k in range(len(o.cap_a)):
+            frames.append((_axis_frame(o.cap_u[k]), o.cap_a[k] + o.cap_u[k] * o.cap_L[k] / 2))
+        for k in range(len(o.cyl_c)):
+            frames.append((_axis_frame(o.cyl_u[k]), o.cyl_c[k]))
+        nO = len(frames)
+        W = np.zeros((4, 3 * nO))
+        for k, (R, c) in enumerate(frames):
+            W[:3, 3 * k:3 * k + 3] = R
+            W[3, 3 * k:3 * k + 3] = -(R.T @ c)
+        nb, ns, nc = len(o.box_c), len(o.sph_c), len(o.cap_a)
+        # squared thresholds (moving sphere, obstacle); -1 where the pair is not checked (reach culling, filters)
+        ro = np.concatenate([np.zeros(nb), o.sph_r, o.cap_r, np.zeros(len(o.cyl_c))])
+        thr = (r[mv][:, None] + ro[None, :] + pad) ** 2
+        start = {"box": 0, "sphere": nb, "capsule": nb + ns, "cylinder": nb + ns + nc}
+        keep = np.zeros((len(mv), nO), dtype=bool)
+        row = 0
+        for bi, b in enumerate(self._bodies):
+            if b["static"]:
+                continue
+            for kind, idx in b["obs_by_kind"].items():
+                keep[row:row + len(b["C"]), start[kind] + idx] = True
+            row += len(b["C"])
+        thr[~keep] = -1.0
+        used = np.flatnonzero(keep.any(axis=0))  # obstacles no moving sphere may hit are dropped
+        kind_of = np.repeat(np.arange(4), [nb, ns, nc, len(o.cyl_c)])[used]
+        sl = {k: np.flatnonzero(kind_of == j) for j, k in enumerate(("box", "sphere", "capsule", "cylinder"))}
+        cols3 = (3 * used[:, None] + np.arange(3)).ravel()
+        half = np.concatenate([o.box_h, np.zeros((ns, 3)),
+                               np.stack([np.zeros(nc), np.zeros(nc), o.cap_L / 2], axis=1).reshape(-1, 3),
+                               np.stack([o.cyl_r, np.zeros(len(o.cyl_c)), o.cyl_hl], axis=1).reshape(-1, 3)])[used]
+        self._dense = dict(
+            plan=plan, sph_slot=_rows(plan, [slot[li] for li in root]), Ch=Ch, mv=mv,
+            all_moving=len(mv) == len(r), W=W[:, cols3], nO=len(used), thr=thr[:, used].ravel(),
+            sl={k: v for k, v in sl.items() if len(v)}, half=half, only_box=len(sl["box"]) == len(used),
+            ia=ia, ib=ib, thr_self=(r[ia] + r[ib] + pad) ** 2, r_all=r,
+            extras=None if ex is None else self._small_extras_tables(ex, slot),
+        )
 
     def _dense_free(self, Q: np.ndarray) -> np.ndarray:
-        """All moving spheres against all obstacles and all enabled sphere pairs: few numpy calls, for tiny N."""
+        """Small batches: every moving sphere against every obstacle it may hit and every enabled sphere pair, with
+        a fixed number of numpy calls (one product for all obstacle frames), in float64."""
         D = self._dense
-        dt = self.dtype
-        T = self.robot._fk_small(Q, self.base_pose, links=self._fk_links).astype(dt)
-        Tb = T[:, D["root_all"]]  # (n, S, 4, 4)
-        X = np.einsum("nsij,sj->nsi", Tb[:, :, :3, :3], D["C_all"]) + Tb[:, :, :3, 3]
-        hit = np.zeros(Q.shape[0], dtype=bool)
-        Xm = X[:, D["mv"], None, :]  # (n, S, 1, 3)
-        r2 = (D["r"] ** 2)[None, :, None]
-        if len(D["boxc"]):
-            loc = np.einsum("nsbj,bji->nsbi", Xm - D["boxc"], D["boxR"])
-            q = np.maximum(np.abs(loc) - D["boxh"], 0)
-            hit |= _any_masked(np.einsum("nsbi,nsbi->nsb", q, q) < r2, D["masks"]["box"])
-        if len(D["sphc"]):
-            d = Xm - D["sphc"]
-            thr = D["r"][:, None] + D["sphr"][None, :]
-            hit |= _any_masked(np.einsum("nsbi,nsbi->nsb", d, d) < thr * thr, D["masks"]["sphere"])
-        if len(D["capa"]):
-            d = Xm - D["capa"]
-            t = np.clip(np.einsum("nsbi,bi->nsb", d, D["capu"]), 0, D["capL"])
-            d = d - t[..., None] * D["capu"]
-            thr = D["r"][:, None] + D["capr"][None, :]
-            hit |= _any_masked(np.einsum("nsbi,nsbi->nsb", d, d) < thr * thr, D["masks"]["capsule"])
-        if len(D["cylc"]):
-            d = Xm - D["cylc"]
-            z = np.einsum("nsbi,bi->nsb", d, D["cylu"])
-            rad = np.sqrt(np.maximum(np.einsum("nsbi,nsbi->nsb", d, d) - z * z, 0))
-            dr = np.maximum(rad - D["cylr"], 0)
-            dz = np.maximum(np.abs(z) - D["cylhl"], 0)
-            hit |= _any_masked(dr * dr + dz * dz < r2, D["masks"]["cylinder"])
-        if len(D["ia"]):
-            d = X[:, D["ia"]] - X[:, D["ib"]]
-            hit |= np.any(np.einsum("npi,npi->np", d, d) < D["thr_self"], axis=1)
-        if D["extras"] is not None:
-            hit |= self._dense_extras_hit(D["extras"], T, X)
+        n = Q.shape[0]
+        Ts = self.robot._fk_fast(Q, D["plan"], raw=True)  # (n, rows, 4, 4); body k is row _rows(plan, k)
+        Xh = np.matmul(Ts[:, D["sph_slot"]], D["Ch"])[..., 0]  # (n, S, 4) homogeneous world centres
+        Xm = Xh if D["all_moving"] else Xh[:, D["mv"]]
+        hit = np.zeros(n, dtype=bool)
+        if D["nO"]:
+            loc = np.matmul(Xm, D["W"]).reshape(n, Xm.shape[1], D["nO"], 3)  # every sphere in every obstacle frame
+            if D["only_box"]:
+                q = np.abs(loc)
+                q -= D["half"]
+                np.maximum(q, 0.0, out=q)
+                np.square(q, out=q)
+                s2 = np.matmul(q, _ONES3)
+            else:
+                s2 = np.empty(loc.shape[:3])
+                sl = D["sl"]
+                h = D["half"]
+                if "box" in sl:
+                    q = np.maximum(np.abs(loc[:, :, sl["box"]]) - h[sl["box"]], 0.0)
+                    s2[:, :, sl["box"]] = (q * q).sum(-1)
+                if "sphere" in sl:
+                    q = loc[:, :, sl["sphere"]]
+                    s2[:, :, sl["sphere"]] = (q * q).sum(-1)
+                if "capsule" in sl:
+                    q = loc[:, :, sl["capsule"]]
+                    hl = h[sl["capsule"], 2]
+                    dz = q[..., 2] - np.clip(q[..., 2], -hl, hl)
+                    s2[:, :, sl["capsule"]] = q[..., 0] ** 2 + q[..., 1] ** 2 + dz * dz
+                if "cylinder" in sl:
+                    q = loc[:, :, sl["cylinder"]]
+                    dr = np.maximum(np.hypot(q[..., 0], q[..., 1]) - h[sl["cylinder"], 0], 0.0)
+                    dz = np.maximum(np.abs(q[..., 2]) - h[sl["cylinder"], 2], 0.0)
+                    s2[:, :, sl["cylinder"]] = dr * dr + dz * dz
+            hit |= np.logical_or.reduce(s2.reshape(n, -1) < D["thr"], axis=1)
+        # the later tests only for the configurations still free
+        if len(D["ia"]) or D["extras"] is not None:
+            live = np.flatnonzero(~hit)
+            if len(live) == 0:
+                return ~hit
+            if len(live) < n:
+                Ts, Xh = Ts[live], Xh[live]
+            if len(D["ia"]):
+                dlt = np.take(Xh, D["ia"], axis=1)
+                dlt -= np.take(Xh, D["ib"], axis=1)  # homogeneous: the 4th coordinate is 0
+                np.square(dlt, out=dlt)
+                h = np.logical_or.reduce(np.matmul(dlt, _ONES4) < D["thr_self"], axis=1)
+                if D["extras"] is not None and h.any():
+                    keep = ~h
+                    hit[live[h]] = True
+                    live, Ts, Xh = live[keep], Ts[keep], Xh[keep]
+                else:
+                    hit[live] = h
+            if D["extras"] is not None and len(live):
+                hit[live] = self._dense_extras_hit(D["extras"], Ts, Xh)
         return ~hit
 
     def _build_dense_extras(self):
@@ -939,82 +1044,142 @@ class SphereRobotChecker(BatchCollisionChecker):
                     env_bs=np.array(env_bs, np.int64).reshape(-1, 2), xs=np.array(xs, np.int64).reshape(-1, 2),
                     xx=xx, prims=prims, sat=sat)
 
-    def _dense_extras_hit(self, D, T, X) -> np.ndarray:
-        """bool[n]: a non-sphere primitive collides (obstacles, robot spheres, other primitives); dense path."""
-        n = T.shape[0]
-        dt = self.dtype
+    def _small_extras_tables(self, ex: dict, slot: dict) -> dict:
+        """float64 index tables of the non-sphere primitives for :meth:`_dense_extras_hit` (from
+        :meth:`_build_dense_extras`, whose rows index the primitives ``E``)."""
+        prims = ex["prims"]
+        o = self._obs
         pad = self.padding
-        TE = T[:, D["roots"]] @ D["P"].astype(dt)  # (n, E, 4, 4)
-        hit = np.zeros(n, dtype=bool)
-        obs = self._obs
-        prims = D["prims"]
-        sat = D["sat"]
-        if sat is not None:
-            K = len(sat["a"])
-            Ta = TE[:, sat["a"]]
-            cb = np.empty((n, K, 3), dtype=dt)
-            Rb = np.empty((n, K, 3, 3), dtype=dt)
-            ne = sat["n_env"]
-            cb[:, :ne] = sat["cb_env"]
-            Rb[:, :ne] = sat["Rb_env"]
-            if K > ne:
-                Tr = TE[:, sat["b_rob"]]
-                cb[:, ne:] = Tr[:, :, :3, 3]
-                Rb[:, ne:] = Tr[:, :, :3, :3]
-            ov = _obb_overlap(Ta[:, :, :3, 3].reshape(-1, 3).T, Ta[:, :, :3, :3].reshape(-1, 3, 3).transpose(1, 2, 0),
-                              np.broadcast_to(sat["ha"], (n, K, 3)).reshape(-1, 3).T, cb.reshape(-1, 3).T,
-                              Rb.reshape(-1, 3, 3).transpose(1, 2, 0),
-                              np.broadcast_to(sat["hb"], (n, K, 3)).reshape(-1, 3).T)
-            hit |= ov.reshape(n, K).any(axis=1)
-        for kind_rows, centres, radii in ((D["env_bs"], obs.sph_c, obs.sph_r), (D["xs"], None, None)):
-            if not len(kind_rows):
+        # separating-axis tests, each behind an exact, conservative prefilter (boxes that intersect have the
+        # bounding sphere of one within reach of the other): robot box centre vs obstacle box (squared distance
+        # < |h_a|^2) and robot box vs robot box (centre distance < |h_a| + |h_b|)
+        sat = None
+        env_bb = ex["env_bb"]
+        bbx = [(ka, kb) for ka, kb in ex["xx"] if prims[ka].kind == "box" and prims[kb].kind == "box"]
+        if len(env_bb) or bbx:
+            pmax = max(pad, 0.0)
+            ha = {k: np.asarray(prims[k].half_extents, float) + pmax for k in range(len(prims))
+                  if prims[k].kind == "box"}
+            rho = {k: float(np.linalg.norm(h)) + 1e-9 for k, h in ha.items()}
+            eb = sorted({int(k) for k, _ in env_bb})
+            ob = sorted({int(o) for _, o in env_bb})
+            Wb = np.zeros((4, 3 * len(ob)))
+            for j, oi in enumerate(ob):
+                R, c = o.box_R[oi].astype(float), o.box_c[oi].astype(float)
+                Wb[:3, 3 * j:3 * j + 3] = R
+                Wb[3, 3 * j:3 * j + 3] = -(R.T @ c)
+            thr = -np.ones((len(eb), len(ob)))
+            for k, oi in env_bb:
+                thr[eb.index(int(k)), ob.index(int(oi))] = rho[int(k)] ** 2
+            sat = dict(eb=np.array(eb, np.int64), ob=np.array(ob, np.int64), Wb=Wb,
+                       hb_env=o.box_h.astype(float)[ob].reshape(-1, 3), thr_env=thr,
+                       cb_env=o.box_c.astype(float)[ob].reshape(-1, 3), Rb_env=o.box_R.astype(float)[ob].reshape(-1, 3, 3),
+                       ha_eb=np.array([ha[k] for k in eb]).reshape(-1, 3),
+                       ra=np.array([a for a, _ in bbx], np.int64), rb=np.array([b for _, b in bbx], np.int64),
+                       ha_ra=np.array([ha[a] for a, _ in bbx]).reshape(-1, 3),
+                       hb_rb=np.array([prims[b].half_extents for _, b in bbx], float).reshape(-1, 3),
+                       thr_rob=np.array([(rho[a] + np.linalg.norm(prims[b].half_extents) + 1e-9) ** 2
+                                         for a, b in bbx]))
+        point_sets = []  # (extra ids, obstacle-sphere or robot-sphere index, is_obstacle, per-kind selections)
+        for rows, is_obs in ((ex["env_bs"], True), (ex["xs"], False)):
+            if not len(rows):
                 continue
-            e, j = kind_rows[:, 0], kind_rows[:, 1]
-            A = TE[:, e, :3, :3]
-            c = TE[:, e][:, :, :3, 3]
-            pts = centres[j][None] if centres is not None else X[:, j]  # (n or 1, K, 3)
-            rs = radii[j] if radii is not None else self._dense["r_all"][j]
-            loc = np.einsum("nkji,nkj->nki", A, pts - c)  # A^T (x - c)
-            s2 = np.empty(loc.shape[:2], dtype=dt)
-            for kind in ("box", "cylinder"):
-                sel = np.array([prims[k].kind == kind for k in e])
-                if not sel.any():
-                    continue
-                L = loc[:, sel]
-                if kind == "box":
-                    h = np.array([prims[k].half_extents for k in e[sel]], dtype=dt)
-                    q = np.maximum(np.abs(L) - h, 0)
-                    s2[:, sel] = (q * q).sum(-1)
-                else:
-                    rc = np.array([prims[k].radius for k in e[sel]], dtype=dt)
-                    hl = np.array([prims[k].length / 2 for k in e[sel]], dtype=dt)
-                    dr = np.maximum(np.hypot(L[..., 0], L[..., 1]) - rc, 0)
-                    dz = np.maximum(np.abs(L[..., 2]) - hl, 0)
-                    s2[:, sel] = dr * dr + dz * dz
-            thr = rs + dt(pad)
-            hit |= (s2 < thr * thr).any(axis=1)
-        bo = []  # (box, other) or (other, other) pairs: exact bounding-sphere prefilter, then fcl
-        for ka, kb in D["xx"]:
+            e, j = rows[:, 0], rows[:, 1]
+            kinds = np.array([prims[k].kind for k in e])
+            box = np.flatnonzero(kinds == "box")
+            cyl = np.flatnonzero(kinds == "cylinder")
+            if is_obs:
+                centres = o.sph_c[j].astype(float)
+                rr = o.sph_r[j].astype(float)
+            else:
+                centres = None
+                rr = self._dense_r_all()[j]
+            point_sets.append(dict(
+                e=e, j=j, centres=centres, thr=(rr + pad) ** 2, box=box, cyl=cyl,
+                h=np.array([prims[k].half_extents for k in e[box]], dtype=float).reshape(-1, 3),
+                rc=np.array([prims[k].radius for k in e[cyl]], dtype=float),
+                hl=np.array([prims[k].length / 2 for k in e[cyl]], dtype=float)))
+        bo = []
+        for ka, kb in ex["xx"]:
             if prims[ka].kind == "box" and prims[kb].kind == "box":
                 continue
             bo.append((kb, ka) if prims[ka].kind != "box" else (ka, kb))
+        fallback = None
         if bo:
             ka = np.array([a for a, _ in bo])
             kb = np.array([b for _, b in bo])
-            Ta, Tb_ = TE[:, ka], TE[:, kb]  # (n, P, 4, 4)
-            d = Tb_[:, :, :3, 3] - Ta[:, :, :3, 3]
-            loc = np.einsum("npji,npj->npi", Ta[:, :, :3, :3], d)
-            isbox = np.array([prims[a].kind == "box" for a in ka])
-            h = np.array([prims[a].half_extents if prims[a].kind == "box" else np.zeros(3) for a in ka])
-            q = np.maximum(np.abs(loc) - h, 0)
-            s2 = np.where(isbox, (q * q).sum(-1), (loc * loc).sum(-1))
-            rq = np.array([prims[b].bounding_radius + (0 if prims[a].kind == "box" else prims[a].bounding_radius)
-                           for a, b in bo]) + pad
-            ni, pi = np.nonzero((s2 < rq * rq) & ~hit[:, None])
+            fallback = dict(pairs=bo, ka=ka, kb=kb, isbox=np.array([prims[a].kind == "box" for a in ka]),
+                            h=np.array([prims[a].half_extents if prims[a].kind == "box" else np.zeros(3) for a in ka]),
+                            rq2=(np.array([prims[b].bounding_radius + (0 if prims[a].kind == "box" else
+                                                                       prims[a].bounding_radius)
+                                           for a, b in bo]) + pad) ** 2)
+        plan = self.robot._fk_plan(self._fk_links, self.base_pose)
+        return dict(slots=_rows(plan, [slot[int(li)] for li in ex["roots"]]), P=ex["P"].astype(float),
+                    prims=prims, sat=sat, point_sets=point_sets, fallback=fallback)
+
+    def _dense_r_all(self) -> np.ndarray:
+        return np.concatenate([b["radii"] for b in self._bodies]).astype(float)
+
+    def _dense_extras_hit(self, D, Ts, Xh) -> np.ndarray:
+        """bool[n]: a non-sphere primitive collides (obstacle boxes and spheres, robot spheres, other primitives);
+        small-batch path, float64, precomputed tables (:meth:`_small_extras_tables`)."""
+        n = Ts.shape[0]
+        TE = np.matmul(Ts[:, D["slots"]], D["P"])  # (n, E, 4, 4) world poses of the primitives
+        hit = np.zeros(n, dtype=bool)
+        sat = D["sat"]
+        if sat is not None:
+            cand = []  # (configuration, robot box centre, axes, half extents, other centre, axes, half extents)
+            if len(sat["eb"]):
+                Te = TE[:, sat["eb"]]
+                loc = np.matmul(Te[:, :, :, 3], sat["Wb"]).reshape(n, len(sat["eb"]), len(sat["ob"]), 3)
+                q = np.abs(loc)
+                q -= sat["hb_env"]
+                np.maximum(q, 0.0, out=q)
+                ni, ei, oi = np.nonzero(np.einsum("nkoi,nkoi->nko", q, q) < sat["thr_env"])
+                if len(ni):
+                    Ta = Te[ni, ei]
+                    cand.append((ni, Ta[:, :3, 3], Ta[:, :3, :3], sat["ha_eb"][ei], sat["cb_env"][oi],
+                                 sat["Rb_env"][oi], sat["hb_env"][oi]))
+            if len(sat["ra"]):
+                Ta_, Tb_ = TE[:, sat["ra"]], TE[:, sat["rb"]]
+                dlt = Ta_[:, :, :3, 3] - Tb_[:, :, :3, 3]
+                ni, ki = np.nonzero(np.einsum("nki,nki->nk", dlt, dlt) < sat["thr_rob"])
+                if len(ni):
+                    Ta, Tb = Ta_[ni, ki], Tb_[ni, ki]
+                    cand.append((ni, Ta[:, :3, 3], Ta[:, :3, :3], sat["ha_ra"][ki], Tb[:, :3, 3], Tb[:, :3, :3],
+                                 sat["hb_rb"][ki]))
+            for ni, ca, Ra, ha, cb, Rb, hb in cand:
+                hit[ni[_sat_overlap(ca, Ra, ha, cb, Rb, hb)]] = True
+        for ps in D["point_sets"]:
+            e = ps["e"]
+            Te = TE[:, e]
+            A = Te[:, :, :3, :3]
+            c = Te[:, :, :3, 3]
+            pts = ps["centres"][None] if ps["centres"] is not None else Xh[:, ps["j"], :3]
+            loc = np.matmul((pts - c)[:, :, None, :], A)[:, :, 0]  # A^T (x - c), (n, K, 3)
+            s2 = np.empty(loc.shape[:2])
+            if len(ps["box"]):
+                q = np.maximum(np.abs(loc[:, ps["box"]]) - ps["h"], 0.0)
+                s2[:, ps["box"]] = (q * q).sum(-1)
+            if len(ps["cyl"]):
+                L = loc[:, ps["cyl"]]
+                dr = np.maximum(np.hypot(L[..., 0], L[..., 1]) - ps["rc"], 0.0)
+                dz = np.maximum(np.abs(L[..., 2]) - ps["hl"], 0.0)
+                s2[:, ps["cyl"]] = dr * dr + dz * dz
+            hit |= (s2 < ps["thr"]).any(axis=1)
+        fb = D["fallback"]
+        if fb is not None:  # (box, other) / (other, other): exact bounding-sphere prefilter, then fcl
+            prims = D["prims"]
+            Ta, Tb_ = TE[:, fb["ka"]], TE[:, fb["kb"]]
+            dlt = Tb_[:, :, :3, 3] - Ta[:, :, :3, 3]
+            loc = np.matmul(dlt[:, :, None, :], Ta[:, :, :3, :3])[:, :, 0]
+            q = np.maximum(np.abs(loc) - fb["h"], 0.0)
+            s2 = np.where(fb["isbox"], (q * q).sum(-1), (loc * loc).sum(-1))
+            ni, pi = np.nonzero((s2 < fb["rq2"]) & ~hit[:, None])
             for i, k in zip(ni, pi):
                 if hit[i]:
                     continue
-                a, b = bo[k]
+                a, b = fb["pairs"][k]
                 hit[i] = self._fcl_pairs(prims[a], TE[i, a, :3, 3][:, None], TE[i, a, :3, :3][:, :, None],
                                          [("prim", prims[b])], (TE[i, b, :3, 3][:, None], TE[i, b, :3, :3][:, :, None]))[0]
         return hit
@@ -1130,11 +1295,10 @@ class SphereRobotChecker(BatchCollisionChecker):
                 f"dtype={np.dtype(self.dtype).name})")
 
 
-def _any_masked(hits: np.ndarray, mask) -> np.ndarray:
-    """``any`` over the last two axes of ``hits`` (n, S, O), restricted to ``mask`` (1, S, O) if given."""
-    if mask is not None:
-        hits &= mask
-    return hits.any(axis=(1, 2))
+def _rows(plan: dict, slots) -> np.ndarray:
+    """Rows of :meth:`RobotModel._fk_fast` (``raw=True``) holding the poses of the plan's links ``slots``."""
+    slots = np.asarray(slots, dtype=np.int64)
+    return slots if plan["rows"] is None else plan["rows"][slots]
 
 
 def _kernel_kind(o: Obstacle, cylinder_model: str) -> str:

@@ -428,47 +428,136 @@ class RobotModel:
             cache[key] = frozenset(need)
         return cache[key]
 
-    def _fk_small(self, Q: np.ndarray, base_pose: np.ndarray | None = None,
-                  links: Sequence[int] | None = None) -> np.ndarray:
-        """Forward kinematics as ``(N, L, 4, 4)`` homogeneous transforms by chained 4x4 products (no validation).
+    def _fk_plan(self, links: Sequence[int], base_pose: np.ndarray | None = None) -> dict:
+        """Precomputed tables of :meth:`_fk_fast` for the poses of ``links`` (cached per links and base pose).
 
-        Fewer, larger numpy calls than :meth:`_fk_soa`: the faster choice for a handful of configurations.
+        Every moving joint's local transform, with the base pose and the fixed joints above it folded in, is an
+        affine function of ``(cos θ, sin θ)`` (revolute; ``θ = multiplier q + offset``) or of ``d`` (prismatic):
+        ``F C Rz(θ) A^T = K0 + cos θ K1 + sin θ K2`` and ``F C Tr(d axis) = K0 + d K1`` with constant 4x4 ``K``.
+        Links rigidly attached to the world get constant poses. The plan lists, in topological order, the moving
+        links with the *slot* of the pose they are multiplied onto (-1: their ``K`` already contains it).
+        """
+        B = np.eye(4) if base_pose is None else np.asarray(base_pose, dtype=float)
+        key = (tuple(int(i) for i in links), B.tobytes())
+        cache = self.__dict__.setdefault("_fk_plan_cache", {})
+        if key in cache:
+            return cache[key]
+        need = self._need(links) | {0}
+        anchor = {0: (-1, B)}  # link -> (slot of the moving ancestor or -1 for the world, constant offset F)
+        slot_of: dict[int, int] = {}
+        K, cols, mult, off, parent_slot, is_rev = [], [], [], [], [], []
+        P0, Pc, Ps = np.diag([0.0, 0.0, 1.0, 1.0]), np.diag([1.0, 1.0, 0.0, 0.0]), np.zeros((4, 4))
+        Ps[1, 0], Ps[0, 1] = 1.0, -1.0
+        for s in self._steps:
+            if s.link not in need:
+                continue
+            a, F = anchor[s.parent]
+            C = np.eye(4)
+            C[:3, :3] = s.M
+            C[:3, 3] = s.t
+            if s.kind == "fixed":
+                anchor[s.link] = (a, F @ C)
+                continue
+            FC = F @ C
+            if s.kind == "revolute":
+                At = np.eye(4)
+                if s.At is not None:
+                    At[:3, :3] = s.At
+                K.append(np.stack([FC @ P0 @ At, FC @ Pc @ At, FC @ Ps @ At]))
+            else:
+                Tr = np.zeros((4, 4))
+                Tr[:3, 3] = s.axis
+                K.append(np.stack([FC, FC @ Tr, np.zeros((4, 4))]))
+            slot_of[s.link] = len(K) - 1
+            anchor[s.link] = (len(K) - 1, np.eye(4))
+            cols.append(s.dof)
+            mult.append(s.multiplier)
+            off.append(s.offset)
+            parent_slot.append(a)
+            is_rev.append(s.kind == "revolute")
+        # the requested links: a moving joint's row itself, or an extra row with a constant K0 = F (K1 = K2 = 0)
+        # on top of its anchor row (or of the world: a constant pose)
+        rows = []
+        zero = np.zeros((4, 4))
+        for li in links:
+            a, F = anchor[int(li)]
+            if a >= 0 and np.array_equal(F, np.eye(4)):
+                rows.append(a)
+                continue
+            K.append(np.stack([F, zero, zero]))
+            cols.append(0)
+            mult.append(1.0)
+            off.append(0.0)
+            parent_slot.append(a)
+            is_rev.append(True)
+            rows.append(len(K) - 1)
+        # order the rows by depth (world rows first), children of one level in the order of their parents, so
+        # that a level whose parents are consecutive rows is one product of two contiguous slices
+        n_rows = len(K)
+        depth = []
+        for j in range(n_rows):
+            depth.append(0 if parent_slot[j] < 0 else depth[parent_slot[j]] + 1)
+        order: list[int] = []
+        new_of: dict[int, int] = {}
+        for d in range(max(depth, default=0) + 1):
+            level = [j for j in range(n_rows) if depth[j] == d]
+            level.sort(key=lambda j: (new_of.get(parent_slot[j], -1), j))
+            for j in level:
+                new_of[j] = len(order)
+                order.append(j)
+        par = [-1 if parent_slot[j] < 0 else new_of[parent_slot[j]] for j in order]
+        steps: list[tuple[int, int, int, int]] = []  # (child start, child stop, parent start, parent stop)
+        for d in range(1, max(depth, default=0) + 1):
+            rows_d = [new_of[j] for j in range(n_rows) if depth[j] == d]
+            c0, c1 = min(rows_d), max(rows_d) + 1
+            ps = [par[c] for c in range(c0, c1)]
+            if ps == list(range(ps[0], ps[0] + len(ps))):
+                steps.append((c0, c1, ps[0], ps[0] + len(ps)))
+            else:
+                steps += [(c, c + 1, par[c], par[c] + 1) for c in range(c0, c1)]
+        n_world = sum(1 for x in par if x < 0)
+        sel = np.array(order, dtype=np.int64)
+        mult_a, off_a = np.array(mult, dtype=float)[sel], np.array(off, dtype=float)[sel]
+        rows = [new_of[j] for j in rows]
+        plan = dict(K=np.array(K, dtype=float).reshape(-1, 3, 16)[sel][:, None], cols=np.array(cols, np.int64)[sel],
+                    mult=mult_a, off=off_a, trivial=bool(np.all(mult_a == 1.0) and np.all(off_a == 0.0)),
+                    all_rev=bool(all(is_rev)), is_rev=np.array(is_rev, dtype=bool)[sel], steps=tuple(steps),
+                    n_world=n_world, rows=None if rows == list(range(n_rows)) else np.array(rows, dtype=np.int64))
+        cache[key] = plan
+        return plan
+
+    def _fk_fast(self, Q: np.ndarray, plan: dict, raw: bool = False) -> np.ndarray:
+        """Poses ``(N, len(links), 4, 4)`` (float64) of the links of ``plan`` (:meth:`_fk_plan`); no validation.
+        ``raw=True`` returns all rows of the plan instead (link ``k`` is row ``plan["rows"][k]``, or ``k`` when
+        ``plan["rows"]`` is None), saving a gather for callers that index the rows themselves.
+
+        A fixed number of small numpy calls (one product for all local transforms, then one 4x4 product per tree
+        level, or per joint where a level's parents are not consecutive rows): the fast choice for small batches
+        (RRT-Connect, bisection, single checks). Rows are stored ``(row, N, 4, 4)`` so that every product writes
+        a contiguous block that overlaps none of its inputs.
         """
         N = Q.shape[0]
-        L = len(self.link_names)
-        consts = self.__dict__.get("_small_consts")
-        if consts is None:
-            consts = []
-            for s in self._steps:
-                C = np.eye(4)
-                C[:3, :3] = s.M
-                C[:3, 3] = s.t
-                At = None
-                if s.At is not None:
-                    At = np.eye(4)
-                    At[:3, :3] = s.At
-                consts.append((C, At))
-            self._small_consts = consts
-        T = np.zeros((N, L, 4, 4))  # links skipped below stay 0 (np.empty left garbage that overflowed in casts)
-        T[:, 0] = np.eye(4) if base_pose is None else base_pose
-        need = None if links is None else self._need(links)
-        for s, (C, At) in zip(self._steps, consts):
-            if need is not None and s.link not in need:
-                continue
-            Tc = T[:, s.parent] @ C
-            if s.kind == "revolute":
-                th = Q[:, s.dof] * s.multiplier + s.offset
-                c, sn = np.cos(th), np.sin(th)
-                c0, c1 = Tc[:, :, 0].copy(), Tc[:, :, 1]
-                Tc[:, :, 0] = c0 * c[:, None] + c1 * sn[:, None]
-                Tc[:, :, 1] = c1 * c[:, None] - c0 * sn[:, None]
-                if At is not None:
-                    Tc = Tc @ At
-            elif s.kind == "prismatic":
-                d = Q[:, s.dof] * s.multiplier + s.offset
-                Tc[:, :3, 3] += (Tc[:, :3, :3] @ s.axis) * d[:, None]
-            T[:, s.link] = Tc
-        return T
+        J = len(plan["cols"])
+        th = Q.T[plan["cols"]]  # (J, N)
+        if not plan["trivial"]:
+            th = th * plan["mult"][:, None] + plan["off"][:, None]
+        coef = np.empty((J, N, 1, 3))
+        coef[..., 0] = 1.0
+        if plan["all_rev"]:
+            np.cos(th, out=coef[:, :, 0, 1])
+            np.sin(th, out=coef[:, :, 0, 2])
+        else:
+            r = plan["is_rev"][:, None]
+            coef[:, :, 0, 1] = np.where(r, np.cos(th), th)
+            coef[:, :, 0, 2] = np.where(r, np.sin(th), 0.0)
+        local = np.matmul(coef, plan["K"]).reshape(J, N, 4, 4)  # local transforms; world poses for world rows
+        T = np.empty_like(local)
+        w = plan["n_world"]
+        T[:w] = local[:w]
+        for c0, c1, p0, p1 in plan["steps"]:
+            np.matmul(T[p0:p1], local[c0:c1], out=T[c0:c1])
+        T = T.transpose(1, 0, 2, 3)
+        return T if raw or plan["rows"] is None else T[:, plan["rows"]]
 
     def fk(self, Q, *, base_pose=None, check_limits: bool = False) -> np.ndarray:
         """World poses of all links for a batch of configurations.
