@@ -32,6 +32,14 @@ from gcsbridge.sets import HPolyhedron
 OPTS = LocalRRTCOptions(n_maxiter=3, n_restart=2, rrt=RRTConnectOptions(range=0.1, max_iterations=1500))
 
 
+def _assert_exactly_free(world, P):
+    """Exact oracle (``BoxWorld.segment_free_exact``, slab clipping; not the planner's checks): no segment of the
+    path meets a box shrunk by just over half the world's resolution, which a dense check at that resolution cannot
+    miss. Fails for a planner (or checker) that lets a colliding segment through."""
+    for a, b in zip(P[:-1], P[1:]):
+        assert world.segment_free_exact(a, b, margin=-0.51 * world.resolution), (a, b)
+
+
 def _regions_around(qa, qb, half=0.05):
     """Two small boxes: R_a has q_a on its boundary (facing q_b), likewise R_b; seeds are their centres."""
     qa, qb = np.asarray(qa, float), np.asarray(qb, float)
@@ -117,6 +125,7 @@ def test_local_rrtc_path_properties(data, seed):
         assert np.all(P >= lo - 1e-12) and np.all(P <= hi + 1e-12)  # inside B_k
         assert np.all(world.lower <= lo) and np.all(hi <= world.upper)
         assert dense_collision_check(P, world, 0.5 * world.resolution)
+        _assert_exactly_free(world, P)
         assert 0 <= res.stats.margin_level < OPTS.n_maxiter and 1 <= res.stats.restart <= OPTS.n_restart
         # the returned box is exactly B(2^k rho)
         rho = initial_local_margin(qa, qb, world.lower, world.upper)
@@ -169,6 +178,7 @@ def test_margin_doubling_reaches_the_box_that_contains_a_detour():
     np.testing.assert_allclose(hi, [5.1 + 0.8, 5.0 + 0.8])
     assert np.all(res.path >= lo - 1e-12) and np.all(res.path <= hi + 1e-12)
     assert res.path[:, 1].max() > 5.5 or res.path[:, 1].min() < 4.5  # went around the wall
+    _assert_exactly_free(world, res.path)
 
 
 def test_not_found_when_no_path_exists():
@@ -296,6 +306,7 @@ def test_witness_statuses_exactly_when_they_apply():
     assert res.success
     np.testing.assert_array_equal(res.path[0], res.witness.q_a)
     np.testing.assert_array_equal(res.path[-1], res.witness.q_b)
+    _assert_exactly_free(gap, res.path)
 
 
 def test_witness_outside_joint_limits_is_reported():

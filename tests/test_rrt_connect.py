@@ -34,6 +34,21 @@ def _assert_valid_path(res, q_start, q_goal, world, lower, upper, step):
     np.testing.assert_array_equal(path[-1], q_goal)
     assert np.all(path >= np.asarray(lower) - 1e-12) and np.all(path <= np.asarray(upper) + 1e-12)
     assert world.edges_free(path[:-1], path[1:], step).all()
+    assert_exactly_free(world, path, step)
+
+
+def assert_exactly_free(world, path, step):
+    """Exact oracle (``BoxWorld.segment_free_exact``, slab clipping; not the planner's ``edges_free``): no segment
+    of ``path`` meets a box shrunk by just over ``step / 2``. A dense check at ``step`` cannot miss such a crossing,
+    so this holds for every correct planner and fails for one that reports a colliding edge free."""
+    for a, b in zip(path[:-1], path[1:]):
+        assert world.segment_free_exact(a, b, margin=-0.51 * step), (a, b)
+
+
+def assert_edges_exactly_free(world, Qa, Qb, step):
+    """:func:`assert_exactly_free` for a set of edges ``Qa[i] -> Qb[i]`` (tree edges)."""
+    for a, b in zip(Qa, Qb):
+        assert world.segment_free_exact(a, b, margin=-0.51 * step), (a, b)
 
 
 # --------------------------------------------------------------------------------------------------- properties
@@ -83,6 +98,7 @@ def test_trees_are_valid_and_inside_the_box(data, seed):
             lengths = np.linalg.norm(Qb - Qa, axis=1)
             assert np.all(lengths <= opts.range + 1e-9)  # every edge is one step of at most `range`
             assert world.edges_free(Qa, Qb, world.resolution).all()
+            assert_edges_exactly_free(world, Qa, Qb, world.resolution)
     if res.success:
         _assert_valid_path(res, qs, qg, world, lo, hi, world.resolution)
 
@@ -123,6 +139,7 @@ def test_random_shortcut_points_are_original_vertices():
     for p in out:
         assert np.any(np.all(res.path == p, axis=1))
     assert world.edges_free(out[:-1], out[1:], 0.01).all()
+    assert_exactly_free(world, out, 0.01)
 
 
 @given(st.integers(2, 5), st.integers(0, 2**31 - 1), st.integers(1, 400))
@@ -161,6 +178,7 @@ def test_kdtree_on_large_trees_still_solves():
     res = rrt_connect([0.1] * 3, [0.9, 0.1, 0.1], world, lower=world.lower, upper=world.upper, options=opts, rng=1)
     assert res.success
     assert world.edges_free(res.path[:-1], res.path[1:]).all()
+    assert_exactly_free(world, res.path, world.resolution)
 
 
 def test_time_budget():
@@ -308,19 +326,47 @@ def test_endpoint_statuses_exactly_when_they_apply(data, seed):
         assert (res.status is RRTStatus.BUDGET_EXHAUSTED) == (res.stats.iterations == 50 and res.path is None)
 
 
-def test_bench_rrtc_smoke(tmp_path):
+def test_bench_rrtc_smoke(tmp_path, monkeypatch):
     import argparse
+    import json
 
+    import gcsbridge.rrt_connect as rc
     from gcsbridge.bench import rrtc
+    from gcsbridge.scenes import load_mbm_problem, make_checker
 
+    pytest.importorskip("fcl")
+    paths = []
+    real = rc.rrt_connect
+
+    def spy(q0, q1, *a, **kw):  # record the planned path for an independent re-check
+        res = real(q0, q1, *a, **kw)
+        paths.append((np.array(q0, float), np.array(q1, float), None if res.path is None else res.path.copy()))
+        return res
+
+    monkeypatch.setattr(rc, "rrt_connect", spy)
     parser = argparse.ArgumentParser()
     rrtc.add_arguments(parser)
     args = parser.parse_args(["--out", str(tmp_path), "--scenes", "table_pick", "--problems", "1",
                               "--planners", "gcsbridge", "--max-seconds", "5"])
     assert rrtc.run(args) == 0
     text = (tmp_path / "rrtc_summary.md").read_text()
-    assert "| ALL | gcsbridge | 1 |" in text
-    assert (tmp_path / "rrtc_runs.jsonl").read_text().count("\n") == 1
+    assert "| ALL | gcsbridge | 1 | 100% |" in text
+    lines = (tmp_path / "rrtc_runs.jsonl").read_text().splitlines()
+    assert len(lines) == 1
+    rec = json.loads(lines[0])
+    assert rec["success"] is True and rec["valid"] is True and rec["status"] == "success"
+    assert rec["problem"] == "table_pick#0" and rec["planner"] == "gcsbridge"
+    # the planned path, re-checked by python-fcl on the robot's spheres every 0.01 rad (the bench checks 0.05)
+    assert len(paths) == 1 and paths[0][2] is not None
+    q0, q1, P = paths[0]
+    sc = load_mbm_problem("table_pick", 0)
+    np.testing.assert_array_equal(P[0], sc.start)
+    assert any(np.array_equal(P[-1], g) for g in np.atleast_2d(sc.goals))
+    fcl_checker = make_checker(sc, backend="fcl")
+    n = np.maximum(np.ceil(np.linalg.norm(np.diff(P, axis=0), axis=1) / 0.01).astype(int), 1)
+    Q = np.vstack([a + np.linspace(0, 1, k + 1)[:, None] * (b - a) for a, b, k in zip(P[:-1], P[1:], n)])
+    assert np.all(np.linalg.norm(np.diff(Q, axis=0), axis=1) <= 0.01 + 1e-12)
+    assert fcl_checker.are_free(Q).all(), f"{int((~fcl_checker.are_free(Q)).sum())} of {len(Q)} in collision"
 
 
 @given(box_worlds(), st.integers(0, 2**31 - 1), st.integers(2, 8))
@@ -342,6 +388,7 @@ def test_batched_rounds_give_valid_paths_and_are_deterministic(data, seed, m):
         Qa, Qb = tree.edges()
         if len(Qa):
             assert world.edges_free(Qa, Qb, world.resolution).all()
+            assert_edges_exactly_free(world, Qa, Qb, world.resolution)
             assert np.all(np.linalg.norm(Qb - Qa, axis=1) <= opts.range + 1e-9)
 
 
