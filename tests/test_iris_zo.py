@@ -8,6 +8,7 @@ CheckRegion. Our RNG differs from Drake's, so matches are statistical.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import pickle
 
@@ -477,7 +478,7 @@ def test_bad_inputs():
 @pytest.mark.parametrize("kw", [
     dict(tau=1.5), dict(epsilon=0.0), dict(delta=1.0), dict(num_particles=0), dict(max_iterations_separating_planes=0),
     dict(mixing_steps=0), dict(configuration_space_margin=-1.0), dict(num_particles=10.5), dict(solver=3),
-    dict(starting_ellipsoid_radius=0.0), dict(termination_threshold=float("nan")),
+    dict(starting_ellipsoid_radius=0.0), dict(termination_threshold=float("nan")), dict(sampler="rounding"),
 ])
 def test_options_validation(kw):
     with pytest.raises(InvalidInputError):
@@ -490,6 +491,41 @@ def test_options_are_frozen_keyword_only():
         o.tau = 0.3  # type: ignore[misc]
     with pytest.raises(TypeError):
         IrisZoOptions(1000)  # type: ignore[misc]
+
+
+# ---------------------------------------------------------------------------------------------------- avoid_points
+def test_avoid_points_are_excluded_and_validated():
+    from gcsbridge.iris.iris_zo import IrisZoInflator
+
+    o = IrisZoOptions(max_iterations=1)
+    plain = iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=o, rng=0)
+    # free points inside the plain region (a region never has to exclude them): the caller says "avoid"
+    avoid = np.array([[0.35, 0.0], [0.0, -0.3], [3.0, 3.0]])  # the last one is outside the domain (ignored)
+    assert plain.region.contains(avoid[:2]).all() and CROSS.are_free(avoid[:2]).all()
+    res = iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=o, avoid_points=avoid, rng=0)
+    assert not res.region.contains(avoid[:2], tol=0.0).any() and res.avoid_points_inside == 0
+    assert res.region.contains([0.0, 0.0]) and res.certified
+    assert res.certificate.final_round.num_avoid == 0  # the returned polytope was tested after the last cut
+    assert any(r.num_avoid > 0 for r in res.certificate.rounds)
+    # avoid points never enter the statistic: the first round (same rng, same polytope) counts what plain counts
+    assert res.certificate.rounds[0].num_collisions == plain.certificate.rounds[0].num_collisions
+    out = IrisZoInflator(CROSS, o).inflate([0.0, 0.0], CROSS_DOMAIN, rng=0, avoid_points=avoid[:1])
+    assert not out.region.contains(avoid[0], tol=0.0)
+    for bad, msg in ((np.zeros((2, 3)), "avoid_points must have shape"), ([[np.nan, 0.0]], "NaN or inf"),
+                     ([[0.0, 0.0]], "within configuration_space_margin")):
+        with pytest.raises(InvalidInputError, match=msg):
+            iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=o, avoid_points=bad, rng=0)
+
+
+def test_samplers_and_drake_compatible():
+    assert IrisZoOptions().sampler == "rounded"
+    assert IrisZoOptions.drake_compatible().sampler == "drake_single_chain"
+    assert IrisZoOptions.drake_compatible(sampler="rounded").sampler == "rounded"
+    o = IrisZoOptions(max_iterations=1, num_particles=200, epsilon=0.05)
+    for sampler in ("rounded", "independent_chains", "drake_single_chain"):
+        res = iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=dataclasses.replace(o, sampler=sampler), rng=1)
+        assert res.region.contains([0.0, 0.0]) and res.certified
+        assert {r.rounding for r in res.certificate.rounds} == ({"mve"} if sampler == "rounded" else {"none"})
 
 
 # ---------------------------------------------------------------------------------------------------- example
