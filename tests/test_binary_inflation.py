@@ -91,8 +91,15 @@ def test_resample_path_keeps_vertices_and_spacing(seed, k, dim, max_step, min_po
     rng = np.random.default_rng(seed)
     P = rng.uniform(-1, 1, (k, dim))
     Q = resample_path(P, max_step=max_step, min_num_points=min_points)
-    assert Q.shape[1] == dim and Q.shape[0] >= min(min_points, Q.shape[0])
-    assert Q.shape[0] >= min_points or (max_step is None and k >= min_points)
+    assert Q.shape[1] == dim and Q.shape[0] >= min_points  # the docstring's guarantee (positive length)
+    # the exact count, from the docstring's rule: ceil(L_i / h) pieces per segment, h lowered to L / (m - 1)
+    # only when that would leave fewer than m points
+    L = np.linalg.norm(np.diff(P, axis=0), axis=1)
+    pieces = np.ones(k - 1, int) if max_step is None else np.maximum(1, np.ceil(L / max_step)).astype(int)
+    if pieces.sum() + 1 < min_points:
+        h = L.sum() / (min_points - 1) if max_step is None else min(max_step, L.sum() / (min_points - 1))
+        pieces = np.maximum(1, np.ceil(L / h - 1e-12)).astype(int)
+    assert Q.shape[0] == pieces.sum() + 1
     # every original vertex appears, in order
     idx = [int(np.flatnonzero(np.all(np.isclose(Q, p), axis=1))[0]) for p in P]
     assert idx == sorted(idx) and idx[0] == 0 and idx[-1] == Q.shape[0] - 1
@@ -314,15 +321,21 @@ def test_max_step_fraction_sets_the_spacing_of_inflation_points():
     world, graph, path = _corridor()
     inflator = ConvexObstacleIris.from_checker(world)
     lo, hi = DOM.bounding_box()
+    L = np.linalg.norm(np.diff(path, axis=0), axis=1)  # 1.044, 1.0, 1.044; the domain diagonal is sqrt(17)
     for frac in (0.02, 0.05):
         res = binary_inflation(path, 0, 1, graph, inflator, domain=DOM,
                                options=BinaryInflationOptions(max_step_fraction=frac), executor="serial")
         steps = np.linalg.norm(np.diff(res.path, axis=0), axis=1)
-        assert steps.max() <= frac * np.linalg.norm(hi - lo) + 1e-12
+        h = frac * np.linalg.norm(hi - lo)
+        assert steps.max() <= h + 1e-12
+        assert res.path.shape[0] == 1 + int(np.sum(np.ceil(L / h)))  # exactly that spacing, not a finer one
     explicit = binary_inflation(path, 0, 1, graph, inflator, domain=DOM,
                                 options=BinaryInflationOptions(max_step=0.3, max_step_fraction=0.01),
                                 executor="serial")
-    assert np.linalg.norm(np.diff(explicit.path, axis=0), axis=1).max() <= 0.3 + 1e-12  # max_step wins
+    steps = np.linalg.norm(np.diff(explicit.path, axis=0), axis=1)
+    # max_step wins: 4 + 4 + 4 pieces of 0.261, 0.25, 0.261 (the fraction would give 0.041 and 77 points)
+    assert steps.max() <= 0.3 + 1e-12 and steps.min() >= 0.25 - 1e-12
+    assert explicit.path.shape[0] == 1 + int(np.sum(np.ceil(L / 0.3))) == 13
     for bad in (0.0, -0.1, 2.0, float("nan")):
         with pytest.raises(InvalidInputError, match="max_step_fraction"):
             BinaryInflationOptions(max_step_fraction=bad)
