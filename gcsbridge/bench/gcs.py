@@ -4,6 +4,8 @@ Cases (each with the paper's cost ``L + T`` of Eq. (11) unless stated):
 
 * ``simple2d-o1``: Drake's SimpleEnv2D, order 1, path length only, ``h_min = 1`` (Drake's BasicShortestPath);
 * ``simple2d-o3``: SimpleEnv2D, order 3, ``L + T``, ``|v| <= 1`` per axis;
+* ``corridor3d-8``: the issue-13 corridor of 8 overlapping 3-D boxes (:func:`gcsbridge.gcs.fixtures.corridor_3d_boxes`),
+  order 3, ``L + T``, ``|v| <= 1``;
 * ``chain7d-N``: a synthetic 7-D branching chain of ``N`` overlapping polytopes
   (:func:`gcsbridge.gcs.fixtures.synthetic_region_chain`), order 3, ``L + T``, ``|v| <= 1`` (stand-in for a Panda
   map).
@@ -46,12 +48,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _cases(args):
     from ..gcs import GcsTrajoptOptions, simple_env_2d
-    from ..gcs.fixtures import synthetic_region_chain
+    from ..gcs.fixtures import corridor_3d_boxes, synthetic_region_chain
 
     regions, s, g = simple_env_2d()
     yield ("simple2d-o1", regions, s, g, GcsTrajoptOptions(order=1, h_min=1.0, time_weight=0.0, max_rounded_paths=3))
     yield ("simple2d-o3", regions, s, g, GcsTrajoptOptions(order=3, h_min=1e-6, velocity_lower=-1.0,
                                                             velocity_upper=1.0))
+    regions, s, g = corridor_3d_boxes()
+    yield ("corridor3d-8", regions, s, g, GcsTrajoptOptions(order=3, h_min=1e-6, velocity_lower=-1.0,
+                                                             velocity_upper=1.0))
     sizes = [20] if args.quick else args.regions
     for n in sizes:
         regions, s, g = synthetic_region_chain(args.dim, n, rng=args.seed)
@@ -258,7 +263,8 @@ def run(args) -> int:
         print(f"{name:14s} {ours['edges']:5d} {ours['cost']:11.6f} {ours['relaxation_cost']:9.4f} "
               f"{ours['wall_s']:7.3f} {ours['build_s'] + ours['preprocessing_s']:6.3f} {ours['solve_s']:6.3f} "
               f"{ours['second_wall_s']:6.3f} | {tail}")
-    print("wall = first query end to end; build = vertex sets + preprocessing + program build + CVXPY compile;"
+    print("wall = first query end to end; build = vertex sets + preprocessing + program assembly (+ CVXPY compile"
+          " for solvers other than Clarabel);"
           " 2nd = second query on the same map (compiled program reused); ratio = ours/drake wall time;"
           " rel.diff = cost difference on the same region path")
     if args.out is not None:

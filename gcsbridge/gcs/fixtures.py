@@ -21,7 +21,7 @@ from ..sets import HPolyhedron
 from ..typing import RngLike, as_rng
 
 __all__ = ["simple_env_2d", "SIMPLE_ENV_2D_VERTICES", "SIMPLE_ENV_2D_REFERENCE", "synthetic_region_chain",
-           "random_box_corridor"]
+           "random_box_corridor", "corridor_3d_boxes", "CORRIDOR_3D_DRAKE_COST"]
 
 # (x coordinates, y coordinates) of each polygon; the region is the convex hull.
 SIMPLE_ENV_2D_VERTICES: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] = (
@@ -176,3 +176,17 @@ def random_box_corridor(
     lower, upper = C - H, C + H
     goal = gen.uniform(lower[-1], upper[-1])
     return lower, upper, np.zeros(dim), goal
+
+
+_CORRIDOR_3D_LOWER = [[-0.6125477333023335, -0.7486069004847877, -0.6878428451225967], [0.529993230828121, -0.736776722698131, -0.30263265228278735], [0.28154165890771055, -0.5339674764218604, -0.9357284570621165], [-0.5650139635449657, -0.5225381529413233, -1.0364863731314364], [-0.9353293114350998, 0.1397300850992409, -1.0953018583730412], [-0.5452335188357029, 0.45595502777719515, -2.068225429341905], [-1.1076662676931806, 0.2786166345704323, -1.9950586398680346], [-1.4044392555518876, 0.27900222140636055, -1.1574275246419108]]
+_CORRIDOR_3D_UPPER = [[0.6125477333023335, 0.7486069004847877, 0.6878428451225967], [1.4301595157393463, 0.736776722698131, 0.30263265228278735], [1.6786110876597569, 0.5339674764218604, -0.03269603024280304], [0.2898556241091589, 0.5225381529413233, 0.06806188582651679], [0.660170971999293, 1.532392004312994, 0.12687737106812152], [0.27007517939989606, 1.2161670616350397, -0.8556858250688746], [-0.4719859889195845, 1.3935054548418027, -0.9288526145427454], [-0.17521300106087734, 1.3931198680058743, -0.06055408924840644]]
+_CORRIDOR_3D_GOAL = [-0.7898261283063825, 0.8360610447061174, -0.6089908069451586]
+CORRIDOR_3D_DRAKE_COST = 2.137480726894855
+"""Drake's ``SolvePath`` cost on :func:`corridor_3d_boxes` (order 3, ``h_min = 1e-6``, ``|v| <= 1``, L + T)."""
+
+
+def corridor_3d_boxes() -> tuple[list[HPolyhedron], np.ndarray, np.ndarray]:
+    """The issue-13 regression corridor (``tests/data/gcs_corridor3d_boxes.npz``): 8 overlapping 3-D boxes, start at
+    the origin; many region paths are optimal (see ``docs/algorithms/gcs_trajopt.md`` §5)."""
+    regions = [HPolyhedron.from_box(lo, hi) for lo, hi in zip(_CORRIDOR_3D_LOWER, _CORRIDOR_3D_UPPER)]
+    return regions, np.zeros(3), np.array(_CORRIDOR_3D_GOAL)

@@ -331,11 +331,11 @@ class GcsTrajectoryOptimizer:
             raise InvalidInputError(f"solve_gcs_trajopt: options must be GcsTrajoptOptions, got {type(options)!r}")
         if not isinstance(solver, str) or not solver:
             raise InvalidInputError(f"solve_gcs_trajopt: solver must be a CVXPY solver name, got {solver!r}")
-        import cvxpy as cp
+        from .._lp import _installed_cvxpy_solvers
 
-        if solver.upper() not in cp.installed_solvers():
+        if solver.upper() not in _installed_cvxpy_solvers():
             raise InvalidInputError(
-                f"solve_gcs_trajopt: solver {solver!r} is not installed; installed: {cp.installed_solvers()}"
+                f"solve_gcs_trajopt: solver {solver!r} is not installed; installed: {_installed_cvxpy_solvers()}"
             )
         self.regions = regions
         self.options = options
