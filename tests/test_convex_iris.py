@@ -25,6 +25,19 @@ def _overlap_radius(P: HPolyhedron, Q: HPolyhedron) -> float:
         return -1.0
 
 
+def _lp_overlap_radius(P: HPolyhedron, Q: HPolyhedron) -> float:
+    """Chebyshev radius of P ∩ Q by scipy's HiGHS (independent of gcsbridge's LPs); -1 if empty."""
+    from scipy.optimize import linprog
+
+    A, b = np.vstack([P.A, Q.A]), np.concatenate([P.b, Q.b])
+    c = np.zeros(A.shape[1] + 1)
+    c[-1] = -1.0
+    out = linprog(c, A_ub=np.hstack([A, np.linalg.norm(A, axis=1)[:, None]]), b_ub=b,
+                  bounds=[(None, None)] * A.shape[1] + [(None, 1e3)], method="highs")
+    assert out.status in (0, 2), out.message
+    return -1.0 if out.status == 2 else float(out.x[-1])
+
+
 def test_single_box_known_answer():
     dom = HPolyhedron.from_box([-1.0, -1.0], [1.0, 1.0])
     box = HPolyhedron.from_box([0.5, -0.5], [1.0, 0.5])
@@ -46,8 +59,12 @@ def test_cross_with_inflated_boxes_is_free():
     for seed in ([0.0, 0.0], [-1.8, 0.0], [0.0, 1.0]):
         out = inf.inflate(np.array(seed), dom)
         assert isinstance(out, InflationResult) and out.generator == "convex"
-        S = out.region.hit_and_run(3000, rng=0)
-        assert np.all(sc.checker.are_free(S))
+        # exact: the region misses each box grown to a square by the robot radius 0.1 (a superset of the true
+        # C-space obstacle, the rounded box), decided by scipy's LP, not by sampling the region
+        for cx in (-1.0, 1.0):
+            for cy in (-1.0, 1.0):
+                grown = HPolyhedron.from_box([cx - 0.6, cy - 0.6], [cx + 0.6, cy + 0.6])
+                assert _lp_overlap_radius(out.region, grown) <= 1e-6
         assert out.region.contains(seed)
     out = inf.inflate(np.array([-1.8, 0.0]), dom)
     assert out.region.max_volume_inscribed_ellipsoid().volume() > 2.0  # the whole horizontal arm
@@ -78,19 +95,33 @@ def test_property_region_is_obstacle_free_and_contains_seed(seed, dim):
     assert res.region.contains(free[0], tol=1e-7)
     lo, hi = res.region.bounding_box()
     assert np.all(lo >= -2 - 1e-7) and np.all(hi <= 2 + 1e-7)
-    for O in obstacles:  # exact: at most touching
+    for O in obstacles:  # exact: at most touching (gcsbridge's LP and scipy's agree)
         assert _overlap_radius(res.region, O) <= 1e-5
+        assert _lp_overlap_radius(res.region, O) <= 1e-5
     assert res.ellipsoid.log_volume() > -np.inf
     again = convex_iris(free[0], dom, obstacles, options=ConvexIrisOptions(max_iterations=5))
     assert again.region == res.region  # deterministic
 
 
 def test_seed_not_contained_returns_previous():
-    # a long obstacle close to a seed off the centre: later MVE centres move away; seed must stay inside
+    # a seed in a corner pocket: the third round's planes (from the MVE, which moved into the open space) cut the
+    # seed off; convex_iris must stop with SEED_NOT_CONTAINED and return the second round's region
     dom = HPolyhedron.from_box([-2.0, -2.0], [2.0, 2.0])
-    obs = [HPolyhedron.from_box([-2.0, 0.05], [2.0, 0.3])]
-    res = convex_iris([1.9, 0.0], dom, obs)
-    assert res.region.contains([1.9, 0.0])
+    obs = [HPolyhedron.from_box([0.84, -0.09], [2.0, 0.84]), HPolyhedron.from_box([-1.33, -0.55], [0.19, -0.07])]
+    seed = [1.85, 0.98]
+    res = convex_iris(seed, dom, obs)
+    assert res.status is ConvexIrisStatus.SEED_NOT_CONTAINED and res.num_iterations == 3
+    assert res.region.contains(seed)
+    previous = convex_iris(seed, dom, obs, options=ConvexIrisOptions(max_iterations=2))
+    assert previous.status is ConvexIrisStatus.MAX_ITERATIONS
+    assert res.region == previous.region
+    np.testing.assert_allclose(res.ellipsoid.center, previous.ellipsoid.center, atol=1e-9)
+    # the distinguishing value: without the rule, round 3's region really loses the seed
+    lost = convex_iris(seed, dom, obs, options=ConvexIrisOptions(max_iterations=3,
+                                                                 require_sample_point_is_contained=False))
+    assert not lost.region.contains(seed)
+    for O in obs:
+        assert _lp_overlap_radius(res.region, O) <= 1e-6
 
 
 def test_bad_inputs():
