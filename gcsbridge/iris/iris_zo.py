@@ -7,7 +7,9 @@ the reference notes), with the flaws marked QUIRK there fixed by default and eac
 The algorithm alternates two steps (outer iterations ``i = 0, 1, ...``):
 
 1. **Separating planes** (inner rounds ``k = 1, 2, ...``): draw ``N_draw = max(N_test, num_particles)`` samples in
-   the current polytope ``P`` by hit-and-run, check them in ONE batched collision call, accept ``P`` if the number
+   the current polytope ``P`` by hit-and-run (by default in the rounded frame of ``P``'s maximum-volume inscribed
+   ellipsoid, so that they are near-uniform on thin polytopes; ``IrisZoOptions.sampler``), check them in ONE batched
+   collision call, accept ``P`` if the number
    of in-collision samples ``X <= (1 - tau) epsilon N_test`` (the unadaptive test of Werner et al., Def. 1), and
    otherwise bisect the in-collision particles toward the ellipsoid centre (one batched call per bisection step)
    and add tangent planes of the ellipsoid metric, nearest particle first.
