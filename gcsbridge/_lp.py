@@ -47,7 +47,8 @@ import numpy as np
 
 from .errors import InvalidInputError, SolverError, SolverFailedError
 
-__all__ = ["LPSolution", "ConicSolution", "solve_lp", "solve_cvxpy", "box_lps", "SCIPY_METHODS", "LOGGER_NAME"]
+__all__ = ["LPSolution", "ConicSolution", "MarginSolution", "solve_lp", "solve_cvxpy", "solve_margin_lp", "box_lps",
+           "SCIPY_METHODS", "LOGGER_NAME"]
 
 SCIPY_METHODS = {"scipy": "highs", "scipy-highs": "highs", "highs-ds": "highs-ds", "highs-ipm": "highs-ipm"}
 LOGGER_NAME = "gcsbridge.solvers"
@@ -759,6 +760,78 @@ def box_lps(A, b, *, solver: str = "highs", solver_options: Mapping[str, Any] | 
             out[k] = float(sol.x[k])
             X[2 * k + (sign < 0)] = sol.x
     return lo, hi, X, count
+
+
+@dataclasses.dataclass(frozen=True)
+class MarginSolution:
+    """Outcome of :func:`solve_margin_lp`.
+
+    Attributes
+    ----------
+    status : str
+        ``"optimal"``, ``"infeasible"`` (only with a finite ``r_lower``) or ``"unbounded"``.
+    x : numpy.ndarray or None
+        The maximizing point (``None`` unless optimal).
+    r : float
+        The optimal margin (``-inf`` if infeasible, ``inf`` if unbounded).
+    solver : str
+        The solver / fallback step of the last LP solved; ``"+rescaled"`` when the refinement ran.
+    """
+
+    status: str
+    x: np.ndarray | None
+    r: float
+    solver: str
+
+
+def solve_margin_lp(An, bn, w=None, *, r_lower: float = -np.inf, r_upper: float = np.inf, solver: str = "highs",
+                    solver_options: Mapping[str, Any] | None = None, what: str = "margin LP",
+                    refine_below: float = 1e-4) -> MarginSolution:
+    """``max r  s.t.  â_i^T x + w_i r <= b̂_i,  r_lower <= r <= r_upper`` (unit rows ``â_i``), scale-aware.
+
+    The LP of the Chebyshev centre (``w_i = 1``, ``0`` for an all-zero row, ``r >= 0``) and of the intersection
+    margin (:mod:`gcsbridge.overlap`). Solvers' feasibility tolerances are absolute (HiGHS: ``1e-7``), so for a
+    set of size ``1e-4`` a gap of ``1e-7`` is below what the first solve resolves. When the first optimum has a
+    small margin (``|r| <= refine_below (1 + ||x||_inf)``; ``0`` turns this off) the LP is solved once more in
+    the frame ``y = (x - x1) / s``
+    around the first optimum ``x1``, with ``s`` the median slack ``b̂_i - â_i^T x1`` (the size of the set
+    there): the answer is then accurate relative to the set's own size. Both solves go through
+    :func:`solve_lp` and its fallback chain.
+    """
+    An = np.ascontiguousarray(An, dtype=float)
+    bn = np.ascontiguousarray(bn, dtype=float)
+    m, n = An.shape
+    w = np.ones(m) if w is None else np.asarray(w, dtype=float)
+    A_ub = np.empty((m, n + 1))
+    A_ub[:, :n] = An
+    A_ub[:, n] = w
+    c = np.zeros(n + 1)
+    c[n] = -1.0
+    lb = np.full(n + 1, -np.inf)
+    ub = np.full(n + 1, np.inf)
+    lb[n], ub[n] = r_lower, r_upper
+    sol = solve_lp(c, A_ub, bn, lb, ub, solver=solver, solver_options=solver_options, what=what)
+    if sol.status != "optimal":
+        return MarginSolution(sol.status, None, -np.inf if sol.status == "infeasible" else np.inf, sol.solver)
+    x1, r1 = sol.x[:n], float(sol.x[n])
+    if abs(r1) > refine_below * (1.0 + float(np.max(np.abs(x1), initial=0.0))):
+        return MarginSolution("optimal", x1.copy(), r1, sol.solver)
+    slack = bn - An @ x1
+    pos = slack[(w > 0) & (slack > 0)]
+    s = float(np.median(pos)) if pos.size else 0.0
+    if not (np.isfinite(s) and s > 0):
+        return MarginSolution("optimal", x1.copy(), r1, sol.solver)
+    A_ub2 = A_ub.copy()  # y = (x - x1) / s, r' = r / s: rows â_i^T y + w_i r' <= slack_i / s
+    lb2, ub2 = lb.copy(), ub.copy()
+    lb2[n], ub2[n] = r_lower / s, r_upper / s
+    sol2 = solve_lp(c, A_ub2, slack / s, lb2, ub2, solver=solver, solver_options=solver_options,
+                    what=f"{what} (rescaled by {s:.3g})")
+    label = sol2.solver + "+rescaled"
+    if sol2.status == "infeasible":
+        return MarginSolution("infeasible", None, -np.inf, label)
+    if sol2.status != "optimal":  # pragma: no cover - the first solve found the LP bounded and feasible
+        return MarginSolution("optimal", x1.copy(), r1, sol.solver)
+    return MarginSolution("optimal", x1 + s * sol2.x[:n], s * float(sol2.x[n]), label)
 
 
 def margin_lps_batched(blocks, upper: float = 0.0) -> np.ndarray:

@@ -31,7 +31,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ._lp import margin_lps_batched, solve_lp
+from ._lp import margin_lps_batched, solve_lp, solve_margin_lp
 from .errors import EmptySetError, InvalidInputError, SolverError, UnboundedSetError
 from .sets import HPolyhedron, as_region_list
 
@@ -99,21 +99,13 @@ def _unit_margin(P: HPolyhedron, Q: HPolyhedron, upper: float, solver: str, solv
     AP, bP = P._unit_rows()
     AQ, bQ = Q._unit_rows()
     mP, mQ, n = AP.shape[0], AQ.shape[0], AP.shape[1]
-    A_ub = np.empty((mP + mQ, n + 1))
-    A_ub[:mP, :n] = AP
-    A_ub[mP:, :n] = AQ
-    A_ub[:, n] = 1.0
-    c = np.zeros(n + 1)
-    c[-1] = -1.0
-    ub = np.full(n + 1, np.inf)
-    ub[-1] = upper
-    sol = solve_lp(c, A_ub, np.concatenate([bP, bQ]), np.full(n + 1, -np.inf), ub, solver=solver,
-                   solver_options=solver_options, what=f"{what} ({mP}x{n} and {mQ}x{n} sets)")
+    sol = solve_margin_lp(np.vstack([AP, AQ]), np.concatenate([bP, bQ]), r_upper=upper, solver=solver,
+                          solver_options=solver_options, what=f"{what} ({mP}x{n} and {mQ}x{n} sets)")
     if sol.status == "unbounded":
         return (np.inf, None, sol.solver) if with_solver else (np.inf, None)
     if sol.status != "optimal":  # cannot be infeasible: r -> -inf is always feasible
         raise SolverError(f"{what}: margin LP returned {sol.status} ({sol.solver})")
-    out = float(sol.x[-1]), sol.x[:n].copy()
+    out = sol.r, sol.x
     return (*out, sol.solver) if with_solver else out
 
 

@@ -21,7 +21,7 @@ from typing import Any, Mapping
 import numpy as np
 from scipy.special import gammaln
 
-from ._lp import row_norm_ratio, solve_cvxpy, solve_lp
+from ._lp import row_norm_ratio, solve_cvxpy, solve_lp, solve_margin_lp
 from .errors import EmptySetError, InvalidInputError, SolverError, UnboundedSetError
 from .typing import RngLike, as_config, as_configs, as_rng
 
@@ -216,9 +216,10 @@ class HPolyhedron:
         """Centre and radius of the largest Euclidean ball inside the set (one LP).
 
         Solves ``max r  s.t.  â_i^T x + r <= b̂_i,  r >= 0`` on the unit-normal rows ``(â_i, b̂_i) = (a_i, b_i) /
-        ||a_i||`` (an all-zero row ``0 <= b_i`` is kept as is), through :func:`gcsbridge._lp.solve_lp` and its
-        fallback chain (``solver``: the first solver tried, ``"highs"`` = highspy, a SciPy ``linprog`` method or a
-        CVXPY solver name). Statuses that are not an answer (HiGHS ``Unknown``, ...) never reach the caller: the
+        ||a_i||`` (an all-zero row ``0 <= b_i`` is kept as is), through :func:`gcsbridge._lp.solve_margin_lp`
+        (which re-solves a radius below ``1e-2`` in the set's own length scale, so that tiny sets are judged
+        relative to their size) and the fallback chain of :func:`gcsbridge._lp.solve_lp` (``solver``: the first
+        solver tried, ``"highs"`` = highspy, a SciPy ``linprog`` method or a CVXPY solver name). Statuses that are not an answer (HiGHS ``Unknown``, ...) never reach the caller: the
         chain gives a definite answer or :class:`~gcsbridge.errors.SolverFailedError` (``docs/numerics.md``).
 
         Returns
@@ -245,21 +246,15 @@ class HPolyhedron:
         if m == 0:
             raise UnboundedSetError("chebyshev_center: a polyhedron without rows is the whole space (unbounded)")
         An, bn = self._unit_rows()
-        A_ub = np.empty((m, n + 1))
-        A_ub[:, :n] = An
-        A_ub[:, n] = np.linalg.norm(An, axis=1)  # 1, or 0 for an all-zero row
-        cost = np.zeros(n + 1)
-        cost[-1] = -1.0
-        lb = np.full(n + 1, -np.inf)
-        lb[n] = 0.0
-        sol = solve_lp(cost, A_ub, bn, lb, None, solver=solver, solver_options=solver_options,
-                       what=f"chebyshev_center ({m}x{n} set, row-norm ratio {row_norm_ratio(self._A):.3g})")
+        sol = solve_margin_lp(An, bn, np.linalg.norm(An, axis=1),  # w_i = 1, or 0 for an all-zero row
+                              r_lower=0.0, refine_below=1e-2, solver=solver, solver_options=solver_options,
+                              what=f"chebyshev_center ({m}x{n} set, row-norm ratio {row_norm_ratio(self._A):.3g})")
         if sol.status == "infeasible":
             raise EmptySetError("chebyshev_center: the polyhedron is empty (infeasible LP)")
         if sol.status == "unbounded":
             raise UnboundedSetError("chebyshev_center: the polyhedron contains arbitrarily large balls (unbounded)")
-        center = np.asarray(sol.x[:n], dtype=float)
-        radius = max(float(sol.x[n]), 0.0)
+        center = np.asarray(sol.x, dtype=float)
+        radius = max(sol.r, 0.0)
         if solver_options is None:
             self._cache[key] = (center.copy(), radius)
         return center, radius
