@@ -31,10 +31,11 @@ BENCHMARKS = {
     "iris": "IRIS-ZO regions at MotionBenchMaker starts and goals, vs Drake's IrisZo",
     "rrtc": "RRT-Connect start-to-goal on MotionBenchMaker problems, vs OMPL's RRTConnect",
     "gcs": "GCS trajectory optimization build and solve time, vs Drake's GcsTrajectoryOptimization",
-    "bridging": "Table II: GCS-Bridging strategies on randomized single-arm scenes",
+    "bridging": "Table II: GCS-Bridging strategies on randomized single- and dual-arm scenes",
     "iris-compat": "Table I: GCS-Bridging with different region generators on the bimanual iiwa scene",
     "toys": "configurations checked per second by the exact toy checkers, vs Drake's SceneGraphCollisionChecker",
     "safety": "plan() end to end; every returned trajectory re-checked (spheres at 1/64 rad, FCL meshes): repair",
+    "summarize": "re-summarize Table II results files (results.jsonl) beside the paper's numbers, no rerun",
 }
 
 # Checks by argument name (argparse ``dest``), applied to whichever command defines the argument:

@@ -37,22 +37,32 @@ import numpy as np
 from ..errors import FileFormatError, InvalidInputError
 from . import harness, summary
 
-__all__ = ["SCENES", "MBM_FAMILIES", "TOY_FAMILIES", "STRATEGIES", "make_config", "parse_strategies", "parse_scenes",
+__all__ = ["SCENES", "MBM_FAMILIES", "DUAL_FAMILIES", "TOY_FAMILIES", "STRATEGIES", "PAPER_SEEDS",
+           "seed_count_distribution", "draw_num_random_seeds", "build_sequence_initial_map", "initial_map_trial",
+           "write_session", "make_config", "parse_strategies", "parse_scenes",
            "TrialProblem", "make_problem", "make_trial_inflator", "bridging_options", "options_from_dict",
            "build_initial", "bridging_trial", "run_bridging_sweep", "add_arguments", "prepare_args", "run"]
 
 logger = logging.getLogger(__name__)
 
 NAME = "bridging"
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
+"""2: the paper-calibrated seed count (``num_random_seeds="paper"``), dual-arm scenes, fidelity in the config."""
 
 MBM_FAMILIES = ("cage", "box", "table_pick", "table_under_pick", "bookshelf_small", "bookshelf_tall",
                 "bookshelf_thin")
 """Single-arm Panda scene families (MotionBenchMaker); the paper's Table II uses the first four."""
 TOY_FAMILIES = ("maze_2d", "narrow_passage_2d", "narrow_passage_3d", "two_rooms_2d")
 """Point-robot toy families (seconds per trial; for quick checks and the tests)."""
-SCENES = MBM_FAMILIES + TOY_FAMILIES
+DUAL_FAMILIES = ("dual_iiwa", "dual_panda")
+"""Dual-arm rows of Table II: (e) dual iiwa on the bimanual shelves, start q0 then the three goals q1 -> q2 -> q3
+(``gcsbridge.scenes.bimanual_shelves_scene``; the scene is fixed, the initial map's random seeds vary per trial);
+(f) dual Panda pick (``gcsbridge.scenes.bimanual.dual_panda_scene(rng)``: goals drawn per trial; goal 0)."""
+SCENES = MBM_FAMILIES + DUAL_FAMILIES + TOY_FAMILIES
 STRATEGIES = ("direct_line", "rrtc", "hybrid")
+PAPER_SEEDS = "paper"
+"""``num_random_seeds="paper"`` (the default protocol): the number of random seeds of each trial's initial map is
+drawn from :func:`seed_count_distribution` so that ``N_R^init`` follows the paper's per-scene mean and std."""
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -64,18 +74,33 @@ def make_config(
     seed: int = 0,
     inflator: str = "iris_zo",
     inflator_options: Mapping[str, Any] | None = None,
-    num_random_seeds: int | None = None,
+    num_random_seeds: int | str | None = PAPER_SEEDS,
     bridging_options: Mapping[str, Any] | None = None,
     quick: bool = False,
 ) -> dict:
-    """The hashed configuration of one scene's sweep (validated; unknown scene -> InvalidInputError)."""
+    """The hashed configuration of one scene's sweep (validated; unknown scene -> InvalidInputError).
+
+    ``num_random_seeds``: ``"paper"`` (default; per-trial count from :func:`seed_count_distribution`), an integer
+    (that many seeds in every trial), or None (:func:`~gcsbridge.bridging.initial_map.build_initial_map`'s
+    default). ``quick`` selects :data:`QUICK_IRIS_ZO` and :data:`QUICK_BRIDGING`; otherwise the regions use the
+    inflator's default options (for ``iris_zo``: Drake's ``IrisZoOptions`` defaults, the paper's fidelity) and the
+    default :class:`~gcsbridge.bridging.GcsBridgingOptions`. The config records ``"fidelity"``.
+    """
     if scene not in SCENES:
         raise InvalidInputError(f"unknown scene {scene!r}; choose from {', '.join(SCENES)}")
+    if num_random_seeds is not None and num_random_seeds != PAPER_SEEDS:
+        if isinstance(num_random_seeds, bool) or not isinstance(num_random_seeds, (int, np.integer)) \
+                or num_random_seeds < 0:
+            raise InvalidInputError(f"num_random_seeds must be an integer >= 0, {PAPER_SEEDS!r} or None, got "
+                                    f"{num_random_seeds!r}")
+        num_random_seeds = int(num_random_seeds)
+    if num_random_seeds == PAPER_SEEDS and scene not in _PAPER_COUNTS:
+        num_random_seeds = None  # toys: the paper has no numbers; the builder's default
     if quick and inflator == "iris_zo" and not inflator_options:
         inflator_options = QUICK_IRIS_ZO  # stored in the config, so the hash changes with these options
     if quick:
         bridging_options = {**QUICK_BRIDGING, **dict(bridging_options or {})}
-    return {
+    cfg = {
         "protocol": PROTOCOL_VERSION,
         "scene": scene,
         "seed": int(seed),
@@ -84,7 +109,70 @@ def make_config(
         "num_random_seeds": num_random_seeds,
         "bridging_options": dict(bridging_options or {}),
         "quick": bool(quick),
+        "fidelity": "quick" if quick else "default",
     }
+    if num_random_seeds == PAPER_SEEDS:
+        cfg["seed_count_distribution"] = seed_count_distribution(scene)
+    return cfg
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# the paper-calibrated number of random seeds
+# ----------------------------------------------------------------------------------------------------------------
+_FIXED_REGIONS = {"dual_iiwa": 4}
+"""Regions at fixed configurations per scene: start and goal (2), the dual iiwa's four milestones (4)."""
+_PAPER_COUNTS = {k: (v[0], v[1], _FIXED_REGIONS.get(k, 2)) for k, v in summary.PAPER_INIT.items()}
+"""scene: (the paper's N_R^init mean, std, regions at fixed configurations)."""
+
+
+def seed_count_distribution(scene: str) -> dict:
+    """The distribution of the number ``K`` of random seeds of a trial's initial map (our protocol choice).
+
+    The paper does not state its seed count; its Table II states ``N_R^init`` (mean ± std) per scene. A map has
+    ``N_R^init = F + K - f`` regions: ``F`` at the fixed configurations (start and goal; the four milestones of
+    the dual iiwa), ``K`` at random seeds, minus the ``f`` random seeds whose inflation is refused (0 in our
+    calibration runs, see docs/reproduction.md). So ``K`` gets mean ``m = mean - F`` and variance ``v = std^2``:
+
+    * ``v > m``: negative binomial with ``r = m^2 / (v - m)`` and ``p = m / v`` (mean ``m``, variance ``v``);
+    * ``v < m``: binomial with ``n = round(m^2 / (m - v))`` and ``p = m / n`` (mean ``m``, variance about ``v``);
+    * ``v == m``: Poisson with mean ``m``.
+
+    Returns a JSON-able dict: ``kind``, its parameters, ``fixed`` (``F``), and the paper's ``target`` mean and std.
+    """
+    if scene not in _PAPER_COUNTS:
+        raise InvalidInputError(f"no paper seed count for scene {scene!r}; choose from {', '.join(_PAPER_COUNTS)}")
+    mean, std, fixed = _PAPER_COUNTS[scene]
+    m, v = mean - fixed, std * std
+    out: dict[str, Any] = {"fixed": fixed, "target": [mean, std]}
+    if v > m:
+        out.update(kind="negative_binomial", r=m * m / (v - m), p=m / v)
+    elif v < m:
+        n = int(round(m * m / (m - v)))
+        out.update(kind="binomial", n=n, p=m / n)
+    else:
+        out.update(kind="poisson", lam=m)
+    return out
+
+
+def draw_num_random_seeds(dist: Mapping[str, Any], rng: np.random.Generator) -> int:
+    """One draw of ``K`` from a :func:`seed_count_distribution` dict."""
+    kind = dist["kind"]
+    if kind == "negative_binomial":
+        return int(rng.negative_binomial(dist["r"], dist["p"]))
+    if kind == "binomial":
+        return int(rng.binomial(dist["n"], dist["p"]))
+    if kind == "poisson":
+        return int(rng.poisson(dist["lam"]))
+    raise InvalidInputError(f"unknown seed count distribution {kind!r}")
+
+
+def _num_random_seeds(config: Mapping[str, Any], trial: int) -> int | None:
+    """The trial's seed count: drawn from its own stream ``(seed, trial, 3)`` under the paper protocol."""
+    k = config.get("num_random_seeds")
+    if k == PAPER_SEEDS:
+        gen = np.random.default_rng(harness.trial_seed(int(config["seed"]), trial, 3))
+        return draw_num_random_seeds(config["seed_count_distribution"], gen)
+    return None if k is None else int(k)
 
 
 def parse_strategies(text: str | Sequence[str]) -> list[str]:
@@ -117,6 +205,13 @@ class TrialProblem:
     start: np.ndarray
     goal: np.ndarray
     scene: Any = None
+    milestones: tuple = ()
+    """All configurations to connect, in order (start, goals...); empty means ``(start, goal)``."""
+
+    @property
+    def sequence(self) -> tuple:
+        """``(start, goal)``, or the milestone sequence (dual iiwa: q0 -> q1 -> q2 -> q3)."""
+        return tuple(self.milestones) if self.milestones else (self.start, self.goal)
 
 
 def make_problem(family: str, rng: np.random.Generator) -> TrialProblem:
@@ -129,6 +224,18 @@ def make_problem(family: str, rng: np.random.Generator) -> TrialProblem:
         goal = scene.goals[0] if len(scene.goals) else None
         return TrialProblem(family, str(scene.robot), checker, np.asarray(scene.start, float),
                             np.asarray(goal, float), scene)
+    if family in DUAL_FAMILIES:
+        from ..scenes import make_checker
+        from ..scenes.bimanual import bimanual_shelves_scene, dual_panda_scene
+
+        if family == "dual_iiwa":  # fixed scene; the three goals in sequence
+            scene = bimanual_shelves_scene()
+            ms = tuple(np.asarray(q, float) for q in [scene.start, *scene.goals])
+        else:  # goals drawn per trial; goal 0 (arm 1 lower / arm 2 upper compartment)
+            scene = dual_panda_scene(rng)
+            ms = (np.asarray(scene.start, float), np.asarray(scene.goals[0], float))
+        return TrialProblem(family, str(scene.robot), make_checker(scene), ms[0], ms[-1], scene,
+                            ms if len(ms) > 2 else ())
     if family in TOY_FAMILIES:
         from ..scenes import toys
 
@@ -191,37 +298,150 @@ def options_from_dict(cls, values: Mapping[str, Any], base: Any = None):
     return dataclasses.replace(base, **kw)
 
 
-def build_initial(config: Mapping[str, Any], problem: TrialProblem, inflator, rng: np.random.Generator):
-    """The initial map of a trial (Section IV's protocol): see :func:`gcsbridge.bridging.initial_map.build_initial_map`.
+def build_initial(config: Mapping[str, Any], problem: TrialProblem, inflator, rng: np.random.Generator,
+                  num_random_seeds: int | None = None):
+    """The initial map of a trial (Section IV's protocol): see :func:`gcsbridge.bridging.initial_map.build_initial_map`
+    (start and goal), or :func:`build_sequence_initial_map` (a milestone sequence).
 
-    Returns the :class:`~gcsbridge.bridging.initial_map.InitialMap`.
+    ``num_random_seeds`` (the trial's drawn count) overrides the config's; returns the
+    :class:`~gcsbridge.bridging.initial_map.InitialMap`.
     """
     from ..bridging.initial_map import build_initial_map
 
-    kw: dict[str, Any] = {}
-    if config.get("num_random_seeds") is not None:
-        kw["num_random_seeds"] = int(config["num_random_seeds"])
+    k = num_random_seeds
+    if k is None and config.get("num_random_seeds") not in (None, PAPER_SEEDS):
+        k = int(config["num_random_seeds"])
+    if len(problem.sequence) > 2:
+        return build_sequence_initial_map(problem.checker, problem.sequence, inflator,
+                                          num_random_seeds=10 if k is None else k, rng=rng)
+    kw: dict[str, Any] = {} if k is None else {"num_random_seeds": k}
     return build_initial_map(problem.checker, problem.start, problem.goal, inflator, rng=rng,
                              executor="serial", **kw)
 
 
-def bridging_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) -> Iterator[dict]:
-    """One trial of Table II (see the module docstring). Yields a skip record or one record per strategy."""
-    from ..bridging import gcs_bridging
+@dataclasses.dataclass(frozen=True)
+class SequenceInitialMap:
+    """The initial map of a milestone sequence (fields as :class:`~gcsbridge.bridging.initial_map.InitialMap`)."""
 
+    graph: Any
+    milestones: tuple
+    num_failed_inflations: int
+    seconds: float
+
+    @property
+    def start_goal_connected(self) -> bool:
+        """All milestones already in one component (every leg connected): an initialization failure."""
+        return _legs_connected(self.graph, self.milestones)
+
+
+def _containing(graph, q, tol: float = 1e-6) -> list[int]:
+    return [i for i in graph.ids() if graph.region(i).contains(q, tol=tol)]
+
+
+def _legs_connected(graph, milestones) -> bool:
+    ids = [_containing(graph, q) for q in milestones]
+    if any(not x for x in ids):
+        return False
+    return all(any(graph.connected(a, b) for a in ids[k] for b in ids[k + 1]) for k in range(len(ids) - 1))
+
+
+def build_sequence_initial_map(checker: Any, milestones: Sequence[np.ndarray], inflator, *, num_random_seeds: int,
+                               rng: np.random.Generator, max_samples: int = 100_000) -> SequenceInitialMap:
+    """Initial map for a sequence of milestones (the dual iiwa's q0 -> q1 -> q2 -> q3): one region at each
+    milestone, then ``num_random_seeds`` uniform collision-free seeds outside them, inflated in this process, and
+    the overlap graph. The same protocol as :func:`~gcsbridge.bridging.initial_map.build_initial_map` with more
+    than two fixed configurations.
+
+    Raises
+    ------
+    InCollisionError
+        A milestone is in collision or its region does not contain it.
+    """
+    from ..bridging.initial_map import sample_free_seeds
+    from ..bridging.parallel import InflationTask, run_inflation_tasks
+    from ..errors import InCollisionError
+    from ..graph import RegionGraph
+    from ..sets import HPolyhedron
+
+    t0 = time.perf_counter()
+    ms = [np.asarray(q, float) for q in milestones]
+    dom = HPolyhedron.from_box(checker.lower, checker.upper)
+    sample_rng, ms_rng, seed_rng = rng.spawn(3)
+    tasks = [InflationTask(index=k, path_index=k, seed=q, domain=dom, rng=r)
+             for k, (q, r) in enumerate(zip(ms, ms_rng.spawn(len(ms))))]
+    base = []
+    for k, o in enumerate(run_inflation_tasks(inflator, tasks, "serial")):
+        if o.result is None or not o.result.region.contains(ms[k], tol=1e-6):
+            raise InCollisionError(f"build_sequence_initial_map: no region contains milestone {k}")
+        base.append(o.result)
+    seeds, _, _, _ = sample_free_seeds(checker, int(num_random_seeds), rng=sample_rng, max_samples=max_samples,
+                                       exclude=[r.region for r in base])
+    streams = seed_rng.spawn(len(seeds)) if len(seeds) else []
+    tasks = [InflationTask(index=k, path_index=k, seed=q, domain=dom, rng=streams[k]) for k, q in enumerate(seeds)]
+    outs = run_inflation_tasks(inflator, tasks, "serial", skip_invalid_seeds=True)
+    made = base + [o.result for o in outs if o.result is not None]
+    graph = RegionGraph([r.region for r in made], [np.asarray(r.seed, float) for r in made])
+    return SequenceInitialMap(graph, tuple(ms), sum(1 for o in outs if o.result is None), time.perf_counter() - t0)
+
+
+def _trial_setup(config: Mapping[str, Any], trial: int):
     seed = int(config["seed"])
     problem = make_problem(config["scene"], np.random.default_rng(harness.trial_seed(seed, trial, 0)))
     inflator = make_trial_inflator(config, problem)
-    init = build_initial(config, problem, inflator, np.random.default_rng(harness.trial_seed(seed, trial, 1)))
+    k = _num_random_seeds(config, trial)
+    init = build_initial(config, problem, inflator, np.random.default_rng(harness.trial_seed(seed, trial, 1)), k)
     graph = init.graph
     base = {
         "scene": config["scene"],
         "robot": problem.robot,
+        "num_random_seeds": k,
         "n_regions_init": len(graph),
         "n_components_init": graph.num_components,
         "seconds_initial_map": init.seconds,
         "num_failed_inflations_init": init.num_failed_inflations,
     }
+    return problem, inflator, init, base
+
+
+def initial_map_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) -> Iterator[dict]:
+    """Calibration trial (``--initial-maps-only``): build the trial's initial map only and record its size,
+    components and whether it is an initialization failure (unit ``"initial_map"``)."""
+    problem, inflator, init, base = _trial_setup(config, trial)
+    yield {"kind": "result", "unit": "initial_map", "strategy": "initial_map", "success": False,
+           "start_goal_connected": bool(init.start_goal_connected), "delta_regions": 0, "seconds": 0.0, **base}
+
+
+def _bridge_sequence(graph, problem: TrialProblem, inflator, strategy: str, options, rng: np.random.Generator):
+    """Bridge each leg of the milestone sequence in turn (q0 -> q1, then q1 -> q2, ...) on the growing map, with
+    ``stop_when_start_goal_connected`` per leg; returns the per-leg results (a leg already connected is skipped)."""
+    from ..bridging import gcs_bridging
+
+    legs = []
+    ms = problem.sequence
+    for k in range(len(ms) - 1):
+        if _legs_connected(graph, (ms[k], ms[k + 1])):
+            legs.append(None)
+            continue
+        res = gcs_bridging(graph, problem.checker, inflator, strategy=strategy, options=options, executor="serial",
+                           rng=rng.spawn(1)[0], start=ms[k], goal=ms[k + 1])
+        legs.append(res)
+        graph = res.graph
+        if not res.success:
+            break
+    return legs, graph
+
+
+def bridging_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) -> Iterator[dict]:
+    """One trial of Table II (see the module docstring). Yields a skip record or one record per strategy.
+
+    A milestone sequence (dual iiwa) is bridged leg by leg (:func:`_bridge_sequence`); success = every leg
+    connected; times, ``ΔN_R`` and ``[O, R, I]`` are summed over the legs.
+    """
+    from ..bridging import gcs_bridging
+
+    seed = int(config["seed"])
+    problem, inflator, init, base = _trial_setup(config, trial)
+    graph = init.graph
     if init.start_goal_connected:
         yield {"kind": "skip", "reason": "already_connected", **base}
         return
@@ -229,10 +449,15 @@ def bridging_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) 
     for strategy in units:
         t0 = time.perf_counter()
         rec: dict[str, Any] = {"kind": "result", "unit": strategy, "strategy": strategy, **base}
+        rng = np.random.default_rng(harness.trial_seed(seed, trial, 2))
         try:
-            res = gcs_bridging(graph, problem.checker, inflator, strategy=strategy, options=options,
-                               executor="serial", rng=np.random.default_rng(harness.trial_seed(seed, trial, 2)),
-                               start=problem.start, goal=problem.goal)
+            if len(problem.sequence) > 2:
+                legs, final = _bridge_sequence(graph, problem, inflator, strategy, options, rng)
+                ran = [r for r in legs if r is not None]
+            else:
+                ran = [gcs_bridging(graph, problem.checker, inflator, strategy=strategy, options=options,
+                                    executor="serial", rng=rng, start=problem.start, goal=problem.goal)]
+                legs, final = ran, ran[0].graph
         except Exception as exc:  # a failure of the method on this trial, recorded (not a harness error)
             logger.exception("trial %d, strategy %s raised", trial, strategy)
             rec.update(status="error", success=False, error=f"{type(exc).__name__}: {exc}",
@@ -240,22 +465,27 @@ def bridging_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) 
             yield rec
             continue
         outcomes: dict[str, int] = {}
-        for p in res.pair_log:
-            outcomes[p.outcome.value] = outcomes.get(p.outcome.value, 0) + 1
+        for res in ran:
+            for p in res.pair_log:
+                outcomes[p.outcome.value] = outcomes.get(p.outcome.value, 0) + 1
+        success = len(legs) == len(problem.sequence) - 1 and all(r is None or r.success for r in legs)
         rec.update(
-            status=res.status.value,
-            success=bool(res.success),
-            n_regions_final=res.num_regions_after,
-            n_components_final=res.num_components_after,
-            delta_regions=res.num_added,
-            seconds=res.times.total,
-            seconds_rrt=res.times.rrt,
-            seconds_inflation=res.times.inflation,
-            seconds_connectivity=res.times.connectivity,
-            iterations=[res.iterations.outer, res.iterations.rrt, res.iterations.inflation],
-            num_inflations=res.num_inflations,
+            status=ran[-1].status.value if ran else "connected",
+            success=bool(success),
+            n_regions_final=len(final),
+            n_components_final=final.num_components,
+            delta_regions=sum(r.num_added for r in ran),
+            seconds=sum(r.times.total for r in ran),
+            seconds_rrt=sum(r.times.rrt for r in ran),
+            seconds_inflation=sum(r.times.inflation for r in ran),
+            seconds_connectivity=sum(r.times.connectivity for r in ran),
+            iterations=[sum(r.iterations.outer for r in ran), sum(r.iterations.rrt for r in ran),
+                        sum(r.iterations.inflation for r in ran)],
+            num_inflations=sum(r.num_inflations for r in ran),
             pair_outcomes=outcomes,
         )
+        if len(problem.sequence) > 2:
+            rec["legs"] = ["connected_before" if r is None else r.status.value for r in legs]
         yield rec
 
 
@@ -271,28 +501,82 @@ def run_bridging_sweep(
     out: str | Path,
     inflator: str = "iris_zo",
     inflator_options: Mapping[str, Any] | None = None,
-    num_random_seeds: int | None = None,
+    num_random_seeds: int | str | None = PAPER_SEEDS,
     bridging_options: Mapping[str, Any] | None = None,
     quick: bool = False,
     executor=None,
     jobs: int = 1,
     progress: bool = True,
     figure: bool = True,
+    initial_maps_only: bool = False,
+    command: str | None = None,
 ) -> summary.SummaryFiles:
     """Run (or resume) the Table II sweep of one scene and write its summary; see the module docstring.
 
     ``executor`` may be any :class:`concurrent.futures.Executor` (e.g. a Dask ``client.get_executor()``).
+    ``initial_maps_only`` builds the initial maps only (:func:`initial_map_trial`, the seed-count calibration; its
+    own config and results file). Each call appends one line to ``out/sessions.jsonl`` (:func:`write_session`).
     """
-    strategies = parse_strategies(strategies)
+    strategies = ["initial_map"] if initial_maps_only else parse_strategies(strategies)
     config = make_config(scene, seed=seed, inflator=inflator, inflator_options=inflator_options,
                          num_random_seeds=num_random_seeds, bridging_options=bridging_options, quick=quick)
-    rep = harness.run_sweep(NAME, bridging_trial, config, trials=trials, units=strategies, out=out,
-                            executor=executor, jobs=jobs, progress=progress)
+    if initial_maps_only:
+        config["initial_maps_only"] = True
+    t_session = time.time()
+    rep = harness.run_sweep(NAME, initial_map_trial if initial_maps_only else bridging_trial, config, trials=trials,
+                            units=strategies, out=out, executor=executor, jobs=jobs, progress=progress)
+    write_session(Path(out), rep, command=command, started=t_session)
     if rep.num_errors:
         logger.warning("%d trial(s) raised (tracebacks in %s); a rerun retries them", rep.num_errors, rep.log_path)
     sf = harness.read_results(rep.path)
     sf = harness.SweepFile(sf.path, sf.header, [r for r in sf.records if r["trial"] < trials])
     return summary.write_summary(sf, strategies=strategies, figure=figure)
+
+
+def write_session(out: Path, rep: harness.SweepReport, *, command: str | None = None,
+                  started: float | None = None) -> None:
+    """Append one line to ``out/sessions.jsonl``: who ran this sitting of the sweep, where and with what — the
+    command, the git commit of the code (``git describe``-like, with ``+dirty`` for uncommitted changes), the
+    machine (host, CPUs, load average, platform, Python, numpy), the UTC start and end, and the trials run.
+    A sweep resumed on another machine adds its own line; the results file itself is unchanged."""
+    import datetime as dt
+    import json
+    import os
+    import platform
+    import subprocess
+
+    def git(*a: str) -> str | None:
+        try:
+            return subprocess.run(["git", *a], capture_output=True, text=True, timeout=10,
+                                  cwd=Path(__file__).resolve().parent).stdout.strip() or None
+        except (OSError, subprocess.SubprocessError):
+            return None
+
+    commit = git("rev-parse", "--short=12", "HEAD")
+    if commit and git("status", "--porcelain", "--untracked-files=no"):
+        commit += "+dirty"
+    iso = lambda t: dt.datetime.fromtimestamp(t, dt.timezone.utc).isoformat(timespec="seconds")  # noqa: E731
+    line = {
+        "command": command, "commit": commit, "gcsbridge_version": harness._version(),
+        "machine": {"host": platform.node(), "cpus": os.cpu_count(), "platform": platform.platform(),
+                    "python": platform.python_version(), "numpy": np.__version__,
+                    "loadavg": list(os.getloadavg()) if hasattr(os, "getloadavg") else None},
+        "started": iso(started if started is not None else time.time() - rep.seconds), "ended": iso(time.time()),
+        "trials_requested": rep.num_trials, "trials_done_before": rep.num_done_before, "trials_run": rep.num_run,
+        "records_written": rep.num_records, "errors": rep.num_errors,
+    }
+    with open(out / "sessions.jsonl", "a", encoding="utf-8") as f:
+        f.write(json.dumps(line, sort_keys=True) + "\n")
+
+
+def _seed_count_arg(text: str) -> int | str:
+    """``--num-random-seeds``: ``"paper"`` or an integer."""
+    if text.strip().lower() == PAPER_SEEDS:
+        return PAPER_SEEDS
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected 'paper' or an integer, got {text!r}") from None
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -309,8 +593,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="output folder (created; must be writable)")
     parser.add_argument("--inflator", default="iris_zo", help="region generator: iris_zo, convex (toys), "
                         "drake_iris_zo, drake_iris_np2")
-    parser.add_argument("--num-random-seeds", type=int, default=None,
-                        help="random collision-free seeds of the initial map, >= 0 (None: the protocol's)")
+    parser.add_argument("--num-random-seeds", type=_seed_count_arg, default=PAPER_SEEDS,
+                        help="random collision-free seeds of each initial map: 'paper' (a per-trial count drawn so "
+                             "that N_R^init has the paper's per-scene mean and std, see seed_count_distribution) "
+                             "or an integer >= 0 for every trial")
+    parser.add_argument("--initial-maps-only", action="store_true",
+                        help="build the initial maps only and summarize N_R^init / N_V^init beside the paper's "
+                             "(calibration of the seed count; no bridging)")
     parser.add_argument("--max-time", type=float, default=None,
                         help="bridging budget per strategy (s), > 0 (None: unlimited, or 120 with --quick)")
     parser.add_argument("--max-iterations", type=int, default=None,
@@ -382,14 +671,17 @@ def run(args: argparse.Namespace) -> int:
                     scene, trials=args.trials, strategies=strategies, seed=args.seed, out=out,
                     inflator=args.inflator, num_random_seeds=args.num_random_seeds, bridging_options=bopts,
                     quick=args.quick, executor=executor, progress=not args.no_progress,
-                    figure=not args.no_figure,
+                    figure=not args.no_figure, initial_maps_only=getattr(args, "initial_maps_only", False),
+                    command="gcsbridge bench bridging " + " ".join(sys.argv[3:] if sys.argv[1:3] == ["bench", "bridging"]
+                                                                    else sys.argv[1:]),
                 )
             except (InvalidInputError, FileFormatError) as exc:
                 print(f"gcsbridge bench bridging: {exc}", file=sys.stderr)
                 return 2
             rows += files.rows
             print(f"{scene}: results {out / harness.RESULTS_NAME}, summary {files.markdown}")
-            bad = _unfinished_trials(out / harness.RESULTS_NAME, args.trials, strategies)
+            bad = _unfinished_trials(out / harness.RESULTS_NAME, args.trials,
+                                     ["initial_map"] if getattr(args, "initial_maps_only", False) else strategies)
             if bad:
                 failed_trials[scene] = bad
     except KeyboardInterrupt:

@@ -78,20 +78,28 @@ def mbm_problem(family: str, index: int = 0) -> tuple[list[Obstacle], str]:
     return [Obstacle.from_dict(o) for o in p["obstacles"]], (models.pop() if models else "capsule")
 
 
-def _rate(fn, Q, repeats: int = 3, per_config: bool = False):
-    """Best-of-``repeats`` (wall, cpu) configurations per second of ``fn`` over ``Q``."""
+def _rate(fn, Q, repeats: int = 3, per_config: bool = False, batch: int | None = None):
+    """Best-of-``repeats`` (wall, cpu) configurations per second of ``fn`` over ``Q``: one call per configuration
+    (``per_config``), one call per ``batch`` rows, or one call for all of ``Q``."""
     best_w = best_c = np.inf
     out = None
     for _ in range(repeats):
         w0, c0 = time.perf_counter(), time.process_time()
         if per_config:
             out = np.array([fn(q) for q in Q])
+        elif batch:
+            out = np.concatenate([np.asarray(fn(Q[i:i + batch]), dtype=bool) for i in range(0, len(Q), batch)])
         else:
             out = fn(Q)
         best_w = min(best_w, time.perf_counter() - w0)
         best_c = min(best_c, time.process_time() - c0)
     n = len(Q)
     return n / max(best_w, 1e-12), n / max(best_c, 1e-12), np.asarray(out, dtype=bool)
+
+
+def _batch_rows(n: int, nmax: int) -> int:
+    """Configurations timed at batch size ``n``: at least 20 batches (up to 2000 rows) for small ``n``."""
+    return min(nmax, max(n, min(20 * n, 2000)))
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -153,7 +161,7 @@ def run(args) -> int:
                 Qs = Q[: args.single_n]
                 w, c, _ = _rate(ch.is_free, Qs, args.repeats, per_config=True)
             else:
-                w, c, _ = _rate(ch.are_free, Q[:n], args.repeats)
+                w, c, _ = _rate(ch.are_free, Q[:_batch_rows(n, nmax)], args.repeats, batch=n)
             row["sphere"][str(n)] = {"wall": w, "cpu": c}
         nf = min(args.fcl_n, nmax)
         fcl = FclChecker(robot, obs, cylinder_model=model, ignored_obstacle_links=ignored)
@@ -176,8 +184,14 @@ def run(args) -> int:
                 fn = lambda Qd: np.array(dk.CheckConfigsCollisionFree(list(Qd), Parallelism(False)))  # noqa: E731
                 w, c, out = _rate(fn, cfgs, 1)
                 row["drake"] = {"n": nd, "wall": w, "cpu": c, "agreement": float(np.mean(out == ref[:nd]))}
-                w1, c1, _ = _rate(lambda q: dk.CheckConfigCollisionFree(q), Q[: args.single_n], 1, per_config=True)
+                w1, c1, _ = _rate(lambda q: dk.CheckConfigCollisionFree(q), Q[: args.single_n], args.repeats,
+                                  per_config=True)
                 row["drake"]["single"] = {"wall": w1, "cpu": c1}
+                row["drake"]["batches"] = {}
+                for n in sizes:  # Drake's batched call at our batch sizes (the same rows)
+                    if 1 < n < nd:
+                        w2, c2, _ = _rate(fn, cfgs[:_batch_rows(n, nd)], args.repeats, batch=n)
+                        row["drake"]["batches"][str(n)] = {"wall": w2, "cpu": c2}
             except Exception as exc:  # report, do not fail the benchmark
                 row["drake"] = {"error": f"{type(exc).__name__}: {exc}"}
         rows.append(row)
@@ -208,6 +222,10 @@ def _print_row(row, sizes) -> None:
         if "error" in d:
             parts.append(f"drake: {d['error']}")
         else:
-            parts.append(f"drake {d['cpu']:,.0f} cpu/s (ours x{ref / d['cpu']:.1f}), N=1 {d['single']['cpu']:,.0f}/s,"
-                         f" agree {100 * d['agreement']:.2f}%")
+            bs = "".join(f", N={k} {v['cpu']:,.0f}/s" for k, v in d.get("batches", {}).items())
+            parts.append(f"drake N={d['n']} {d['cpu']:,.0f} cpu/s (ours x{ref / d['cpu']:.1f}), "
+                         f"N=1 {d['single']['cpu']:,.0f}/s{bs}, agree {100 * d['agreement']:.2f}%")
+            parts.append("ours/drake (cpu) " + ", ".join(
+                f"N={n}: x{s[str(n)]['cpu'] / dr:.2f}" for n in sizes
+                for dr in [d['single']['cpu'] if n == 1 else d.get("batches", {}).get(str(n), {}).get("cpu", d['cpu'])]))
     print("\n    ".join(parts), flush=True)

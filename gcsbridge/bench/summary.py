@@ -31,7 +31,9 @@ from ..errors import InvalidInputError
 from .harness import SweepFile, read_results
 
 __all__ = ["Describe", "describe", "Table2Row", "table2_rows", "TABLE2_COLUMNS", "CSV_FIELDS", "STRATEGY_LABELS",
-           "row_cells", "to_markdown", "to_csv", "box_figure", "SummaryFiles", "write_summary", "PAPER_TABLE_II"]
+           "row_cells", "to_markdown", "to_csv", "box_figure", "SummaryFiles", "write_summary", "PAPER_TABLE_II",
+           "PAPER_INIT", "PAPER_ROWS", "VS_PAPER_COLUMNS", "to_markdown_vs_paper", "InitialMapRow",
+           "initial_map_rows", "initial_maps_markdown", "summarize_files"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -256,7 +258,13 @@ def write_summary(results: str | os.PathLike | SweepFile, out: str | os.PathLike
     cfg = header.get("config", {})
     prelude = (f"# Table II (measured)\n\nResults file: `{sf.path.name}`, config hash `{header.get('config_hash')}`, "
                f"gcsbridge {header.get('gcsbridge_version')}, seed {cfg.get('seed')}.\n\n")
-    md.write_text(prelude + to_markdown(rows), encoding="utf-8")
+    if any(r.get("unit") == "initial_map" for r in sf.results):
+        body = "## Initial maps (no bridging)\n\n" + initial_maps_markdown(initial_map_rows(sf.records))
+    else:
+        body = to_markdown(rows) + "\n## Beside the paper's Table II\n\n" + to_markdown_vs_paper(rows)
+    fid = cfg.get("fidelity", "quick" if cfg.get("quick") else "default")
+    prelude += f"Fidelity: `{fid}`; seeds per initial map: `{cfg.get('num_random_seeds')}`.\n\n"
+    md.write_text(prelude + body, encoding="utf-8")
     csv_path = out / f"{stem}.csv"
     csv_path.write_text(to_csv(rows), encoding="utf-8")
     fig_path = None
@@ -276,3 +284,180 @@ PAPER_TABLE_II: dict[str, dict[str, tuple[int, int]]] = {
     "dual_iiwa": {"direct_line": (0, 50), "rrtc": (50, 50), "hybrid": (50, 50)},
     "dual_panda": {"direct_line": (0, 50), "rrtc": (49, 50), "hybrid": (50, 50)},
 }
+
+PAPER_INIT: dict[str, tuple[float, float, float, float]] = {
+    "cage": (18.74, 7.98, 5.94, 1.46), "box": (15.21, 6.17, 5.94, 1.53),
+    "table_under_pick": (12.88, 5.43, 5.86, 1.36), "table_pick": (12.88, 5.43, 5.86, 1.36),
+    "dual_iiwa": (21.46, 2.21, 6.00, 0.00), "dual_panda": (10.70, 3.74, 3.52, 0.52),
+}
+"""The paper's ``N_R^init`` (mean, std) and ``N_V^init`` (mean, std) per scene (one value per scene in Table II)."""
+
+PAPER_ROWS: dict[str, dict[str, tuple]] = {
+    # scene: strategy: (ΔN_R mean, Q1, Q3), (median, Q1, Q3, P95) of the reconnection time (s)
+    "cage": {"direct_line": ((7.06, 5.0, 9.0), (14.98, 11.73, 18.57, 25.80)),
+             "rrtc": ((9.74, 7.0, 11.0), (30.21, 14.56, 37.43, 42.47)),
+             "hybrid": ((8.46, 6.0, 10.0), (17.81, 14.23, 24.11, 76.24))},
+    "box": {"direct_line": ((2.93, 2.0, 3.0), (21.31, 18.71, 25.69, 33.77)),
+            "rrtc": ((3.30, 3.0, 4.0), (10.20, 9.02, 12.09, 15.39)),
+            "hybrid": ((3.05, 3.0, 3.0), (21.66, 19.00, 25.80, 34.47))},
+    "table_under_pick": {"direct_line": ((2.48, 2.0, 3.0), (12.33, 9.66, 14.44, 18.51)),
+                         "rrtc": ((2.83, 2.0, 4.0), (9.64, 6.65, 12.91, 15.26)),
+                         "hybrid": ((2.73, 2.0, 3.0), (12.55, 10.35, 15.19, 19.39))},
+    "table_pick": {"direct_line": ((1.98, 1.0, 2.0), (8.04, 6.85, 9.18, 12.53)),
+                   "rrtc": ((2.19, 2.0, 3.0), (5.00, 4.01, 6.91, 11.97)),
+                   "hybrid": ((2.09, 2.0, 2.0), (8.19, 7.15, 9.41, 13.07))},
+    "dual_iiwa": {"direct_line": ((4.18, 3.0, 3.0), (63.49, 57.38, 69.69, 81.06)),
+                  "rrtc": ((11.30, 7.0, 14.0), (778.78, 471.58, 1219.09, 2747.08)),
+                  "hybrid": ((10.56, 7.0, 13.0), (741.99, 209.97, 1514.07, 3590.49))},
+    "dual_panda": {"direct_line": ((1.15, 1.0, 1.0), (717.00, 627.45, 825.22, 865.00)),
+                   "rrtc": ((16.70, 5.5, 26.5), (1660.44, 1051.11, 3539.47, 11939.32)),
+                   "hybrid": ((14.74, 5.0, 18.0), (1812.03, 1666.23, 3182.89, 16664.17))},
+}
+"""The paper's Table II, the other columns (transcribed from the paper's LaTeX source)."""
+
+VS_PAPER_COLUMNS = (
+    "Scenario", "Method", "Trials [evaluated + skipped]", "N_R^init ours | paper", "N_V^init ours | paper",
+    "ΔN_R ours | paper", "Success ours | paper", "Time (s) median [Q1, Q3] ours | paper",
+)
+
+
+def to_markdown_vs_paper(rows: Sequence[Table2Row]) -> str:
+    """Each measured row beside the paper's numbers (:data:`PAPER_TABLE_II`, :data:`PAPER_INIT`,
+    :data:`PAPER_ROWS`), with the number of trials it rests on; ``–`` where the paper has no such row."""
+    lines = ["| " + " | ".join(VS_PAPER_COLUMNS) + " |", "|" + "|".join("---" for _ in VS_PAPER_COLUMNS) + "|"]
+    for r in rows:
+        pi = PAPER_INIT.get(r.scene)
+        ps = PAPER_TABLE_II.get(r.scene, {}).get(r.strategy)
+        pr = PAPER_ROWS.get(r.scene, {}).get(r.strategy)
+        nr = f"{_f(r.n_regions_init.mean)} ± {_f(r.n_regions_init.std)} | " + (
+            f"{pi[0]:.2f} ± {pi[1]:.2f}" if pi else "–")
+        nv = f"{_f(r.n_components_init.mean)} ± {_f(r.n_components_init.std)} | " + (
+            f"{pi[2]:.2f} ± {pi[3]:.2f}" if pi else "–")
+        dn = f"{_f(r.delta_regions.mean)} [{_f(r.delta_regions.q1)}, {_f(r.delta_regions.q3)}] | " + (
+            f"{pr[0][0]:.2f} [{pr[0][1]:.2f}, {pr[0][2]:.2f}]" if pr else "–")
+        pct = f" ({100 * r.success_rate:.0f} %)" if r.trials else ""
+        sc = f"{r.successes}/{r.trials}{pct} | " + (f"{ps[0]}/{ps[1]} ({100 * ps[0] / ps[1]:.0f} %)" if ps else "–")
+        tm = f"{_f(r.seconds.median)} [{_f(r.seconds.q1)}, {_f(r.seconds.q3)}] | " + (
+            f"{pr[1][0]:.2f} [{pr[1][1]:.2f}, {pr[1][2]:.2f}]" if pr else "–")
+        lines.append("| " + " | ".join([r.scene, STRATEGY_LABELS.get(r.strategy, r.strategy),
+                                        f"{r.trials} + {r.skipped}", nr, nv, dn, sc, tm]) + " |")
+    return "\n".join(lines) + "\n"
+
+
+@dataclasses.dataclass(frozen=True)
+class InitialMapRow:
+    """Initial-map statistics of one scene (calibration runs): all trials, and the disconnected ones only."""
+
+    scene: str
+    trials: int
+    disconnected: int
+    num_random_seeds: Describe
+    n_regions_all: Describe
+    n_components_all: Describe
+    n_regions: Describe  # disconnected trials (those Table II evaluates)
+    n_components: Describe
+    failed_inflations: int
+
+
+def initial_map_rows(records: Iterable[Mapping[str, Any]]) -> list[InitialMapRow]:
+    """Group ``initial_map`` records (``--initial-maps-only``) by scene."""
+    by: dict[str, list[Mapping[str, Any]]] = {}
+    for r in records:
+        if r.get("kind") == "result" and r.get("unit") == "initial_map":
+            by.setdefault(str(r.get("scene", "?")), []).append(r)
+    out = []
+    for scene, g in by.items():
+        d = [r for r in g if not r.get("start_goal_connected")]
+        out.append(InitialMapRow(
+            scene, len(g), len(d), describe(r.get("num_random_seeds") or 0 for r in g),
+            describe(r["n_regions_init"] for r in g), describe(r["n_components_init"] for r in g),
+            describe(r["n_regions_init"] for r in d), describe(r["n_components_init"] for r in d),
+            int(sum(r.get("num_failed_inflations_init", 0) for r in g))))
+    return out
+
+
+def initial_maps_markdown(rows: Sequence[InitialMapRow]) -> str:
+    """The calibration table: seeds drawn, ``N_R^init`` and ``N_V^init`` (all / disconnected trials) vs the paper."""
+    cols = ("Scenario", "Trials [disconnected]", "K drawn [mean ± std]", "N_R^init all", "N_V^init all",
+            "N_R^init disconnected | paper", "N_V^init disconnected | paper", "Failed inflations")
+    lines = ["| " + " | ".join(cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
+    for r in rows:
+        pi = PAPER_INIT.get(r.scene)
+        ms = lambda d: f"{_f(d.mean)} ± {_f(d.std)}"  # noqa: E731
+        lines.append("| " + " | ".join([
+            r.scene, f"{r.trials} [{r.disconnected}]", ms(r.num_random_seeds), ms(r.n_regions_all),
+            ms(r.n_components_all), ms(r.n_regions) + " | " + (f"{pi[0]:.2f} ± {pi[1]:.2f}" if pi else "–"),
+            ms(r.n_components) + " | " + (f"{pi[2]:.2f} ± {pi[3]:.2f}" if pi else "–"), str(r.failed_inflations),
+        ]) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def summarize_files(paths: Sequence[str | os.PathLike], out: str | os.PathLike, *, figure: bool = True,
+                    strategies: Sequence[str] | None = None) -> SummaryFiles:
+    """Re-summarize finished (or partial) sweeps without running anything: read every ``results.jsonl`` given
+    (or found under a given folder), pool their records and write ``table2.md`` (Table II, the comparison with
+    the paper, the trial counts and the provenance of every file: its header and ``sessions.jsonl``),
+    ``table2.csv`` and ``table2.png`` into ``out``.
+
+    Raises
+    ------
+    InvalidInputError
+        No results file found.
+    FileFormatError
+        A results file is corrupt (the message names the file and line).
+    """
+    import json
+
+    files: list[Path] = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            files += sorted(p.rglob("results.jsonl"))
+        elif p.exists():
+            files.append(p)
+        else:
+            raise InvalidInputError(f"summarize: {p} does not exist")
+    if not files:
+        raise InvalidInputError(f"summarize: no results.jsonl under {[str(p) for p in paths]}")
+    records: list[dict] = []
+    prov = []
+    init_only = []
+    for f in files:
+        sf = read_results(f)
+        for r in sf.records:
+            if "scene" not in r:
+                r = {**r, "scene": sf.header.get("config", {}).get("scene", "?")}
+            records.append(r)
+        cfg = sf.header.get("config", {})
+        sess = []
+        sp = f.parent / "sessions.jsonl"
+        if sp.exists():
+            sess = [json.loads(x) for x in sp.read_text(encoding="utf-8").splitlines() if x.strip()]
+        init_only.append(bool(cfg.get("initial_maps_only")))
+        prov.append(f"- `{f}`: scene `{cfg.get('scene')}`, fidelity `{cfg.get('fidelity', 'quick' if cfg.get('quick') else 'default')}`, "
+                    f"seeds `{cfg.get('num_random_seeds')}`, config hash `{sf.header.get('config_hash')}`, "
+                    f"created {sf.header.get('created')}, {len(sf.records)} records"
+                    + "".join(f"\n  - session {s.get('started')} – {s.get('ended')}: commit `{s.get('commit')}`, "
+                              f"host `{s.get('machine', {}).get('host')}` ({s.get('machine', {}).get('cpus')} CPUs, "
+                              f"load {s.get('machine', {}).get('loadavg')}), {s.get('trials_run')} trial(s) run; "
+                              f"`{s.get('command')}`" for s in sess))
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = table2_rows([r for r in records if r.get("unit") != "initial_map"], strategies)
+    parts = ["# Table II (measured, re-summarized)\n"]
+    if rows:
+        parts += [to_markdown(rows), "## Beside the paper's Table II\n", to_markdown_vs_paper(rows)]
+    irows = initial_map_rows(records)
+    if irows:
+        parts += ["## Initial maps only (calibration; no bridging)\n", initial_maps_markdown(irows)]
+    parts += ["## Files\n", "\n".join(prov) + "\n"]
+    md = out / "table2.md"
+    md.write_text("\n".join(parts), encoding="utf-8")
+    csv_path = out / "table2.csv"
+    csv_path.write_text(to_csv(rows), encoding="utf-8")
+    fig_path = None
+    res = [r for r in records if r.get("kind") == "result" and r.get("unit") != "initial_map"]
+    if figure and res:
+        fig = box_figure(res, strategies)
+        fig_path = out / "table2.png"
+        fig.savefig(fig_path, dpi=110)
+    return SummaryFiles(md, csv_path, fig_path, rows)
