@@ -63,6 +63,7 @@ TARGET = -2
 
 _OK = ("optimal", "optimal_inaccurate")
 log = logging.getLogger(__name__)
+_SHARED: dict[tuple, dict] = {}
 # ``W_v = sum_out y_e`` and ``psi_v = sum_out phi_e`` have their own variables (fewer nonzeros in the two-cycle
 # cuts: each cut touches 3 vectors instead of the whole out-neighbourhood; on dense maps it halves the nonzeros).
 
@@ -177,8 +178,19 @@ class Formulation:
 
     # ---- small selector matrices, all (rows, dx), built once per formulation
     def cached(self, key, build):
-        """``build()`` memoized on this (immutable) formulation under ``key``."""
-        cache = self.__dict__.setdefault("_cache", {})
+        """``build()`` memoized under ``key``: on this (immutable) formulation, or, for the matrices that depend only
+        on the dimensions and cost weights (selectors, restriction templates; ``key[0] != "H_coo"``), in a small
+        module-level cache shared by all formulations with the same signature (a new map costs no rebuild)."""
+        if key[0] == "H_coo":
+            cache = self.__dict__.setdefault("_cache", {})
+        else:
+            sig = (self.dim, self.order, self.continuity_order, self.path_length_weight, self.time_weight,
+                   self.energy_weight)
+            cache = _SHARED.get(sig)
+            if cache is None:
+                if len(_SHARED) >= 16:
+                    _SHARED.pop(next(iter(_SHARED)))
+                cache = _SHARED[sig] = {}
         if key not in cache:
             cache[key] = build()
         return cache[key]
@@ -188,7 +200,7 @@ class Formulation:
 
     def diff(self) -> sp.csr_matrix:
         """``Δp_k = p_{k+1} - p_k`` for ``k = 0..N-1``, stacked, shape ``(N n, dx)``."""
-        return self.cached("diff", lambda: self._pad(difference_matrix(self.order, self.dim)))
+        return self.cached(("diff",), lambda: self._pad(difference_matrix(self.order, self.dim)))
 
     def first(self, d: int = 0) -> sp.csr_matrix:
         """First control point of ``r^(d)``, shape ``(n, dx)``."""
@@ -204,7 +216,7 @@ class Formulation:
 
     def continuity(self) -> tuple[sp.csr_matrix, sp.csr_matrix]:
         """``(L, F)`` with ``L x_u = F x_v`` the edge constraints (position and path derivatives)."""
-        return self.cached("continuity", lambda: (
+        return self.cached(("continuity",), lambda: (
             sp.vstack([self.last(d) for d in range(self.continuity_order + 1)], format="csr"),
             sp.vstack([self.first(d) for d in range(self.continuity_order + 1)], format="csr")))
 

@@ -178,18 +178,20 @@ def sample_paths(
         if phi[k] > flow_tolerance:
             out.setdefault(u, []).append((v, float(phi[k])))
     found = 0
+    num_draws = len(out) + 2  # a search pushes every vertex at most once: at most this many draws
     for _ in range(int(max_rounding_trials)):
         if found >= max_rounded_paths:
             break
         visited = {SOURCE}
         stack = [SOURCE]
+        draws = iter(rng.random(num_draws).tolist())
         while stack and stack[-1] != TARGET:
             cand = [(v, w) for v, w in out.get(stack[-1], ()) if v not in visited]
             if not cand:
                 stack.pop()  # dead end: the vertex stays visited
                 continue
-            # pick an edge with probability phi_e / sum(phi) (one uniform draw, as Drake does)
-            x = float(rng.random()) * sum(w for _, w in cand)
+            # pick an edge with probability phi_e / sum(phi) (one uniform draw per step, as Drake does)
+            x = next(draws) * sum(w for _, w in cand)
             acc = 0.0
             nxt = cand[-1][0]
             for v, w in cand:
