@@ -240,7 +240,8 @@ def draw_demo_2d(world: DemoWorld, graph0, ranked, res, tr) -> dict:
 def run_demo_robot(robot: str = "panda", scene: str = "cage", out: str | Path = "gcsbridge-out", *, seed: int = 0,
                    num_random_seeds: int = 6, verbose: bool = True) -> dict:
     """Panda in a MotionBenchMaker scene: initial map (IRIS-ZO at start, goal and random seeds), GCS-Bridging
-    (hybrid), GCS trajectory, and ``<out>/<robot>_<scene>.html`` animating the arm's collision spheres."""
+    (hybrid), GCS trajectory verified densely and repaired by ``plan`` (see ``docs/algorithms/repair.md``), and
+    ``<out>/<robot>_<scene>.html`` animating the arm's collision spheres along it (only a verified trajectory)."""
     from .api import plan
     from .bridging.initial_map import build_initial_map
     from .iris.registry import make_inflator
@@ -268,16 +269,23 @@ def run_demo_robot(robot: str = "panda", scene: str = "cage", out: str | Path = 
                rng=g_plan)
     out = Path(out)
     html_path = out / f"{robot}_{scene}.html"
-    if res.trajectory is not None:
+    verified = res.success  # plan() verified the trajectory densely (and repaired it if it collided)
+    if verified:
         animate_robot(checker, res.trajectory, list(sc.obstacles), html_path,
-                      title=f"gcsbridge: {robot} in {scene}, cost L + T = {res.cost:.2f}")
+                      title=f"gcsbridge: {robot} in {scene}, {res.status.value}, cost L + T = {res.cost:.2f}")
     if verbose:
         b = res.bridging[0] if res.bridging else None
         if b is not None:
             print(f"GCS-Bridging (hybrid): {b.status.value}; components {b.num_components_before} -> "
                   f"{b.num_components_after}; +{b.num_added} regions; {b.times.total:.1f} s")
-        print(f"plan: {res.status.value}; cost L + T = {res.cost:.3f}")
-        if res.trajectory is not None:
-            print(f"wrote {html_path}")
+        if res.initial_verification is not None:
+            print(f"GCS trajectory check: {res.initial_verification.summary()}")
+        if res.repair is not None:
+            print(f"repair: {res.repair.status.value}; {res.repair.num_rounds} round(s), {len(res.repair.planes)} "
+                  f"cut planes, {len(res.repair.patches)} RRT-Connect patch(es); {res.repair.seconds:.1f} s")
+        print(f"plan: {res.status.value}; cost L + T = {res.cost:.3f}" + (f" ({res.message})" if res.message else ""))
+        if res.verification is not None:
+            print(f"returned trajectory: {res.verification.summary()}")
+        print(f"wrote {html_path}" if verified else "no verified trajectory: no animation written")
         print(f"total {time.perf_counter() - t_all:.1f} s")
-    return {"plan": res, "initial_map": init, "html": html_path if res.trajectory is not None else None}
+    return {"plan": res, "initial_map": init, "html": html_path if verified else None}

@@ -610,7 +610,10 @@ class RepairOptions:
     margin : float
         How far inside the boundary point the plane goes (configuration units; never past a kept point).
     rebridge : bool
-        Re-run GCS-Bridging when cuts disconnect start and goal. Default True.
+        When the cuts of a round disconnect a leg's start and goal: re-run GCS-Bridging on that leg (True; the
+        inflator gets the collisions found so far as ``avoid_points``), or undo cuts, most recent region first, until
+        the leg is connected again (False, default), leaving those collisions to the fallback. Re-bridging was
+        measured at 10–55 s per round on the Panda (``docs/algorithms/repair.md``), undoing at well under 1 s.
     rrt_options : RRTConnectOptions, optional
         Options of the fallback's RRT-Connect (its ``resolution`` is always the verification step).
     """
@@ -621,7 +624,7 @@ class RepairOptions:
     step: float | None = None
     bisection_steps: int = 10
     margin: float = 1e-3
-    rebridge: bool = True
+    rebridge: bool = False
     rrt_options: Any = None
 
     def __post_init__(self) -> None:
@@ -672,6 +675,8 @@ class RepairRound:
     trajopt_status: str
     num_colliding_after: int
     seconds: float
+    num_undone: int = 0
+    """Cut regions restored because their cuts disconnected start and goal (``rebridge=False``)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -742,6 +747,25 @@ def _legs_connected(graph: Any, points: Sequence[np.ndarray]) -> list[int]:
         if not any(graph.component_of(j) in comps_a for j in graph.regions_containing(b)):
             out.append(k)
     return out
+
+
+def _undo_disconnecting_cuts(G: Any, planes: list[CutPlane], snapshot: Mapping[int, tuple], points) -> tuple:
+    """Restore cut regions (the most recently cut first) until every leg of ``points`` is connected again.
+
+    Returns the planes that stay and the number of regions restored. ``G`` is modified in place (a copy).
+    """
+    by_new: dict[int, int] = {}
+    for p in planes:
+        by_new[p.new_region_id] = p.region_id
+    undone: set[int] = set()
+    for new_id in sorted(by_new, reverse=True):
+        if not _legs_connected(G, points):
+            break
+        old_R, seed = snapshot[by_new[new_id]]
+        G.remove_regions([new_id])
+        G.add_regions([old_R], [seed])
+        undone.add(new_id)
+    return [p for p in planes if p.new_region_id not in undone], len(undone)
 
 
 def _waypoint_times(trajopt: Any) -> list[float]:
@@ -865,18 +889,23 @@ def repair_trajectory(
     while not ver.ok and k < options.max_rounds and time.perf_counter() < deadline:
         t_round = time.perf_counter()
         n_before = ver.num_colliding
+        snapshot = {i: (G.region(i), G.seed(i)) for i in G.ids()}
+        n_undone = 0
         new_planes, uncut = cut_regions(G, ver.colliding_points, checker, keep_points=points,
                                         bisection_steps=options.bisection_steps, margin=options.margin,
                                         round_index=k, ellipsoids=ellipsoids, solver=solver,
                                         solver_options=solver_options)
-        planes += new_planes
         avoid += list(ver.colliding_points)
         g_bridge, g_gcs = round_rngs[k].spawn(2)
+        if new_planes and _legs_connected(G, points) and not (options.rebridge and inflator is not None):
+            new_planes, n_undone = _undo_disconnecting_cuts(G, new_planes, snapshot, points)
+        planes += new_planes
         if not new_planes:
-            message = (f"round {k}: no region could be cut ({len(uncut)} colliding configurations lie in no region "
-                       "or cannot be separated from the start, goals or seeds)")
+            message = (f"round {k}: no region could be cut ({len(uncut)} colliding configurations lie in no region, "
+                       "cannot be separated from the start, goals or seeds, or their cuts would disconnect the "
+                       "start and goal)")
             rounds.append(RepairRound(k, n_before, 0, len(uncut), False, "not_run", n_before,
-                                      time.perf_counter() - t_round))
+                                      time.perf_counter() - t_round, n_undone))
             break
         # re-bridge the legs whose ends the cuts disconnected
         rebridged = False
@@ -906,7 +935,7 @@ def repair_trajectory(
         if failed:
             message = f"round {k}: {failed}"
             rounds.append(RepairRound(k, n_before, len(new_planes), len(uncut), rebridged, "not_run", n_before,
-                                      time.perf_counter() - t_round))
+                                      time.perf_counter() - t_round, n_undone))
             break
         # re-solve and re-verify
         ids = G.ids()
@@ -919,14 +948,14 @@ def repair_trajectory(
         if tr.trajectory is None:
             message = f"round {k}: GCS re-solve failed ({tr.status.value}: {tr.message})"
             rounds.append(RepairRound(k, n_before, len(new_planes), len(uncut), rebridged, tr.status.value, n_before,
-                                      time.perf_counter() - t_round))
+                                      time.perf_counter() - t_round, n_undone))
             break
         traj, tr_last = tr.trajectory, tr
         ver = verify_trajectory(traj, checker, step=step, regions=regs)
         if ver.colliding_edges.size <= best[1].colliding_edges.size:
             best = (traj, ver, tr)
         rounds.append(RepairRound(k, n_before, len(new_planes), len(uncut), rebridged, tr.status.value,
-                                  ver.num_colliding, time.perf_counter() - t_round))
+                                  ver.num_colliding, time.perf_counter() - t_round, n_undone))
         k += 1
     t_rounds = time.perf_counter() - t_begin
     if ver.ok:

@@ -180,6 +180,23 @@ def test_plan_repairs_regions_that_poke_into_an_obstacle(dim):
     assert graph_fingerprint(G) == before and region_hash(regions) == h_regions  # caller's map untouched
 
 
+def test_cuts_that_disconnect_are_undone_or_rebridged():
+    world, regions, start, goal = poke_world(2)
+    halves = regions[:2]  # no detour: cutting both halves at the obstacle disconnects start and goal
+    res = plan(checker=world, start=start, goal=goal, regions=halves, inflator="convex", trajopt_options=FAST_GCS,
+               rng=0)
+    assert res.success and res.verification.ok and res.status is PlanStatus.SUCCESS_WITH_FALLBACK
+    assert res.repair.rounds[0].num_undone >= 1 and not res.repair.bridging
+    assert res.graph.num_components == 1
+    assert oracle_free(world, res.trajectory, res.verification.step, res.repair.patches)[0]
+    # re-bridging instead: the exact convex inflator adds free regions around the obstacle, GCS takes them
+    res = plan(checker=world, start=start, goal=goal, regions=halves, inflator="convex", trajopt_options=FAST_GCS,
+               repair=RepairOptions(rebridge=True), rng=0)
+    assert res.success and res.verification.ok and res.repair.bridging and res.repair.rounds[0].rebridged
+    assert res.status is PlanStatus.REPAIRED
+    assert oracle_free(world, res.trajectory, res.verification.step, res.repair.patches)[0]
+
+
 def test_cut_keeps_the_start_and_the_seed_and_cuts_the_collision():
     world, regions, start, goal = poke_world(2)
     G = RegionGraph(regions[:2], [np.array([0.3, 0.5]), np.array([0.7, 0.5])])
@@ -220,6 +237,20 @@ def test_fallback_when_no_rounds_are_allowed():
     ok, why = oracle_free(world, res.trajectory, res.verification.step, res.repair.patches)
     assert ok, why
     assert np.allclose(res.trajectory.value(res.trajectory.end_time), goal)
+
+
+def test_fallback_keeps_every_goal_of_a_sequence():
+    # the first goal sits within one step of the obstacle, colliding edges on both sides of it: the patched
+    # trajectory must still pass through it (and end at the last goal)
+    world, regions, start, _ = poke_world(2)
+    goals = [np.array([0.556, 0.5]), np.array([0.1, 0.45])]
+    res = plan(checker=world, start=start, goals=goals, regions=regions, inflator="convex", trajopt_options=FAST_GCS,
+               repair=RepairOptions(max_rounds=0), rng=2)
+    assert res.status is PlanStatus.SUCCESS_WITH_FALLBACK and res.verification.ok
+    assert oracle_free(world, res.trajectory, res.verification.step, res.repair.patches)[0]
+    Q = dense_curve(res.trajectory, 1e-3)
+    assert np.min(np.linalg.norm(Q - goals[0], axis=1)) < 1e-6  # the waypoint is visited
+    assert np.allclose(res.trajectory.value(res.trajectory.end_time), goals[1])
 
 
 def test_repair_off_gives_a_non_success_status():
