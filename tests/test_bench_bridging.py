@@ -126,3 +126,87 @@ def test_dask_local_cluster(tmp_path):
     assert strip(recs) == strip(harness.read_results(ref.markdown.parent / harness.RESULTS_NAME).records)
     assert files.rows[0].trials + files.rows[0].skipped == 2
     json.dumps([r for r in recs])  # every record is plain JSON
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# protocol 2: the paper-calibrated seed count, dual-arm scenes, sessions
+# ----------------------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("scene", ["cage", "box", "table_pick", "dual_iiwa", "dual_panda"])
+def test_seed_count_distribution_has_the_papers_moments(scene):
+    """Sampling oracle: N_R = fixed + K has the paper's mean and std (binomial: std within 3 %)."""
+    import numpy as np
+
+    from gcsbridge.bench.summary import PAPER_INIT
+
+    dist = bench.seed_count_distribution(scene)
+    rng = np.random.default_rng(0)
+    nr = dist["fixed"] + np.array([bench.draw_num_random_seeds(dist, rng) for _ in range(40000)])
+    mean, std = PAPER_INIT[scene][:2]
+    assert abs(nr.mean() - mean) < 0.05 * std + 0.02
+    assert abs(nr.std() - std) < 0.03 * std
+    assert nr.min() >= dist["fixed"]
+
+
+def test_paper_seed_count_is_per_trial_and_independent_of_the_sweep_size():
+    cfg = bench.make_config("cage")
+    assert cfg["num_random_seeds"] == "paper" and cfg["fidelity"] == "default"
+    assert cfg["inflator_options"] == {}  # iris_zo defaults = Drake's IrisZoOptions defaults
+    ks = [bench._num_random_seeds(cfg, t) for t in range(40)]
+    assert ks == [bench._num_random_seeds(bench.make_config("cage"), t) for t in range(40)]
+    assert len(set(ks)) > 5
+    assert bench.make_config("cage", quick=True)["fidelity"] == "quick"
+    assert bench.make_config("cage", num_random_seeds=6)["num_random_seeds"] == 6
+    assert bench.make_config("narrow_passage_2d")["num_random_seeds"] is None  # no paper numbers for toys
+    with pytest.raises(InvalidInputError, match="num_random_seeds"):
+        bench.make_config("cage", num_random_seeds=-1)
+    with pytest.raises(InvalidInputError, match="num_random_seeds"):
+        bench.make_config("cage", num_random_seeds="many")
+
+
+def test_dual_arm_problems():
+    import numpy as np
+
+    iiwa = bench.make_problem("dual_iiwa", np.random.default_rng(0))
+    assert iiwa.robot == "dual_iiwa14" and len(iiwa.sequence) == 4  # q0 -> q1 -> q2 -> q3
+    assert iiwa.checker.are_free(np.array(iiwa.sequence)).all()
+    panda = bench.make_problem("dual_panda", np.random.default_rng(1))
+    assert panda.robot == "dual_panda" and len(panda.sequence) == 2 and panda.checker.dim == 14
+    assert panda.checker.are_free(np.array(panda.sequence)).all()
+    assert "dual_iiwa" in bench.parse_scenes("dual_iiwa,dual_panda")
+
+
+def test_sequence_initial_map_and_legs_on_a_toy(tmp_path):
+    """A three-milestone sequence on the 2-D narrow passage: every milestone in a region; legs bridged in turn."""
+    import numpy as np
+
+    from gcsbridge.iris.registry import make_inflator
+
+    p = bench.make_problem("narrow_passage_2d", np.random.default_rng(0))
+    mid = np.array(p.start) * 0.5 + np.array(p.goal) * 0.5
+    free = p.checker.are_free(np.array([mid]))[0]
+    ms = (p.start, p.goal, p.start) if not free else (p.start, mid, p.goal)
+    inflator = make_inflator("convex", p.checker)
+    init = bench.build_sequence_initial_map(p.checker, ms, inflator, num_random_seeds=2,
+                                            rng=np.random.default_rng(3))
+    assert len(init.graph) >= 3
+    for q in ms:
+        assert any(init.graph.region(i).contains(q, tol=1e-6) for i in init.graph.ids())
+    seq = bench.TrialProblem("toy", "point", p.checker, ms[0], ms[-1], None, ms)
+    opts = bench.bridging_options({"bridging_options": FAST})
+    legs, final = bench._bridge_sequence(init.graph, seq, inflator, "rrtc", opts, np.random.default_rng(4))
+    assert len(legs) <= 2
+    if all(r is None or r.success for r in legs) and len(legs) == 2:
+        assert bench._legs_connected(final, ms)
+
+
+def test_initial_maps_only_and_sessions(tmp_path):
+    files = bench.run_bridging_sweep("narrow_passage_2d", trials=2, out=tmp_path, inflator="convex",
+                                     num_random_seeds=2, progress=False, figure=False, initial_maps_only=True,
+                                     command="test")
+    sf = harness.read_results(tmp_path / harness.RESULTS_NAME)
+    assert [r["unit"] for r in sf.results] == ["initial_map", "initial_map"]
+    assert all(r["n_regions_init"] >= 2 and r["num_random_seeds"] == 2 for r in sf.results)
+    assert "Initial maps" in files.markdown.read_text()
+    (line,) = [json.loads(x) for x in (tmp_path / "sessions.jsonl").read_text().splitlines()]
+    assert line["command"] == "test" and line["trials_run"] == 2 and line["machine"]["cpus"] >= 1
+    assert line["commit"] is None or len(line["commit"]) >= 7

@@ -108,3 +108,39 @@ def test_paper_headline_from_table():
     assert round(100 * tot["direct_line"][0] / tot["direct_line"][1], 1) == 69.2
     assert round(100 * tot["rrtc"][0] / tot["rrtc"][1], 1) == 99.8
     assert tot["hybrid"][0] == tot["hybrid"][1]
+
+
+def test_vs_paper_table_and_summarize_files(tmp_path):
+    from gcsbridge.bench.summary import PAPER_INIT, summarize_files, to_markdown_vs_paper
+
+    (tmp_path / "a").mkdir()
+    _write_synthetic(tmp_path / "a" / "results.jsonl")
+    (tmp_path / "a" / "sessions.jsonl").write_text(json.dumps(
+        {"command": "gcsbridge bench bridging --scene cage", "commit": "abc123", "started": "s", "ended": "e",
+         "machine": {"host": "h", "cpus": 2, "loadavg": [1, 1, 1]}, "trials_run": 11}) + "\n")
+    rows = table2_rows(harness.read_results(tmp_path / "a" / "results.jsonl").records, ["rrtc", "direct_line"])
+    md = to_markdown_vs_paper(rows)
+    # 9 evaluated + 2 skipped trials; the paper's cage numbers beside ours
+    assert "| cage | RRT-C | 9 + 2 | 14.00 ± 2.74 | " in md
+    assert f"{PAPER_INIT['cage'][0]:.2f} ± {PAPER_INIT['cage'][1]:.2f}" in md and "9/9 (100 %) | 97/97 (100 %)" in md
+    assert "6/9 (67 %) | 77/97 (79 %)" in md
+    # re-summarize from the folder, without rerunning: same rows, provenance listed
+    files = summarize_files([tmp_path], tmp_path / "out", figure=False, strategies=["rrtc", "direct_line"])
+    assert [(r.scene, r.strategy, r.trials, r.successes, r.skipped) for r in files.rows] == \
+        [(r.scene, r.strategy, r.trials, r.successes, r.skipped) for r in rows]
+    text = files.markdown.read_text()
+    assert "commit `abc123`" in text and "9 + 2" in text and "Beside the paper" in text
+    with pytest.raises(InvalidInputError, match="no results"):
+        summarize_files([tmp_path / "out"], tmp_path / "o2")
+
+
+def test_initial_map_rows():
+    from gcsbridge.bench.summary import initial_map_rows, initial_maps_markdown
+
+    recs = [{"kind": "result", "trial": t, "unit": "initial_map", "scene": "cage", "num_random_seeds": 10 + t,
+             "n_regions_init": 12 + t, "n_components_init": 3, "start_goal_connected": t == 0,
+             "num_failed_inflations_init": 0} for t in range(5)]
+    (row,) = initial_map_rows(recs)
+    assert (row.trials, row.disconnected) == (5, 4)
+    assert row.n_regions_all.mean == 14 and row.n_regions.mean == 14.5  # trial 0 (12 regions) is connected
+    assert "| cage | 5 [4] | 12.00 ± 1.58 |" in initial_maps_markdown([row])
