@@ -219,7 +219,8 @@ def _parse_region(name: str, data: Any, where: str) -> HPolyhedron:
     return HPolyhedron(A_arr, b_arr)
 
 
-def load_regions_yaml(path, child_name: str | None = None) -> dict[str, HPolyhedron]:
+def load_regions_yaml(path, child_name: str | None = None, *, allow_empty: bool = False,
+                      expected_count: int | None = None) -> dict[str, HPolyhedron]:
     """Read a Drake IRIS-region YAML file: ``{name: HPolyhedron}`` in the file's (sorted) order.
 
     Parameters
@@ -227,20 +228,40 @@ def load_regions_yaml(path, child_name: str | None = None) -> dict[str, HPolyhed
     path : str or os.PathLike
     child_name : str, optional
         Read the regions nested under this key.
+    allow_empty : bool
+        Accept a file (or ``child_name`` entry) with no regions — an empty file, ``{}`` or a bare key — and return
+        ``{}``. Default False: a map with no regions is an error (an empty or truncated file is more likely than
+        an intentionally empty map).
+    expected_count : int, optional
+        The number of regions the caller expects; another count raises. This is the only way to detect a file cut
+        exactly at a line boundary between two regions: the format has no trailer or count, so such a prefix is a
+        valid, shorter file. (A block-style file cut inside a line, i.e. without its final newline, is always
+        reported as truncated: every writer, Drake's and ours, ends the file with a newline.)
 
     Raises
     ------
     FileFormatError
-        Not YAML, not a mapping, ``child_name`` missing, or a region with a missing ``ambient_dimension`` / ``A`` /
-        ``b``, rows of the wrong length, ``len(b) != rows``, non-numeric or non-finite entries, or no rows.
+        Not YAML, not a mapping, ``child_name`` missing, no regions (unless ``allow_empty``), a block-style file
+        without its final newline (truncated), a count different from ``expected_count``, or a region with a
+        missing ``ambient_dimension`` / ``A`` / ``b``, rows of the wrong length, ``len(b) != rows``, non-numeric or
+        non-finite entries, or no rows.
     FileNotFoundError
         ``path`` does not exist.
     """
     import yaml
 
+    if expected_count is not None and (isinstance(expected_count, bool) or int(expected_count) != expected_count
+                                       or expected_count < 0):
+        raise InvalidInputError(f"load_regions_yaml: expected_count must be a non-negative integer or None, got "
+                                f"{expected_count!r}")
     path = Path(path)
     text = path.read_text(encoding="utf-8")
     where = str(path)
+    if text and not text.endswith("\n"):
+        last = text.rsplit("\n", 1)[-1]
+        if last[:1].isspace() or last.lstrip().startswith("-"):  # inside a block-style region: cut mid-line
+            raise FileFormatError(f"{where}: the file ends inside a region without its final newline; it looks "
+                                  f"truncated (last line {last.strip()[:40]!r}). Add the newline if it is complete")
     try:
         data = yaml.load(text, Loader=_loader())  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
@@ -251,7 +272,14 @@ def load_regions_yaml(path, child_name: str | None = None) -> dict[str, HPolyhed
         data = data[child_name]
         where = f"{where} [{child_name}]"
     if data is None:
-        return {}
+        data = {}
     if not isinstance(data, Mapping):
         raise FileFormatError(f"{where}: expected a mapping of region names to regions, got {type(data).__name__}")
-    return {str(name): _parse_region(str(name), value, where) for name, value in data.items()}
+    if not data and not allow_empty:
+        what = "is empty" if not text.strip() else "holds no regions"
+        raise FileFormatError(f"{where}: the file {what}; pass allow_empty=True to accept an empty map")
+    out = {str(name): _parse_region(str(name), value, where) for name, value in data.items()}
+    if expected_count is not None and len(out) != expected_count:
+        raise FileFormatError(f"{where}: {len(out)} regions, expected {expected_count} (expected_count); the file "
+                              "may be truncated")
+    return out

@@ -77,7 +77,44 @@ def test_reader_coerces_numbers_and_accepts_flow_style(tmp_path):
     np.testing.assert_array_equal(r.b, [1.0, 1e-3])
     assert r.A.dtype == float
     (tmp_path / "e.yaml").write_text("")
-    assert load_regions_yaml(tmp_path / "e.yaml") == {}
+    assert load_regions_yaml(tmp_path / "e.yaml", allow_empty=True) == {}
+
+
+def test_empty_or_truncated_files_are_errors_unless_allowed(tmp_path):
+    """Issue 15: an empty file, ``{}``, or a file cut inside a region raise; ``allow_empty`` accepts an empty map."""
+    p = tmp_path / "e.yaml"
+    for body in ("", "\n\n", "{}\n", "# nothing\n"):
+        p.write_text(body)
+        with pytest.raises(FileFormatError, match="allow_empty"):
+            load_regions_yaml(p)
+        assert load_regions_yaml(p, allow_empty=True) == {}
+    save_regions_yaml(p, {}, child_name="kids")
+    with pytest.raises(FileFormatError, match="no regions"):
+        load_regions_yaml(p, child_name="kids")
+    assert load_regions_yaml(p, child_name="kids", allow_empty=True) == {}
+    # cut at every byte of a two-region file: either an error or the complete prefix of regions, never a region
+    # with fewer rows than written; cut inside the last line (no final newline) is always an error
+    full = {"a": HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0]), "b": HPolyhedron.from_box([0.5, 0.5], [2.0, 2.0])}
+    save_regions_yaml(p, full)
+    text = p.read_text()
+    q = tmp_path / "cut.yaml"
+    complete_prefixes = 0
+    for n in range(len(text)):
+        q.write_text(text[:n])
+        try:
+            got = load_regions_yaml(q)
+        except FileFormatError:
+            continue
+        assert text[:n].endswith("\n"), repr(text[:n][-30:])
+        assert all(got[k] == full[k] for k in got) and list(got) == ["a"]
+        complete_prefixes += 1
+        with pytest.raises(FileFormatError, match="expected 2"):
+            load_regions_yaml(q, expected_count=2)
+    assert complete_prefixes == 1  # only the cut exactly after region "a" parses (detected by expected_count)
+    assert load_regions_yaml(p, expected_count=2) == full
+    # a complete one-line flow-style file without a final newline is fine
+    q.write_text("{r: {b: [1.0], A: [[1.0]], ambient_dimension: 1}}")
+    assert list(load_regions_yaml(q)) == ["r"]
 
 
 @pytest.mark.parametrize(

@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gcsbridge.errors import FileFormatError, InvalidInputError
+from gcsbridge.robots.model import load_robot
 from gcsbridge.scenes import (
     SCENE_FORMAT,
     Obstacle,
@@ -45,19 +46,26 @@ def obstacles(draw):
     return Obstacle(kind, center, q, name=draw(st.text(max_size=5)), **kw)
 
 
+def _limits(robot):
+    r = load_robot(robot)
+    return np.asarray(r.lower, float), np.asarray(r.upper, float)
+
+
 @st.composite
 def scenes(draw):
-    dim = draw(st.integers(1, 8))
-    cfg = st.lists(st.floats(-3, 3, allow_nan=False), min_size=dim, max_size=dim)
+    robot = draw(st.sampled_from(["panda", "iiwa14", "dual_iiwa14"]))
+    lo, hi = _limits(robot)
+    # configurations inside the robot's joint limits (checked when the scene is made)
+    cfg = st.tuples(*[st.floats(float(a), float(b), allow_nan=False) for a, b in zip(lo, hi)]).map(list)
     has_limits = draw(st.booleans())
     return Scene(
-        robot=draw(st.sampled_from(["panda", "iiwa14", "dual_iiwa14"])),
+        robot=robot,
         base_pose=Pose(draw(st.lists(finite, min_size=3, max_size=3)), [np.cos(0.3), 0, 0, np.sin(0.3)]),
         obstacles=draw(st.lists(obstacles(), max_size=4)),
         start=draw(cfg),
         goals=draw(st.lists(cfg, min_size=1, max_size=3)),
         name=draw(st.text(max_size=8)),
-        joint_limits=([-3.0] * dim, [3.0] * dim) if has_limits else None,
+        joint_limits=(lo.tolist(), hi.tolist()) if has_limits else None,
         seeds=draw(st.lists(cfg, max_size=3)) or None,
         metadata={"k": draw(st.integers()), "flags": [True, None]},
     )
@@ -109,17 +117,20 @@ def test_relative_urdf_path_resolved(tmp_path):
 def test_obstacles_in_base_frame():
     c, s = np.cos(np.pi / 4), np.sin(np.pi / 4)
     scene = Scene("panda", {"xyz": [0, 0.5, 0], "quat_wxyz": [c, 0, 0, s]},
-                  [Obstacle("box", [1.0, 0.0, 0.2], half_extents=[0.1, 0.2, 0.3])], goals=[[0.0] * 7])
+                  [Obstacle("box", [1.0, 0.0, 0.2], half_extents=[0.1, 0.2, 0.3])], goals=[Q0])
     (o,) = scene.obstacles_in_base_frame()
     np.testing.assert_allclose(o.center, [-0.5, -1.0, 0.2], atol=1e-12)
     # world = base_pose * local: composing back gives the original pose
     R = scene.base_pose.rotation @ o.rotation
     np.testing.assert_allclose(R, np.eye(3), atol=1e-12)
-    assert Scene("panda", goals=[[0.0]]).obstacles_in_base_frame() == []
+    assert Scene("panda", goals=[Q0]).obstacles_in_base_frame() == []
+
+
+Q0 = [0.0, 0.0, 0.0, -1.5, 0.0, 1.5, 0.0]  # a Panda configuration inside its joint limits
 
 
 def _doc(**over):
-    d = {"format": SCENE_FORMAT, "robot": "panda", "start": [0.0, 0.0], "goals": [[1.0, 1.0]], "obstacles": []}
+    d = {"format": SCENE_FORMAT, "robot": "panda", "start": Q0, "goals": [Q0], "obstacles": []}
     d.update(over)
     return json.dumps(d)
 
@@ -136,13 +147,17 @@ def _doc(**over):
         (_doc(obstacles=[{"type": "sphere", "center": [0, 0]}]), "obstacles\\[0\\]"),
         (_doc(obstacles=[{"type": "sphere", "center": [0, 0, 0]}]), "obstacles\\[0\\].*radius"),
         (_doc(base_pose={"xyz": [0, 0, 0], "quat_wxyz": [2, 0, 0, 0]}), "base_pose.quat_wxyz"),
-        (_doc(goals=[[1.0, 2.0, 3.0]]), "goals\\[0\\]"),
+        (_doc(goals=[[1.0, 2.0, 3.0]]), "goals\\[0\\].*expected 7 values"),
         (_doc(goals=[1.0, 2.0]), "'goals'"),
         (_doc(start=[0.0, "a"]), "'start'"),
         (_doc(seeds=[[0.0]]), "'seeds'"),
         (_doc(goals=[[float("nan"), 0.0]]).replace("NaN", "NaN"), "NaN"),
-        (_doc(start=[0.0, 5.0], joint_limits={"lower": [-1, -1], "upper": [1, 1]}), "'start'.*outside"),
-        (_doc(joint_limits={"lower": [1, 1], "upper": [0, 0]}), "joint_limits"),
+        (_doc(start=[0.0, 5.0] + Q0[2:], joint_limits={"lower": [-1] * 7, "upper": [1] * 7}),
+         "'start'.*outside"),
+        (_doc(joint_limits={"lower": [1] * 7, "upper": [0] * 7}), "joint_limits"),
+        (_doc(robot="pandaa"), "'robot'.*unknown robot 'pandaa'"),
+        (_doc(start=[0.0] * 6), "'start'.*expected 7 values"),
+        (_doc(goals=[[100.0] * 7]), "'goals\\[0\\]'.*joint 0 = 100 is outside"),
         (_doc(units={"length": "mm", "angle": "rad"}), "units"),
         (_doc(colour="red"), "unknown fields"),
         (json.dumps({"format": SCENE_FORMAT, "robot": "panda", "obstacles": []}), "'goals'"),
@@ -156,13 +171,36 @@ def test_bad_files_raise_file_format_error_naming_the_field(text, field):
 
 def test_bad_python_input_names_the_field():
     with pytest.raises(InvalidInputError, match="goals"):
-        Scene("panda", start=[0.0, 0.0], goals=[0.0, 0.0])
+        Scene("panda", start=Q0, goals=Q0)
     with pytest.raises(InvalidInputError, match="obstacles\\[0\\]"):
         Scene("panda", obstacles=["box"], goals=[])
     with pytest.raises(InvalidInputError, match="robot"):
         Scene("", goals=[])
     with pytest.raises(InvalidInputError, match="metadata"):
         Scene("panda", goals=[], metadata={"x": float("nan")})
+
+
+def test_robot_name_dimension_and_joint_limits_checked_when_the_scene_is_made():
+    """Issue 15: a typo in the robot, a 6-value start, or a start outside the robot's limits fail at load time,
+    blaming the field the user gave, with plain numbers."""
+    with pytest.raises(InvalidInputError, match="'robot'.*unknown robot 'pandaa'.*'panda'"):
+        Scene("pandaa", start=Q0, goals=[Q0])
+    with pytest.raises(InvalidInputError, match="'start': expected 7 values per configuration, got 6"):
+        Scene("panda", start=Q0[:6], goals=[Q0])
+    with pytest.raises(InvalidInputError, match="'goals\\[1\\]': expected 7"):
+        Scene("panda", start=Q0, goals=[Q0, Q0[:6]])
+    lo, hi = _limits("panda")
+    with pytest.raises(InvalidInputError) as err:
+        Scene("panda", start=[100.0] * 7, goals=[Q0])
+    msg = str(err.value)
+    assert "'start'" in msg and "joint 0 = 100 is outside the joint limits of robot 'panda'" in msg
+    assert f"[{lo[0]:.6g}, {hi[0]:.6g}]" in msg and "np.float64" not in msg and "and 6 more" in msg
+    # the scene's own joint_limits take precedence over the robot's
+    Scene("panda", start=[3.5] + Q0[1:], goals=[Q0], joint_limits=([-4.0] * 7, [4.0] * 7))
+    with pytest.raises(InvalidInputError, match="'joint_limits.lower': expected 7 values"):
+        Scene("panda", goals=[Q0], joint_limits=([-4.0] * 6, [4.0] * 6))
+    # a URDF path is checked when the robot is loaded, not here
+    Scene("robots/arm.urdf", goals=[[0.0]])
 
 
 def test_read_missing_file(tmp_path):

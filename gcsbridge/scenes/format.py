@@ -192,6 +192,7 @@ class Scene:
         if not isinstance(self.robot, (str, os.PathLike)) or not str(self.robot):
             raise InvalidInputError(f"scene field 'robot': expected a robot name or URDF path, got {self.robot!r}")
         object.__setattr__(self, "robot", str(self.robot))
+        robot_dim, robot_limits = _robot_facts(self.robot)  # validates the name; (None, None) for a URDF path
         if not isinstance(self.name, str):
             raise InvalidInputError(f"scene field 'name': expected a string, got {self.name!r}")
         object.__setattr__(self, "base_pose", Pose.coerce(self.base_pose))
@@ -200,7 +201,7 @@ class Scene:
             if not isinstance(o, Obstacle):
                 raise InvalidInputError(f"scene field 'obstacles[{i}]': expected an Obstacle, got {type(o).__name__}")
         object.__setattr__(self, "obstacles", obstacles)
-        dim: int | None = None
+        dim: int | None = robot_dim
         limits = self.joint_limits
         if limits is not None:
             if isinstance(limits, Mapping):
@@ -212,7 +213,7 @@ class Scene:
                     lo, hi = limits
                 except (TypeError, ValueError) as err:
                     raise InvalidInputError("scene field 'joint_limits': expected (lower, upper)") from err
-            lo = _array(lo, "joint_limits.lower", ndim=1)
+            lo = _array(lo, "joint_limits.lower", ndim=1, dim=dim)
             hi = _array(hi, "joint_limits.upper", ndim=1, dim=lo.shape[0])
             if np.any(lo > hi):
                 raise InvalidInputError(
@@ -239,14 +240,20 @@ class Scene:
             seeds = _array(seeds, "seeds", ndim=2, dim=dim)
             dim = seeds.shape[1] if seeds.shape[0] else dim
         object.__setattr__(self, "seeds", seeds)
-        if limits is not None:
-            lo, hi = limits
+        check_limits, whose = (limits, "joint_limits") if limits is not None else (
+            robot_limits, f"the joint limits of robot {self.robot!r}")
+        if check_limits is not None:
+            lo, hi = check_limits
             for field, arr in [("start", start)] + [(f"goals[{i}]", g) for i, g in enumerate(goals)] + [
                 (f"seeds[{i}]", s) for i, s in enumerate(seeds if seeds is not None else [])
             ]:
                 if arr is not None and (np.any(arr < lo - 1e-9) or np.any(arr > hi + 1e-9)):
                     bad = np.flatnonzero((arr < lo - 1e-9) | (arr > hi + 1e-9)).tolist()
-                    raise InvalidInputError(f"scene field {field!r}: joint values outside joint_limits at {bad}")
+                    j = bad[0]
+                    more = f" (and {len(bad) - 1} more joint(s): {bad[1:]})" if len(bad) > 1 else ""
+                    raise InvalidInputError(
+                        f"scene field {field!r}: joint {j} = {float(arr[j]):.6g} is outside {whose} "
+                        f"[{float(lo[j]):.6g}, {float(hi[j]):.6g}]{more}")
         if not isinstance(self.metadata, Mapping):
             raise InvalidInputError(f"scene field 'metadata': expected a mapping, got {type(self.metadata).__name__}")
         object.__setattr__(self, "metadata", _jsonable(dict(self.metadata), "metadata"))
@@ -396,6 +403,33 @@ class Scene:
             f"Scene(name={self.name!r}, robot={self.robot!r}, dim={self.dim}, obstacles={len(self.obstacles)}, "
             f"goals={len(self.goals)}, seeds={0 if self.seeds is None else len(self.seeds)})"
         )
+
+
+def _robot_facts(robot: str) -> tuple[int | None, tuple[np.ndarray, np.ndarray] | None]:
+    """``(dof, (lower, upper))`` of a built-in robot name; ``(None, None)`` for a URDF path (checked when loaded).
+
+    Raises InvalidInputError for a name that is neither a built-in robot nor a URDF path, so that a typo
+    (``"pandaa"``) fails when the scene is made, not when its checker is built.
+    """
+    from ..robots.model import robot_names
+
+    if robot in robot_names():
+        return _builtin_robot_facts(robot)
+    if robot.lower().endswith(".urdf") or os.path.isfile(robot):
+        return None, None
+    raise InvalidInputError(f"scene field 'robot': unknown robot {robot!r}; expected one of {robot_names()} or the "
+                            "path of a URDF file")
+
+
+@functools.lru_cache(maxsize=None)
+def _builtin_robot_facts(name: str) -> tuple[int, tuple[np.ndarray, np.ndarray]]:
+    from ..robots.model import load_robot
+
+    r = load_robot(name)
+    lo, hi = np.array(r.lower, dtype=float), np.array(r.upper, dtype=float)
+    lo.setflags(write=False)
+    hi.setflags(write=False)
+    return int(r.dim), (lo, hi)
 
 
 def _close(a: Any, b: Any, tol: float = 1e-12) -> bool:
