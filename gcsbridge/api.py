@@ -9,23 +9,39 @@ The explicit pipeline it wraps (see ``docs/tutorial.md``)::
 
 Every part can be swapped by passing an object (or a registry name): the checker, the inflator, the bridging
 strategy and its options, the trajectory options, the convex solver and the inflation executor.
+
+Budgets, presets and progress: every stage runs under a time budget (:class:`PlanBudget`, default
+:data:`DEFAULT_BUDGET`: 600 s in total; inflate 300 s, bridge 300 s, trajopt 300 s, repair 120 s); when one runs
+out, or on Ctrl-C, ``plan`` returns the best partial result (regions so far, bridging state) with status
+``BUDGET_EXHAUSTED`` or ``INTERRUPTED`` and ``stopped_in`` naming the stage. ``preset="fast"`` / ``"paper"``
+(:func:`plan_preset`) choose IRIS-ZO options, bridging budgets and time budgets for robot-scale problems.
+``progress=True`` shows a live line on stderr; the stages log on ``gcsbridge.plan``, ``gcsbridge.inflate``,
+``gcsbridge.bridge`` and ``gcsbridge.trajopt`` (:mod:`gcsbridge.progress`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import enum
+import logging
+import math
 import time
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-from .errors import InvalidInputError
+from . import _repr
+from .errors import InCollisionError, InvalidInputError
 from .sets import HPolyhedron
 from .typing import RngLike, as_config, as_rng
 
-__all__ = ["PlanStatus", "PlanResult", "VERIFIED_STATUSES", "plan", "inflate_seeds"]
+__all__ = ["PlanStatus", "PlanResult", "PlanBudget", "PlanPreset", "DEFAULT_BUDGET", "PRESETS", "plan_preset",
+           "VERIFIED_STATUSES", "plan", "inflate_seeds"]
+
+plan_log = logging.getLogger("gcsbridge.plan")
+inflate_log = logging.getLogger("gcsbridge.inflate")
+trajopt_log = logging.getLogger("gcsbridge.trajopt")
 
 
 class PlanStatus(enum.Enum):
@@ -46,6 +62,139 @@ class PlanStatus(enum.Enum):
     """GCS-Bridging could not connect start and goal within its budget (no trajectory was attempted)."""
     TRAJOPT_FAILED = "trajopt_failed"
     """The map was connected but GCS trajectory optimization failed (see ``trajopt.status``)."""
+    BUDGET_EXHAUSTED = "budget_exhausted"
+    """A time budget (:class:`PlanBudget`) ran out; ``stopped_in`` names the stage and the result holds what was
+    computed so far (regions, bridging results, a trajectory if one was found but not yet verified/repaired)."""
+    INTERRUPTED = "interrupted"
+    """Ctrl-C (KeyboardInterrupt) stopped the run; ``stopped_in`` names the stage; the partial result as for
+    ``BUDGET_EXHAUSTED``."""
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class PlanBudget:
+    """Wall-clock budgets (s) of :func:`plan`: in total and per stage (``None``: unlimited).
+
+    A stage's budget is capped by what is left of ``total``. How each is enforced:
+
+    ``inflate``
+        checked before each seed of the initial map; seeds not reached are dropped (the run continues when the
+        start and goal regions exist, else it stops with ``BUDGET_EXHAUSTED``).
+    ``bridge``
+        GCS-Bridging's ``max_time`` (checked before each candidate pair; a pair in progress is finished, itself
+        bounded by the RRT-Connect and inflation options).
+    ``trajopt``
+        checked before the stage and passed to Clarabel as ``time_limit`` for each conic solve (other solvers:
+        checked before the stage only).
+    ``repair``
+        ``RepairOptions.max_seconds`` of the repair stage.
+
+    Attributes
+    ----------
+    total, inflate, bridge, trajopt, repair : float or None
+        Defaults 600, 300, 300, 300 and 120 s (:data:`DEFAULT_BUDGET`).
+    """
+
+    total: float | None = 600.0
+    inflate: float | None = 300.0
+    bridge: float | None = 300.0
+    trajopt: float | None = 300.0
+    repair: float | None = 120.0
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if v is None:
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (v > 0) or math.isnan(v):
+                raise InvalidInputError(f"PlanBudget.{f.name} must be a positive number of seconds or None, got {v!r}")
+            object.__setattr__(self, f.name, float(v))
+
+    @classmethod
+    def unlimited(cls) -> "PlanBudget":
+        """No budget at all (every field ``None``)."""
+        return cls(total=None, inflate=None, bridge=None, trajopt=None, repair=None)
+
+    def __repr__(self) -> str:
+        return "PlanBudget(" + ", ".join(
+            f"{f.name}={'None' if getattr(self, f.name) is None else _repr.seconds(getattr(self, f.name))}"
+            for f in dataclasses.fields(self)) + ")"
+
+
+DEFAULT_BUDGET = PlanBudget()
+"""The budget :func:`plan` uses without ``budget=`` or a preset: 600 s in total (inflate 300 s, bridge 300 s,
+trajopt 300 s, repair 120 s)."""
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class PlanPreset:
+    """A named set of :func:`plan` defaults for robot-scale problems (see :func:`plan_preset`).
+
+    Attributes
+    ----------
+    name : str
+    description : str
+    iris_zo_options : mapping
+        ``inflator_options`` used when the inflator is ``"iris_zo"`` (given by name) and none are passed.
+    bridging_options : GcsBridgingOptions
+        Used when ``bridging_options`` is not passed.
+    budget : PlanBudget
+        Used when ``budget`` is not passed.
+    num_random_seeds : int
+        Uniform collision-free seeds added to the initial map when ``regions`` is not given (the paper's protocol
+        of Section IV: regions at start, goal and random seeds), unless ``num_random_seeds`` is passed.
+    """
+
+    name: str
+    description: str
+    iris_zo_options: Mapping[str, Any]
+    bridging_options: Any
+    budget: PlanBudget
+    num_random_seeds: int = 10
+
+
+PRESETS = ("fast", "paper")
+"""Names accepted by :func:`plan_preset` and ``plan(preset=...)``."""
+
+
+def plan_preset(name: str) -> PlanPreset:
+    """The options of a named preset: ``"fast"`` or ``"paper"``.
+
+    ``"fast"``
+        IRIS-ZO with one outer iteration, 200 particles, ``epsilon = 0.05``, 8 separating-plane rounds and 20
+        mixing steps (``relax_margin=True``): about 1–2 s per Panda region instead of minutes; bridging stops when
+        start and goal connect, at most 20 pairs and 120 s, RRT-Connect calls of at most 1500 iterations / 4 s.
+        Budget: 300 s in total (inflate 120, bridge 120, trajopt 120, repair 60). Smaller, less certain regions.
+    ``"paper"``
+        Drake's IRIS-ZO defaults (``IrisZoOptions()``: 3 outer iterations, 1000 particles, ``epsilon = 0.01``) and
+        the paper's bridging defaults (batches of 8, no pair limit), stopping when start and goal connect. Budget:
+        3600 s in total (inflate 1800, bridge 1800, trajopt 600, repair 600).
+
+    ``docs/tutorial.md`` ("Planning for a 7-DoF arm") lists measured times of both on a MotionBenchMaker problem.
+    """
+    from .bridging import GcsBridgingOptions, LocalRRTCOptions
+    from .rrt_connect import RRTConnectOptions
+
+    if name == "fast":
+        return PlanPreset(
+            name="fast",
+            description="small IRIS-ZO budgets and bridging budgets: seconds per region, minutes per problem",
+            iris_zo_options={"max_iterations": 1, "num_particles": 200, "epsilon": 0.05,
+                             "max_iterations_separating_planes": 8, "mixing_steps": 20, "relax_margin": True},
+            bridging_options=GcsBridgingOptions(
+                stop_when_start_goal_connected=True, max_iterations=20, max_time=120.0,
+                local_rrtc=LocalRRTCOptions(n_maxiter=3, n_restart=2, witness_step=0.02, max_witness_repairs=50,
+                                            rrt=RRTConnectOptions(max_iterations=1500, max_seconds=4.0))),
+            budget=PlanBudget(total=300.0, inflate=120.0, bridge=120.0, trajopt=120.0, repair=60.0),
+        )
+    if name == "paper":
+        return PlanPreset(
+            name="paper",
+            description="Drake's IRIS-ZO defaults and the paper's bridging defaults: minutes per region",
+            iris_zo_options={},
+            bridging_options=GcsBridgingOptions(stop_when_start_goal_connected=True),
+            budget=PlanBudget(total=3600.0, inflate=1800.0, bridge=1800.0, trajopt=600.0, repair=600.0),
+        )
+    raise InvalidInputError(f"plan: preset must be one of {list(PRESETS)} or a PlanPreset, got {name!r}")
 
 
 VERIFIED_STATUSES = frozenset({PlanStatus.SUCCESS, PlanStatus.REPAIRED, PlanStatus.SUCCESS_WITH_FALLBACK})
@@ -81,6 +230,11 @@ class PlanResult:
         Rounds, cut planes, fallback patches and time of the repair (None when none was needed or it was off).
     message : str
         Why the status is not a success, when it is not.
+    stopped_in : str
+        ``BUDGET_EXHAUSTED`` / ``INTERRUPTED``: the stage that was stopped (``"inflate"``, ``"bridge"``,
+        ``"trajopt"``, ``"repair"``); empty otherwise.
+    budget : PlanBudget or None
+        The budget the run used.
     """
 
     status: PlanStatus
@@ -97,6 +251,8 @@ class PlanResult:
     initial_verification: Any = None
     repair: Any = None
     message: str = ""
+    stopped_in: str = ""
+    budget: Any = None
 
     @property
     def success(self) -> bool:
@@ -113,6 +269,72 @@ class PlanResult:
         """Regions added by bridging (``ΔN_R``)."""
         return len(self.regions) - self.num_regions_initial
 
+    # ------------------------------------------------------------------ display
+    def __repr__(self) -> str:
+        traj = "None" if self.trajectory is None else (
+            f"{self.trajectory.duration:.3g} s, {self.trajectory.num_segments} segments")
+        comps = self.graph.num_components if self.graph is not None else "?"
+        t = ", ".join(f"{k} {_repr.seconds(v)}" for k, v in self.seconds.items() if v or k == "total")
+        stop = f", stopped_in={self.stopped_in!r}" if self.stopped_in else ""
+        return (f"PlanResult(status={self.status.name}{stop}, cost={_repr.fmt(self.cost)}, trajectory={traj}, "
+                f"regions={len(self.regions)} ({self.num_regions_initial} initial, +{self.num_added}), "
+                f"components {self.num_components_initial} -> {comps}, bridging legs={len(self.bridging)}, "
+                f"seconds: {t})")
+
+    def summary(self) -> str:
+        """A few lines: status and message, the map before and after, bridging, the trajectory, stage times."""
+        lines = [f"plan: {self.status.name}" + (f" (stopped in {self.stopped_in})" if self.stopped_in else "")
+                 + (f": {self.message}" if self.message else "")]
+        comps = self.graph.num_components if self.graph is not None else "?"
+        lines.append(f"  map: {self.num_regions_initial} regions, {self.num_components_initial} components -> "
+                     f"{len(self.regions)} regions (+{self.num_added}), {comps} components")
+        for k, b in enumerate(self.bridging):
+            lines.append(f"  bridging leg {k}: {b.status.name}, +{b.num_added} regions, {len(b.pair_log)} pairs, "
+                         f"[O, R, I]={b.iterations.as_list()}, {_repr.seconds(b.times.total)}")
+        if self.trajectory is not None:
+            lines.append(f"  trajectory: cost {self.cost:.4g}, duration {self.trajectory.duration:.4g} s, "
+                         f"{self.trajectory.num_segments} segments, dim {self.trajectory.dim}")
+        if self.verification is not None:
+            lines.append(f"  verification: {self.verification.summary()}")
+        if self.repair is not None and hasattr(self.repair, "summary"):
+            lines.append("  repair: " + self.repair.summary().splitlines()[0])
+        lines.append("  time: " + ", ".join(f"{k} {_repr.seconds(v)}" for k, v in self.seconds.items()))
+        if self.budget is not None:
+            lines.append(f"  budget: {self.budget!r}")
+        return "\n".join(lines)
+
+    def plot(self, ax=None, *, dims=(0, 1), checker=None):
+        """Draw the result (matplotlib, imported lazily from :mod:`gcsbridge.viz`); returns the axes.
+
+        2-D / 3-D: the regions coloured by component, the bridge paths, the trajectory (start and goal marked).
+        Higher dimensions (arms): the joint values of the trajectory against time, with the joint limits of
+        ``checker`` (``lower``/``upper``) if given; without a trajectory, the last bridging leg's pair log.
+        """
+        from .viz import plots
+
+        dim = self.graph.dim if self.graph is not None and len(self.graph) else (
+            self.trajectory.dim if self.trajectory is not None else 0)
+        if dim and dim <= 3:
+            ax = plots.plot_regions(self.graph, ax, dims=dims)
+            for b in self.bridging:
+                for p in b.pair_log:
+                    if p.path is not None and p.outcome.value == "bridged":
+                        plots.plot_bridge(ax, path=p.path, dims=dims)
+            if self.trajectory is not None:
+                plots.plot_trajectory(self.trajectory, ax, dims=dims)
+            ax.set_title(f"plan: {self.status.name}, {len(self.regions)} regions, cost {_repr.fmt(self.cost)}")
+            return ax
+        if self.trajectory is not None:
+            lo = getattr(checker, "lower", None)
+            hi = getattr(checker, "upper", None)
+            ax = plots.plot_joint_trajectory(self.trajectory, ax, lower=lo, upper=hi)
+            ax.set_title(f"plan: {self.status.name}, cost {_repr.fmt(self.cost)}, "
+                         f"{self.trajectory.duration:.3g} s")
+            return ax
+        if self.bridging:
+            return plots.plot_pair_log(self.bridging[-1], ax)
+        raise ValueError(f"PlanResult.plot: nothing to draw for a {dim}-D result without a trajectory")
+
 
 def inflate_seeds(seeds, checker, inflator, *, domain: HPolyhedron | None = None, rng: RngLike = None,
                   skip_covered: bool = True) -> tuple[list[HPolyhedron], list[np.ndarray]]:
@@ -121,6 +343,18 @@ def inflate_seeds(seeds, checker, inflator, *, domain: HPolyhedron | None = None
     ``skip_covered``: a seed already inside an earlier region of this call is skipped. Returns ``(regions,
     seeds_used)``.
     """
+    regions, used, _ = _inflate_seeds(seeds, checker, inflator, domain=domain, rng=rng, skip_covered=skip_covered)
+    return regions, used
+
+
+def _inflate_seeds(seeds, checker, inflator, *, domain=None, rng: RngLike = None, skip_covered: bool = True,
+                   deadline: float | None = None, catch_interrupt: bool = False, budget_text: str = "no limit",
+                   optional_from: int | None = None):
+    """:func:`inflate_seeds` with a deadline (``time.perf_counter()`` value, checked before each seed) and Ctrl-C
+    handling; logs one INFO heartbeat per region on ``gcsbridge.inflate``. Seeds from index ``optional_from`` on
+    (random seeds) are dropped with a warning when the inflator refuses them (in collision, within IRIS-ZO's
+    margin). Returns ``(regions, seeds_used, stopped)`` with ``stopped`` ``""``, ``"budget"`` or
+    ``"interrupt"``."""
     from .iris.base import as_inflation_result
 
     S = np.atleast_2d(np.asarray(seeds, dtype=float))
@@ -130,13 +364,31 @@ def inflate_seeds(seeds, checker, inflator, *, domain: HPolyhedron | None = None
     streams = as_rng(rng).spawn(len(S))
     regions: list[HPolyhedron] = []
     used: list[np.ndarray] = []
-    for s, g in zip(S, streams):
+    t0 = time.perf_counter()
+    for k, (s, g) in enumerate(zip(S, streams)):
         if skip_covered and any(R.contains(s) for R in regions):
             continue
-        res = as_inflation_result(inflator.inflate(s, domain, rng=g), s, getattr(inflator, "name", ""))
+        if deadline is not None and time.perf_counter() >= deadline:
+            inflate_log.warning("inflate: budget reached after %d of %d seeds (%d regions, %.0f s)", k, len(S),
+                                len(regions), time.perf_counter() - t0)
+            return regions, used, "budget"
+        try:
+            res = as_inflation_result(inflator.inflate(s, domain, rng=g), s, getattr(inflator, "name", ""))
+        except InvalidInputError as exc:
+            if optional_from is None or k < optional_from:
+                raise
+            inflate_log.warning("inflate: random seed %d refused (%s); dropped", k + 1, exc)
+            continue
+        except KeyboardInterrupt:
+            if not catch_interrupt:
+                raise
+            inflate_log.warning("inflate: interrupted at seed %d of %d (%d regions)", k + 1, len(S), len(regions))
+            return regions, used, "interrupt"
         regions.append(res.region)
         used.append(s)
-    return regions, used
+        inflate_log.info("region %d inflated (seed %d/%d), %.0f s (%s)", len(regions), k + 1, len(S),
+                         time.perf_counter() - t0, budget_text)
+    return regions, used, ""
 
 
 def _resolve_inflator(inflator: Any, checker: Any, inflator_options: Mapping[str, Any] | None):
@@ -176,38 +428,58 @@ def default_trajopt_options(checker: Any = None):
     return GcsTrajoptOptions(velocity_lower=tuple(-vel), velocity_upper=tuple(vel))
 
 
-def _initial_map(checker, q_s, G, regions, seeds, inflator, rng):
+def _initial_map(checker, q_s, G, regions, seeds, inflator, rng, *, deadline=None, catch_interrupt=False,
+                 budget_text="no limit", num_random_seeds=0):
     """Stage 1: the initial map — the given regions (a RegionGraph is copied), or regions inflated at start,
-    goals and ``seeds``."""
+    goals, ``seeds`` and ``num_random_seeds`` uniform collision-free samples (the paper's protocol,
+    :func:`gcsbridge.bridging.initial_map.sample_free_seeds`), under ``deadline``. Returns ``(graph, stopped)``
+    (see :func:`_inflate_seeds`)."""
     from .graph import RegionGraph
 
     if regions is None:
+        rng_sample, rng_inflate = as_rng(rng).spawn(2)
         S = [q_s, *G] + ([] if seeds is None else list(np.atleast_2d(np.asarray(seeds, float))))
-        regs, used = inflate_seeds(np.vstack(S), checker, inflator, rng=rng)
-        return RegionGraph(regs, used)
+        n_fixed = len(S)
+        if num_random_seeds:
+            from .bridging.initial_map import sample_free_seeds
+
+            extra = sample_free_seeds(checker, int(num_random_seeds), rng=rng_sample)[0]
+            S += list(extra)
+        regs, used, stopped = _inflate_seeds(np.vstack(S), checker, inflator, rng=rng_inflate, deadline=deadline,
+                                             catch_interrupt=catch_interrupt, budget_text=budget_text,
+                                             optional_from=n_fixed)
+        return RegionGraph(regs, used), stopped
     if isinstance(regions, RegionGraph):
-        return regions.copy()
-    return RegionGraph(list(regions), None if seeds is None else list(np.asarray(seeds, float)))
+        return regions.copy(), ""
+    return RegionGraph(list(regions), None if seeds is None else list(np.asarray(seeds, float))), ""
 
 
-def _bridge_legs(graph, points, checker, inflator, strategy, bridging_options, executor, rng):
+def _bridge_legs(graph, points, checker, inflator, strategy, bridging_options, executor, rng, *, names=None,
+                 deadline=None, catch_interrupt=False):
     """Stage 2: GCS-Bridging leg by leg (q_s -> g_1 -> g_2 ...), only where a leg's end points are disconnected.
 
-    Returns ``(graph, results, ok)``.
+    Each leg's ``max_time`` is capped by what is left before ``deadline``. Returns ``(graph, results, ok)``; a
+    leg stopped by the budget or by Ctrl-C ends the stage with ``ok = False`` (its status says which).
     """
     from .bridging import GcsBridgingOptions, gcs_bridging
 
+    names = names or ["start"] + [f"goals[{k}]" for k in range(len(points) - 1)]
     for k, q in enumerate(points):
         if graph.region_containing(q) is None:
-            raise InvalidInputError(f"plan: {'start' if k == 0 else f'goal {k - 1}'} {q.tolist()} lies in no region")
+            raise InvalidInputError(f"plan: {names[k]} {np.round(q, 6).tolist()} lies in no region")
     if bridging_options is None:
         bridging_options = GcsBridgingOptions(stop_when_start_goal_connected=True)
     results = []
     for a, b, g in zip(points[:-1], points[1:], rng.spawn(len(points) - 1)):
         if _endpoints_connected(graph, a, b):
             continue
-        res = gcs_bridging(graph, checker, inflator, strategy=strategy, options=bridging_options,
-                           executor=executor, rng=g, start=a, goal=b)
+        opts = bridging_options
+        if deadline is not None:
+            left = max(deadline - time.perf_counter(), 1e-3)
+            if opts.max_time is None or opts.max_time > left:
+                opts = dataclasses.replace(opts, max_time=left)
+        res = gcs_bridging(graph, checker, inflator, strategy=strategy, options=opts, executor=executor, rng=g,
+                           start=a, goal=b, on_interrupt="return" if catch_interrupt else "raise")
         results.append(res)
         graph = res.graph
         if not res.success:
@@ -227,6 +499,39 @@ def _solve_trajopt(graph, q_s, G, checker, trajopt_options, solver, solver_optio
     return solve_gcs_trajopt([graph.region(i) for i in ids], q_s, None if len(G) > 1 else G[0],
                              options=trajopt_options, edges=edges, solver=solver, solver_options=solver_options,
                              rng=rng, checker=checker, **kw)
+
+
+def _resolve_preset(preset: Any) -> PlanPreset | None:
+    if preset is None or isinstance(preset, PlanPreset):
+        return preset
+    if isinstance(preset, str):
+        return plan_preset(preset)
+    raise InvalidInputError(f"plan: preset must be one of {list(PRESETS)}, a PlanPreset or None, got {preset!r}")
+
+
+def _resolve_budget(budget: Any, preset: PlanPreset | None) -> PlanBudget:
+    if budget is None:
+        return preset.budget if preset is not None else DEFAULT_BUDGET
+    if isinstance(budget, PlanBudget):
+        return budget
+    if isinstance(budget, (int, float)) and not isinstance(budget, bool):
+        if not (budget > 0) or math.isnan(budget):
+            raise InvalidInputError(f"plan: budget must be a positive number of seconds, got {budget!r}")
+        base = preset.budget if preset is not None else DEFAULT_BUDGET
+        return dataclasses.replace(base, total=float(budget))
+    raise InvalidInputError(f"plan: budget must be a PlanBudget, a number of seconds (the total) or None, "
+                            f"got {budget!r}")
+
+
+def _check_endpoints_free(checker, q_s, G, goal_names) -> None:
+    """Start and goals must be collision-free; the error names the one the user passed."""
+    are_free = getattr(checker, "are_free", None)
+    if are_free is None:
+        return
+    free = np.asarray(are_free(np.vstack([q_s, *G])), dtype=bool).ravel()
+    for ok, q, name in zip(free, [q_s, *G], ["start", *goal_names]):
+        if not ok:
+            raise InCollisionError(f"plan: the {name} {np.round(q, 6).tolist()} is in collision")
 
 
 def _resolve_repair(repair: Any):
@@ -260,6 +565,11 @@ def plan(
     executor: Any = "serial",
     rng: RngLike = None,
     repair: Any = True,
+    preset: Any = None,
+    budget: Any = None,
+    progress: bool = False,
+    catch_interrupt: bool = True,
+    num_random_seeds: int | None = None,
 ) -> PlanResult:
     """Plan a verified trajectory from ``start`` through ``goal`` (or ``goals``), repairing the map when it is
     disconnected and the trajectory when it collides.
@@ -305,6 +615,24 @@ def plan(
         ``True`` (default): repair a colliding trajectory with :class:`~gcsbridge.repair.RepairOptions` defaults;
         a ``RepairOptions`` sets the budget; ``False`` turns repair off (ablations): a colliding trajectory then
         gets ``PlanStatus.IN_COLLISION``. Verification runs either way.
+    preset : {"fast", "paper"} or PlanPreset, optional
+        Defaults for robot-scale problems (:func:`plan_preset`): IRIS-ZO options (when ``inflator="iris_zo"`` and
+        no ``inflator_options``), ``bridging_options`` and ``budget``; explicit arguments win. For a 7-DoF arm use
+        ``"fast"`` (minutes; see "Planning for a 7-DoF arm" in ``docs/tutorial.md`` for measured times).
+    budget : PlanBudget or float, optional
+        Time budgets (s) in total and per stage; a number sets the total. Default: the preset's, else
+        :data:`DEFAULT_BUDGET` (600 s in total; inflate 300 s, bridge 300 s, trajopt 300 s, repair 120 s).
+        ``PlanBudget.unlimited()`` turns them off. On exhaustion the best partial result is returned with status
+        ``BUDGET_EXHAUSTED`` and ``stopped_in`` naming the stage.
+    progress : bool
+        Show a live progress line on stderr (stage, regions inflated, pairs tried, components, elapsed / budget).
+        The same messages go to the ``gcsbridge.*`` loggers at INFO either way.
+    catch_interrupt : bool
+        Ctrl-C returns the partial result with status ``INTERRUPTED`` (default) instead of raising
+        KeyboardInterrupt.
+    num_random_seeds : int, optional
+        Uniform collision-free seeds added to the initial map when ``regions`` is omitted (a seed the inflator
+        refuses is dropped). Default: the preset's (10), else 0.
 
     Returns
     -------
@@ -319,6 +647,20 @@ def plan(
     >>> res.success, res.num_added > 0, res.trajectory.duration > 0.1, res.verification.ok
     (True, True, True, True)
     """
+    from .progress import show_progress
+
+    with show_progress("plan", enabled=bool(progress)):
+        return _plan(scene, checker=checker, start=start, goal=goal, goals=goals, regions=regions, seeds=seeds,
+                     inflator=inflator, inflator_options=inflator_options, strategy=strategy,
+                     bridging_options=bridging_options, trajopt_options=trajopt_options, solver=solver,
+                     solver_options=solver_options, executor=executor, rng=rng, repair=repair, preset=preset,
+                     budget=budget, catch_interrupt=catch_interrupt, num_random_seeds=num_random_seeds)
+
+
+def _plan(scene, *, checker, start, goal, goals, regions, seeds, inflator, inflator_options, strategy,
+          bridging_options, trajopt_options, solver, solver_options, executor, rng, repair, preset, budget,
+          catch_interrupt, num_random_seeds) -> PlanResult:
+    """The body of :func:`plan` (stages with budgets and Ctrl-C handling)."""
     from .repair import _require_edges_free, repair_trajectory
 
     t_begin = time.perf_counter()
@@ -345,42 +687,142 @@ def plan(
         if goal is None:
             raise InvalidInputError("plan: goal (or goals) is required")
         goals = [goal]
-    G = [as_config(g, dim, f"goals[{k}]") for k, g in enumerate(goals)]
+    single_goal = goal is not None
+    goal_names = ["goal"] if single_goal else [f"goals[{k}]" for k in range(len(goals))]
+    G = [as_config(g, dim, name) for g, name in zip(goals, goal_names)]
     if not G:
         raise InvalidInputError("plan: goals is empty")
+    _check_endpoints_free(checker, q_s, G, goal_names)
+    preset = _resolve_preset(preset)
+    bud = _resolve_budget(budget, preset)
+    if preset is not None:
+        if inflator == "iris_zo" and inflator_options is None:
+            inflator_options = preset.iris_zo_options
+        if bridging_options is None:
+            bridging_options = preset.bridging_options
+    if num_random_seeds is None:
+        num_random_seeds = preset.num_random_seeds if preset is not None else 0
+    if isinstance(num_random_seeds, bool) or int(num_random_seeds) != num_random_seeds or num_random_seeds < 0:
+        raise InvalidInputError(f"plan: num_random_seeds must be a non-negative integer, got {num_random_seeds!r}")
     repair_options = _resolve_repair(repair)
     rng_inflate, rng_bridge, rng_gcs, rng_repair = as_rng(rng).spawn(4)
     inflator = _resolve_inflator(inflator, checker, inflator_options)
     if trajopt_options is None:
         trajopt_options = default_trajopt_options(checker)
     seconds = {"inflate": 0.0, "bridge": 0.0, "trajopt": 0.0, "verify": 0.0, "repair": 0.0}
+    total_deadline = None if bud.total is None else t_begin + bud.total
+
+    def deadline(stage_budget: float | None) -> float | None:
+        """The stage's deadline: its own budget from now, capped by the total."""
+        ds = [d for d in (total_deadline, None if stage_budget is None else time.perf_counter() + stage_budget)
+              if d is not None]
+        return min(ds) if ds else None
+
+    def text(stage_budget: float | None) -> str:
+        d = deadline(stage_budget)
+        return "no time limit" if d is None else f"budget {d - time.perf_counter():.0f} s"
+
+    def out_of_time(d: float | None) -> bool:
+        return d is not None and time.perf_counter() >= d
+
+    plan_log.info("plan: %d-D, %d goal(s), preset %s, %r", dim, len(G), preset.name if preset else "none", bud)
+    state: dict[str, Any] = {"bridging": [], "n_init": 0, "v_init": 0}
+
+    def done(status, graph, traj=None, cost=float("nan"), trajopt=None, verification=None, initial=None,
+             rep=None, message="", stopped_in="") -> PlanResult:
+        seconds["total"] = time.perf_counter() - t_begin
+        if status in (PlanStatus.BUDGET_EXHAUSTED, PlanStatus.INTERRUPTED):
+            plan_log.warning("plan: %s in stage %s after %.0f s: %s", status.value, stopped_in, seconds["total"],
+                             message)
+        else:
+            plan_log.info("plan: %s, %d regions, cost %s, %.1f s", status.value, len(graph), _repr.fmt(cost),
+                          seconds["total"])
+        return PlanResult(status, traj, cost, tuple(graph.region(i) for i in graph.ids()), graph,
+                          tuple(state["bridging"]), trajopt, state["n_init"], state["v_init"], dict(seconds),
+                          verification, initial, rep, message, stopped_in, bud)
+
+    def stopped(why: str, stage: str, graph, detail: str, **kw) -> PlanResult:
+        if why == "interrupt":
+            return done(PlanStatus.INTERRUPTED, graph, message=f"interrupted (Ctrl-C) in {stage}: {detail}",
+                        stopped_in=stage, **kw)
+        hint = "" if preset is not None and preset.name == "fast" else "; for a robot arm try preset='fast'"
+        return done(PlanStatus.BUDGET_EXHAUSTED, graph, message=f"{stage} budget exhausted: {detail}{hint}",
+                    stopped_in=stage, **kw)
 
     # ---- stage 1: initial map
+    from .graph import RegionGraph
+
     t0 = time.perf_counter()
-    graph = _initial_map(checker, q_s, G, regions, seeds, inflator, rng_inflate)
+    d_inf = deadline(bud.inflate)
+    inflate_log.info("inflate: initial map (%s)", "given regions" if regions is not None else
+                     f"{1 + len(G) + (0 if seeds is None else len(np.atleast_2d(seeds)))} seeds + "
+                     f"{num_random_seeds} random, {text(bud.inflate)}")
+    try:
+        graph, why = _initial_map(checker, q_s, G, regions, seeds, inflator, rng_inflate, deadline=d_inf,
+                                  catch_interrupt=catch_interrupt, budget_text=text(bud.inflate),
+                                  num_random_seeds=num_random_seeds)
+    except KeyboardInterrupt:
+        if not catch_interrupt:
+            raise
+        graph, why = RegionGraph([]), "interrupt"
     seconds["inflate"] = time.perf_counter() - t0
-    n_init, v_init = len(graph), graph.num_components
+    state["n_init"], state["v_init"] = len(graph), graph.num_components
+    inflate_log.info("inflate: %d regions, %d components, %.1f s", len(graph), graph.num_components,
+                     seconds["inflate"])
+    if why:
+        missing = [n for q, n in zip([q_s, *G], ["start", *goal_names]) if graph.region_containing(q) is None]
+        if missing or why == "interrupt":
+            return stopped(why, "inflate", graph, f"{len(graph)} regions inflated"
+                           + (f"; no region yet contains the {', '.join(missing)}" if missing else ""))
 
     # ---- stage 2: GCS-Bridging where a leg is disconnected
     t0 = time.perf_counter()
-    graph, bridging, ok = _bridge_legs(graph, [q_s, *G], checker, inflator, strategy, bridging_options, executor,
-                                       rng_bridge)
+    d_br = deadline(bud.bridge)
+    if out_of_time(d_br):
+        return stopped("budget", "bridge", graph, "no time left before bridging")
+    try:
+        graph, bridging, ok = _bridge_legs(graph, [q_s, *G], checker, inflator, strategy, bridging_options,
+                                           executor, rng_bridge, names=["start", *goal_names], deadline=d_br,
+                                           catch_interrupt=catch_interrupt)
+    except KeyboardInterrupt:  # outside gcs_bridging's pair loop
+        if not catch_interrupt:
+            raise
+        seconds["bridge"] = time.perf_counter() - t0
+        return stopped("interrupt", "bridge", graph, "before the pair loop")
+    state["bridging"] = bridging
     seconds["bridge"] = time.perf_counter() - t0
-
-    def done(status, graph, traj=None, cost=float("nan"), trajopt=None, verification=None, initial=None,
-             rep=None, message="") -> PlanResult:
-        seconds["total"] = time.perf_counter() - t_begin
-        return PlanResult(status, traj, cost, tuple(graph.region(i) for i in graph.ids()), graph, tuple(bridging),
-                          trajopt, n_init, v_init, dict(seconds), verification, initial, rep, message)
-
     if not ok:
-        return done(PlanStatus.BRIDGING_FAILED, graph, message=f"GCS-Bridging: {bridging[-1].status.value}")
+        last = bridging[-1]
+        detail = (f"{last.status.value} after {len(last.pair_log)} pairs, +{last.num_added} regions, "
+                  f"{last.num_components_after} components")
+        if last.status.value == "interrupted":
+            return stopped("interrupt", "bridge", graph, detail)
+        if last.status.value == "budget_exhausted" and out_of_time(d_br):
+            return stopped("budget", "bridge", graph, detail)
+        return done(PlanStatus.BRIDGING_FAILED, graph, message=f"GCS-Bridging: {last.status.value}")
 
     # ---- stage 3: GCS trajectory optimization, verified densely
     t0 = time.perf_counter()
-    tr = _solve_trajopt(graph, q_s, G, checker, trajopt_options, solver, solver_options, rng_gcs)
+    d_gcs = deadline(bud.trajopt)
+    if out_of_time(d_gcs):
+        return stopped("budget", "trajopt", graph, "no time left before the trajectory optimization")
+    sopts = dict(solver_options or {})
+    if d_gcs is not None and str(solver).upper() == "CLARABEL" and "time_limit" not in sopts:
+        sopts["time_limit"] = max(d_gcs - time.perf_counter(), 1e-3)
+    trajopt_log.info("trajopt: GCS through %d regions, %d edges (%s)", len(graph), len(graph.edges()),
+                     text(bud.trajopt))
+    try:
+        tr = _solve_trajopt(graph, q_s, G, checker, trajopt_options, solver, sopts, rng_gcs)
+    except KeyboardInterrupt:
+        if not catch_interrupt:
+            raise
+        seconds["trajopt"] = time.perf_counter() - t0
+        return stopped("interrupt", "trajopt", graph, "the map is connected; no trajectory yet")
     seconds["trajopt"] = time.perf_counter() - t0
+    trajopt_log.info("trajopt: %s, cost %s, %.1f s", tr.status.value, _repr.fmt(tr.cost), seconds["trajopt"])
     if tr.trajectory is None:
+        if out_of_time(d_gcs):
+            return stopped("budget", "trajopt", graph, f"{tr.status.value} {tr.message}".strip(), trajopt=tr)
         return done(PlanStatus.TRAJOPT_FAILED, graph, trajopt=tr, message=f"GCS: {tr.status.value} {tr.message}")
     ver = tr.verification
     seconds["verify"] = ver.seconds
@@ -393,10 +835,25 @@ def plan(
 
     # ---- stage 4: repair (cut, re-bridge, re-solve, re-verify; RRT-Connect fallback)
     t0 = time.perf_counter()
-    rep = repair_trajectory(graph, checker, tr.trajectory, start=q_s, goals=G, inflator=inflator, strategy=strategy,
-                            bridging_options=bridging_options, trajopt_options=trajopt_options, solver=solver,
-                            solver_options=solver_options, executor=executor, rng=rng_repair,
-                            options=repair_options, trajopt=tr)
+    d_rep = deadline(bud.repair)
+    partial = dict(traj=tr.trajectory, cost=float(tr.cost), trajopt=tr, verification=ver, initial=ver)
+    if out_of_time(d_rep):
+        return stopped("budget", "repair", graph, f"no time left to repair; the trajectory collides "
+                       f"({ver.summary()})", **partial)
+    if d_rep is not None:
+        left = max(d_rep - time.perf_counter(), 1e-3)
+        if repair_options.max_seconds > left:
+            repair_options = dataclasses.replace(repair_options, max_seconds=left)
+    try:
+        rep = repair_trajectory(graph, checker, tr.trajectory, start=q_s, goals=G, inflator=inflator,
+                                strategy=strategy, bridging_options=bridging_options,
+                                trajopt_options=trajopt_options, solver=solver, solver_options=solver_options,
+                                executor=executor, rng=rng_repair, options=repair_options, trajopt=tr)
+    except KeyboardInterrupt:
+        if not catch_interrupt:
+            raise
+        seconds["repair"] = time.perf_counter() - t0
+        return stopped("interrupt", "repair", graph, f"the trajectory collides ({ver.summary()})", **partial)
     seconds["repair"] = time.perf_counter() - t0
     from .repair import RepairStatus
 

@@ -9,6 +9,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from gcsbridge.cli import main
@@ -151,3 +152,222 @@ def test_progress_renderer_ticks_and_heartbeats():
         logging.getLogger("gcsbridge.trajopt").info("hidden")
     assert quiet.getvalue() == ""
     assert logging.getLogger("gcsbridge").level == level
+
+
+# ------------------------------------------------------------------------------------------------ plan(): budgets,
+# Ctrl-C, progress, logging, presets, messages
+def _door_world():
+    from gcsbridge.collision.toys import Box, PointWorld
+
+    world = PointWorld([0, 0], [4, 2], [Box.from_bounds([1.7, 0.0], [2.3, 0.85]),
+                                        Box.from_bounds([1.7, 1.15], [2.3, 2.0])])
+    return world, np.array([0.4, 0.4]), np.array([3.6, 1.6])
+
+
+def _fast_bridging():
+    from gcsbridge.bridging import BinaryInflationOptions, GcsBridgingOptions
+
+    return GcsBridgingOptions(stop_when_start_goal_connected=True,
+                              binary_inflation=BinaryInflationOptions(batch_size=2))
+
+
+class _Clock:
+    """A fake ``time`` module for gcsbridge.api: each inflation advances it by ``step`` seconds."""
+
+    def __init__(self):
+        self.now = 1000.0
+
+    def perf_counter(self):
+        return self.now
+
+
+class _SlowInflator:
+    """Wraps an inflator: advances ``clock`` by ``step`` per inflation; raises KeyboardInterrupt at call
+    ``interrupt_at``."""
+
+    def __init__(self, inner, clock=None, step=1.0, interrupt_at=None):
+        self.inner, self.clock, self.step, self.interrupt_at, self.calls = inner, clock, step, interrupt_at, 0
+        self.name = "slow"
+
+    def inflate(self, seed, domain, *, rng=None, **kw):
+        self.calls += 1
+        if self.interrupt_at is not None and self.calls >= self.interrupt_at:
+            raise KeyboardInterrupt
+        if self.clock is not None:
+            self.clock.now += self.step
+        return self.inner.inflate(seed, domain, rng=rng, **kw)
+
+
+def test_plan_returns_the_partial_map_when_the_budget_runs_out(monkeypatch):
+    import gcsbridge.api as api
+    from gcsbridge.api import PlanBudget, PlanStatus, plan
+    from gcsbridge.iris.registry import make_inflator
+
+    clock = _Clock()
+    monkeypatch.setattr(api, "time", clock)  # plan's stage clock: 1 s per inflation, deterministic
+    world, start, goal = _door_world()
+    seeds = np.array([[2.0, 1.0], [1.0, 1.0]])  # in the door, and in the start's room
+    slow = _SlowInflator(make_inflator("convex", world), clock)
+    res = plan(checker=world, start=start, goal=goal, seeds=seeds, inflator=slow, bridging_options=_fast_bridging(),
+               budget=PlanBudget(total=1.5), rng=0)
+    # start and goal are inflated at t = 0 and 1; the door seed is dropped at t = 2 >= 1.5; no time left to bridge
+    assert res.status is PlanStatus.BUDGET_EXHAUSTED and not res.success
+    assert res.stopped_in == "bridge" and "bridge budget exhausted" in res.message
+    assert slow.calls == 2 and len(res.regions) == 2 and res.num_components_initial == 2
+    assert res.graph.region_containing(start) is not None and res.graph.region_containing(goal) is not None
+    assert res.trajectory is None and res.bridging == ()
+    assert "BUDGET_EXHAUSTED" in repr(res) and "stopped_in='bridge'" in repr(res)
+    # no region yet for the goal: stopped in the inflate stage, saying so
+    res = plan(checker=world, start=start, goal=goal, inflator=_SlowInflator(make_inflator("convex", world), clock),
+               budget=PlanBudget(inflate=0.5), rng=0)
+    assert res.status is PlanStatus.BUDGET_EXHAUSTED and res.stopped_in == "inflate"
+    assert "no region yet contains the goal" in res.message and len(res.regions) == 1
+
+
+def test_plan_returns_the_partial_result_on_ctrl_c():
+    from gcsbridge.api import PlanStatus, plan
+    from gcsbridge.bridging import BridgingStatus
+    from gcsbridge.iris.registry import make_inflator
+
+    world, start, goal = _door_world()
+    # calls 1-2 inflate the start and goal regions; call 3 (the first bridge inflation) is "Ctrl-C"
+    res = plan(checker=world, start=start, goal=goal, inflator=_SlowInflator(make_inflator("convex", world),
+               interrupt_at=3), bridging_options=_fast_bridging(), rng=0)
+    assert res.status is PlanStatus.INTERRUPTED and res.stopped_in == "bridge"
+    assert len(res.regions) == 2 and res.num_components_initial == 2
+    assert len(res.bridging) == 1 and res.bridging[0].status is BridgingStatus.INTERRUPTED
+    assert "interrupted (Ctrl-C) in bridge" in res.message
+    # Ctrl-C while the initial map is inflated
+    res = plan(checker=world, start=start, goal=goal, inflator=_SlowInflator(make_inflator("convex", world),
+               interrupt_at=2), rng=0)
+    assert res.status is PlanStatus.INTERRUPTED and res.stopped_in == "inflate" and len(res.regions) == 1
+    with pytest.raises(KeyboardInterrupt):
+        plan(checker=world, start=start, goal=goal, inflator=_SlowInflator(make_inflator("convex", world),
+             interrupt_at=3), bridging_options=_fast_bridging(), rng=0, catch_interrupt=False)
+
+
+def test_plan_logs_every_stage_and_shows_progress(caplog, capsys):
+    from gcsbridge.api import plan
+
+    world, start, goal = _door_world()
+    with caplog.at_level(logging.INFO, logger="gcsbridge"):
+        res = plan(checker=world, start=start, goal=goal, inflator="convex", bridging_options=_fast_bridging(),
+                   rng=0, progress=True)
+    assert res.success
+    names = {r.name for r in caplog.records}
+    assert {"gcsbridge.plan", "gcsbridge.inflate", "gcsbridge.bridge", "gcsbridge.trajopt"} <= names
+    text = "\n".join(r.getMessage() for r in caplog.records)
+    assert "region 1 inflated" in text and "region 2 inflated" in text  # heartbeat per region
+    assert "pairs tried" in text and "components" in text  # heartbeat per pair
+    assert "inflation batch" in text
+    assert "0 s (budget 300 s)" in text  # elapsed / budget (DEFAULT_BUDGET: 300 s per stage)
+    err = capsys.readouterr().err
+    assert err.startswith("plan ") and "plan: success" in err  # the display: first line at once, final state
+
+
+def test_presets_and_budgets_are_documented_objects():
+    from gcsbridge.api import DEFAULT_BUDGET, PRESETS, PlanBudget, plan, plan_preset
+    from gcsbridge.errors import InvalidInputError
+
+    assert PRESETS == ("fast", "paper")
+    fast, paper = plan_preset("fast"), plan_preset("paper")
+    assert fast.iris_zo_options["num_particles"] == 200 and paper.iris_zo_options == {}
+    assert fast.budget.total < paper.budget.total and fast.bridging_options.max_time == 120.0
+    assert DEFAULT_BUDGET.total == 600.0 and PlanBudget.unlimited().total is None
+    doc = " ".join(plan.__doc__.split())  # the default budgets are named in plan's docstring
+    assert "DEFAULT_BUDGET` (600 s in total; inflate 300 s, bridge 300 s, trajopt 300 s, repair 120 s)" in doc
+    with pytest.raises(InvalidInputError, match="preset"):
+        plan_preset("fastest")
+    with pytest.raises(InvalidInputError, match="PlanBudget.bridge"):
+        PlanBudget(bridge=-1)
+    world, start, goal = _door_world()
+    with pytest.raises(InvalidInputError, match="budget"):
+        plan(checker=world, start=start, goal=goal, budget=-5)
+    res = plan(checker=world, start=start, goal=goal, inflator="convex", preset="fast", budget=100, rng=0)
+    assert res.success and res.budget.total == 100 and res.budget.bridge == fast.budget.bridge
+
+
+def test_plan_errors_name_what_the_user_passed():
+    from gcsbridge.api import plan
+    from gcsbridge.errors import InCollisionError, InvalidInputError
+
+    world, start, goal = _door_world()
+    wall = np.array([2.0, 0.3])
+    with pytest.raises(InCollisionError, match="plan: the goal \\[2.0, 0.3\\] is in collision"):
+        plan(checker=world, start=start, goal=wall, inflator="convex")
+    with pytest.raises(InCollisionError, match="plan: the goals\\[1\\]"):
+        plan(checker=world, start=start, goals=[goal, wall], inflator="convex")
+    with pytest.raises(InCollisionError, match="plan: the start"):
+        plan(checker=world, start=wall, goal=goal, inflator="convex")
+    with pytest.raises(InvalidInputError, match="^start must have dimension 2, got 6"):
+        plan(checker=world, start=np.zeros(6), goal=goal)
+    with pytest.raises(InvalidInputError, match="^goal must have dimension 2"):
+        plan(checker=world, start=start, goal=np.zeros(3))
+
+
+# ------------------------------------------------------------------------------------------------ short results
+def _check_short(obj, *, max_lines=30):
+    from gcsbridge._repr import MAX_REPR
+
+    r = repr(obj)
+    assert "\n" not in r and len(r) <= MAX_REPR, (type(obj).__name__, len(r), r[:300])
+    assert "array(" not in r and "np.float64" not in r, r[:300]
+    if hasattr(obj, "summary"):
+        s = obj.summary()
+        assert isinstance(s, str) and 1 <= len(s.splitlines()) <= max_lines and "array(" not in s, s
+    return r
+
+
+def test_every_result_of_a_plan_prints_on_one_screen():
+    from gcsbridge.api import plan
+
+    world, start, goal = _door_world()
+    res = plan(checker=world, start=start, goal=goal, inflator="convex", bridging_options=_fast_bridging(), rng=0)
+    r = _check_short(res)
+    assert r.startswith("PlanResult(status=SUCCESS") and "regions=3 (2 initial, +1)" in r
+    b = res.bridging[0]
+    for obj in (b, b.times, b.iterations, b.pair_log[0], b.pair_log[0].inflation, res.trajopt):
+        _check_short(obj)
+    assert repr(b.times).count(" s") == 4 and "e-0" not in repr(b.times)  # rounded seconds, no raw floats
+    assert "GcsBridgingResult(status=START_GOAL_CONNECTED" in repr(b) or "status=CONNECTED" in repr(b)
+    assert "cost" in res.summary() and "bridging leg 0" in res.summary()
+
+
+def test_plots_of_results(tmp_path):
+    from gcsbridge.api import plan
+    from gcsbridge.viz.plots import artists_with_gid
+
+    world, start, goal = _door_world()
+    res = plan(checker=world, start=start, goal=goal, inflator="convex", bridging_options=_fast_bridging(), rng=0)
+    ax = res.plot()
+    assert artists_with_gid(ax, "trajectory") and artists_with_gid(ax, "region:")
+    ax = res.bridging[0].plot()
+    assert artists_with_gid(ax, "bridge-path")
+    ax.figure.savefig(tmp_path / "b.png")
+    # a 7-D trajectory: joint values against time
+    from gcsbridge.gcs.trajectory import Trajectory
+
+    traj = Trajectory.from_polyline(np.linspace(np.zeros(7), np.ones(7), 5), order=1)
+    from gcsbridge.viz.plots import plot_joint_trajectory
+
+    ax = plot_joint_trajectory(traj, lower=-np.ones(7), upper=np.ones(7))
+    assert len(artists_with_gid(ax, "joint:")) == 7 and ax.get_xlabel() == "time (s)"
+
+
+def test_trajopt_warns_when_the_time_term_has_no_velocity_bounds(caplog):
+    import warnings
+
+    from gcsbridge.gcs import GcsTrajoptOptions, solve_gcs_trajopt
+    from gcsbridge.sets import HPolyhedron
+
+    regions = [HPolyhedron.from_box([0, 0], [2, 1]), HPolyhedron.from_box([1, 0], [3, 3])]
+    with pytest.warns(UserWarning, match="no velocity bounds"):
+        res = solve_gcs_trajopt(regions, [0.5, 0.5], [2.5, 2.5])
+    assert res.trajectory.duration < 1e-3  # what the warning is about: T collapses to ~h_min
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        bounded = solve_gcs_trajopt(regions, [0.5, 0.5], [2.5, 2.5],
+                                    options=GcsTrajoptOptions(velocity_lower=-1.0, velocity_upper=1.0))
+        solve_gcs_trajopt(regions, [0.5, 0.5], [2.5, 2.5], options=GcsTrajoptOptions(time_weight=0.0))
+    assert bounded.trajectory.duration >= 2.0 - 1e-6  # |dq|_inf = 2 at speed <= 1
+    _check_short(bounded)

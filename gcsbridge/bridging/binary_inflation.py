@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
+from .. import _repr
 from ..errors import InvalidInputError
 from ..iris.base import InflationResult
 from ..sets import HPolyhedron
@@ -199,6 +200,24 @@ class BinaryInflationResult:
     seconds_inflation: float
     seconds_connectivity: float
     seconds: float
+
+    def __repr__(self) -> str:
+        return (f"BinaryInflationResult(status={self.status.name}, committed {len(self.committed)} of "
+                f"{len(self.staged)} inflated, chain {list(self.chain) if len(self.chain) <= 8 else len(self.chain)}"
+                f", path {len(self.path)} points, skipped {len(self.skipped_indices)}, failed "
+                f"{len(self.failed_indices)}, batches {self.num_batches}, {_repr.seconds(self.seconds)})")
+
+    def summary(self) -> str:
+        """A few lines: status, regions committed / inflated, batches and times."""
+        s = _repr.seconds
+        return "\n".join([
+            f"BinaryInflation: {self.status.name}",
+            f"  path: {len(self.path)} points; inflated {self.num_inflations}, skipped (covered) "
+            f"{len(self.skipped_indices)}, failed {len(self.failed_indices)}; batches (I): {self.num_batches}",
+            f"  committed: {len(self.committed)} regions, ids {list(self.committed_ids)}; chain {list(self.chain)}",
+            f"  time: inflation {s(self.seconds_inflation)}, connectivity {s(self.seconds_connectivity)}, total "
+            f"{s(self.seconds)}",
+        ])
 
     @property
     def connected(self) -> bool:
@@ -370,6 +389,8 @@ class BatchEvent:
     path_indices: tuple[int, ...]
     num_new_regions: int
     connected: bool
+
+    __repr__ = _repr.dataclass_repr
 
 
 # ------------------------------------------------------------------------------------------------ Algorithm 3

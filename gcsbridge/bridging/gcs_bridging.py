@@ -36,6 +36,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from .. import _repr
 from ..errors import InvalidInputError
 from ..graph import CandidatePair, RegionGraph
 from ..iris.base import InflationResult
@@ -66,6 +67,8 @@ __all__ = [
 ]
 
 log = logging.getLogger(__name__)
+stage_log = logging.getLogger("gcsbridge.bridge")
+"""The bridging stage's logger (INFO: start, one heartbeat per pair and per inflation batch, end)."""
 
 STRATEGIES = ("rrtc", "direct_line", "hybrid")
 """Bridge strategies of Algorithm 1, line 10 (Sections III.A–B): LocalRRTC, DirectLine, DirectLine & LocalRRTC."""
@@ -138,6 +141,9 @@ class BridgingStatus(enum.Enum):
     """Every cross-component pair was tried and failed (``FailedPairs`` holds them all)."""
     BUDGET_EXHAUSTED = "budget_exhausted"
     """``max_iterations`` or ``max_time`` was reached."""
+    INTERRUPTED = "interrupted"
+    """``on_interrupt="return"``: Ctrl-C (KeyboardInterrupt) stopped the pair loop; the result holds the map as
+    committed so far (the pair in progress is dropped)."""
     ALREADY_CONNECTED = "already_connected"
     """Nothing to do: one component from the start (Algorithm 1, lines 5–6), or start and goal already connected
     with ``stop_when_start_goal_connected``."""
@@ -180,6 +186,13 @@ class IterationCounts:
         """``[O, R, I]``."""
         return [self.outer, self.rrt, self.inflation]
 
+    def __repr__(self) -> str:
+        return f"IterationCounts(O={self.outer}, R={self.rrt}, I={self.inflation})"
+
+    def summary(self) -> str:
+        """One line: ``[O, R, I] = [...]``."""
+        return f"[O, R, I] = {self.as_list()} (pairs tried, RRT-Connect calls, inflation batches)"
+
 
 @dataclasses.dataclass(frozen=True)
 class TimeSplit:
@@ -211,6 +224,17 @@ class TimeSplit:
     def other(self) -> float:
         """``total - (R + I + C)``."""
         return self.total - (self.rrt + self.inflation + self.connectivity)
+
+    def __repr__(self) -> str:
+        s = _repr.seconds
+        return (f"TimeSplit(rrt={s(self.rrt)}, inflation={s(self.inflation)}, connectivity={s(self.connectivity)}, "
+                f"total={s(self.total)})")
+
+    def summary(self) -> str:
+        """One line: ``R + I + C (+ other) = total``, rounded."""
+        s = _repr.seconds
+        return (f"R + I + C = {s(self.rrt)} + {s(self.inflation)} + {s(self.connectivity)} "
+                f"(+ {s(self.other)} other) = {s(self.total)}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -268,6 +292,15 @@ class PairAttempt:
     inflation: BinaryInflationResult | None
     num_components: int = 0
     detail: str = ""
+
+    def __repr__(self) -> str:
+        added = f", +{len(self.added_ids)} regions" if self.added_ids else ""
+        return (f"PairAttempt(#{self.iteration} pair {self.pair}, distance {self.distance:.4g}, {self.method} -> "
+                f"{self.outcome.name}{added}, {_repr.seconds(self.seconds)}, {self.num_components} components)")
+
+    def summary(self) -> str:
+        """One line (the repr plus the detail)."""
+        return repr(self)[len("PairAttempt("):-1] + (f": {self.detail}" if self.detail else "")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -358,6 +391,60 @@ class GcsBridgingResult:
             return bool(self.start_goal_connected)
         return self.num_components_after == 1
 
+    # ------------------------------------------------------------------ display
+    def _outcome_counts(self) -> str:
+        counts: dict[str, int] = {}
+        for p in self.pair_log:
+            counts[p.outcome.value] = counts.get(p.outcome.value, 0) + 1
+        return ", ".join(f"{k} {v}" for k, v in counts.items())
+
+    def __repr__(self) -> str:
+        oc = self._outcome_counts()
+        return (f"GcsBridgingResult(status={self.status.name}, strategy={self.strategy!r}, regions "
+                f"{self.num_regions_before} -> {self.num_regions_after} (+{self.num_added}), components "
+                f"{self.num_components_before} -> {self.num_components_after}, start_goal_connected="
+                f"{self.start_goal_connected}, pairs {len(self.pair_log)}{f' ({oc})' if oc else ''}, "
+                f"[O, R, I]={self.iterations.as_list()}, total {_repr.seconds(self.times.total)})")
+
+    def summary(self, max_pairs: int = 10) -> str:
+        """A few lines: status, counts, ``[O, R, I]``, the time split and the first ``max_pairs`` pair attempts."""
+        lines = [
+            f"GCS-Bridging ({self.strategy}): {self.status.name}"
+            + ("" if self.start_goal_connected is None else f", start-goal connected: {self.start_goal_connected}"),
+            f"  regions: {self.num_regions_before} -> {self.num_regions_after} (+{self.num_added}); components: "
+            f"{self.num_components_before} -> {self.num_components_after}; inflations: {self.num_inflations}",
+            f"  {self.iterations.summary()}",
+            f"  time: {self.times.summary()}",
+        ]
+        if self.pair_log:
+            lines.append(f"  pairs tried: {len(self.pair_log)} ({self._outcome_counts()}); failed pairs: "
+                         f"{len(self.failed_pairs)}")
+            for p in self.pair_log[:max_pairs]:
+                lines.append(f"    {p.summary()}"[:150])
+            if len(self.pair_log) > max_pairs:
+                lines.append(f"    ... {len(self.pair_log) - max_pairs} more")
+        return "\n".join(lines)
+
+    def plot(self, ax=None, *, dims=(0, 1)):
+        """Draw the result (matplotlib; imports :mod:`gcsbridge.viz`).
+
+        2-D and 3-D maps: the final regions coloured by component, the added regions highlighted, and the bridge
+        paths and witness pairs of the bridged pairs. Higher dimensions: the pair log (components after each
+        attempt, coloured by outcome). Returns the axes.
+        """
+        from ..viz import plots
+
+        dim = self.graph.dim
+        if dim <= 3:
+            ax = plots.plot_regions(self.graph, ax, dims=dims, highlight=self.added_ids)
+            for p in self.pair_log:
+                if p.outcome is PairOutcome.BRIDGED and p.path is not None:
+                    plots.plot_bridge(ax, witness_pairs=[(p.q_a, p.q_b)], path=p.path, dims=dims)
+            ax.set_title(f"{self.strategy}: {self.status.name}, +{self.num_added} regions, "
+                         f"{self.num_components_before} -> {self.num_components_after} components")
+            return ax
+        return plots.plot_pair_log(self, ax)
+
 
 @dataclasses.dataclass(frozen=True)
 class BridgingEvent:
@@ -372,6 +459,8 @@ class BridgingEvent:
     kind: str
     iteration: int
     data: Any = None
+
+    __repr__ = _repr.dataclass_repr
 
 
 # ------------------------------------------------------------------------------------------------ line 10
@@ -497,6 +586,7 @@ def gcs_bridging(
     start=None,
     goal=None,
     domain: HPolyhedron | None = None,
+    on_interrupt: str = "raise",
 ) -> GcsBridgingResult:
     """GCS-Bridging (Algorithm 1): add regions until the map is connected (or start and goal are).
 
@@ -528,6 +618,12 @@ def gcs_bridging(
         given, ``result.start_goal_connected`` and ``result.success`` refer to them.
     domain : HPolyhedron, optional
         Inflation domain; default the box ``[checker.lower, checker.upper]``.
+    on_interrupt : {"raise", "return"}
+        What Ctrl-C (``KeyboardInterrupt``) during the pair loop does: re-raise (default), or return the result so
+        far with status ``INTERRUPTED`` (what :func:`gcsbridge.api.plan` uses).
+
+    Progress is logged on the ``gcsbridge.bridge`` logger at INFO: the start, one heartbeat per pair attempt
+    (pairs tried, regions added, current component count, elapsed / ``max_time``) and per inflation batch, the end.
 
     Returns
     -------
@@ -548,6 +644,8 @@ def gcs_bridging(
         raise InvalidInputError(f"gcs_bridging: options must be GcsBridgingOptions, got {type(options)!r}")
     if strategy not in STRATEGIES:
         raise InvalidInputError(f"gcs_bridging: strategy must be one of {STRATEGIES}, got {strategy!r}")
+    if on_interrupt not in ("raise", "return"):
+        raise InvalidInputError(f"gcs_bridging: on_interrupt must be 'raise' or 'return', got {on_interrupt!r}")
 
     # ---- line 1: inputs
     t0 = time.perf_counter()
@@ -600,9 +698,24 @@ def gcs_bridging(
     O = R = I = 0
     num_inflations = 0
 
+    budget_text = "no time limit" if options.max_time is None else f"budget {options.max_time:.0f} s"
+
     def emit(kind: str, data: Any = None) -> None:
+        if kind == "pair_done":
+            stage_log.info("pair %d %s: %s; %d pairs tried, +%d regions, %d components, %.0f s (%s)", O, data.pair,
+                           data.outcome.value, O, len(added), data.num_components,
+                           time.perf_counter() - t_begin, budget_text)
+        elif kind == "inflation_batch":
+            stage_log.info("pair %d: inflation batch %d, %d new regions%s; %.0f s (%s)", O, data.batch,
+                           data.num_new_regions, ", connected" if data.connected else "",
+                           time.perf_counter() - t_begin, budget_text)
+        elif kind == "pair_start":
+            stage_log.debug("pair %d %s: distance %.3g", O, (data.i, data.j), data.distance)
         if callback is not None:
             callback(BridgingEvent(kind, O, data))
+
+    stage_log.info("GCS-Bridging (%s): %d regions, %d components; %s", strategy, len(graph), len(components_before),
+                   budget_text)
 
     emit("start", components_before)
 
@@ -622,53 +735,59 @@ def gcs_bridging(
         if graph.num_components == 1 or (options.stop_when_start_goal_connected and sg_now()):
             status = BridgingStatus.ALREADY_CONNECTED  # lines 5-6
         else:
-            while True:
-                if graph.num_components == 1:
-                    status = BridgingStatus.CONNECTED
-                    break
-                if options.stop_when_start_goal_connected and sg_now():
-                    status = BridgingStatus.START_GOAL_CONNECTED
-                    break
-                if budget_spent():
-                    status = BridgingStatus.BUDGET_EXHAUSTED
-                    break
-                # line 8: L <- RankCrossComponentPairs(R, V, FailedPairs)
-                t0 = time.perf_counter()
-                ranked = graph.rank_cross_component_pairs(sorted(failed), max_pairs=options.max_ranked_pairs)
-                t_con += time.perf_counter() - t0
-                emit("ranked", ranked)
-                if not ranked:
-                    status = BridgingStatus.NO_UNTRIED_PAIRS
-                    break
-                out_of_budget = False
-                for cand in ranked:  # line 9
-                    if budget_spent():
-                        out_of_budget = True
+            try:
+                while True:
+                    if graph.num_components == 1:
+                        status = BridgingStatus.CONNECTED
                         break
-                    O += 1
-                    attempt, new_graph = _attempt_pair(
-                        cand, graph, checker, inflator, strategy=strategy, options=options, runner=runner,
-                        domain=dom, rng=gen.spawn(1)[0], iteration=O, emit=emit)
-                    R += attempt.num_rrt_calls
-                    I += attempt.num_batches
-                    num_inflations += attempt.num_inflations
-                    t_rrt += attempt.seconds_bridge
-                    t_inf += attempt.seconds_inflation
-                    t_con += attempt.seconds_connectivity
-                    if attempt.outcome is PairOutcome.BRIDGED:  # lines 17-21
-                        assert new_graph is not None
-                        graph = new_graph
-                    attempt = dataclasses.replace(attempt, num_components=graph.num_components)
-                    log_entries.append(attempt)
-                    emit("pair_done", attempt)
-                    if attempt.outcome is PairOutcome.BRIDGED:
-                        added.extend(zip(attempt.added_ids, attempt.inflation.committed))  # type: ignore[union-attr]
-                        break  # re-rank with the updated components
-                    failed.add((min(cand.i, cand.j), max(cand.i, cand.j)))  # lines 12, 23
-                if out_of_budget:
-                    status = BridgingStatus.BUDGET_EXHAUSTED
-                    break
-                # next round: re-rank after a bridge, or rank the remaining pairs (FailedPairs grew)
+                    if options.stop_when_start_goal_connected and sg_now():
+                        status = BridgingStatus.START_GOAL_CONNECTED
+                        break
+                    if budget_spent():
+                        status = BridgingStatus.BUDGET_EXHAUSTED
+                        break
+                    # line 8: L <- RankCrossComponentPairs(R, V, FailedPairs)
+                    t0 = time.perf_counter()
+                    ranked = graph.rank_cross_component_pairs(sorted(failed), max_pairs=options.max_ranked_pairs)
+                    t_con += time.perf_counter() - t0
+                    emit("ranked", ranked)
+                    if not ranked:
+                        status = BridgingStatus.NO_UNTRIED_PAIRS
+                        break
+                    out_of_budget = False
+                    for cand in ranked:  # line 9
+                        if budget_spent():
+                            out_of_budget = True
+                            break
+                        O += 1
+                        attempt, new_graph = _attempt_pair(
+                            cand, graph, checker, inflator, strategy=strategy, options=options, runner=runner,
+                            domain=dom, rng=gen.spawn(1)[0], iteration=O, emit=emit)
+                        R += attempt.num_rrt_calls
+                        I += attempt.num_batches
+                        num_inflations += attempt.num_inflations
+                        t_rrt += attempt.seconds_bridge
+                        t_inf += attempt.seconds_inflation
+                        t_con += attempt.seconds_connectivity
+                        if attempt.outcome is PairOutcome.BRIDGED:  # lines 17-21
+                            assert new_graph is not None and attempt.inflation is not None
+                            graph = new_graph
+                            added.extend(zip(attempt.added_ids, attempt.inflation.committed))
+                        attempt = dataclasses.replace(attempt, num_components=graph.num_components)
+                        log_entries.append(attempt)
+                        emit("pair_done", attempt)
+                        if attempt.outcome is PairOutcome.BRIDGED:
+                            break  # re-rank with the updated components
+                        failed.add((min(cand.i, cand.j), max(cand.i, cand.j)))  # lines 12, 23
+                    if out_of_budget:
+                        status = BridgingStatus.BUDGET_EXHAUSTED
+                        break
+                    # next round: re-rank after a bridge, or rank the remaining pairs (FailedPairs grew)
+            except KeyboardInterrupt:
+                if on_interrupt == "raise":
+                    raise
+                status = BridgingStatus.INTERRUPTED  # the pair in progress is dropped: graph holds commits only
+                stage_log.warning("GCS-Bridging interrupted after %d pairs; returning the map so far", O)
     finally:
         if owned:
             runner.shutdown()
@@ -702,6 +821,8 @@ def gcs_bridging(
         options=opts,
     )
     assert set(input_ids) <= set(ids)
+    stage_log.info("GCS-Bridging %s: %d pairs tried, +%d regions, %d components, %.1f s", status.value, O,
+                   len(added), graph.num_components, result.times.total)
     emit("finish", status)
     return result
 

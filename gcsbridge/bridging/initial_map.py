@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import _repr
 from ..errors import InCollisionError, InvalidInputError
 from ..graph import RegionGraph
 from ..iris.base import InflationResult
@@ -82,6 +83,31 @@ class InitialMap:
     def num_regions(self) -> int:
         """``N_R^init``."""
         return len(self.graph)
+
+    def __repr__(self) -> str:
+        return (f"InitialMap(regions={self.num_regions}, components={self.num_components}, start_goal_connected="
+                f"{self.start_goal_connected}, samples={self.num_samples}, failed_inflations="
+                f"{self.num_failed_inflations}, {_repr.seconds(self.seconds)})")
+
+    def summary(self) -> str:
+        """A few lines: regions, components, seeds drawn and rejected, times."""
+        s = _repr.seconds
+        return "\n".join([
+            f"initial map: {self.num_regions} regions, {self.num_components} components; start and goal "
+            f"{'connected' if self.start_goal_connected else 'disconnected'}",
+            f"  seeds: {self.num_samples} draws, rejected {self.num_rejected_collision} in collision and "
+            f"{self.num_rejected_covered} covered; {self.num_failed_inflations} inflations refused",
+            f"  time: {s(self.seconds)} ({s(self.seconds_inflation)} inflating)",
+        ])
+
+    def plot(self, ax=None, *, dims=(0, 1)):
+        """Draw the regions coloured by component (2-D/3-D; bounding boxes above 3-D) and start/goal."""
+        from ..viz import plots
+
+        ax = plots.plot_regions(self.graph, ax, dims=dims)
+        P = np.vstack([self.start, self.goal])[:, list(dims)[: 3 if self.graph.dim == 3 else 2]]
+        ax.scatter(*P.T, c=["green", "red"], zorder=5)
+        return ax
 
     @property
     def num_components(self) -> int:

@@ -23,6 +23,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .. import _repr
 from ..errors import InvalidInputError
 from ..rrt_connect import (
     RRTConnectOptions,
@@ -177,6 +178,8 @@ class WitnessValidation:
     repairs_b: int
     checks: int
 
+    __repr__ = _repr.dataclass_repr
+
     @property
     def ok(self) -> bool:
         """Both points valid."""
@@ -229,6 +232,11 @@ class BridgeStats:
     dense_rejections: int = 0
     witness_repairs: tuple[int, int] = (0, 0)
 
+    def __repr__(self) -> str:
+        return (f"BridgeStats(rrt_calls={self.rrt_calls}, rrt_iterations={self.rrt_iterations}, checks={self.checks}, "
+                f"margin_level={self.margin_level}, restart={self.restart}, dense_rejections={self.dense_rejections}"
+                f", witness_repairs={self.witness_repairs}, {_repr.seconds(self.seconds)})")
+
 
 @dataclasses.dataclass(frozen=True)
 class BridgeResult:
@@ -267,6 +275,31 @@ class BridgeResult:
     def success(self) -> bool:
         """``status is BridgeStatus.SUCCESS``."""
         return self.status is BridgeStatus.SUCCESS
+
+    def __repr__(self) -> str:
+        path = "None" if self.path is None else f"{len(self.path)} points"
+        return (f"BridgeResult(status={self.status.name}, method={self.method!r}, path={path}, "
+                f"rrt_calls={self.stats.rrt_calls}, checks={self.stats.checks}, {_repr.seconds(self.stats.seconds)})")
+
+    def summary(self) -> str:
+        """A few lines: status, method, path length, counters."""
+        lines = [f"bridge ({self.method}): {self.status.name}",
+                 f"  path: {'none' if self.path is None else f'{len(self.path)} points'}",
+                 f"  {self.stats!r}"]
+        if self.witness is not None:
+            lines.append(f"  witness points: {self.witness.status.name}, repairs {self.witness.repairs_a}/"
+                         f"{self.witness.repairs_b}")
+        return "\n".join(lines)
+
+    def plot(self, ax=None, *, dims=(0, 1)):
+        """Draw the bridge path (2-D/3-D: in configuration space; higher: joint values along the path)."""
+        from ..viz import plots
+
+        if self.path is None:
+            raise ValueError("BridgeResult.plot: no path to draw (status " + self.status.name + ")")
+        if self.path.shape[1] <= 3:
+            return plots.plot_bridge(ax, path=self.path, dims=dims, three_d=self.path.shape[1] == 3)
+        return plots.plot_joint_trajectory(self.path, ax)
 
 
 # ---------------------------------------------------------------------------------------------------------------

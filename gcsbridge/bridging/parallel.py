@@ -36,6 +36,7 @@ from typing import Any, Sequence, Union
 
 import numpy as np
 
+from .. import _repr
 from ..errors import GcsBridgeError, InCollisionError, InvalidInputError, SolverError
 from ..iris.base import InflationResult, as_inflation_result
 from ..sets import HPolyhedron
@@ -87,6 +88,9 @@ class InflationTask:
     domain: HPolyhedron
     rng: np.random.Generator
 
+    def __repr__(self) -> str:
+        return _repr.dataclass_repr(self, ["index", "path_index", "seed", "domain"])
+
 
 @dataclasses.dataclass(frozen=True)
 class InflationOutcome:
@@ -113,6 +117,8 @@ class InflationOutcome:
     reason: str = ""
     seconds: float = 0.0
     error: Exception | None = None
+
+    __repr__ = _repr.dataclass_repr
 
 
 def _execute(inflator: Any, task: InflationTask) -> InflationOutcome:

@@ -25,10 +25,12 @@ import enum
 import logging
 import math
 import time
+import warnings
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .. import _repr
 from ..errors import InvalidInputError, UnboundedSetError
 from ..sets import HPolyhedron, as_region_list
 from ..typing import RngLike, as_config, as_rng
@@ -105,7 +107,11 @@ class GcsTrajoptOptions:
         Reproduce Drake's scalar ``AddPathEnergyCost(w)`` quirk (effective weight ``w^2``). Default False.
     velocity_lower, velocity_upper : float or sequence of float, optional
         Per-axis velocity bounds (units/s): ``lb h <= N (p_{k+1} - p_k) <= ub h`` (``AddVelocityBounds``);
-        a scalar applies to every axis. Default unbounded.
+        a scalar applies to every axis. Default unbounded. With the time term on (``time_weight > 0``) and no
+        bounds, nothing ties ``T`` to the path: every segment takes ``h_min`` and ``T`` collapses to about
+        ``h_min`` times the number of segments (the cost is then ~``L``), so :func:`solve_gcs_trajopt` warns
+        (``UserWarning`` and the ``gcsbridge.gcs.trajopt`` logger); :func:`gcsbridge.api.plan` passes the robot's
+        velocity limits, else 1 per axis.
     continuity_order : int
         Path derivatives ``r^(1)..r^(d)`` continuous across region boundaries (``AddPathContinuityConstraints``;
         linear, on ``r``, so ``q'`` may still jump when durations differ). Default 0 (position only).
@@ -281,6 +287,43 @@ class GcsTrajoptResult:
         """Total wall time of the phases (build + solve + preprocessing)."""
         return self.build_seconds + self.solve_seconds + self.preprocessing_seconds
 
+    def __repr__(self) -> str:
+        traj = "None" if self.trajectory is None else (
+            f"{self.trajectory.duration:.3g} s, {self.trajectory.num_segments} segments")
+        ver = "" if self.verification is None else f", verified={bool(self.verification.ok)}"
+        legs = f", legs={len(self.legs)}" if self.legs else ""
+        return (f"GcsTrajoptResult(status={self.status.name}, cost={_repr.fmt(self.cost)}, relaxation_cost="
+                f"{_repr.fmt(self.relaxation_cost)}, gap={_repr.fmt(self.gap)}, trajectory={traj}, regions visited="
+                f"{len(self.region_path)}, paths tried={self.num_paths_tried}, edges={self.num_edges} "
+                f"(-{self.num_edges_pruned} pruned){legs}{ver}, {_repr.seconds(self.seconds)})")
+
+    def summary(self) -> str:
+        """A few lines: status, costs and gap, the region path, the trajectory, times."""
+        s = _repr.seconds
+        path = list(self.region_path) if len(self.region_path) <= 12 else f"{len(self.region_path)} regions"
+        lines = [f"GCS trajectory optimization: {self.status.name}" + (f" ({self.message})" if self.message else ""),
+                 f"  cost {_repr.fmt(self.cost)}, relaxation {_repr.fmt(self.relaxation_cost)}, gap "
+                 f"{_repr.fmt(self.gap)}; region path {path}; {self.num_paths_tried} paths tried",
+                 f"  edges: {self.num_edges} ({self.num_edges_pruned} pruned); solver {self.solver or '-'}",
+                 f"  time: build {s(self.build_seconds)}, solve {s(self.solve_seconds)}, preprocessing "
+                 f"{s(self.preprocessing_seconds)}"]
+        if self.trajectory is not None:
+            lines.insert(2, f"  trajectory: {self.trajectory.duration:.4g} s, {self.trajectory.num_segments} "
+                            f"segments, order {self.trajectory.order}")
+        if self.verification is not None and hasattr(self.verification, "summary"):
+            lines.append(f"  verification: {self.verification.summary()}")
+        return "\n".join(lines)
+
+    def plot(self, ax=None, *, dims=(0, 1)):
+        """Draw the trajectory (2-D/3-D: in configuration space; higher: joint values against time)."""
+        from ..viz import plots
+
+        if self.trajectory is None:
+            raise ValueError(f"GcsTrajoptResult.plot: no trajectory to draw (status {self.status.name})")
+        if self.trajectory.dim <= 3:
+            return plots.plot_trajectory(self.trajectory, ax, dims=dims)
+        return plots.plot_joint_trajectory(self.trajectory, ax)
+
 
 def region_edges(regions: Sequence[HPolyhedron], tol: float = 1e-7) -> list[tuple[int, int]]:
     """Unordered intersecting pairs ``(i, j)``, ``i < j`` (``gcsbridge.overlap.pairwise_intersections``)."""
@@ -347,6 +390,12 @@ class GcsTrajectoryOptimizer:
             self.solver_options.setdefault("direct_solve_method", "qdldl")
         self.dim = regions[0].ambient_dimension
         lb, ub = options.velocity_bounds(self.dim)
+        if lb is None and ub is None and options.time_weight > 0 and options.order >= 1:
+            msg = ("solve_gcs_trajopt: the time term is on (time_weight > 0) but no velocity bounds are given, so "
+                   "nothing links path and time: every segment takes h_min and T is about h_min * segments. Pass "
+                   "velocity_lower/velocity_upper (plan() uses the robot's limits, else 1 per axis) or time_weight=0")
+            log.warning(msg)
+            warnings.warn(msg, UserWarning, stacklevel=3)
         if edges is None:
             pairs = region_edges(regions, options.intersection_tolerance)
         else:

@@ -335,6 +335,64 @@ def trajectory_points(trajectory: Any, num_samples: int = 200) -> np.ndarray:
     return Q
 
 
+def plot_joint_trajectory(
+    trajectory: Any,
+    ax=None,
+    *,
+    num_samples: int = 200,
+    lower: Sequence[float] | None = None,
+    upper: Sequence[float] | None = None,
+    labels: Sequence[str] | None = None,
+):
+    """Joint-space plot of an arm trajectory: each coordinate ``q_i`` against time (a trajectory object) or against
+    the waypoint index (a ``(k, dim)`` array). Joint limits ``lower``/``upper``, if given, are drawn as dotted lines
+    in the joint's colour. ``gid = "joint:<i>"``. Returns the axes."""
+    Q = trajectory_points(trajectory, num_samples)
+    if isinstance(trajectory, (np.ndarray, list, tuple)):
+        t, xlabel = np.arange(len(Q), dtype=float), "waypoint"
+    else:
+        t0 = float(getattr(trajectory, "start_time", 0.0))
+        t1 = float(trajectory.end_time) if hasattr(trajectory, "end_time") else t0 + float(trajectory.duration)
+        t, xlabel = np.linspace(t0, t1, len(Q)), "time (s)"
+    ax = _new_axes(False, ax)
+    for i in range(Q.shape[1]):
+        c = COMPONENT_COLORS[i % len(COMPONENT_COLORS)]
+        ax.plot(t, Q[:, i], color=c, lw=1.5, gid=f"joint:{i}", label=labels[i] if labels else f"q{i + 1}")
+        for lim in (lower, upper):
+            if lim is not None:
+                ax.axhline(float(lim[i]), color=c, ls=":", lw=0.8)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("joint value (rad / m)")
+    ax.legend(fontsize=7, ncol=min(Q.shape[1], 7), loc="upper center")
+    return ax
+
+
+def plot_pair_log(result: Any, ax=None):
+    """GCS-Bridging's pair log: components after each pair attempt (Algorithm 1's outer iterations), one marker per
+    attempt coloured by outcome (bridged, no path, path rejected, inflation failed). ``gid = "pair:<k>"``."""
+    ax = _new_axes(False, ax)
+    colors = {"bridged": "tab:green", "no_path": "tab:red", "path_rejected": "tab:purple",
+              "inflation_failed": "tab:orange"}
+    log = list(result.pair_log)
+    x = [p.iteration for p in log]
+    y = [p.num_components for p in log]
+    if log:
+        ax.plot(x, y, color="gray", lw=1.0)
+    seen = set()
+    for k, p in enumerate(log):
+        o = p.outcome.value
+        ax.scatter([p.iteration], [p.num_components], color=colors.get(o, "black"), zorder=3, gid=f"pair:{k}",
+                   label=o if o not in seen else None)
+        seen.add(o)
+    ax.set_xlabel("pair attempt (outer iteration O)")
+    ax.set_ylabel("components after the attempt")
+    ax.set_title(f"{result.strategy}: {result.status.name}, {result.num_components_before} -> "
+                 f"{result.num_components_after} components, +{result.num_added} regions")
+    if seen:
+        ax.legend(fontsize=8)
+    return ax
+
+
 def plot_obstacles(obstacles: Iterable[Any], ax=None, *, color: str = "dimgray"):
     """Draw 2-D obstacles: :class:`HPolyhedron` polygons and ball-like objects (``center``, ``radius``)."""
     from matplotlib.patches import Circle, Polygon
