@@ -92,6 +92,10 @@ class FoundationStage:
     edge_radii: dict[tuple[int, int], float]
     seconds: float
 
+    def __repr__(self) -> str:
+        return (f"FoundationStage(graph={self.graph!r}, ranked pairs={len(self.ranked)}, edges={len(self.edge_radii)}, "
+                f"{self.seconds:.2g} s)")
+
 
 def foundation_stage(
     regions=None, seeds=None, *, max_pairs: int = 5, out: Path | None = None, verbose: bool = True

@@ -210,6 +210,9 @@ class WitnessPoints:
     distance: float
     solver: str = ""
 
+    def __repr__(self) -> str:
+        return f"WitnessPoints(dim={self.p.shape[0]}, distance={self.distance:.6g}, solver={self.solver!r})"
+
 
 def _ro(x) -> np.ndarray:
     x = np.array(x, dtype=float, copy=True)
@@ -285,6 +288,16 @@ def closest_points_qp(
     if swap:
         pv, qv = qv, pv
     return WitnessPoints(p=_ro(pv), q=_ro(qv), distance=float(np.linalg.norm(pv - qv)), solver=sol.solver)
+
+
+def _which_empty(P: HPolyhedron, Q: HPolyhedron) -> str:
+    """``"P (the first set)"``, ``"Q (the second set)"`` or ``"P and Q"``: which of two sets is empty (an LP each)."""
+    empty = []
+    for name, R in (("P (the first set)", P), ("Q (the second set)", Q)):
+        sol = solve_lp(np.zeros(R.ambient_dimension), R.A, R.b, solver="highs", what="emptiness check")
+        if sol.status == "infeasible":
+            empty.append(name)
+    return " and ".join(empty) if empty else "a set"
 
 
 def _qp_frame(P: HPolyhedron, Q: HPolyhedron) -> tuple[np.ndarray, float]:
@@ -408,7 +421,10 @@ def witness_points(
         r, x, used = _unit_margin(P, Q, 0.0, lp_solver, None, "witness_points", with_solver=True)
     if r >= -tol:
         return WitnessPoints(p=_ro(x), q=_ro(x), distance=0.0, solver=used)
-    return closest_points_qp(P, Q, solver=solver, solver_options=solver_options)
+    try:
+        return closest_points_qp(P, Q, solver=solver, solver_options=solver_options)
+    except EmptySetError as exc:  # name the function the user called and which argument is empty
+        raise EmptySetError(f"witness_points: {_which_empty(P, Q)} is empty ({exc})") from None
 
 
 # ---------------------------------------------------------------------------------------------- boxes and pairs

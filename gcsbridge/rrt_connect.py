@@ -183,6 +183,9 @@ class RRTTree:
     nodes: np.ndarray
     parents: np.ndarray
 
+    def __repr__(self) -> str:
+        return f"RRTTree(nodes={len(self.nodes)}, dim={self.nodes.shape[1] if self.nodes.ndim == 2 else '?'})"
+
     def edges(self) -> tuple[np.ndarray, np.ndarray]:
         """``(Qa, Qb)``, shape ``(n - 1, dim)`` each: the segments parent -> child (for plotting)."""
         child = np.flatnonzero(self.parents >= 0)
@@ -213,6 +216,12 @@ class RRTConnectStats:
     seconds: float
     shortcut_checks: int = 0
 
+    def __repr__(self) -> str:
+        from ._repr import seconds
+
+        return (f"RRTConnectStats(iterations={self.iterations}, nodes={tuple(self.nodes)}, checks={self.checks}, "
+                f"shortcut_checks={self.shortcut_checks}, {seconds(self.seconds)})")
+
 
 @dataclasses.dataclass(frozen=True)
 class RRTConnectResult:
@@ -240,6 +249,30 @@ class RRTConnectResult:
     def success(self) -> bool:
         """``status is RRTStatus.SUCCESS``."""
         return self.status is RRTStatus.SUCCESS
+
+    def __repr__(self) -> str:
+        path = "None" if self.path is None else f"{len(self.path)} waypoints"
+        return f"RRTConnectResult(status={self.status.name}, path={path}, stats={self.stats!r})"
+
+    def summary(self) -> str:
+        """Two lines: status and path, then the counters."""
+        path = "no path" if self.path is None else f"path of {len(self.path)} waypoints, length " \
+            f"{float(np.sum(np.linalg.norm(np.diff(self.path, axis=0), axis=1))):.4g}"
+        return f"RRT-Connect: {self.status.name}, {path}\n  {self.stats!r}"
+
+    def plot(self, ax=None, *, dims=(0, 1)):
+        """Draw the path (2-D/3-D: in configuration space with the trees' edges; higher: joint values)."""
+        from .viz import plots
+
+        if self.path is None:
+            raise ValueError(f"RRTConnectResult.plot: no path to draw (status {self.status.name})")
+        if self.path.shape[1] > 3:
+            return plots.plot_joint_trajectory(self.path, ax)
+        ax = plots.plot_bridge(ax, path=self.path, dims=dims, three_d=self.path.shape[1] == 3)
+        for tree, c in zip(self.trees, ("tab:green", "tab:red")):
+            for a, b in zip(*tree.edges()):
+                ax.plot(*np.vstack([a, b])[:, list(dims)[: self.path.shape[1]]].T, color=c, lw=0.4, alpha=0.5)
+        return ax
 
 
 # ---------------------------------------------------------------------------------------------------------------

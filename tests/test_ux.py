@@ -371,3 +371,51 @@ def test_trajopt_warns_when_the_time_term_has_no_velocity_bounds(caplog):
         solve_gcs_trajopt(regions, [0.5, 0.5], [2.5, 2.5], options=GcsTrajoptOptions(time_weight=0.0))
     assert bounded.trajectory.duration >= 2.0 - 1e-6  # |dq|_inf = 2 at speed <= 1
     _check_short(bounded)
+
+
+def test_every_other_result_type_prints_on_one_screen(tmp_path):
+    from gcsbridge.bench import harness
+    from gcsbridge.bridging.initial_map import build_initial_map
+    from gcsbridge.bridging.local_rrtc import direct_line
+    from gcsbridge.demo import foundation_stage
+    from gcsbridge.iris.iris_zo import IrisZoOptions, iris_zo
+    from gcsbridge.iris.registry import make_inflator
+    from gcsbridge.overlap import witness_points
+    from gcsbridge.rrt_connect import rrt_connect
+    from gcsbridge.sets import HPolyhedron
+    from gcsbridge.viz.plots import artists_with_gid
+
+    world, start, goal = _door_world()
+    dom = HPolyhedron.from_box(world.lower, world.upper)
+    iz = iris_zo(start, dom, world, options=IrisZoOptions(max_iterations=1, num_particles=100), rng=0)
+    r = _check_short(iz)
+    assert r.startswith("IrisZoResult(status=") and "certified=" in r
+    for obj in (iz.certificate, iz.certificate.timings, iz.certificate.rounds[0]):
+        _check_short(obj)
+    assert artists_with_gid(iz.plot(), "region:")
+    rr = rrt_connect(start, goal, world, lower=world.lower, upper=world.upper, rng=0)
+    assert _check_short(rr).startswith("RRTConnectResult(status=SUCCESS")
+    _check_short(rr.trees[0])
+    assert artists_with_gid(rr.plot(), "bridge-path")
+    _check_short(direct_line(start, start + 0.1, world))
+    init = build_initial_map(world, start, goal, make_inflator("convex", world), num_random_seeds=2, rng=0)
+    _check_short(init)
+    _check_short(init.inflations[0])
+    _check_short(witness_points(init.regions[0], init.regions[1]))
+    rep = harness.run_sweep("ux", harness.synthetic_trial, {"seed": 0}, trials=2, units=["a"], out=tmp_path,
+                            progress=False)
+    _check_short(rep)
+    _check_short(foundation_stage(verbose=False))
+
+
+def test_witness_points_names_itself_and_the_empty_argument():
+    from gcsbridge.errors import EmptySetError
+    from gcsbridge.overlap import witness_points
+    from gcsbridge.sets import HPolyhedron
+
+    empty = HPolyhedron(np.array([[1.0, 0.0], [-1.0, 0.0]]), np.array([-1.0, -1.0]))
+    box = HPolyhedron.from_box([0, 0], [1, 1])
+    with pytest.raises(EmptySetError, match="^witness_points: P \\(the first set\\) is empty"):
+        witness_points(empty, box)
+    with pytest.raises(EmptySetError, match="^witness_points: Q \\(the second set\\) is empty"):
+        witness_points(box, empty)

@@ -363,6 +363,17 @@ class SweepReport:
     num_errors: int  # trials whose trial_fn raised (nothing written for them; rerun retries them)
     seconds: float
 
+    def __repr__(self) -> str:
+        return (f"SweepReport(path={str(self.path)!r}, trials={self.num_trials}, done before={self.num_done_before}, "
+                f"run={self.num_run}, records={self.num_records}, errors={self.num_errors}, "
+                f"{hms(self.seconds)} (m:ss))")
+
+    def summary(self) -> str:
+        """One line per count, plus the files."""
+        return "\n".join([f"sweep: {self.num_trials} trials; {self.num_done_before} finished before, {self.num_run} "
+                          f"run now, {self.num_errors} raised; {self.num_records} records in {hms(self.seconds)}",
+                          f"  results: {self.path}", f"  log: {self.log_path}"])
+
 
 def _collect(trial_fn: Callable | str, config: Mapping[str, Any], trial: int, units: Sequence[str]) -> list[dict]:
     """Run one trial to the end (in a worker) and return all its records."""

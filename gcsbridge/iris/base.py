@@ -47,6 +47,13 @@ class InflationResult:
     seconds: float = 0.0
     generator: str = ""
 
+    def __repr__(self) -> str:
+        from .._repr import seconds
+
+        cert = "None" if self.certificate is None else type(self.certificate).__name__
+        return (f"InflationResult(generator={self.generator!r}, region={self.region!r}, certificate={cert}, "
+                f"num_checks={self.num_checks}, {seconds(self.seconds)})")
+
 
 @runtime_checkable
 class RegionInflator(Protocol):

@@ -301,6 +301,11 @@ class IrisZoRound:
     num_candidates: int
     num_planes_added: int
     kind: str = "search"
+
+    def __repr__(self) -> str:
+        return (f"IrisZoRound(i={self.outer_iteration}, k={self.round}, {self.kind}, X={self.num_counted}/"
+                f"{self.num_test} (threshold {self.threshold:.4g}), {'passed' if self.passed else 'failed'}, "
+                f"+{self.num_planes_added} planes)")
     rounding: str = "none"
     num_avoid: int = 0
 
@@ -317,6 +322,12 @@ class IrisZoTimings:
     planes: float = 0.0
     ellipsoid: float = 0.0
     total: float = 0.0
+
+    def __repr__(self) -> str:
+        from .._repr import seconds
+
+        return "IrisZoTimings(" + ", ".join(f"{f.name}={seconds(getattr(self, f.name))}"
+                                           for f in dataclasses.fields(self)) + ")"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -355,6 +366,11 @@ class IrisZoCertificate:
     timings: IrisZoTimings
     ellipsoid: Hyperellipsoid
     status: IrisZoStatus
+
+    def __repr__(self) -> str:
+        return (f"IrisZoCertificate(certified={self.certified}, epsilon={self.epsilon:.4g}, delta={self.delta:.4g}, "
+                f"tau={self.tau:.4g}, tests={len(self.rounds)}, delta_spent={self.delta_spent:.4g}, "
+                f"num_checks={self.num_checks}, status={self.status.name})")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -401,6 +417,40 @@ class IrisZoResult:
     def certified(self) -> bool:
         """Shortcut for ``certificate.certified``."""
         return self.certificate.certified
+
+    def __repr__(self) -> str:
+        from .._repr import seconds
+
+        vol = self.mve_volumes[self.returned_iteration] if 0 <= self.returned_iteration < len(self.mve_volumes) \
+            else float("nan")
+        return (f"IrisZoResult(status={self.status.name}, certified={self.certified}, region={self.region!r}, "
+                f"outer iterations={self.num_outer_iterations} (returned {self.returned_iteration}), tests="
+                f"{len(self.certificate.rounds)}, MVE volume={vol:.4g}, num_checks={self.num_checks}, "
+                f"{seconds(self.seconds)})")
+
+    def summary(self) -> str:
+        """A few lines: status and certificate, the region, the MVE volumes per iteration, the time split."""
+        c = self.certificate
+        fr = c.final_round
+        return "\n".join([
+            f"IRIS-ZO: {self.status.name}; certified {c.certified} (epsilon {c.epsilon:.4g}, delta {c.delta:.4g}, "
+            f"delta spent {c.delta_spent:.4g})",
+            f"  region: {self.region.num_faces} faces in {self.region.ambient_dimension}-D; seed "
+            f"{np.round(self.seed, 4).tolist() if self.seed.size <= 7 else f'{self.seed.size}-D'}",
+            f"  outer iterations: {self.num_outer_iterations} (returned {self.returned_iteration}); MVE volumes "
+            f"{[float(f'{v:.4g}') for v in self.mve_volumes]}",
+            f"  tests: {len(c.rounds)}; final: {fr!r}",
+            f"  collision checks: {self.num_checks}; time: {c.timings!r}",
+        ])
+
+    def plot(self, ax=None, *, dims=(0, 1)):
+        """Draw the region and its seed (2-D/3-D; the bounding box's projection above 3-D)."""
+        from ..viz import plots
+
+        ax = plots.plot_regions([self.region], ax, dims=dims, components=None)
+        d = list(dims)[: 3 if self.region.ambient_dimension == 3 else 2]
+        ax.scatter(*self.seed[d], color="black", marker="x", zorder=5)
+        return ax
 
 
 # ---------------------------------------------------------------------------------------------------- schedule
