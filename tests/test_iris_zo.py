@@ -408,6 +408,24 @@ def test_property_region_contains_seed_inside_domain_and_mostly_free(seed, rseed
         assert collision_fraction(R, world, n=4000, seed=rseed + 1) <= FAST.epsilon + mc_slack(FAST.epsilon, 4000)
 
 
+def test_regions_are_certified_and_mostly_free_on_fixed_worlds():
+    """The property above only checks certified regions; here certification is required to happen: 20 fixed
+    random worlds (20 of 20 certified when written), each certified region <= epsilon in collision by exact
+    rejection sampling (``uniform_in``, an rng independent of the algorithm's)."""
+    certified = tried = 0
+    for seed in range(20):
+        world, free = _random_world(seed)
+        if len(free) < 2:
+            continue
+        tried += 1
+        res = iris_zo(free[0], CROSS_DOMAIN, world, options=FAST, containment_points=free[:2], rng=seed)
+        if res.certified:
+            certified += 1
+            assert collision_fraction(res.region, world, n=4000, seed=seed + 1) <= (
+                FAST.epsilon + mc_slack(FAST.epsilon, 4000))
+    assert tried >= 15 and certified >= 0.9 * tried, (certified, tried)
+
+
 @settings(max_examples=5, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), rseed=st.integers(0, 2**31 - 1))
 def test_property_same_seed_same_region(seed, rseed):
