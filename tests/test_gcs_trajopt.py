@@ -541,3 +541,20 @@ def test_sample_paths_puts_the_deterministic_candidates_first():
     assert paths == [(0, 1), (0, 2)]
     paths = sample_paths(edges, phi, np.random.default_rng(0), max_rounded_paths=5)
     assert paths[0] == (0, 1) and set(paths) == {(0, 1), (0, 2), (0, 1, 2), (0, 2, 1)}
+
+
+def test_bench_corridors_records_agreeing_calls(tmp_path):
+    import argparse
+
+    from gcsbridge.bench import gcs as bench_gcs
+
+    parser = argparse.ArgumentParser()
+    bench_gcs.add_arguments(parser)
+    args = parser.parse_args(["--corridors", "1", "--calls", "2", "--no-drake", "--out", str(tmp_path)])
+    assert bench_gcs.run(args) == 0
+    import json
+
+    (rec,) = json.loads((tmp_path / "gcs_corridors.json").read_text())
+    assert rec["agree"] and len(rec["ours_costs"]) == 2 and rec["ours_costs"][0] >= rec["relaxation_cost"] - 1e-6
+    regions, s, g, opts = bench_gcs.corridor_case(0)
+    assert rec["ours_costs"][0] == solve_gcs_trajopt(regions, s, g, options=opts).cost
