@@ -379,7 +379,11 @@ def _random_world(seed: int):
         boxes.append(Box(rng.uniform(-1.5, 1.5, 2), rng.uniform(0.1, 0.6, 2)))
     world = PointWorld([-2.0, -2.0], [2.0, 2.0], boxes, robot_radius=float(rng.uniform(0.0, 0.1)))
     cand = rng.uniform(-2.0, 2.0, (200, 2))
-    free = cand[world.are_free(cand)]
+    # seeds farther than 2 configuration_space_margin from every obstacle (a seed within the margin is refused with
+    # a documented InvalidInputError): the point and a ring of radius 0.02 around it are free
+    ring = 0.02 * np.c_[np.cos(np.linspace(0, 2 * np.pi, 64)), np.sin(np.linspace(0, 2 * np.pi, 64))]
+    clear = world.are_free(cand) & world.are_free((cand[:, None, :] + ring).reshape(-1, 2)).reshape(200, 64).all(1)
+    free = cand[clear]
     if len(free) >= 2:  # put a containment partner first whose segment to free[0] is collision-free
         ok = world.edges_free(np.repeat(free[:1], len(free) - 1, axis=0), free[1:], step=0.01)
         if np.any(ok):
