@@ -41,6 +41,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="'foundation': only stage 1 (region graph, components, witness pairs)")
     parser.add_argument("--check-html", action="store_true",
                         help="robot demo: load the HTML page in headless Chromium and report console errors")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no live progress line on stderr (stage, regions, pairs, components, elapsed)")
 
 
 def prepare_args(args: argparse.Namespace) -> None:
@@ -190,6 +192,14 @@ def draw_foundation(stage: FoundationStage, path: Path) -> Path | None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """``gcsbridge demo``: run the chosen demo with a live progress line on stderr (unless ``--no-progress``)."""
+    from .progress import show_progress
+
+    with show_progress("gcsbridge demo", enabled=not getattr(args, "no_progress", False)):
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
     from .errors import InvalidInputError
 
     print("gcsbridge demo")

@@ -162,6 +162,14 @@ class Progress:
             self.stream.flush()
             self._last, self._last_frac, self._dirty = now, frac, False
 
+    def clear_line(self) -> None:
+        """Terminal: erase the bar's line, so that other output can be written there (redrawn at the next tick)."""
+        with self._lock:
+            if self.enabled and self._tty and not self._closed:
+                self.stream.write("\r\x1b[K")
+                self.stream.flush()
+                self._last = -1e9
+
     def close(self) -> None:
         """Stop the ticker; end the line (terminal), or write the last state if it is not written yet (others)."""
         with self._lock:
@@ -177,6 +185,21 @@ class Progress:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=2.0)
+
+
+class _GuardedStdout:
+    """``sys.stdout`` stand-in while a terminal progress line is shown: each write first erases the line."""
+
+    def __init__(self, real: TextIO, bar: Progress) -> None:
+        self._real, self._bar = real, bar
+
+    def write(self, text: str) -> int:
+        if text:
+            self._bar.clear_line()
+        return self._real.write(text)
+
+    def __getattr__(self, name: str):
+        return getattr(self._real, name)
 
 
 class ProgressLogHandler(logging.Handler):
@@ -201,16 +224,20 @@ def show_progress(desc: str, total: int | None = None, *, enabled: bool = True, 
     """A :class:`Progress` whose note follows the ``gcsbridge`` loggers' INFO messages while the block runs.
 
     The ``gcsbridge`` logger's level is lowered to INFO for the duration (restored afterwards) and the records
-    are *not* re-printed elsewhere by this function; other handlers keep their own levels.
+    are *not* re-printed elsewhere by this function; other handlers keep their own levels. On a terminal,
+    ``sys.stdout`` is wrapped so that a ``print`` first erases the progress line (no garbled lines).
     """
     bar = Progress(total, desc, stream=stream, enabled=enabled, interval=interval, tick=tick)
     root = logging.getLogger("gcsbridge")
     handler = ProgressLogHandler(bar)
     old = root.level
+    real_stdout = sys.stdout
     if enabled:
         root.addHandler(handler)
         if root.getEffectiveLevel() > logging.INFO:
             root.setLevel(logging.INFO)
+        if bar._tty:
+            sys.stdout = _GuardedStdout(real_stdout, bar)  # type: ignore[assignment]
         bar.start()
     try:
         yield bar
@@ -218,4 +245,6 @@ def show_progress(desc: str, total: int | None = None, *, enabled: bool = True, 
         if enabled:
             root.removeHandler(handler)
             root.setLevel(old)
+            if isinstance(sys.stdout, _GuardedStdout):
+                sys.stdout = real_stdout
         bar.close()

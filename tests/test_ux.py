@@ -260,7 +260,9 @@ def test_plan_logs_every_stage_and_shows_progress(caplog, capsys):
     assert "region 1 inflated" in text and "region 2 inflated" in text  # heartbeat per region
     assert "pairs tried" in text and "components" in text  # heartbeat per pair
     assert "inflation batch" in text
-    assert "0 s (budget 300 s)" in text  # elapsed / budget (DEFAULT_BUDGET: 300 s per stage)
+    import re
+
+    assert re.search(r"region 2 inflated \(seed 2/2\), \d+ s \(budget 30\d s\)", text)  # elapsed / budget
     err = capsys.readouterr().err
     assert err.startswith("plan ") and "plan: success" in err  # the display: first line at once, final state
 
@@ -419,3 +421,24 @@ def test_witness_points_names_itself_and_the_empty_argument():
         witness_points(empty, box)
     with pytest.raises(EmptySetError, match="^witness_points: Q \\(the second set\\) is empty"):
         witness_points(box, empty)
+
+
+def test_prints_do_not_garble_the_terminal_progress_line(monkeypatch):
+    import sys as _sys
+
+    from gcsbridge.progress import show_progress
+
+    err, out = _Tty(), io.StringIO()
+    monkeypatch.setattr(_sys, "stdout", out)
+    with show_progress("demo", stream=err, tick=None):
+        print("a line of results")
+    assert _sys.stdout is out and out.getvalue() == "a line of results\n"
+    assert "\r\x1b[K" in err.getvalue()  # the progress line was erased before the print
+
+
+def test_demo_cli_shows_progress_on_stderr(tmp_path):
+    proc = _cli("demo", "--stage", "foundation", "--no-figures", timeout=300)
+    assert proc.returncode == 0 and "gcsbridge demo" in proc.stdout
+    assert proc.stderr.startswith("gcsbridge demo ")  # the progress line, drawn at once
+    quiet = _cli("demo", "--stage", "foundation", "--no-figures", "--no-progress", timeout=300)
+    assert quiet.returncode == 0 and quiet.stderr == ""

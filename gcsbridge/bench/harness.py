@@ -485,6 +485,7 @@ def run_sweep(
         try:
             if ex is None:
                 for t, missing in todo:
+                    logger.info("trial %d: running %s", t, ", ".join(missing))
                     n_units = 0
                     try:
                         for rec in trial_fn(config, t, missing):
