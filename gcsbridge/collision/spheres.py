@@ -1086,25 +1086,27 @@ class SphereRobotChecker(BatchCollisionChecker):
                 continue
             e, j = rows[:, 0], rows[:, 1]
             kinds = np.array([prims[k].kind for k in e])
-            box = np.flatnonzero(kinds == "box")
-            cyl = np.flatnonzero(kinds == "cylinder")
             if is_obs:
                 centres = o.sph_c[j].astype(float)
                 rr = o.sph_r[j].astype(float)
             else:
                 centres = None
                 rr = self._dense_r_all()[j]
+            rho = np.array([prims[k].bounding_radius for k in e], dtype=float)
             point_sets.append(dict(
-                e=e, j=j, centres=centres, thr=(rr + pad) ** 2, box=box, cyl=cyl,
-                h=np.array([prims[k].half_extents for k in e[box]], dtype=float).reshape(-1, 3),
-                rc=np.array([prims[k].radius for k in e[cyl]], dtype=float),
-                hl=np.array([prims[k].length / 2 for k in e[cyl]], dtype=float)))
+                e=e, j=j, centres=centres, thr=(rr + pad) ** 2, isbox=kinds == "box",
+                pre=(rho + rr + pad + 1e-9) ** 2,  # centre within reach of the primitive's bounding sphere
+                h=np.array([prims[k].half_extents if prims[k].kind == "box" else np.zeros(3) for k in e],
+                           dtype=float).reshape(-1, 3),
+                rc=np.array([prims[k].radius for k in e], dtype=float),
+                hl=np.array([prims[k].length / 2 for k in e], dtype=float)))
         bo = []
         for ka, kb in ex["xx"]:
             if prims[ka].kind == "box" and prims[kb].kind == "box":
                 continue
             bo.append((kb, ka) if prims[ka].kind != "box" else (ka, kb))
         fallback = None
+        padc = 2.0 * pad if pad > 0 else pad  # a box padded by p per side reaches sqrt(3) p beyond its corners
         if bo:
             ka = np.array([a for a, _ in bo])
             kb = np.array([b for _, b in bo])
@@ -1112,7 +1114,9 @@ class SphereRobotChecker(BatchCollisionChecker):
                             h=np.array([prims[a].half_extents if prims[a].kind == "box" else np.zeros(3) for a in ka]),
                             rq2=(np.array([prims[b].bounding_radius + (0 if prims[a].kind == "box" else
                                                                        prims[a].bounding_radius)
-                                           for a, b in bo]) + pad) ** 2)
+                                           for a, b in bo]) + padc) ** 2,
+                            pre=(np.array([prims[a].bounding_radius + prims[b].bounding_radius for a, b in bo])
+                                 + max(padc, 0.0) + 1e-9) ** 2)
         plan = self.robot._fk_plan(self._fk_links, self.base_pose)
         return dict(slots=_rows(plan, [slot[int(li)] for li in ex["roots"]]), P=ex["P"].astype(float),
                     prims=prims, sat=sat, point_sets=point_sets, fallback=fallback)
@@ -1150,32 +1154,37 @@ class SphereRobotChecker(BatchCollisionChecker):
                                  sat["hb_rb"][ki]))
             for ni, ca, Ra, ha, cb, Rb, hb in cand:
                 hit[ni[_sat_overlap(ca, Ra, ha, cb, Rb, hb)]] = True
-        for ps in D["point_sets"]:
-            e = ps["e"]
-            Te = TE[:, e]
-            A = Te[:, :, :3, :3]
-            c = Te[:, :, :3, 3]
+        for ps in D["point_sets"]:  # box / cylinder primitives vs obstacle or robot spheres
+            Te = TE[:, ps["e"]]
             pts = ps["centres"][None] if ps["centres"] is not None else Xh[:, ps["j"], :3]
-            loc = np.matmul((pts - c)[:, :, None, :], A)[:, :, 0]  # A^T (x - c), (n, K, 3)
-            s2 = np.empty(loc.shape[:2])
-            if len(ps["box"]):
-                q = np.maximum(np.abs(loc[:, ps["box"]]) - ps["h"], 0.0)
-                s2[:, ps["box"]] = (q * q).sum(-1)
-            if len(ps["cyl"]):
-                L = loc[:, ps["cyl"]]
-                dr = np.maximum(np.hypot(L[..., 0], L[..., 1]) - ps["rc"], 0.0)
-                dz = np.maximum(np.abs(L[..., 2]) - ps["hl"], 0.0)
-                s2[:, ps["cyl"]] = dr * dr + dz * dz
-            hit |= (s2 < ps["thr"]).any(axis=1)
+            d = pts - Te[:, :, :3, 3]  # (n, K, 3)
+            ni, ki = np.nonzero(np.matmul(d * d, _ONES3) < ps["pre"])  # exact test only within reach
+            if len(ni) == 0:
+                continue
+            loc = np.matmul(d[ni, ki][:, None, :], Te[ni, ki, :3, :3])[:, 0]  # A^T (x - c), (K', 3)
+            isb = ps["isbox"][ki]
+            s2 = np.empty(len(ni))
+            if isb.any():
+                q = np.maximum(np.abs(loc[isb]) - ps["h"][ki[isb]], 0.0)
+                s2[isb] = (q * q).sum(-1)
+            if not isb.all():
+                L, kc = loc[~isb], ki[~isb]
+                dr = np.maximum(np.hypot(L[:, 0], L[:, 1]) - ps["rc"][kc], 0.0)
+                dz = np.maximum(np.abs(L[:, 2]) - ps["hl"][kc], 0.0)
+                s2[~isb] = dr * dr + dz * dz
+            hit[ni[s2 < ps["thr"][ki]]] = True
         fb = D["fallback"]
         if fb is not None:  # (box, other) / (other, other): exact bounding-sphere prefilter, then fcl
             prims = D["prims"]
             Ta, Tb_ = TE[:, fb["ka"]], TE[:, fb["kb"]]
             dlt = Tb_[:, :, :3, 3] - Ta[:, :, :3, 3]
-            loc = np.matmul(dlt[:, :, None, :], Ta[:, :, :3, :3])[:, :, 0]
-            q = np.maximum(np.abs(loc) - fb["h"], 0.0)
-            s2 = np.where(fb["isbox"], (q * q).sum(-1), (loc * loc).sum(-1))
-            ni, pi = np.nonzero((s2 < fb["rq2"]) & ~hit[:, None])
+            ni, pi = np.nonzero(np.matmul(dlt * dlt, _ONES3) < fb["pre"])  # bounding spheres within reach
+            if len(ni):
+                loc = np.matmul(dlt[ni, pi][:, None, :], Ta[ni, pi, :3, :3])[:, 0]
+                q = np.maximum(np.abs(loc) - fb["h"][pi], 0.0)
+                s2 = np.where(fb["isbox"][pi], (q * q).sum(-1), (loc * loc).sum(-1))
+                keep = (s2 < fb["rq2"][pi]) & ~hit[ni]
+                ni, pi = ni[keep], pi[keep]
             for i, k in zip(ni, pi):
                 if hit[i]:
                     continue
