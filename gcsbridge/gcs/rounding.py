@@ -35,6 +35,8 @@ __all__ = ["sample_paths", "max_flow_path", "cheapest_relaxed_path", "relaxed_ed
 
 _OK = ("optimal", "optimal_inaccurate")
 
+_MAX_CACHED_RESTRICTIONS = 512
+
 DEFAULT_ROUNDING_SEED = 0
 """Seed of the rounding when ``rng=None`` (Drake's ``GraphOfConvexSetsOptions.rounding_seed`` default)."""
 
@@ -304,6 +306,8 @@ def solve_convex_restrictions(
         if prog is None:
             prog = restriction_program(form, p)
             if cache is not None:
+                if len(cache) >= _MAX_CACHED_RESTRICTIONS:
+                    cache.pop(next(iter(cache)))  # oldest first
                 cache[p] = prog
         build += time.perf_counter() - t0
         res = prog.solve(solver, solver_options, params)
