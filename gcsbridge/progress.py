@@ -39,7 +39,19 @@ import time
 from collections.abc import Iterator
 from typing import TextIO
 
-__all__ = ["Progress", "ProgressLogHandler", "show_progress", "STAGE_LOGGERS", "stage_logger", "hms"]
+__all__ = ["Progress", "ProgressLogHandler", "show_progress", "heartbeat", "STAGE_LOGGERS", "stage_logger", "hms"]
+
+_ACTIVE: list = []  # the displays shown by show_progress, innermost last
+
+
+def heartbeat(message: str) -> None:
+    """Show ``message`` as the note of the active progress display(s), if any (no logging; nearly free otherwise).
+
+    For steps too fine-grained to log (an IRIS-ZO round inside one region inflation): the live line keeps moving.
+    """
+    if _ACTIVE:
+        for bar in list(_ACTIVE):
+            bar.heartbeat(message)
 
 STAGE_LOGGERS = ("gcsbridge.plan", "gcsbridge.inflate", "gcsbridge.bridge", "gcsbridge.trajopt")
 """Names of the stage loggers (see the module docstring)."""
@@ -238,11 +250,14 @@ def show_progress(desc: str, total: int | None = None, *, enabled: bool = True, 
             root.setLevel(logging.INFO)
         if bar._tty:
             sys.stdout = _GuardedStdout(real_stdout, bar)  # type: ignore[assignment]
+        _ACTIVE.append(bar)
         bar.start()
     try:
         yield bar
     finally:
         if enabled:
+            if bar in _ACTIVE:
+                _ACTIVE.remove(bar)
             root.removeHandler(handler)
             root.setLevel(old)
             if isinstance(sys.stdout, _GuardedStdout):

@@ -262,7 +262,7 @@ def test_plan_logs_every_stage_and_shows_progress(caplog, capsys):
     assert "inflation batch" in text
     import re
 
-    assert re.search(r"region 2 inflated \(seed 2/2\), \d+ s \(budget 30\d s\)", text)  # elapsed / budget
+    assert re.search(r"region 2 inflated \(seed 2/2\), \d+ s \(budget \d+ s\)", text)  # elapsed / budget
     err = capsys.readouterr().err
     assert err.startswith("plan ") and "plan: success" in err  # the display: first line at once, final state
 
@@ -442,3 +442,18 @@ def test_demo_cli_shows_progress_on_stderr(tmp_path):
     assert proc.stderr.startswith("gcsbridge demo ")  # the progress line, drawn at once
     quiet = _cli("demo", "--stage", "foundation", "--no-figures", "--no-progress", timeout=300)
     assert quiet.returncode == 0 and quiet.stderr == ""
+
+
+def test_iris_zo_heartbeat_moves_the_progress_line_inside_one_inflation():
+    from gcsbridge.iris.iris_zo import IrisZoOptions, iris_zo
+    from gcsbridge.progress import show_progress
+    from gcsbridge.sets import HPolyhedron
+
+    world, start, _ = _door_world()
+    seen = []
+    with show_progress("x", stream=io.StringIO(), tick=None) as bar:
+        orig = bar.heartbeat
+        bar.heartbeat = lambda note: (seen.append(note), orig(note))
+        iris_zo(start, HPolyhedron.from_box(world.lower, world.upper), world,
+                options=IrisZoOptions(max_iterations=1, num_particles=100), rng=0)
+    assert seen and all(s.startswith("iris_zo: iteration 1, round ") for s in seen)

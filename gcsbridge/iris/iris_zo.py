@@ -70,6 +70,8 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
+from ..progress import heartbeat as _heartbeat  # noqa: E402  (live progress line inside a long inflation)
+
 _BASEL = 6.0 / math.pi**2
 
 SAMPLERS = ("rounded", "independent_chains", "drake_single_chain")
@@ -990,6 +992,8 @@ def iris_zo(
                     "iris_zo: outer %d round %d (%s): N_test %d, N_col %d, thresh %g, passed %s, planes %d",
                     i, k, kind, n_test, x, thr, passed, A_new.shape[0],
                 )
+            _heartbeat(f"iris_zo: iteration {i + 1}, round {k}: {x}/{n_test} samples in collision, "
+                       f"{P.num_faces + A_new.shape[0]} faces")
             if A_new.shape[0] > 0:
                 P = P.add_halfspaces(A_new, b_new)
                 last_test = None  # the tested polytope is not P any more
