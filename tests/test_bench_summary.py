@@ -121,9 +121,9 @@ def test_vs_paper_table_and_summarize_files(tmp_path):
     rows = table2_rows(harness.read_results(tmp_path / "a" / "results.jsonl").records, ["rrtc", "direct_line"])
     md = to_markdown_vs_paper(rows)
     # 9 evaluated + 2 skipped trials; the paper's cage numbers beside ours
-    assert "| cage | RRT-C | 9 + 2 | 14.00 ± 2.74 | " in md
-    assert f"{PAPER_INIT['cage'][0]:.2f} ± {PAPER_INIT['cage'][1]:.2f}" in md and "9/9 (100 %) | 97/97 (100 %)" in md
-    assert "6/9 (67 %) | 77/97 (79 %)" in md
+    assert "| cage | RRT-C | 9 + 2 | 14.00 ± 2.74 vs " in md
+    assert f"{PAPER_INIT['cage'][0]:.2f} ± {PAPER_INIT['cage'][1]:.2f}" in md and "9/9 (100 %) vs 97/97 (100 %)" in md
+    assert "6/9 (67 %) vs 77/97 (79 %)" in md
     # re-summarize from the folder, without rerunning: same rows, provenance listed
     files = summarize_files([tmp_path], tmp_path / "out", figure=False, strategies=["rrtc", "direct_line"])
     assert [(r.scene, r.strategy, r.trials, r.successes, r.skipped) for r in files.rows] == \

@@ -689,9 +689,16 @@ def run(args: argparse.Namespace) -> int:
         return 130
     finally:
         close()
+    if getattr(args, "initial_maps_only", False):
+        recs = [r for sc in scenes for r in harness.read_results(
+            (args.out / sc if len(scenes) > 1 else args.out) / harness.RESULTS_NAME).records]
+        print()
+        print(summary.initial_maps_markdown(summary.initial_map_rows(recs)))
+        return 0
     table = summary.to_markdown(rows)
     if len(scenes) > 1:
-        (args.out / "table2.md").write_text("# Table II (measured)\n\n" + table, encoding="utf-8")
+        (args.out / "table2.md").write_text("# Table II (measured)\n\n" + table + "\n## Beside the paper's Table II\n\n"
+                                            + summary.to_markdown_vs_paper(rows), encoding="utf-8")
         (args.out / "table2.csv").write_text(summary.to_csv(rows), encoding="utf-8")
     print()
     print(table)

@@ -316,8 +316,8 @@ PAPER_ROWS: dict[str, dict[str, tuple]] = {
 """The paper's Table II, the other columns (transcribed from the paper's LaTeX source)."""
 
 VS_PAPER_COLUMNS = (
-    "Scenario", "Method", "Trials [evaluated + skipped]", "N_R^init ours | paper", "N_V^init ours | paper",
-    "ΔN_R ours | paper", "Success ours | paper", "Time (s) median [Q1, Q3] ours | paper",
+    "Scenario", "Method", "Trials [evaluated + skipped]", "N_R^init ours vs paper", "N_V^init ours vs paper",
+    "ΔN_R ours vs paper", "Success ours vs paper", "Time (s) median [Q1, Q3] ours vs paper",
 )
 
 
@@ -329,15 +329,15 @@ def to_markdown_vs_paper(rows: Sequence[Table2Row]) -> str:
         pi = PAPER_INIT.get(r.scene)
         ps = PAPER_TABLE_II.get(r.scene, {}).get(r.strategy)
         pr = PAPER_ROWS.get(r.scene, {}).get(r.strategy)
-        nr = f"{_f(r.n_regions_init.mean)} ± {_f(r.n_regions_init.std)} | " + (
+        nr = f"{_f(r.n_regions_init.mean)} ± {_f(r.n_regions_init.std)} vs " + (
             f"{pi[0]:.2f} ± {pi[1]:.2f}" if pi else "–")
-        nv = f"{_f(r.n_components_init.mean)} ± {_f(r.n_components_init.std)} | " + (
+        nv = f"{_f(r.n_components_init.mean)} ± {_f(r.n_components_init.std)} vs " + (
             f"{pi[2]:.2f} ± {pi[3]:.2f}" if pi else "–")
-        dn = f"{_f(r.delta_regions.mean)} [{_f(r.delta_regions.q1)}, {_f(r.delta_regions.q3)}] | " + (
+        dn = f"{_f(r.delta_regions.mean)} [{_f(r.delta_regions.q1)}, {_f(r.delta_regions.q3)}] vs " + (
             f"{pr[0][0]:.2f} [{pr[0][1]:.2f}, {pr[0][2]:.2f}]" if pr else "–")
         pct = f" ({100 * r.success_rate:.0f} %)" if r.trials else ""
-        sc = f"{r.successes}/{r.trials}{pct} | " + (f"{ps[0]}/{ps[1]} ({100 * ps[0] / ps[1]:.0f} %)" if ps else "–")
-        tm = f"{_f(r.seconds.median)} [{_f(r.seconds.q1)}, {_f(r.seconds.q3)}] | " + (
+        sc = f"{r.successes}/{r.trials}{pct} vs " + (f"{ps[0]}/{ps[1]} ({100 * ps[0] / ps[1]:.0f} %)" if ps else "–")
+        tm = f"{_f(r.seconds.median)} [{_f(r.seconds.q1)}, {_f(r.seconds.q3)}] vs " + (
             f"{pr[1][0]:.2f} [{pr[1][1]:.2f}, {pr[1][2]:.2f}]" if pr else "–")
         lines.append("| " + " | ".join([r.scene, STRATEGY_LABELS.get(r.strategy, r.strategy),
                                         f"{r.trials} + {r.skipped}", nr, nv, dn, sc, tm]) + " |")
@@ -379,15 +379,15 @@ def initial_map_rows(records: Iterable[Mapping[str, Any]]) -> list[InitialMapRow
 def initial_maps_markdown(rows: Sequence[InitialMapRow]) -> str:
     """The calibration table: seeds drawn, ``N_R^init`` and ``N_V^init`` (all / disconnected trials) vs the paper."""
     cols = ("Scenario", "Trials [disconnected]", "K drawn [mean ± std]", "N_R^init all", "N_V^init all",
-            "N_R^init disconnected | paper", "N_V^init disconnected | paper", "Failed inflations")
+            "N_R^init disconnected vs paper", "N_V^init disconnected vs paper", "Failed inflations")
     lines = ["| " + " | ".join(cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
     for r in rows:
         pi = PAPER_INIT.get(r.scene)
         ms = lambda d: f"{_f(d.mean)} ± {_f(d.std)}"  # noqa: E731
         lines.append("| " + " | ".join([
             r.scene, f"{r.trials} [{r.disconnected}]", ms(r.num_random_seeds), ms(r.n_regions_all),
-            ms(r.n_components_all), ms(r.n_regions) + " | " + (f"{pi[0]:.2f} ± {pi[1]:.2f}" if pi else "–"),
-            ms(r.n_components) + " | " + (f"{pi[2]:.2f} ± {pi[3]:.2f}" if pi else "–"), str(r.failed_inflations),
+            ms(r.n_components_all), ms(r.n_regions) + " vs " + (f"{pi[0]:.2f} ± {pi[1]:.2f}" if pi else "–"),
+            ms(r.n_components) + " vs " + (f"{pi[2]:.2f} ± {pi[3]:.2f}" if pi else "–"), str(r.failed_inflations),
         ]) + " |")
     return "\n".join(lines) + "\n"
 
