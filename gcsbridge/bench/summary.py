@@ -268,7 +268,7 @@ def write_summary(results: str | os.PathLike | SweepFile, out: str | os.PathLike
     csv_path = out / f"{stem}.csv"
     csv_path.write_text(to_csv(rows), encoding="utf-8")
     fig_path = None
-    if figure and sf.results:
+    if figure and sf.results and not any(r.get("unit") == "initial_map" for r in sf.results):
         fig = box_figure(sf.records, strategies)
         fig_path = out / f"{stem}.png"
         fig.savefig(fig_path, dpi=110)
