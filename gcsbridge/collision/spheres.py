@@ -928,7 +928,7 @@ class SphereRobotChecker(BatchCollisionChecker):
         self._dense = dict(
             plan=plan, sph_slot=_rows(plan, [slot[li] for li in root]), Ch=Ch, mv=mv,
             all_moving=len(mv) == len(r), W=W[:, cols3], nO=len(used), thr=thr[:, used].ravel(),
-            sl={k: v for k, v in sl.items() if len(v)}, half=half, only_box=len(sl["box"]) == len(used),
+            sl={k: v for k, v in sl.items() if len(v)}, half=half,
             ia=ia, ib=ib, thr_self=(r[ia] + r[ib] + pad) ** 2, r_all=r,
             extras=None if ex is None else self._small_extras_tables(ex, slot),
         )
@@ -944,32 +944,19 @@ class SphereRobotChecker(BatchCollisionChecker):
         hit = np.zeros(n, dtype=bool)
         if D["nO"]:
             loc = np.matmul(Xm, D["W"]).reshape(n, Xm.shape[1], D["nO"], 3)  # every sphere in every obstacle frame
-            if D["only_box"]:
-                q = np.abs(loc)
-                q -= D["half"]
-                np.maximum(q, 0.0, out=q)
-                np.square(q, out=q)
-                s2 = np.matmul(q, _ONES3)
-            else:
-                s2 = np.empty(loc.shape[:3])
-                sl = D["sl"]
-                h = D["half"]
-                if "box" in sl:
-                    q = np.maximum(np.abs(loc[:, :, sl["box"]]) - h[sl["box"]], 0.0)
-                    s2[:, :, sl["box"]] = (q * q).sum(-1)
-                if "sphere" in sl:
-                    q = loc[:, :, sl["sphere"]]
-                    s2[:, :, sl["sphere"]] = (q * q).sum(-1)
-                if "capsule" in sl:
-                    q = loc[:, :, sl["capsule"]]
-                    hl = h[sl["capsule"], 2]
-                    dz = q[..., 2] - np.clip(q[..., 2], -hl, hl)
-                    s2[:, :, sl["capsule"]] = q[..., 0] ** 2 + q[..., 1] ** 2 + dz * dz
-                if "cylinder" in sl:
-                    q = loc[:, :, sl["cylinder"]]
-                    dr = np.maximum(np.hypot(q[..., 0], q[..., 1]) - h[sl["cylinder"], 0], 0.0)
-                    dz = np.maximum(np.abs(q[..., 2]) - h[sl["cylinder"], 2], 0.0)
-                    s2[:, :, sl["cylinder"]] = dr * dr + dz * dz
+            # boxes, spheres (half extents 0) and capsules (0, 0, L/2: the distance to a segment is the distance
+            # to that degenerate box) share one kernel; their radii are in the thresholds
+            q = np.abs(loc)
+            q -= D["half"]
+            np.maximum(q, 0.0, out=q)
+            np.square(q, out=q)
+            s2 = np.matmul(q, _ONES3)
+            if "cylinder" in D["sl"]:  # exact finite cylinders (cylinder_model="cylinder"): their own kernel
+                c = D["sl"]["cylinder"]
+                L = loc[:, :, c]
+                dr = np.maximum(np.hypot(L[..., 0], L[..., 1]) - D["half"][c, 0], 0.0)
+                dz = np.maximum(np.abs(L[..., 2]) - D["half"][c, 2], 0.0)
+                s2[:, :, c] = dr * dr + dz * dz
             hit |= np.logical_or.reduce(s2.reshape(n, -1) < D["thr"], axis=1)
         # the later tests only for the configurations still free
         if len(D["ia"]) or D["extras"] is not None:
