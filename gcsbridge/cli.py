@@ -46,7 +46,7 @@ _CHECKS: dict[str, tuple] = {
     "num_particles": ("ge", 1), "mixing_steps": ("ge", 1), "mc_samples": ("ge", 1), "mc_mixing": ("ge", 1),
     "drake_threads": ("ge", 1), "n": ("ge", 1), "fcl_n": ("ge", 0), "mesh_n": ("ge", 0), "drake_n": ("ge", 0),
     "single_n": ("ge", 0), "dim": ("ge", 1), "faces": ("ge", 1), "regions": ("ge", 1), "baseline_max": ("ge", 0),
-    "rank_pairs": ("ge", 1), "connect_chunk": ("ge", 1),
+    "rank_pairs": ("ge", 1), "connect_chunk": ("ge", 1), "seed": ("ge", 0),
     "max_time": ("gt", 0), "max_seconds": ("gt", 0), "time_budget": ("gt", 0), "range": ("gt", 0),
     "resolution": ("gt", 0), "seed_radius": ("gt", 0), "spread": ("gt", 0), "rank_spread": ("gt", 0),
     "epsilon": ("open01",), "delta": ("open01",), "tau": ("open01",),
@@ -76,6 +76,14 @@ class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
         if isinstance(action, (argparse._HelpAction, argparse._VersionAction)):
             return help_text
         return (help_text + " " if help_text else "") + "(default: %(default)s)"
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line, ``prog: argument --x: ... (see --help)``, exit status 2."""
+
+    def error(self, message: str):  # type: ignore[override]
+        print(f"{self.prog}: {message} (see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(2)
 
 
 def _option_name(parser: argparse.ArgumentParser, dest: str) -> str:
@@ -152,12 +160,15 @@ def _run_module(module_name: str, prog: str, description: str, argv: list[str]) 
     if module is None:
         print(f"{prog}: not available in this version of gcsbridge", file=sys.stderr)
         return 2
-    parser = argparse.ArgumentParser(prog=prog, description=description, formatter_class=_HelpFormatter)
+    parser = _Parser(prog=prog, description=description, formatter_class=_HelpFormatter)
     module.add_arguments(parser)
     for a in parser._actions:  # argparse prints no help line (so no default) for an argument without help text
         if a.help is None and a.option_strings and a.default is not argparse.SUPPRESS:
             a.help = "(default: %(default)s)"
-    args = parser.parse_args(argv)  # argparse itself exits with status 2 and a usage line on a malformed argument
+    try:
+        args = parser.parse_args(argv)  # a malformed argument: one line, status 2; --help: status 0
+    except SystemExit as exc:
+        return int(exc.code or 0) if isinstance(exc.code, (int, type(None))) else 2
     try:
         prepare = getattr(module, "prepare_args", None)
         if prepare is not None:
@@ -179,7 +190,7 @@ def _run_module(module_name: str, prog: str, description: str, argv: list[str]) 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``gcsbridge`` console script."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    top = argparse.ArgumentParser(
+    top = _Parser(
         prog="gcsbridge",
         usage="gcsbridge {demo,bench} [options]",
         description="GCS-Bridging: repair disconnected maps of convex regions for GCS motion planning.",
@@ -191,7 +202,10 @@ def main(argv: list[str] | None = None) -> int:
     if not argv or argv[0] in ("-h", "--help"):
         top.print_help()
         return 0 if argv else 2
-    ns = top.parse_args(argv[:1])
+    try:
+        ns = top.parse_args(argv[:1])
+    except SystemExit as exc:
+        return int(exc.code or 0) if isinstance(exc.code, (int, type(None))) else 2
     rest = argv[1:]
     if ns.command == "demo":
         return _run_module("gcsbridge.demo", "gcsbridge demo", "Run the main demo and write its figures.", rest)

@@ -54,6 +54,8 @@ def _one_line_error(proc, *needles):
     (["demo", "--robot", "panda", "--scene", "cagee"], ["argument --scene", "cagee"]),
     (["bench", "rrtc", "--max-seconds", "0"], ["argument --max-seconds", "> 0"]),
     (["bench", "iris", "--epsilon", "1.5"], ["argument --epsilon", "(0, 1)"]),
+    (["bench", "bridging", "--seed", "-3"], ["argument --seed", ">= 0"]),
+    (["bench", "bridging", "--trials", "x"], ["argument --trials", "invalid int value"]),
 ])
 def test_bad_arguments_exit_2_with_one_line_naming_the_argument(args, needles, tmp_path):
     if "--out" not in args:
@@ -457,3 +459,8 @@ def test_iris_zo_heartbeat_moves_the_progress_line_inside_one_inflation():
         iris_zo(start, HPolyhedron.from_box(world.lower, world.upper), world,
                 options=IrisZoOptions(max_iterations=1, num_particles=100), rng=0)
     assert seen and all(s.startswith("iris_zo: iteration 1, round ") for s in seen)
+
+
+def test_unknown_command_is_one_line():
+    _one_line_error(_cli("foo", timeout=60), "invalid choice: 'foo'")
+    _one_line_error(_cli("bench", "bridging", "--bogus", timeout=60), "unrecognized arguments: --bogus")
