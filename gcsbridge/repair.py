@@ -901,9 +901,9 @@ def repair_trajectory(
             new_planes, n_undone = _undo_disconnecting_cuts(G, new_planes, snapshot, points)
         planes += new_planes
         if not new_planes:
-            message = (f"round {k}: no region could be cut ({len(uncut)} colliding configurations lie in no region, "
-                       "cannot be separated from the start, goals or seeds, or their cuts would disconnect the "
-                       "start and goal)")
+            message = (f"round {k}: no cut kept ({len(uncut)} colliding configurations lie in no region or cannot "
+                       f"be separated from the start, goals or seeds; {n_undone} cut regions undone because they "
+                       "disconnected start and goal)")
             rounds.append(RepairRound(k, n_before, 0, len(uncut), False, "not_run", n_before,
                                       time.perf_counter() - t_round, n_undone))
             break

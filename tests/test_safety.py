@@ -283,6 +283,33 @@ def test_large_epsilon_iris_zo_regions_are_repaired():
         assert res.status is PlanStatus.IN_COLLISION and res.message
 
 
+def test_avoiding_inflator_regions_exclude_the_collisions():
+    from gcsbridge.collision.toys import Box, PointWorld
+    from gcsbridge.iris.iris_zo import IrisZoInflator, IrisZoOptions
+    from gcsbridge.repair import AvoidingInflator
+
+    pw = PointWorld([0, 0], [1, 1], [Box.from_bounds([0.45, 0.3], [0.55, 0.7])], resolution=0.02)
+    domain = HPolyhedron.from_box([0, 0], [1, 1])
+    avoid = np.array([[0.5, 0.5], [0.46, 0.65]])  # in collision
+    iz = IrisZoInflator(pw, IrisZoOptions(epsilon=0.3, num_particles=30, max_iterations=1,
+                                          max_iterations_separating_planes=2, relax_margin=True))
+    wrapped = AvoidingInflator(iz, avoid, pw)
+    assert wrapped.passes_avoid_points  # IRIS-ZO takes avoid_points itself
+    out = wrapped.inflate(np.array([0.3, 0.5]), domain, rng=0)
+    assert not np.any(out.region.contains(avoid)) and out.region.contains(np.array([0.3, 0.5]))
+    # an inflator without avoid_points: its region is cut at them afterwards (a box region around the obstacle)
+    class BoxInflator:
+        name = "box"
+
+        def inflate(self, seed, domain, *, rng=None):
+            return HPolyhedron.from_box([0, 0], [1, 1])
+
+    wrapped = AvoidingInflator(BoxInflator(), avoid, pw)
+    assert not wrapped.passes_avoid_points
+    out = wrapped.inflate(np.array([0.3, 0.5]), domain, rng=0)
+    assert not np.any(out.region.contains(avoid)) and out.region.contains(np.array([0.3, 0.5]))
+
+
 @given(seed=st.integers(0, 2**32 - 1))
 def test_repaired_trajectory_is_free_or_the_status_says_why(seed):
     rng = np.random.default_rng(seed)
