@@ -141,6 +141,27 @@ def test_verify_never_passes_a_curve_that_goes_deep_into_a_box(seed):
         assert v.ok  # no false alarms on an exactly free polyline
 
 
+@given(seed=st.integers(0, 2**32 - 1))
+def test_restrict_and_from_polyline_are_exact(seed):
+    # Trajectory.restrict (de Casteljau subdivision) against the Bernstein evaluation of the original curve
+    rng = np.random.default_rng(seed)
+    S, N, d = int(rng.integers(1, 4)), int(rng.integers(1, 5)), int(rng.integers(1, 4))
+    P = rng.normal(size=(S, N + 1, d))
+    P[1:, 0] = P[:-1, -1]  # continuous
+    traj = Trajectory(P, rng.uniform(0.1, 2.0, S), start_time=float(rng.normal()))
+    t0, t1 = np.sort(rng.uniform(traj.start_time, traj.end_time, 2))
+    R = traj.restrict(t0, t1)
+    t = np.linspace(t0, t1, 57)
+    assert R.start_time == pytest.approx(t0) and R.end_time == pytest.approx(t1)
+    assert np.allclose(R.value(t), traj.value(t), atol=1e-9)
+    pts = rng.normal(size=(int(rng.integers(2, 5)), d))
+    v = rng.uniform(0.5, 2.0, d)
+    L = Trajectory.from_polyline(pts, N, v)
+    assert np.allclose(L.value(L.breaks), pts)
+    speed = np.abs(L.derivative().control_points).max(axis=1)  # constant velocity per segment
+    assert np.all(speed <= v[None, :] + 1e-9)
+
+
 def test_solve_gcs_trajopt_with_checker_never_reports_a_colliding_success():
     world, regions, start, goal = poke_world(2)
     res = solve_gcs_trajopt(regions, start, goal, options=FAST_GCS, checker=world)
