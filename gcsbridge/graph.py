@@ -58,6 +58,9 @@ class CandidatePair:
     q_i: np.ndarray
     q_j: np.ndarray
 
+    def __repr__(self) -> str:
+        return f"CandidatePair(i={self.i}, j={self.j}, distance={self.distance:.6g}, dim={np.shape(self.q_i)[0]})"
+
 
 def _pair_key(pair) -> tuple[int, int]:
     if hasattr(pair, "i") and hasattr(pair, "j"):
