@@ -958,6 +958,18 @@ class SphereRobotChecker(BatchCollisionChecker):
                 dz = np.maximum(np.abs(L[..., 2]) - D["half"][c, 2], 0.0)
                 s2[:, :, c] = dr * dr + dz * dz
             hit |= np.logical_or.reduce(s2.reshape(n, -1) < D["thr"], axis=1)
+        if n == 1:  # one configuration: stop at the first test that finds a collision
+            if hit[0]:
+                return ~hit
+            if len(D["ia"]):
+                dlt = np.take(Xh, D["ia"], axis=1)
+                dlt -= np.take(Xh, D["ib"], axis=1)
+                np.square(dlt, out=dlt)
+                if (np.matmul(dlt, _ONES4) < D["thr_self"]).any():
+                    return ~np.ones(1, dtype=bool)
+            if D["extras"] is not None:
+                return ~self._dense_extras_hit(D["extras"], Ts, Xh)
+            return ~hit
         # the later tests only for the configurations still free
         if len(D["ia"]) or D["extras"] is not None:
             live = np.flatnonzero(~hit)
