@@ -220,15 +220,17 @@ def _check_point(lp: _LP, x: np.ndarray, label: str) -> None:
     tol = LP_FEASIBILITY_TOL
     if lp.A_ub.shape[0]:
         r = lp.A_ub @ x - lp.b_ub
-        lim = tol * (np.linalg.norm(lp.A_ub, axis=1) * scale + np.abs(lp.b_ub))
-        if np.any(r > lim):
-            raise _NotAnAnswer(f"{label}: 'optimal' point violates a row by {float(np.max(r)):.3g}")
+        pos = np.flatnonzero(r > 0.0)  # usually none or a few active rows: norms only for those
+        if pos.size:
+            lim = tol * (np.linalg.norm(lp.A_ub[pos], axis=1) * scale + np.abs(lp.b_ub[pos]))
+            if np.any(r[pos] > lim):
+                raise _NotAnAnswer(f"{label}: 'optimal' point violates a row by {float(np.max(r)):.3g}")
     if lp.A_eq.shape[0]:
         r = np.abs(lp.A_eq @ x - lp.b_eq)
         lim = tol * (np.linalg.norm(lp.A_eq, axis=1) * scale + np.abs(lp.b_eq))
         if np.any(r > lim):
             raise _NotAnAnswer(f"{label}: 'optimal' point violates an equality by {float(np.max(r)):.3g}")
-    if np.any(x < lp.lb - tol * scale) or np.any(x > lp.ub + tol * scale):
+    if (x < lp.lb - tol * scale).any() or (x > lp.ub + tol * scale).any():
         raise _NotAnAnswer(f"{label}: 'optimal' point violates a variable bound")
 
 
@@ -792,10 +794,10 @@ def solve_margin_lp(An, bn, w=None, *, r_lower: float = -np.inf, r_upper: float 
     The LP of the Chebyshev centre (``w_i = 1``, ``0`` for an all-zero row, ``r >= 0``) and of the intersection
     margin (:mod:`gcsbridge.overlap`). Solvers' feasibility tolerances are absolute (HiGHS: ``1e-7``), so for a
     set of size ``1e-4`` a gap of ``1e-7`` is below what the first solve resolves. When the first optimum has a
-    small margin (``|r| <= refine_below (1 + ||x||_inf)``; ``0`` turns this off) the LP is solved once more in
-    the frame ``y = (x - x1) / s``
-    around the first optimum ``x1``, with ``s`` the median slack ``b̂_i - â_i^T x1`` (the size of the set
-    there): the answer is then accurate relative to the set's own size. Both solves go through
+    small margin (``|r| <= refine_below (1 + ||x||_inf)``, below ``r_upper``; ``0`` turns this off) the LP is
+    solved once more in the frame ``y = (x - x1) / s`` around the first optimum ``x1``, with ``s`` the median
+    slack ``b̂_i - â_i^T x1`` (the size of the set there): the answer is then accurate relative to the set's own
+    size. Both solves go through
     :func:`solve_lp` and its fallback chain.
     """
     An = np.ascontiguousarray(An, dtype=float)
@@ -814,7 +816,8 @@ def solve_margin_lp(An, bn, w=None, *, r_lower: float = -np.inf, r_upper: float 
     if sol.status != "optimal":
         return MarginSolution(sol.status, None, -np.inf if sol.status == "infeasible" else np.inf, sol.solver)
     x1, r1 = sol.x[:n], float(sol.x[n])
-    if abs(r1) > refine_below * (1.0 + float(np.max(np.abs(x1), initial=0.0))):
+    if r1 >= r_upper or abs(r1) > refine_below * (1.0 + float(np.max(np.abs(x1), initial=0.0))):
+        # a margin at its cap (intersects: r <= 0 reached) is exact; a large one is accurate enough
         return MarginSolution("optimal", x1.copy(), r1, sol.solver)
     slack = bn - An @ x1
     pos = slack[(w > 0) & (slack > 0)]

@@ -241,14 +241,13 @@ class HPolyhedron:
         if key in self._cache and solver_options is None:
             c, r = self._cache[key]
             return c.copy(), r
-        n = self.ambient_dimension
         m = self.num_faces
         if m == 0:
             raise UnboundedSetError("chebyshev_center: a polyhedron without rows is the whole space (unbounded)")
         An, bn = self._unit_rows()
         sol = solve_margin_lp(An, bn, np.linalg.norm(An, axis=1),  # w_i = 1, or 0 for an all-zero row
                               r_lower=0.0, refine_below=1e-2, solver=solver, solver_options=solver_options,
-                              what=f"chebyshev_center ({m}x{n} set, row-norm ratio {row_norm_ratio(self._A):.3g})")
+                              what="chebyshev_center")
         if sol.status == "infeasible":
             raise EmptySetError("chebyshev_center: the polyhedron is empty (infeasible LP)")
         if sol.status == "unbounded":
