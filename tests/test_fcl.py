@@ -45,11 +45,17 @@ def test_meshes_run_and_differ_from_spheres_only_sometimes():
     mesh = FclChecker(PANDA, obs, geometry="meshes", cylinder_model=model)
     ready = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
     assert mesh.is_free(ready)
-    Q = PANDA.sample_uniform(40, rng=8)
+    Q = PANDA.sample_uniform(200, rng=8)
     m = mesh.are_free(Q)
     assert np.array_equal(m, mesh.are_free(Q))
     s = SphereRobotChecker(PANDA, obs, cylinder_model=model).are_free(Q)
-    assert np.mean(m == s) > 0.7
+    # they differ sometimes (4 of 200 when written: meshes collide where the spheres do not), not often
+    differ = m != s
+    assert 1 <= differ.sum() <= 20, int(differ.sum())
+    # and the differences come from the geometry, not from the checker kernels: FCL on the same spheres agrees
+    # with the sphere checker there
+    fcl_spheres = FclChecker(PANDA, obs, cylinder_model=model).are_free(Q[differ])
+    assert np.array_equal(fcl_spheres, s[differ])
     # an arm inside a big box collides with meshes too
     big = FclChecker(PANDA, [Obstacle("box", [0.3, 0, 0.6], half_extents=[0.2, 0.2, 0.2])], geometry="meshes")
     assert not big.is_free([0, 0.3, 0, -1.5, 0, 1.8, 0])

@@ -36,10 +36,29 @@ def _random_regions(seed, n, dim=2, spread=4.0):
     ]
 
 
+def _scipy_margin(P, Q):
+    """Chebyshev radius of P ∩ Q by scipy's HiGHS, negative when empty (how far from feasible): independent of
+    gcsbridge.overlap. > 0: the regions overlap with interior; < 0: disjoint."""
+    from scipy.optimize import linprog
+
+    A, b = np.vstack([P.A, Q.A]), np.concatenate([P.b, Q.b])
+    c = np.zeros(A.shape[1] + 1)
+    c[-1] = -1.0
+    out = linprog(c, A_ub=np.hstack([A, np.linalg.norm(A, axis=1)[:, None]]), b_ub=b,
+                  bounds=[(None, None)] * A.shape[1] + [(-1e3, 1e3)], method="highs")
+    assert out.status == 0, out.message
+    return float(out.x[-1])
+
+
 def _brute_components(regs):
+    """Components and edges by brute force over all pairs, each decided by scipy (not by gcsbridge's LP)."""
     G = nx.Graph()
     G.add_nodes_from(range(len(regs)))
-    G.add_edges_from((i, j) for i, j in itertools.combinations(range(len(regs)), 2) if intersects(regs[i], regs[j]))
+    for i, j in itertools.combinations(range(len(regs)), 2):
+        m = _scipy_margin(regs[i], regs[j])
+        assert abs(m) > 1e-6, "pair too close to touching for a tolerance-free answer"
+        if m > 0:
+            G.add_edge(i, j)
     return sorted((frozenset(c) for c in nx.connected_components(G)), key=min), sorted(G.edges())
 
 

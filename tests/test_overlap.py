@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from gcsbridge.errors import InvalidInputError
@@ -105,12 +105,38 @@ def test_empty_region_never_intersects():
 
 
 # ------------------------------------------------------------------ properties
-@given(polytopes(), polytopes())
-def test_intersects_symmetric(P, Q):
-    if P.ambient_dimension != Q.ambient_dimension:
-        Q = HPolyhedron(np.eye(P.ambient_dimension), np.ones(P.ambient_dimension)).intersection(
-            HPolyhedron(-np.eye(P.ambient_dimension), np.ones(P.ambient_dimension)))
-    assert intersects(P, Q) == intersects(Q, P)
+def _scipy_margin(P, Q):
+    """Chebyshev radius of P ∩ Q by scipy's HiGHS, negative when empty: an oracle independent of gcsbridge."""
+    import scipy.optimize
+
+    A, b = np.vstack([P.A, Q.A]), np.concatenate([P.b, Q.b])
+    c = np.zeros(A.shape[1] + 1)
+    c[-1] = -1.0
+    out = scipy.optimize.linprog(c, A_ub=np.hstack([A, np.linalg.norm(A, axis=1)[:, None]]), b_ub=b,
+                                 bounds=[(None, None)] * A.shape[1] + [(-1e3, 1e3)], method="highs")
+    assert out.status == 0, out.message
+    return float(out.x[-1])
+
+
+@st.composite
+def same_dim_pairs(draw):
+    """Two polytopes of one dimension: independent ones (either answer) or a translated copy."""
+    if draw(st.booleans()):
+        d = draw(st.integers(1, 7))
+        return draw(polytopes(d)), draw(polytopes(d))
+    P, Q, _ = draw(translated_pairs())
+    return P, Q
+
+
+@given(same_dim_pairs())
+def test_intersects_symmetric(pair):
+    P, Q = pair
+    hit = intersects(P, Q)
+    assert hit == intersects(Q, P)
+    assert witness_points(P, Q).distance == pytest.approx(witness_points(Q, P).distance, abs=1e-7)
+    m = _scipy_margin(P, Q)
+    if abs(m) > 1e-6:  # away from touching, both orders agree with the independent LP
+        assert hit == (m > 0)
 
 
 @given(touching_pairs())
@@ -144,11 +170,35 @@ def test_intersects_iff_distance_zero(pair):
     assert P.contains(w.p, tol=1e-6) and Q.contains(w.q, tol=1e-6)
 
 
-@settings(max_examples=10)
-@given(translated_pairs(max_dim=4), seeds)
+@given(st.one_of(translated_pairs(max_dim=4), disjoint_pairs(max_dim=4)), seeds)
 def test_no_sampled_pair_is_closer_than_witnesses(pair, seed):
+    import scipy.optimize
+
     P, Q, _ = pair
     w = witness_points(P, Q)
+    assume(w.distance > 1e-6)  # an intersecting pair (distance 0) would pass trivially
+    assert P.contains(w.p, tol=1e-6) and Q.contains(w.q, tol=1e-6)
+    # no closer pair: the minimum distance by an independent solver (scipy SLSQP on |x - y|^2 with x in P, y in Q,
+    # started from the two Chebyshev centres found by scipy's HiGHS; gcsbridge solves this with CLARABEL)
+    d = P.ambient_dimension
+    free = [(None, None)] * (d + 1)
+
+    def centre(R):
+        nr = np.linalg.norm(R.A, axis=1)[:, None]
+        out = scipy.optimize.linprog(np.r_[np.zeros(d), -1.0], A_ub=np.hstack([R.A, nr]), b_ub=R.b, bounds=free,
+                                     method="highs")
+        return out.x[:d]
+
+    cons = [{"type": "ineq", "fun": lambda z: P.b - P.A @ z[:d], "jac": lambda z: np.hstack([-P.A, 0 * P.A])},
+            {"type": "ineq", "fun": lambda z: Q.b - Q.A @ z[d:], "jac": lambda z: np.hstack([0 * Q.A, -Q.A])}]
+    opt = scipy.optimize.minimize(lambda z: np.sum((z[:d] - z[d:]) ** 2), np.r_[centre(P), centre(Q)],
+                                  jac=lambda z: np.r_[2 * (z[:d] - z[d:]), -2 * (z[:d] - z[d:])], method="SLSQP",
+                                  constraints=cons, options={"ftol": 1e-12, "maxiter": 500})
+    # status 8 (line search stalls at round-off near the optimum) is accepted once the point is feasible
+    assert opt.success or opt.status == 8, opt.message
+    assert np.all(P.A @ opt.x[:d] <= P.b + 1e-7) and np.all(Q.A @ opt.x[d:] <= Q.b + 1e-7)
+    assert np.sqrt(opt.fun) >= w.distance - 1e-6  # nothing closer than the witnesses
+    assert w.distance <= np.sqrt(opt.fun) + 1e-6  # and the witnesses are (near) the closest pair
     rng = np.random.default_rng(seed)
     rP, rQ = rng.spawn(2)
     X = P.hit_and_run(2000, rng=rP, mixing_steps=10)
@@ -190,7 +240,10 @@ def test_solvers_agree(pair):
 def test_pairwise_equals_brute_force(seed, dim, n):
     rng = np.random.default_rng(seed)
     regs = [random_polytope(rng, dim, min_slack=0.3, max_slack=1.5)[0] for _ in range(n)]
-    brute = [(i, j) for i in range(n) for j in range(i + 1, n) if intersects(regs[i], regs[j])]
+    # brute force over all pairs, each decided by scipy in the test (not gcsbridge's intersects LP)
+    margins = {(i, j): _scipy_margin(regs[i], regs[j]) for i in range(n) for j in range(i + 1, n)}
+    assume(all(abs(m) > 1e-6 for m in margins.values()))  # no pair at touching, where tolerances decide
+    brute = [ij for ij, m in margins.items() if m > 0]
     assert pairwise_intersections(regs) == brute
     assert pairwise_intersections(regs, solver="scipy") == brute
 
