@@ -745,7 +745,7 @@ def _plan(scene, *, checker, start, goal, goals, regions, seeds, inflator, infla
         if why == "interrupt":
             return done(PlanStatus.INTERRUPTED, graph, message=f"interrupted (Ctrl-C) in {stage}: {detail}",
                         stopped_in=stage, **kw)
-        hint = "" if preset is not None and preset.name == "fast" else "; for a robot arm try preset='fast'"
+        hint = "" if preset is not None else "; for a robot arm try preset='fast' (docs/tutorial.md)"
         return done(PlanStatus.BUDGET_EXHAUSTED, graph, message=f"{stage} budget exhausted: {detail}{hint}",
                     stopped_in=stage, **kw)
 
