@@ -513,15 +513,19 @@ def fallback_stretches(
     waypoint_times: Sequence[float] = (),
     rrt_options: Any = None,
     rng=None,
+    widen: int = 32,
 ) -> tuple[Any, list[FallbackPatch]]:
     """Replace every colliding stretch of ``trajectory`` by a verified RRT-Connect path (the guaranteed fallback).
 
-    For each stretch ``(a, b)`` of ``verification`` (split at ``waypoint_times`` so every goal is still visited):
-    RRT-Connect from the free configuration ``Q[a]`` to ``Q[b]`` in the checker's box, edges checked at the
-    verification step, shortcut; the polyline becomes straight Bézier segments
+    For each stretch ``(a, b)`` of ``verification`` (split at ``waypoint_times`` so every goal is still visited),
+    left to right: RRT-Connect from the free configuration ``Q[a]`` to ``Q[b]`` in the checker's box, edges checked
+    at the verification step, shortcut, every edge re-checked with ``edges_free``. When that fails (the free ends
+    can hug the obstacle), it is retried between configurations ``widen`` verification points further out, then
+    between the ends of the leg (the previous and next goal), never inside a colliding stretch and never across a
+    goal; a widened patch swallows the stretches it covers. The polylines become straight Bézier segments
     (:meth:`Trajectory.from_polyline <gcsbridge.gcs.trajectory.Trajectory.from_polyline>`, timed by
     ``velocity_limits``) between the unchanged parts (:meth:`Trajectory.restrict`). Region indices are dropped
-    (the patch lies in no region).
+    (the patches lie in no region).
 
     Returns
     -------
@@ -538,40 +542,72 @@ def fallback_stretches(
     _, Q = trajectory.verification_samples(step)
     if Q.shape[0] == 1:
         Q = np.repeat(Q, 2, axis=0)
-    stretches = _split_at_waypoints(verification.stretches, times, waypoint_times)
-    opts = rrt_options if rrt_options is not None else RRTConnectOptions(max_iterations=20_000, max_seconds=20.0,
-                                                                         shortcut_iterations=200)
+    m = Q.shape[0]
+    stretches = sorted(_split_at_waypoints(verification.stretches, times, waypoint_times))
+    wt = np.asarray(sorted(waypoint_times), dtype=float)
+    leg_marks = sorted({0, m - 1} | {int(k) for k in range(m) if np.any(np.abs(wt - times[k]) <= 1e-12)})
+    opts = rrt_options if rrt_options is not None else RRTConnectOptions(
+        max_iterations=20_000, max_seconds=15.0, shortcut_iterations=200, batch_size=8)
     opts = dataclasses.replace(opts, resolution=step)
-    gens = as_rng(rng).spawn(max(len(stretches), 1))
+    gens = iter(as_rng(rng).spawn(3 * max(len(stretches), 1)))
     lower, upper = np.asarray(checker.lower, float), np.asarray(checker.upper, float)
+
+    def inside_stretch(k: int):
+        return next(((a, b) for a, b in stretches if a < k < b), None)
+
+    def within_limits(q) -> bool:
+        return bool(np.all(q >= lower - 1e-9) and np.all(q <= upper + 1e-9))
+
     patches: list[FallbackPatch] = []
     ok = True
-    for (a, b), g in zip(stretches, gens):
-        t1 = time.perf_counter()
-        qa, qb = Q[a], Q[b]
-        inside = bool(np.all(qa >= lower - 1e-9) and np.all(qa <= upper + 1e-9) and np.all(qb >= lower - 1e-9)
-                      and np.all(qb <= upper + 1e-9))
-        if not inside:
-            patches.append(FallbackPatch(float(times[a]), float(times[b]), qa, qb, None, 0.0,
-                                         "endpoint_outside_joint_limits", time.perf_counter() - t1))
-            ok = False
+    prev_end = 0
+    n = 0
+    while n < len(stretches):
+        a, b = stretches[n]
+        if a < prev_end:  # swallowed by the previous (widened) patch
+            n += 1
             continue
-        res = rrt_connect(np.clip(qa, lower, upper), np.clip(qb, lower, upper), checker, lower=lower, upper=upper,
-                          options=opts, rng=g)
-        path = None
-        if res.success:
-            path = np.array(res.path)
-            path[0], path[-1] = qa, qb
-            if not bool(np.all(checker.edges_free(path[:-1], path[1:], step))):  # the dense re-check
-                path = None
+        t1 = time.perf_counter()
+        leg_lo = max([x for x in leg_marks if x <= a] + [prev_end])
+        leg_hi = min(x for x in leg_marks if x >= b)
+        tries = [(a, b), (max(leg_lo, a - widen), min(leg_hi, b + widen)), (leg_lo, leg_hi)]
+        path, status, used = None, "not_run", (a, b)
+        seen: set[tuple[int, int]] = set()
+        for aa, bb in tries:
+            s_in, e_in = inside_stretch(aa), inside_stretch(bb)
+            aa = s_in[0] if s_in is not None else aa
+            bb = e_in[1] if e_in is not None else bb
+            aa = max(aa, prev_end)
+            if (aa, bb) in seen:
+                continue
+            seen.add((aa, bb))
+            qa, qb = Q[aa], Q[bb]
+            if not (within_limits(qa) and within_limits(qb)):
+                status = "endpoint_outside_joint_limits"
+                continue
+            res = rrt_connect(np.clip(qa, lower, upper), np.clip(qb, lower, upper), checker, lower=lower,
+                              upper=upper, options=opts, rng=next(gens))
+            status = res.status.value
+            if res.success:
+                cand = np.array(res.path)
+                cand[0], cand[-1] = qa, qb
+                if bool(np.all(checker.edges_free(cand[:-1], cand[1:], step))):  # the dense re-check
+                    path, used = cand, (aa, bb)
+                    break
+                status = "dense_recheck_failed"
+        aa, bb = used
         if path is None:
             ok = False
-            patches.append(FallbackPatch(float(times[a]), float(times[b]), qa, qb, None, 0.0, res.status.value,
+            patches.append(FallbackPatch(float(times[a]), float(times[b]), Q[a], Q[b], None, 0.0, status,
                                          time.perf_counter() - t1))
+            prev_end = b
+            n += 1
             continue
         seg = Trajectory.from_polyline(path, max(trajectory.order, 1), velocity_limits)
-        patches.append(FallbackPatch(float(times[a]), float(times[b]), qa, qb, path, seg.duration, "success",
-                                     time.perf_counter() - t1))
+        patches.append(FallbackPatch(float(times[aa]), float(times[bb]), Q[aa], Q[bb], path, seg.duration,
+                                     "success", time.perf_counter() - t1))
+        prev_end = bb
+        n += 1
     if not ok or not patches or trajectory.order < 1:
         return trajectory, patches
     pieces = []

@@ -421,3 +421,22 @@ def test_bad_input_trajectory_outside_every_region_and_zero_budget():
         plan(checker=world, start=start, goal=goal, regions=regions, inflator="convex", repair="yes")
     with pytest.raises(InvalidInputError, match="in collision"):
         repair_trajectory(RegionGraph(regions), world, traj, start=[0.5, 0.5], goals=[goal])
+
+
+# ---------------------------------------------------------------------------------------------- bench safety
+def test_bench_safety_toy_problem_and_resume(tmp_path):
+    from gcsbridge.bench import harness
+    from gcsbridge.bench.safety import problem_ids, run_safety_sweep
+
+    pids = problem_ids(["toy"])
+    assert len(pids) == 4 and all(p.startswith("toy:") for p in pids)
+    assert len(problem_ids(["mbm"])) == 35
+    s = run_safety_sweep(pids[1:2], out=tmp_path, progress=False)
+    assert s["problems"] == 1 and s["success_colliding_sphere"] == []
+    recs = [r for r in harness.read_results(tmp_path / harness.RESULTS_NAME).records if r.get("kind") == "result"]
+    (r,) = recs
+    if r["success"]:
+        assert r["sphere_after"]["colliding"] == 0 and r["final_verified"]
+    assert (tmp_path / "safety.md").exists() and (tmp_path / "safety.json").exists()
+    s2 = run_safety_sweep(pids[1:2], out=tmp_path, progress=False)  # resumed: nothing rerun
+    assert repr(s2) == repr(s)  # (repr: nan fields compare equal)
