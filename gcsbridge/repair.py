@@ -547,7 +547,7 @@ def fallback_stretches(
     wt = np.asarray(sorted(waypoint_times), dtype=float)
     leg_marks = sorted({0, m - 1} | {int(k) for k in range(m) if np.any(np.abs(wt - times[k]) <= 1e-12)})
     opts = rrt_options if rrt_options is not None else RRTConnectOptions(
-        max_iterations=20_000, max_seconds=15.0, shortcut_iterations=200, batch_size=8)
+        max_iterations=20_000, max_seconds=30.0, shortcut_iterations=200, batch_size=8)
     opts = dataclasses.replace(opts, resolution=step)
     gens = iter(as_rng(rng).spawn(3 * max(len(stretches), 1)))
     lower, upper = np.asarray(checker.lower, float), np.asarray(checker.upper, float)
