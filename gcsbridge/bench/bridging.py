@@ -3,16 +3,24 @@
 For each trial ``t`` (seeded by ``(seed, t)`` only, see :func:`gcsbridge.bench.harness.trial_seed`):
 
 1. generate a randomized scene of the family (``gcsbridge.scenes.generate_scene(family, rng)`` for the
-   MotionBenchMaker families; the 2-D/3-D toy families use ``gcsbridge.scenes.toys``) and its collision checker;
+   MotionBenchMaker families; ``dual_iiwa``: the bimanual shelves with the milestones q0 -> q1 -> q2 -> q3;
+   ``dual_panda``: ``dual_panda_scene(rng)``; the 2-D/3-D toy families use ``gcsbridge.scenes.toys``) and its
+   collision checker;
 2. build the initial map by the documented protocol of
-   :func:`gcsbridge.bridging.initial_map.build_initial_map` (regions at start and goal plus randomly sampled
-   collision-free seeds, IRIS-ZO by default, inflator selectable);
-3. if start and goal are already connected, write a *skip* record (counted and excluded, as in the paper);
+   :func:`gcsbridge.bridging.initial_map.build_initial_map` (regions at start and goal plus ``K`` randomly
+   sampled collision-free seeds, IRIS-ZO by default, inflator selectable; :func:`build_sequence_initial_map` for
+   a milestone sequence), ``K`` drawn per trial by :func:`seed_count_distribution` (``num_random_seeds="paper"``,
+   the default) so that ``N_R^init`` has the paper's per-scene mean and std;
+3. if start and goal (all milestones) are already connected, write a *skip* record (counted and excluded, as in
+   the paper);
 4. otherwise run each strategy (``direct_line``, ``rrtc``, ``hybrid``) on the identical initial map with the
    identical random stream — a paired comparison — and write one JSON line per strategy: success (start and goal
    connected), ``N_R^init``, ``N_V^init``, ``ΔN_R``, the reconnection time and its ``R + I + C`` split, ``[O, R, I]``.
 
-The sweep is resumable (rerun the same command), runs on a process pool (``--jobs``) or a Dask cluster
+Default fidelity: the inflator's default options (``iris_zo``: Drake's ``IrisZoOptions`` defaults) and the
+default bridging budgets; ``--quick`` is the labelled fast mode (:data:`QUICK_IRIS_ZO`, :data:`QUICK_BRIDGING`).
+The sweep is resumable (rerun the same command; each sitting appends its command, commit and machine to
+``sessions.jsonl``), runs on a process pool (``--jobs``) or a Dask cluster
 (``--executor``), and ends with a summary in Table II's columns (``table2.md``, ``table2.csv``, ``table2.png``)
 in ``--out``. Several scenes (``--scene cage,box``) run one sweep each (``--out/<scene>/``) and a combined summary.
 
