@@ -464,3 +464,27 @@ def test_iris_zo_heartbeat_moves_the_progress_line_inside_one_inflation():
 def test_unknown_command_is_one_line():
     _one_line_error(_cli("foo", timeout=60), "invalid choice: 'foo'")
     _one_line_error(_cli("bench", "bridging", "--bogus", timeout=60), "unrecognized arguments: --bogus")
+
+
+def test_plan_result_plot_of_an_arm_is_a_joint_space_plot():
+    import dataclasses
+
+    from gcsbridge.api import plan
+    from gcsbridge.gcs.trajectory import Trajectory
+    from gcsbridge.graph import RegionGraph
+    from gcsbridge.sets import HPolyhedron
+    from gcsbridge.viz.plots import artists_with_gid
+
+    world, start, goal = _door_world()
+    res = plan(checker=world, start=start, goal=goal, inflator="convex", bridging_options=_fast_bridging(), rng=0)
+    box = HPolyhedron.from_box(-np.ones(7), np.ones(7))
+    arm = dataclasses.replace(res, graph=RegionGraph([box]), regions=(box,),
+                              trajectory=Trajectory.from_polyline(np.linspace(-0.5 * np.ones(7), 0.5 * np.ones(7), 4),
+                                                                  order=1))
+
+    class Limits:
+        lower, upper = -np.ones(7), np.ones(7)
+
+    ax = arm.plot(checker=Limits())
+    assert len(artists_with_gid(ax, "joint:")) == 7 and ax.get_xlabel() == "time (s)"
+    _check_short(arm)
