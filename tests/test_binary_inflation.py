@@ -6,7 +6,7 @@ import concurrent.futures
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from _bridging_worlds import CollidingInflator, FailingInflator, RandomBoxInflator, RefusingInflator, TinyInflator
@@ -84,7 +84,6 @@ def test_consecutive_batches(order, b):
         consecutive_batches(order, 0)
 
 
-@settings(max_examples=30)
 @given(st.integers(0, 2**31), st.integers(2, 6), st.integers(1, 3), st.one_of(st.none(), st.floats(0.05, 1.0)),
        st.integers(3, 20))
 def test_resample_path_keeps_vertices_and_spacing(seed, k, dim, max_step, min_points):

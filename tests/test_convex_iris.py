@@ -84,7 +84,9 @@ def _world(seed: int, dim: int):
     return obstacles, cand[~inside]
 
 
-@settings(max_examples=6, deadline=None)
+# max_examples=12, below the profile's count: each example runs convex IRIS twice (5 rounds of QPs and an MVE
+# SDP) plus the LP re-checks (about 0.75 s per example on a loaded 2-core machine, 30 s at the CI profile's 40)
+@settings(max_examples=12, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), dim=st.sampled_from([2, 3]))
 def test_property_region_is_obstacle_free_and_contains_seed(seed, dim):
     obstacles, free = _world(seed, dim)

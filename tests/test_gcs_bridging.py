@@ -158,7 +158,9 @@ def _check_invariants(res, regions_in, world, inflator_name, *, exact_obstacles=
         assert RegionGraph(res.regions).num_components == 1
 
 
-@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# max_examples=12, below the profile's count: each example is a full GCS-Bridging run with convex IRIS plus the
+# exact re-checks (about 1.2 s per example on a loaded 2-core machine, 48 s at the CI profile's 40)
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**31), dim=st.sampled_from([2, 3]), strategy=st.sampled_from(["rrtc", "direct_line",
                                                                                            "hybrid"]))
 def test_random_toy_worlds_invariants(seed, dim, strategy):

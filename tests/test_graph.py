@@ -7,7 +7,7 @@ import itertools
 import networkx as nx
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from gcsbridge.errors import EmptySetError, InvalidInputError, UnboundedSetError
@@ -157,7 +157,6 @@ def test_empty_graph():
 
 
 # ------------------------------------------------------------------ properties
-@settings(max_examples=15)
 @given(seeds, st.integers(2, 14), st.integers(1, 4))
 def test_components_equal_brute_force(seed, n, dim):
     regs = _random_regions(seed, n, dim)
@@ -167,7 +166,6 @@ def test_components_equal_brute_force(seed, n, dim):
     assert G.edges() == edges
 
 
-@settings(max_examples=15)
 @given(seeds, st.integers(3, 12), st.data())
 def test_incremental_add_remove_equals_rebuild(seed, n, data):
     regs = _random_regions(seed, n)
@@ -186,7 +184,6 @@ def test_incremental_add_remove_equals_rebuild(seed, n, data):
     assert G.components() == sorted((frozenset(relabel[v] for v in c) for c in rebuilt.components()), key=min)
 
 
-@settings(max_examples=6)
 @given(seeds, st.integers(4, 8), st.integers(1, 4))
 def test_ranking_with_pruning_equals_all_pairs(seed, n, max_pairs):
     regs = _random_regions(seed, n, spread=6.0)
@@ -206,7 +203,6 @@ def test_ranking_with_pruning_equals_all_pairs(seed, n, max_pairs):
         assert c.distance == pytest.approx(np.linalg.norm(c.q_i - c.q_j))
 
 
-@settings(max_examples=10)
 @given(seeds, st.integers(3, 12))
 def test_shortest_path_is_a_shortest_overlap_chain(seed, n):
     regs = _random_regions(seed, n, spread=2.5)
@@ -252,7 +248,7 @@ def test_counters_and_caching():
 
 def test_graph_edges_agree_with_intersects_for_small_gaps():
     """A gap accepted by intersects() (<= 2 tol) must not be rejected by the bounding-box prefilter."""
-    from gcsbridge.overlap import intersects, pairwise_intersections
+    from gcsbridge.overlap import pairwise_intersections
 
     A = HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0])
     for gap in (0.0, 0.5e-7, 1.5e-7, 1e-5):

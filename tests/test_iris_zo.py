@@ -394,7 +394,7 @@ def _random_world(seed: int):
     return world, free
 
 
-@settings(max_examples=8, deadline=None)
+@settings(deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), rseed=st.integers(0, 2**31 - 1))
 def test_property_region_contains_seed_inside_domain_and_mostly_free(seed, rseed):
     world, free = _random_world(seed)
@@ -430,7 +430,7 @@ def test_regions_are_certified_and_mostly_free_on_fixed_worlds():
     assert tried >= 15 and certified >= 0.9 * tried, (certified, tried)
 
 
-@settings(max_examples=5, deadline=None)
+@settings(deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), rseed=st.integers(0, 2**31 - 1))
 def test_property_same_seed_same_region(seed, rseed):
     world, free = _random_world(seed)

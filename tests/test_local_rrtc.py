@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from _rrtc_worlds import BoxWorld, box_worlds, wall_world
@@ -109,7 +109,6 @@ def test_eq7_eq8_worked_example():
 
 # ------------------------------------------------------------------------------------------------ Algorithm 2
 @given(box_worlds(), st.integers(0, 2**31 - 1))
-@settings(max_examples=20)
 def test_local_rrtc_path_properties(data, seed):
     world, qa, qb = data
     Ra, Rb, sa, sb = _regions_around(qa, qb)
@@ -137,7 +136,6 @@ def test_local_rrtc_path_properties(data, seed):
 
 
 @given(box_worlds(), st.integers(0, 2**31 - 1))
-@settings(max_examples=25)
 def test_path_found_whenever_straight_segment_free(data, seed):
     world, qa, qb = data
     assume(world.segment_free_exact(qa, qb))
@@ -150,7 +148,6 @@ def test_path_found_whenever_straight_segment_free(data, seed):
 
 
 @given(box_worlds(max_boxes=3), st.integers(0, 2**31 - 1))
-@settings(max_examples=10)
 def test_same_seed_same_path(data, seed):
     world, qa, qb = data
     Ra, Rb, sa, sb = _regions_around(qa, qb)
@@ -398,7 +395,6 @@ def test_on_pointworld():
 
 
 @given(box_worlds(max_boxes=4), st.integers(0, 2**31 - 1))
-@settings(max_examples=30)
 def test_witness_status_valid_exactly_when_both_points_pass(data, seed):
     world, _, _ = data
     rng = np.random.default_rng(seed)

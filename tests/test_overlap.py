@@ -147,7 +147,6 @@ def test_touching_pairs_intersect_with_zero_radius(pair):
     assert witness_points(P, Q).distance == 0.0
 
 
-@settings(max_examples=20)
 @given(disjoint_pairs())
 def test_disjoint_pairs_distance_is_the_gap(pair):
     P, Q, gap = pair
@@ -158,7 +157,6 @@ def test_disjoint_pairs_distance_is_the_gap(pair):
     assert np.linalg.norm(w.p - w.q) == pytest.approx(w.distance)
 
 
-@settings(max_examples=20)
 @given(translated_pairs())
 def test_intersects_iff_distance_zero(pair):
     P, Q, _ = pair
@@ -209,7 +207,6 @@ def test_no_sampled_pair_is_closer_than_witnesses(pair, seed):
     assert np.sqrt(d2.min()) >= w.distance - 1e-6
 
 
-@settings(max_examples=15)
 @given(translated_pairs(), st.lists(st.floats(-5, 5), min_size=7, max_size=7))
 def test_distance_invariant_under_common_translation(pair, shift):
     P, Q, _ = pair
@@ -221,7 +218,6 @@ def test_distance_invariant_under_common_translation(pair, shift):
     assert intersects(P, Q) == intersects(P2, Q2) or min(d1, d2) < 1e-6
 
 
-@settings(max_examples=15)
 @given(translated_pairs())
 def test_solvers_agree(pair):
     P, Q, _ = pair
@@ -235,7 +231,6 @@ def test_solvers_agree(pair):
     assert intersection_margin(P, Q, solver="scipy") == pytest.approx(m, abs=1e-7)
 
 
-@settings(max_examples=10)
 @given(seeds, st.integers(2, 5), st.integers(2, 14))
 def test_pairwise_equals_brute_force(seed, dim, n):
     rng = np.random.default_rng(seed)
@@ -248,7 +243,9 @@ def test_pairwise_equals_brute_force(seed, dim, n):
     assert pairwise_intersections(regs, solver="scipy") == brute
 
 
-@settings(max_examples=8)
+# max_examples=12, below the profile's count: each example solves up to 190 pair LPs four ways (about 0.8 s per
+# example on a loaded 2-core machine, 33 s at the CI profile's 40)
+@settings(max_examples=12)
 @given(seeds, st.integers(2, 7), st.integers(5, 20))
 def test_certificates_and_batching_never_change_answers(seed, dim, n):
     from gcsbridge.overlap import decide_pairs, intersection_margin, prefilter_pairs

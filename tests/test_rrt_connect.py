@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from _rrtc_worlds import BoxWorld, box_worlds, wall_world
@@ -53,7 +53,6 @@ def assert_edges_exactly_free(world, Qa, Qb, step):
 
 # --------------------------------------------------------------------------------------------------- properties
 @given(box_worlds(), st.integers(0, 2**31 - 1))
-@settings(max_examples=30)
 def test_success_path_properties_and_statuses(data, seed):
     world, qs, qg = data
     res = rrt_connect(qs, qg, world, lower=world.lower, upper=world.upper, options=FAST, rng=seed)
@@ -68,7 +67,6 @@ def test_success_path_properties_and_statuses(data, seed):
 
 
 @given(box_worlds(), st.integers(0, 2**31 - 1))
-@settings(max_examples=30)
 def test_straight_free_segment_is_found_in_first_iteration(data, seed):
     world, qs, qg = data
     if not world.segment_free_exact(qs, qg):
@@ -80,7 +78,6 @@ def test_straight_free_segment_is_found_in_first_iteration(data, seed):
 
 
 @given(box_worlds(), st.integers(0, 2**31 - 1))
-@settings(max_examples=20)
 def test_trees_are_valid_and_inside_the_box(data, seed):
     world, qs, qg = data
     lo = np.minimum(qs, qg) - 0.1
@@ -104,7 +101,6 @@ def test_trees_are_valid_and_inside_the_box(data, seed):
 
 
 @given(box_worlds(), st.integers(0, 2**31 - 1))
-@settings(max_examples=15)
 def test_same_seed_same_result(data, seed):
     world, qs, qg = data
     a = rrt_connect(qs, qg, world, lower=world.lower, upper=world.upper, options=FAST, rng=seed)
@@ -117,7 +113,6 @@ def test_same_seed_same_result(data, seed):
 
 
 @given(box_worlds(), st.integers(0, 2**31 - 1))
-@settings(max_examples=15)
 def test_shortcut_keeps_trees_and_never_lengthens(data, seed):
     world, qs, qg = data
     raw = rrt_connect(qs, qg, world, lower=world.lower, upper=world.upper,
@@ -143,7 +138,6 @@ def test_random_shortcut_points_are_original_vertices():
 
 
 @given(st.integers(2, 5), st.integers(0, 2**31 - 1), st.integers(1, 400))
-@settings(max_examples=20)
 def test_kdtree_nearest_equals_brute_force(dim, seed, n):
     rng = np.random.default_rng(seed)
     pts = rng.uniform(-1, 1, size=(n, dim))
@@ -287,7 +281,6 @@ class _CountingCalls(BoxWorld):
 
 
 @given(box_worlds(), st.integers(0, 2**31 - 1), st.integers(1, 4))
-@settings(max_examples=15)
 def test_fused_extend_connect_grows_the_same_trees_with_fewer_calls(data, seed, chunk):
     world, qs, qg = data
     w1 = _CountingCalls(world.lower, world.upper, np.stack([world.box_lo, world.box_hi], axis=1), world.resolution)
@@ -306,7 +299,6 @@ def test_fused_extend_connect_grows_the_same_trees_with_fewer_calls(data, seed, 
 
 
 @given(box_worlds(max_boxes=4), st.integers(0, 2**31 - 1))
-@settings(max_examples=30)
 def test_endpoint_statuses_exactly_when_they_apply(data, seed):
     world, _, _ = data
     rng = np.random.default_rng(seed)
@@ -370,7 +362,6 @@ def test_bench_rrtc_smoke(tmp_path, monkeypatch):
 
 
 @given(box_worlds(), st.integers(0, 2**31 - 1), st.integers(2, 8))
-@settings(max_examples=20)
 def test_batched_rounds_give_valid_paths_and_are_deterministic(data, seed, m):
     world, qs, qg = data
     opts = dataclasses.replace(FAST, batch_size=m, max_iterations=2000)

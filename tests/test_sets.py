@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 
 from gcsbridge.errors import EmptySetError, InvalidInputError, UnboundedSetError
 from gcsbridge.sets import HPolyhedron, Hyperellipsoid, VolumeEstimate
@@ -143,7 +143,6 @@ def test_chebyshev_ball_inside(Pc, seed):
     assert P.contains(center)
 
 
-@settings(max_examples=15)
 @given(polytopes(), seeds)
 def test_bounding_box_is_tight_and_solvers_agree(P, seed):
     lo, hi = P.bounding_box()
@@ -163,7 +162,6 @@ def test_bounding_box_is_tight_and_solvers_agree(P, seed):
     assert r1 == pytest.approx(r2, abs=1e-7)
 
 
-@settings(max_examples=15)
 @given(polytopes(max_dim=3), seeds)
 def test_reduce_redundant_keeps_the_set(P, seed):
     rng = np.random.default_rng(seed)
@@ -180,7 +178,6 @@ def test_reduce_redundant_keeps_the_set(P, seed):
     assert R.contains(X, tol=1e-9).all()
 
 
-@settings(max_examples=15)
 @given(polytopes(min_dim=2, max_dim=3), seeds)
 def test_exact_volume_matches_monte_carlo(P, seed):
     exact = P.volume()
@@ -192,7 +189,6 @@ def test_exact_volume_matches_monte_carlo(P, seed):
     assert abs(exact - vb * p) < 6 * se
 
 
-@settings(max_examples=8)
 @given(polytopes(max_dim=4))
 def test_max_volume_ellipsoid_inside(P):
     E = P.max_volume_inscribed_ellipsoid()
