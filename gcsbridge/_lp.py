@@ -213,25 +213,40 @@ class _LP:
 
 
 def _check_point(lp: _LP, x: np.ndarray, label: str) -> None:
-    """Raise :class:`_NotAnAnswer` unless ``x`` satisfies ``lp`` to :data:`LP_FEASIBILITY_TOL` (relative)."""
-    if x is None or x.shape != lp.c.shape or not np.all(np.isfinite(x)):
-        raise _NotAnAnswer(f"{label}: 'optimal' without a finite point")
-    scale = 1.0 + float(np.max(np.abs(x), initial=0.0))
+    """Raise :class:`_NotAnAnswer` unless ``x`` satisfies ``lp`` to :data:`LP_FEASIBILITY_TOL` (relative).
+
+    Row ``i`` may be violated by ``tol (||a_i|| (1 + ||x||_inf) + |b_i|)``, a bound by ``tol (1 + ||x||_inf)``.
+    Fast path (few numpy calls; this runs after every LP): no row violated by more than round-off
+    (``1e-12 (1 + ||x||_inf)``, within the tolerance of every row of norm ``>= 1e-6``) and no bound violated.
+    """
+    if x is None or x.shape != lp.c.shape:
+        raise _NotAnAnswer(f"{label}: 'optimal' without a point")
     tol = LP_FEASIBILITY_TOL
     if lp.A_ub.shape[0]:
-        r = lp.A_ub @ x - lp.b_ub
-        pos = np.flatnonzero(r > 0.0)  # usually none or a few active rows: norms only for those
-        if pos.size:
+        r = lp.A_ub @ x
+        r -= lp.b_ub
+        rmax = r.max()
+        # fast path: round-off violations (<= 1e-12 (1 + |x|), below the tolerance of any row of norm >= 1e-6)
+        if not rmax <= 1e-12 * (1.0 + float(np.abs(x).max())):  # (NaN fails this test too)
+            if not np.all(np.isfinite(x)):
+                raise _NotAnAnswer(f"{label}: 'optimal' without a finite point")
+            scale = 1.0 + float(np.max(np.abs(x)))
+            pos = np.flatnonzero(r > 0.0)
             lim = tol * (np.linalg.norm(lp.A_ub[pos], axis=1) * scale + np.abs(lp.b_ub[pos]))
             if np.any(r[pos] > lim):
                 raise _NotAnAnswer(f"{label}: 'optimal' point violates a row by {float(np.max(r)):.3g}")
+    elif not np.all(np.isfinite(x)):
+        raise _NotAnAnswer(f"{label}: 'optimal' without a finite point")
     if lp.A_eq.shape[0]:
+        scale = 1.0 + float(np.max(np.abs(x)))
         r = np.abs(lp.A_eq @ x - lp.b_eq)
         lim = tol * (np.linalg.norm(lp.A_eq, axis=1) * scale + np.abs(lp.b_eq))
         if np.any(r > lim):
             raise _NotAnAnswer(f"{label}: 'optimal' point violates an equality by {float(np.max(r)):.3g}")
-    if (x < lp.lb - tol * scale).any() or (x > lp.ub + tol * scale).any():
-        raise _NotAnAnswer(f"{label}: 'optimal' point violates a variable bound")
+    if (x < lp.lb).any() or (x > lp.ub).any():
+        scale = 1.0 + float(np.max(np.abs(x)))
+        if (x < lp.lb - tol * scale).any() or (x > lp.ub + tol * scale).any():
+            raise _NotAnAnswer(f"{label}: 'optimal' point violates a variable bound")
 
 
 def _final(lp: _LP, status: str, x, label: str) -> LPSolution:
