@@ -488,3 +488,15 @@ def test_plan_result_plot_of_an_arm_is_a_joint_space_plot():
     ax = arm.plot(checker=Limits())
     assert len(artists_with_gid(ax, "joint:")) == 7 and ax.get_xlabel() == "time (s)"
     _check_short(arm)
+
+
+def test_initial_map_logs_on_the_inflate_stage_logger(caplog):
+    from gcsbridge.bridging.initial_map import build_initial_map
+    from gcsbridge.iris.registry import make_inflator
+
+    world, start, goal = _door_world()
+    with caplog.at_level(logging.INFO, logger="gcsbridge.inflate"):
+        build_initial_map(world, start, goal, make_inflator("convex", world), num_random_seeds=2, rng=0)
+    text = [r.getMessage() for r in caplog.records if r.name == "gcsbridge.inflate"]
+    assert any("start and goal regions inflated" in t for t in text)
+    assert any(t.startswith("initial map: ") and "components" in t for t in text)

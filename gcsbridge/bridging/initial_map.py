@@ -18,6 +18,7 @@ end-to-end runs and the benchmark harness (``gcsbridge bench bridging``) use the
 from __future__ import annotations
 
 import dataclasses
+import logging
 import time
 from typing import Any
 
@@ -32,6 +33,9 @@ from ..typing import RngLike, as_config, as_rng
 from .parallel import ExecutorLike, InflationTask, resolve_executor, run_inflation_tasks
 
 __all__ = ["InitialMap", "build_initial_map", "sample_free_seeds"]
+
+stage_log = logging.getLogger("gcsbridge.inflate")
+"""The inflation stage's logger (INFO: start/goal regions, random seeds, the finished map)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -228,6 +232,7 @@ def build_initial_map(
             if not o.result.region.contains(q, tol=1e-6):
                 raise InCollisionError(f"build_initial_map: the {name} region does not contain the {name}")
         base = [o.result for o in outs]
+        stage_log.info("initial map: start and goal regions inflated, %.0f s", time.perf_counter() - t_begin)
         # 2. random collision-free seeds
         exclude = [r.region for r in base] if reject_covered_seeds else None
         seeds, n_samp, n_coll, n_cov = sample_free_seeds(scene_checker, int(num_random_seeds), rng=sample_rng,
@@ -235,6 +240,7 @@ def build_initial_map(
         # 3. their regions, one batch
         streams = seed_rng.spawn(len(seeds)) if len(seeds) else []
         tasks = [InflationTask(index=k, path_index=k, seed=s, domain=dom, rng=streams[k]) for k, s in enumerate(seeds)]
+        stage_log.info("initial map: inflating %d random seeds (%d draws)", len(seeds), n_samp)
         t0 = time.perf_counter()
         outs = run_inflation_tasks(inflator, tasks, runner, skip_invalid_seeds=True)  # a refused random seed is dropped
         t_inf += time.perf_counter() - t0
@@ -245,6 +251,8 @@ def build_initial_map(
     n_failed = sum(1 for o in outs if o.result is None)
     # 4. the overlap graph
     graph = RegionGraph([r.region for r in made], [np.asarray(r.seed, float) for r in made])
+    stage_log.info("initial map: %d regions, %d components, %d seeds refused, %.1f s", len(graph),
+                   graph.num_components, n_failed, time.perf_counter() - t_begin)
     return InitialMap(
         graph=graph, inflations=tuple(made), start=q_s, goal=q_g, start_id=0, goal_id=1,
         start_goal_connected=bool(graph.connected(0, 1)), num_samples=n_samp, num_rejected_collision=n_coll,
