@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from gcsbridge.bench import harness
@@ -86,7 +86,6 @@ def test_box_figure_has_one_box_per_strategy(tmp_path):
     assert "ΔN_R" in ax_d.get_title()
 
 
-@settings(max_examples=30)
 @given(st.lists(st.floats(0, 1e4, allow_nan=False), min_size=1, max_size=40))
 def test_describe_orders_quantiles(x):
     d = describe(x)

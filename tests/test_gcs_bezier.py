@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from gcsbridge.errors import InvalidInputError
@@ -50,7 +50,6 @@ def test_matrices_match_array_versions():
         derivative_matrix(N, n, N + 1)
 
 
-@settings(max_examples=20)
 @given(trajectories())
 def test_derivative_matches_finite_differences(traj):
     dq = traj.derivative(1)
@@ -63,7 +62,6 @@ def test_derivative_matches_finite_differences(traj):
     assert traj.derivative(0) is traj
 
 
-@settings(max_examples=20)
 @given(trajectories())
 def test_trajectory_shape_endpoints_and_length(traj):
     Q = traj.value(np.linspace(traj.start_time, traj.end_time, 7))
@@ -81,7 +79,6 @@ def test_trajectory_shape_endpoints_and_length(traj):
     np.testing.assert_allclose(S, traj.value(times))
 
 
-@settings(max_examples=20)
 @given(trajectories(), st.floats(0.01, 0.5))
 def test_verification_points_are_dense_enough(traj, step):
     Q = traj.verification_points(step)

@@ -160,7 +160,7 @@ def test_failed_save_writes_nothing(tmp_path):
 names = st.text(alphabet=st.characters(codec="utf-8", exclude_categories=("Cs", "Cc")), min_size=1, max_size=12)
 
 
-@settings(max_examples=25, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.dictionaries(names, polytopes(max_extra_faces=4), min_size=1, max_size=4), st.booleans())
 def test_round_trip_is_exact(tmp_path, regions, nested):
     p = tmp_path / "rt.yaml"

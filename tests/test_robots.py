@@ -144,7 +144,7 @@ def _urdf(axes, origins, rpys, types):
 vec = st.tuples(*[st.floats(-1, 1, allow_nan=False)] * 3)
 
 
-@settings(max_examples=15, deadline=None)
+@settings(deadline=None)
 @given(axes=st.lists(vec.filter(lambda v: np.linalg.norm(v) > 0.1), min_size=4, max_size=4),
        origins=st.lists(vec, min_size=4, max_size=4), rpys=st.lists(vec, min_size=4, max_size=4),
        types=st.lists(st.sampled_from(["revolute", "prismatic", "continuous", "fixed"]), min_size=3, max_size=3),

@@ -7,7 +7,7 @@ import os
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from gcsbridge.errors import FileFormatError, InvalidInputError
@@ -72,7 +72,6 @@ def scenes(draw):
 
 
 # ------------------------------------------------------------------------------------------------ format
-@settings(max_examples=30)
 @given(scene=scenes())
 def test_json_round_trip(scene):
     again = Scene.from_json(scene.to_json())
@@ -280,7 +279,6 @@ def test_generate_scene_deterministic_without_checker():
         assert a.metadata["family"] == family and not a.metadata["validated"]
 
 
-@settings(max_examples=4)
 @given(seed=st.integers(0, 2**32 - 1))
 @pytest.mark.parametrize("family", GEN_FAMILIES)
 def test_generated_scene_within_sample_ranges(family, seed):

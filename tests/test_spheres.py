@@ -111,7 +111,7 @@ def obstacle_lists(draw):
     return out
 
 
-@settings(max_examples=12, deadline=None)
+@settings(deadline=None)
 @given(obs=obstacle_lists(), seed=st.integers(0, 2**16), model=st.sampled_from(["capsule", "box", "cylinder"]),
        padding=st.sampled_from([0.0, 0.02]))
 def test_random_obstacles_equal_reference(obs, seed, model, padding):
@@ -121,7 +121,7 @@ def test_random_obstacles_equal_reference(obs, seed, model, padding):
     assert np.array_equal(got, ref)
 
 
-@settings(max_examples=10, deadline=None)
+@settings(deadline=None)
 @given(seed=st.integers(0, 2**16))
 def test_padding_and_self_collision_monotone(seed):
     p, obs, model = mbm_problems("table_pick")[0]

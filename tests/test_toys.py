@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from gcsbridge.collision.toys import Ball, Box, PlanarArm, PointWorld, _PolytopeDistance, point_segment_distance
@@ -102,7 +102,6 @@ def test_mixed_obstacles_batched_check_equals_exact_distance(seed, dim, radius):
     assert np.array_equal(free[clear], d[clear] > radius)
 
 
-@settings(max_examples=10)
 @given(seed=seeds, dim=dims)
 def test_polytope_distance_matches_projection_qp(seed, dim):
     rng = np.random.default_rng(seed)
@@ -193,7 +192,6 @@ def test_planar_arm_forward_kinematics():
     np.testing.assert_allclose(P[1], [[0, 0], [1, 0], [1.5, 0]], atol=1e-12)
 
 
-@settings(max_examples=10)
 @given(seed=seeds, links=st.sampled_from([2, 3]), link_radius=st.sampled_from([0.0, 0.05]))
 def test_planar_arm_exact_vs_dense_sampling(seed, links, link_radius):
     rng = np.random.default_rng(seed)
