@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _repr
 from .errors import EmptySetError, InvalidInputError, SolverError, UnboundedSetError
 from .sets import HPolyhedron
 
@@ -149,6 +150,11 @@ class TrajectoryVerification:
     def colliding_fraction(self) -> float:
         """Colliding edges / edges checked."""
         return float(self.colliding_edges.size) / max(self.num_edges, 1)
+
+    def __repr__(self) -> str:
+        return (f"TrajectoryVerification(ok={self.ok}, step={self.step:.4g}, edges={self.num_edges}, colliding edges="
+                f"{int(np.size(self.colliding_edges))}, colliding configurations={self.num_colliding}, stretches="
+                f"{len(self.stretches)}, {self.method}, {self.checker}, {_repr.seconds(self.seconds)})")
 
     def summary(self) -> str:
         if self.ok:
@@ -276,6 +282,8 @@ class CutPlane:
     boundary_point: np.ndarray
     origin: str
     round: int
+
+    __repr__ = _repr.dataclass_repr
 
 
 def _bisect(origin: np.ndarray, target: np.ndarray, checker: Any, steps: int) -> np.ndarray:
@@ -491,6 +499,8 @@ class FallbackPatch:
     duration: float
     status: str
     seconds: float
+
+    __repr__ = _repr.dataclass_repr
 
 
 def _split_at_waypoints(stretches, times, waypoint_times) -> list[tuple[int, int]]:
@@ -714,6 +724,8 @@ class RepairRound:
     num_undone: int = 0
     """Cut regions restored because their cuts disconnected start and goal (``rebridge=False``)."""
 
+    __repr__ = _repr.dataclass_repr
+
 
 @dataclasses.dataclass(frozen=True)
 class RepairResult:
@@ -765,6 +777,21 @@ class RepairResult:
     @property
     def num_rounds(self) -> int:
         return len(self.rounds)
+
+    def __repr__(self) -> str:
+        return (f"RepairResult(status={self.status.name}, rounds={len(self.rounds)}, planes={len(self.planes)}, "
+                f"patches={len(self.patches)}, bridging={len(self.bridging)}, verified={bool(self.verification.ok)}, "
+                f"{_repr.seconds(self.seconds)})")
+
+    def summary(self) -> str:
+        """A few lines: status and message, rounds, cuts, fallback patches, the final check."""
+        lines = [f"repair: {self.status.name}" + (f": {self.message}" if self.message else ""),
+                 f"  rounds: {len(self.rounds)}; planes cut: {len(self.planes)}; re-bridging runs: "
+                 f"{len(self.bridging)}; fallback patches: {len(self.patches)}",
+                 f"  final check: {self.verification.summary()}",
+                 f"  time: {_repr.seconds(self.seconds)} (rounds {_repr.seconds(self.seconds_rounds)}, fallback "
+                 f"{_repr.seconds(self.seconds_fallback)})"]
+        return "\n".join(lines)
 
 
 def _result_with(initial_trajectory: Any):

@@ -330,7 +330,7 @@ def test_every_result_of_a_plan_prints_on_one_screen():
     r = _check_short(res)
     assert r.startswith("PlanResult(status=SUCCESS") and "regions=3 (2 initial, +1)" in r
     b = res.bridging[0]
-    for obj in (b, b.times, b.iterations, b.pair_log[0], b.pair_log[0].inflation, res.trajopt):
+    for obj in (b, b.times, b.iterations, b.pair_log[0], b.pair_log[0].inflation, res.trajopt, res.verification):
         _check_short(obj)
     assert repr(b.times).count(" s") == 4 and "e-0" not in repr(b.times)  # rounded seconds, no raw floats
     assert "GcsBridgingResult(status=START_GOAL_CONNECTED" in repr(b) or "status=CONNECTED" in repr(b)
@@ -500,3 +500,24 @@ def test_initial_map_logs_on_the_inflate_stage_logger(caplog):
     text = [r.getMessage() for r in caplog.records if r.name == "gcsbridge.inflate"]
     assert any("start and goal regions inflated" in t for t in text)
     assert any(t.startswith("initial map: ") and "components" in t for t in text)
+
+
+def test_repair_results_print_on_one_screen():
+    """A plan whose first trajectory collides (regions overlapping inside an obstacle) and gets repaired."""
+    from gcsbridge.api import plan
+    from gcsbridge.collision.toys import Box, PointWorld
+    from gcsbridge.gcs import GcsTrajoptOptions
+    from gcsbridge.sets import HPolyhedron
+
+    world = PointWorld([0, 0], [1, 1], [Box.from_bounds([0.45, 0.3], [0.55, 0.7])])
+    regions = [HPolyhedron.from_box([0, 0], [0.6, 1]), HPolyhedron.from_box([0.4, 0], [1, 1]),
+               HPolyhedron.from_box([0.3, 0.75], [0.7, 1])]
+    res = plan(checker=world, start=[0.1, 0.5], goal=[0.9, 0.5], regions=regions, inflator="convex", rng=0,
+               trajopt_options=GcsTrajoptOptions(order=1, velocity_lower=-1.0, velocity_upper=1.0))
+    assert res.repair is not None and res.initial_verification is not None and not res.initial_verification.ok
+    r = _check_short(res.repair)
+    assert r.startswith("RepairResult(status=")
+    _check_short(res.initial_verification)
+    for obj in (*res.repair.rounds, *res.repair.planes, *res.repair.patches):
+        _check_short(obj)
+    assert "repair: " in res.summary()
