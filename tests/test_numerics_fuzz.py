@@ -208,7 +208,7 @@ def make_pair(seed: int, index: int) -> Pair:
             P, Q = Q, P
     else:  # near_parallel: a face of Q nearly parallel to a face of P, across a tiny gap / overlap
         u = _unit(rng, dim)
-        _, h = support_point(P, u)
+        xs, h = support_point(P, u)
         eps = float(10.0 ** rng.uniform(-9.0, -3.0))
         u2 = u + eps * _unit(rng, dim)
         u2 /= np.linalg.norm(u2)
@@ -217,8 +217,8 @@ def make_pair(seed: int, index: int) -> Pair:
         Q = Qb.add_halfspaces(-u2[None, :], [-(h + g)])  # u2^T x >= h + g
         # and P itself gets a second, nearly parallel copy of its face u (a near-duplicate row)
         P = P.add_halfspaces(u2[None, :] * 3.0, [3.0 * (h + abs(g))])
-        if oracle_chebyshev_radius(Q) is None:  # the extra face emptied Q: use the face alone, bounded by a box
-            Q = HPolyhedron.from_box(c - 4.0, c + 4.0).add_halfspaces(-u2[None, :], [-(h + g)])
+        if oracle_chebyshev_radius(Q) is None:  # the extra face emptied Q: the face alone, in a box around the
+            Q = HPolyhedron.from_box(xs - 4.0, xs + 4.0).add_halfspaces(-u2[None, :], [-(h + g)])  # support point
     # disjoint pairs: a similarity map (rotation and scale), so that the exact gap is known after the map
     M, c0, L, s = _frame(rng, dim, isotropic=(kind == "disjoint"))
     gap = gap * s if gap is not None else None
