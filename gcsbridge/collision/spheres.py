@@ -918,6 +918,8 @@ class SphereRobotChecker(BatchCollisionChecker):
                 keep[row:row + len(b["C"]), start[kind] + idx] = True
             row += len(b["C"])
         thr[~keep] = -1.0
+        thr_all = np.full((len(r), nO), -1.0)  # static spheres (checked once, at construction) never hit here
+        thr_all[mv] = thr
         used = np.flatnonzero(keep.any(axis=0))  # obstacles no moving sphere may hit are dropped
         kind_of = np.repeat(np.arange(4), [nb, ns, nc, len(o.cyl_c)])[used]
         sl = {k: np.flatnonzero(kind_of == j) for j, k in enumerate(("box", "sphere", "capsule", "cylinder"))}
@@ -927,7 +929,7 @@ class SphereRobotChecker(BatchCollisionChecker):
                                np.stack([o.cyl_r, np.zeros(len(o.cyl_c)), o.cyl_hl], axis=1).reshape(-1, 3)])[used]
         self._dense = dict(
             plan=plan, sph_slot=_rows(plan, [slot[li] for li in root]), Ch=Ch, mv=mv,
-            all_moving=len(mv) == len(r), W=W[:, cols3], nO=len(used), thr=thr[:, used].ravel(),
+            W=W[:, cols3], nO=len(used), thr=thr_all[:, used].ravel(),
             sl={k: v for k, v in sl.items() if len(v)}, half=half,
             ia=ia, ib=ib, thr_self=(r[ia] + r[ib] + pad) ** 2, r_all=r,
             extras=None if ex is None else self._small_extras_tables(ex, slot),
@@ -940,10 +942,9 @@ class SphereRobotChecker(BatchCollisionChecker):
         n = Q.shape[0]
         Ts = self.robot._fk_fast(Q, D["plan"], raw=True)  # (n, rows, 4, 4); body k is row _rows(plan, k)
         Xh = np.matmul(Ts[:, D["sph_slot"]], D["Ch"])[..., 0]  # (n, S, 4) homogeneous world centres
-        Xm = Xh if D["all_moving"] else Xh[:, D["mv"]]
         hit = np.zeros(n, dtype=bool)
         if D["nO"]:
-            loc = np.matmul(Xm, D["W"]).reshape(n, Xm.shape[1], D["nO"], 3)  # every sphere in every obstacle frame
+            loc = np.matmul(Xh, D["W"]).reshape(n, Xh.shape[1], D["nO"], 3)  # every sphere in every obstacle frame
             # boxes, spheres (half extents 0) and capsules (0, 0, L/2: the distance to a segment is the distance
             # to that degenerate box) share one kernel; their radii are in the thresholds
             q = np.abs(loc)
@@ -957,10 +958,13 @@ class SphereRobotChecker(BatchCollisionChecker):
                 dr = np.maximum(np.hypot(L[..., 0], L[..., 1]) - D["half"][c, 0], 0.0)
                 dz = np.maximum(np.abs(L[..., 2]) - D["half"][c, 2], 0.0)
                 s2[:, :, c] = dr * dr + dz * dz
-            hit |= np.logical_or.reduce(s2.reshape(n, -1) < D["thr"], axis=1)
+            cmp = s2.reshape(n, -1) < D["thr"]
+            if n == 1:
+                if cmp.any():
+                    return hit
+            else:
+                hit |= np.logical_or.reduce(cmp, axis=1)
         if n == 1:  # one configuration: stop at the first test that finds a collision
-            if hit[0]:
-                return ~hit
             if len(D["ia"]):
                 dlt = np.take(Xh, D["ia"], axis=1)
                 dlt -= np.take(Xh, D["ib"], axis=1)
