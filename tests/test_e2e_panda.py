@@ -30,7 +30,7 @@ import pytest
 yourdfpy = pytest.importorskip("yourdfpy")
 pytest.importorskip("fcl")
 
-from gcsbridge.api import PlanStatus, plan  # noqa: E402
+from gcsbridge.api import VERIFIED_STATUSES, plan  # noqa: E402
 from gcsbridge.bench.bridging import QUICK_BRIDGING, QUICK_IRIS_ZO, options_from_dict  # noqa: E402
 from gcsbridge.bridging import GcsBridgingOptions  # noqa: E402
 from gcsbridge.robots import load_robot  # noqa: E402
@@ -38,7 +38,7 @@ from gcsbridge.scenes.generators import make_checker  # noqa: E402
 from gcsbridge.scenes.mbm import load_mbm_problem  # noqa: E402
 
 STEP = 0.01  # rad between consecutive re-checked configurations (the planner's checker resolution is 0.05)
-PROBLEMS = [("table_pick", 0)]
+PROBLEMS = [("table_pick", 0), ("box", 0)]  # box/0 exercises the repair path (SUCCESS_WITH_FALLBACK when written)
 
 
 # ------------------------------------------------------------------------------------------ independent FK
@@ -217,9 +217,6 @@ def test_independent_fk_matches_yourdfpy_and_finds_collisions(urdf_spheres):
     assert np.mean(ours == theirs) >= 0.995, np.mean(ours == theirs)
 
 
-# XFAIL until plan() verifies/repairs its trajectory (the safe-trajectory issue): on main before that work the
-# trajectory of table_pick/0 has 204 of 1024 re-checked configurations in collision. Remove this marker then.
-@pytest.mark.xfail(strict=False, reason="plan() does not yet verify/repair the GCS trajectory (safe-trajectory issue)")
 @pytest.mark.parametrize("family,index", PROBLEMS)
 def test_panda_plan_trajectory_is_collision_free(family, index, urdf_spheres):
     sc = load_mbm_problem(family, index)
@@ -227,7 +224,8 @@ def test_panda_plan_trajectory_is_collision_free(family, index, urdf_spheres):
     opts = options_from_dict(GcsBridgingOptions, {**QUICK_BRIDGING, "stop_when_start_goal_connected": True})
     res = plan(checker=checker, start=sc.start, goal=sc.goals[0], inflator="iris_zo",
                inflator_options=QUICK_IRIS_ZO, bridging_options=opts, rng=0)
-    assert res.status is PlanStatus.SUCCESS and res.trajectory is not None
+    # plan() verifies (and if needed repairs) its trajectory; only these statuses promise a collision-free one
+    assert res.status in VERIFIED_STATUSES and res.trajectory is not None, res.status
     traj = res.trajectory
     Q = dense_samples(traj, STEP)
     np.testing.assert_allclose(Q[0], sc.start, atol=1e-6)
@@ -246,7 +244,7 @@ def test_panda_plan_trajectory_is_collision_free(family, index, urdf_spheres):
     # (3) python-fcl on the collision meshes: reported, not asserted
     fcl_meshes = make_checker(sc, backend="fcl", geometry="meshes")
     mesh_hit = ~fcl_meshes.are_free(Qc)
-    msg = (f"{family}/{index}: {len(Qc)} configurations <= {STEP} rad apart; in collision: independent spheres "
+    msg = (f"{family}/{index} ({res.status.value}): {len(Qc)} configurations <= {STEP} rad apart; in collision: independent spheres "
            f"{int(ours.sum())}, FCL spheres {int(fcl_hit.sum())}, FCL meshes {int(mesh_hit.sum())}")
     print(msg)
     warnings.warn(msg, UserWarning, stacklevel=1)
