@@ -97,7 +97,8 @@ def oracle_support(P: HPolyhedron, w: np.ndarray) -> float:
 
 def oracle_distance(P: HPolyhedron, Q: HPolyhedron) -> float:
     """``min ||p - q||`` by SCS at 1e-10 on the unit rows (a different solver than gcsbridge's Clarabel; called
-    on sets in the oracle frame, where absolute tolerances are adequate). OSQP on ``||p - q||^2`` was tried
+    on sets in the oracle frame, where absolute tolerances are adequate), or by Clarabel at 1e-12 on the same
+    plain formulation where SCS does not converge. OSQP on ``||p - q||^2`` was tried
     first and is not accurate enough (errors of 1e-5 relative, checked against Clarabel and SCS)."""
     import cvxpy as cp
 
@@ -110,7 +111,11 @@ def oracle_distance(P: HPolyhedron, Q: HPolyhedron) -> float:
     (AP, bP), (AQ, bQ) = rows(P), rows(Q)
     p, q = cp.Variable(n), cp.Variable(n)
     prob = cp.Problem(cp.Minimize(cp.norm(p - q, 2)), [AP @ p <= bP, AQ @ q <= bQ])
-    prob.solve(solver="SCS", eps_abs=1e-10, eps_rel=1e-10, max_iters=200_000)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        prob.solve(solver="SCS", eps_abs=1e-10, eps_rel=1e-10, max_iters=200_000)
+        if prob.status != cp.OPTIMAL:  # SCS not converged (seen once in 10,000 pairs): Clarabel at 1e-12 here
+            prob.solve(solver="CLARABEL", tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12)
     return float(prob.value)
 
 
@@ -321,7 +326,7 @@ def check_pair(pair: Pair, report: Report, *, mve_oracle: bool) -> None:
             if lower < w.distance - band:  # not certified by this direction: an independent QP decides
                 ref = sc * oracle_distance(Po, Qo)
                 if abs(w.distance - ref) > band:
-                    report.fail(lab, f"witness distance {w.distance:.8g}, SCS oracle {ref:.8g} "
+                    report.fail(lab, f"witness distance {w.distance:.8g}, SCS/Clarabel oracle {ref:.8g} "
                                      f"(LP lower bound {lower:.8g})")
         elif marg < -band - 1e-7:
             report.fail(lab, f"disjoint (margin {marg:.3g}) but witness distance 0")
