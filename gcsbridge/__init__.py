@@ -13,6 +13,7 @@ from .errors import (
     InCollisionError,
     InvalidInputError,
     SolverError,
+    SolverFailedError,
     UnboundedSetError,
 )
 from .sets import HPolyhedron, Hyperellipsoid
@@ -39,6 +40,7 @@ __all__ = [
     "InCollisionError",
     "InvalidInputError",
     "SolverError",
+    "SolverFailedError",
     "UnboundedSetError",
     "__version__",
 ]
