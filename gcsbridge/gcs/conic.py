@@ -18,6 +18,18 @@ the stored sparse matrix (no rebuild) and calls the solver:
 
 Statuses use CVXPY's strings (``"optimal"``, ``"optimal_inaccurate"``, ``"infeasible"``, ...,
 ``"solver_error"``); a solver failure is a status, never an exception.
+
+Fallback chain (``docs/numerics.md``)
+    A definite answer is ``optimal``, ``infeasible`` or ``unbounded``. On anything else from the first solve
+    (Clarabel's ``NumericalError``, ``InsufficientProgress``, ``MaxIterations``, ``MaxTime``, ``AlmostSolved``,
+    ``AlmostPrimalInfeasible``, ``AlmostDualInfeasible``, ``Unsolved``, a panic) :meth:`ConicProgram.solve` retries
+    Clarabel with each of :data:`gcsbridge._lp.CONIC_RETRY_SETTINGS` ``["CLARABEL"]`` (merged over the caller's
+    options), then hands the same matrices, as one CVXPY problem, to :func:`gcsbridge._lp.solve_cvxpy` with the
+    other installed solvers of :data:`gcsbridge._lp.CONIC_FALLBACK_ORDER` (ECOS, SCS) and their settings. The
+    first definite answer wins and is named in :attr:`ConicSolution.solver`; if only an ``AlmostSolved`` answer
+    came back it is returned as ``optimal_inaccurate`` (logged on ``"gcsbridge.solvers"``); if nothing answers the
+    status is ``"solver_error"`` and the message names every attempt. A first solve that answers costs nothing
+    extra (one status comparison).
 """
 
 from __future__ import annotations
@@ -25,7 +37,6 @@ from __future__ import annotations
 import dataclasses
 import logging
 import time
-import warnings
 from typing import Any, Mapping, NamedTuple, Sequence
 
 import numpy as np
@@ -52,6 +63,8 @@ CLARABEL_STATUS = {
 """Clarabel's ``SolverStatus`` names mapped to CVXPY's status strings (as CVXPY's own Clarabel interface does)."""
 
 _OK = ("optimal", "optimal_inaccurate")
+_DEFINITE = ("optimal", "infeasible", "unbounded")
+_BAD_SETTING = "Clarabel: bad setting"
 _CVXPY_ONLY_OPTIONS = ("accept_unknown", "use_quad_obj")
 
 
@@ -160,6 +173,11 @@ class ConicSolution:
     setup_seconds : float
         Time spent writing the data and setting the solver up (for CVXPY solvers: its compilation).
     message : str
+    solver : str
+        The solver (and settings) that gave this answer, e.g. ``"CLARABEL"``,
+        ``"CLARABEL(max_step_fraction=0.95)"`` or ``"SCS"`` (the fallback chain of the module docstring).
+    attempts : tuple of (str, str)
+        ``(solver and settings, outcome)`` of every try before the answer (empty when the first solve answered).
     """
 
     status: str
@@ -168,6 +186,8 @@ class ConicSolution:
     solve_seconds: float
     setup_seconds: float = 0.0
     message: str = ""
+    solver: str = ""
+    attempts: tuple = ()
 
     @property
     def ok(self) -> bool:
@@ -357,15 +377,69 @@ class ConicProgram:
         self.b = bb
 
     def solve(self, solver: str, solver_options: Mapping[str, Any] | None = None,
-              params: Mapping[str, np.ndarray] | None = None) -> ConicSolution:
-        """Solve with ``solver`` (``"CLARABEL"`` directly; anything else through CVXPY); never raises on failure."""
+              params: Mapping[str, np.ndarray] | None = None, *, fallback: bool = True) -> ConicSolution:
+        """Solve with ``solver`` (``"CLARABEL"`` directly; anything else through CVXPY); never raises on failure.
+
+        When the first solve gives no definite answer and ``fallback`` is true, the fallback chain of the module
+        docstring runs; :attr:`ConicSolution.solver` names the step that answered.
+        """
         t0 = time.perf_counter()
         if params is not None:
             self.set_parameters(params)
         opts = dict(solver_options or {})
-        if solver.upper() == "CLARABEL" and self.integer.size == 0:
-            return self._solve_clarabel(opts, t0)
-        return self._solve_cvxpy(solver, opts, t0)
+        name = solver.upper()
+        if name == "CLARABEL" and self.integer.size == 0:
+            res = self._solve_clarabel(dict(opts), t0)
+            if res.status in _DEFINITE or not fallback or res.message.startswith(_BAD_SETTING):  # fast path
+                return res
+            return self._clarabel_fallback(opts, res, t0)
+        return self._solve_cvxpy(name, opts, t0, fallback=fallback)
+
+    def _clarabel_fallback(self, opts: dict, first: ConicSolution, t0: float) -> ConicSolution:
+        """The chain after a first Clarabel solve without a definite answer (module docstring)."""
+        from .._lp import CONIC_FALLBACK_ORDER, CONIC_RETRY_SETTINGS, _fmt_opts, _installed_cvxpy_solvers, _log
+
+        what = f"GCS conic program ({self.num_vars} variables, {self.num_rows} rows)"
+        attempts = [("CLARABEL", first.message or first.status)]
+        _log.debug("%s: CLARABEL returned %s; trying the fallback chain", what, first.message or first.status)
+        inaccurate = first if first.status == "optimal_inaccurate" else None
+        solve_s = first.solve_seconds
+        for extra in CONIC_RETRY_SETTINGS.get("CLARABEL", []):
+            label = f"CLARABEL({_fmt_opts(extra)})"
+            res = self._solve_clarabel({**opts, **extra}, time.perf_counter())
+            solve_s += res.solve_seconds
+            if res.status in _DEFINITE:
+                _log.debug("%s: answered by %s after %s", what, label, attempts)
+                return dataclasses.replace(res, solver=label, attempts=tuple(attempts), solve_seconds=solve_s,
+                                           setup_seconds=time.perf_counter() - t0 - solve_s)
+            attempts.append((label, res.message or res.status))
+            _log.debug("%s: %s returned %s", what, label, res.message or res.status)
+            if res.status == "optimal_inaccurate" and inaccurate is None:
+                inaccurate = dataclasses.replace(res, solver=label)
+        installed = _installed_cvxpy_solvers()
+        others = [s.upper() for s in CONIC_FALLBACK_ORDER if s.upper() != "CLARABEL" and s.upper() in installed]
+        res = None
+        if others:  # the same matrices through CVXPY, with the other solvers of the chain
+            res = self._solve_cvxpy(others[0], {}, time.perf_counter(), fallback=True, fallback_solvers=others,
+                                    first_options=None)
+            attempts += list(res.attempts)
+            if res.status not in _DEFINITE and not res.attempts:
+                attempts.append((others[0], res.message or res.status))
+            solve_s += res.solve_seconds
+        if res is not None and (res.status in _DEFINITE or (res.status == "optimal_inaccurate" and res.x is not None)):
+            _log.debug("%s: answered by %s after %s", what, res.solver, attempts)
+            return dataclasses.replace(res, attempts=tuple(attempts), solve_seconds=solve_s,
+                                       setup_seconds=time.perf_counter() - t0 - solve_s)
+        if inaccurate is not None:
+            _log.debug("%s: no definite answer; accepting the AlmostSolved answer of %s (tried %s)", what,
+                       inaccurate.solver or "CLARABEL", attempts)
+            return dataclasses.replace(inaccurate, solver=inaccurate.solver or "CLARABEL", attempts=tuple(attempts),
+                                       message=f"AlmostSolved (no definite answer from {len(attempts)} attempts)",
+                                       solve_seconds=solve_s, setup_seconds=time.perf_counter() - t0 - solve_s)
+        tried = "; ".join(f"{lab}: {out}" for lab, out in attempts)
+        return ConicSolution("solver_error", None, float("nan"), solve_s, time.perf_counter() - t0 - solve_s,
+                             f"no solver gave a definite answer for the {self.num_rows}x{self.num_vars} program; "
+                             f"tried {tried}", solver="", attempts=tuple(attempts))
 
     def _solve_clarabel(self, opts: dict, t0: float) -> ConicSolution:
         import clarabel
@@ -379,7 +453,7 @@ class ConicProgram:
                 setattr(settings, key, val)
             except (AttributeError, TypeError) as exc:
                 return ConicSolution("solver_error", None, float("nan"), 0.0, time.perf_counter() - t0,
-                                     f"Clarabel: bad setting {key!r}: {exc}")
+                                     f"{_BAD_SETTING} {key!r}: {exc}")
         cones = []
         if self.zero:
             cones.append(clarabel.ZeroConeT(self.zero))
@@ -400,14 +474,20 @@ class ConicProgram:
         t2 = time.perf_counter()
         status = CLARABEL_STATUS.get(str(sol.status), "solver_error")
         if status not in _OK:
-            return ConicSolution(status, None, float("nan"), t2 - t1, t1 - t0, f"Clarabel: {sol.status}")
+            return ConicSolution(status, None, float("nan"), t2 - t1, t1 - t0, f"Clarabel: {sol.status}",
+                                 solver="CLARABEL")
         x = np.asarray(sol.x, dtype=float)
-        if status == "optimal_inaccurate":
-            log.info("Clarabel returned AlmostSolved (%d variables, %d rows)", n, self.num_rows)
-        return ConicSolution(status, x, float(self.c @ x) + self.offset, t2 - t1, t1 - t0)
+        return ConicSolution(status, x, float(self.c @ x) + self.offset, t2 - t1, t1 - t0,
+                             "" if status == "optimal" else f"Clarabel: {sol.status}", solver="CLARABEL")
 
-    def _solve_cvxpy(self, solver: str, opts: dict, t0: float) -> ConicSolution:
+    def _solve_cvxpy(self, solver: str, opts: dict, t0: float, *, fallback: bool = True,
+                     fallback_solvers: Sequence[str] | None = None, first_options: Any = "user") -> ConicSolution:
+        """The same matrices as one CVXPY problem, solved by :func:`gcsbridge._lp.solve_cvxpy` (its chain when
+        ``fallback``); a failure of the whole chain is a ``"solver_error"`` status naming the attempts."""
         import cvxpy as cp
+
+        from .._lp import CONIC_FALLBACK_ORDER, CONIC_FALLBACK_SETTINGS, solve_cvxpy
+        from ..errors import InvalidInputError, SolverFailedError
 
         n = self.num_vars
         x = cp.Variable(n)
@@ -436,21 +516,29 @@ class ConicProgram:
                 k = j
         prob = cp.Problem(cp.Minimize(self.c @ x), cons)
         t1 = time.perf_counter()
-        msg = ""
+        msg, label, attempts = "", solver, ()
+        if first_options is None:  # a fallback step of the Clarabel chain: the solver's own fallback settings
+            opts = dict(CONIC_FALLBACK_SETTINGS.get(solver, {}))
+        order = CONIC_FALLBACK_ORDER if fallback_solvers is None else fallback_solvers
         try:
-            with warnings.catch_warnings():
-                warnings.filterwarnings("ignore", message="Solution may be inaccurate")
-                prob.solve(solver=solver, **opts)
-            status = prob.status
-        except cp.error.SolverError as exc:
+            sol = solve_cvxpy(prob, solver=solver, solver_options=opts, fallback=fallback, fallback_solvers=order,
+                              what=f"GCS conic program ({n} variables, {self.num_rows} rows)",
+                              shape=(self.num_rows, n))
+            status, label, attempts = sol.status, sol.solver, sol.attempts
+        except SolverFailedError as exc:
+            status, msg, attempts = "solver_error", str(exc), exc.attempts
+            label = ""
+        except InvalidInputError as exc:  # unknown solver or options it rejects: a status, as for Clarabel
             status, msg = "solver_error", str(exc)
+            label = ""
         t2 = time.perf_counter()
         comp = min(float(getattr(prob, "compilation_time", None) or 0.0), t2 - t1)
         if status not in _OK or x.value is None:
             return ConicSolution(status if status not in _OK else "solver_error", None, float("nan"),
-                                 t2 - t1 - comp, t1 - t0 + comp, msg)
+                                 t2 - t1 - comp, t1 - t0 + comp, msg, solver=label, attempts=tuple(attempts))
         xv = np.asarray(x.value, dtype=float)
-        return ConicSolution(status, xv, float(self.c @ xv) + self.offset, t2 - t1 - comp, t1 - t0 + comp, msg)
+        return ConicSolution(status, xv, float(self.c @ xv) + self.offset, t2 - t1 - comp, t1 - t0 + comp, msg,
+                             solver=label, attempts=tuple(attempts))
 
 
 def selector(rows, cols, shape, vals=None) -> Coo:

@@ -327,6 +327,8 @@ class RelaxationSolution:
         Perspective copies, shape ``(E, dx)`` (rows of edges without a tail / head region are NaN).
     solve_seconds : float
     message : str
+    solver : str
+        The solver (and settings) that answered, from the fallback chain of :mod:`gcsbridge.gcs.conic`.
     """
 
     status: str
@@ -336,6 +338,7 @@ class RelaxationSolution:
     Z: np.ndarray | None
     solve_seconds: float
     message: str = ""
+    solver: str = ""
 
     @property
     def ok(self) -> bool:
@@ -498,7 +501,8 @@ class GcsConvexProgram:
         self.compiled = True
         self.last_compile_seconds = res.setup_seconds
         if not res.ok:
-            return RelaxationSolution(res.status, float("nan"), None, None, None, res.solve_seconds, res.message)
+            return RelaxationSolution(res.status, float("nan"), None, None, None, res.solve_seconds, res.message,
+                                      res.solver)
         dx = self.form.dx
         E = len(self.edges)
         x = res.x
@@ -507,4 +511,4 @@ class GcsConvexProgram:
         Z = np.full((E, dx), np.nan)
         Y[self._y_phi] = x[self._y_off : self._y_off + self._Ey * dx].reshape(-1, dx)
         Z[self._z_phi] = x[self._z_off : self._z_off + self._Ez * dx].reshape(-1, dx)
-        return RelaxationSolution(res.status, res.cost, phi, Y, Z, res.solve_seconds, res.message)
+        return RelaxationSolution(res.status, res.cost, phi, Y, Z, res.solve_seconds, res.message, res.solver)

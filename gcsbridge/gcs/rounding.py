@@ -227,12 +227,15 @@ class RestrictionSolution:
         ``sum_i c(x_i)`` evaluated at the solution (``nan`` unless solved).
     X : numpy.ndarray or None, shape (len(path), dx)
         Vertex values ``(p_0..p_N, h)`` per region.
+    solver : str
+        The solver (and settings) that answered, from the fallback chain of :mod:`gcsbridge.gcs.conic`.
     """
 
     path: tuple[int, ...]
     status: str
     cost: float
     X: np.ndarray | None
+    solver: str = ""
 
     @property
     def ok(self) -> bool:
@@ -314,8 +317,8 @@ def solve_convex_restrictions(
         build += res.setup_seconds
         solve += res.solve_seconds
         if not res.ok:
-            out.append(RestrictionSolution(p, res.status, float("nan"), None))
+            out.append(RestrictionSolution(p, res.status, float("nan"), None, res.solver))
             continue
         X = res.x[: len(p) * dx].reshape(len(p), dx)
-        out.append(RestrictionSolution(p, res.status, float(form.vertex_cost(X).sum()), X))
+        out.append(RestrictionSolution(p, res.status, float(form.vertex_cost(X).sum()), X, res.solver))
     return out, build, solve

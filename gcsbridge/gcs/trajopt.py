@@ -253,6 +253,10 @@ class GcsTrajoptResult:
     legs : tuple of GcsTrajoptResult
         One result per start -> goal leg when a sequence of goals was given (empty otherwise).
     solver : str
+        The solver that answered (``docs/numerics.md``): the requested one (e.g. ``"CLARABEL"``) when its first
+        solve answered, else the fallback step that did (``"CLARABEL(max_step_fraction=0.95)"``, ``"SCS"``, ...);
+        ``"relaxation: A; restriction: B"`` when the relaxation and the returned restriction were answered by
+        different steps. On failure, the requested solver.
     options : GcsTrajoptOptions
     verification : gcsbridge.repair.TrajectoryVerification or None
         Dense check of the trajectory when a ``checker`` was given (colliding configurations, times, regions).
@@ -592,10 +596,13 @@ class GcsTrajectoryOptimizer:
         assert X is not None
         traj = Trajectory(X[:, : n * K].reshape(-1, K, n), np.maximum(X[:, form.h_index], 0.0), 0.0, best.path)
         relax = best.cost if prog.integer else sol.cost
+        used = sol.solver or self.solver
+        if best.solver and best.solver != used:
+            used = f"relaxation: {used}; restriction: {best.solver}"
         return GcsTrajoptResult(
             status=GcsTrajoptStatus.SUCCESS, trajectory=traj, cost=best.cost, relaxation_cost=relax,
             gap=_gap(best.cost, relax), region_path=best.path, build_seconds=build, solve_seconds=solve,
-            num_paths_tried=len(paths), message="", solver=self.solver, options=self.options,
+            num_paths_tried=len(paths), message="", solver=used, options=self.options,
             start_components=Sc, goal_components=Tc, **kw,
         )
 
