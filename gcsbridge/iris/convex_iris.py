@@ -129,23 +129,30 @@ class _ClosestPoint:
         )
         self._solver = solver
         self._opts = dict(solver_options or {})
+        self._shape = tuple(obstacle.A.shape)
 
     def solve(self, E: Hyperellipsoid) -> tuple[np.ndarray, float]:
-        import cvxpy as cp
+        """Closest point of the obstacle to ``E``'s centre in ``E``'s metric, through
+        :func:`gcsbridge._lp.solve_cvxpy` (its fallback chain; warnings logged at DEBUG on ``"gcsbridge.solvers"``).
+
+        Raises
+        ------
+        SolverFailedError
+            No solver of the chain gave a definite answer (a subclass of :class:`SolverError`).
+        """
+        from .._lp import solve_cvxpy
 
         A = E.A
         if A.shape[0] != A.shape[1]:  # reduce a tall A to a square factor of the same metric
             A = np.linalg.cholesky(E.metric).T
         self._AE.value = A
         self._d.value = A @ E.center
-        try:
-            self._prob.solve(solver=self._solver, **self._opts)
-        except cp.error.SolverError as exc:
-            raise SolverError(f"convex_iris: closest-point QP failed with solver {self._solver}: {exc}") from exc
-        if self._prob.status == cp.INFEASIBLE:
+        sol = solve_cvxpy(self._prob, solver=self._solver, solver_options=self._opts,
+                          what="convex_iris: closest-point QP", shape=self._shape)
+        if sol.status == "infeasible":
             return None, math.inf  # an empty obstacle never collides
-        if self._prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or self._x.value is None:
-            raise SolverError(f"convex_iris: closest-point QP returned status {self._prob.status}")
+        if sol.status not in ("optimal", "optimal_inaccurate") or self._x.value is None:
+            raise SolverError(f"convex_iris: closest-point QP returned status {sol.status} ({sol.solver})")
         x = np.asarray(self._x.value, float)
         return x, float(np.linalg.norm(A @ (x - E.center)))
 

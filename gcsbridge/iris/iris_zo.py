@@ -629,16 +629,21 @@ class _Containment:
         self._solver_options = dict(solver_options or {})
 
     def project(self, p: np.ndarray) -> np.ndarray:
-        """Closest point of ``conv(Q)`` to ``p`` (Euclidean), by a QP."""
-        import cvxpy as cp
+        """Closest point of ``conv(Q)`` to ``p`` (Euclidean), by an SOCP through :func:`gcsbridge._lp.solve_cvxpy`
+        (its fallback chain; solver warnings logged at DEBUG on ``"gcsbridge.solvers"``).
+
+        Raises
+        ------
+        SolverFailedError
+            No solver of the chain gave a definite answer (a subclass of :class:`SolverError`).
+        """
+        from .._lp import solve_cvxpy
 
         self._p.value = np.asarray(p, float)
-        try:
-            self._prob.solve(solver=self._solver, **self._solver_options)
-        except cp.error.SolverError as exc:
-            raise SolverError(f"iris_zo: containment QP failed with solver {self._solver}: {exc}") from exc
-        if self._prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or self._lam.value is None:
-            raise SolverError(f"iris_zo: containment QP returned status {self._prob.status}")
+        sol = solve_cvxpy(self._prob, solver=self._solver, solver_options=self._solver_options,
+                          what="iris_zo: containment QP", shape=self.V.shape)
+        if sol.status not in ("optimal", "optimal_inaccurate") or self._lam.value is None:
+            raise SolverError(f"iris_zo: containment QP returned status {sol.status} ({sol.solver})")
         return self.V.T @ self._lam.value
 
     def plane(self, ellipsoid: Hyperellipsoid, p: np.ndarray, margin: float) -> tuple[np.ndarray, float]:
