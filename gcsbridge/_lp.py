@@ -26,8 +26,10 @@ Fallback chain (``docs/numerics.md``)
     Steps equal to the first are skipped. The solver that answered is ``LPSolution.solver``; if none answers,
     :class:`~gcsbridge.errors.SolverFailedError` names the LP's size and conditioning. ``fallback=False`` keeps
     step 1 only (then a non-answer raises at once). :func:`solve_cvxpy` does the same for a CVXPY problem
-    (conic programs: the MVE log-det program, the closest-point SOCP): other settings of the same solver, then
-    the other installed conic solvers (Clarabel, ECOS, SCS).
+    (conic programs: the MVE log-det program, the closest-point SOCP, the closest-point QPs of ``convex_iris`` and
+    ``iris_zo``): other settings of the same solver, then the other installed conic solvers (Clarabel, ECOS, SCS).
+    The GCS programs (:mod:`gcsbridge.gcs.conic`) call Clarabel directly and, on a non-answer, walk the same
+    settings and solvers (:data:`CONIC_RETRY_SETTINGS`, then :func:`solve_cvxpy`).
 
 Solver warnings
     Warnings raised inside a solve (CVXPY's "Solution may be inaccurate", SciPy's ``OptimizeWarning``) are caught
