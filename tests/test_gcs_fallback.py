@@ -112,3 +112,41 @@ def test_fallback_off_keeps_the_first_status(monkeypatch):
     monkeypatch.setattr(ConicProgram, "_solve_clarabel", lambda self, opts, t0: _fail())
     assert prog.solve("CLARABEL", fallback=False).status == "solver_error"
     assert prog.solve("CLARABEL").ok
+
+
+class _AlmostSolved:
+    """A Clarabel solution reported as AlmostSolved, with the real iterate and chosen residuals."""
+
+    def __init__(self, sol, r_prim):
+        self.status, self.x = "AlmostSolved", sol.x
+        self.obj_val, self.obj_val_dual = sol.obj_val, sol.obj_val_dual
+        self.r_prim, self.r_dual = r_prim, sol.r_dual
+
+
+@pytest.mark.parametrize("r_prim, retried", [(1e-9, False), (1e-3, True)])
+def test_almost_solved_kept_only_within_the_acceptance_tolerance(monkeypatch, reference, r_prim, retried):
+    import clarabel
+
+    from gcsbridge.gcs.conic import ALMOST_SOLVED_ACCEPT
+
+    real = clarabel.DefaultSolver
+    made = []
+
+    class Solver:
+        def __init__(self, *args):
+            self._s = real(*args)
+            made.append(self)
+
+        def solve(self):
+            sol = self._s.solve()
+            return _AlmostSolved(sol, r_prim) if len(made) == 1 else sol  # only the first solve of the query
+
+    monkeypatch.setattr(clarabel, "DefaultSolver", Solver)
+    res = _solve()
+    assert res.status is GcsTrajoptStatus.SUCCESS
+    assert (r_prim > ALMOST_SOLVED_ACCEPT) == retried
+    if retried:
+        assert res.solver.startswith("relaxation: CLARABEL(")
+    else:
+        assert res.solver == "CLARABEL"
+    assert math.isclose(res.cost, reference.cost, rel_tol=1e-6)

@@ -22,7 +22,9 @@ Statuses use CVXPY's strings (``"optimal"``, ``"optimal_inaccurate"``, ``"infeas
 Fallback chain (``docs/numerics.md``)
     A definite answer is ``optimal``, ``infeasible`` or ``unbounded``. On anything else from the first solve
     (Clarabel's ``NumericalError``, ``InsufficientProgress``, ``MaxIterations``, ``MaxTime``, ``AlmostSolved``,
-    ``AlmostPrimalInfeasible``, ``AlmostDualInfeasible``, ``Unsolved``, a panic) :meth:`ConicProgram.solve` retries
+    ``AlmostPrimalInfeasible``, ``AlmostDualInfeasible``, ``Unsolved``, a panic; an ``AlmostSolved`` whose residuals
+    and relative gap are within :data:`ALMOST_SOLVED_ACCEPT` is kept, as ``optimal_inaccurate``, and logged at
+    DEBUG on ``"gcsbridge.solvers"``) :meth:`ConicProgram.solve` retries
     Clarabel with each of :data:`gcsbridge._lp.CONIC_RETRY_SETTINGS` ``["CLARABEL"]`` (merged over the caller's
     options), then hands the same matrices, as one CVXPY problem, to :func:`gcsbridge._lp.solve_cvxpy` with the
     other installed solvers of :data:`gcsbridge._lp.CONIC_FALLBACK_ORDER` (ECOS, SCS) and their settings. The
@@ -65,6 +67,13 @@ CLARABEL_STATUS = {
 _OK = ("optimal", "optimal_inaccurate")
 _DEFINITE = ("optimal", "infeasible", "unbounded")
 _BAD_SETTING = "Clarabel: bad setting"
+_ALMOST_ACCEPTED = "Clarabel: AlmostSolved, accepted"
+
+#: an ``AlmostSolved`` answer of Clarabel is kept without a retry when its primal and dual residuals and its
+#: relative duality gap ``|p - d| / max(1, |p|)`` are all at most this (100 times tighter than Clarabel's own
+#: reduced tolerances, 1e-4 / 5e-5); the GCS relaxations of the bench stop there with residuals ~1e-9 and gaps
+#: ~1e-7 to 1e-8, just short of the 1e-8 default tolerances.
+ALMOST_SOLVED_ACCEPT = 1e-6
 _CVXPY_ONLY_OPTIONS = ("accept_unknown", "use_quad_obj")
 
 
@@ -390,7 +399,7 @@ class ConicProgram:
         name = solver.upper()
         if name == "CLARABEL" and self.integer.size == 0:
             res = self._solve_clarabel(dict(opts), t0)
-            if res.status in _DEFINITE or not fallback or res.message.startswith(_BAD_SETTING):  # fast path
+            if res.status in _DEFINITE or not fallback or res.message.startswith((_ALMOST_ACCEPTED, _BAD_SETTING)):
                 return res
             return self._clarabel_fallback(opts, res, t0)
         return self._solve_cvxpy(name, opts, t0, fallback=fallback)
@@ -408,7 +417,7 @@ class ConicProgram:
             label = f"CLARABEL({_fmt_opts(extra)})"
             res = self._solve_clarabel({**opts, **extra}, time.perf_counter())
             solve_s += res.solve_seconds
-            if res.status in _DEFINITE:
+            if res.status in _DEFINITE or res.message.startswith(_ALMOST_ACCEPTED):
                 _log.debug("%s: answered by %s after %s", what, label, attempts)
                 return dataclasses.replace(res, solver=label, attempts=tuple(attempts), solve_seconds=solve_s,
                                            setup_seconds=time.perf_counter() - t0 - solve_s)
@@ -477,8 +486,21 @@ class ConicProgram:
             return ConicSolution(status, None, float("nan"), t2 - t1, t1 - t0, f"Clarabel: {sol.status}",
                                  solver="CLARABEL")
         x = np.asarray(sol.x, dtype=float)
-        return ConicSolution(status, x, float(self.c @ x) + self.offset, t2 - t1, t1 - t0,
-                             "" if status == "optimal" else f"Clarabel: {sol.status}", solver="CLARABEL")
+        msg = ""
+        if status == "optimal_inaccurate":
+            msg = f"Clarabel: {sol.status}"
+            try:
+                p, d = float(sol.obj_val), float(sol.obj_val_dual)
+                gap = abs(p - d) / max(1.0, abs(p))
+                rp, rd = float(sol.r_prim), float(sol.r_dual)
+            except (AttributeError, TypeError, ValueError):  # pragma: no cover - older clarabel
+                gap = rp = rd = float("inf")
+            if max(gap, rp, rd) <= ALMOST_SOLVED_ACCEPT:
+                msg = f"{_ALMOST_ACCEPTED} (r_prim {rp:.1e}, r_dual {rd:.1e}, gap {gap:.1e})"
+                from .._lp import _log
+
+                _log.debug("GCS conic program (%d variables, %d rows): %s", n, self.num_rows, msg)
+        return ConicSolution(status, x, float(self.c @ x) + self.offset, t2 - t1, t1 - t0, msg, solver="CLARABEL")
 
     def _solve_cvxpy(self, solver: str, opts: dict, t0: float, *, fallback: bool = True,
                      fallback_solvers: Sequence[str] | None = None, first_options: Any = "user") -> ConicSolution:
