@@ -25,6 +25,7 @@ MODULES = [
     ("gcsbridge.iris.convex_iris", "Exact IRIS for convex obstacles"),
     ("gcsbridge.iris.registry", "Region generators by name"),
     ("gcsbridge.rrt_connect", "RRT-Connect"),
+    ("gcsbridge.repair", "Verified trajectories and automatic repair (after GCSTrajOpt)"),
     ("gcsbridge.bridging", "GCS-Bridging (Algorithms 1-3)"),
     ("gcsbridge.gcs", "GCS trajectory optimization (Eq. 5, Eq. 11)"),
     ("gcsbridge.viz", "Plots and HTML viewers"),
