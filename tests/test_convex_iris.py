@@ -5,6 +5,7 @@ from __future__ import annotations
 import pickle
 
 import numpy as np
+from _oracles import lp_overlap_radius
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -25,17 +26,7 @@ def _overlap_radius(P: HPolyhedron, Q: HPolyhedron) -> float:
         return -1.0
 
 
-def _lp_overlap_radius(P: HPolyhedron, Q: HPolyhedron) -> float:
-    """Chebyshev radius of P ∩ Q by scipy's HiGHS (independent of gcsbridge's LPs); -1 if empty."""
-    from scipy.optimize import linprog
-
-    A, b = np.vstack([P.A, Q.A]), np.concatenate([P.b, Q.b])
-    c = np.zeros(A.shape[1] + 1)
-    c[-1] = -1.0
-    out = linprog(c, A_ub=np.hstack([A, np.linalg.norm(A, axis=1)[:, None]]), b_ub=b,
-                  bounds=[(None, None)] * A.shape[1] + [(None, 1e3)], method="highs")
-    assert out.status in (0, 2), out.message
-    return -1.0 if out.status == 2 else float(out.x[-1])
+_lp_overlap_radius = lp_overlap_radius  # scipy oracle (tests/_oracles.py)
 
 
 def test_single_box_known_answer():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from _oracles import lp_chebyshev_radius
 import pytest
 from matplotlib.colors import to_rgb
 
@@ -11,17 +12,7 @@ from gcsbridge.viz import artists_with_gid
 from gcsbridge.viz.plots import trajectory_points
 
 
-def _lp_chebyshev_radius(A, b):
-    """Largest ball radius in ``{x : A x <= b}`` by scipy's HiGHS (not gcsbridge's LPs); -1 when empty."""
-    from scipy.optimize import linprog
-
-    norms = np.linalg.norm(A, axis=1)
-    c = np.zeros(A.shape[1] + 1)
-    c[-1] = -1.0
-    out = linprog(c, A_ub=np.hstack([A, norms[:, None]]), b_ub=b, bounds=[(None, None)] * A.shape[1] + [(None, 1e3)],
-                  method="highs")
-    assert out.status in (0, 2), out.message
-    return -1.0 if out.status == 2 else float(out.x[-1])
+_lp_chebyshev_radius = lp_chebyshev_radius  # scipy oracle (tests/_oracles.py)
 
 
 def _obstacle_polytope(O):

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from _oracles import lp_chebyshev_radius
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -34,18 +35,7 @@ FINE = dataclasses.replace(FAST, binary_inflation=BinaryInflationOptions(batch_s
 IRIS2 = ConvexIrisOptions(max_iterations=2)  # two plane/ellipsoid rounds: exact regions, fast enough for tests
 
 
-def _lp_chebyshev_radius(A, b):
-    """Radius of the largest ball in ``{x : A x <= b}`` by scipy's HiGHS (independent of gcsbridge's LPs); -1 if empty."""
-    from scipy.optimize import linprog
-
-    A, b = np.asarray(A, float), np.asarray(b, float)
-    norms = np.linalg.norm(A, axis=1)
-    c = np.zeros(A.shape[1] + 1)
-    c[-1] = -1.0
-    out = linprog(c, A_ub=np.hstack([A, norms[:, None]]), b_ub=b, bounds=[(None, None)] * A.shape[1] + [(None, 1e3)],
-                  method="highs")
-    assert out.status in (0, 2), out.message
-    return -1.0 if out.status == 2 else float(out.x[-1])
+_lp_chebyshev_radius = lp_chebyshev_radius  # scipy oracle (tests/_oracles.py)
 
 
 def _segment_hits_box(a, b, box, shrink=0.0):

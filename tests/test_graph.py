@@ -6,6 +6,7 @@ import itertools
 
 import networkx as nx
 import numpy as np
+from _oracles import lp_overlap_margin
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -36,18 +37,7 @@ def _random_regions(seed, n, dim=2, spread=4.0):
     ]
 
 
-def _scipy_margin(P, Q):
-    """Chebyshev radius of P ∩ Q by scipy's HiGHS, negative when empty (how far from feasible): independent of
-    gcsbridge.overlap. > 0: the regions overlap with interior; < 0: disjoint."""
-    from scipy.optimize import linprog
-
-    A, b = np.vstack([P.A, Q.A]), np.concatenate([P.b, Q.b])
-    c = np.zeros(A.shape[1] + 1)
-    c[-1] = -1.0
-    out = linprog(c, A_ub=np.hstack([A, np.linalg.norm(A, axis=1)[:, None]]), b_ub=b,
-                  bounds=[(None, None)] * A.shape[1] + [(-1e3, 1e3)], method="highs")
-    assert out.status == 0, out.message
-    return float(out.x[-1])
+_scipy_margin = lp_overlap_margin  # scipy oracle, independent of gcsbridge.overlap (tests/_oracles.py)
 
 
 def _brute_components(regs):

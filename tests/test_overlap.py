@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from _oracles import lp_overlap_margin
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
@@ -105,17 +106,7 @@ def test_empty_region_never_intersects():
 
 
 # ------------------------------------------------------------------ properties
-def _scipy_margin(P, Q):
-    """Chebyshev radius of P ∩ Q by scipy's HiGHS, negative when empty: an oracle independent of gcsbridge."""
-    import scipy.optimize
-
-    A, b = np.vstack([P.A, Q.A]), np.concatenate([P.b, Q.b])
-    c = np.zeros(A.shape[1] + 1)
-    c[-1] = -1.0
-    out = scipy.optimize.linprog(c, A_ub=np.hstack([A, np.linalg.norm(A, axis=1)[:, None]]), b_ub=b,
-                                 bounds=[(None, None)] * A.shape[1] + [(-1e3, 1e3)], method="highs")
-    assert out.status == 0, out.message
-    return float(out.x[-1])
+_scipy_margin = lp_overlap_margin  # scipy oracle, independent of gcsbridge (tests/_oracles.py)
 
 
 @st.composite
