@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["fmt", "dataclass_repr", "dataclass_summary", "seconds", "MAX_REPR"]
+__all__ = ["fmt", "dataclass_repr", "dataclass_summary", "seconds", "trajectory", "MAX_REPR"]
 
 MAX_REPR = 1500
 """Upper bound on the length of a result's ``repr`` (characters): about one screen."""
@@ -36,6 +36,11 @@ def seconds(x: Any) -> str:
     if abs(v) >= 1:
         return f"{v:.1f} s"
     return f"{v:.2g} s"
+
+
+def trajectory(traj: Any) -> str:
+    """``"None"`` or ``"<duration> s, <segments> segments"``: a trajectory inside a result's one-line repr."""
+    return "None" if traj is None else f"{traj.duration:.3g} s, {traj.num_segments} segments"
 
 
 def fmt(v: Any, depth: int = 0) -> str:

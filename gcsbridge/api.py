@@ -271,8 +271,7 @@ class PlanResult:
 
     # ------------------------------------------------------------------ display
     def __repr__(self) -> str:
-        traj = "None" if self.trajectory is None else (
-            f"{self.trajectory.duration:.3g} s, {self.trajectory.num_segments} segments")
+        traj = _repr.trajectory(self.trajectory)
         comps = self.graph.num_components if self.graph is not None else "?"
         t = ", ".join(f"{k} {_repr.seconds(v)}" for k, v in self.seconds.items() if v or k == "total")
         stop = f", stopped_in={self.stopped_in!r}" if self.stopped_in else ""

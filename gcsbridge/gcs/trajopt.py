@@ -292,8 +292,7 @@ class GcsTrajoptResult:
         return self.build_seconds + self.solve_seconds + self.preprocessing_seconds
 
     def __repr__(self) -> str:
-        traj = "None" if self.trajectory is None else (
-            f"{self.trajectory.duration:.3g} s, {self.trajectory.num_segments} segments")
+        traj = _repr.trajectory(self.trajectory)
         ver = "" if self.verification is None else f", verified={bool(self.verification.ok)}"
         legs = f", legs={len(self.legs)}" if self.legs else ""
         return (f"GcsTrajoptResult(status={self.status.name}, cost={_repr.fmt(self.cost)}, relaxation_cost="
