@@ -88,7 +88,30 @@ class _NotAnAnswer(Exception):
     """A back end ended without a definite answer (internal; the fallback chain goes on)."""
 
 
-_local = threading.local()
+_THREAD_CACHES: list[threading.local] = []
+
+
+def thread_cache() -> threading.local:
+    """A per-thread cache of solver objects (compiled CVXPY programs, HiGHS instances), registered so that
+    :func:`reset_solver_caches` can empty it."""
+    cache = threading.local()
+    _THREAD_CACHES.append(cache)
+    return cache
+
+
+def reset_solver_caches() -> None:
+    """Forget the current thread's cached solver objects (compiled CVXPY programs, the shared HiGHS instance).
+
+    A cached program is re-solved from its previous state, so the last digits of an answer (and with them a
+    tie between two ranked pairs) can depend on what the thread solved before. The benchmark harness calls this
+    at the start of every trial, so that trial ``t`` gives the same records in a fresh process, after other
+    trials, or on another worker. Other threads' caches are not touched.
+    """
+    for cache in _THREAD_CACHES:
+        cache.__dict__.clear()
+
+
+_local = thread_cache()
 _HIGHS_INF = np.inf  # highspy.kHighsInf
 
 

@@ -25,13 +25,12 @@ Witness points (one QP)
 from __future__ import annotations
 
 import dataclasses
-import threading
 import time
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ._lp import margin_lps_batched, solve_lp, solve_margin_lp
+from ._lp import margin_lps_batched, solve_lp, solve_margin_lp, thread_cache
 from .errors import EmptySetError, InvalidInputError, SolverError, UnboundedSetError
 from .sets import HPolyhedron, as_region_list
 
@@ -329,7 +328,7 @@ def _qp_frame(P: HPolyhedron, Q: HPolyhedron) -> tuple[np.ndarray, float]:
     return 0.5 * (cP + cQ), float(s)
 
 
-_qp_cache = threading.local()
+_qp_cache = thread_cache()
 
 
 def _pad(m: int) -> int:

@@ -15,13 +15,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import threading
 from typing import Any, Mapping
 
 import numpy as np
 from scipy.special import gammaln
 
-from ._lp import row_norm_ratio, solve_cvxpy, solve_lp, solve_margin_lp
+from ._lp import row_norm_ratio, solve_cvxpy, solve_lp, solve_margin_lp, thread_cache
 from .errors import EmptySetError, InvalidInputError, SolverError, UnboundedSetError
 from .typing import RngLike, as_config, as_configs, as_rng
 
@@ -843,7 +842,7 @@ def _mve_pad(m: int) -> int:
     return -(-m // 128) * 128
 
 
-_mve_cache = threading.local()
+_mve_cache = thread_cache()
 
 
 def _mve_problem(m: int, n: int):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 
 import json
 
@@ -123,11 +122,9 @@ def test_dask_local_cluster(tmp_path):
         files = _sweep(tmp_path, 2, ["direct_line"], executor=client.get_executor())
     recs = harness.read_results(tmp_path / harness.RESULTS_NAME).records
     assert sorted(r["trial"] for r in recs) == [0, 1]
-    # The reference runs in a fresh worker thread too: the dask worker (processes=False) is a new thread with fresh
-    # per-thread solver caches, and a trial's result can depend on what those caches solved before in the same
-    # thread (known issue: cached CVXPY programs with non-unique optima), so compare like with like.
-    with cf.ThreadPoolExecutor(1) as pool:
-        ref = _sweep(tmp_path / "serial", 2, ["direct_line"], executor=pool)
+    # The reference runs serially in this (warm) thread, after whatever it solved before: the harness resets the
+    # per-thread solver caches at each trial, so trial t gives the same records wherever and after whatever it runs.
+    ref = _sweep(tmp_path / "serial", 2, ["direct_line"])
     strip = lambda rs: sorted((r["trial"], r["kind"], r["n_regions_init"], r.get("success")) for r in rs)  # noqa
     assert strip(recs) == strip(harness.read_results(ref.markdown.parent / harness.RESULTS_NAME).records)
     assert files.rows[0].trials + files.rows[0].skipped == 2

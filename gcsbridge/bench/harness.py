@@ -45,6 +45,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from .._lp import reset_solver_caches
 from ..errors import FileFormatError, InvalidInputError
 from ..progress import Progress, ProgressLogHandler, hms
 
@@ -378,6 +379,7 @@ class SweepReport:
 def _collect(trial_fn: Callable | str, config: Mapping[str, Any], trial: int, units: Sequence[str]) -> list[dict]:
     """Run one trial to the end (in a worker) and return all its records."""
     fn = resolve_fn(trial_fn) if isinstance(trial_fn, str) else trial_fn
+    reset_solver_caches()  # trial t must not depend on what this worker solved before
     return list(fn(config, trial, list(units)))
 
 
@@ -487,6 +489,7 @@ def run_sweep(
                 for t, missing in todo:
                     logger.info("trial %d: running %s", t, ", ".join(missing))
                     n_units = 0
+                    reset_solver_caches()  # the same records as in a fresh process or on another worker
                     try:
                         for rec in trial_fn(config, t, missing):
                             writer.write(_stamp(rec, t, missing))
