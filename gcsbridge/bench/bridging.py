@@ -448,14 +448,18 @@ def bridging_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) 
     from ..bridging import gcs_bridging
 
     seed = int(config["seed"])
+    cpu0 = time.thread_time()
     problem, inflator, init, base = _trial_setup(config, trial)
+    # CPU time of this thread (the trial runs serially in one thread): on a shared machine the wall-clock
+    # "seconds" grow with the load, the CPU seconds do not (BLAS threads, if any, are not counted)
+    base["cpu_seconds_initial_map"] = time.thread_time() - cpu0
     graph = init.graph
     if init.start_goal_connected:
         yield {"kind": "skip", "reason": "already_connected", **base}
         return
     options = bridging_options(config)
     for strategy in units:
-        t0 = time.perf_counter()
+        t0, cpu0 = time.perf_counter(), time.thread_time()
         rec: dict[str, Any] = {"kind": "result", "unit": strategy, "strategy": strategy, **base}
         rng = np.random.default_rng(harness.trial_seed(seed, trial, 2))
         try:
@@ -469,7 +473,7 @@ def bridging_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) 
         except Exception as exc:  # a failure of the method on this trial, recorded (not a harness error)
             logger.exception("trial %d, strategy %s raised", trial, strategy)
             rec.update(status="error", success=False, error=f"{type(exc).__name__}: {exc}",
-                       delta_regions=0, seconds=time.perf_counter() - t0)
+                       delta_regions=0, seconds=time.perf_counter() - t0, cpu_seconds=time.thread_time() - cpu0)
             yield rec
             continue
         outcomes: dict[str, int] = {}
@@ -487,6 +491,7 @@ def bridging_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) 
             seconds_rrt=sum(r.times.rrt for r in ran),
             seconds_inflation=sum(r.times.inflation for r in ran),
             seconds_connectivity=sum(r.times.connectivity for r in ran),
+            cpu_seconds=time.thread_time() - cpu0,
             iterations=[sum(r.iterations.outer for r in ran), sum(r.iterations.rrt for r in ran),
                         sum(r.iterations.inflation for r in ran)],
             num_inflations=sum(r.num_inflations for r in ran),
