@@ -90,3 +90,23 @@ def test_retired_module_warns_reexports_and_stays_callable(monkeypatch):
     assert any(issubclass(x.category, DeprecationWarning) and "renamed _gcsb_fake_pkg.newname" in str(x.message)
                for x in w)
     assert old.K is new.K and old(1) == 2 and old.__all__ == ["f", "K"]
+
+
+def test_stage_clock_accumulates_against_perf_counter():
+    import time
+
+    from gcsbridge._timing import StageClock
+
+    clock = StageClock()
+    t0 = time.perf_counter()
+    for _ in range(3):
+        with clock("a"):
+            time.sleep(0.01)
+    with pytest.raises(ValueError), clock("b"):
+        raise ValueError  # a stage that raises still counts its time
+    clock.add("c", 2.5, count=4)
+    outer = time.perf_counter() - t0
+    assert clock.count("a") == 3 and 0.03 <= clock.seconds("a") <= outer
+    assert clock.count("b") == 1 and clock.seconds("c") == 2.5 and clock.count("c") == 4
+    assert clock.seconds("never") == 0.0 and clock.count("never") == 0 and clock.elapsed() >= outer
+    assert "a=" in repr(clock)
