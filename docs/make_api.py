@@ -24,7 +24,7 @@ MODULES = [
     ("gcsbridge.iris.iris_zo", "IRIS-ZO"),
     ("gcsbridge.iris.convex_iris", "Exact IRIS for convex obstacles"),
     ("gcsbridge.iris.registry", "Region generators by name"),
-    ("gcsbridge.rrt_connect", "RRT-Connect"),
+    ("gcsbridge.rrt", "RRT-Connect"),
     ("gcsbridge.repair", "Verified trajectories and automatic repair (after GCSTrajOpt)"),
     ("gcsbridge.bridging", "GCS-Bridging (Algorithms 1-3)"),
     ("gcsbridge.gcs", "GCS trajectory optimization (Eq. 5, Eq. 11)"),

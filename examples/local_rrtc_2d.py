@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gcsbridge.bridging.local_rrtc import LocalRRTCOptions, initial_local_margin, local_box, local_rrtc
+from gcsbridge.bridging.connect import LocalRRTCOptions, initial_local_margin, local_box, local_rrtc
 from gcsbridge.collision.toys import Box, PointWorld
-from gcsbridge.rrt_connect import RRTConnectOptions
+from gcsbridge.rrt import RRTConnectOptions
 from gcsbridge.sets import HPolyhedron
 
 

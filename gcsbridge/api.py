@@ -172,7 +172,7 @@ def plan_preset(name: str) -> PlanPreset:
     ``docs/tutorial.md`` ("Planning for a 7-DoF arm") lists measured times of both on a MotionBenchMaker problem.
     """
     from .bridging import GcsBridgingOptions, LocalRRTCOptions
-    from .rrt_connect import RRTConnectOptions
+    from .rrt import RRTConnectOptions
 
     if name == "fast":
         return PlanPreset(

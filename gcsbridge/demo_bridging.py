@@ -77,7 +77,7 @@ def run_demo_2d(out: str | Path | None = "gcsbridge-out", *, seed: int = 0, stra
     from .gcs import GcsTrajoptOptions, solve_gcs_trajopt
     from .graph import RegionGraph
     from .iris.registry import make_inflator
-    from .rrt_connect import RRTConnectOptions
+    from .rrt import RRTConnectOptions
 
     t_all = time.perf_counter()
     rng_inflate, rng_bridge, rng_gcs = np.random.default_rng(seed).spawn(3)

@@ -544,7 +544,7 @@ def fallback_stretches(
     patches : list of FallbackPatch
     """
     from .gcs.trajectory import Trajectory
-    from .rrt_connect import RRTConnectOptions, rrt_connect
+    from .rrt import RRTConnectOptions, rrt_connect
     from .typing import as_rng
 
     step = verification.step

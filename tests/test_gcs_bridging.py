@@ -26,7 +26,7 @@ from gcsbridge.collision.toys import Box, PointWorld
 from gcsbridge.errors import InvalidInputError
 from gcsbridge.graph import RegionGraph
 from gcsbridge.iris.convex_iris import ConvexIrisOptions, ConvexObstacleIris
-from gcsbridge.rrt_connect import RRTConnectOptions
+from gcsbridge.rrt import RRTConnectOptions
 from gcsbridge.sets import HPolyhedron
 
 FAST_RRT = LocalRRTCOptions(n_maxiter=2, n_restart=2, rrt=RRTConnectOptions(max_iterations=400, max_seconds=5.0))

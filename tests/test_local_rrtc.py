@@ -11,7 +11,7 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from _rrtc_worlds import BoxWorld, box_worlds, wall_world
-from gcsbridge.bridging.local_rrtc import (
+from gcsbridge.bridging.connect import (
     BridgeStatus,
     LocalRRTCOptions,
     WitnessDefect,
@@ -26,7 +26,7 @@ from gcsbridge.bridging.local_rrtc import (
     validate_witness_points,
 )
 from gcsbridge.errors import InvalidInputError
-from gcsbridge.rrt_connect import RRTConnectOptions
+from gcsbridge.rrt import RRTConnectOptions
 from gcsbridge.sets import HPolyhedron
 
 OPTS = LocalRRTCOptions(n_maxiter=3, n_restart=2, rrt=RRTConnectOptions(range=0.1, max_iterations=1500))

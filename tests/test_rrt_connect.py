@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from _rrtc_worlds import BoxWorld, box_worlds, wall_world
 from gcsbridge.errors import InvalidInputError
-from gcsbridge.rrt_connect import (
+from gcsbridge.rrt import (
     ExtendStatus,
     RRTConnectOptions,
     RRTStatus,
@@ -322,7 +322,7 @@ def test_bench_rrtc_smoke(tmp_path, monkeypatch):
     import argparse
     import json
 
-    import gcsbridge.rrt_connect as rc
+    import gcsbridge.rrt as rc
     from gcsbridge.bench import rrtc
     from gcsbridge.scenes import load_mbm_problem, make_checker
 

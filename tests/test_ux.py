@@ -380,12 +380,12 @@ def test_trajopt_warns_when_the_time_term_has_no_velocity_bounds(caplog):
 def test_every_other_result_type_prints_on_one_screen(tmp_path):
     from gcsbridge.bench import harness
     from gcsbridge.bridging.initial_map import build_initial_map
-    from gcsbridge.bridging.local_rrtc import direct_line
+    from gcsbridge.bridging.connect import direct_line
     from gcsbridge.demo import foundation_stage
     from gcsbridge.iris.iris_zo import IrisZoOptions, iris_zo
     from gcsbridge.iris.registry import make_inflator
     from gcsbridge.overlap import witness_points
-    from gcsbridge.rrt_connect import rrt_connect
+    from gcsbridge.rrt import rrt_connect
     from gcsbridge.sets import HPolyhedron
     from gcsbridge.viz.plots import artists_with_gid
 

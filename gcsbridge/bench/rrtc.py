@@ -1,5 +1,5 @@
 """``gcsbridge bench rrtc``: start-to-goal RRT-Connect on MotionBenchMaker Panda problems (and generated scenes),
-gcsbridge's :func:`~gcsbridge.rrt_connect.rrt_connect` against OMPL's ``RRTConnect`` with the SAME checker.
+gcsbridge's :func:`~gcsbridge.rrt.rrt_connect` against OMPL's ``RRTConnect`` with the SAME checker.
 
 For every problem and trial both planners get the same :class:`~gcsbridge.collision.spheres.SphereRobotChecker`
 (Panda sphere model), the same joint limits, the same step ``range`` and the same edge-check ``resolution``
@@ -129,7 +129,7 @@ class _CallCounter:
 
 
 def _run_ours(checker, q0, q1, args, seed, batched: bool = False) -> dict:
-    from ..rrt_connect import RRTConnectOptions, rrt_connect
+    from ..rrt import RRTConnectOptions, rrt_connect
 
     cc = _CallCounter(checker)
     extra: dict[str, Any] = {}

@@ -3,13 +3,13 @@
 * :func:`gcs_bridging` — Algorithm 1 (:mod:`gcsbridge.bridging.gcs_bridging`).
 * :func:`local_rrtc`, :func:`direct_line`, :func:`hybrid`, :func:`validate_witness_points`,
   :func:`initial_local_margin`, :func:`local_box` — Algorithm 2 and Section III.B
-  (:mod:`gcsbridge.bridging.local_rrtc`).
+  (:mod:`gcsbridge.bridging.connect`).
 * :func:`binary_inflation`, :func:`binary_midpoint_order`, :func:`consecutive_batches` — Algorithm 3
-  (:mod:`gcsbridge.bridging.binary_inflation`), with parallel inflation in :mod:`gcsbridge.bridging.parallel`.
+  (:mod:`gcsbridge.bridging.inflation`), with parallel inflation in :mod:`gcsbridge.bridging.parallel`.
 * :func:`build_initial_map` — the paper's initial-map protocol of Section IV (:mod:`gcsbridge.bridging.initial_map`).
 """
 
-from .binary_inflation import (
+from .inflation import (
     BatchEvent,
     BinaryInflationOptions,
     BinaryInflationResult,
@@ -35,7 +35,7 @@ from .gcs_bridging import (
     verify_bridge_path,
 )
 from .initial_map import InitialMap, build_initial_map, sample_free_seeds
-from .local_rrtc import (
+from .connect import (
     BridgeResult,
     BridgeStats,
     BridgeStatus,

@@ -42,13 +42,13 @@ from ..graph import CandidatePair, RegionGraph
 from ..iris.base import InflationResult
 from ..sets import HPolyhedron, as_region_list
 from ..typing import RngLike, as_config, as_rng
-from .binary_inflation import (
+from .inflation import (
     BinaryInflationOptions,
     BinaryInflationResult,
     BinaryInflationStatus,
     binary_inflation,
 )
-from .local_rrtc import LocalRRTCOptions, direct_line, hybrid, local_rrtc, validate_witness_points
+from .connect import LocalRRTCOptions, direct_line, hybrid, local_rrtc, validate_witness_points
 from .parallel import ExecutorLike, resolve_executor
 
 __all__ = [
@@ -452,7 +452,7 @@ class BridgingEvent:
 
     ``kind`` is one of ``"start"`` (``data``: components), ``"ranked"`` (candidate pairs), ``"pair_start"``
     (the pair), ``"bridge_path"`` (the path or ``None``), ``"inflation_batch"`` (a
-    :class:`~gcsbridge.bridging.binary_inflation.BatchEvent`), ``"pair_done"`` (the :class:`PairAttempt`) and
+    :class:`~gcsbridge.bridging.inflation.BatchEvent`), ``"pair_done"`` (the :class:`PairAttempt`) and
     ``"finish"`` (the status).
     """
 
@@ -486,11 +486,11 @@ def bridge_witness_points(
 ) -> _Bridge:
     """Algorithm 1, line 10: ``P <- LocalRRTC(q_a, q_b, R_a, R_b)`` or ``DirectLine & LocalRRTC(...)``.
 
-    ``"rrtc"`` runs :func:`~gcsbridge.bridging.local_rrtc.local_rrtc` (Algorithm 2); ``"direct_line"`` validates
+    ``"rrtc"`` runs :func:`~gcsbridge.bridging.connect.local_rrtc` (Algorithm 2); ``"direct_line"`` validates
     (and if needed repairs, Eq. 6) the witness points with
-    :func:`~gcsbridge.bridging.local_rrtc.validate_witness_points` and runs
-    :func:`~gcsbridge.bridging.local_rrtc.direct_line` (Section III.B) between them at LocalRRTC's dense-check
-    step; ``"hybrid"`` runs :func:`~gcsbridge.bridging.local_rrtc.hybrid` (DirectLine first, LocalRRTC if the line
+    :func:`~gcsbridge.bridging.connect.validate_witness_points` and runs
+    :func:`~gcsbridge.bridging.connect.direct_line` (Section III.B) between them at LocalRRTC's dense-check
+    step; ``"hybrid"`` runs :func:`~gcsbridge.bridging.connect.hybrid` (DirectLine first, LocalRRTC if the line
     collides). The witness points are first clipped to the joint limits (a QP solution may leave them by the
     solver's tolerance).
     """

@@ -14,7 +14,7 @@ any :class:`concurrent.futures.Executor`
     every task (pickled for process pools), which is simple and correct but slower than :class:`InflationPool`.
 
 Determinism: every task carries its own random stream (a spawned :class:`numpy.random.Generator`, keyed by the
-task's position in the binary order, see :func:`gcsbridge.bridging.binary_inflation.binary_inflation`) and the
+task's position in the binary order, see :func:`gcsbridge.bridging.inflation.binary_inflation`) and the
 outcomes are returned in submission order, so the same seed gives the same regions whatever the executor.
 
 Errors: a seed found in collision by the inflator (:class:`~gcsbridge.errors.InCollisionError`) is not fatal, the
