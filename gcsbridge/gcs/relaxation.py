@@ -53,6 +53,7 @@ __all__ = [
     "vertex_set_matrix",
     "GcsConvexProgram",
     "RelaxationSolution",
+    "EdgeLayout",
     "add_vertex_costs",
 ]
 
@@ -64,8 +65,6 @@ TARGET = -2
 _OK = ("optimal", "optimal_inaccurate")
 log = logging.getLogger(__name__)
 _SHARED: dict[tuple, dict] = {}
-# ``W_v = sum_out y_e`` and ``psi_v = sum_out phi_e`` have their own variables (fewer nonzeros in the two-cycle
-# cuts: each cut touches 3 vectors instead of the whole out-neighbourhood; on dense maps it halves the nonzeros).
 
 
 def vertex_set_matrix(
@@ -220,6 +219,28 @@ class Formulation:
             sp.vstack([self.last(d) for d in range(self.continuity_order + 1)], format="csr"),
             sp.vstack([self.first(d) for d in range(self.continuity_order + 1)], format="csr")))
 
+    def coo(self, name: str, *args) -> Coo:
+        """Cached triplets of :meth:`diff` (``"diff"``), :meth:`first` / :meth:`last` (``"first", d``) or of the
+        two halves of :meth:`continuity` (``"L"``, ``"F"``)."""
+        def build():
+            if name in ("L", "F"):
+                return coo(self.continuity()[0 if name == "L" else 1])
+            return coo(getattr(self, name)(*args))
+
+        return self.cached(("coo", name) + args, build)
+
+    def vertex_set_coo(self, v: int, nrows: int | None = None) -> Coo:
+        """Cached triplets of the first ``nrows`` rows of ``H_v`` (all rows when ``None``)."""
+        full = self.cached(("H_coo", v), lambda: coo(self.H[v]))
+        if nrows is None or nrows >= full.shape[0]:
+            return full
+        return self.cached(("H_coo", v, nrows), lambda: full.rows_below(nrows))
+
+    def set_rows(self, v: int) -> int:
+        """How many leading rows of ``H_v`` describe ``R_v^(N+1) x [h_min, h_max]`` (:attr:`num_set_rows`; all
+        rows when it is empty)."""
+        return self.num_set_rows[v] if self.num_set_rows else self.g[v].shape[0]
+
     def vertex_cost(self, X: np.ndarray) -> np.ndarray:
         """The cost of each vertex value, rows of ``X`` (shape ``(m, dx)``), evaluated in numpy."""
         X = np.atleast_2d(X)
@@ -234,81 +255,156 @@ class Formulation:
         return cost
 
 
-def _block_diag(blocks: Sequence[sp.spmatrix], shape_cols: int | None = None) -> sp.csr_matrix:
-    if not blocks:
-        return sp.csr_matrix((0, shape_cols or 0))
-    return sp.block_diag(blocks, format="csr")
-
-
-def _coo_of(form: Formulation, name: str, *args) -> Coo:
-    """Cached triplets of ``form.<name>(*args)`` (``"diff"``, ``"first"``, ``"last"``) or of ``form.continuity()``
-    (``"L"``, ``"F"``)."""
-    def build():
-        if name in ("L", "F"):
-            return coo(form.continuity()[0 if name == "L" else 1])
-        return coo(getattr(form, name)(*args))
-
-    return form.cached(("coo", name) + args, build)
-
-
-def _vertex_set_coo(form: Formulation, v: int, nrows: int | None = None) -> Coo:
-    """Cached triplets of the first ``nrows`` rows of ``H_v`` (all rows when ``None``)."""
-    full = form.cached(("H_coo", v), lambda: coo(form.H[v]))
-    if nrows is None or nrows >= full.shape[0]:
-        return full
-    return form.cached(("H_coo", v, nrows), lambda: full.rows_below(nrows))
-
-
 def add_vertex_costs(builder: ConicBuilder, form: Formulation, y_off: int, num: int,
                      phi_off: int | None = None) -> None:
     """Objective ``sum_e c(y_e)`` of ``num`` stacked vertex copies at ``x[y_off:]`` (perspective when ``phi_off``).
 
-    * time: ``b h`` (linear);
-    * path length (Drake's ``AddPathLengthCost``): an epigraph variable ``t_{e,k} >= ||p_{k+1} - p_k||`` per
-      segment of every copy, one second-order cone ``(t, Δp)`` each (the norm is 1-homogeneous, so this is also
-      its perspective);
-    * energy ``w sum_k ||Δp_k||^2``: ``l_e phi_e >= ||W_e||^2`` as the cone ``||(2 W_e, l_e - phi_e)|| <= l_e +
-      phi_e`` (``phi_e = 1`` without perspective).
+    The vertex cost ``c(x) = a sum_k ||p_{k+1} - p_k|| + b h + w sum_k ||p_{k+1} - p_k||^2`` term by term:
+    :func:`_add_time_cost`, :func:`_add_path_length_cost`, :func:`_add_energy_cost`. Length and time are
+    1-homogeneous, so on a perspective copy ``y_e`` the same expression is already the perspective
+    ``phi_e c(y_e / phi_e)``; only the energy term needs ``phi_e`` (``phi_off``; ``phi_e = 1`` without it).
     """
-    n, N, dx = form.dim, form.order, form.dx
     if num == 0:
         return
+    _add_time_cost(builder, form, y_off, num)
+    if form.order < 1 or not (form.path_length_weight or form.energy_weight):
+        return
+    D = kron(eye(num), form.coo("diff"))  # (num N n, num dx), row e N n + k n + axis: Δp_k of copy e
+    if form.path_length_weight:
+        _add_path_length_cost(builder, form, D, y_off, num)
+    if form.energy_weight:
+        _add_energy_cost(builder, form, D, y_off, num, phi_off)
+
+
+def _add_time_cost(builder: ConicBuilder, form: Formulation, y_off: int, num: int) -> None:
+    """Time ``T``: ``b h`` of every copy (linear; Drake's ``AddTimeCost``)."""
     if form.time_weight:
-        c = np.zeros(dx)
+        c = np.zeros(form.dx)
         c[form.h_index] = form.time_weight
         builder.cost(y_off, np.tile(c, num))
-    if N < 1 or not (form.path_length_weight or form.energy_weight):
-        return
-    D = kron(eye(num), _coo_of(form, "diff"))  # (num N n, num dx), row e N n + k n + axis
-    if form.path_length_weight:
-        C = num * N
-        t_off = builder.variable(C)
-        builder.cost(t_off, np.full(C, form.path_length_weight))
-        i = np.arange(C)
-        Mt = sel(i * (n + 1), i, (C * (n + 1), C))
-        r = np.arange(C * n)
-        builder.soc([(Mt, t_off), (D.remap_rows((r // n) * (n + 1) + 1 + r % n, C * (n + 1)), y_off)],
-                    size=n + 1, count=C)
-    if form.energy_weight:
-        m = N * n
-        l_off = builder.variable(num)
-        builder.cost(l_off, np.full(num, form.energy_weight))
-        e = np.arange(num)
-        size = m + 2
-        top, bot = e * size, e * size + m + 1
-        Ml = sel(np.concatenate([top, bot]), np.concatenate([e, e]), (num * size, num))
-        r = np.arange(num * m)
-        W2 = D.remap_rows((r // m) * size + 1 + r % m, num * size).scale(2.0)
-        terms = [(Ml, l_off), (W2, y_off)]
-        const = None
-        if phi_off is not None:
-            Mp = sel(np.concatenate([top, bot]), np.concatenate([e, e]), (num * size, num),
-                     vals=np.concatenate([np.ones(num), -np.ones(num)]))
-            terms.append((Mp, phi_off))
-        else:
-            const = np.zeros(num * size)
-            const[top], const[bot] = 1.0, -1.0
-        builder.soc(terms, const, size=size, count=num)
+
+
+def _add_path_length_cost(builder: ConicBuilder, form: Formulation, D: Coo, y_off: int, num: int) -> None:
+    """Length ``L`` (Drake's ``AddPathLengthCost``): ``a sum_{e,k} t_{e,k}`` with an epigraph variable
+    ``t_{e,k} >= ||Δp_k||`` per segment ``k`` of every copy ``e``, one second-order cone ``(t_{e,k}, Δp_k)``
+    (dimension ``n + 1``) each."""
+    n, N = form.dim, form.order
+    C = num * N
+    t_off = builder.variable(C)
+    builder.cost(t_off, np.full(C, form.path_length_weight))
+    i = np.arange(C)
+    Mt = sel(i * (n + 1), i, (C * (n + 1), C))
+    r = np.arange(C * n)
+    builder.soc([(Mt, t_off), (D.remap_rows((r // n) * (n + 1) + 1 + r % n, C * (n + 1)), y_off)],
+                size=n + 1, count=C)
+
+
+def _add_energy_cost(builder: ConicBuilder, form: Formulation, D: Coo, y_off: int, num: int,
+                     phi_off: int | None) -> None:
+    """Energy ``w sum_k ||Δp_k||^2`` (Drake's ``AddPathEnergyCost``): ``w l_e`` with the perspective epigraph
+    ``l_e phi_e >= ||Δy_e||^2``, the rotated cone written as ``||(2 Δy_e, l_e - phi_e)|| <= l_e + phi_e``
+    (``phi_e = 1`` when ``phi_off`` is None)."""
+    m = form.order * form.dim
+    l_off = builder.variable(num)
+    builder.cost(l_off, np.full(num, form.energy_weight))
+    e = np.arange(num)
+    size = m + 2
+    top, bot = e * size, e * size + m + 1
+    Ml = sel(np.concatenate([top, bot]), np.concatenate([e, e]), (num * size, num))
+    r = np.arange(num * m)
+    W2 = D.remap_rows((r // m) * size + 1 + r % m, num * size).scale(2.0)
+    terms = [(Ml, l_off), (W2, y_off)]
+    const = None
+    if phi_off is not None:
+        Mp = sel(np.concatenate([top, bot]), np.concatenate([e, e]), (num * size, num),
+                 vals=np.concatenate([np.ones(num), -np.ones(num)]))
+        terms.append((Mp, phi_off))
+    else:
+        const = np.zeros(num * size)
+        const[top], const[bot] = 1.0, -1.0
+    builder.soc(terms, const, size=size, count=num)
+
+
+@dataclasses.dataclass(frozen=True)
+class EdgeLayout:
+    """The edge order of a :class:`GcsConvexProgram` and where each edge's copies live.
+
+    Edges are sorted into region->region (``nR``), region->target (``nT``) and source->region (``nS``), in this
+    order: ``phi`` indices ``0..nR-1``, ``nR..nR+nT-1``, ``nR+nT..E-1``. An edge with a tail region (the first
+    ``Ey = nR + nT``) has a tail copy ``y_e``, row ``k`` of ``Y`` for ``phi`` index ``k``; an edge with a head
+    region (region->region and source edges, ``Ez = nR + nS``) has a head copy ``z_e``, in that order, whose
+    ``phi`` indices are :attr:`z_phi`.
+
+    Attributes
+    ----------
+    edges : tuple of (int, int)
+        The sorted edges.
+    nR, nT, nS, V : int
+        Edge counts per kind and the number of regions.
+    tails, heads : numpy.ndarray of int, shape (E,)
+    z_phi : numpy.ndarray of int, shape (Ez,)
+    """
+
+    edges: tuple[tuple[int, int], ...]
+    nR: int
+    nT: int
+    nS: int
+    V: int
+    tails: np.ndarray
+    heads: np.ndarray
+    z_phi: np.ndarray
+
+    @classmethod
+    def of(cls, edges: Sequence[tuple[int, int]], num_regions: int) -> "EdgeLayout":
+        """Sort ``edges`` (region->region, then ->TARGET, then SOURCE->); anything else is an error."""
+        R = [(u, v) for (u, v) in edges if u >= 0 and v >= 0]
+        T = [(u, v) for (u, v) in edges if u >= 0 and v == TARGET]
+        S = [(u, v) for (u, v) in edges if u == SOURCE and v >= 0]
+        if len(R) + len(T) + len(S) != len(edges):
+            raise InvalidInputError(
+                "GcsConvexProgram: edges must be region->region, SOURCE->region or region->TARGET")
+        nR, nT, nS = len(R), len(T), len(S)
+        ordered = R + T + S
+        z_phi = np.concatenate([np.arange(nR), nR + nT + np.arange(nS)]).astype(int)
+        return cls(tuple(ordered), nR, nT, nS, int(num_regions), np.array([u for u, _ in ordered], dtype=int),
+                   np.array([v for _, v in ordered], dtype=int), z_phi)
+
+    @property
+    def E(self) -> int:
+        return self.nR + self.nT + self.nS
+
+    @property
+    def Ey(self) -> int:
+        return self.nR + self.nT
+
+    @property
+    def Ez(self) -> int:
+        return self.nR + self.nS
+
+    def outgoing(self) -> Coo:
+        """Incidence ``(V, E)``: entry ``(u, e)`` is 1 when region ``u`` is the tail of ``e``."""
+        e, mt = np.arange(self.E), self.tails >= 0
+        return sel(self.tails[mt], e[mt], (self.V, self.E))
+
+    def incoming(self) -> Coo:
+        """Incidence ``(V, E)``: entry ``(v, e)`` is 1 when region ``v`` is the head of ``e``."""
+        e, mh = np.arange(self.E), self.heads >= 0
+        return sel(self.heads[mh], e[mh], (self.V, self.E))
+
+    def two_cycles(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Both directions of a region pair: per ordered pair ``(u, w)`` whose reverse exists, the region ``u``,
+        the index of ``u -> w`` and the index of ``w -> u`` (region->region edges come first, so an index is both
+        a ``phi`` index and a row of ``Y`` / ``Z``)."""
+        R = self.edges[: self.nR]
+        pos = {e: k for k, e in enumerate(R)}
+        cut_u, cut_a, cut_b = [], [], []
+        for k, (u, w) in enumerate(R):
+            kb = pos.get((w, u))
+            if kb is not None:
+                cut_u.append(u)
+                cut_a.append(k)
+                cut_b.append(kb)
+        return (np.array(cut_u, dtype=int), np.array(cut_a, dtype=int), np.array(cut_b, dtype=int))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -348,6 +444,13 @@ class RelaxationSolution:
 class GcsConvexProgram:
     """The relaxed (or exact, ``integer=True``) GCS program for a fixed edge list, built once in conic form.
 
+    The constructor reads as the program's constraint groups, one method each (``docs/algorithms/gcs_trajopt.md``
+    §3 has the same table): variables (:meth:`_add_variables`), ``0 <= phi <= 1`` (:meth:`_add_flow_bounds`),
+    perspective vertex sets (:meth:`_add_perspective_sets`), edge continuity (:meth:`_add_edge_continuity`),
+    source and target points (:meth:`_add_endpoints`), flow conservation and degree
+    (:meth:`_add_flow_conservation`), spatial conservation (:meth:`_add_spatial_conservation`), two-cycle cuts
+    (:meth:`_add_two_cycle_cuts`) and the perspective vertex costs (:func:`add_vertex_costs`).
+
     Parameters
     ----------
     form : Formulation
@@ -366,133 +469,163 @@ class GcsConvexProgram:
     def __init__(self, form: Formulation, edges: Sequence[tuple[int, int]], *, integer: bool = False) -> None:
         t0 = time.perf_counter()
         self.form = form
-        n, dx = form.dim, form.dx
-        R = [(u, v) for (u, v) in edges if u >= 0 and v >= 0]
-        T = [(u, v) for (u, v) in edges if u >= 0 and v == TARGET]
-        S = [(u, v) for (u, v) in edges if u == SOURCE and v >= 0]
-        if len(R) + len(T) + len(S) != len(edges):
-            raise InvalidInputError("GcsConvexProgram: edges must be region->region, SOURCE->region or region->TARGET")
-        self.edges: list[tuple[int, int]] = R + T + S
-        nR, nT, nS = len(R), len(T), len(S)
-        E = nR + nT + nS
-        Ey, Ez = nR + nT, nR + nS
-        y_edges = R + T  # rows of Y: phi index 0..Ey-1
-        z_edges = R + S  # rows of Z: phi index 0..nR-1 then nR+nT..E-1
-        z_phi = np.concatenate([np.arange(nR), nR + nT + np.arange(nS)]).astype(int)
-        V = form.num_regions
-        bld = ConicBuilder()
-        # Variables: phi_e, Y = [y_e], Z = [z_e] (edge-major flat vectors), W_v = sum_out y_e.
-        PHI = bld.variable(E, boolean=integer)
-        YO = bld.variable(Ey * dx)
-        ZO = bld.variable(Ez * dx)
-        WO = bld.variable(V * dx)
-        self._phi_off, self._y_off, self._z_off = PHI, YO, ZO
-        bld.le([(-eye(E), PHI)], rows=E)
-        bld.le([(eye(E), PHI)], np.ones(E), rows=E)
-
-        # Perspective vertex sets: H_u y_e <= phi_e g_u (all rows: set and velocity), and for the head copies only the
-        # set rows of X_v = R_v^(N+1) x [h_min, h_max]. The homogeneous vertex constraints (velocity bounds) are
-        # enforced on the outgoing copies y_e, which every unit of flow through v uses (as Drake does).
-        nset = form.num_set_rows or tuple(g.shape[0] for g in form.g)
-
-        def persp(tails: Sequence[int], phi_idx: np.ndarray, off: int, only_set: bool):
-            if not tails:
-                return
-            nr = [nset[u] if only_set else form.g[u].shape[0] for u in tails]
-            Hb = block_diag([_vertex_set_coo(form, u, r) for u, r in zip(tails, nr)])
-            rows = np.repeat(np.arange(len(tails)), nr)
-            G = sel(np.arange(rows.size), phi_idx[rows], (rows.size, E),
-                    vals=np.concatenate([form.g[u][:r] for u, r in zip(tails, nr)]))
-            bld.le([(Hb, off), (-G, PHI)], rows=rows.size)
-
-        persp([u for u, _ in y_edges], np.arange(Ey), YO, False)
-        persp([v for _, v in z_edges], z_phi, ZO, True)
-
-        # Edge constraints (position and path-derivative continuity): L y_e = F z_e on region->region edges.
-        Lc, Fc = _coo_of(form, "L"), _coo_of(form, "F")
-        if nR:
-            i = np.arange(nR)
-            SelY = kron(sel(i, i, (nR, Ey)), Lc)
-            SelZ = kron(sel(i, i, (nR, Ez)), Fc)
-            bld.eq([(SelY, YO), (-SelZ, ZO)], rows=SelY.shape[0])
-        # Source and target: first(z_e) = phi_e q_s, last(y_e) = phi_e q_g (q in the coefficients of phi).
-        if nS:
-            j = np.arange(nS)
-            Fs = kron(sel(j, nR + j, (nS, Ez)), _coo_of(form, "first", 0))
-            pa = [(jj * n + k, PHI + nR + nT + jj, ("q_start", k, -1.0)) for jj in range(nS) for k in range(n)]
-            bld.eq([(Fs, ZO)], rows=nS * n, param_a=pa)
-        if nT:
-            j = np.arange(nT)
-            Lt = kron(sel(j, nR + j, (nT, Ey)), _coo_of(form, "last", 0))
-            pa = [(jj * n + k, PHI + nR + jj, ("q_goal", k, -1.0)) for jj in range(nT) for k in range(n)]
-            bld.eq([(Lt, YO)], rows=nT * n, param_a=pa)
-
-        # Flow conservation and degree constraints.
-        tails = np.array([u for u, _ in self.edges], dtype=int)
-        heads = np.array([v for _, v in self.edges], dtype=int)
-        eidx = np.arange(E)
-        mt, mh = tails >= 0, heads >= 0
-        Out = sel(tails[mt], eidx[mt], (V, E))
-        In = sel(heads[mh], eidx[mh], (V, E))
-        bld.eq([(sel(np.zeros(nS), nR + nT + np.arange(nS), (1, E)), PHI)], 1.0, rows=1)  # 0 = 1 without source
-        bld.eq([(sel(np.zeros(nT), nR + np.arange(nT), (1, E)), PHI)], 1.0, rows=1)
-        bld.eq([(hsum(In, -Out), PHI)], rows=V)
-        bld.le([(In, PHI)], 1.0, rows=V)
-        # Spatial conservation: sum_in z_e = sum_out y_e = W_v at every region.
-        Iy = eye(dx)
-        IW = eye(V * dx)
-        bld.eq([(kron(sel(tails[:Ey], np.arange(Ey), (V, Ey)), Iy), YO), (-IW, WO)], rows=V * dx)
-        bld.eq([(kron(sel(heads[z_phi], np.arange(Ez), (V, Ez)), Iy), ZO), (-IW, WO)], rows=V * dx)
-
-        # Two-cycle cuts for every pair u <-> w (both directions present), at u and at w, with psi_v = sum_out phi_e:
-        #   psi_u - phi_uw - phi_wu >= 0,   H_u (W_u - y_uw - z_wu) <= (psi_u - phi_uw - phi_wu) g_u.
-        pos = {e: k for k, e in enumerate(R)}
-        cut_u, cut_a, cut_b = [], [], []
-        for k, (u, w) in enumerate(R):
-            kb = pos.get((w, u))
-            if kb is not None:
-                cut_u.append(u)
-                cut_a.append(k)  # u -> w (a y row and a phi index)
-                cut_b.append(kb)  # w -> u (a z row and a phi index)
-        self.num_two_cycle_cuts = len(cut_u)
-        if cut_u and not integer:
-            C = len(cut_u)
-            cu, ca, cb = np.array(cut_u), np.array(cut_a), np.array(cut_b)
-            PSI = bld.variable(V)
-            bld.eq([(Out, PHI), (-eye(V), PSI)], rows=V)
-            r = np.arange(C)
-            Su = sel(r, cu, (C, V))
-            Sab = sel(np.concatenate([r, r]), np.concatenate([ca, cb]), (C, E))
-            bld.le([(-Su, PSI), (Sab, PHI)], rows=C)
-            Hs = [_vertex_set_coo(form, u, nset[u]) for u in cut_u]
-            nrow = np.array([h.shape[0] for h in Hs])
-            ro = np.concatenate([[0], np.cumsum(nrow)[:-1]])
-            Rn = int(nrow.sum())
-
-            def placed(col_blocks, width):  # H_u of cut k at rows of cut k, columns of block col_blocks[k]
-                return Coo(np.concatenate([h.r + ro[k] for k, h in enumerate(Hs)]),
-                           np.concatenate([h.c + col_blocks[k] * dx for k, h in enumerate(Hs)]),
-                           np.concatenate([h.v for h in Hs]), (Rn, width * dx))
-
-            rows = np.repeat(r, nrow)
-            gv = np.concatenate([form.g[u][: nset[u]] for u in cut_u])
-            ii = np.arange(Rn)
-            bld.le([(placed(cu, V), WO), (-placed(ca, Ey), YO), (-placed(cb, Ez), ZO),
-                    (sel(ii, cu[rows], (Rn, V), vals=-gv), PSI),
-                    (sel(np.concatenate([ii, ii]), np.concatenate([ca[rows], cb[rows]]), (Rn, E),
-                         vals=np.concatenate([gv, gv])), PHI)], rows=Rn)
-
-        # Objective: perspective vertex costs on every edge leaving a region (its y copy).
-        add_vertex_costs(bld, form, YO, Ey, PHI if form.energy_weight else None)
-        self.program = bld.build()
-        self._y_phi = np.arange(Ey)
-        self._z_phi = z_phi
-        self._Ey, self._Ez = Ey, Ez
         self.integer = integer
+        self.layout = EdgeLayout.of(edges, form.num_regions)
+        self.edges: list[tuple[int, int]] = list(self.layout.edges)
+        bld = ConicBuilder()
+        self._add_variables(bld)
+        self._add_flow_bounds(bld)
+        self._add_perspective_sets(bld)
+        self._add_edge_continuity(bld)
+        self._add_endpoints(bld)
+        self._add_flow_conservation(bld)
+        self._add_spatial_conservation(bld)
+        self.num_two_cycle_cuts = self._add_two_cycle_cuts(bld)
+        add_vertex_costs(bld, form, self._y_off, self.layout.Ey, self._phi_off if form.energy_weight else None)
+        self.program = bld.build()
         self.num_constraints = self.program.num_rows
         self.build_seconds = time.perf_counter() - t0
         self.last_compile_seconds = 0.0
         self.compiled = False
+
+    # ---- constraint groups, in the order of their rows (within each cone)
+    def _add_variables(self, bld: ConicBuilder) -> None:
+        """Variables ``phi_e`` (boolean for the MICP), ``Y = [y_e]`` and ``Z = [z_e]`` (edge-major, ``dx`` each),
+        and ``W_v`` (``dx`` per region, the spatial flow ``sum_out y_e`` out of ``v``)."""
+        lay, dx = self.layout, self.form.dx
+        self._phi_off = bld.variable(lay.E, boolean=self.integer)
+        self._y_off = bld.variable(lay.Ey * dx)
+        self._z_off = bld.variable(lay.Ez * dx)
+        self._w_off = bld.variable(lay.V * dx)
+
+    def _add_flow_bounds(self, bld: ConicBuilder) -> None:
+        """``0 <= phi_e <= 1`` for every edge."""
+        E = self.layout.E
+        bld.le([(-eye(E), self._phi_off)], rows=E)
+        bld.le([(eye(E), self._phi_off)], np.ones(E), rows=E)
+
+    def _add_perspective_sets(self, bld: ConicBuilder) -> None:
+        """Containment of the control points under the perspective: ``H_u y_e <= phi_e g_u`` on every tail copy
+        (all rows of ``X_u``: control points in ``R_u``, ``h_min phi_e <= y_h <= h_max phi_e``, the homogeneous
+        velocity rows) and ``H_v^set z_e <= phi_e g_v^set`` on every head copy (only the set rows of
+        ``X_v = R_v^(N+1) x [h_min, h_max]``).
+
+        The velocity rows hold for all flow through ``v`` already, because every unit of flow that enters ``v``
+        leaves it by an outgoing copy ``y_e`` (as in Drake)."""
+        lay = self.layout
+        self._perspective_rows(bld, lay.tails[: lay.Ey], np.arange(lay.Ey), self._y_off, only_set=False)
+        self._perspective_rows(bld, lay.heads[lay.z_phi], lay.z_phi, self._z_off, only_set=True)
+
+    def _perspective_rows(self, bld: ConicBuilder, regions: np.ndarray, phi_idx: np.ndarray, off: int, *,
+                          only_set: bool) -> None:
+        """``H_v x_k <= phi_{phi_idx[k]} g_v`` for the ``k``-th copy at ``x[off:]``, ``v = regions[k]``."""
+        if regions.size == 0:
+            return
+        form = self.form
+        tails = regions.tolist()
+        nr = [form.set_rows(u) if only_set else form.g[u].shape[0] for u in tails]
+        Hb = block_diag([form.vertex_set_coo(u, r) for u, r in zip(tails, nr)])
+        rows = np.repeat(np.arange(len(tails)), nr)
+        G = sel(np.arange(rows.size), phi_idx[rows], (rows.size, self.layout.E),
+                vals=np.concatenate([form.g[u][:r] for u, r in zip(tails, nr)]))
+        bld.le([(Hb, off), (-G, self._phi_off)], rows=rows.size)
+
+    def _add_edge_continuity(self, bld: ConicBuilder) -> None:
+        """Edge constraints on region->region edges: ``L y_e = F z_e``, i.e. ``last(y_e) = first(z_e)`` for the
+        position and for the path derivatives ``r^(d)``, ``d = 1..continuity_order`` (:meth:`Formulation.continuity`;
+        the constraint is linear and homogeneous, so it is its own perspective)."""
+        nR, Ey, Ez = self.layout.nR, self.layout.Ey, self.layout.Ez
+        if not nR:
+            return
+        i = np.arange(nR)
+        SelY = kron(sel(i, i, (nR, Ey)), self.form.coo("L"))
+        SelZ = kron(sel(i, i, (nR, Ez)), self.form.coo("F"))
+        bld.eq([(SelY, self._y_off), (-SelZ, self._z_off)], rows=SelY.shape[0])
+
+    def _add_endpoints(self, bld: ConicBuilder) -> None:
+        """Start and goal: ``first(z_e) = phi_e q_s`` on source edges, ``last(y_e) = phi_e q_g`` on target edges.
+
+        ``q_s`` and ``q_g`` are the parameters ``"q_start"``, ``"q_goal"``: coefficients of ``phi_e`` written into
+        the stored matrix at solve time."""
+        lay, n, PHI = self.layout, self.form.dim, self._phi_off
+        nR, nT, nS = lay.nR, lay.nT, lay.nS
+        if nS:
+            j = np.arange(nS)
+            Fs = kron(sel(j, nR + j, (nS, lay.Ez)), self.form.coo("first", 0))
+            pa = [(jj * n + k, PHI + nR + nT + jj, ("q_start", k, -1.0)) for jj in range(nS) for k in range(n)]
+            bld.eq([(Fs, self._z_off)], rows=nS * n, param_a=pa)
+        if nT:
+            j = np.arange(nT)
+            Lt = kron(sel(j, nR + j, (nT, lay.Ey)), self.form.coo("last", 0))
+            pa = [(jj * n + k, PHI + nR + jj, ("q_goal", k, -1.0)) for jj in range(nT) for k in range(n)]
+            bld.eq([(Lt, self._y_off)], rows=nT * n, param_a=pa)
+
+    def _add_flow_conservation(self, bld: ConicBuilder) -> None:
+        """Flow conservation and degree constraints: one unit leaves ``s`` (``sum_{e out of s} phi_e = 1``) and
+        one enters ``t``; ``sum_in phi - sum_out phi = 0`` at every region; ``sum_in phi <= 1`` (each region is
+        visited at most once). Without a source (or target) edge the first row reads ``0 = 1``: infeasible."""
+        lay, PHI = self.layout, self._phi_off
+        nR, nT, nS, E, V = lay.nR, lay.nT, lay.nS, lay.E, lay.V
+        bld.eq([(sel(np.zeros(nS), nR + nT + np.arange(nS), (1, E)), PHI)], 1.0, rows=1)
+        bld.eq([(sel(np.zeros(nT), nR + np.arange(nT), (1, E)), PHI)], 1.0, rows=1)
+        bld.eq([(hsum(lay.incoming(), -lay.outgoing()), PHI)], rows=V)
+        bld.le([(lay.incoming(), PHI)], 1.0, rows=V)
+
+    def _add_spatial_conservation(self, bld: ConicBuilder) -> None:
+        """Spatial conservation: ``sum_in z_e = sum_out y_e = W_v`` at every region ``v`` (the perspective of
+        "the segment that enters ``v`` is the one that leaves it").
+
+        ``W_v`` has its own variables so that the two-cycle cuts touch three vectors (``W_u``, ``y_uw``,
+        ``z_wu``) instead of the whole out-neighbourhood of ``u`` (on dense maps this halves the nonzeros)."""
+        lay, dx = self.layout, self.form.dx
+        V, Ey, Ez = lay.V, lay.Ey, lay.Ez
+        Iy = eye(dx)
+        IW = eye(V * dx)
+        bld.eq([(kron(sel(lay.tails[:Ey], np.arange(Ey), (V, Ey)), Iy), self._y_off), (-IW, self._w_off)],
+               rows=V * dx)
+        bld.eq([(kron(sel(lay.heads[lay.z_phi], np.arange(Ez), (V, Ez)), Iy), self._z_off), (-IW, self._w_off)],
+               rows=V * dx)
+
+    def _add_two_cycle_cuts(self, bld: ConicBuilder) -> int:
+        """Two-cycle cuts for every pair ``u <-> w`` with both directions present, with ``psi_v = sum_out phi_e``
+        (own variables, like ``W_v``)::
+
+            psi_u - phi_uw - phi_wu >= 0,    H_u^set (W_u - y_uw - z_wu) <= (psi_u - phi_uw - phi_wu) g_u^set
+
+        (the flow through ``u`` that uses neither direction of the pair, and its spatial part, lie in the
+        perspective of ``X_u``; only the set rows, as in Drake). Added to the relaxation only; returns the number
+        of cuts (also for the MICP, which does not need them)."""
+        lay, form, dx = self.layout, self.form, self.form.dx
+        V, E, Ey, Ez = lay.V, lay.E, lay.Ey, lay.Ez
+        cu, ca, cb = lay.two_cycles()  # cut k: region u, phi/y index of u -> w, phi/z index of w -> u
+        C = cu.size
+        if not C or self.integer:
+            return C
+        PHI = self._phi_off
+        PSI = bld.variable(V)
+        bld.eq([(lay.outgoing(), PHI), (-eye(V), PSI)], rows=V)
+        r = np.arange(C)
+        Su = sel(r, cu, (C, V))
+        Sab = sel(np.concatenate([r, r]), np.concatenate([ca, cb]), (C, E))
+        bld.le([(-Su, PSI), (Sab, PHI)], rows=C)
+        Hs = [form.vertex_set_coo(u, form.set_rows(u)) for u in cu.tolist()]
+        nrow = np.array([h.shape[0] for h in Hs])
+        ro = np.concatenate([[0], np.cumsum(nrow)[:-1]])
+        Rn = int(nrow.sum())
+
+        def placed(col_blocks, width):  # H_u of cut k at rows of cut k, columns of block col_blocks[k]
+            return Coo(np.concatenate([h.r + ro[k] for k, h in enumerate(Hs)]),
+                       np.concatenate([h.c + col_blocks[k] * dx for k, h in enumerate(Hs)]),
+                       np.concatenate([h.v for h in Hs]), (Rn, width * dx))
+
+        rows = np.repeat(r, nrow)
+        gv = np.concatenate([form.g[u][: form.set_rows(u)] for u in cu.tolist()])
+        ii = np.arange(Rn)
+        bld.le([(placed(cu, V), self._w_off), (-placed(ca, Ey), self._y_off), (-placed(cb, Ez), self._z_off),
+                (sel(ii, cu[rows], (Rn, V), vals=-gv), PSI),
+                (sel(np.concatenate([ii, ii]), np.concatenate([ca[rows], cb[rows]]), (Rn, E),
+                     vals=np.concatenate([gv, gv])), PHI)], rows=Rn)
+        return C
 
     def solve(self, q_start: np.ndarray, q_goal: np.ndarray, *, solver: str, solver_options=None) -> RelaxationSolution:
         """Write ``q_s``, ``q_g`` into the program and solve it (Clarabel directly, other solvers through CVXPY)."""
@@ -503,12 +636,11 @@ class GcsConvexProgram:
         if not res.ok:
             return RelaxationSolution(res.status, float("nan"), None, None, None, res.solve_seconds, res.message,
                                       res.solver)
-        dx = self.form.dx
-        E = len(self.edges)
+        dx, lay = self.form.dx, self.layout
         x = res.x
-        phi = np.clip(x[self._phi_off : self._phi_off + E], 0.0, 1.0)
-        Y = np.full((E, dx), np.nan)
-        Z = np.full((E, dx), np.nan)
-        Y[self._y_phi] = x[self._y_off : self._y_off + self._Ey * dx].reshape(-1, dx)
-        Z[self._z_phi] = x[self._z_off : self._z_off + self._Ez * dx].reshape(-1, dx)
+        phi = np.clip(x[self._phi_off : self._phi_off + lay.E], 0.0, 1.0)
+        Y = np.full((lay.E, dx), np.nan)
+        Z = np.full((lay.E, dx), np.nan)
+        Y[: lay.Ey] = x[self._y_off : self._y_off + lay.Ey * dx].reshape(-1, dx)
+        Z[lay.z_phi] = x[self._z_off : self._z_off + lay.Ez * dx].reshape(-1, dx)
         return RelaxationSolution(res.status, res.cost, phi, Y, Z, res.solve_seconds, res.message, res.solver)

@@ -7,12 +7,12 @@ always starts with the greedy largest-flow path (:func:`max_flow_path`, Drake's 
 ``s``-``t`` path then gets its *convex restriction*, the trajectory program with the region sequence fixed (a
 small SOCP), solved on its own (:func:`solve_convex_restrictions`); the cheapest is the rounded solution.
 
-Why the candidate set matters (issue 13, ``gcs_corridor3d_boxes.npz``): when many region paths are optimal (a
-straight segment that runs through the common intersection of several regions) and the time cost of an idle
-segment is only ``h_min`` per unit of flow, the relaxation's optimal flow is split over all optimal paths *and*
-over near-zero-cost circulations between overlapping regions (on that fixture 40 of the 42 edges carry flow
-0.05-0.6). A flow-weighted random walk then mostly draws long detours through those circulations, so five draws
-missed every optimal path in about one call in four, although the largest-flow path is optimal. Keeping the
+Why the candidate set matters (``docs/algorithms/gcs_trajopt.md`` §5, the corridor of
+``tests/data/gcs_corridor3d_boxes.npz``): when many region paths are optimal (a straight segment that runs
+through the common intersection of several regions) and the time cost of an idle segment is only ``h_min`` per
+unit of flow, the relaxation's optimal flow is split over all optimal paths *and* over near-zero-cost
+circulations between overlapping regions. A flow-weighted random walk then mostly draws long detours through
+those circulations and can miss every optimal path, although the largest-flow path is optimal. Keeping the
 largest-flow path as a candidate, a fixed default seed, and solving every restriction on its own (exact per-path
 costs instead of one joint program solved to a tolerance on the sum) make the rounding deterministic and never
 worse than the largest-flow path.
@@ -21,6 +21,7 @@ worse than the largest-flow path.
 from __future__ import annotations
 
 import dataclasses
+import heapq
 import time
 from typing import Any, Mapping, MutableMapping, Sequence
 
@@ -28,10 +29,10 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from .conic import ConicBuilder, ConicProgram, Coo, block_diag, hsum, kron, sel
-from .relaxation import SOURCE, TARGET, Formulation, _coo_of, _vertex_set_coo, add_vertex_costs
+from .relaxation import SOURCE, TARGET, Formulation, add_vertex_costs
 
-__all__ = ["sample_paths", "max_flow_path", "cheapest_relaxed_path", "relaxed_edge_costs", "RestrictionSolution", "restriction_program",
-           "solve_convex_restrictions", "DEFAULT_ROUNDING_SEED"]
+__all__ = ["sample_paths", "max_flow_path", "cheapest_relaxed_path", "relaxed_edge_costs", "RestrictionSolution",
+           "restriction_program", "solve_convex_restrictions", "DEFAULT_ROUNDING_SEED"]
 
 _OK = ("optimal", "optimal_inaccurate")
 
@@ -85,8 +86,6 @@ def cheapest_relaxed_path(edges: Sequence[tuple[int, int]], phi: np.ndarray, edg
     cost of the paths through it, so this path is a second deterministic candidate beside :func:`max_flow_path`
     that does not depend on how the flow happens to be split.
     """
-    import heapq
-
     phi = np.asarray(phi, dtype=float)
     w = np.where(phi > flow_tolerance, np.maximum(np.asarray(edge_costs, dtype=float), 0.0) / np.maximum(phi, 1e-300),
                  np.inf)
@@ -249,12 +248,12 @@ def _restriction_template(form: Formulation, M: int) -> ConicProgram:
     XO = bld.variable(M * dx)
     if M > 1:
         j = np.arange(M - 1)
-        C = hsum(kron(sel(j, j, (M - 1, M)), _coo_of(form, "L")), -kron(sel(j, j + 1, (M - 1, M)), _coo_of(form, "F")))
+        C = hsum(kron(sel(j, j, (M - 1, M)), form.coo("L")), -kron(sel(j, j + 1, (M - 1, M)), form.coo("F")))
         bld.eq([(C, XO)], rows=C.shape[0])
     n = form.dim
-    bld.eq([(_coo_of(form, "first", 0).shift(shape=(n, M * dx)), XO)], rows=n,
+    bld.eq([(form.coo("first", 0).shift(shape=(n, M * dx)), XO)], rows=n,
            param_b=[(i, ("q_start", i, 1.0)) for i in range(n)])
-    bld.eq([(_coo_of(form, "last", 0).shift(cols=(M - 1) * dx, shape=(n, M * dx)), XO)], rows=n,
+    bld.eq([(form.coo("last", 0).shift(cols=(M - 1) * dx, shape=(n, M * dx)), XO)], rows=n,
            param_b=[(i, ("q_goal", i, 1.0)) for i in range(n)])
     add_vertex_costs(bld, form, XO, M, None)
     return bld.build()
@@ -270,7 +269,7 @@ def restriction_program(form: Formulation, path: Sequence[int]) -> ConicProgram:
     """
     M = len(path)
     tmpl = form.cached(("restriction", M), lambda: _restriction_template(form, M))
-    Hb = block_diag([_vertex_set_coo(form, v) for v in path])
+    Hb = block_diag([form.vertex_set_coo(v) for v in path])
     Hp = Coo(Hb.r, Hb.c, Hb.v, (Hb.shape[0], tmpl.num_vars)).tocsc()
     return tmpl.with_nonneg_rows(Hp, np.concatenate([form.g[v] for v in path]))
 
