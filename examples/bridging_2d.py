@@ -32,7 +32,7 @@ from gcsbridge.bridging import (
 )
 from gcsbridge.collision.toys import Box, PointWorld
 from gcsbridge.graph import RegionGraph
-from gcsbridge.iris.convex_iris import ConvexIrisOptions, ConvexObstacleIris
+from gcsbridge.iris.convex import ConvexIrisOptions, ConvexObstacleIris
 from gcsbridge.rrt import RRTConnectOptions
 from gcsbridge.sets import HPolyhedron
 

@@ -11,7 +11,7 @@ import sys
 import numpy as np
 
 from gcsbridge.iris import IrisZoOptions, iris_zo
-from gcsbridge.iris.iris_zo import hit_and_run_samples
+from gcsbridge.iris.zo import hit_and_run_samples
 from gcsbridge.scenes.toys import cross_cspace
 from gcsbridge.sets import HPolyhedron
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from gcsbridge.bridging import GcsBridgingOptions, LocalRRTCOptions, gcs_bridging
 from gcsbridge.bridging.initial_map import build_initial_map
-from gcsbridge.iris.iris_zo import IrisZoInflator, IrisZoOptions
+from gcsbridge.iris.zo import IrisZoInflator, IrisZoOptions
 from gcsbridge.rrt import RRTConnectOptions
 from gcsbridge.scenes.generators import make_checker
 from gcsbridge.scenes.mbm import load_mbm_problems, mbm_scene_names

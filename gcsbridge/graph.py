@@ -25,6 +25,7 @@ import bisect
 import collections
 import dataclasses
 import time
+import warnings
 from typing import Any, Iterable, Mapping, Sequence
 
 import networkx as nx
@@ -32,6 +33,7 @@ import numpy as np
 
 from .errors import InvalidInputError
 from .overlap import WitnessPoints, box_distance, box_overlap_matrix, closest_points_qp, decide_pairs
+from .overlap import witness_points as overlap_witness_points
 from .sets import HPolyhedron
 from .typing import as_config
 
@@ -45,21 +47,40 @@ class CandidatePair:
     Attributes
     ----------
     i, j : int
-        Region ids, ``i < j``, in different connected components.
+        Region ids ``a = i < b = j`` of the pair ``(R_a, R_b)``, in different connected components.
     distance : float
-        Euclidean distance ``d_ab = ||q_i - q_j||`` between the regions (configuration-space units).
-    q_i, q_j : numpy.ndarray, shape (n,)
-        Closest points, ``q_i ∈ R_i`` and ``q_j ∈ R_j`` (read-only).
+        Euclidean distance ``d_ab = ||q_a - q_b||`` between the regions (configuration-space units).
+    q_a, q_b : numpy.ndarray, shape (n,)
+        Witness points (closest points), ``q_a ∈ R_i`` and ``q_b ∈ R_j`` (read-only).
+
+    ``q_i`` and ``q_j`` are deprecated aliases of ``q_a`` and ``q_b`` (they warn; removed in gcsbridge 0.3).
     """
 
     i: int
     j: int
     distance: float
-    q_i: np.ndarray
-    q_j: np.ndarray
+    q_a: np.ndarray
+    q_b: np.ndarray
+
+    @property
+    def q_i(self) -> np.ndarray:
+        """Deprecated alias of :attr:`q_a`."""
+        _warn_renamed("CandidatePair.q_i", "CandidatePair.q_a")
+        return self.q_a
+
+    @property
+    def q_j(self) -> np.ndarray:
+        """Deprecated alias of :attr:`q_b`."""
+        _warn_renamed("CandidatePair.q_j", "CandidatePair.q_b")
+        return self.q_b
 
     def __repr__(self) -> str:
-        return f"CandidatePair(i={self.i}, j={self.j}, distance={self.distance:.6g}, dim={np.shape(self.q_i)[0]})"
+        return f"CandidatePair(i={self.i}, j={self.j}, distance={self.distance:.6g}, dim={np.shape(self.q_a)[0]})"
+
+
+def _warn_renamed(old: str, new: str) -> None:
+    warnings.warn(f"{old} is deprecated, use {new} (the paper's name; {old} goes away in gcsbridge 0.3)",
+                  DeprecationWarning, stacklevel=3)
 
 
 def _pair_key(pair) -> tuple[int, int]:
@@ -434,9 +455,7 @@ class RegionGraph:
         if w is None:
             t0 = time.perf_counter()
             if self._graph.has_edge(a, b):
-                from .overlap import witness_points as _wp
-
-                w = _wp(self._regions[a], self._regions[b], solver=self.qp_solver,
+                w = overlap_witness_points(self._regions[a], self._regions[b], solver=self.qp_solver,
                         solver_options=self.qp_solver_options or None, tol=self.tol, lp_solver=self.solver)
             else:
                 w = closest_points_qp(self._regions[a], self._regions[b], solver=self.qp_solver,
@@ -446,7 +465,7 @@ class RegionGraph:
             self._witness[(a, b)] = w
         if (a, b) == (i, j):
             return w
-        return WitnessPoints(p=w.q, q=w.p, distance=w.distance)
+        return WitnessPoints(q_a=w.q_b, q_b=w.q_a, distance=w.distance)
 
     def rank_cross_component_pairs(
         self, failed_pairs: Iterable[Any] = (), *, max_pairs: int | None = None
@@ -510,7 +529,7 @@ class RegionGraph:
         skipped = len(order) - evaluated
         self.num_qps_pruned += skipped
         self.num_pairs_pruned += skipped
-        return [CandidatePair(i=i, j=j, distance=d, q_i=w.p, q_j=w.q) for d, i, j, w in best]
+        return [CandidatePair(i=i, j=j, distance=d, q_a=w.q_a, q_b=w.q_b) for d, i, j, w in best]
 
     # ------------------------------------------------------------------ paths (Algorithm 3, line 8)
     def shortest_overlap_path(self, i: int, j: int) -> list[int]:

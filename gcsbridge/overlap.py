@@ -18,20 +18,23 @@ Intersection test (one LP)
     tolerance) is gaps <= 1e-7 intersect, gaps >= 1e-6 do not; the default ``tol = 1e-7`` agrees with it.
 
 Witness points (one QP)
-    ``min ||p - q||^2  s.t.  A_P p <= b_P,  A_Q q <= b_Q`` in CVXPY (default Clarabel). When the sets intersect
-    (by the LP above) the QP is skipped and ``p = q`` is the Chebyshev centre of the intersection, distance 0.
+    ``min ||q_a - q_b||^2  s.t.  A_P q_a <= b_P,  A_Q q_b <= b_Q`` in CVXPY (default Clarabel). When the sets
+    intersect (by the LP above) the QP is skipped and ``q_a = q_b`` is the Chebyshev centre of the intersection,
+    distance ``d_ab = 0``.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import time
+import warnings
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ._lp import margin_lps_batched, solve_lp, solve_margin_lp, thread_cache
-from .errors import EmptySetError, InvalidInputError, SolverError, UnboundedSetError
+from ._lp import margin_lps_batched, row_norm_ratio, solve_cvxpy, solve_lp, solve_margin_lp, thread_cache
+from ._validation import check_scalar
+from .errors import EmptySetError, InvalidInputError, SolverError, SolverFailedError, UnboundedSetError
 from .sets import HPolyhedron, as_region_list
 
 __all__ = [
@@ -61,42 +64,19 @@ def _check_pair(P, Q, what: str) -> None:
 
 
 def _check_tol(tol: float, what: str) -> float:
-    tol = float(tol)
-    if not (np.isfinite(tol) and tol >= 0):
-        raise InvalidInputError(f"{what}: tol must be finite and >= 0, got {tol!r}")
-    return tol
-
-
-def _normalized_rows(A: np.ndarray, b: np.ndarray):
-    """Rows scaled to unit normals; an all-zero row ``0 <= b_i`` is kept as is (it only bounds ``r``)."""
-    norms = np.linalg.norm(A, axis=1)
-    norms = np.where(norms > 0, norms, 1.0)
-    return A / norms[:, None], b / norms
-
-
-def _margin_lp(A: np.ndarray, b: np.ndarray, upper: float, solver: str, solver_options, what: str):
-    """``max r  s.t.  â_i^T x + r <= b̂_i,  r <= upper``: returns ``(r*, x*)`` (``r* = inf`` if unbounded)."""
-    An, bn = _normalized_rows(A, b)
-    m, n = An.shape
-    c = np.zeros(n + 1)
-    c[-1] = -1.0
-    A_ub = np.hstack([An, np.ones((m, 1))])
-    ub = np.full(n + 1, np.inf)
-    ub[-1] = upper
-    sol = solve_lp(c, A_ub, bn, None, ub, solver=solver, solver_options=solver_options, what=what)
-    if sol.status == "unbounded":
-        return np.inf, None
-    if sol.status != "optimal":  # cannot be infeasible: r -> -inf is always feasible
-        raise SolverError(f"{what}: margin LP returned {sol.status}")
-    return float(sol.x[-1]), sol.x[:n].copy()
+    return check_scalar(tol, f"{what}: tol", float, min_val=0.0)
 
 
 def _unit_margin(P: HPolyhedron, Q: HPolyhedron, upper: float, solver: str, solver_options, what: str,
                  with_solver: bool = False):
-    """:func:`_margin_lp` on the cached unit rows of ``P`` and ``Q`` (no re-normalization), through
-    :func:`gcsbridge._lp.solve_lp` and its fallback chain; ``with_solver``: also return the solver that answered."""
-    AP, bP = P._unit_rows()
-    AQ, bQ = Q._unit_rows()
+    """The margin LP ``max r  s.t.  â_i^T x + r <= b̂_i,  r <= upper`` on the stacked unit rows of ``P`` and ``Q``.
+
+    Solved by :func:`gcsbridge._lp.solve_margin_lp` (fallback chain of :func:`gcsbridge._lp.solve_lp`) on the
+    rows cached by :meth:`HPolyhedron.unit_rows <gcsbridge.sets.HPolyhedron.unit_rows>`. Returns ``(r*, x*)``
+    (``(inf, None)`` when unbounded); ``with_solver``: ``(r*, x*, solver that answered)``.
+    """
+    AP, bP = P.unit_rows()
+    AQ, bQ = Q.unit_rows()
     mP, mQ, n = AP.shape[0], AQ.shape[0], AP.shape[1]
     sol = solve_margin_lp(np.vstack([AP, AQ]), np.concatenate([bP, bQ]), r_upper=upper, solver=solver,
                           solver_options=solver_options, what=f"{what} ({mP}x{n} and {mQ}x{n} sets)")
@@ -193,24 +173,43 @@ class WitnessPoints:
 
     Attributes
     ----------
-    p : numpy.ndarray, shape (n,)
-        Point of the first set.
-    q : numpy.ndarray, shape (n,)
-        Point of the second set.
+    q_a : numpy.ndarray, shape (n,)
+        Point of the first set ``R_a``.
+    q_b : numpy.ndarray, shape (n,)
+        Point of the second set ``R_b``.
     distance : float
-        ``||p - q||_2`` (0 when the sets intersect, then ``p == q``).
+        ``d_ab = ||q_a - q_b||_2`` (0 when the sets intersect, then ``q_a == q_b``).
     solver : str
         The solver that answered: the LP's (``"highs"``, or a fallback step) when the sets intersect, the QP's
         (``"CLARABEL"``, or a fallback step) otherwise.
+
+    ``p`` and ``q`` are deprecated aliases of ``q_a`` and ``q_b`` (they warn; removed in gcsbridge 0.3).
     """
 
-    p: np.ndarray
-    q: np.ndarray
+    q_a: np.ndarray
+    q_b: np.ndarray
     distance: float
     solver: str = ""
 
+    @property
+    def p(self) -> np.ndarray:
+        """Deprecated alias of :attr:`q_a`."""
+        _warn_renamed("WitnessPoints.p", "WitnessPoints.q_a")
+        return self.q_a
+
+    @property
+    def q(self) -> np.ndarray:
+        """Deprecated alias of :attr:`q_b`."""
+        _warn_renamed("WitnessPoints.q", "WitnessPoints.q_b")
+        return self.q_b
+
     def __repr__(self) -> str:
-        return f"WitnessPoints(dim={self.p.shape[0]}, distance={self.distance:.6g}, solver={self.solver!r})"
+        return f"WitnessPoints(dim={self.q_a.shape[0]}, distance={self.distance:.6g}, solver={self.solver!r})"
+
+
+def _warn_renamed(old: str, new: str) -> None:
+    warnings.warn(f"{old} is deprecated, use {new} (the paper's name; {old} goes away in gcsbridge 0.3)",
+                  DeprecationWarning, stacklevel=3)
 
 
 def _ro(x) -> np.ndarray:
@@ -226,9 +225,9 @@ def closest_points_qp(
     solver: str = "CLARABEL",
     solver_options: Mapping[str, Any] | None = None,
 ) -> WitnessPoints:
-    """The closest-pair program ``min ||p - q||  s.t.  A_P p <= b_P,  A_Q q <= b_Q`` in CVXPY, always solved.
+    """The closest-pair program ``min ||q_a - q_b||  s.t.  A_P q_a <= b_P,  A_Q q_b <= b_Q`` in CVXPY, always solved.
 
-    The QP ``min ||p - q||^2`` of the paper, solved in its equivalent second-order-cone form (same minimizers;
+    The QP ``min ||q_a - q_b||^2`` of the paper, solved in its equivalent second-order-cone form (same minimizers;
     the distance is then accurate to the solver's tolerance even when it is small).
 
     Conditioning (:func:`_qp_frame`): the rows are scaled to unit normals, and the problem is written in
@@ -252,8 +251,6 @@ def closest_points_qp(
     SolverFailedError
         If no solver of the chain answers (names the sizes and conditioning of the two sets).
     """
-    from ._lp import row_norm_ratio, solve_cvxpy
-
     _check_pair(P, Q, "closest_points_qp")
     n = P.ambient_dimension
     x0, s = _qp_frame(P, Q)
@@ -277,8 +274,6 @@ def closest_points_qp(
     sol = solve_cvxpy(prob, solver=solver, solver_options=solver_options, what=what, check=check,
                       shape=(P.num_faces + Q.num_faces, 2 * n), row_norm_ratio=ratio)
     if sol.status not in ("optimal", "optimal_inaccurate"):
-        from .errors import SolverFailedError
-
         raise SolverFailedError(  # pragma: no cover - non-empty sets always have a closest pair
             f"{what}: {sol.solver} reported the closest-pair program {sol.status}", what=what,
             shape=(P.num_faces + Q.num_faces, 2 * n), row_norm_ratio=ratio)
@@ -286,7 +281,7 @@ def closest_points_qp(
     qv = x0 + s * np.asarray(q.value, dtype=float)
     if swap:
         pv, qv = qv, pv
-    return WitnessPoints(p=_ro(pv), q=_ro(qv), distance=float(np.linalg.norm(pv - qv)), solver=sol.solver)
+    return WitnessPoints(q_a=_ro(pv), q_b=_ro(qv), distance=float(np.linalg.norm(pv - qv)), solver=sol.solver)
 
 
 def _which_empty(P: HPolyhedron, Q: HPolyhedron) -> str:
@@ -338,7 +333,7 @@ def _pad(m: int) -> int:
 
 def _padded(R: HPolyhedron, x0: np.ndarray, s: float, m: int):
     """Unit rows of ``R`` in the frame ``y = (x - x0) / s``: ``â_i^T y <= (b̂_i - â_i^T x0) / s``, padded to ``m``."""
-    An, bn = R._unit_rows()
+    An, bn = R.unit_rows()
     A = np.zeros((m, R.ambient_dimension))
     b = np.ones(m)
     A[: R.num_faces] = An
@@ -349,8 +344,8 @@ def _padded(R: HPolyhedron, x0: np.ndarray, s: float, m: int):
 def _closest_pair_problem(mS: int, mT: int, n: int):
     """A parametrized (DPP) CVXPY problem ``min ||p - q||  s.t.  A_S p <= b_S, A_T q <= b_T``, cached per shape.
 
-    CVXPY compiles a parametrized problem once; later solves only update the parameter values (~5 ms instead of
-    ~50 ms per pair). The cache is per thread (parameters are mutable) and holds at most 64 shapes.
+    CVXPY compiles a parametrized problem once; later solves only update the parameter values (no
+    recompilation). The cache is per thread (parameters are mutable) and holds at most 64 shapes.
     """
     import cvxpy as cp
 
@@ -386,8 +381,8 @@ def witness_points(
     """Closest witness pair ``(q_a, q_b)`` and distance ``d_ab`` of two regions (Algorithm 1, line 8).
 
     First the intersection LP of :func:`intersects` (with ``r`` free, so its optimum is the Chebyshev centre
-    of ``P ∩ Q``): if the sets intersect up to ``tol``, ``p = q =`` that centre and the distance is exactly 0.
-    Otherwise the QP ``min ||p - q||^2  s.t.  p ∈ P, q ∈ Q`` (see :func:`closest_points_qp`).
+    of ``P ∩ Q``): if the sets intersect up to ``tol``, ``q_a = q_b =`` that centre and ``d_ab`` is exactly 0.
+    Otherwise the QP ``min ||q_a - q_b||^2  s.t.  q_a ∈ P, q_b ∈ Q`` (see :func:`closest_points_qp`).
 
     Parameters
     ----------
@@ -404,7 +399,7 @@ def witness_points(
     Returns
     -------
     WitnessPoints
-        ``p ∈ P``, ``q ∈ Q`` (to solver accuracy, ~1e-8), ``distance = ||p - q||``.
+        ``q_a ∈ P``, ``q_b ∈ Q`` (to solver accuracy, ~1e-8), ``distance = d_ab = ||q_a - q_b||``.
 
     Examples
     --------
@@ -419,7 +414,7 @@ def witness_points(
     if r == np.inf:  # unbounded intersection: any feasible point
         r, x, used = _unit_margin(P, Q, 0.0, lp_solver, None, "witness_points", with_solver=True)
     if r >= -tol:
-        return WitnessPoints(p=_ro(x), q=_ro(x), distance=0.0, solver=used)
+        return WitnessPoints(q_a=_ro(x), q_b=_ro(x), distance=0.0, solver=used)
     try:
         return closest_points_qp(P, Q, solver=solver, solver_options=solver_options)
     except EmptySetError as exc:  # name the function the user called and which argument is empty
@@ -455,7 +450,7 @@ def _padded_unit_rows(regions: Sequence[HPolyhedron]):
     A = np.zeros((len(regions), m_max, n))
     b = np.ones((len(regions), m_max))
     for k, R in enumerate(regions):
-        An, bn = R._unit_rows()
+        An, bn = R.unit_rows()
         A[k, : An.shape[0]] = An
         b[k, : An.shape[0]] = bn
     return A, b
@@ -559,8 +554,8 @@ def decide_pairs(
             ks = todo[s0 : s0 + batch_size]
             blocks = []
             for k in ks.tolist():
-                AP, bP = regions[I[k]]._unit_rows()
-                AQ, bQ = regions[J[k]]._unit_rows()
+                AP, bP = regions[I[k]].unit_rows()
+                AQ, bQ = regions[J[k]].unit_rows()
                 blocks.append((np.concatenate([AP, AQ]), np.concatenate([bP, bQ])))
             try:
                 r = margin_lps_batched(blocks, 0.0)
@@ -612,7 +607,7 @@ def pairwise_intersections_with_stats(
 
     ``prefilter=True`` first tries :func:`prefilter_pairs` certificates; by default (as Drake) every
     box-overlapping pair gets an LP, because on random 7-D polytopes the certificates cost more time than the LPs
-    they save (measured by ``gcsbridge bench overlap``: same edges, ~30% slower with them).
+    they save (same edges either way; ``gcsbridge bench overlap`` measures both).
     """
     regions = as_region_list(regions, "pairwise_intersections", allow_empty=True)
     tol = _check_tol(tol, "pairwise_intersections")

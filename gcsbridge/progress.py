@@ -16,7 +16,7 @@ logger                     messages (INFO)
 ``gcsbridge.plan``         the pipeline's stage boundaries, budgets and the final status
 =========================  ===================================================================================
 
-The module loggers (``gcsbridge.iris.iris_zo``, ``gcsbridge.gcs.trajopt``, ...) remain for details and warnings.
+The module loggers (``gcsbridge.iris.zo``, ``gcsbridge.gcs.trajopt``, ...) remain for details and warnings.
 
 Live display
 ------------

@@ -289,7 +289,7 @@ class CutPlane:
 def _bisect(origin: np.ndarray, target: np.ndarray, checker: Any, steps: int) -> np.ndarray:
     """In-collision point within ``||target - origin|| / 2^steps`` of the collision boundary on the segment
     ``origin (free) -> target (in collision)``."""
-    from .iris.iris_zo import bisect_toward_center
+    from .iris.zo import bisect_toward_center
 
     return bisect_toward_center(origin, target[None, :], lambda Q: np.asarray(checker.are_free(Q), bool), steps)[0]
 

@@ -20,8 +20,9 @@ from typing import Any, Mapping
 import numpy as np
 from scipy.special import gammaln
 
-from ._lp import row_norm_ratio, solve_cvxpy, solve_lp, solve_margin_lp, thread_cache
-from .errors import EmptySetError, InvalidInputError, SolverError, UnboundedSetError
+from ._lp import box_lps, row_norm_ratio, solve_cvxpy, solve_lp, solve_margin_lp, thread_cache
+from ._validation import check_instance, check_scalar
+from .errors import EmptySetError, InvalidInputError, SolverError, SolverFailedError, UnboundedSetError
 from .typing import RngLike, as_config, as_configs, as_rng
 
 __all__ = ["HPolyhedron", "Hyperellipsoid", "VolumeEstimate", "unit_ball_log_volume"]
@@ -196,8 +197,7 @@ class HPolyhedron:
 
     def intersection(self, other: "HPolyhedron") -> "HPolyhedron":
         """The intersection, by stacking the rows of both (no redundancy removal)."""
-        if not isinstance(other, HPolyhedron):
-            raise InvalidInputError(f"intersection: expected an HPolyhedron, got {type(other)!r}")
+        check_instance(other, "intersection: other", HPolyhedron)
         if other.ambient_dimension != self.ambient_dimension:
             raise InvalidInputError(
                 f"intersection: dimensions differ ({self.ambient_dimension} vs {other.ambient_dimension})"
@@ -243,7 +243,7 @@ class HPolyhedron:
         m = self.num_faces
         if m == 0:
             raise UnboundedSetError("chebyshev_center: a polyhedron without rows is the whole space (unbounded)")
-        An, bn = self._unit_rows()
+        An, bn = self.unit_rows()
         sol = solve_margin_lp(An, bn, np.linalg.norm(An, axis=1),  # w_i = 1, or 0 for an all-zero row
                               r_lower=0.0, refine_below=1e-2, solver=solver, solver_options=solver_options,
                               what="chebyshev_center")
@@ -289,7 +289,7 @@ class HPolyhedron:
         if m <= n or np.linalg.matrix_rank(self._A) < n:
             bounded = False
         else:
-            An, _ = self._unit_rows()
+            An, _ = self.unit_rows()
             keep = np.linalg.norm(An, axis=1) > 0  # an all-zero row spans nothing
             An = An[keep]
             mk = An.shape[0]
@@ -321,9 +321,7 @@ class HPolyhedron:
         EmptySetError
             If the set is empty (every row would be "redundant").
         """
-        tol = float(tol)
-        if not (math.isfinite(tol) and tol >= 0):
-            raise InvalidInputError(f"reduce_redundant: tol must be finite and >= 0, got {tol!r}")
+        tol = check_scalar(tol, "reduce_redundant: tol", float, min_val=0.0)
         if self.is_empty(solver=solver):
             raise EmptySetError("reduce_redundant: the polyhedron is empty")
         A, b = self._A, self._b
@@ -371,8 +369,7 @@ class HPolyhedron:
         (Thin sets in high dimension fill little of their box; raise ``num_samples`` until ``stderr`` is small
         enough for your use.) Deterministic under ``rng``.
         """
-        if int(num_samples) != num_samples or num_samples < 1:
-            raise InvalidInputError(f"volume: num_samples must be a positive integer, got {num_samples!r}")
+        num_samples = check_scalar(num_samples, "volume: num_samples", int, min_val=1)
         n = self.ambient_dimension
         if self.num_faces == 0 or not self.is_bounded(solver=solver):
             if not self.is_empty(solver=solver):
@@ -446,8 +443,18 @@ class HPolyhedron:
                 self._cache["bbox_points"] = _readonly(X)
         return self._cache["bbox_points"]
 
-    def _unit_rows(self):
-        """Rows scaled to unit normals ``(Â, b̂)`` (an all-zero row kept as is); cached, read-only."""
+    def unit_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """The rows scaled to unit normals: ``(Â, b̂)`` with ``(â_i, b̂_i) = (a_i, b_i) / ||a_i||``.
+
+        The same set as ``(A, b)``; the intersection and Chebyshev LPs and the closest-pair program are written on
+        these rows (:mod:`gcsbridge.overlap`, ``docs/numerics.md``). An all-zero row ``0 <= b_i`` is kept as is.
+        Computed once per instance; both arrays are read-only.
+
+        Returns
+        -------
+        A_unit : numpy.ndarray, shape (m, n)
+        b_unit : numpy.ndarray, shape (m,)
+        """
         if "unit_rows" not in self._cache:
             norms = np.linalg.norm(self._A, axis=1)
             norms = np.where(norms > 0, norms, 1.0)
@@ -491,7 +498,7 @@ class HPolyhedron:
         n : int
             Number of samples (>= 0).
         rng : int, Generator or None
-            Randomness (SPEC 7). Same ``rng`` seed, same samples.
+            Randomness (:func:`gcsbridge.typing.as_rng`). Same ``rng`` seed, same samples.
         mixing_steps : int
             Hit-and-run steps per sample (Drake's default is 50).
         start : array_like, shape (dim,), optional
@@ -534,10 +541,8 @@ class HPolyhedron:
         >>> bool(P.contains(X).all()), bool(abs(X[:, 0].mean() - 50.0) < 3.0)
         (True, True)
         """
-        if int(n) != n or n < 0:
-            raise InvalidInputError(f"hit_and_run: n must be a non-negative integer, got {n!r}")
-        if int(mixing_steps) != mixing_steps or mixing_steps < 1:
-            raise InvalidInputError(f"hit_and_run: mixing_steps must be a positive integer, got {mixing_steps!r}")
+        n = check_scalar(n, "hit_and_run: n", int, min_val=0)
+        mixing_steps = check_scalar(mixing_steps, "hit_and_run: mixing_steps", int, min_val=1)
         if chain not in ("independent", "single"):
             raise InvalidInputError(f"hit_and_run: chain must be 'independent' or 'single', got {chain!r}")
         n = int(n)
@@ -610,8 +615,6 @@ class HPolyhedron:
         SolverFailedError
             If no solver of the chain answers (names the size, row-norm ratio and Chebyshev radius).
         """
-        from .errors import SolverFailedError
-
         x0, r = self.chebyshev_center()
         if not self.is_bounded():
             raise UnboundedSetError("max_volume_inscribed_ellipsoid: the polyhedron is unbounded")
@@ -793,7 +796,7 @@ def _mve_scaled_data(P: "HPolyhedron", x0: np.ndarray, r: float) -> tuple[np.nda
     non-empty set). With ``x0, r`` the Chebyshev centre and radius every right-hand side is ``>= 1`` (the unit
     ball is inside) and at least one is ``1``: the data are O(1) whatever the scale and offset of the set.
     """
-    An, bn = P._unit_rows()
+    An, bn = P.unit_rows()
     keep = np.linalg.norm(An, axis=1) > 0
     An = An[keep]
     return np.ascontiguousarray(An), (bn[keep] - An @ x0) / r
@@ -849,8 +852,7 @@ def _mve_problem(m: int, n: int):
     """The parametrized (DPP) MVE program ``max log det C  s.t.  ||C a_i|| + a_i^T d <= b_i`` for ``m`` rows.
 
     ``A`` and ``b`` are CVXPY Parameters, so CVXPY compiles the problem once per ``(m, n)`` and a later solve
-    only loads the new data (measured: 5 ms instead of 24 ms for a 2-D box, 24 ms instead of 41 ms for 30 rows
-    in 7-D). Rows are padded with ``0 y <= 1`` (:func:`_mve_pad`). The cache is per thread (Parameters are
+    only loads the new data (no recompilation). Rows are padded with ``0 y <= 1`` (:func:`_mve_pad`). The cache is per thread (Parameters are
     mutable) and holds at most 32 shapes.
     """
     import cvxpy as cp
@@ -877,8 +879,6 @@ def _bounding_box_lps(A: np.ndarray, b: np.ndarray, solver: str):
 
     Uses :func:`gcsbridge._lp.box_lps`: with ``solver="highs"`` one HiGHS model, only the cost changed.
     """
-    from ._lp import box_lps
-
     lo, hi, X, _ = box_lps(A, b, solver=solver)
     return lo, hi, X
 

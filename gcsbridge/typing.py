@@ -1,4 +1,9 @@
-"""Shared type aliases and small helpers for argument validation and randomness (SPEC 7)."""
+"""Shared type aliases and small helpers for argument validation and randomness.
+
+Randomness: every function that draws random numbers takes ``rng`` (an int seed, a
+:class:`numpy.random.Generator`, a :class:`numpy.random.SeedSequence` or ``None``) and turns it into a Generator
+with :func:`as_rng`; the same seed gives the same result.
+"""
 
 from __future__ import annotations
 
@@ -18,7 +23,7 @@ RngLike = Union[int, np.random.Generator, np.random.SeedSequence, None]
 
 
 def as_rng(rng: RngLike) -> np.random.Generator:
-    """Return ``np.random.default_rng(rng)``; a Generator is passed through unchanged (SPEC 7)."""
+    """Return ``np.random.default_rng(rng)``; a Generator is passed through unchanged (see the module docstring)."""
     if isinstance(rng, np.random.Generator):
         return rng
     if rng is not None and not isinstance(rng, (int, np.integer, np.random.SeedSequence)):

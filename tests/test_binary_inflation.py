@@ -24,7 +24,7 @@ from gcsbridge.bridging import (
 from gcsbridge.collision.toys import Box, PointWorld
 from gcsbridge.errors import InvalidInputError
 from gcsbridge.graph import RegionGraph
-from gcsbridge.iris.convex_iris import ConvexObstacleIris
+from gcsbridge.iris.convex import ConvexObstacleIris
 from gcsbridge.overlap import intersection_chebyshev_radius, intersects
 from gcsbridge.sets import HPolyhedron
 

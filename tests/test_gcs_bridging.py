@@ -25,7 +25,7 @@ from gcsbridge.bridging import (
 from gcsbridge.collision.toys import Box, PointWorld
 from gcsbridge.errors import InvalidInputError
 from gcsbridge.graph import RegionGraph
-from gcsbridge.iris.convex_iris import ConvexIrisOptions, ConvexObstacleIris
+from gcsbridge.iris.convex import ConvexIrisOptions, ConvexObstacleIris
 from gcsbridge.rrt import RRTConnectOptions
 from gcsbridge.sets import HPolyhedron
 
@@ -275,7 +275,7 @@ def test_serial_and_process_executors_give_the_same_result():
 def test_iris_zo_regions_are_free_to_epsilon_by_exact_area():
     """IRIS-ZO's (epsilon, delta) claim for the regions bridging adds, decided by exact areas (scipy halfspace
     intersection of region and obstacle), not by sampling the region with IRIS-ZO's own sampler."""
-    from gcsbridge.iris.iris_zo import IrisZoInflator, IrisZoOptions
+    from gcsbridge.iris.zo import IrisZoInflator, IrisZoOptions
 
     world = PointWorld([0.0, 0.0], [2.0, 1.0], [Box.from_bounds([0.9, 0.0], [1.1, 0.6])], resolution=0.01)
     regions = [HPolyhedron.from_box([0.05, 0.3], [0.35, 0.7]), HPolyhedron.from_box([1.65, 0.3], [1.95, 0.7])]

@@ -82,8 +82,8 @@ def test_rank_cross_component_pairs_known():
     assert d == sorted(d)
     assert (L[0].i, L[0].j) == (2, 5)  # corner (2.5, 2) of box 2 to corner (1, 5) of box 5
     assert L[0].distance == pytest.approx(np.hypot(1.5, 3.0), abs=1e-6)
-    np.testing.assert_allclose(L[0].q_i, [2.5, 2.0], atol=1e-6)
-    np.testing.assert_allclose(L[0].q_j, [1.0, 5.0], atol=1e-6)
+    np.testing.assert_allclose(L[0].q_a, [2.5, 2.0], atol=1e-6)
+    np.testing.assert_allclose(L[0].q_b, [1.0, 5.0], atol=1e-6)
     L2 = G.rank_cross_component_pairs(failed_pairs=[(5, 2)])
     assert (2, 5) not in [(c.i, c.j) for c in L2] and len(L2) == len(L) - 1
     top = G.rank_cross_component_pairs(max_pairs=2)
@@ -189,8 +189,8 @@ def test_ranking_with_pruning_equals_all_pairs(seed, n, max_pairs):
     top = RegionGraph(regs).rank_cross_component_pairs(max_pairs=max_pairs)
     np.testing.assert_allclose([c.distance for c in top], [c.distance for c in full[:max_pairs]], atol=1e-6)
     for c in top:
-        assert G.region(c.i).contains(c.q_i, tol=1e-6) and G.region(c.j).contains(c.q_j, tol=1e-6)
-        assert c.distance == pytest.approx(np.linalg.norm(c.q_i - c.q_j))
+        assert G.region(c.i).contains(c.q_a, tol=1e-6) and G.region(c.j).contains(c.q_b, tol=1e-6)
+        assert c.distance == pytest.approx(np.linalg.norm(c.q_a - c.q_b))
 
 
 @given(seeds, st.integers(3, 12))
@@ -247,3 +247,14 @@ def test_graph_edges_agree_with_intersects_for_small_gaps():
         assert expected == (gap <= 1.5e-7)
         assert (RegionGraph([A, B]).edges() == [(0, 1)]) == expected
         assert (pairwise_intersections([A, B]) == [(0, 1)]) == expected
+
+
+def test_candidate_pair_deprecated_q_i_q_j_aliases_warn_and_agree():
+    from gcsbridge.graph import CandidatePair
+
+    c = CandidatePair(i=0, j=1, distance=1.0, q_a=np.zeros(2), q_b=np.ones(2))
+    with pytest.warns(DeprecationWarning, match="q_a"):
+        qi = c.q_i
+    with pytest.warns(DeprecationWarning, match="q_b"):
+        qj = c.q_j
+    assert qi is c.q_a and qj is c.q_b

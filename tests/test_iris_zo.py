@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 from gcsbridge.collision.base import BatchCollisionChecker
 from gcsbridge.errors import InCollisionError, InvalidInputError, UnboundedSetError
 from gcsbridge.iris import IrisZoInflator, IrisZoOptions, IrisZoStatus, iris_zo, iris_zo_schedule, sample_count
-from gcsbridge.iris.iris_zo import (
+from gcsbridge.iris.zo import (
     _choose,
     _Outer,
     bisect_toward_center,
@@ -294,7 +294,7 @@ def test_return_best_vs_current():
 
 
 def _outer(i, vol, seed_in, passed=True):
-    from gcsbridge.iris.iris_zo import IrisZoRound
+    from gcsbridge.iris.zo import IrisZoRound
 
     P = HPolyhedron.from_box([-1.0 - i, -1.0], [1.0 + i, 1.0])
     rnd = IrisZoRound(i, 1, 0.01, 10, 10, 0, 0, 1.0, passed, 0, 0)
@@ -317,7 +317,7 @@ def test_choose_seed_check_and_best():
 
 # ---------------------------------------------------------------------------------------------------- steps
 def test_hit_and_run_samples_uniform_inside_and_deterministic():
-    from gcsbridge.iris.iris_zo import hit_and_run_samples
+    from gcsbridge.iris.zo import hit_and_run_samples
 
     P = HPolyhedron.from_box([0.0, -1.0, 2.0], [1.0, 1.0, 5.0])
     X = hit_and_run_samples(P, 6000, rng=np.random.default_rng(0))
@@ -517,7 +517,7 @@ def test_options_are_frozen_keyword_only():
 
 # ---------------------------------------------------------------------------------------------------- avoid_points
 def test_avoid_points_are_excluded_and_validated():
-    from gcsbridge.iris.iris_zo import IrisZoInflator
+    from gcsbridge.iris.zo import IrisZoInflator
 
     o = IrisZoOptions(max_iterations=1)
     plain = iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=o, rng=0)

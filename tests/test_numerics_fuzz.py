@@ -291,7 +291,7 @@ def check_pair(pair: Pair, report: Report, *, mve_oracle: bool) -> None:
             # witness points
             w = witness_points(P, Q)
             wtol = band + (1e-7 if w.distance == 0.0 else 0.0)  # p = q may violate both by intersects' tol
-            if not (_inside(P, w.p, wtol) and _inside(Q, w.q, wtol)):
+            if not (_inside(P, w.q_a, wtol) and _inside(Q, w.q_b, wtol)):
                 report.fail(lab, "witness points outside their sets")
             if marg > band + 1e-7 and w.distance != 0.0:
                 report.fail(lab, f"intersecting (margin {marg:.3g}) but witness distance {w.distance:.3g}")
@@ -320,7 +320,7 @@ def check_pair(pair: Pair, report: Report, *, mve_oracle: bool) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         if w.distance > 0:
-            wdir = (w.q - w.p) / w.distance
+            wdir = (w.q_b - w.q_a) / w.distance
             # min_Q w.y - max_P w.x <= dist, in the oracle frame (w is unchanged by a similarity map)
             lower = sc * (-oracle_support(Qo, -wdir) - oracle_support(Po, wdir))
             if lower < w.distance - band:  # not certified by this direction: an independent QP decides

@@ -56,11 +56,11 @@ def test_chebyshev_radius_of_intersection():
 def test_witness_points_known_answer():
     w = witness_points(box([0.0, 0.0], [1.0, 1.0]), box([2.0, 2.0], [3.0, 3.0]))
     assert w.distance == pytest.approx(np.sqrt(2), abs=1e-6)
-    np.testing.assert_allclose(w.p, [1.0, 1.0], atol=1e-6)
-    np.testing.assert_allclose(w.q, [2.0, 2.0], atol=1e-6)
+    np.testing.assert_allclose(w.q_a, [1.0, 1.0], atol=1e-6)
+    np.testing.assert_allclose(w.q_b, [2.0, 2.0], atol=1e-6)
     w = witness_points(box([0.0, 0.0], [2.0, 2.0]), box([1.0, 1.0], [3.0, 3.0]))
-    assert w.distance == 0.0 and np.array_equal(w.p, w.q)
-    np.testing.assert_allclose(w.p, [1.5, 1.5], atol=1e-7)  # Chebyshev centre of the intersection
+    assert w.distance == 0.0 and np.array_equal(w.q_a, w.q_b)
+    np.testing.assert_allclose(w.q_a, [1.5, 1.5], atol=1e-7)  # Chebyshev centre of the intersection
 
 
 def test_pairwise_known_chain():
@@ -144,8 +144,8 @@ def test_disjoint_pairs_distance_is_the_gap(pair):
     assert not intersects(P, Q)
     w = witness_points(P, Q)
     assert w.distance == pytest.approx(gap, rel=1e-4, abs=1e-6)
-    assert P.contains(w.p, tol=1e-6) and Q.contains(w.q, tol=1e-6)
-    assert np.linalg.norm(w.p - w.q) == pytest.approx(w.distance)
+    assert P.contains(w.q_a, tol=1e-6) and Q.contains(w.q_b, tol=1e-6)
+    assert np.linalg.norm(w.q_a - w.q_b) == pytest.approx(w.distance)
 
 
 @given(translated_pairs())
@@ -156,7 +156,7 @@ def test_intersects_iff_distance_zero(pair):
     assert hit == (w.distance == 0.0)
     if not hit:  # a disjoint pair is farther apart than the LP tolerance
         assert w.distance > 1e-7
-    assert P.contains(w.p, tol=1e-6) and Q.contains(w.q, tol=1e-6)
+    assert P.contains(w.q_a, tol=1e-6) and Q.contains(w.q_b, tol=1e-6)
 
 
 @given(st.one_of(translated_pairs(max_dim=4), disjoint_pairs(max_dim=4)), seeds)
@@ -166,7 +166,7 @@ def test_no_sampled_pair_is_closer_than_witnesses(pair, seed):
     P, Q, _ = pair
     w = witness_points(P, Q)
     assume(w.distance > 1e-6)  # an intersecting pair (distance 0) would pass trivially
-    assert P.contains(w.p, tol=1e-6) and Q.contains(w.q, tol=1e-6)
+    assert P.contains(w.q_a, tol=1e-6) and Q.contains(w.q_b, tol=1e-6)
     # no closer pair: the minimum distance by an independent solver (scipy SLSQP on |x - y|^2 with x in P, y in Q,
     # started from the two Chebyshev centres found by scipy's HiGHS; gcsbridge solves this with CLARABEL)
     d = P.ambient_dimension
@@ -264,3 +264,13 @@ def test_witness_points_of_an_empty_set_is_an_empty_set_error():
     empty = HPolyhedron(np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]), np.array([-1.0, -1.0, 1.0, 1.0]))
     with pytest.raises(EmptySetError):
         witness_points(empty, HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0]))
+
+
+def test_witness_points_deprecated_p_q_aliases_warn_and_agree():
+    w = witness_points(box([0.0, 0.0], [1.0, 1.0]), box([3.0, 0.0], [4.0, 1.0]))
+    with pytest.warns(DeprecationWarning, match="q_a"):
+        p = w.p
+    with pytest.warns(DeprecationWarning, match="q_b"):
+        q = w.q
+    assert p is w.q_a and q is w.q_b
+    assert w.distance == pytest.approx(float(np.linalg.norm(w.q_a - w.q_b)))

@@ -284,7 +284,7 @@ def test_repair_off_gives_a_non_success_status():
 
 def test_large_epsilon_iris_zo_regions_are_repaired():
     from gcsbridge.collision.toys import Box, PointWorld
-    from gcsbridge.iris.iris_zo import IrisZoInflator, IrisZoOptions
+    from gcsbridge.iris.zo import IrisZoInflator, IrisZoOptions
 
     boxes = [([0.4, 0.0], [0.6, 0.45]), ([0.4, 0.55], [0.6, 1.0])]
     pw = PointWorld([0, 0], [1, 1], [Box.from_bounds(lo, hi) for lo, hi in boxes], resolution=0.02)
@@ -306,7 +306,7 @@ def test_large_epsilon_iris_zo_regions_are_repaired():
 
 def test_avoiding_inflator_regions_exclude_the_collisions():
     from gcsbridge.collision.toys import Box, PointWorld
-    from gcsbridge.iris.iris_zo import IrisZoInflator, IrisZoOptions
+    from gcsbridge.iris.zo import IrisZoInflator, IrisZoOptions
     from gcsbridge.repair import AvoidingInflator
 
     pw = PointWorld([0, 0], [1, 1], [Box.from_bounds([0.45, 0.3], [0.55, 0.7])], resolution=0.02)

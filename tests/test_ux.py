@@ -382,7 +382,7 @@ def test_every_other_result_type_prints_on_one_screen(tmp_path):
     from gcsbridge.bridging.initial_map import build_initial_map
     from gcsbridge.bridging.connect import direct_line
     from gcsbridge.demo import foundation_stage
-    from gcsbridge.iris.iris_zo import IrisZoOptions, iris_zo
+    from gcsbridge.iris.zo import IrisZoOptions, iris_zo
     from gcsbridge.iris.registry import make_inflator
     from gcsbridge.overlap import witness_points
     from gcsbridge.rrt import rrt_connect
@@ -447,7 +447,7 @@ def test_demo_cli_shows_progress_on_stderr(tmp_path):
 
 
 def test_iris_zo_heartbeat_moves_the_progress_line_inside_one_inflation():
-    from gcsbridge.iris.iris_zo import IrisZoOptions, iris_zo
+    from gcsbridge.iris.zo import IrisZoOptions, iris_zo
     from gcsbridge.progress import show_progress
     from gcsbridge.sets import HPolyhedron
 

@@ -87,7 +87,7 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
     checker = make_checker(scene)
     opts = inflator_options(quick)
     if name.startswith("drake_"):
-        from ..iris.iris_zo import IrisZoOptions
+        from ..iris.zo import IrisZoOptions
 
         inflator = make_inflator(name, checker, options=IrisZoOptions(**opts))
     else:
