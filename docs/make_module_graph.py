@@ -1,0 +1,390 @@
+"""Regenerate ``docs/module_graph.md``, the module dependency picture, from the code.
+
+Run ``python docs/make_module_graph.py``.
+
+The imports of every module of ``gcsbridge`` are read with :mod:`ast` (nothing is imported), resolved to
+modules of ``gcsbridge`` (imports of other packages are dropped) and sorted into three kinds:
+
+* ``module``: executed when the module is imported (the module body, also inside ``try``/``if`` at top level);
+* ``function``: inside a ``def`` (executed when the function runs: lazy imports);
+* ``typing``: inside ``if TYPE_CHECKING:`` (never executed; left out of the picture and of the cycle check).
+
+``docs/module_graph.md`` holds a Mermaid picture of the layers (subpackages and top-level modules; a solid
+arrow for a module-level import, a dotted one where every import between the two is function-level) and, below
+it, the full module-to-module table. ``tests/test_architecture.py`` regenerates the file and fails when the
+committed one is stale, and checks the rules of ``docs/design.md`` (no import cycles, no private names
+imported across modules, no module named like a public function of its package) with the functions of this
+file.
+"""
+
+from __future__ import annotations
+
+import ast
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = "gcsbridge"
+OUTPUT = ROOT / "docs" / "module_graph.md"
+
+#: Optional third-party packages: a gcsbridge module that imports one of them at module level is an adapter of
+#: an optional dependency, and function-level imports *of* such a module are lazy on purpose (not a hidden
+#: cycle).
+OPTIONAL_DEPENDENCIES = frozenset(
+    {"pydrake", "fcl", "matplotlib", "plotly", "dask", "distributed", "ompl", "trimesh", "meshcat"}
+)
+
+
+@dataclass(frozen=True)
+class Import:
+    """One import statement's effect: ``source`` imports ``target`` (both dotted module names).
+
+    ``names`` are the names taken from ``target`` by ``from target import ...`` (empty for ``import target``
+    and for a submodule taken with ``from package import submodule``); ``kind`` is ``"module"``,
+    ``"function"`` or ``"typing"``; ``line`` is the line number in ``source``.
+    """
+
+    source: str
+    target: str
+    kind: str
+    line: int
+    names: tuple[str, ...] = ()
+
+
+def module_files(root: Path = ROOT) -> dict[str, Path]:
+    """Map each module name of the package (``gcsbridge.bridging`` for its ``__init__.py``) to its file."""
+    out = {}
+    for path in sorted((root / PACKAGE).rglob("*.py")):
+        rel = path.relative_to(root).with_suffix("")
+        parts = list(rel.parts)
+        if parts[-1] == "__init__":
+            parts.pop()
+        out[".".join(parts)] = path
+    return out
+
+
+def is_package(name: str, modules: dict[str, Path]) -> bool:
+    return modules[name].name == "__init__.py"
+
+
+def _is_type_checking(test: ast.expr) -> bool:
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+    )
+
+
+def _walk_imports(tree: ast.Module):
+    """Yield ``(node, kind)`` for every import statement of a module (see the module docstring for the
+    kinds)."""
+
+    def visit(node: ast.AST, kind: str):
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.Import, ast.ImportFrom)):
+                yield child, kind
+            elif isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
+                yield from visit(child, "typing" if kind == "typing" else "function")
+            elif isinstance(child, ast.If) and _is_type_checking(child.test):
+                for stmt in child.body:
+                    yield from visit(ast.Module(body=[stmt], type_ignores=[]), "typing")
+                for stmt in child.orelse:
+                    yield from visit(ast.Module(body=[stmt], type_ignores=[]), kind)
+            else:
+                yield from visit(child, kind)
+
+    yield from visit(tree, "module")
+
+
+def _resolve_from(source: str, source_is_package: bool, node: ast.ImportFrom) -> str:
+    """The absolute module name of ``from <node.module> import ...`` written in module ``source``."""
+    if node.level == 0:
+        return node.module or ""
+    base = source.split(".")
+    if not source_is_package:
+        base = base[:-1]
+    if node.level > 1:
+        base = base[: len(base) - (node.level - 1)]
+    return ".".join(base + ([node.module] if node.module else []))
+
+
+def module_imports(name: str, modules: dict[str, Path]) -> tuple[list[Import], set[str]]:
+    """The imports of module ``name`` that land in the package, and the top-level names of the external
+    packages it imports at module level."""
+    tree = ast.parse(modules[name].read_text(encoding="utf-8"), filename=str(modules[name]))
+    out: list[Import] = []
+    external: set[str] = set()
+    for node, kind in _walk_imports(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name == PACKAGE or alias.name.startswith(PACKAGE + "."):
+                    target = alias.name
+                    while target not in modules and "." in target:
+                        target = target.rsplit(".", 1)[0]
+                    out.append(Import(name, target, kind, node.lineno))
+                elif kind == "module":
+                    external.add(alias.name.split(".")[0])
+            continue
+        target = _resolve_from(name, is_package(name, modules), node)
+        if not (target == PACKAGE or target.startswith(PACKAGE + ".")):
+            if kind == "module" and node.level == 0 and node.module:
+                external.add(node.module.split(".")[0])
+            continue
+        plain = []
+        for alias in node.names:
+            sub = f"{target}.{alias.name}"
+            if sub in modules:  # ``from package import submodule``
+                out.append(Import(name, sub, kind, node.lineno))
+            else:
+                plain.append(alias.name)
+        if plain and target in modules:
+            out.append(Import(name, target, kind, node.lineno, tuple(plain)))
+    return out, external
+
+
+def collect(root: Path = ROOT) -> tuple[dict[str, Path], list[Import], dict[str, set[str]]]:
+    """All modules, all their package-internal imports, and each module's module-level external packages."""
+    modules = module_files(root)
+    imports: list[Import] = []
+    external: dict[str, set[str]] = {}
+    for name in modules:
+        found, ext = module_imports(name, modules)
+        imports += [i for i in found if i.target != name]
+        external[name] = ext
+    return modules, imports, external
+
+
+def optional_adapters(external: dict[str, set[str]]) -> set[str]:
+    """Modules that import an optional dependency at module level (see :data:`OPTIONAL_DEPENDENCIES`)."""
+    return {m for m, ext in external.items() if ext & OPTIONAL_DEPENDENCIES}
+
+
+def runtime_edges(
+    modules: dict[str, Path], imports: list[Import], external: dict[str, set[str]]
+) -> set[tuple]:
+    """Edges ``(source, target)`` that execute code: module-level and function-level imports, without the
+    ``TYPE_CHECKING`` ones and without function-level imports of optional-dependency adapters.
+
+    Importing ``a.b.c`` first runs the packages ``a.b`` and ``a`` (their ``__init__``), so the edge also goes
+    to every package above the target that is not a package above the source (those are already running).
+    """
+    adapters = optional_adapters(external)
+    edges = set()
+    for imp in imports:
+        if imp.kind == "typing" or (imp.kind == "function" and imp.target in adapters):
+            continue
+        edges.add((imp.source, imp.target))
+        parts = imp.target.split(".")
+        for k in range(len(parts) - 1, 1, -1):
+            parent = ".".join(parts[:k])
+            if imp.source.startswith(parent + "."):
+                break
+            edges.add((imp.source, parent))
+    return edges
+
+
+def find_cycles(edges: set[tuple]) -> list[list[str]]:
+    """The strongly connected components with more than one module (Tarjan), each sorted, sorted by first
+    name."""
+    graph: dict[str, list[str]] = {}
+    for a, b in sorted(edges):
+        graph.setdefault(a, []).append(b)
+        graph.setdefault(b, [])
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    out: list[list[str]] = []
+    counter = [0]
+
+    def strongconnect(v: str):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph[v]:
+            if w not in index:
+                strongconnect(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(limit, 10 * len(graph) + 100))
+    try:
+        for v in sorted(graph):
+            if v not in index:
+                strongconnect(v)
+    finally:
+        sys.setrecursionlimit(limit)
+    return sorted(out)
+
+
+def private_imports(imports: list[Import]) -> list[tuple[str, str, str]]:
+    """``(source, target, name)`` for every ``from target import _name`` where ``target`` is another module
+    (a private *module* such as ``gcsbridge._lp`` may be imported; private names inside it may not)."""
+    out = set()
+    for imp in imports:
+        for n in imp.names:
+            if n.startswith("_") and not n.startswith("__") and imp.target != imp.source:
+                out.add((imp.source, imp.target, n))
+    return sorted(out)
+
+
+def package_exports(name: str, modules: dict[str, Path]) -> set[str]:
+    """The public names a package re-exports: its ``__all__`` if it has one, else the public names it
+    imports."""
+    tree = ast.parse(modules[name].read_text(encoding="utf-8"))
+    for node in tree.body:
+        targets = node.targets if isinstance(node, ast.Assign) else []
+        if any(isinstance(t, ast.Name) and t.id == "__all__" for t in targets):
+            try:
+                return set(ast.literal_eval(node.value))
+            except ValueError:
+                break
+    names = set()
+    for node in tree.body:
+        if isinstance(node, ast.ImportFrom):
+            names |= {(a.asname or a.name) for a in node.names if not (a.asname or a.name).startswith("_")}
+    return names
+
+
+def is_shim(name: str, modules: dict[str, Path]) -> bool:
+    """A deprecated alias module (it calls ``gcsbridge._compat.retire_module``)."""
+    return "retire_module(__name__" in modules[name].read_text(encoding="utf-8")
+
+
+def shadowing_modules(modules: dict[str, Path]) -> list[tuple[str, str]]:
+    """``(module, package)`` for every non-shim module whose last name is a public name its package
+    re-exports."""
+    out = []
+    for pkg in modules:
+        if not is_package(pkg, modules):
+            continue
+        exports = package_exports(pkg, modules)
+        for mod in modules:
+            if mod.rsplit(".", 1)[0] == pkg and mod != pkg and mod.rsplit(".", 1)[1] in exports:
+                if not is_shim(mod, modules):
+                    out.append((mod, pkg))
+    return sorted(out)
+
+
+# ------------------------------------------------------------------------------------------------------------
+# The picture
+# ------------------------------------------------------------------------------------------------------------
+
+
+#: The layers of ``docs/design.md`` (boxes of the picture); a module missing here is drawn in "other".
+GROUP_ORDER = [
+    "support: errors, types, checks, shared helpers",
+    "geometry: convex sets, LPs, overlap graph",
+    "robots and worlds: models, collision checking, scenes",
+    "algorithms: region inflation, RRT, GCS-Bridging, GCS",
+    "front ends: facade, commands, benchmarks, plots",
+]
+_SUPPORT, _GEOMETRY, _WORLDS, _ALGORITHMS, _FRONT = GROUP_ORDER
+GROUPS = {
+    **dict.fromkeys(
+        ["errors", "typing", "_validation", "_compat", "_timing", "_repr", "_io", "progress"], _SUPPORT
+    ),
+    **dict.fromkeys(["sets", "_lp", "overlap", "graph", "geometry", "regions_io"], _GEOMETRY),
+    **dict.fromkeys(["robots", "collision", "scenes"], _WORLDS),
+    **dict.fromkeys(["iris", "rrt", "rrt_connect", "bridging", "gcs", "repair"], _ALGORITHMS),
+    **dict.fromkeys(["api", "cli", "demo", "demo_bridging", "bench", "viz", "testing"], _FRONT),
+}
+
+
+def layer_of(name: str) -> str:
+    """The node of the layer picture a module belongs to: its subpackage, or itself for a top-level module."""
+    parts = name.split(".")
+    return ".".join(parts[:2])
+
+
+def _node_id(name: str) -> str:
+    return name.replace(".", "_")
+
+
+def _short(name: str) -> str:
+    return name[len(PACKAGE) + 1 :] if name.startswith(PACKAGE + ".") else name
+
+
+def render(root: Path = ROOT) -> str:
+    """The text of ``docs/module_graph.md``."""
+    modules, imports, external = collect(root)
+    shims = {m for m in modules if is_shim(m, modules)}
+    modules = {m: p for m, p in modules.items() if m not in shims}
+    imports = [i for i in imports if i.source not in shims and i.target not in shims]
+    layer_kind: dict[tuple[str, str], str] = {}
+    for imp in imports:
+        if imp.kind == "typing":
+            continue
+        a, b = layer_of(imp.source), layer_of(imp.target)
+        if a == b or PACKAGE in (a, b):
+            continue  # within a layer, or the top-level package (it re-exports the public API)
+        if layer_kind.get((a, b)) != "module":
+            layer_kind[(a, b)] = imp.kind
+    layers = sorted({layer_of(m) for m in modules} - {PACKAGE})
+    lines = [
+        "# Module dependencies of gcsbridge",
+        "",
+        "Generated by `python docs/make_module_graph.py` from the imports in the code (do not edit by",
+        "hand; `tests/test_architecture.py` fails when this file is stale). One node per subpackage or",
+        "top-level module; an arrow `a --> b` means some module of `a` imports some module of `b` when it is",
+        "imported, a dotted arrow `a -.-> b` that every such import is inside a function (lazy). Imports",
+        "under `if TYPE_CHECKING:` are left out. The top-level package `gcsbridge` re-exports the public API",
+        "and is not drawn, nor are the deprecated shims at renamed modules' old paths. The boxes group the",
+        "nodes by the layers of `docs/design.md`.",
+        "",
+        "```mermaid",
+        "flowchart BT",
+    ]
+    groups: dict[str, list[str]] = {}
+    for layer in layers:
+        groups.setdefault(GROUPS.get(_short(layer), "other"), []).append(layer)
+    for title in [*GROUP_ORDER, "other"]:
+        if title not in groups:
+            continue
+        lines.append(f'  subgraph layer_{title.split(":")[0].replace(" ", "_")}["{title}"]')
+        for layer in groups[title]:
+            label = _short(layer) + ("/" if is_package(layer, modules) else "")
+            lines.append(f'    {_node_id(layer)}["{label}"]')
+        lines.append("  end")
+    for (a, b), kind in sorted(layer_kind.items()):
+        arrow = "-->" if kind == "module" else "-.->"
+        lines.append(f"  {_node_id(a)} {arrow} {_node_id(b)}")
+    lines += ["```", "", "## Module to module", ""]
+    lines += [
+        "Each module of `gcsbridge` with the modules of `gcsbridge` it imports at module level, and (in",
+        "parentheses) those it imports only inside functions. `TYPE_CHECKING` imports are not listed.",
+        "",
+        "| module | imports | lazy imports (inside functions) |",
+        "|---|---|---|",
+    ]
+    for mod in sorted(modules):
+        eager = sorted({i.target for i in imports if i.source == mod and i.kind == "module"})
+        lazy = sorted({i.target for i in imports if i.source == mod and i.kind == "function"} - set(eager))
+        fmt = ", ".join
+        lines.append(
+            f"| `{_short(mod) or PACKAGE}` | {fmt(_short(t) or PACKAGE for t in eager)} | "
+            f"{fmt(_short(t) or PACKAGE for t in lazy)} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    OUTPUT.write_text(render(), encoding="utf-8")
+    print(f"wrote {OUTPUT.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
