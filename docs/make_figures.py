@@ -30,7 +30,7 @@ def main(out: Path = Path(__file__).resolve().parent / "img") -> Path:
         ax.scatter(*world.start, s=70, color="green", zorder=6)
         ax.scatter(*world.goal, s=120, marker="*", color="red", zorder=6)
     plot_regions(g0, a, colors=colors)
-    plot_bridge(a, witness_pairs=[(p.q_i, p.q_j) for p in r.ranked_pairs[:4]])
+    plot_bridge(a, witness_pairs=[(p.q_a, p.q_b) for p in r.ranked_pairs[:4]])
     a.set_title(f"initial map: {len(g0)} regions, {g0.num_components} components — GCS infeasible", fontsize=10)
     colors.update({i: "gold" for i in res.added_ids})
     plot_regions(res.graph, b, colors=colors, labels=False, highlight=res.added_ids)

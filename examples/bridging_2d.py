@@ -116,9 +116,9 @@ def draw(out_dir: str | Path, run_output) -> list[Path]:
     fig, ax = axes("2. closest cross-component pairs and witness points (Alg. 1, l. 8)")
     plot_regions(initial, ax, labels=True)
     top = ranked[:4]
-    plot_bridge(ax, witness_pairs=[(c.q_i, c.q_j) for c in top])
+    plot_bridge(ax, witness_pairs=[(c.q_a, c.q_b) for c in top])
     for k, c in enumerate(top):
-        m = 0.5 * (np.asarray(c.q_i) + np.asarray(c.q_j))
+        m = 0.5 * (np.asarray(c.q_a) + np.asarray(c.q_b))
         ax.text(*m, f" #{k + 1}: R{c.i}-R{c.j}, d={c.distance:.2f}", fontsize=7)
     save(fig, "bridging_2d_2_ranked_pairs.png")
 

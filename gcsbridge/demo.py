@@ -138,8 +138,8 @@ def foundation_stage(
                                                              for c in comps))
         print(f"  closest cross-component pairs (Algorithm 1 line 8), top {max_pairs}:")
         for c in ranked:
-            print(f"    R{c.i} - R{c.j}: distance {c.distance:.3f}, q_{c.i} = {np.round(c.q_i, 3).tolist()}, "
-                  f"q_{c.j} = {np.round(c.q_j, 3).tolist()}")
+            print(f"    R{c.i} - R{c.j}: distance {c.distance:.3f}, q_{c.i} = {np.round(c.q_a, 3).tolist()}, "
+                  f"q_{c.j} = {np.round(c.q_b, 3).tolist()}")
         print(f"  LPs: {G.num_box_lps} bounding-box + {G.num_lps} intersection; QPs: {G.num_qps} "
               f"({G.num_qps_pruned} pruned by box distance); {seconds:.2f} s")
     stage = FoundationStage(graph=G, ranked=ranked, edge_radii=radii, seconds=seconds)
@@ -179,8 +179,8 @@ def draw_foundation(stage: FoundationStage, path: Path) -> Path | None:
     for i, j in G.edges():
         ax.plot(*np.array([centres[i], centres[j]]).T, "k-", lw=1.5, alpha=0.7)
     for k, cp in enumerate(stage.ranked):
-        ax.plot(*np.array([cp.q_i, cp.q_j]).T, "r--", lw=1.2, alpha=1.0 if k == 0 else 0.5)
-        ax.plot(*np.array([cp.q_i, cp.q_j]).T, "r.", ms=6)
+        ax.plot(*np.array([cp.q_a, cp.q_b]).T, "r--", lw=1.2, alpha=1.0 if k == 0 else 0.5)
+        ax.plot(*np.array([cp.q_a, cp.q_b]).T, "r.", ms=6)
     ax.set_xlim(0, 10)
     ax.set_ylim(0, 10)
     ax.set_aspect("equal")

@@ -182,9 +182,9 @@ def draw_demo_2d(world: DemoWorld, graph0, ranked, res, tr) -> dict:
 
     fig, ax = base("2. ranked cross-component witness pairs (closest first)")
     plot_regions(graph0, ax, alpha=0.2)
-    plot_bridge(ax, witness_pairs=[(p.q_i, p.q_j) for p in ranked[:6]])
+    plot_bridge(ax, witness_pairs=[(p.q_a, p.q_b) for p in ranked[:6]])
     for k, p in enumerate(ranked[:6]):
-        m = (np.asarray(p.q_i) + np.asarray(p.q_j)) / 2
+        m = (np.asarray(p.q_a) + np.asarray(p.q_b)) / 2
         ax.text(m[0], m[1], f"#{k + 1}", fontsize=8, color="black")
     marks(ax)
     figs["2_witness_pairs"] = fig

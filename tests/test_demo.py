@@ -71,7 +71,7 @@ def test_witness_pairs_figure(demo):
     ranked = demo.ranked_pairs[: len(lines)]
     assert len(lines) == min(6, len(demo.ranked_pairs)) and lines
     for ln, p in zip(lines, ranked):
-        assert np.allclose(ln.get_xydata(), [p.q_i, p.q_j])
+        assert np.allclose(ln.get_xydata(), [p.q_a, p.q_b])
     # closest first
     assert [p.distance for p in ranked] == sorted(p.distance for p in ranked)
 
