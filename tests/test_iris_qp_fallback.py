@@ -31,7 +31,7 @@ def _single_box():
 def test_convex_iris_closest_point_falls_back(monkeypatch, caplog):
     dom, box = _single_box()
     plain = convex_iris([0.0, 0.0], dom, [box])
-    C = sys.modules["gcsbridge.iris.convex_iris"]
+    C = sys.modules["gcsbridge.iris.convex"]
     orig = C._ClosestPoint.solve
     seen = []
 
@@ -56,7 +56,7 @@ def test_convex_iris_closest_point_falls_back(monkeypatch, caplog):
 
 def test_convex_iris_closest_point_all_solvers_failing_is_typed(monkeypatch):
     dom, box = _single_box()
-    C = sys.modules["gcsbridge.iris.convex_iris"]
+    C = sys.modules["gcsbridge.iris.convex"]
     qp = C._ClosestPoint(box, "CLARABEL", None)
 
     def fails(self, *a, **k):
@@ -68,7 +68,7 @@ def test_convex_iris_closest_point_all_solvers_failing_is_typed(monkeypatch):
 
 
 def test_iris_zo_containment_projection_falls_back(monkeypatch):
-    M = sys.modules["gcsbridge.iris.iris_zo"]
+    M = sys.modules["gcsbridge.iris.zo"]
     Q = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
     cont = M._Containment(Q, "CLARABEL", None)
     p = np.array([2.0, 0.5])

@@ -8,8 +8,8 @@
 
 from .base import InflationResult, RegionInflator, as_inflation_result
 from .drake_adapter import DrakeInflator, drake_available
-from .convex_iris import ConvexIrisOptions, ConvexIrisResult, ConvexIrisStatus, ConvexObstacleIris, convex_iris
-from .iris_zo import (
+from .convex import ConvexIrisOptions, ConvexIrisResult, ConvexIrisStatus, ConvexObstacleIris, convex_iris
+from .zo import (
     IrisZoCertificate,
     IrisZoInflator,
     IrisZoOptions,

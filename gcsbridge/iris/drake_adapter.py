@@ -7,7 +7,7 @@ Drake's region generators need a Drake ``CollisionChecker`` (a C++ object; a Pyt
   on prismatic x/y(/z) joints among the world's boxes (rotated allowed) and balls; 2-D obstacles are extruded to
   1 m along z. General ``HPolyhedron`` obstacles are not supported (Drake would need meshes).
 * sphere-model robot checkers (``SphereRobotChecker``: ``robot`` with ``urdf_path``, ``base_link``,
-  ``primitives``, ``collision_link_pairs``; ``obstacles`` as :class:`~gcsbridge.scenes.obstacles.Obstacle`): the
+  ``primitives``, ``collision_link_pairs``; ``obstacles`` as :class:`~gcsbridge.geometry.Obstacle`): the
   robot's spherized URDF welded at ``base_pose`` plus one welded body per obstacle, self-collision restricted to
   the robot model's enabled link pairs (the same construction as ``gcsbridge bench collision``).
 * or pass your own pydrake checker (``drake_checker=``), e.g. one built from a full Drake model.
@@ -26,7 +26,7 @@ from ..errors import InCollisionError, InvalidInputError
 from ..sets import HPolyhedron
 from ..typing import RngLike, as_config, as_rng
 from .base import InflationResult
-from .iris_zo import IrisZoOptions
+from .zo import IrisZoOptions
 
 __all__ = ["drake_available", "build_drake_checker", "to_drake_iris_zo_options", "to_drake_iris_np2_options",
            "DrakeInflator"]

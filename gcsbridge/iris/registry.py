@@ -15,7 +15,7 @@ __all__ = ["make_inflator", "available_inflators", "register_inflator"]
 
 
 def _make_iris_zo(checker, **kw: Any):
-    from .iris_zo import IrisZoInflator, IrisZoOptions
+    from .zo import IrisZoInflator, IrisZoOptions
 
     if checker is None:
         raise InvalidInputError("make_inflator('iris_zo'): a collision checker is required")
@@ -28,7 +28,7 @@ def _make_iris_zo(checker, **kw: Any):
 
 
 def _make_convex(checker, **kw: Any):
-    from .convex_iris import ConvexIrisOptions, ConvexObstacleIris
+    from .convex import ConvexIrisOptions, ConvexObstacleIris
 
     obstacles = kw.pop("obstacles", None)
     options = kw.pop("options", None)
