@@ -56,7 +56,7 @@ def render() -> str:
     out = ["# API reference", "",
            "Generated from the docstrings by `python docs/make_api.py`; the numpydoc docstrings themselves (with "
            "units, paper symbols and the Algorithm line / Equation each step implements) are the full reference: "
-           "`help(gcsbridge.bridging.gcs_bridging)`.", ""]
+           "`help(gcsbridge.bridging.outer_loop)`.", ""]
     checks = []
     for name, title in MODULES:
         try:

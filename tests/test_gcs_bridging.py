@@ -389,3 +389,26 @@ def test_example_bridging_2d(tmp_path):
     world, seeds, regions, res, events = out
     assert res.status is BridgingStatus.CONNECTED and res.num_components_before == 5
     _check_invariants(res, regions, world, "convex", exact_obstacles=[_box_polytope(O) for O in world.obstacles])
+
+
+# ------------------------------------------------------------------------------------------ renamed module
+def test_old_module_path_is_a_deprecated_callable_alias(monkeypatch):
+    """``gcsbridge.bridging.gcs_bridging`` (the module) became ``outer_loop``: the old path warns, re-exports the
+    names, and the package attribute ``gcsbridge.bridging.gcs_bridging`` still runs Algorithm 1."""
+    import importlib
+    import sys
+
+    import gcsbridge.bridging as pkg
+    from gcsbridge.bridging import outer_loop
+
+    monkeypatch.delitem(sys.modules, "gcsbridge.bridging.gcs_bridging", raising=False)
+    monkeypatch.setattr(pkg, "gcs_bridging", pkg.gcs_bridging)  # restored after the test (the import rebinds it)
+    with pytest.warns(DeprecationWarning, match="outer_loop"):
+        old = importlib.import_module("gcsbridge.bridging.gcs_bridging")
+    assert old.gcs_bridging is outer_loop.gcs_bridging and old.GcsBridgingResult is outer_loop.GcsBridgingResult
+    assert set(old.__all__) == set(outer_loop.__all__)
+    assert all(getattr(old, n) is getattr(outer_loop, n) for n in outer_loop.__all__)
+    assert pkg.gcs_bridging is old and callable(pkg.gcs_bridging)  # Python bound the submodule on the package
+    world, regions, _ = _three_islands()
+    res = pkg.gcs_bridging(regions[:1], world, TinyInflator(), executor="serial")
+    assert res.status is BridgingStatus.ALREADY_CONNECTED

@@ -1,6 +1,6 @@
 """GCS-Bridging (Algorithms 1–3 of the paper): repair a disconnected map of convex regions.
 
-* :func:`gcs_bridging` — Algorithm 1 (:mod:`gcsbridge.bridging.gcs_bridging`).
+* :func:`gcs_bridging` — Algorithm 1 (:mod:`gcsbridge.bridging.outer_loop`).
 * :func:`local_rrtc`, :func:`direct_line`, :func:`hybrid`, :func:`validate_witness_points`,
   :func:`initial_local_margin`, :func:`local_box` — Algorithm 2 and Section III.B
   (:mod:`gcsbridge.bridging.connect`).
@@ -20,7 +20,7 @@ from .inflation import (
     default_domain,
     resample_path,
 )
-from .gcs_bridging import (
+from .outer_loop import (
     STRATEGIES,
     BridgingEvent,
     BridgingStatus,
