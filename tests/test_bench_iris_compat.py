@@ -35,3 +35,111 @@ def test_bad_input(tmp_path, capsys):
     (tmp_path / "table1.json").write_text("{not json")
     assert main(["bench", "iris-compat", "--inflators", "iris_zo", "--out", str(tmp_path)]) == 2
     assert "corrupt" in capsys.readouterr().err
+
+
+# --- the GCS stage on a saved map: ours beside Drake's GcsTrajectoryOptimization (bench gcs --map) -------------
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from gcsbridge.bench import gcs as bench_gcs  # noqa: E402
+from gcsbridge.collision.base import BatchCollisionChecker  # noqa: E402
+from gcsbridge.errors import FileFormatError, InvalidInputError  # noqa: E402
+from gcsbridge.gcs import GcsTrajoptOptions  # noqa: E402
+from gcsbridge.sets import HPolyhedron  # noqa: E402
+
+# An L-shaped 2-D map: A (bottom), B (right column), C (top); q0 in A, q1 in B only, q2 in C. Every path from A to
+# C climbs through B (x in [1.5, 2.5]).
+BOXES = [([0.0, 0.0], [2.0, 1.0]), ([1.5, 0.0], [2.5, 3.0]), ([0.0, 2.5], [2.5, 3.0])]
+WAYPOINTS = np.array([[0.2, 0.5], [2.0, 2.0], [0.2, 2.8]])
+
+
+class _Boxes(BatchCollisionChecker):
+    """Obstacles given as axis-aligned boxes (an oracle independent of the GCS code)."""
+
+    def __init__(self, boxes):
+        super().__init__([-1.0, -1.0], [4.0, 4.0], resolution=0.02)
+        self.boxes = [(np.asarray(lo), np.asarray(hi)) for lo, hi in boxes]
+
+    def _are_free(self, Q):
+        hit = np.zeros(len(Q), bool)
+        for lo, hi in self.boxes:
+            hit |= np.all((Q >= lo) & (Q <= hi), axis=1)
+        return ~hit
+
+
+def _map():
+    regions = [HPolyhedron.from_box(lo, hi) for lo, hi in BOXES]
+    return regions, [(0, 1), (1, 2)]
+
+
+def _opts():
+    return GcsTrajoptOptions(order=3, velocity_lower=(-1.0, -1.0), velocity_upper=(1.0, 1.0))
+
+
+def test_gcs_map_file_round_trip_and_bad_input(tmp_path):
+    regions, edges = _map()
+    path = bench_gcs.save_gcs_map(tmp_path / "m.npz", regions, edges, WAYPOINTS, velocity_lower=[-1, -1],
+                                  velocity_upper=[1, 1], meta={"order": 3, "scene": "toy"})
+    m = bench_gcs.load_gcs_map(path)
+    assert len(m.regions) == 3 and m.edges == edges and m.meta == {"order": 3, "scene": "toy"}
+    for R, S in zip(regions, m.regions):
+        assert np.array_equal(R.A, S.A) and np.array_equal(R.b, S.b)
+    assert np.array_equal(m.waypoints, WAYPOINTS) and np.array_equal(m.velocity_upper, [1.0, 1.0])
+    with pytest.raises(InvalidInputError, match="waypoints"):
+        bench_gcs.save_gcs_map(tmp_path / "x.npz", regions, edges, WAYPOINTS[:1])
+    with pytest.raises(InvalidInputError, match="edges"):
+        bench_gcs.save_gcs_map(tmp_path / "x.npz", regions, [(0, 3)], WAYPOINTS)
+    np.savez(tmp_path / "other.npz", a=np.zeros(2))
+    with pytest.raises(FileFormatError, match="not a gcsbridge-gcs-map-1 file"):
+        bench_gcs.load_gcs_map(tmp_path / "other.npz")
+
+
+def test_compare_waypoint_gcs_ours_only_restores_and_verifies():
+    from gcsbridge.gcs import relaxation
+
+    regions, edges = _map()
+    before = (relaxation.GcsConvexProgram.__init__, relaxation.GcsConvexProgram.solve)
+    free = _Boxes([([0.0, 1.1], [1.4, 2.4])])  # in no region
+    rec = bench_gcs.compare_waypoint_gcs(regions, edges, WAYPOINTS, _opts(), checker=free, drake=False)
+    assert (relaxation.GcsConvexProgram.__init__, relaxation.GcsConvexProgram.solve) == before  # wrappers removed
+    o = rec["ours"]
+    assert o["status"] == "SUCCESS" and o["verified"] is True and rec["num_legs"] == 2 and "drake" not in rec
+    paths = [leg["region_path"] for leg in o["legs"]]
+    assert paths == [[0, 1], [1, 2]]  # the only region paths
+    assert o["relaxation_cost"] <= o["cost"] + 1e-6
+    # the cost is at least the straight-line L + T lower bound of each leg (|v| <= 1 per axis: T >= max |dq_i|)
+    lb = sum(np.linalg.norm(b - a) + np.max(np.abs(b - a)) for a, b in zip(WAYPOINTS[:-1], WAYPOINTS[1:]))
+    assert o["cost"] >= lb - 1e-6
+    for k in ("relaxation_solve", "restrictions", "setup"):
+        assert o["stages"][k]["calls"] >= 1 and o["stages"][k]["cpu_s"] >= 0
+    blocked = _Boxes([([1.4, 1.5], [2.6, 1.6])])  # across the only way from A to C
+    assert bench_gcs.compare_waypoint_gcs(regions, edges, WAYPOINTS, _opts(), checker=blocked,
+                                          drake=False)["ours"]["verified"] is False
+
+
+def test_bench_gcs_map_against_drake(tmp_path, capsys):
+    pytest.importorskip("pydrake")
+    from gcsbridge.cli import main as cli
+
+    regions, edges = _map()
+    rec = bench_gcs.compare_waypoint_gcs(regions, edges, WAYPOINTS, _opts(), checker=_Boxes([([0.0, 1.1],
+                                                                                              [1.4, 2.4])]))
+    o, d = rec["ours"], rec["drake"]
+    assert d["success"] and d["verified"] is True and o["verified"] is True
+    for mine, theirs in zip(o["legs"], d["legs"]):  # Drake is the oracle: same path, same cost
+        assert mine["region_path"] == theirs["region_path"]
+        assert mine["cost"] == pytest.approx(theirs["cost"], rel=1e-5, abs=1e-6)
+        assert mine["relaxation_cost"] == pytest.approx(theirs["relaxation_cost"], rel=1e-4, abs=1e-5)
+    assert rec["ratio_cpu"] == pytest.approx(o["cpu_s"] / d["cpu_s"])
+    assert d["rounding_cpu_s"] == pytest.approx(d["cpu_s"] - d["relaxation_cpu_s"])
+    path = bench_gcs.save_gcs_map(tmp_path / "m.npz", regions, edges, WAYPOINTS, velocity_lower=[-1, -1],
+                                  velocity_upper=[1, 1], meta={"order": 3})
+    assert cli(["bench", "gcs", "--map", str(path), "--out", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    assert "| ours / Drake |" in out and "leg 1:" in out
+    saved = json.loads((tmp_path / "out" / "gcs_map.json").read_text())
+    assert saved["num_legs"] == 2 and saved["drake"]["success"] and saved["ratio_cpu"] > 0
+    np.savez(tmp_path / "bad.npz", a=np.zeros(1))
+    assert cli(["bench", "gcs", "--map", str(tmp_path / "bad.npz")]) == 2
+    assert "not a gcsbridge-gcs-map-1 file" in capsys.readouterr().err

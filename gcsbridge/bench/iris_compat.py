@@ -72,8 +72,15 @@ def inflator_options(quick: bool) -> dict:
 
 
 def run_generator(name: str, *, quick: bool = False, max_time: float | None = None, batch_size: int = 8,
-                  seed: int = 0, executor: Any = "serial", gcs: bool = True, progress: bool = True) -> dict:
-    """One row of Table I for the region generator ``name``; returns a JSON-ready dict."""
+                  seed: int = 0, executor: Any = "serial", gcs: bool = True, progress: bool = True,
+                  save_map: Path | None = None, drake_gcs: bool = False) -> dict:
+    """One row of Table I for the region generator ``name``; returns a JSON-ready dict.
+
+    ``save_map``: write the bridged map, the 4 milestones and the velocity bounds of the GCS stage to this
+    ``.npz`` file (:func:`gcsbridge.bench.gcs.save_gcs_map`; replay it with ``gcsbridge bench gcs --map FILE``).
+    ``drake_gcs``: also time Drake's ``GcsTrajectoryOptimization`` on the same map and legs, in this process
+    (:func:`gcsbridge.bench.gcs.compare_waypoint_gcs`; the row gets a ``gcs_compare`` record).
+    """
     from ..bridging import BinaryInflationOptions, GcsBridgingOptions, gcs_bridging
     from ..gcs import GcsTrajoptOptions, solve_gcs_trajopt
     from ..graph import RegionGraph
@@ -134,12 +141,22 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
     # 3. GCS through the 4 milestones
     row["cost"] = None
     row["gcs_status"] = "not run"
+    g = res.graph
+    ids = g.ids()
+    index = {i: k for k, i in enumerate(ids)}
+    robot = load_robot(scene.robot)
+    vmax = 0.6 * np.asarray(robot.velocity_limits, float)
+    if save_map is not None:
+        from .gcs import save_gcs_map
+
+        save_gcs_map(save_map, [g.region(i) for i in ids], [(index[i], index[j]) for i, j in g.edges()],
+                     np.vstack(milestones), velocity_lower=-vmax, velocity_upper=vmax,
+                     meta={"scene": scene.name, "generator": name, "quick": quick, "seed": seed,
+                           "max_time": max_time, "batch_size": batch_size, "bridging_status": res.status.value,
+                           "N_R": row["N_R"], "N_V": row["N_V"], "order": 3,
+                           "velocity": "0.6 x iiwa velocity limits", "command": " ".join(sys.argv)})
+        row["map_file"] = str(save_map)
     if gcs:
-        g = res.graph
-        ids = g.ids()
-        index = {i: k for k, i in enumerate(ids)}
-        robot = load_robot(scene.robot)
-        vmax = 0.6 * np.asarray(robot.velocity_limits, float)
         topts = GcsTrajoptOptions(order=3, velocity_lower=tuple(-vmax), velocity_upper=tuple(vmax))
         t0 = time.perf_counter()
         try:
@@ -150,6 +167,14 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
         except InvalidInputError as exc:  # a milestone outside every region
             row["gcs_status"] = f"error: {exc}"
         row["T_gcs_s"] = time.perf_counter() - t0
+    if drake_gcs:
+        from .gcs import compare_waypoint_gcs
+
+        row["gcs_compare"] = compare_waypoint_gcs([g.region(i) for i in ids],
+                                                  [(index[i], index[j]) for i, j in g.edges()],
+                                                  np.vstack(milestones), GcsTrajoptOptions(
+                                                      order=3, velocity_lower=tuple(-vmax),
+                                                      velocity_upper=tuple(vmax)), checker=checker)
     return row
 
 
@@ -187,6 +212,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--executor", default="serial", choices=["serial", "process"],
                         help="how inflation batches run")
     parser.add_argument("--no-gcs", action="store_true", help="skip the GCS trajectory")
+    parser.add_argument("--save-map", action="store_true",
+                        help="write each bridged map with the milestones to --out/map-<generator>.npz "
+                             "(replay: gcsbridge bench gcs --map FILE)")
+    parser.add_argument("--drake-gcs", action="store_true",
+                        help="also time Drake's GcsTrajectoryOptimization on the same map and legs (needs pydrake)")
     parser.add_argument("--no-progress", action="store_true")
 
 
@@ -203,6 +233,8 @@ def run(args: argparse.Namespace) -> int:
         return 2
     config = {"seed": args.seed, "quick": args.quick, "max_time": args.max_time, "batch_size": args.batch_size,
               "gcs": not args.no_gcs}
+    if args.drake_gcs:  # only when set, so results files of earlier runs keep their configuration hash
+        config["drake_gcs"] = True
     h = config_hash(config)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "table1.json"
@@ -226,7 +258,9 @@ def run(args: argparse.Namespace) -> int:
         try:
             done[name] = run_generator(name, quick=args.quick, max_time=args.max_time, batch_size=args.batch_size,
                                        seed=args.seed, executor=args.executor, gcs=not args.no_gcs,
-                                       progress=not args.no_progress)
+                                       progress=not args.no_progress,
+                                       save_map=args.out / f"map-{name}.npz" if args.save_map else None,
+                                       drake_gcs=args.drake_gcs)
         except (InvalidInputError, FileFormatError) as exc:
             print(f"gcsbridge bench iris-compat: {name}: {exc}", file=sys.stderr)
             return 2
