@@ -50,7 +50,7 @@ import numpy as np
 from .errors import InvalidInputError, SolverError, SolverFailedError
 
 __all__ = ["LPSolution", "ConicSolution", "MarginSolution", "solve_lp", "solve_cvxpy", "solve_margin_lp", "box_lps",
-           "SCIPY_METHODS", "LOGGER_NAME"]
+           "SCIPY_METHODS", "LOGGER_NAME", "installed_cvxpy_solvers", "format_options"]
 
 SCIPY_METHODS = {"scipy": "highs", "scipy-highs": "highs", "highs-ds": "highs-ds", "highs-ipm": "highs-ipm"}
 LOGGER_NAME = "gcsbridge.solvers"
@@ -380,7 +380,7 @@ def _log_warnings(caught, label: str) -> None:
 _INSTALLED: list[str] | None = None
 
 
-def _installed_cvxpy_solvers() -> list[str]:
+def installed_cvxpy_solvers() -> list[str]:
     """``cvxpy.installed_solvers()``, computed once (it probes imports and costs ~20 ms a call)."""
     global _INSTALLED
     if _INSTALLED is None:
@@ -436,7 +436,7 @@ def _lp_chain(solver: str, solver_options, first_only: bool = False
         if key != method:
             steps.append((f"scipy-{method}(scaled)",
                           lambda lp, m=method: _solve_scipy(lp, m, None, f"scipy-{m}(scaled)"), True))
-    installed = _installed_cvxpy_solvers()
+    installed = installed_cvxpy_solvers()
     for name in ("CLARABEL", "ECOS"):
         if name in installed and key != name.lower():
             steps.append((f"{name}(scaled)", lambda lp, s=name: _solve_cvxpy_lp(lp, s, None, f"{s}(scaled)"), True))
@@ -507,10 +507,10 @@ def solve_lp(
     if not isinstance(solver, str):
         raise InvalidInputError(f"{what}: solver must be a string, got {type(solver)!r}")
     key = solver.lower()
-    if key != "highs" and key not in SCIPY_METHODS and solver.upper() not in _installed_cvxpy_solvers():
+    if key != "highs" and key not in SCIPY_METHODS and solver.upper() not in installed_cvxpy_solvers():
         raise InvalidInputError(
             f"{what}: unknown LP solver {solver!r}; use 'highs', one of {sorted(SCIPY_METHODS)} or an installed "
-            f"CVXPY solver {_installed_cvxpy_solvers()}"
+            f"CVXPY solver {installed_cvxpy_solvers()}"
         )
     lp = _LP(c, A_ub, b_ub, A_eq_, b_eq_, lb, ub)
     attempts: list[tuple[str, str]] = []
@@ -584,7 +584,8 @@ CONIC_FALLBACK_SETTINGS: dict[str, dict[str, Any]] = {
 CONIC_FALLBACK_ORDER = ("CLARABEL", "ECOS", "SCS")
 
 
-def _fmt_opts(opts: Mapping[str, Any]) -> str:
+def format_options(opts: Mapping[str, Any]) -> str:
+    """``"key=value, ..."``: how a fallback step's settings are named, e.g. ``CLARABEL(max_step_fraction=0.95)``."""
     return ", ".join(f"{k}={v}" for k, v in opts.items())
 
 
@@ -643,7 +644,7 @@ def solve_cvxpy(
     """
     import cvxpy as cp
 
-    installed = _installed_cvxpy_solvers()
+    installed = installed_cvxpy_solvers()
     if not isinstance(solver, str) or solver.upper() not in installed:
         raise InvalidInputError(f"{what}: unknown solver {solver!r}; installed CVXPY solvers: {installed}")
     first = solver.upper()
@@ -651,7 +652,7 @@ def solve_cvxpy(
     steps: list[tuple[str, str, dict]] = [(first, first, user)]
     if fallback:
         for extra in CONIC_RETRY_SETTINGS.get(first, []):
-            steps.append((f"{first}({_fmt_opts(extra)})", first, {**user, **extra}))
+            steps.append((f"{first}({format_options(extra)})", first, {**user, **extra}))
         for name in fallback_solvers:
             name = name.upper()
             if name == first or name not in installed:
@@ -659,7 +660,7 @@ def solve_cvxpy(
             base = CONIC_FALLBACK_SETTINGS.get(name, {})
             steps.append((name, name, dict(base)))
             for extra in CONIC_RETRY_SETTINGS.get(name, []):
-                steps.append((f"{name}({_fmt_opts(extra)})", name, {**base, **extra}))
+                steps.append((f"{name}({format_options(extra)})", name, {**base, **extra}))
     attempts: list[tuple[str, str]] = []
     best = None  # (violation, label, value, {var: value}) of the best inaccurate answer
     for label, name, opts in steps:

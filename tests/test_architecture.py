@@ -60,12 +60,6 @@ ALLOWED_PRIVATE_IMPORTS: dict[tuple[str, str, str], str] = {
     ("gcsbridge.bridging.connect", "gcsbridge.rrt", "_check_inside"): "box checks shared with RRT",
     ("gcsbridge.bridging.connect", "gcsbridge.rrt", "_validate_box"): "box checks shared with RRT",
     ("gcsbridge.collision.spheres", "gcsbridge.robots.model", "_axis_frame"): "cylinder frame from the model",
-    ("gcsbridge.gcs.conic", "gcsbridge._lp", "_fmt_opts"): "solver-option formatting of the fallback chain",
-    ("gcsbridge.gcs.conic", "gcsbridge._lp", "_installed_cvxpy_solvers"): "fallback chain's solver list",
-    ("gcsbridge.gcs.conic", "gcsbridge._lp", "_log"): "the gcsbridge.solvers logger",
-    ("gcsbridge.gcs.rounding", "gcsbridge.gcs.relaxation", "_coo_of"): "sparse helper of the relaxation",
-    ("gcsbridge.gcs.rounding", "gcsbridge.gcs.relaxation", "_vertex_set_coo"): "vertex-set matrices",
-    ("gcsbridge.gcs.trajopt", "gcsbridge._lp", "_installed_cvxpy_solvers"): "fallback chain's solver list",
     ("gcsbridge.gcs.trajopt", "gcsbridge.repair", "_require_edges_free"): "edge-check helper of repair",
     ("gcsbridge.scenes.generators", "gcsbridge.scenes.format", "_rotation_to_quat"): "pose conversion",
 }

@@ -44,10 +44,15 @@ from typing import Any, Mapping, NamedTuple, Sequence
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["ConicBuilder", "ConicProgram", "ConicSolution", "CLARABEL_STATUS", "Coo", "coo", "kron", "sel", "eye",
-           "block_diag", "vstack"]
+from .._lp import (CONIC_FALLBACK_ORDER, CONIC_FALLBACK_SETTINGS, CONIC_RETRY_SETTINGS, LOGGER_NAME,
+                   format_options, installed_cvxpy_solvers, solve_cvxpy)
+from ..errors import InvalidInputError, SolverFailedError
 
-log = logging.getLogger(__name__)
+__all__ = ["ConicBuilder", "ConicProgram", "ConicSolution", "CLARABEL_STATUS", "ALMOST_SOLVED_ACCEPT", "Coo", "coo",
+           "kron", "sel", "eye", "block_diag", "hsum"]
+
+solver_log = logging.getLogger(LOGGER_NAME)
+"""The ``"gcsbridge.solvers"`` logger (:mod:`gcsbridge._lp`): the fallback chain logs its steps there at DEBUG."""
 
 CLARABEL_STATUS = {
     "Solved": "optimal",
@@ -151,13 +156,6 @@ def block_diag(blocks: Sequence[Coo]) -> Coo:
                np.concatenate([B.v for B in blocks]), (int(ro[-1]), int(co[-1])))
 
 
-def vstack(blocks: Sequence[Coo]) -> Coo:
-    blocks = [coo(B) for B in blocks]
-    ro = np.concatenate([[0], np.cumsum([B.shape[0] for B in blocks])]).astype(np.int64)
-    return Coo(np.concatenate([B.r + ro[k] for k, B in enumerate(blocks)]), np.concatenate([B.c for B in blocks]),
-               np.concatenate([B.v for B in blocks]), (int(ro[-1]), blocks[0].shape[1]))
-
-
 def hsum(*blocks: Coo) -> Coo:
     """Sum of matrices of the same shape (duplicates are summed when the program is built)."""
     blocks = [coo(B) for B in blocks]
@@ -256,57 +254,76 @@ class ConicBuilder:
         self._block("soc", terms, const, size * count, cone_sizes=(size, count), negate=True)
 
     def build(self) -> "ConicProgram":
-        """Stack the blocks (zero cone, then nonnegative orthant, then second-order cones) into one CSC matrix."""
-        n = self.num_vars
-        rows_l, cols_l, vals_l, b_l = [], [], [], []
-        pa_rows, pa_cols, pa_spec = [], [], []
-        pb_rows, pb_spec = [], []
-        dims = {"zero": 0, "nonneg": 0}
-        soc_sizes: list[int] = []
-        r0 = 0
-        for kind in ("zero", "nonneg", "soc"):
-            for blk in self._blocks[kind]:
-                sgn = -1.0 if blk["negate"] else 1.0
-                for M, off in blk["terms"]:
-                    rows_l.append(M.r + r0)
-                    cols_l.append(M.c + off)
-                    vals_l.append(sgn * M.v)
-                for lr, col, spec in blk["param_a"]:
-                    pa_rows.append(r0 + lr)
-                    pa_cols.append(col)
-                    pa_spec.append((spec[0], spec[1], sgn * spec[2]))
-                for lr, spec in blk["param_b"]:
-                    pb_rows.append(r0 + lr)
-                    pb_spec.append(spec)
-                b_l.append(blk["rhs"])
-                if kind == "soc":
-                    size, count = blk["cone_sizes"]
-                    soc_sizes += [size] * count
-                else:
-                    dims[kind] += blk["rows"]
-                r0 += blk["rows"]
-        m = r0
-        # parametric entries are stored as explicit zeros so that they have a slot in the sparsity pattern
-        rows = np.concatenate(rows_l + [np.asarray(pa_rows, dtype=int)]) if rows_l or pa_rows else np.zeros(0, int)
-        cols = np.concatenate(cols_l + [np.asarray(pa_cols, dtype=int)]) if cols_l or pa_cols else np.zeros(0, int)
-        vals = np.concatenate(vals_l + [np.zeros(len(pa_rows))]) if vals_l or pa_rows else np.zeros(0)
-        A = sp.csc_matrix((vals, (rows, cols)), shape=(m, n))
+        """Stack the blocks (zero cone, then nonnegative orthant, then second-order cones) into one CSC matrix.
+
+        A parametric coefficient is stored as an explicit zero, so that it has a slot in the sparsity pattern;
+        the slot's position in ``A.data`` is recorded (:func:`_data_positions`) and
+        :meth:`ConicProgram.set_parameters` writes the value there.
+        """
+        st = _stack_blocks(self._blocks)
+        A = sp.csc_matrix((st["vals"], (st["rows"], st["cols"])), shape=(st["num_rows"], self.num_vars))
         A.sum_duplicates()
         A.sort_indices()
-        pos = np.empty(len(pa_rows), dtype=np.int64)
-        for k, (r, cidx) in enumerate(zip(pa_rows, pa_cols)):
-            lo, hi = A.indptr[cidx], A.indptr[cidx + 1]
-            j = lo + int(np.searchsorted(A.indices[lo:hi], r))
-            assert j < hi and A.indices[j] == r
-            pos[k] = j
-        c = np.zeros(n)
+        pos = _data_positions(A, st["pa_rows"], st["pa_cols"])
+        c = np.zeros(self.num_vars)
         for off, coef in self._c:
             c[off : off + coef.size] += coef
-        b = np.concatenate(b_l) if b_l else np.zeros(0)
         integer = np.concatenate(self._integer) if self._integer else np.zeros(0, dtype=int)
-        return ConicProgram(c=c, A=A, b=b, zero=dims["zero"], nonneg=dims["nonneg"], soc=tuple(soc_sizes),
-                            offset=self.offset, integer=integer, param_a=(pos, pa_spec),
-                            param_b=(np.asarray(pb_rows, dtype=int), pb_spec))
+        return ConicProgram(c=c, A=A, b=st["b"], zero=st["zero"], nonneg=st["nonneg"], soc=st["soc"],
+                            offset=self.offset, integer=integer, param_a=(pos, st["pa_spec"]),
+                            param_b=(np.asarray(st["pb_rows"], dtype=int), st["pb_spec"]))
+
+
+def _stack_blocks(blocks: Mapping[str, list]) -> dict[str, Any]:
+    """The triplets, right-hand side, cone sizes and parametric entries of ``blocks`` stacked in cone order
+    (``"zero"``, ``"nonneg"``, ``"soc"``; blocks in the order they were added); a second-order-cone block is
+    negated (``s = const + M x``, so ``A = -M``, ``b = const``)."""
+    rows_l, cols_l, vals_l, b_l = [], [], [], []
+    pa_rows, pa_cols, pa_spec = [], [], []
+    pb_rows, pb_spec = [], []
+    dims = {"zero": 0, "nonneg": 0}
+    soc_sizes: list[int] = []
+    r0 = 0
+    for kind in ("zero", "nonneg", "soc"):
+        for blk in blocks[kind]:
+            sgn = -1.0 if blk["negate"] else 1.0
+            for M, off in blk["terms"]:
+                rows_l.append(M.r + r0)
+                cols_l.append(M.c + off)
+                vals_l.append(sgn * M.v)
+            for lr, col, spec in blk["param_a"]:
+                pa_rows.append(r0 + lr)
+                pa_cols.append(col)
+                pa_spec.append((spec[0], spec[1], sgn * spec[2]))
+            for lr, spec in blk["param_b"]:
+                pb_rows.append(r0 + lr)
+                pb_spec.append(spec)
+            b_l.append(blk["rhs"])
+            if kind == "soc":
+                size, count = blk["cone_sizes"]
+                soc_sizes += [size] * count
+            else:
+                dims[kind] += blk["rows"]
+            r0 += blk["rows"]
+    # parametric entries are stored as explicit zeros so that they have a slot in the sparsity pattern
+    rows = np.concatenate(rows_l + [np.asarray(pa_rows, dtype=int)]) if rows_l or pa_rows else np.zeros(0, int)
+    cols = np.concatenate(cols_l + [np.asarray(pa_cols, dtype=int)]) if cols_l or pa_cols else np.zeros(0, int)
+    vals = np.concatenate(vals_l + [np.zeros(len(pa_rows))]) if vals_l or pa_rows else np.zeros(0)
+    return dict(rows=rows, cols=cols, vals=vals, num_rows=r0, b=np.concatenate(b_l) if b_l else np.zeros(0),
+                zero=dims["zero"], nonneg=dims["nonneg"], soc=tuple(soc_sizes), pa_rows=pa_rows, pa_cols=pa_cols,
+                pa_spec=pa_spec, pb_rows=pb_rows, pb_spec=pb_spec)
+
+
+def _data_positions(A: sp.csc_matrix, rows: Sequence[int], cols: Sequence[int]) -> np.ndarray:
+    """Index into ``A.data`` of the entry ``(rows[k], cols[k])`` of a CSC matrix with sorted indices (the entry
+    must be in the sparsity pattern)."""
+    pos = np.empty(len(rows), dtype=np.int64)
+    for k, (r, cidx) in enumerate(zip(rows, cols)):
+        lo, hi = A.indptr[cidx], A.indptr[cidx + 1]
+        j = lo + int(np.searchsorted(A.indices[lo:hi], r))
+        assert j < hi and A.indices[j] == r
+        pos[k] = j
+    return pos
 
 
 class ConicProgram:
@@ -405,27 +422,27 @@ class ConicProgram:
         return self._solve_cvxpy(name, opts, t0, fallback=fallback)
 
     def _clarabel_fallback(self, opts: dict, first: ConicSolution, t0: float) -> ConicSolution:
-        """The chain after a first Clarabel solve without a definite answer (module docstring)."""
-        from .._lp import CONIC_FALLBACK_ORDER, CONIC_RETRY_SETTINGS, _fmt_opts, _installed_cvxpy_solvers, _log
-
+        """The chain after a first Clarabel solve without a definite answer (module docstring): Clarabel with
+        each retry setting, then the other installed solvers through CVXPY, then an ``AlmostSolved`` answer if
+        one came back, else ``"solver_error"`` naming every attempt."""
         what = f"GCS conic program ({self.num_vars} variables, {self.num_rows} rows)"
         attempts = [("CLARABEL", first.message or first.status)]
-        _log.debug("%s: CLARABEL returned %s; trying the fallback chain", what, first.message or first.status)
+        solver_log.debug("%s: CLARABEL returned %s; trying the fallback chain", what, first.message or first.status)
         inaccurate = first if first.status == "optimal_inaccurate" else None
         solve_s = first.solve_seconds
         for extra in CONIC_RETRY_SETTINGS.get("CLARABEL", []):
-            label = f"CLARABEL({_fmt_opts(extra)})"
+            label = f"CLARABEL({format_options(extra)})"
             res = self._solve_clarabel({**opts, **extra}, time.perf_counter())
             solve_s += res.solve_seconds
             if res.status in _DEFINITE or res.message.startswith(_ALMOST_ACCEPTED):
-                _log.debug("%s: answered by %s after %s", what, label, attempts)
+                solver_log.debug("%s: answered by %s after %s", what, label, attempts)
                 return dataclasses.replace(res, solver=label, attempts=tuple(attempts), solve_seconds=solve_s,
                                            setup_seconds=time.perf_counter() - t0 - solve_s)
             attempts.append((label, res.message or res.status))
-            _log.debug("%s: %s returned %s", what, label, res.message or res.status)
+            solver_log.debug("%s: %s returned %s", what, label, res.message or res.status)
             if res.status == "optimal_inaccurate" and inaccurate is None:
                 inaccurate = dataclasses.replace(res, solver=label)
-        installed = _installed_cvxpy_solvers()
+        installed = installed_cvxpy_solvers()
         others = [s.upper() for s in CONIC_FALLBACK_ORDER if s.upper() != "CLARABEL" and s.upper() in installed]
         res = None
         if others:  # the same matrices through CVXPY, with the other solvers of the chain
@@ -436,12 +453,12 @@ class ConicProgram:
                 attempts.append((others[0], res.message or res.status))
             solve_s += res.solve_seconds
         if res is not None and (res.status in _DEFINITE or (res.status == "optimal_inaccurate" and res.x is not None)):
-            _log.debug("%s: answered by %s after %s", what, res.solver, attempts)
+            solver_log.debug("%s: answered by %s after %s", what, res.solver, attempts)
             return dataclasses.replace(res, attempts=tuple(attempts), solve_seconds=solve_s,
                                        setup_seconds=time.perf_counter() - t0 - solve_s)
         if inaccurate is not None:
-            _log.debug("%s: no definite answer; accepting the AlmostSolved answer of %s (tried %s)", what,
-                       inaccurate.solver or "CLARABEL", attempts)
+            solver_log.debug("%s: no definite answer; accepting the AlmostSolved answer of %s (tried %s)", what,
+                             inaccurate.solver or "CLARABEL", attempts)
             return dataclasses.replace(inaccurate, solver=inaccurate.solver or "CLARABEL", attempts=tuple(attempts),
                                        message=f"AlmostSolved (no definite answer from {len(attempts)} attempts)",
                                        solve_seconds=solve_s, setup_seconds=time.perf_counter() - t0 - solve_s)
@@ -451,7 +468,8 @@ class ConicProgram:
                              f"tried {tried}", solver="", attempts=tuple(attempts))
 
     def _solve_clarabel(self, opts: dict, t0: float) -> ConicSolution:
-        import clarabel
+        """One solve through Clarabel's Python API (``P = 0``; cones: zero, nonnegative, second-order)."""
+        import clarabel  # a dependency, imported when first used (its import is not free)
 
         settings = clarabel.DefaultSettings()
         settings.verbose = bool(opts.pop("verbose", False))
@@ -486,33 +504,31 @@ class ConicProgram:
             return ConicSolution(status, None, float("nan"), t2 - t1, t1 - t0, f"Clarabel: {sol.status}",
                                  solver="CLARABEL")
         x = np.asarray(sol.x, dtype=float)
-        msg = ""
-        if status == "optimal_inaccurate":
-            msg = f"Clarabel: {sol.status}"
-            try:
-                p, d = float(sol.obj_val), float(sol.obj_val_dual)
-                gap = abs(p - d) / max(1.0, abs(p))
-                rp, rd = float(sol.r_prim), float(sol.r_dual)
-            except (AttributeError, TypeError, ValueError):  # pragma: no cover - older clarabel
-                gap = rp = rd = float("inf")
-            if max(gap, rp, rd) <= ALMOST_SOLVED_ACCEPT:
-                msg = f"{_ALMOST_ACCEPTED} (r_prim {rp:.1e}, r_dual {rd:.1e}, gap {gap:.1e})"
-                from .._lp import _log
-
-                _log.debug("GCS conic program (%d variables, %d rows): %s", n, self.num_rows, msg)
+        msg = self._almost_solved_message(sol) if status == "optimal_inaccurate" else ""
         return ConicSolution(status, x, float(self.c @ x) + self.offset, t2 - t1, t1 - t0, msg, solver="CLARABEL")
 
-    def _solve_cvxpy(self, solver: str, opts: dict, t0: float, *, fallback: bool = True,
-                     fallback_solvers: Sequence[str] | None = None, first_options: Any = "user") -> ConicSolution:
-        """The same matrices as one CVXPY problem, solved by :func:`gcsbridge._lp.solve_cvxpy` (its chain when
-        ``fallback``); a failure of the whole chain is a ``"solver_error"`` status naming the attempts."""
-        import cvxpy as cp
+    def _almost_solved_message(self, sol) -> str:
+        """The message of an ``AlmostSolved`` answer: marked accepted (:data:`ALMOST_SOLVED_ACCEPT`, logged at
+        DEBUG) when its residuals and relative duality gap are small enough, else plain."""
+        msg = f"Clarabel: {sol.status}"
+        try:
+            p, d = float(sol.obj_val), float(sol.obj_val_dual)
+            gap = abs(p - d) / max(1.0, abs(p))
+            rp, rd = float(sol.r_prim), float(sol.r_dual)
+        except (AttributeError, TypeError, ValueError):  # pragma: no cover - older clarabel
+            gap = rp = rd = float("inf")
+        if max(gap, rp, rd) <= ALMOST_SOLVED_ACCEPT:
+            msg = f"{_ALMOST_ACCEPTED} (r_prim {rp:.1e}, r_dual {rd:.1e}, gap {gap:.1e})"
+            solver_log.debug("GCS conic program (%d variables, %d rows): %s", self.num_vars, self.num_rows, msg)
+        return msg
 
-        from .._lp import CONIC_FALLBACK_ORDER, CONIC_FALLBACK_SETTINGS, solve_cvxpy
-        from ..errors import InvalidInputError, SolverFailedError
+    def _cvxpy_problem(self):
+        """The same matrices as one CVXPY problem: ``A_z x == b_z``, ``A_l x <= b_l``, ``b_s - A_s x`` in the
+        second-order cones (runs of equal-size cones as one vectorized constraint each), boolean copies of the
+        integer variables. Returns ``(problem, x)``."""
+        import cvxpy as cp  # a dependency, imported when first used (its import is slow)
 
-        n = self.num_vars
-        x = cp.Variable(n)
+        x = cp.Variable(self.num_vars)
         A, b = self.A.tocsr(), self.b
         z, l0 = self.zero, self.zero + self.nonneg
         cons = []
@@ -527,7 +543,7 @@ class ConicProgram:
             r = 0
             sizes = np.asarray(self.soc)
             k = 0
-            while k < sizes.size:  # runs of equal-size cones as one vectorized SOC constraint each
+            while k < sizes.size:
                 j = k
                 while j < sizes.size and sizes[j] == sizes[k]:
                     j += 1
@@ -536,7 +552,15 @@ class ConicProgram:
                 cons.append(cp.SOC(blk[0, :], blk[1:, :], axis=0))
                 r += size * cnt
                 k = j
-        prob = cp.Problem(cp.Minimize(self.c @ x), cons)
+        return cp.Problem(cp.Minimize(self.c @ x), cons), x
+
+    def _solve_cvxpy(self, solver: str, opts: dict, t0: float, *, fallback: bool = True,
+                     fallback_solvers: Sequence[str] | None = None, first_options: Any = "user") -> ConicSolution:
+        """The same matrices as one CVXPY problem (:meth:`_cvxpy_problem`), solved by
+        :func:`gcsbridge._lp.solve_cvxpy` (its chain when ``fallback``); a failure of the whole chain is a
+        ``"solver_error"`` status naming the attempts."""
+        n = self.num_vars
+        prob, x = self._cvxpy_problem()
         t1 = time.perf_counter()
         msg, label, attempts = "", solver, ()
         if first_options is None:  # a fallback step of the Clarabel chain: the solver's own fallback settings
@@ -561,8 +585,3 @@ class ConicProgram:
         xv = np.asarray(x.value, dtype=float)
         return ConicSolution(status, xv, float(self.c @ xv) + self.offset, t2 - t1 - comp, t1 - t0 + comp, msg,
                              solver=label, attempts=tuple(attempts))
-
-
-def selector(rows, cols, shape, vals=None) -> Coo:
-    """Alias of :func:`sel`."""
-    return sel(rows, cols, shape, vals)

@@ -31,6 +31,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .. import _repr
+from .._lp import installed_cvxpy_solvers
 from ..errors import InvalidInputError, UnboundedSetError
 from ..sets import HPolyhedron, as_region_list
 from ..typing import RngLike, as_config, as_rng
@@ -377,11 +378,9 @@ class GcsTrajectoryOptimizer:
             raise InvalidInputError(f"solve_gcs_trajopt: options must be GcsTrajoptOptions, got {type(options)!r}")
         if not isinstance(solver, str) or not solver:
             raise InvalidInputError(f"solve_gcs_trajopt: solver must be a CVXPY solver name, got {solver!r}")
-        from .._lp import _installed_cvxpy_solvers
-
-        if solver.upper() not in _installed_cvxpy_solvers():
+        if solver.upper() not in installed_cvxpy_solvers():
             raise InvalidInputError(
-                f"solve_gcs_trajopt: solver {solver!r} is not installed; installed: {_installed_cvxpy_solvers()}"
+                f"solve_gcs_trajopt: solver {solver!r} is not installed; installed: {installed_cvxpy_solvers()}"
             )
         self.regions = regions
         self.options = options
