@@ -1,6 +1,12 @@
-"""Obstacle primitives shared by scenes and collision checkers (SI units, world frame).
+"""Rigid-body geometry shared by robots, collision checkers and scenes: rotations and obstacle primitives.
 
-An :class:`Obstacle` is a box, sphere, cylinder or capsule with a pose (``center``, unit quaternion ``quat_wxyz``
+This module is the bottom of the robot / collision / scene stack: it imports nothing of gcsbridge but its errors,
+so :mod:`gcsbridge.robots`, :mod:`gcsbridge.collision` and :mod:`gcsbridge.scenes` can all build on it.
+
+Rotations: :func:`quat_wxyz_to_rotation` and its inverse :func:`rotation_to_quat_wxyz` (unit quaternions
+``[w, x, y, z]``, Hamilton convention), and :func:`axis_frame` (a rotation whose ``z`` column is a given axis).
+
+Obstacles (SI units, world frame): an :class:`Obstacle` is a box, sphere, cylinder or capsule with a pose (``center``, unit quaternion ``quat_wxyz``
 in Hamilton convention, ``[w, x, y, z]``): a point ``p_local`` of the primitive's own frame is at
 ``R(quat) @ p_local + center`` in the world.
 
@@ -17,11 +23,24 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..errors import InvalidInputError
+from .errors import InvalidInputError
 
-__all__ = ["Obstacle", "quat_wxyz_to_rotation", "OBSTACLE_TYPES"]
+__all__ = [
+    "CYLINDER_MODELS",
+    "OBSTACLE_TYPES",
+    "Obstacle",
+    "as_obstacles",
+    "axis_frame",
+    "quat_wxyz_to_rotation",
+    "rotation_to_quat_wxyz",
+]
 
 OBSTACLE_TYPES = ("box", "sphere", "cylinder", "capsule")
+"""The obstacle primitives."""
+
+CYLINDER_MODELS = ("capsule", "box", "cylinder")
+"""How a collision checker may treat a cylinder obstacle: as the capsule of its length and radius (VAMP's model),
+as the box with half extents ``(r, r, length / 2)``, or as the exact finite cylinder."""
 
 
 def quat_wxyz_to_rotation(quat_wxyz, *, tol: float = 1e-6) -> np.ndarray:
@@ -40,6 +59,38 @@ def quat_wxyz_to_rotation(quat_wxyz, *, tol: float = 1e-6) -> np.ndarray:
             [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
         ]
     )
+
+
+def rotation_to_quat_wxyz(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion ``[w, x, y, z]`` (w >= 0) of a rotation matrix (Shepperd's method)."""
+    tr = np.trace(R)
+    if tr > 0:
+        s = 2.0 * np.sqrt(tr + 1.0)
+        q = [0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        q = [(R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s]
+    elif R[1, 1] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        q = [(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s]
+    else:
+        s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        q = [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s]
+    q = np.asarray(q, dtype=float)
+    q /= np.linalg.norm(q)
+    return q if q[0] >= 0 else -q
+
+
+def axis_frame(axis: np.ndarray) -> np.ndarray:
+    """A rotation ``A`` with ``A @ e_z = axis`` (identity when ``axis`` is ``+z``)."""
+    z = axis / np.linalg.norm(axis)
+    if np.allclose(z, [0, 0, 1], atol=0, rtol=0):
+        return np.eye(3)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    return np.column_stack([x, y, z])
 
 
 def _vec(value, n: int, field: str) -> np.ndarray:
@@ -130,3 +181,18 @@ class Obstacle:
             length=d.get("length"),
             name=str(d.get("name", "")),
         )
+
+
+def as_obstacles(obstacles) -> list[Obstacle]:
+    """A list of :class:`Obstacle` from Obstacles or their dictionaries (``None``: no obstacles)."""
+    if obstacles is None:
+        return []
+    out = []
+    for i, o in enumerate(obstacles):
+        if isinstance(o, Obstacle):
+            out.append(o)
+        elif isinstance(o, dict):
+            out.append(Obstacle.from_dict(o))
+        else:
+            raise InvalidInputError(f"obstacles[{i}] must be an Obstacle or a dict, got {type(o).__name__}")
+    return out

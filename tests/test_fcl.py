@@ -9,7 +9,7 @@ from gcsbridge.bench.collision import mbm_problem
 from gcsbridge.collision import FclChecker, SphereRobotChecker
 from gcsbridge.errors import InvalidInputError
 from gcsbridge.robots import load_robot
-from gcsbridge.scenes.obstacles import Obstacle
+from gcsbridge.geometry import Obstacle
 
 PANDA = load_robot("panda")
 

@@ -409,3 +409,38 @@ def test_dual_panda_scene():
     tips = [robot.link_names.index(f"panda{k}_panda_grasptarget") for k in (1, 2)]
     z = T[:, tips, 2, 3]
     assert z[0, 0] < 0.6 < z[0, 1] and z[1, 0] > 0.6 > z[1, 1]  # lower/upper and swapped
+
+
+def test_scenes_obstacles_is_a_deprecated_alias_of_geometry():
+    """The obstacle primitives moved to gcsbridge.geometry; the old module path warns and re-exports them."""
+    import importlib
+    import sys
+
+    import gcsbridge.geometry as geometry
+    import gcsbridge.scenes as scenes
+
+    saved = sys.modules.pop("gcsbridge.scenes.obstacles", None)
+    try:
+        with pytest.warns(DeprecationWarning, match=r"gcsbridge\.scenes\.obstacles was renamed gcsbridge\.geometry"):
+            old = importlib.import_module("gcsbridge.scenes.obstacles")
+        for name in ("Obstacle", "OBSTACLE_TYPES", "quat_wxyz_to_rotation"):
+            assert getattr(old, name) is getattr(geometry, name)
+            assert name in old.__all__
+        assert scenes.Obstacle is geometry.Obstacle and scenes.quat_wxyz_to_rotation is geometry.quat_wxyz_to_rotation
+    finally:
+        if saved is not None:
+            sys.modules["gcsbridge.scenes.obstacles"] = saved
+
+
+def test_rotation_quaternion_round_trip():
+    """rotation_to_quat_wxyz inverts quat_wxyz_to_rotation (up to the sign of q; w >= 0), checked with scipy."""
+    from scipy.spatial.transform import Rotation
+
+    from gcsbridge.geometry import quat_wxyz_to_rotation, rotation_to_quat_wxyz
+
+    for R in Rotation.random(200, random_state=5).as_matrix():
+        q = rotation_to_quat_wxyz(R)
+        assert q[0] >= 0 and abs(np.linalg.norm(q) - 1) < 1e-12
+        assert np.allclose(quat_wxyz_to_rotation(q), R, atol=1e-12)
+        x, y, z, w = Rotation.from_matrix(R).as_quat()
+        assert np.allclose(np.abs(q), np.abs([w, x, y, z]), atol=1e-12)

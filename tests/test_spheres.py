@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from gcsbridge.collision import SphereRobotChecker
 from gcsbridge.errors import InvalidInputError
 from gcsbridge.robots import load_robot
-from gcsbridge.scenes.obstacles import Obstacle
+from gcsbridge.geometry import Obstacle
 
 PANDA = load_robot("panda")
 MBM = resources.files("gcsbridge.scenes").joinpath("data", "mbm_sample")
@@ -333,14 +333,14 @@ def test_vectorized_separating_axis_test_equals_fcl():
     import fcl
     from scipy.spatial.transform import Rotation
 
-    from gcsbridge.collision.spheres import _sat_overlap
+    from gcsbridge.collision.kernels import sat_overlap
 
     rng = np.random.default_rng(2)
     K = 400
     Ra, Rb = Rotation.random(K, random_state=3).as_matrix(), Rotation.random(K, random_state=4).as_matrix()
     ca, cb = rng.normal(size=(K, 3)) * 0.4, rng.normal(size=(K, 3)) * 0.4
     ha, hb = rng.uniform(0.05, 0.4, (K, 3)), rng.uniform(0.05, 0.4, (K, 3))
-    got = _sat_overlap(ca, Ra, ha, cb, Rb, hb)
+    got = sat_overlap(ca, Ra, ha, cb, Rb, hb)
     ref = np.array([fcl.collide(fcl.CollisionObject(fcl.Box(*(2 * ha[k])), fcl.Transform(Ra[k], ca[k])),
                                 fcl.CollisionObject(fcl.Box(*(2 * hb[k])), fcl.Transform(Rb[k], cb[k])),
                                 fcl.CollisionRequest(), fcl.CollisionResult()) > 0 for k in range(K)])

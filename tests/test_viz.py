@@ -119,7 +119,7 @@ def _fake_robot(Q):
 
 
 def _obstacles():
-    from gcsbridge.scenes.obstacles import Obstacle
+    from gcsbridge.geometry import Obstacle
 
     return [Obstacle(type="box", center=[0.5, 0.0, 0.3], half_extents=[0.05, 0.2, 0.3], name="wall"),
             Obstacle(type="sphere", center=[0.0, 0.5, 0.3], radius=0.1),

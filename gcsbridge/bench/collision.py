@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 
-from ..scenes.obstacles import Obstacle
+from ..geometry import Obstacle
 
 __all__ = ["add_arguments", "run", "bimanual_world", "mbm_problem"]
 

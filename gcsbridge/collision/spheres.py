@@ -30,148 +30,27 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import InvalidInputError
-from ..scenes.obstacles import Obstacle
+from ..geometry import CYLINDER_MODELS, Obstacle, as_obstacles, axis_frame
+from ..robots import RobotModel, as_pose, load_robot
 from .base import BatchCollisionChecker
+from .fcl_geometry import obstacle_geometry, primitive_geometry
+from .kernels import (
+    ObstacleSet,
+    obb_overlap,
+    sat_overlap,
+    sq_box_local,
+    sq_capsule,
+    sq_cylinder_local,
+    sq_sphere,
+)
 
 __all__ = ["SphereRobotChecker", "CYLINDER_MODELS", "as_obstacles"]
 
-CYLINDER_MODELS = ("capsule", "box", "cylinder")
 _PRUNE_CACHE: dict = {}  # (robot files, bodies, padding, limits, step) -> bool mask of kept sphere pairs
-
-
-def as_obstacles(obstacles) -> list[Obstacle]:
-    """A list of :class:`~gcsbridge.scenes.obstacles.Obstacle` from Obstacles or their dictionaries."""
-    if obstacles is None:
-        return []
-    out = []
-    for i, o in enumerate(obstacles):
-        if isinstance(o, Obstacle):
-            out.append(o)
-        elif isinstance(o, dict):
-            out.append(Obstacle.from_dict(o))
-        else:
-            raise InvalidInputError(f"obstacles[{i}] must be an Obstacle or a dict, got {type(o).__name__}")
-    return out
-
-
-# ----------------------------------------------------------------------------------------------------------------
-# primitive distance kernels. X: (3, ...) points; parameters broadcast against X[0].
-# ----------------------------------------------------------------------------------------------------------------
-def _sq_box(X, c, Rt, h):
-    """Squared distance from points to solid boxes. ``Rt`` (3, 3, ...) maps world offsets to box coordinates."""
-    s = None
-    for j in range(3):
-        d = Rt[j, 0] * (X[0] - c[0])
-        d += Rt[j, 1] * (X[1] - c[1])
-        d += Rt[j, 2] * (X[2] - c[2])
-        np.abs(d, out=d)
-        d -= h[j]
-        np.maximum(d, 0, out=d)
-        d *= d
-        s = d if s is None else s + d
-    return s
-
-
-def _sq_box_local(loc, h):
-    """Squared distance from points ``loc`` (3, ...) given in a box's own frame to the box of half extents h."""
-    s = None
-    for j in range(3):
-        d = np.abs(loc[j]) - loc.dtype.type(h[j])
-        np.maximum(d, 0, out=d)
-        d *= d
-        s = d if s is None else s + d
-    return s
-
-
-def _sq_cylinder_local(loc, hl, r):
-    """Squared distance from points ``loc`` (3, ...) in a cylinder's frame (axis z) to the solid cylinder."""
-    t = loc.dtype.type
-    dr = np.sqrt(loc[0] * loc[0] + loc[1] * loc[1]) - t(r)
-    np.maximum(dr, 0, out=dr)
-    dz = np.abs(loc[2]) - t(hl)
-    np.maximum(dz, 0, out=dz)
-    return dr * dr + dz * dz
-
-
-def _sq_sphere(X, c):
-    d = X[0] - c[0]
-    s = d * d
-    d = X[1] - c[1]
-    s += d * d
-    d = X[2] - c[2]
-    s += d * d
-    return s
-
-
-def _sq_capsule(X, a, u, L):
-    """Squared distance from points to segments ``a + t u``, ``t in [0, L]`` (``u`` unit)."""
-    d0, d1, d2 = X[0] - a[0], X[1] - a[1], X[2] - a[2]
-    t = d0 * u[0] + d1 * u[1] + d2 * u[2]
-    np.clip(t, 0, L, out=t)
-    d0 -= t * u[0]
-    d1 -= t * u[1]
-    d2 -= t * u[2]
-    return d0 * d0 + d1 * d1 + d2 * d2
-
-
-def _sq_cylinder(X, c, u, hl, r):
-    """Squared distance from points to solid finite cylinders (centre c, unit axis u, half length hl, radius r)."""
-    d0, d1, d2 = X[0] - c[0], X[1] - c[1], X[2] - c[2]
-    z = d0 * u[0] + d1 * u[1] + d2 * u[2]
-    rad2 = d0 * d0 + d1 * d1 + d2 * d2 - z * z
-    np.maximum(rad2, 0, out=rad2)
-    dr = np.sqrt(rad2) - r
-    np.maximum(dr, 0, out=dr)
-    np.abs(z, out=z)
-    z -= hl
-    np.maximum(z, 0, out=z)
-    return dr * dr + z * z
-
-
-def _obb_overlap(ca, Ra, ha, cb, Rb, hb, eps=1e-9):
-    """Separating-axis test of oriented boxes, batched over the last axis. ``Ra`` (3, 3, K): columns = box axes in
-    the world. Returns ``bool[K]``: True where the boxes intersect (touching counts as intersecting)."""
-    R = np.einsum("ji...,jk...->ik...", Ra, Rb)  # Ra^T Rb
-    t = np.einsum("ji...,j...->i...", Ra, cb - ca)  # Ra^T (cb - ca)
-    AR = np.abs(R) + eps
-    sep = np.zeros(t.shape[1:], dtype=bool)
-    for i in range(3):
-        sep |= np.abs(t[i]) > ha[i] + (hb[0] * AR[i, 0] + hb[1] * AR[i, 1] + hb[2] * AR[i, 2])
-    for j in range(3):
-        proj = t[0] * R[0, j] + t[1] * R[1, j] + t[2] * R[2, j]
-        sep |= np.abs(proj) > (ha[0] * AR[0, j] + ha[1] * AR[1, j] + ha[2] * AR[2, j]) + hb[j]
-    for i in range(3):
-        i1, i2 = (i + 1) % 3, (i + 2) % 3
-        for j in range(3):
-            j1, j2 = (j + 1) % 3, (j + 2) % 3
-            lhs = np.abs(t[i2] * R[i1, j] - t[i1] * R[i2, j])
-            rhs = ha[i1] * AR[i2, j] + ha[i2] * AR[i1, j] + hb[j1] * AR[i, j2] + hb[j2] * AR[i, j1]
-            sep |= lhs > rhs
-    return ~sep
 
 
 _ONES3 = np.ones(3)
 _ONES4 = np.ones(4)
-_I1 = np.array([1, 2, 0])
-_I2 = np.array([2, 0, 1])
-
-
-def _sat_overlap(ca, Ra, ha, cb, Rb, hb, eps=1e-9):
-    """Separating-axis test of oriented boxes (the 15 axes of :func:`_obb_overlap`, all at once), batched over the
-    leading axes: centres ``(..., 3)``, axes ``(..., 3, 3)`` (columns = box axes in the world), half extents
-    ``(..., 3)``. Returns ``bool[...]``: True where the boxes intersect (touching counts as intersecting)."""
-    RaT = np.swapaxes(Ra, -1, -2)
-    R = np.matmul(RaT, Rb)  # Ra^T Rb
-    t = np.matmul(RaT, (cb - ca)[..., None])[..., 0]  # Ra^T (cb - ca)
-    AR = np.abs(R) + eps
-    sep = (np.abs(t) > ha + np.matmul(AR, hb[..., None])[..., 0]).any(-1)  # the axes of box a
-    tb = np.matmul(t[..., None, :], R)[..., 0, :]  # R^T t
-    sep |= (np.abs(tb) > np.matmul(ha[..., None, :], AR)[..., 0, :] + hb).any(-1)  # the axes of box b
-    lhs = np.abs(t[..., _I2, None] * R[..., _I1, :] - t[..., _I1, None] * R[..., _I2, :])  # cross products a_i x b_j
-    rhs = (ha[..., _I1, None] * AR[..., _I2, :] + ha[..., _I2, None] * AR[..., _I1, :]
-           + hb[..., None, _I1] * AR[..., :, _I2] + hb[..., None, _I2] * AR[..., :, _I1])
-    sep |= (lhs > rhs).any(axis=(-1, -2))
-    return ~sep
 
 
 class _Frames:
@@ -184,89 +63,6 @@ class _Frames:
 
     def __iter__(self):
         return iter((self.R, self.p))
-
-
-class _ObstacleSet:
-    """Obstacles grouped by kernel type, as arrays of the checker's dtype (world frame)."""
-
-    def __init__(self, obstacles: list[Obstacle], cylinder_model: str, dtype) -> None:
-        boxes, spheres, capsules, cylinders = [], [], [], []
-        order = {"box": [], "sphere": [], "capsule": [], "cylinder": []}
-        for i, o in enumerate(obstacles):
-            order[_kernel_kind(o, cylinder_model)].append(i)
-        self.order = order["box"] + order["sphere"] + order["capsule"] + order["cylinder"]
-        for o in obstacles:
-            R = o.rotation
-            if o.type == "box":
-                boxes.append((o.center, R, o.half_extents))
-            elif o.type == "sphere":
-                spheres.append((o.center, o.radius))
-            elif o.type == "capsule" or (o.type == "cylinder" and cylinder_model == "capsule"):
-                capsules.append((o.center, R[:, 2], o.length, o.radius))
-            elif o.type == "cylinder" and cylinder_model == "box":
-                boxes.append((o.center, R, np.array([o.radius, o.radius, o.length / 2])))
-            else:
-                cylinders.append((o.center, R[:, 2], o.length / 2, o.radius))
-        self.obstacles = obstacles
-        f = lambda a: np.asarray(a, dtype=dtype)  # noqa: E731
-        self.box_c = f([b[0] for b in boxes]).reshape(-1, 3)
-        self.box_R = f([b[1] for b in boxes]).reshape(-1, 3, 3)  # columns = axes
-        self.box_h = f([b[2] for b in boxes]).reshape(-1, 3)
-        self.sph_c = f([s[0] for s in spheres]).reshape(-1, 3)
-        self.sph_r = f([s[1] for s in spheres]).reshape(-1)
-        cu = np.array([c[1] for c in capsules], dtype=float).reshape(-1, 3)
-        cc = np.array([c[0] for c in capsules], dtype=float).reshape(-1, 3)
-        cl = np.array([c[2] for c in capsules], dtype=float).reshape(-1)
-        self.cap_a = f(cc - cu * cl[:, None] / 2)
-        self.cap_u = f(cu)
-        self.cap_L = f(cl)
-        self.cap_r = f([c[3] for c in capsules]).reshape(-1)
-        self.cyl_c = f([c[0] for c in cylinders]).reshape(-1, 3)
-        self.cyl_u = f([c[1] for c in cylinders]).reshape(-1, 3)
-        self.cyl_hl = f([c[2] for c in cylinders]).reshape(-1)
-        self.cyl_r = f([c[3] for c in cylinders]).reshape(-1)
-        # bounding spheres (for reach culling), in float64
-        bc, br = [], []
-        for c, R, h in boxes:
-            bc.append(c)
-            br.append(float(np.linalg.norm(h)))
-        for c, r in spheres:
-            bc.append(c)
-            br.append(r)
-        for c, u, L, r in capsules:
-            bc.append(c)
-            br.append(L / 2 + r)
-        for c, u, hl, r in cylinders:
-            bc.append(c)
-            br.append(float(np.hypot(hl, r)))
-        self.bound_c = np.array(bc, dtype=float).reshape(-1, 3)
-        self.bound_r = np.array(br, dtype=float)
-        self.kinds = ["box"] * len(boxes) + ["sphere"] * len(spheres) + ["capsule"] * len(capsules) + [
-            "cylinder"] * len(cylinders)
-        self.local_index = list(range(len(boxes))) + list(range(len(spheres))) + list(range(len(capsules))) + list(
-            range(len(cylinders)))
-        self.n = len(self.kinds)
-
-    def sqdist(self, kind: str, X, idx, dense: bool):
-        """Squared distance and the obstacle's own radius (0 for boxes) for points ``X`` and obstacles ``idx``.
-
-        ``dense``: X (3, M), idx int[O] -> (O, M); else X (3, S, K), idx int[K] -> (S, K).
-        """
-        if dense:
-            g = lambda a: np.moveaxis(a[idx], 0, -1)[..., :, None]  # noqa: E731  (…, O, 1)
-            Xb = X[:, None, :]
-        else:
-            g = lambda a: np.moveaxis(a[idx], 0, -1)[..., None, :]  # noqa: E731  (…, 1, K)
-            Xb = X
-        if kind == "box":
-            Rt = np.swapaxes(self.box_R[idx], 1, 2)
-            Rt = np.moveaxis(Rt, 0, -1)[..., :, None] if dense else np.moveaxis(Rt, 0, -1)[..., None, :]
-            return _sq_box(Xb, g(self.box_c), Rt, g(self.box_h)), 0.0
-        if kind == "sphere":
-            return _sq_sphere(Xb, g(self.sph_c)), g(self.sph_r)
-        if kind == "capsule":
-            return _sq_capsule(Xb, g(self.cap_a), g(self.cap_u), g(self.cap_L)), g(self.cap_r)
-        return _sq_cylinder(Xb, g(self.cyl_c), g(self.cyl_u), g(self.cyl_hl), g(self.cyl_r)), 0.0
 
 
 class SphereRobotChecker(BatchCollisionChecker):
@@ -303,8 +99,6 @@ class SphereRobotChecker(BatchCollisionChecker):
                  self_collision: bool = True, cylinder_model: str = "capsule", resolution: float = 0.05,
                  base_pose=None, dtype=np.float32, chunk_size: int = 2048, lower=None, upper=None,
                  check_limits: bool = True, ignored_obstacle_links: Sequence[tuple[str, str]] = ()) -> None:
-        from ..robots import RobotModel, as_pose, load_robot
-
         if not isinstance(robot, RobotModel):
             robot = load_robot(robot)
         if cylinder_model not in CYLINDER_MODELS:
@@ -337,7 +131,7 @@ class SphereRobotChecker(BatchCollisionChecker):
         if radii and self.padding < -min(radii):
             raise InvalidInputError(f"padding {self.padding!r} is below minus the smallest sphere radius "
                                     f"({min(radii)!r})")
-        self._obs = _ObstacleSet(self.obstacles, cylinder_model, dtype)
+        self._obs = ObstacleSet(self.obstacles, cylinder_model, dtype)
         self._build_bodies()
         self._build_pairs()
         self._precheck_static()
@@ -684,16 +478,16 @@ class SphereRobotChecker(BatchCollisionChecker):
         c, A = self._extra_pose(b, P, frames, cols)
         if prim.kind == "box" and kind == "box":
             h = (prim.half_extents + max(pad, 0)).astype(self.dtype)
-            return _obb_overlap(c, A, h[:, None], obs.box_c[oidx].T, np.moveaxis(obs.box_R[oidx], 0, -1),
+            return obb_overlap(c, A, h[:, None], obs.box_c[oidx].T, np.moveaxis(obs.box_R[oidx], 0, -1),
                                 obs.box_h[oidx].T)
         if kind == "sphere" and prim.kind in ("box", "cylinder"):
             At = np.swapaxes(A, 0, 1)  # world -> primitive coordinates
             X = obs.sph_c[oidx].T
             loc = np.einsum("ijn,jn->in", At, X - c)
             if prim.kind == "box":
-                s = _sq_box_local(loc, prim.half_extents)
+                s = sq_box_local(loc, prim.half_extents)
             else:
-                s = _sq_cylinder_local(loc, prim.length / 2, prim.radius)
+                s = sq_cylinder_local(loc, prim.length / 2, prim.radius)
             thr = obs.sph_r[oidx] + pad
             return s < thr * thr
         return self._fcl_pairs(prim, c, A, [("obstacle", kind, int(o)) for o in oidx])
@@ -701,8 +495,6 @@ class SphereRobotChecker(BatchCollisionChecker):
     def _fcl_pairs(self, prim, c, A, others, other_poses=None):
         """Fallback: python-fcl collision of a robot primitive (poses c, A over K) with K other geometries."""
         import fcl
-
-        from .fcl_checker import obstacle_geometry, primitive_geometry
 
         key = (id(prim), self.padding)
         cache = self.__dict__.setdefault("_fcl_cache", {})
@@ -739,7 +531,7 @@ class SphereRobotChecker(BatchCollisionChecker):
         if coarse:
             ca = self._body_center(a, frames)[:, cols]
             cb = self._body_center(b, frames)[:, cols]
-            s = _sq_sphere(ca, cb)
+            s = sq_sphere(ca, cb)
             thr = self.dtype(a["br"] + b["br"]) + pad
             k_loc = np.flatnonzero(s < thr * thr)
         else:
@@ -764,8 +556,8 @@ class SphereRobotChecker(BatchCollisionChecker):
                 cb = self._body_center(b, frames)[:, sub]
                 ta = a["r"] + self.dtype(b["br"]) + pad
                 tb = b["r"] + self.dtype(a["br"]) + pad
-                ma = _sq_sphere(Xa, cb[:, None, :]) < (ta * ta)[:, None]  # (Sa, K)
-                mb = _sq_sphere(Xb, ca[:, None, :]) < (tb * tb)[:, None]
+                ma = sq_sphere(Xa, cb[:, None, :]) < (ta * ta)[:, None]  # (Sa, K)
+                mb = sq_sphere(Xb, ca[:, None, :]) < (tb * tb)[:, None]
                 pi, ki = np.nonzero(ma[ia] & mb[ib])
                 hit = np.zeros(len(sub), dtype=bool)
                 if len(pi):
@@ -784,11 +576,11 @@ class SphereRobotChecker(BatchCollisionChecker):
                 loc = np.einsum("jin,jn->in", A, X - c)
                 r = partner["r"][t]
                 if prim.kind == "box":
-                    s = _sq_box_local(loc, prim.half_extents)
+                    s = sq_box_local(loc, prim.half_extents)
                 elif prim.kind == "cylinder":
-                    s = _sq_cylinder_local(loc, prim.length / 2, prim.radius)
+                    s = sq_cylinder_local(loc, prim.length / 2, prim.radius)
                 else:  # capsule
-                    s = _sq_capsule(loc, np.array([0.0, 0.0, -prim.length / 2]), np.array([0.0, 0.0, 1.0]),
+                    s = sq_capsule(loc, np.array([0.0, 0.0, -prim.length / 2]), np.array([0.0, 0.0, 1.0]),
                                     prim.length)
                     r = r + prim.radius
                 thr = r + pad
@@ -797,16 +589,16 @@ class SphereRobotChecker(BatchCollisionChecker):
                 qprim, Q_ = partner["extras"][t]
                 cb, Ab = self._extra_pose(partner, Q_, frames, sub)
                 if prim.kind == "box" and qprim.kind == "box":
-                    hit = _obb_overlap(c, A, (prim.half_extents + max(self.padding, 0))[:, None], cb, Ab,
+                    hit = obb_overlap(c, A, (prim.half_extents + max(self.padding, 0))[:, None], cb, Ab,
                                        qprim.half_extents[:, None])
                 else:
                     # prefilter with exact tests against the bounding spheres, then fcl on what is left
                     rq = qprim.bounding_radius + self.padding
                     if prim.kind == "box":
                         loc = np.einsum("jin,jn->in", A, cb - c)
-                        s2 = _sq_box_local(loc, prim.half_extents)
+                        s2 = sq_box_local(loc, prim.half_extents)
                     else:
-                        s2 = _sq_sphere(cb, c)
+                        s2 = sq_sphere(cb, c)
                         rq += prim.bounding_radius
                     hit = np.zeros(len(sub), dtype=bool)
                     cand = np.flatnonzero(s2 < rq * rq)
@@ -867,8 +659,6 @@ class SphereRobotChecker(BatchCollisionChecker):
     def _build_dense(self) -> None:
         """Precomputed float64 tables of :meth:`_dense_free` (``self._dense``; None if some non-sphere primitive
         needs the fcl fallback against obstacles, then every batch takes the chunked path)."""
-        from ..robots.model import _axis_frame
-
         self._dense = None
         ex = self._build_dense_extras()
         if ex is False:
@@ -889,16 +679,16 @@ class SphereRobotChecker(BatchCollisionChecker):
         ia = np.concatenate(ia).astype(np.int64) if ia else np.zeros(0, np.int64)
         ib = np.concatenate(ib).astype(np.int64) if ib else np.zeros(0, np.int64)
         # every obstacle as an affine map world -> obstacle frame, all in one (4, 3 O) matrix: loc = [x, 1] @ W
-        o = _ObstacleSet(self.obstacles, self.cylinder_model, np.float64)
+        o = ObstacleSet(self.obstacles, self.cylinder_model, np.float64)
         frames = []
         for k in range(len(o.box_c)):
             frames.append((o.box_R[k], o.box_c[k]))
         for k in range(len(o.sph_c)):
             frames.append((np.eye(3), o.sph_c[k]))
         for k in range(len(o.cap_a)):
-            frames.append((_axis_frame(o.cap_u[k]), o.cap_a[k] + o.cap_u[k] * o.cap_L[k] / 2))
+            frames.append((axis_frame(o.cap_u[k]), o.cap_a[k] + o.cap_u[k] * o.cap_L[k] / 2))
         for k in range(len(o.cyl_c)):
-            frames.append((_axis_frame(o.cyl_u[k]), o.cyl_c[k]))
+            frames.append((axis_frame(o.cyl_u[k]), o.cyl_c[k]))
         nO = len(frames)
         W = np.zeros((4, 3 * nO))
         for k, (R, c) in enumerate(frames):
@@ -1156,7 +946,7 @@ class SphereRobotChecker(BatchCollisionChecker):
                     cand.append((ni, Ta[:, :3, 3], Ta[:, :3, :3], sat["ha_ra"][ki], Tb[:, :3, 3], Tb[:, :3, :3],
                                  sat["hb_rb"][ki]))
             for ni, ca, Ra, ha, cb, Rb, hb in cand:
-                hit[ni[_sat_overlap(ca, Ra, ha, cb, Rb, hb)]] = True
+                hit[ni[sat_overlap(ca, Ra, ha, cb, Rb, hb)]] = True
         for ps in D["point_sets"]:  # box / cylinder primitives vs obstacle or robot spheres
             Te = TE[:, ps["e"]]
             pts = ps["centres"][None] if ps["centres"] is not None else Xh[:, ps["j"], :3]
@@ -1311,9 +1101,3 @@ def _rows(plan: dict, slots) -> np.ndarray:
     """Rows of :meth:`RobotModel._fk_fast` (``raw=True``) holding the poses of the plan's links ``slots``."""
     slots = np.asarray(slots, dtype=np.int64)
     return slots if plan["rows"] is None else plan["rows"][slots]
-
-
-def _kernel_kind(o: Obstacle, cylinder_model: str) -> str:
-    if o.type == "cylinder":
-        return {"capsule": "capsule", "box": "box", "cylinder": "cylinder"}[cylinder_model]
-    return o.type

@@ -23,6 +23,8 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..errors import FileFormatError, InvalidInputError
+from ..geometry import axis_frame, quat_wxyz_to_rotation
+from ..typing import as_rng
 
 __all__ = ["RobotModel", "CollisionPrimitive", "load_robot", "robot_names", "robot_data_path", "as_pose"]
 
@@ -92,8 +94,6 @@ class CollisionPrimitive:
 def as_pose(pose) -> np.ndarray:
     """A 4x4 homogeneous transform from ``None`` (identity), a 4x4 array, ``(xyz, quat_wxyz)``, a 3-vector (pure
     translation), or a mapping with ``xyz``/``position``/``translation`` and optional ``quat_wxyz``."""
-    from ..scenes.obstacles import quat_wxyz_to_rotation
-
     if pose is None:
         return np.eye(4)
     if isinstance(pose, Mapping):
@@ -119,18 +119,6 @@ def as_pose(pose) -> np.ndarray:
     if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0 or not np.allclose(arr[3], [0, 0, 0, 1]):
         raise InvalidInputError("base pose: the 4x4 transform is not a rigid motion")
     return arr.copy()
-
-
-def _axis_frame(axis: np.ndarray) -> np.ndarray:
-    """A rotation ``A`` with ``A @ e_z = axis`` (identity when ``axis`` is ``+z``)."""
-    z = axis / np.linalg.norm(axis)
-    if np.allclose(z, [0, 0, 1], atol=0, rtol=0):
-        return np.eye(3)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    return np.column_stack([x, y, z])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -259,7 +247,7 @@ class RobotModel:
                 dof = -1
             Ro = T[:3, :3]
             if kind == "revolute":
-                A = _axis_frame(axis)
+                A = axis_frame(axis)
                 M, At = Ro @ A, (None if np.array_equal(A, np.eye(3)) else A.T.copy())
             else:
                 M, At = Ro.copy(), None
@@ -593,8 +581,6 @@ class RobotModel:
 
     def sample_uniform(self, n: int, rng=None) -> np.ndarray:
         """``n`` configurations uniform in the joint limits (``rng`` as in :func:`gcsbridge.typing.as_rng`)."""
-        from ..typing import as_rng
-
         return as_rng(rng).uniform(self.lower, self.upper, size=(int(n), self.dim))
 
 

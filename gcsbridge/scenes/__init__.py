@@ -6,10 +6,11 @@ bimanual scenes (:mod:`gcsbridge.scenes.bimanual`).
 """
 
 from .bimanual import bimanual_configurations, bimanual_obstacles, bimanual_shelves_scene, dual_panda_scene
+from ..geometry import OBSTACLE_TYPES, Obstacle, quat_wxyz_to_rotation
+from .checkers import make_checker
 from .format import SCENE_FORMAT, Pose, Scene, read_scene, write_scene
-from .generators import FAMILIES, family_ranges, generate_scene, make_checker
+from .generators import FAMILIES, family_ranges, generate_scene
 from .mbm import load_mbm_problem, load_mbm_problems, mbm_scene_names
-from .obstacles import OBSTACLE_TYPES, Obstacle, quat_wxyz_to_rotation
 from .toys import (
     ToyScene,
     cross_cspace,

@@ -35,9 +35,11 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..geometry import Obstacle
+from ..robots import load_robot
 from ..typing import RngLike, as_rng
+from .checkers import make_checker
 from .format import Scene
-from .obstacles import Obstacle
 
 __all__ = [
     "bimanual_shelves_scene",
@@ -169,8 +171,6 @@ _PANDA_READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 
 def _hand_targets_free(arm_q: np.ndarray, base_xyz, boxes: list[tuple[np.ndarray, np.ndarray]]):
     """Which 7-D Panda configurations put the grasp target inside one of the axis-aligned ``boxes`` (world)."""
-    from ..robots import load_robot
-
     robot = load_robot("panda")
     T = robot.fk(arm_q, base_pose=np.asarray(base_xyz, float))
     p = T[:, robot.link_names.index("panda_grasptarget"), :3, 3]
@@ -194,8 +194,6 @@ def dual_panda_scene(rng: RngLike = None, *, num_seeds: int = 6, max_samples: in
     InvalidInputError
         If no goal is found within ``max_samples`` samples per arm.
     """
-    from .generators import make_checker
-
     gen = as_rng(0 if rng is None else rng)
     obstacles = dual_panda_obstacles()
     scene = Scene(robot="dual_panda", obstacles=obstacles, start=np.concatenate([_PANDA_READY, _PANDA_READY]),

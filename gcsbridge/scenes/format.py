@@ -2,7 +2,7 @@
 
 A :class:`Scene` holds everything a planning problem needs besides the algorithms: which robot (a name known to
 :func:`gcsbridge.robots.load_robot`, e.g. ``"panda"``, or a URDF path), where its base sits in the world, the
-obstacles (:class:`~gcsbridge.scenes.obstacles.Obstacle`: box, sphere, cylinder, capsule, world frame), the start
+obstacles (:class:`~gcsbridge.geometry.Obstacle`: box, sphere, cylinder, capsule, world frame), the start
 configuration, one or more goal configurations, optional joint limits overriding the robot's, optional seed
 configurations for region inflation, and free-form JSON metadata. SI units throughout: metres and radians.
 
@@ -26,7 +26,9 @@ import numpy as np
 
 from .._io import atomic_write_text
 from ..errors import FileFormatError, InvalidInputError
-from .obstacles import Obstacle, quat_wxyz_to_rotation
+from ..geometry import Obstacle, quat_wxyz_to_rotation, rotation_to_quat_wxyz
+from ..robots import load_robot, robot_names
+from .checkers import make_checker
 
 __all__ = ["Pose", "Scene", "SCENE_FORMAT", "read_scene", "write_scene"]
 
@@ -279,8 +281,6 @@ class Scene:
         A :class:`~gcsbridge.collision.spheres.SphereRobotChecker` with the scene's base pose, joint limits and
         collision filters; call :func:`gcsbridge.scenes.make_checker` directly for other options.
         """
-        from .generators import make_checker
-
         return make_checker(self)
 
     def replace(self, **changes) -> "Scene":
@@ -295,7 +295,7 @@ class Scene:
         out = []
         for o in self.obstacles:
             R = R0.T @ o.rotation
-            out.append(dataclasses.replace(o, center=R0.T @ (o.center - t0), quat_wxyz=_rotation_to_quat(R)))
+            out.append(dataclasses.replace(o, center=R0.T @ (o.center - t0), quat_wxyz=rotation_to_quat_wxyz(R)))
         return out
 
     # ------------------------------------------------------------------ JSON
@@ -411,8 +411,6 @@ def _robot_facts(robot: str) -> tuple[int | None, tuple[np.ndarray, np.ndarray] 
     Raises InvalidInputError for a name that is neither a built-in robot nor a URDF path, so that a typo
     (``"pandaa"``) fails when the scene is made, not when its checker is built.
     """
-    from ..robots.model import robot_names
-
     if robot in robot_names():
         return _builtin_robot_facts(robot)
     if robot.lower().endswith(".urdf") or os.path.isfile(robot):
@@ -423,8 +421,6 @@ def _robot_facts(robot: str) -> tuple[int | None, tuple[np.ndarray, np.ndarray] 
 
 @functools.lru_cache(maxsize=None)
 def _builtin_robot_facts(name: str) -> tuple[int, tuple[np.ndarray, np.ndarray]]:
-    from ..robots.model import load_robot
-
     r = load_robot(name)
     lo, hi = np.array(r.lower, dtype=float), np.array(r.upper, dtype=float)
     lo.setflags(write=False)
@@ -443,26 +439,6 @@ def _close(a: Any, b: Any, tol: float = 1e-12) -> bool:
     if isinstance(a, (int, float)) and isinstance(b, (int, float)):
         return abs(a - b) <= tol
     return a == b
-
-
-def _rotation_to_quat(R: np.ndarray) -> np.ndarray:
-    """Unit quaternion ``[w, x, y, z]`` (w >= 0) of a rotation matrix (Shepperd's method)."""
-    tr = np.trace(R)
-    if tr > 0:
-        s = 2.0 * np.sqrt(tr + 1.0)
-        q = [0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
-    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-        q = [(R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s]
-    elif R[1, 1] > R[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
-        q = [(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s]
-    else:
-        s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
-        q = [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s]
-    q = np.asarray(q, dtype=float)
-    q /= np.linalg.norm(q)
-    return q if q[0] >= 0 else -q
 
 
 def write_scene(scene: Scene, path) -> Path:

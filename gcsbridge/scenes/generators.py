@@ -1,4 +1,4 @@
-"""Seeded generators of randomized Panda scenes in the MotionBenchMaker families, and :func:`make_checker`.
+"""Seeded generators of randomized Panda scenes in the MotionBenchMaker families.
 
 MotionBenchMaker (Chamzas et al., RA-L 2021) builds each problem of a family by perturbing a nominal scene: the
 whole piece of furniture (box, cage, table, bookshelf) is placed at a random azimuth around the robot with small
@@ -28,10 +28,11 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import InCollisionError, InvalidInputError
+from ..geometry import Obstacle, rotation_to_quat_wxyz
 from ..typing import RngLike, as_rng
+from .checkers import make_checker
 from .format import Scene
 from .mbm import load_mbm_problems
-from .obstacles import Obstacle
 
 __all__ = ["FAMILIES", "generate_scene", "make_checker", "family_ranges"]
 
@@ -49,40 +50,6 @@ _REFERENCE = {
 }
 
 
-def make_checker(scene: Scene, *, backend: str = "spheres", **kw):
-    """A collision checker for ``scene``: :class:`~gcsbridge.collision.spheres.SphereRobotChecker` by default.
-
-    Passes the scene's robot, obstacles, base pose, joint limits (when given), ``metadata["cylinder_model"]``
-    (default ``"capsule"``) and ``metadata["ignored_obstacle_links"]`` (``[obstacle name, link name]`` pairs that
-    are not checked, e.g. the bimanual scene's collision filters); keyword arguments override any of them
-    (``padding=...``, ``dtype=...``, ``resolution=...``).
-
-    Parameters
-    ----------
-    scene : Scene
-    backend : {"spheres", "fcl"}
-        ``"spheres"``: the vectorized sphere checker; ``"fcl"``:
-        :class:`~gcsbridge.collision.fcl_checker.FclChecker` (pass ``geometry="meshes"`` for the mesh re-check).
-    """
-    if backend == "spheres":
-        from ..collision.spheres import SphereRobotChecker as Checker  # robots layer, imported lazily
-    elif backend == "fcl":
-        from ..collision.fcl_checker import FclChecker as Checker
-    else:
-        raise InvalidInputError(f"make_checker: backend must be 'spheres' or 'fcl', got {backend!r}")
-    opts: dict[str, Any] = {
-        "base_pose": scene.base_pose.matrix,
-        "cylinder_model": scene.metadata.get("cylinder_model", "capsule"),
-    }
-    ignored = scene.metadata.get("ignored_obstacle_links")
-    if ignored:
-        opts["ignored_obstacle_links"] = [tuple(p) for p in ignored]
-    if scene.joint_limits is not None:
-        opts["lower"], opts["upper"] = scene.joint_limits
-    opts.update(kw)
-    return Checker(scene.robot, scene.obstacles, **opts)
-
-
 def _rz(a: float) -> np.ndarray:
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -90,12 +57,6 @@ def _rz(a: float) -> np.ndarray:
 
 def _yaw(R: np.ndarray) -> float:
     return float(np.arctan2(R[1, 0], R[0, 0]))
-
-
-def _quat(R: np.ndarray) -> np.ndarray:
-    from .format import _rotation_to_quat
-
-    return _rotation_to_quat(R)
 
 
 @functools.lru_cache(maxsize=None)
@@ -165,7 +126,7 @@ def _perturbed(family: str, base: Scene, gen: np.random.Generator, pose_noise: t
             if rng_o["upright"] and width[3] > 1e-6:
                 Rl = _rz(v[3] - _yaw(Rl)) @ Rl
         R = R0n @ Rl
-        new_obs.append(Obstacle(o.type, c0n + R0n @ p_loc, _quat(R), o.half_extents, o.radius, o.length, o.name))
+        new_obs.append(Obstacle(o.type, c0n + R0n @ p_loc, rotation_to_quat_wxyz(R), o.half_extents, o.radius, o.length, o.name))
     start = base.start.copy()
     start[0] += delta
     goals = []

@@ -20,8 +20,8 @@ from importlib import resources
 from typing import Any
 
 from ..errors import InvalidInputError
+from ..geometry import Obstacle
 from .format import Scene
-from .obstacles import Obstacle
 
 __all__ = ["mbm_scene_names", "load_mbm_problems", "load_mbm_problem", "MBM_FORMAT"]
 

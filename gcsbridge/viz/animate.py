@@ -66,7 +66,7 @@ _BOX_F = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5,
 
 
 def obstacle_mesh(ob: Any) -> tuple[np.ndarray, np.ndarray]:
-    """World-frame triangle mesh ``(V, F)`` of a :class:`~gcsbridge.scenes.obstacles.Obstacle`."""
+    """World-frame triangle mesh ``(V, F)`` of a :class:`~gcsbridge.geometry.Obstacle`."""
     R = np.asarray(ob.rotation)
     c = np.asarray(ob.center, float)
     if ob.type == "box":
@@ -186,7 +186,7 @@ def animate_robot(
         A ``(k, dim)`` array of configurations or a Trajectory-like object (``value(t)``); resampled to
         ``num_frames`` frames.
     obstacles
-        :class:`~gcsbridge.scenes.obstacles.Obstacle` primitives (world frame).
+        :class:`~gcsbridge.geometry.Obstacle` primitives (world frame).
     out
         The HTML file to write (its folder is created). None: write nothing, return the figure only.
     trace_point
