@@ -9,7 +9,7 @@ re-checked here on meshes when mesh-level safety matters.
 Per configuration the robot's collision objects are moved to their forward-kinematics poses (computed for the whole
 batch at once) and checked with two broad-phase managers (``fcl.DynamicAABBTreeCollisionManager``): robot vs
 environment, and robot vs itself filtered to the enabled self-collision link pairs. This is a Python loop over
-configurations: expect thousands of configurations per second with spheres and far fewer with meshes.
+configurations, much slower than the sphere checker (rates: ``gcsbridge bench collision``).
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .._validation import check_scalar
 from ..errors import FileFormatError, InvalidInputError
 from ..geometry import CYLINDER_MODELS, Obstacle, as_obstacles
 from ..robots import RobotModel, as_pose, load_robot
@@ -63,8 +64,7 @@ class FclChecker(BatchCollisionChecker):
             raise InvalidInputError(f"geometry must be one of {GEOMETRIES}, got {geometry!r}")
         if cylinder_model not in CYLINDER_MODELS:
             raise InvalidInputError(f"cylinder_model must be one of {CYLINDER_MODELS}, got {cylinder_model!r}")
-        if not np.isfinite(padding):
-            raise InvalidInputError(f"padding must be finite, got {padding!r}")
+        padding = check_scalar(padding, "padding")
         super().__init__(robot.lower if lower is None else lower, robot.upper if upper is None else upper,
                          resolution)
         self.robot = robot

@@ -29,6 +29,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .._validation import check_scalar
 from ..errors import InvalidInputError
 from ..geometry import CYLINDER_MODELS, Obstacle, as_obstacles, axis_frame
 from ..robots import RobotModel, as_pose, load_robot
@@ -106,10 +107,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         dtype = np.dtype(dtype).type
         if dtype not in (np.float32, np.float64):
             raise InvalidInputError(f"dtype must be float32 or float64, got {dtype!r}")
-        if not np.isfinite(padding):
-            raise InvalidInputError(f"padding must be finite, got {padding!r}")
-        if int(chunk_size) < 1:
-            raise InvalidInputError(f"chunk_size must be >= 1, got {chunk_size!r}")
+        padding = check_scalar(padding, "padding")
+        chunk_size = check_scalar(chunk_size, "chunk_size", int, min_val=1)
         super().__init__(robot.lower if lower is None else lower, robot.upper if upper is None else upper,
                          resolution)
         if self.dim != robot.dim:

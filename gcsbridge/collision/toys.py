@@ -26,6 +26,7 @@ from typing import Sequence, Union
 
 import numpy as np
 
+from .._validation import check_scalar
 from ..errors import EmptySetError, InvalidInputError, SolverError, UnboundedSetError
 from ..sets import HPolyhedron
 from ..typing import as_config, as_configs
@@ -56,10 +57,7 @@ class Ball:
         c = as_config(self.center, name="Ball.center").copy()
         c.setflags(write=False)
         object.__setattr__(self, "center", c)
-        r = float(self.radius)
-        if not (np.isfinite(r) and r > 0):
-            raise InvalidInputError(f"Ball.radius must be positive and finite, got {self.radius!r}")
-        object.__setattr__(self, "radius", r)
+        object.__setattr__(self, "radius", check_scalar(self.radius, "Ball.radius", min_val=0, include_min=False))
 
     @property
     def dim(self) -> int:
@@ -377,10 +375,7 @@ class PointWorld(BatchCollisionChecker):
         qp_solver: str = "CLARABEL",
     ) -> None:
         super().__init__(lower, upper, resolution)
-        r = float(robot_radius)
-        if not (np.isfinite(r) and r >= 0):
-            raise InvalidInputError(f"PointWorld: robot_radius must be >= 0 and finite, got {robot_radius!r}")
-        self.robot_radius = r
+        self.robot_radius = check_scalar(robot_radius, "PointWorld: robot_radius", min_val=0)
         self.obstacles: list[ToyObstacle] = list(obstacles)
         self._polys: dict[int, _PolytopeDistance] = {}
         for k, obs in enumerate(self.obstacles):
@@ -573,9 +568,7 @@ class PlanarArm(BatchCollisionChecker):
         super().__init__(lower, upper, resolution)
         if self.dim != L:
             raise InvalidInputError(f"PlanarArm: joint limits have dimension {self.dim}, expected {L}")
-        lr = float(link_radius)
-        if not (np.isfinite(lr) and lr >= 0):
-            raise InvalidInputError(f"PlanarArm: link_radius must be >= 0 and finite, got {link_radius!r}")
+        lr = check_scalar(link_radius, "PlanarArm: link_radius", min_val=0)
         lengths.setflags(write=False)
         self.link_lengths = lengths
         self.link_radius = lr

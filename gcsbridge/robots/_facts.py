@@ -9,7 +9,7 @@ Sources (numbers only; see ``data/README.md``):
 * KUKA iiwa14: chain, limits and the 13-primitive collision model of Drake's ``iiwa14_spheres_collision.urdf``
   (BSD-3-Clause), the Schunk WSG-50 welded-finger boxes and the collision filters of
   RobotLocomotion/gcs-science-robotics (``models/schunk_wsg_50_welded_fingers.sdf``, ``bimanual_iiwa.yaml``,
-  ``reproduction/bimanual/helpers.py``; MIT), as summarised in the project's reference notes.
+  ``reproduction/bimanual/helpers.py``; MIT).
 
 Units: metres, radians, rad/s. Each joint: (name, type, parent, child, xyz, rpy, axis, (lower, upper, velocity,
 effort) or None).

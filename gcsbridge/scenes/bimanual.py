@@ -16,7 +16,7 @@ words and numbers in this module and in ``data/bimanual_iiwa/configurations.json
 * obstacle--robot collision filters of ``filterCollsionGeometry`` (mirrored per arm; arm 1's own bin is binR,
   arm 2's is binL): links 0-3 vs the shelves; own bin vs links 0 and 2 (link 1 is missing in the original, a
   typo we keep); far bin vs links 0-4; table vs links 0 and 2. They are stored as ``[obstacle, link]`` pairs in
-  ``metadata["ignored_obstacle_links"]`` and applied by :func:`~gcsbridge.scenes.generators.make_checker`.
+  ``metadata["ignored_obstacle_links"]`` and applied by :func:`~gcsbridge.scenes.make_checker`.
   (The robot's own self-collision filters live in the robot model.)
 * 4 milestones (start = q0 neutral, goals = q1 middle shelf, q2 crossed, q3 over the bins: planned in sequence
   0 -> 1 -> 2 -> 3) and the 22 active IRIS seeds of ``getConfigurationSeeds``. The paper says 26 seeds;
@@ -51,7 +51,7 @@ __all__ = [
 ]
 
 IIWA_JOINT_LIMITS = np.array([2.96706, 2.09440, 2.96706, 2.09440, 2.96706, 2.09440, 3.05433])
-"""Symmetric iiwa14 position limits (rad), joints 1-7 (bimanual_iiwa.md, Sec. 3.4)."""
+"""Symmetric iiwa14 position limits (rad), joints 1-7 (the iiwa14 URDF after Drake PR #16003; see the module docstring)."""
 
 DUAL_PANDA_BASES = ((0.0, 0.0, 0.0), (0.0, 0.8, 0.0))
 """Base positions (m) of the two Pandas of ``load_robot("dual_panda")`` (both facing +x)."""

@@ -27,6 +27,8 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .._validation import check_scalar
+from ..collision import CollisionChecker
 from ..errors import InCollisionError, InvalidInputError
 from ..geometry import Obstacle, rotation_to_quat_wxyz
 from ..typing import RngLike, as_rng
@@ -142,7 +144,7 @@ def generate_scene(
     family: str,
     rng: RngLike = None,
     *,
-    checker_factory: Callable[[Scene], Any] | None = make_checker,
+    checker_factory: Callable[[Scene], CollisionChecker] | None = make_checker,
     max_attempts: int = 100,
     pose_noise: tuple[float, float] = (0.01, 0.02),
     move_probability: float = 0.5,
@@ -155,7 +157,7 @@ def generate_scene(
         One of :data:`FAMILIES`: ``cage``, ``box``, ``table_pick``, ``table_under_pick``, ``bookshelf_small``,
         ``bookshelf_tall``, ``bookshelf_thin``.
     rng : int, Generator or None
-        Randomness (SPEC 7); the same seed gives the same scene.
+        Randomness (:func:`gcsbridge.typing.as_rng`); the same seed gives the same scene.
     checker_factory : callable or None
         ``checker_factory(scene) -> CollisionChecker`` used to accept only scenes whose start and goals are
         collision-free (default :func:`make_checker`: the 59-sphere Panda model). ``None`` skips validation.
@@ -181,17 +183,16 @@ def generate_scene(
         If no candidate had a collision-free start and goal within ``max_attempts``.
     """
     info = family_ranges(family)  # validates the family
-    if int(max_attempts) != max_attempts or max_attempts < 1:
-        raise InvalidInputError(f"max_attempts must be a positive integer, got {max_attempts!r}")
-    if not (0.0 <= move_probability <= 1.0):
-        raise InvalidInputError(f"move_probability must be in [0, 1], got {move_probability!r}")
-    if len(pose_noise) != 2 or not all(np.isfinite(v) and v >= 0 for v in pose_noise):
+    max_attempts = check_scalar(max_attempts, "max_attempts", int, min_val=1)
+    move_probability = check_scalar(move_probability, "move_probability", min_val=0, max_val=1)
+    if len(pose_noise) != 2:
         raise InvalidInputError(f"pose_noise must be two non-negative numbers (m, rad), got {pose_noise!r}")
+    pose_noise = tuple(check_scalar(v, f"pose_noise[{i}]", min_val=0) for i, v in enumerate(pose_noise))
     gen = as_rng(rng)
     problems = load_mbm_problems(family)
-    for attempt in range(1, int(max_attempts) + 1):
+    for attempt in range(1, max_attempts + 1):
         k = int(gen.integers(len(problems)))
-        out = _perturbed(family, problems[k], gen, tuple(pose_noise), float(move_probability))
+        out = _perturbed(family, problems[k], gen, pose_noise, move_probability)
         if out is None:
             continue
         scene, pert = out

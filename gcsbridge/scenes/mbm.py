@@ -19,6 +19,7 @@ import json
 from importlib import resources
 from typing import Any
 
+from .._validation import check_scalar
 from ..errors import InvalidInputError
 from ..geometry import Obstacle
 from .format import Scene
@@ -125,8 +126,6 @@ def load_mbm_problem(scene_name: str, index: int, *, cylinders: str = "vamp") ->
     The original MotionBenchMaker problem number is in ``scene.metadata["index"]`` (1-based).
     """
     problems = load_mbm_problems(scene_name, cylinders=cylinders)
-    if int(index) != index or not 0 <= index < len(problems):
-        raise InvalidInputError(
-            f"load_mbm_problem: index must be in [0, {len(problems) - 1}] for {scene_name!r}, got {index!r}"
-        )
-    return problems[int(index)]
+    index = check_scalar(index, f"load_mbm_problem({scene_name!r}): index", int, min_val=0,
+                         max_val=len(problems) - 1)
+    return problems[index]

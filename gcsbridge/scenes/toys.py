@@ -19,6 +19,7 @@ import numpy as np
 
 from ..collision.base import BatchCollisionChecker
 from ..collision.toys import Ball, Box, PlanarArm, PointWorld
+from .._validation import check_scalar
 from ..errors import InvalidInputError
 from ..sets import HPolyhedron
 from ..typing import RngLike, as_rng
@@ -87,10 +88,7 @@ def _check_free(scene: ToyScene) -> ToyScene:
 
 
 def _positive(value, name: str) -> float:
-    v = float(value)
-    if not (np.isfinite(v) and v > 0):
-        raise InvalidInputError(f"{name} must be positive and finite, got {value!r}")
-    return v
+    return check_scalar(value, name, min_val=0, include_min=False)
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -130,8 +128,10 @@ def maze_2d(
     bottom-left cell; goal: the centre of the top-right cell; seeds: every cell centre (row-major).
     """
     gen = as_rng(rng)
-    if int(rows) != rows or int(cols) != cols or rows < 1 or cols < 1 or rows * cols < 2:
-        raise InvalidInputError(f"maze_2d: rows and cols must be positive integers with >= 2 cells, got {rows}, {cols}")
+    rows = check_scalar(rows, "maze_2d: rows", int, min_val=1)
+    cols = check_scalar(cols, "maze_2d: cols", int, min_val=1)
+    if rows * cols < 2:
+        raise InvalidInputError(f"maze_2d: the maze needs >= 2 cells, got rows={rows}, cols={cols}")
     rows, cols = int(rows), int(cols)
     cell = _positive(cell, "maze_2d: cell")
     t = _positive(wall_thickness, "maze_2d: wall_thickness")
