@@ -1,6 +1,6 @@
 """The closest-point programs of ``convex_iris`` and ``iris_zo``'s containment projection go through
-:func:`gcsbridge._lp.solve_cvxpy` (``docs/numerics.md``): a failing first solver is replaced by the next one of the
-chain, and the answer is unchanged (checked against the known region and the plain solve)."""
+:func:`gcsbridge._lp.solve_cvxpy` (``docs/numerics.md``): a failing first solver is replaced by the next one
+of the chain, and the answer is unchanged (checked against the known region and the plain solve)."""
 
 import logging
 import sys
@@ -70,7 +70,7 @@ def test_convex_iris_closest_point_all_solvers_failing_is_typed(monkeypatch):
 def test_iris_zo_containment_projection_falls_back(monkeypatch):
     M = sys.modules["gcsbridge.iris.zo"]
     Q = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
-    cont = M._Containment(Q, "CLARABEL", None)
+    cont = M.ContainmentHull(Q, "CLARABEL", None)
     p = np.array([2.0, 0.5])
     plain = cont.project(p)
     monkeypatch.setattr(cp.Problem, "solve", _clarabel_fails)

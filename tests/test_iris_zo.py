@@ -1,9 +1,11 @@
-"""IRIS-ZO: schedule, Drake's reference cases (reference §1.7), certificate, QUIRK flags, properties, bad input.
+"""IRIS-ZO: schedule, the cases of Drake's ``iris_zo_test.cc``, certificate, quirk flags, properties, bad
+input.
 
-Reference numbers (pydrake 1.51.1, default options) come from the team's Drake notes: cross C-space seed (0,0) ->
-8 faces (4 non-redundant), MVE 1.1225 (max_iterations=1) / 1.1215 (3), bbox +-0.85; seed (-1.8,0) -> 6 faces,
-MVE 0.454 / 0.569 for max_iterations 1 / 2; double pendulum -> 6 faces, MVE 2.209, in/out points of Drake's
-CheckRegion. Our RNG differs from Drake's, so matches are statistical.
+Reference numbers (pydrake 1.51.1, default options; Drake's ``planning/iris/test/iris_zo_test.cc`` fixtures,
+run through pydrake): cross C-space seed (0,0) -> 8 faces (4 non-redundant), MVE 1.1225 (max_iterations=1) /
+1.1215 (3), bbox +-0.85; seed (-1.8,0) -> 6 faces, MVE 0.454 / 0.569 for max_iterations 1 / 2; double pendulum
+-> 6 faces, MVE 2.209, in/out points of Drake's CheckRegion. Our RNG differs from Drake's, so matches are
+statistical.
 """
 
 from __future__ import annotations
@@ -20,11 +22,18 @@ from hypothesis import strategies as st
 
 from gcsbridge.collision.base import BatchCollisionChecker
 from gcsbridge.errors import InCollisionError, InvalidInputError, UnboundedSetError
-from gcsbridge.iris import IrisZoInflator, IrisZoOptions, IrisZoStatus, iris_zo, iris_zo_schedule, sample_count
+from gcsbridge.iris import (
+    IrisZoInflator,
+    IrisZoOptions,
+    IrisZoStatus,
+    iris_zo,
+    iris_zo_schedule,
+    sample_count,
+)
 from gcsbridge.iris.zo import (
-    _choose,
-    _Outer,
+    OuterIteration,
     bisect_toward_center,
+    choose_region,
     greedy_separating_planes,
     inner_delta,
     outer_delta,
@@ -34,9 +43,10 @@ from gcsbridge.iris.zo import (
 from gcsbridge.sets import HPolyhedron, Hyperellipsoid
 
 
-# ---------------------------------------------------------------------------------------------------- fixtures
+# --------------------------------------------------------------------------------------------------- fixtures
 class CrossChecker(BatchCollisionChecker):
-    """Drake's cross C-space, exact: ball r=0.1 in [-2,2]^2 among unit boxes centred (+-1,+-1); touching collides."""
+    """Drake's cross C-space, exact: ball r=0.1 in [-2,2]^2 among unit boxes centred (+-1,+-1); touching
+    collides."""
 
     centers = np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]])
 
@@ -54,7 +64,8 @@ class CrossChecker(BatchCollisionChecker):
 
 
 class PendulumChecker(BatchCollisionChecker):
-    """Drake's DoublePendulum: l1=2, l2=1, ball r=0.5 at the tip, walls at x=+-1.83; free iff |x_tip| < w - r."""
+    """Drake's DoublePendulum: l1=2, l2=1, ball r=0.5 at the tip, walls at x=+-1.83; free iff |x_tip| < w -
+    r."""
 
     def __init__(self) -> None:
         super().__init__([-1.57, -1.57], [1.57, 1.57], resolution=0.01)
@@ -86,8 +97,8 @@ def non_redundant_faces(P: HPolyhedron, tol: float = 1e-7) -> int:
 
 
 def uniform_in(P: HPolyhedron, n: int, rng) -> np.ndarray:
-    """Exactly uniform samples of a low-dimensional polytope by rejection from its bounding box (at most 40 batches
-    of 10 n draws; a sliver that thin falls back to long hit-and-run chains)."""
+    """Exactly uniform samples of a low-dimensional polytope by rejection from its bounding box (at most 40
+    batches of 10 n draws; a sliver that thin falls back to long hit-and-run chains)."""
     lo, hi = P.bounding_box()
     out = []
     got = 0
@@ -112,7 +123,7 @@ def mc_slack(eps: float, n: int) -> float:
     return 4.0 * math.sqrt(eps * (1 - eps) / n)
 
 
-# ---------------------------------------------------------------------------------------------------- schedule
+# --------------------------------------------------------------------------------------------------- schedule
 def test_schedule_matches_drake_numbers():
     S = iris_zo_schedule()
     assert S[0, :5].tolist() == [3193, 4302, 4951, 5411, 5768]
@@ -151,7 +162,8 @@ def test_unadaptive_test_caps_and_threshold():
 
 
 def test_certificate_rounds_follow_the_schedule():
-    opts = IrisZoOptions(num_particles=4000, max_iterations=2)  # num_particles > N_test early: N_draw is the max
+    # num_particles > N_test early: N_draw is the max
+    opts = IrisZoOptions(num_particles=4000, max_iterations=2)
     res = iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=opts, rng=3)
     S = iris_zo_schedule(opts)
     for r in res.certificate.rounds:
@@ -169,7 +181,7 @@ def test_certificate_rounds_follow_the_schedule():
     assert res.certificate.timings.total > 0
 
 
-# ---------------------------------------------------------------------------------------------------- Drake's cases
+# ---------------------------------------------------------------------------------------------- Drake's cases
 def test_cross_origin_default_path():
     res = iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, rng=0)  # default options
     assert res.status in (IrisZoStatus.CONVERGED, IrisZoStatus.CONVERGED_RELATIVE)
@@ -204,7 +216,8 @@ def test_cross_origin_one_iteration_first_rounds():
 def test_cross_arm_seed(max_iterations, volume, faces):
     vols = []
     for s in range(3):
-        res = iris_zo([-1.8, 0.0], CROSS_DOMAIN, CROSS, options=IrisZoOptions(max_iterations=max_iterations), rng=s)
+        res = iris_zo([-1.8, 0.0], CROSS_DOMAIN, CROSS, options=IrisZoOptions(max_iterations=max_iterations),
+                      rng=s)
         assert res.region.contains([-1.8, 0.0])
         assert res.region.num_faces == faces  # Drake's table counts all rows here (4 domain + 2 planes)
         vols.append(res.ellipsoid.volume())
@@ -265,7 +278,7 @@ def test_postprocess_remove_collisions(remove_all):
         assert len(compat.certificate.rounds) == 1
 
 
-# ---------------------------------------------------------------------------------------------------- QUIRK flags
+# ------------------------------------------------------------------------------------------------ QUIRK flags
 def test_uint8_argsort_flag_limits_candidates():
     fixed = iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=IrisZoOptions(max_iterations=1), rng=0)
     compat = iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS,
@@ -288,7 +301,8 @@ def test_return_best_vs_current():
     else:  # pragma: no cover
         pytest.skip("no shrinking second iteration in 10 seeds")
     assert fixed.returned_iteration == 0 and fixed.ellipsoid.volume() == pytest.approx(v[0])
-    compat = iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=IrisZoOptions(drake_compat_return_current=True), rng=s)
+    compat = iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=IrisZoOptions(drake_compat_return_current=True),
+                     rng=s)
     assert compat.mve_volumes == v
     assert compat.returned_iteration == 1 and compat.ellipsoid.volume() == pytest.approx(v[1])
 
@@ -298,20 +312,20 @@ def _outer(i, vol, seed_in, passed=True):
 
     P = HPolyhedron.from_box([-1.0 - i, -1.0], [1.0 + i, 1.0])
     rnd = IrisZoRound(i, 1, 0.01, 10, 10, 0, 0, 1.0, passed, 0, 0)
-    return _Outer(i, P, Hyperellipsoid.from_ball([0.0, 0.0], 1.0), vol, rnd, seed_in)
+    return OuterIteration(i, P, Hyperellipsoid.from_ball([0.0, 0.0], 1.0), vol, rnd, seed_in)
 
 
 def test_choose_seed_check_and_best():
     o = IrisZoOptions()
     outs = [_outer(0, 1.0, True), _outer(1, 2.0, True), _outer(2, 3.0, False)]
     # a termination exit whose polytope lost the seed: fixed -> best containing the seed; Drake -> current
-    assert _choose(outs, IrisZoStatus.MAX_ITERATIONS, o).index == 1
+    assert choose_region(outs, IrisZoStatus.MAX_ITERATIONS, o).index == 1
     compat = IrisZoOptions(drake_compat_seed_check=True, drake_compat_return_current=True)
-    assert _choose(outs, IrisZoStatus.MAX_ITERATIONS, compat).index == 2
-    assert _choose(outs, IrisZoStatus.SEED_NOT_CONTAINED, compat).index == 1
+    assert choose_region(outs, IrisZoStatus.MAX_ITERATIONS, compat).index == 2
+    assert choose_region(outs, IrisZoStatus.SEED_NOT_CONTAINED, compat).index == 1
     # certified regions first, then volume
     outs2 = [_outer(0, 1.0, True), _outer(1, 2.0, True, passed=False)]
-    assert _choose(outs2, IrisZoStatus.MAX_ITERATIONS, o).index == 0
+    assert choose_region(outs2, IrisZoStatus.MAX_ITERATIONS, o).index == 0
     assert IrisZoOptions.drake_compatible().drake_compat_no_retest
 
 
@@ -323,7 +337,8 @@ def test_hit_and_run_samples_uniform_inside_and_deterministic():
     X = hit_and_run_samples(P, 6000, rng=np.random.default_rng(0))
     assert X.shape == (6000, 3) and np.all(P.contains(X, tol=1e-9))
     np.testing.assert_allclose(X.mean(axis=0), [0.5, 0.0, 3.5], atol=0.05)
-    np.testing.assert_allclose(X.var(axis=0), np.array([1.0, 2.0, 3.0]) ** 2 / 12, rtol=0.08)  # uniform variances
+    # uniform variances
+    np.testing.assert_allclose(X.var(axis=0), np.array([1.0, 2.0, 3.0]) ** 2 / 12, rtol=0.08)
     Y = hit_and_run_samples(P, 6000, rng=np.random.default_rng(0))
     np.testing.assert_array_equal(X, Y)
     # a triangle: the fraction of samples in the corner triangle x + y >= 1.5 is its area share (1/8 / 1/2)
@@ -369,7 +384,7 @@ def test_greedy_planes_nearest_first_and_skips_cut_particles():
     assert A1.shape == (1, 2)
 
 
-# ---------------------------------------------------------------------------------------------------- properties
+# ------------------------------------------------------------------------------------------------- properties
 def _random_world(seed: int):
     from gcsbridge.collision.toys import Box, PointWorld
 
@@ -379,10 +394,11 @@ def _random_world(seed: int):
         boxes.append(Box(rng.uniform(-1.5, 1.5, 2), rng.uniform(0.1, 0.6, 2)))
     world = PointWorld([-2.0, -2.0], [2.0, 2.0], boxes, robot_radius=float(rng.uniform(0.0, 0.1)))
     cand = rng.uniform(-2.0, 2.0, (200, 2))
-    # seeds farther than 2 configuration_space_margin from every obstacle (a seed within the margin is refused with
-    # a documented InvalidInputError): the point and a ring of radius 0.02 around it are free
+    # seeds farther than 2 configuration_space_margin from every obstacle (a seed within the margin is refused
+    # with a documented InvalidInputError): the point and a ring of radius 0.02 around it are free
     ring = 0.02 * np.c_[np.cos(np.linspace(0, 2 * np.pi, 64)), np.sin(np.linspace(0, 2 * np.pi, 64))]
-    clear = world.are_free(cand) & world.are_free((cand[:, None, :] + ring).reshape(-1, 2)).reshape(200, 64).all(1)
+    ring_free = world.are_free((cand[:, None, :] + ring).reshape(-1, 2)).reshape(200, 64).all(1)
+    clear = world.are_free(cand) & ring_free
     free = cand[clear]
     if len(free) >= 2:  # put a containment partner first whose segment to free[0] is collision-free
         ok = world.edges_free(np.repeat(free[:1], len(free) - 1, axis=0), free[1:], step=0.01)
@@ -409,7 +425,8 @@ def test_property_region_contains_seed_inside_domain_and_mostly_free(seed, rseed
     assert np.all(lo >= -2.0 - 1e-7) and np.all(hi <= 2.0 + 1e-7)
     assert res.ellipsoid.center.shape == (2,) and R.contains(res.ellipsoid.center)
     if res.certified:
-        assert collision_fraction(R, world, n=4000, seed=rseed + 1) <= FAST.epsilon + mc_slack(FAST.epsilon, 4000)
+        frac = collision_fraction(R, world, n=4000, seed=rseed + 1)
+        assert frac <= FAST.epsilon + mc_slack(FAST.epsilon, 4000)
 
 
 def test_regions_are_certified_and_mostly_free_on_fixed_worlds():
@@ -468,7 +485,7 @@ def test_inflator_is_picklable_and_wraps_iris_zo():
     assert out.region == iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=FAST, rng=0).region
 
 
-# ---------------------------------------------------------------------------------------------------- bad input
+# -------------------------------------------------------------------------------------------------- bad input
 def test_bad_inputs():
     with pytest.raises(InCollisionError, match="seed"):
         iris_zo([1.0, 1.0], CROSS_DOMAIN, CROSS)
@@ -489,16 +506,19 @@ def test_bad_inputs():
     with pytest.raises(InvalidInputError, match="shape"):
         iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, containment_points=[[0.0, 1.0, 0.0]])
     with pytest.raises(InvalidInputError, match="centred at the seed"):
-        iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, starting_ellipsoid=Hyperellipsoid.from_ball([0.1, 0.0], 0.01))
+        iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS,
+                starting_ellipsoid=Hyperellipsoid.from_ball([0.1, 0.0], 0.01))
     with pytest.raises(InvalidInputError, match="configuration_space_margin"):
-        iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=IrisZoOptions(configuration_space_margin=1e8, max_iterations=1))
+        iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS,
+                options=IrisZoOptions(configuration_space_margin=1e8, max_iterations=1))
     res = iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, rng=0,
                   options=IrisZoOptions(configuration_space_margin=1e8, relax_margin=True, max_iterations=1))
     assert res.region.contains([0.0, 0.0])
 
 
 @pytest.mark.parametrize("kw", [
-    dict(tau=1.5), dict(epsilon=0.0), dict(delta=1.0), dict(num_particles=0), dict(max_iterations_separating_planes=0),
+    dict(tau=1.5), dict(epsilon=0.0), dict(delta=1.0), dict(num_particles=0),
+    dict(max_iterations_separating_planes=0),
     dict(mixing_steps=0), dict(configuration_space_margin=-1.0), dict(num_particles=10.5), dict(solver=3),
     dict(starting_ellipsoid_radius=0.0), dict(termination_threshold=float("nan")), dict(sampler="rounding"),
 ])
@@ -515,7 +535,7 @@ def test_options_are_frozen_keyword_only():
         IrisZoOptions(1000)  # type: ignore[misc]
 
 
-# ---------------------------------------------------------------------------------------------------- avoid_points
+# ----------------------------------------------------------------------------------------------- avoid_points
 def test_avoid_points_are_excluded_and_validated():
     from gcsbridge.iris.zo import IrisZoInflator
 
@@ -529,7 +549,8 @@ def test_avoid_points_are_excluded_and_validated():
     assert res.region.contains([0.0, 0.0]) and res.certified
     assert res.certificate.final_round.num_avoid == 0  # the returned polytope was tested after the last cut
     assert any(r.num_avoid > 0 for r in res.certificate.rounds)
-    # avoid points never enter the statistic: the first round (same rng, same polytope) counts what plain counts
+    # avoid points never enter the statistic: the first round (same rng, same polytope) counts what plain
+    # counts too
     assert res.certificate.rounds[0].num_collisions == plain.certificate.rounds[0].num_collisions
     out = IrisZoInflator(CROSS, o).inflate([0.0, 0.0], CROSS_DOMAIN, rng=0, avoid_points=avoid[:1])
     assert not out.region.contains(avoid[0], tol=0.0)
@@ -551,8 +572,9 @@ def test_samplers_and_drake_compatible():
 
 
 def test_deprecated_module_path_iris_zo(monkeypatch):
-    """``gcsbridge.iris.iris_zo`` (the module's old path) is a shim: it warns, re-exports :mod:`gcsbridge.iris.zo`,
-    and the package attribute it replaces on import stays callable as :func:`iris_zo`."""
+    """``gcsbridge.iris.iris_zo`` (the module's old path) is a shim: it warns, re-exports
+    :mod:`gcsbridge.iris.zo`, and the package attribute it replaces on import stays callable as
+    :func:`iris_zo`."""
     import importlib
     import sys
 
@@ -570,7 +592,8 @@ def test_deprecated_module_path_iris_zo(monkeypatch):
         assert old.IrisZoInflator is new.IrisZoInflator and old.sample_count is new.sample_count
         assert gcsbridge.iris.iris_zo is old  # the import replaced the function by the module ...
         o = IrisZoOptions(max_iterations=1, num_particles=100, epsilon=0.1)
-        via_shim = gcsbridge.iris.iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=o, rng=0)  # ... still iris_zo
+        # ... still iris_zo
+        via_shim = gcsbridge.iris.iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=o, rng=0)
         direct = new.iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=o, rng=0)
         np.testing.assert_array_equal(via_shim.region.A, direct.region.A)
         np.testing.assert_array_equal(via_shim.region.b, direct.region.b)
