@@ -24,7 +24,6 @@ from __future__ import annotations
 import dataclasses
 import enum
 import logging
-import math
 import time
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -32,7 +31,17 @@ from typing import Any
 import numpy as np
 
 from . import _repr
+from ._validation import check_options_fields, check_scalar
+from .collision.base import CollisionChecker, require_edges_free
 from .errors import InCollisionError, InvalidInputError
+from .bridging import GcsBridgingOptions, LocalRRTCOptions, gcs_bridging
+from .gcs import GcsTrajoptOptions, solve_gcs_trajopt
+from .graph import RegionGraph
+from .iris.base import RegionInflator, as_inflation_result
+from .iris.registry import make_inflator
+from .progress import show_progress
+from .repair import RepairOptions, RepairStatus, repair_trajectory
+from .rrt import RRTConnectOptions
 from .sets import HPolyhedron
 from .typing import RngLike, as_config, as_rng
 
@@ -101,13 +110,8 @@ class PlanBudget:
     repair: float | None = 120.0
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if v is None:
-                continue
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (v > 0) or math.isnan(v):
-                raise InvalidInputError(f"PlanBudget.{f.name} must be a positive number of seconds or None, got {v!r}")
-            object.__setattr__(self, f.name, float(v))
+        seconds = dict(min_val=0.0, include_min=False, optional=True, finite=False)  # > 0 s, inf or None
+        check_options_fields(self, **{f.name: seconds for f in dataclasses.fields(self)})
 
     @classmethod
     def unlimited(cls) -> "PlanBudget":
@@ -171,9 +175,6 @@ def plan_preset(name: str) -> PlanPreset:
 
     ``docs/tutorial.md`` ("Planning for a 7-DoF arm") lists measured times of both on a MotionBenchMaker problem.
     """
-    from .bridging import GcsBridgingOptions, LocalRRTCOptions
-    from .rrt import RRTConnectOptions
-
     if name == "fast":
         return PlanPreset(
             name="fast",
@@ -262,7 +263,7 @@ class PlanResult:
     @property
     def collided_before_repair(self) -> bool:
         """The first GCS trajectory failed the dense check."""
-        return self.initial_verification is not None and not self.initial_verification.ok
+        return self.initial_verification is not None and not self.initial_verification.success
 
     @property
     def num_added(self) -> int:
@@ -335,7 +336,7 @@ class PlanResult:
         raise ValueError(f"PlanResult.plot: nothing to draw for a {dim}-D result without a trajectory")
 
 
-def inflate_seeds(seeds, checker, inflator, *, domain: HPolyhedron | None = None, rng: RngLike = None,
+def inflate_seeds(seeds, checker: CollisionChecker, inflator: RegionInflator, *, domain: HPolyhedron | None = None, rng: RngLike = None,
                   skip_covered: bool = True) -> tuple[list[HPolyhedron], list[np.ndarray]]:
     """Inflate a region at each seed, in order (one spawned stream per seed).
 
@@ -354,8 +355,6 @@ def _inflate_seeds(seeds, checker, inflator, *, domain=None, rng: RngLike = None
     (random seeds) are dropped with a warning when the inflator refuses them (in collision, within IRIS-ZO's
     margin). Returns ``(regions, seeds_used, stopped)`` with ``stopped`` ``""``, ``"budget"`` or
     ``"interrupt"``."""
-    from .iris.base import as_inflation_result
-
     S = np.atleast_2d(np.asarray(seeds, dtype=float))
     if S.ndim != 2 or S.shape[1] != int(checker.dim):
         raise InvalidInputError(f"seeds must have shape (k, {checker.dim}), got {S.shape}")
@@ -390,10 +389,8 @@ def _inflate_seeds(seeds, checker, inflator, *, domain=None, rng: RngLike = None
     return regions, used, ""
 
 
-def _resolve_inflator(inflator: Any, checker: Any, inflator_options: Mapping[str, Any] | None):
+def _resolve_inflator(inflator: str | RegionInflator, checker: CollisionChecker, inflator_options: Mapping[str, Any] | None):
     if isinstance(inflator, str):
-        from .iris.registry import make_inflator
-
         return make_inflator(inflator, checker, **dict(inflator_options or {}))
     if inflator_options:
         raise InvalidInputError("inflator_options are only for an inflator given by name")
@@ -408,14 +405,12 @@ def _endpoints_connected(graph: Any, a, b) -> bool:
     return any(graph.component_of(j) in comps_a for j in graph.regions_containing(b))
 
 
-def default_trajopt_options(checker: Any = None):
+def default_trajopt_options(checker: CollisionChecker | None = None):
     """``GcsTrajoptOptions`` used by :func:`plan`: cost ``L + T`` with velocity bounds.
 
     The bounds are ``checker.robot.velocity_limits`` when the checker carries a robot model with finite positive
     limits, else 1 per axis.
     """
-    from .gcs import GcsTrajoptOptions
-
     vel = getattr(getattr(checker, "robot", None), "velocity_limits", None)
     dim = int(getattr(checker, "dim", 0) or 0)
     if vel is not None:
@@ -433,8 +428,6 @@ def _initial_map(checker, q_s, G, regions, seeds, inflator, rng, *, deadline=Non
     goals, ``seeds`` and ``num_random_seeds`` uniform collision-free samples (the paper's protocol,
     :func:`gcsbridge.bridging.initial_map.sample_free_seeds`), under ``deadline``. Returns ``(graph, stopped)``
     (see :func:`_inflate_seeds`)."""
-    from .graph import RegionGraph
-
     if regions is None:
         rng_sample, rng_inflate = as_rng(rng).spawn(2)
         S = [q_s, *G] + ([] if seeds is None else list(np.atleast_2d(np.asarray(seeds, float))))
@@ -460,8 +453,6 @@ def _bridge_legs(graph, points, checker, inflator, strategy, bridging_options, e
     Each leg's ``max_time`` is capped by what is left before ``deadline``. Returns ``(graph, results, ok)``; a
     leg stopped by the budget or by Ctrl-C ends the stage with ``ok = False`` (its status says which).
     """
-    from .bridging import GcsBridgingOptions, gcs_bridging
-
     names = names or ["start"] + [f"goals[{k}]" for k in range(len(points) - 1)]
     for k, q in enumerate(points):
         if graph.region_containing(q) is None:
@@ -489,8 +480,6 @@ def _bridge_legs(graph, points, checker, inflator, strategy, bridging_options, e
 def _solve_trajopt(graph, q_s, G, checker, trajopt_options, solver, solver_options, rng):
     """Stage 3: GCS trajectory optimization (Eq. 5) through the connected map, verified densely with ``checker``
     (status ``IN_COLLISION`` when the check finds collisions)."""
-    from .gcs import solve_gcs_trajopt
-
     ids = graph.ids()
     index = {i: k for k, i in enumerate(ids)}
     edges = [(index[i], index[j]) for i, j in graph.edges()]
@@ -514,10 +503,9 @@ def _resolve_budget(budget: Any, preset: PlanPreset | None) -> PlanBudget:
     if isinstance(budget, PlanBudget):
         return budget
     if isinstance(budget, (int, float)) and not isinstance(budget, bool):
-        if not (budget > 0) or math.isnan(budget):
-            raise InvalidInputError(f"plan: budget must be a positive number of seconds, got {budget!r}")
+        total = check_scalar(budget, "plan: budget (seconds)", float, min_val=0.0, include_min=False, finite=False)
         base = preset.budget if preset is not None else DEFAULT_BUDGET
-        return dataclasses.replace(base, total=float(budget))
+        return dataclasses.replace(base, total=total)
     raise InvalidInputError(f"plan: budget must be a PlanBudget, a number of seconds (the total) or None, "
                             f"got {budget!r}")
 
@@ -534,8 +522,6 @@ def _check_endpoints_free(checker, q_s, G, goal_names) -> None:
 
 
 def _resolve_repair(repair: Any):
-    from .repair import RepairOptions
-
     if repair is True:
         return RepairOptions()
     if repair is False or repair is None:
@@ -548,13 +534,13 @@ def _resolve_repair(repair: Any):
 def plan(
     scene: Any = None,
     *,
-    checker: Any = None,
+    checker: CollisionChecker | None = None,
     start=None,
     goal=None,
     goals: Sequence[Any] | None = None,
     regions: Any = None,
     seeds=None,
-    inflator: Any = "iris_zo",
+    inflator: str | RegionInflator = "iris_zo",
     inflator_options: Mapping[str, Any] | None = None,
     strategy: str = "hybrid",
     bridging_options: Any = None,
@@ -643,11 +629,9 @@ def plan(
     >>> from gcsbridge.scenes.toys import narrow_passage_2d
     >>> scene = narrow_passage_2d()
     >>> res = plan(scene, seeds=scene.seeds[:6], inflator="convex", rng=0)  # a map that needs bridging
-    >>> res.success, res.num_added > 0, res.trajectory.duration > 0.1, res.verification.ok
+    >>> res.success, res.num_added > 0, res.trajectory.duration > 0.1, res.verification.success
     (True, True, True, True)
     """
-    from .progress import show_progress
-
     with show_progress("plan", enabled=bool(progress)):
         return _plan(scene, checker=checker, start=start, goal=goal, goals=goals, regions=regions, seeds=seeds,
                      inflator=inflator, inflator_options=inflator_options, strategy=strategy,
@@ -656,13 +640,44 @@ def plan(
                      budget=budget, catch_interrupt=catch_interrupt, num_random_seeds=num_random_seeds)
 
 
-def _plan(scene, *, checker, start, goal, goals, regions, seeds, inflator, inflator_options, strategy,
-          bridging_options, trajopt_options, solver, solver_options, executor, rng, repair, preset, budget,
-          catch_interrupt, num_random_seeds) -> PlanResult:
-    """The body of :func:`plan` (stages with budgets and Ctrl-C handling)."""
-    from .repair import _require_edges_free, repair_trajectory
+@dataclasses.dataclass
+class _PlanInputs:
+    """The validated inputs of one :func:`plan` call (scene defaults, preset and budget resolved)."""
 
-    t_begin = time.perf_counter()
+    checker: CollisionChecker
+    q_s: np.ndarray
+    goals: list[np.ndarray]
+    goal_names: list[str]
+    regions: Any
+    seeds: Any
+    inflator: RegionInflator
+    strategy: str
+    bridging_options: Any
+    trajopt_options: Any
+    solver: str
+    solver_options: Mapping[str, Any] | None
+    executor: Any
+    repair_options: Any
+    preset: PlanPreset | None
+    budget: PlanBudget
+    catch_interrupt: bool
+    num_random_seeds: int
+    rngs: tuple  # (inflate, bridge, gcs, repair) streams
+
+    @property
+    def points(self) -> list[np.ndarray]:
+        """``q_s`` then the goals."""
+        return [self.q_s, *self.goals]
+
+    @property
+    def names(self) -> list[str]:
+        return ["start", *self.goal_names]
+
+
+def _plan_inputs(scene, *, checker, start, goal, goals, regions, seeds, inflator, inflator_options, strategy,
+                 bridging_options, trajopt_options, solver, solver_options, executor, rng, repair, preset, budget,
+                 catch_interrupt, num_random_seeds) -> _PlanInputs:
+    """Stage 0 of :func:`plan`: scene defaults, argument checks, preset and budget (raises on bad input)."""
     if scene is not None:
         checker = checker if checker is not None else getattr(scene, "checker", None)
         start = start if start is not None else getattr(scene, "start", None)
@@ -675,7 +690,7 @@ def _plan(scene, *, checker, start, goal, goals, regions, seeds, inflator, infla
             seeds = getattr(scene, "seeds", None)
     if checker is None:
         raise InvalidInputError("plan: a collision checker is needed (checker= or a scene)")
-    _require_edges_free(checker, "plan")
+    require_edges_free(checker, "plan")
     dim = int(checker.dim)
     if start is None:
         raise InvalidInputError("plan: start is required")
@@ -701,35 +716,57 @@ def _plan(scene, *, checker, start, goal, goals, regions, seeds, inflator, infla
             bridging_options = preset.bridging_options
     if num_random_seeds is None:
         num_random_seeds = preset.num_random_seeds if preset is not None else 0
-    if isinstance(num_random_seeds, bool) or int(num_random_seeds) != num_random_seeds or num_random_seeds < 0:
-        raise InvalidInputError(f"plan: num_random_seeds must be a non-negative integer, got {num_random_seeds!r}")
+    num_random_seeds = check_scalar(num_random_seeds, "plan: num_random_seeds", int, min_val=0)
     repair_options = _resolve_repair(repair)
-    rng_inflate, rng_bridge, rng_gcs, rng_repair = as_rng(rng).spawn(4)
+    rngs = tuple(as_rng(rng).spawn(4))
     inflator = _resolve_inflator(inflator, checker, inflator_options)
     if trajopt_options is None:
         trajopt_options = default_trajopt_options(checker)
-    seconds = {"inflate": 0.0, "bridge": 0.0, "trajopt": 0.0, "verify": 0.0, "repair": 0.0}
-    total_deadline = None if bud.total is None else t_begin + bud.total
+    return _PlanInputs(checker, q_s, G, goal_names, regions, seeds, inflator, strategy, bridging_options,
+                       trajopt_options, solver, solver_options, executor, repair_options, preset, bud,
+                       catch_interrupt, num_random_seeds, rngs)
 
-    def deadline(stage_budget: float | None) -> float | None:
+
+class _PlanStopped(Exception):
+    """Raised by a stage of :func:`plan` to end the run with ``result`` (a failure or a partial result)."""
+
+    def __init__(self, result: PlanResult) -> None:
+        super().__init__(result.status.value)
+        self.result = result
+
+
+class _PlanRun:
+    """Bookkeeping of one :func:`plan` call: stage times, deadlines, and the :class:`PlanResult` it ends with."""
+
+    def __init__(self, inputs: _PlanInputs, t_begin: float) -> None:
+        self.inputs = inputs
+        self.t_begin = t_begin  # when plan() was called: the total budget counts from there
+        self.seconds = {"inflate": 0.0, "bridge": 0.0, "trajopt": 0.0, "verify": 0.0, "repair": 0.0}
+        bud = inputs.budget
+        self.total_deadline = None if bud.total is None else t_begin + bud.total
+        self.bridging: list[Any] = []
+        self.n_init = 0
+        self.v_init = 0
+
+    def deadline(self, stage_budget: float | None) -> float | None:
         """The stage's deadline: its own budget from now, capped by the total."""
-        ds = [d for d in (total_deadline, None if stage_budget is None else time.perf_counter() + stage_budget)
-              if d is not None]
+        ds = [d for d in (self.total_deadline,
+                          None if stage_budget is None else time.perf_counter() + stage_budget) if d is not None]
         return min(ds) if ds else None
 
-    def text(stage_budget: float | None) -> str:
-        d = deadline(stage_budget)
+    def budget_text(self, stage_budget: float | None) -> str:
+        d = self.deadline(stage_budget)
         return "no time limit" if d is None else f"budget {d - time.perf_counter():.0f} s"
 
+    @staticmethod
     def out_of_time(d: float | None) -> bool:
         return d is not None and time.perf_counter() >= d
 
-    plan_log.info("plan: %d-D, %d goal(s), preset %s, %r", dim, len(G), preset.name if preset else "none", bud)
-    state: dict[str, Any] = {"bridging": [], "n_init": 0, "v_init": 0}
-
-    def done(status, graph, traj=None, cost=float("nan"), trajopt=None, verification=None, initial=None,
+    def done(self, status, graph, traj=None, cost=float("nan"), trajopt=None, verification=None, initial=None,
              rep=None, message="", stopped_in="") -> PlanResult:
-        seconds["total"] = time.perf_counter() - t_begin
+        """The :class:`PlanResult` (logged on ``gcsbridge.plan``)."""
+        seconds = self.seconds
+        seconds["total"] = time.perf_counter() - self.t_begin
         if status in (PlanStatus.BUDGET_EXHAUSTED, PlanStatus.INTERRUPTED):
             plan_log.warning("plan: %s in stage %s after %.0f s: %s", status.value, stopped_in, seconds["total"],
                              message)
@@ -737,132 +774,176 @@ def _plan(scene, *, checker, start, goal, goals, regions, seeds, inflator, infla
             plan_log.info("plan: %s, %d regions, cost %s, %.1f s", status.value, len(graph), _repr.fmt(cost),
                           seconds["total"])
         return PlanResult(status, traj, cost, tuple(graph.region(i) for i in graph.ids()), graph,
-                          tuple(state["bridging"]), trajopt, state["n_init"], state["v_init"], dict(seconds),
-                          verification, initial, rep, message, stopped_in, bud)
+                          tuple(self.bridging), trajopt, self.n_init, self.v_init, dict(seconds),
+                          verification, initial, rep, message, stopped_in, self.inputs.budget)
 
-    def stopped(why: str, stage: str, graph, detail: str, **kw) -> PlanResult:
+    def stop(self, status, graph, **kw) -> _PlanStopped:
+        """End the run with ``done(status, graph, **kw)``: ``raise run.stop(...)``."""
+        return _PlanStopped(self.done(status, graph, **kw))
+
+    def stopped(self, why: str, stage: str, graph, detail: str, **kw) -> _PlanStopped:
+        """End the run as ``INTERRUPTED`` (``why == "interrupt"``) or ``BUDGET_EXHAUSTED`` in ``stage``."""
         if why == "interrupt":
-            return done(PlanStatus.INTERRUPTED, graph, message=f"interrupted (Ctrl-C) in {stage}: {detail}",
-                        stopped_in=stage, **kw)
-        hint = "" if preset is not None else "; for a robot arm try preset='fast' (docs/tutorial.md)"
-        return done(PlanStatus.BUDGET_EXHAUSTED, graph, message=f"{stage} budget exhausted: {detail}{hint}",
-                    stopped_in=stage, **kw)
+            return self.stop(PlanStatus.INTERRUPTED, graph, message=f"interrupted (Ctrl-C) in {stage}: {detail}",
+                             stopped_in=stage, **kw)
+        hint = "" if self.inputs.preset is not None else "; for a robot arm try preset='fast' (docs/tutorial.md)"
+        return self.stop(PlanStatus.BUDGET_EXHAUSTED, graph, message=f"{stage} budget exhausted: {detail}{hint}",
+                         stopped_in=stage, **kw)
 
-    # ---- stage 1: initial map
-    from .graph import RegionGraph
 
+def _inflate_stage(run: _PlanRun):
+    """Stage 1, the initial map: the given regions, or regions inflated at start, goals and seeds."""
+    inp = run.inputs
+    bud = inp.budget
     t0 = time.perf_counter()
-    d_inf = deadline(bud.inflate)
-    inflate_log.info("inflate: initial map (%s)", "given regions" if regions is not None else
-                     f"{1 + len(G) + (0 if seeds is None else len(np.atleast_2d(seeds)))} seeds + "
-                     f"{num_random_seeds} random, {text(bud.inflate)}")
+    d_inf = run.deadline(bud.inflate)
+    inflate_log.info("inflate: initial map (%s)", "given regions" if inp.regions is not None else
+                     f"{1 + len(inp.goals) + (0 if inp.seeds is None else len(np.atleast_2d(inp.seeds)))} seeds + "
+                     f"{inp.num_random_seeds} random, {run.budget_text(bud.inflate)}")
     try:
-        graph, why = _initial_map(checker, q_s, G, regions, seeds, inflator, rng_inflate, deadline=d_inf,
-                                  catch_interrupt=catch_interrupt, budget_text=text(bud.inflate),
-                                  num_random_seeds=num_random_seeds)
+        graph, why = _initial_map(inp.checker, inp.q_s, inp.goals, inp.regions, inp.seeds, inp.inflator,
+                                  inp.rngs[0], deadline=d_inf, catch_interrupt=inp.catch_interrupt,
+                                  budget_text=run.budget_text(bud.inflate), num_random_seeds=inp.num_random_seeds)
     except KeyboardInterrupt:
-        if not catch_interrupt:
+        if not inp.catch_interrupt:
             raise
         graph, why = RegionGraph([]), "interrupt"
-    seconds["inflate"] = time.perf_counter() - t0
-    state["n_init"], state["v_init"] = len(graph), graph.num_components
+    run.seconds["inflate"] = time.perf_counter() - t0
+    run.n_init, run.v_init = len(graph), graph.num_components
     inflate_log.info("inflate: %d regions, %d components, %.1f s", len(graph), graph.num_components,
-                     seconds["inflate"])
+                     run.seconds["inflate"])
     if why:
-        missing = [n for q, n in zip([q_s, *G], ["start", *goal_names]) if graph.region_containing(q) is None]
+        missing = [n for q, n in zip(inp.points, inp.names) if graph.region_containing(q) is None]
         if missing or why == "interrupt":
-            return stopped(why, "inflate", graph, f"{len(graph)} regions inflated"
-                           + (f"; no region yet contains the {', '.join(missing)}" if missing else ""))
+            raise run.stopped(why, "inflate", graph, f"{len(graph)} regions inflated"
+                              + (f"; no region yet contains the {', '.join(missing)}" if missing else ""))
+    return graph
 
-    # ---- stage 2: GCS-Bridging where a leg is disconnected
+
+def _bridge_stage(run: _PlanRun, graph):
+    """Stage 2: GCS-Bridging (Algorithm 1) on every leg whose end points lie in different components."""
+    inp = run.inputs
     t0 = time.perf_counter()
-    d_br = deadline(bud.bridge)
-    if out_of_time(d_br):
-        return stopped("budget", "bridge", graph, "no time left before bridging")
+    d_br = run.deadline(inp.budget.bridge)
+    if run.out_of_time(d_br):
+        raise run.stopped("budget", "bridge", graph, "no time left before bridging")
     try:
-        graph, bridging, ok = _bridge_legs(graph, [q_s, *G], checker, inflator, strategy, bridging_options,
-                                           executor, rng_bridge, names=["start", *goal_names], deadline=d_br,
-                                           catch_interrupt=catch_interrupt)
+        graph, bridging, ok = _bridge_legs(graph, inp.points, inp.checker, inp.inflator, inp.strategy,
+                                           inp.bridging_options, inp.executor, inp.rngs[1], names=inp.names,
+                                           deadline=d_br, catch_interrupt=inp.catch_interrupt)
     except KeyboardInterrupt:  # outside gcs_bridging's pair loop
-        if not catch_interrupt:
+        if not inp.catch_interrupt:
             raise
-        seconds["bridge"] = time.perf_counter() - t0
-        return stopped("interrupt", "bridge", graph, "before the pair loop")
-    state["bridging"] = bridging
-    seconds["bridge"] = time.perf_counter() - t0
+        run.seconds["bridge"] = time.perf_counter() - t0
+        raise run.stopped("interrupt", "bridge", graph, "before the pair loop") from None
+    run.bridging = bridging
+    run.seconds["bridge"] = time.perf_counter() - t0
     if not ok:
         last = bridging[-1]
         detail = (f"{last.status.value} after {len(last.pair_log)} pairs, +{last.num_added} regions, "
                   f"{last.num_components_after} components")
         if last.status.value == "interrupted":
-            return stopped("interrupt", "bridge", graph, detail)
-        if last.status.value == "budget_exhausted" and out_of_time(d_br):
-            return stopped("budget", "bridge", graph, detail)
-        return done(PlanStatus.BRIDGING_FAILED, graph, message=f"GCS-Bridging: {last.status.value}")
+            raise run.stopped("interrupt", "bridge", graph, detail)
+        if last.status.value == "budget_exhausted" and run.out_of_time(d_br):
+            raise run.stopped("budget", "bridge", graph, detail)
+        raise run.stop(PlanStatus.BRIDGING_FAILED, graph, message=f"GCS-Bridging: {last.status.value}")
+    return graph
 
-    # ---- stage 3: GCS trajectory optimization, verified densely
+
+def _trajopt_stage(run: _PlanRun, graph):
+    """Stage 3: GCS trajectory optimization (Eq. 5) through the connected map, verified densely."""
+    inp = run.inputs
     t0 = time.perf_counter()
-    d_gcs = deadline(bud.trajopt)
-    if out_of_time(d_gcs):
-        return stopped("budget", "trajopt", graph, "no time left before the trajectory optimization")
-    sopts = dict(solver_options or {})
-    if d_gcs is not None and str(solver).upper() == "CLARABEL" and "time_limit" not in sopts:
+    d_gcs = run.deadline(inp.budget.trajopt)
+    if run.out_of_time(d_gcs):
+        raise run.stopped("budget", "trajopt", graph, "no time left before the trajectory optimization")
+    sopts = dict(inp.solver_options or {})
+    if d_gcs is not None and str(inp.solver).upper() == "CLARABEL" and "time_limit" not in sopts:
         sopts["time_limit"] = max(d_gcs - time.perf_counter(), 1e-3)
     trajopt_log.info("trajopt: GCS through %d regions, %d edges (%s)", len(graph), len(graph.edges()),
-                     text(bud.trajopt))
+                     run.budget_text(inp.budget.trajopt))
     try:
-        tr = _solve_trajopt(graph, q_s, G, checker, trajopt_options, solver, sopts, rng_gcs)
+        tr = _solve_trajopt(graph, inp.q_s, inp.goals, inp.checker, inp.trajopt_options, inp.solver, sopts,
+                            inp.rngs[2])
     except KeyboardInterrupt:
-        if not catch_interrupt:
+        if not inp.catch_interrupt:
             raise
-        seconds["trajopt"] = time.perf_counter() - t0
-        return stopped("interrupt", "trajopt", graph, "the map is connected; no trajectory yet")
-    seconds["trajopt"] = time.perf_counter() - t0
-    trajopt_log.info("trajopt: %s, cost %s, %.1f s", tr.status.value, _repr.fmt(tr.cost), seconds["trajopt"])
+        run.seconds["trajopt"] = time.perf_counter() - t0
+        raise run.stopped("interrupt", "trajopt", graph, "the map is connected; no trajectory yet") from None
+    run.seconds["trajopt"] = time.perf_counter() - t0
+    trajopt_log.info("trajopt: %s, cost %s, %.1f s", tr.status.value, _repr.fmt(tr.cost), run.seconds["trajopt"])
     if tr.trajectory is None:
-        if out_of_time(d_gcs):
-            return stopped("budget", "trajopt", graph, f"{tr.status.value} {tr.message}".strip(), trajopt=tr)
-        return done(PlanStatus.TRAJOPT_FAILED, graph, trajopt=tr, message=f"GCS: {tr.status.value} {tr.message}")
-    ver = tr.verification
-    seconds["verify"] = ver.seconds
-    seconds["trajopt"] -= ver.seconds
-    if ver.ok:
-        return done(PlanStatus.SUCCESS, graph, tr.trajectory, float(tr.cost), tr, ver, ver)
-    if repair_options is None:
-        return done(PlanStatus.IN_COLLISION, graph, tr.trajectory, float(tr.cost), tr, ver, ver,
-                    message=f"repair off; {ver.summary()}")
+        if run.out_of_time(d_gcs):
+            raise run.stopped("budget", "trajopt", graph, f"{tr.status.value} {tr.message}".strip(), trajopt=tr)
+        raise run.stop(PlanStatus.TRAJOPT_FAILED, graph, trajopt=tr, message=f"GCS: {tr.status.value} {tr.message}")
+    run.seconds["verify"] = tr.verification.seconds
+    run.seconds["trajopt"] -= tr.verification.seconds
+    return tr
 
-    # ---- stage 4: repair (cut, re-bridge, re-solve, re-verify; RRT-Connect fallback)
+
+def _repair_stage(run: _PlanRun, graph, tr) -> PlanResult:
+    """Stage 4: repair a colliding trajectory (cut, re-bridge, re-solve, re-verify; RRT-Connect fallback)."""
+    inp = run.inputs
+    ver = tr.verification
     t0 = time.perf_counter()
-    d_rep = deadline(bud.repair)
+    d_rep = run.deadline(inp.budget.repair)
     partial = dict(traj=tr.trajectory, cost=float(tr.cost), trajopt=tr, verification=ver, initial=ver)
-    if out_of_time(d_rep):
-        return stopped("budget", "repair", graph, f"no time left to repair; the trajectory collides "
-                       f"({ver.summary()})", **partial)
+    if run.out_of_time(d_rep):
+        raise run.stopped("budget", "repair", graph, f"no time left to repair; the trajectory collides "
+                          f"({ver.summary()})", **partial)
+    repair_options = inp.repair_options
     if d_rep is not None:
         left = max(d_rep - time.perf_counter(), 1e-3)
         if repair_options.max_seconds > left:
             repair_options = dataclasses.replace(repair_options, max_seconds=left)
     try:
-        rep = repair_trajectory(graph, checker, tr.trajectory, start=q_s, goals=G, inflator=inflator,
-                                strategy=strategy, bridging_options=bridging_options,
-                                trajopt_options=trajopt_options, solver=solver, solver_options=solver_options,
-                                executor=executor, rng=rng_repair, options=repair_options, trajopt=tr)
+        rep = repair_trajectory(graph, inp.checker, tr.trajectory, start=inp.q_s, goals=inp.goals,
+                                inflator=inp.inflator, strategy=inp.strategy, bridging_options=inp.bridging_options,
+                                trajopt_options=inp.trajopt_options, solver=inp.solver,
+                                solver_options=inp.solver_options, executor=inp.executor, rng=inp.rngs[3],
+                                options=repair_options, trajopt=tr, verification=ver)
     except KeyboardInterrupt:
-        if not catch_interrupt:
+        if not inp.catch_interrupt:
             raise
-        seconds["repair"] = time.perf_counter() - t0
-        return stopped("interrupt", "repair", graph, f"the trajectory collides ({ver.summary()})", **partial)
-    seconds["repair"] = time.perf_counter() - t0
-    from .repair import RepairStatus
-
+        run.seconds["repair"] = time.perf_counter() - t0
+        raise run.stopped("interrupt", "repair", graph, f"the trajectory collides ({ver.summary()})",
+                          **partial) from None
+    run.seconds["repair"] = time.perf_counter() - t0
     status = {RepairStatus.VERIFIED: PlanStatus.SUCCESS, RepairStatus.REPAIRED: PlanStatus.REPAIRED,
               RepairStatus.FALLBACK: PlanStatus.SUCCESS_WITH_FALLBACK,
               RepairStatus.FAILED: PlanStatus.IN_COLLISION}[rep.status]
     final_tr = rep.trajopt if rep.status is RepairStatus.REPAIRED else tr
-    cost = float(final_tr.cost) if rep.status is not RepairStatus.FALLBACK else _trajectory_cost(rep.trajectory,
-                                                                                                 trajopt_options)
-    return done(status, rep.graph, rep.trajectory, cost, final_tr, rep.verification, ver, rep, rep.message)
+    if rep.status is RepairStatus.FALLBACK:
+        cost = _trajectory_cost(rep.trajectory, inp.trajopt_options)
+    else:
+        cost = float(final_tr.cost)
+    return run.done(status, rep.graph, rep.trajectory, cost, final_tr, rep.verification, ver, rep, rep.message)
+
+
+def _plan(scene, **arguments) -> PlanResult:
+    """The body of :func:`plan`: its stages in order, each under its budget.
+
+    A stage that has to end the run (a failure, an exhausted budget, Ctrl-C) raises :class:`_PlanStopped` with
+    the (partial) result.
+    """
+    t_begin = time.perf_counter()
+    run = _PlanRun(_plan_inputs(scene, **arguments), t_begin)
+    inp = run.inputs
+    plan_log.info("plan: %d-D, %d goal(s), preset %s, %r", int(inp.checker.dim), len(inp.goals),
+                  inp.preset.name if inp.preset else "none", inp.budget)
+    try:
+        graph = _inflate_stage(run)          # 1. initial map
+        graph = _bridge_stage(run, graph)    # 2. GCS-Bridging where a leg is disconnected
+        tr = _trajopt_stage(run, graph)      # 3. GCS trajectory, verified densely
+        if tr.verification.success:
+            return run.done(PlanStatus.SUCCESS, graph, tr.trajectory, float(tr.cost), tr, tr.verification,
+                            tr.verification)
+        if inp.repair_options is None:
+            return run.done(PlanStatus.IN_COLLISION, graph, tr.trajectory, float(tr.cost), tr, tr.verification,
+                            tr.verification, message=f"repair off; {tr.verification.summary()}")
+        return _repair_stage(run, graph, tr)  # 4. repair
+    except _PlanStopped as stop:
+        return stop.result
 
 
 def _trajectory_cost(traj, options) -> float:

@@ -207,6 +207,15 @@ class RegionGraph:
         s = self._seeds[i]
         return None if s is None else s.copy()
 
+    def seed_or_center(self, i: int) -> np.ndarray:
+        """The seed of region ``i`` or, when it is unknown, the region's Chebyshev centre (a point inside it).
+
+        The default wherever an algorithm needs a point that region ``i`` surely contains (Eq. 6 retracts witness
+        points toward it; results report one per region).
+        """
+        s = self.seed(i)
+        return np.asarray(s, dtype=float) if s is not None else self.region(i).chebyshev_center()[0]
+
     @property
     def regions(self) -> list[HPolyhedron]:
         """Regions in id order."""

@@ -5,7 +5,8 @@ by GCSTrajOpt may still contain collisions ... beyond the scope of this work"), 
 region boundaries, where the colliding slivers are. This module makes what :func:`gcsbridge.api.plan` returns
 verified either way (see ``docs/algorithms/repair.md``):
 
-1. :func:`verify_trajectory` — dense check of the trajectory: ``checker.edges_free`` between consecutive points of
+1. :func:`verify_trajectory` (defined in :mod:`gcsbridge.verification`, re-exported here) — dense check of the
+   trajectory: ``checker.edges_free`` between consecutive points of
    :meth:`Trajectory.verification_samples <gcsbridge.gcs.trajectory.Trajectory.verification_samples>` at
    ``step = min(checker.resolution, 1/64)`` (endpoints included); colliding configurations, their times, the
    regions containing them and the colliding stretches.
@@ -13,9 +14,10 @@ verified either way (see ``docs/algorithms/repair.md``):
    hyperplane (the IRIS-ZO step: bisect from the region's MVE centre, or from the point the region must keep, to
    the collision boundary; plane tangent to the MVE there), greedily nearest-first as in IRIS-ZO's inner loop.
    The start, the goals and the region's seed are never cut off.
-3. :func:`repair_trajectory` — rounds of cut -> incremental graph update -> re-bridging when start and goal
-   disconnect (the inflator gets the collisions found so far as ``avoid_points``, see :class:`AvoidingInflator`)
-   -> re-solve GCS -> re-verify, within :class:`RepairOptions`' budget (rounds and seconds);
+3. :func:`repair_trajectory` — verify, then rounds of cut (:func:`_cut_stage`: cut, incremental graph update)
+   -> re-bridge when start and goal disconnect (:func:`_rebridge_stage`; the inflator gets the collisions found so
+   far as ``avoid_points``, see :class:`AvoidingInflator`) -> re-solve GCS (:func:`_resolve_stage`) -> re-verify,
+   within :class:`RepairOptions`' budget (rounds and seconds), then the fallback (:func:`_fallback_stage`);
 4. :func:`fallback_stretches` — the guaranteed end: every still-colliding stretch is replaced by an RRT-Connect
    path between the free configurations around it (shortcut, every edge checked at the verification step), and
    the whole trajectory is verified again.
@@ -30,14 +32,27 @@ import enum
 import inspect
 import math
 import time
+import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from . import _repr
+from ._timing import StageClock
+from ._validation import check_instance, check_options_fields
+from .bridging import GcsBridgingOptions, gcs_bridging
+from .collision.base import CollisionChecker, require_edges_free
 from .errors import EmptySetError, InvalidInputError, SolverError, UnboundedSetError
+from .gcs import solve_gcs_trajopt
+from .gcs.trajectory import Trajectory
+from .graph import RegionGraph
+from .iris.base import RegionInflator, as_inflation_result
+from .iris.zo import bisect_toward_center
+from .rrt import RRTConnectOptions, rrt_connect
 from .sets import HPolyhedron
+from .typing import as_config, as_rng
+from .verification import DEFAULT_MAX_STEP, TrajectoryVerification, verification_step, verify_trajectory
 
 __all__ = [
     "DEFAULT_MAX_STEP",
@@ -56,198 +71,6 @@ __all__ = [
     "repair_trajectory",
 ]
 
-DEFAULT_MAX_STEP = 1.0 / 64.0
-"""Coarsest verification step (configuration units, rad on the Panda): the issue's 1/64 rad."""
-
-
-# ----------------------------------------------------------------------------------------------------------------
-# 1. verification
-# ----------------------------------------------------------------------------------------------------------------
-def verification_step(checker: Any, step: float | None = None) -> float:
-    """The verification step: ``step`` if given, else ``min(checker.resolution, DEFAULT_MAX_STEP)``.
-
-    Raises
-    ------
-    InvalidInputError
-        ``step`` not positive and finite, or no ``step`` and a checker without a positive ``resolution``.
-    """
-    if step is not None:
-        s = float(step)
-        if not (math.isfinite(s) and s > 0):
-            raise InvalidInputError(f"verification step must be positive and finite, got {step!r}")
-        return s
-    res = getattr(checker, "resolution", None)
-    try:
-        res = float(res) if res is not None else math.inf
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"checker.resolution must be a number, got {res!r}") from None
-    if not (res > 0):
-        raise InvalidInputError(f"checker.resolution must be positive, got {res!r}")
-    return min(res, DEFAULT_MAX_STEP)
-
-
-def _require_edges_free(checker: Any, what: str) -> None:
-    if not callable(getattr(checker, "edges_free", None)) or not callable(getattr(checker, "are_free", None)):
-        raise InvalidInputError(
-            f"{what}: checker {type(checker).__name__} has no edges_free(Qa, Qb, step) and are_free(Q) methods; "
-            "dense trajectory verification needs both (gcsbridge.collision.BatchCollisionChecker provides them)"
-        )
-
-
-@dataclasses.dataclass(frozen=True)
-class TrajectoryVerification:
-    """Outcome of :func:`verify_trajectory`.
-
-    Attributes
-    ----------
-    ok : bool
-        Every edge between consecutive verification points is free.
-    step : float
-        Maximum distance between consecutive verification points (configuration units).
-    method : str
-        The check used: ``"edges_free"`` (``checker.edges_free(Q[:-1], Q[1:], step)``).
-    checker : str
-        Type name of the checker.
-    num_points, num_edges : int
-        Verification points and edges checked.
-    times : numpy.ndarray, shape (m,)
-        Times of the verification points.
-    colliding_edges : numpy.ndarray of int
-        Edge ``k`` joins verification points ``k`` and ``k + 1``.
-    colliding_points : numpy.ndarray, shape (c, dim)
-        Configurations in collision (``are_free`` False) at the ends of colliding edges; when neither end collides
-        (a checker whose edges_free checks more than the points), the edge's midpoint.
-    colliding_times : numpy.ndarray, shape (c,)
-    colliding_regions : tuple of tuple of int
-        For each colliding configuration, the indices (into ``regions`` as given) of the regions containing it;
-        empty tuples when no regions were given or the configuration lies in none.
-    stretches : tuple of (int, int)
-        Maximal runs of colliding edges as verification point indices ``(a, b)``: points ``a`` and ``b`` are the
-        free configurations around the run (``b = a + number of edges``).
-    seconds : float
-    """
-
-    ok: bool
-    step: float
-    method: str
-    checker: str
-    num_points: int
-    num_edges: int
-    times: np.ndarray
-    colliding_edges: np.ndarray
-    colliding_points: np.ndarray
-    colliding_times: np.ndarray
-    colliding_regions: tuple[tuple[int, ...], ...]
-    stretches: tuple[tuple[int, int], ...]
-    seconds: float
-
-    @property
-    def num_colliding(self) -> int:
-        """Number of colliding configurations found."""
-        return int(self.colliding_points.shape[0])
-
-    @property
-    def colliding_fraction(self) -> float:
-        """Colliding edges / edges checked."""
-        return float(self.colliding_edges.size) / max(self.num_edges, 1)
-
-    def __repr__(self) -> str:
-        return (f"TrajectoryVerification(ok={self.ok}, step={self.step:.4g}, edges={self.num_edges}, colliding edges="
-                f"{int(np.size(self.colliding_edges))}, colliding configurations={self.num_colliding}, stretches="
-                f"{len(self.stretches)}, {self.method}, {self.checker}, {_repr.seconds(self.seconds)})")
-
-    def summary(self) -> str:
-        if self.ok:
-            return f"verified: {self.num_edges} edges free at step {self.step:.4g} ({self.method}, {self.checker})"
-        return (f"in collision: {self.colliding_edges.size}/{self.num_edges} edges, {self.num_colliding} "
-                f"configurations, {len(self.stretches)} stretches at step {self.step:.4g} ({self.method}, "
-                f"{self.checker})")
-
-
-def verify_trajectory(trajectory: Any, checker: Any, *, step: float | None = None,
-                      regions: Sequence[HPolyhedron] | None = None) -> TrajectoryVerification:
-    """Check ``trajectory`` densely with ``checker``: ``edges_free`` between consecutive verification points.
-
-    Parameters
-    ----------
-    trajectory : Trajectory
-    checker : CollisionChecker
-        Needs ``edges_free(Qa, Qb, step)`` and ``are_free(Q)``.
-    step : float, optional
-        Verification step; default :func:`verification_step` (``min(checker.resolution, 1/64)``).
-    regions : sequence of HPolyhedron, optional
-        The map, to report which regions contain each colliding configuration.
-
-    Returns
-    -------
-    TrajectoryVerification
-
-    Raises
-    ------
-    InvalidInputError
-        A checker without ``edges_free`` / ``are_free``, a bad step, or a trajectory of another dimension.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from gcsbridge.collision.base import BatchCollisionChecker
-    >>> from gcsbridge.gcs.trajectory import Trajectory
-    >>> class Wall(BatchCollisionChecker):  # x in [0.4, 0.6] is an obstacle
-    ...     def _are_free(self, Q):
-    ...         return ~((Q[:, 0] >= 0.4) & (Q[:, 0] <= 0.6))
-    >>> traj = Trajectory.from_polyline([[0.0, 0.0], [1.0, 0.0]], order=1)
-    >>> v = verify_trajectory(traj, Wall([0, 0], [1, 1], resolution=0.05))
-    >>> v.ok, v.step, len(v.stretches), bool(np.all(np.abs(v.colliding_points[:, 0] - 0.5) <= 0.1 + 1e-9))
-    (False, 0.015625, 1, True)
-    """
-    _require_edges_free(checker, "verify_trajectory")
-    t0 = time.perf_counter()
-    step = verification_step(checker, step)
-    if int(getattr(checker, "dim", trajectory.dim)) != trajectory.dim:
-        raise InvalidInputError(f"verify_trajectory: trajectory is {trajectory.dim}-D, checker is {checker.dim}-D")
-    times, Q = trajectory.verification_samples(step)
-    if Q.shape[0] == 1:
-        times, Q = np.repeat(times, 2), np.repeat(Q, 2, axis=0)
-    free_edges = np.asarray(checker.edges_free(Q[:-1], Q[1:], step), dtype=bool)
-    bad = np.flatnonzero(~free_edges)
-    pts: list[np.ndarray] = []
-    tms: list[float] = []
-    if bad.size:
-        idx = np.unique(np.concatenate([bad, bad + 1]))
-        pfree = dict(zip(idx.tolist(), np.asarray(checker.are_free(Q[idx]), dtype=bool).tolist()))
-        seen: set[int] = set()
-        for k in bad.tolist():
-            found = False
-            for i in (k, k + 1):
-                if not pfree[i]:
-                    found = True
-                    if i not in seen:
-                        seen.add(i)
-                        pts.append(Q[i])
-                        tms.append(float(times[i]))
-            if not found:
-                pts.append(0.5 * (Q[k] + Q[k + 1]))
-                tms.append(0.5 * float(times[k] + times[k + 1]))
-    P = np.array(pts).reshape(-1, trajectory.dim)
-    T = np.array(tms, dtype=float)
-    order = np.argsort(T, kind="stable")
-    P, T = P[order], T[order]
-    if regions is not None and len(P):
-        regs = list(regions)
-        containing = tuple(tuple(k for k, R in enumerate(regs) if R.contains(p, tol=1e-9)) for p in P)
-    else:
-        containing = tuple(() for _ in range(len(P)))
-    stretches: list[tuple[int, int]] = []
-    for k in bad.tolist():
-        if stretches and stretches[-1][1] == k:
-            stretches[-1] = (stretches[-1][0], k + 1)
-        else:
-            stretches.append((k, k + 1))
-    return TrajectoryVerification(
-        ok=bad.size == 0, step=step, method="edges_free", checker=type(checker).__name__, num_points=int(Q.shape[0]),
-        num_edges=int(Q.shape[0] - 1), times=times, colliding_edges=bad, colliding_points=P, colliding_times=T,
-        colliding_regions=containing, stretches=tuple(stretches), seconds=time.perf_counter() - t0,
-    )
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -286,11 +109,9 @@ class CutPlane:
     __repr__ = _repr.dataclass_repr
 
 
-def _bisect(origin: np.ndarray, target: np.ndarray, checker: Any, steps: int) -> np.ndarray:
+def _bisect(origin: np.ndarray, target: np.ndarray, checker: CollisionChecker, steps: int) -> np.ndarray:
     """In-collision point within ``||target - origin|| / 2^steps`` of the collision boundary on the segment
     ``origin (free) -> target (in collision)``."""
-    from .iris.zo import bisect_toward_center
-
     return bisect_toward_center(origin, target[None, :], lambda Q: np.asarray(checker.are_free(Q), bool), steps)[0]
 
 
@@ -320,7 +141,7 @@ def _plane_for(p: np.ndarray, q: np.ndarray, origin: np.ndarray, center: np.ndar
 def cut_regions(
     graph: Any,
     collisions: np.ndarray,
-    checker: Any,
+    checker: CollisionChecker,
     *,
     keep_points: Sequence[np.ndarray] = (),
     bisection_steps: int = 10,
@@ -431,7 +252,7 @@ class AvoidingInflator:
         For the bisection of the post-hoc cut.
     """
 
-    def __init__(self, inflator: Any, avoid_points, checker: Any) -> None:
+    def __init__(self, inflator: RegionInflator, avoid_points, checker: CollisionChecker) -> None:
         self.inflator = inflator
         self.avoid_points = np.atleast_2d(np.asarray(avoid_points, dtype=float))
         self.checker = checker
@@ -439,9 +260,6 @@ class AvoidingInflator:
         self.passes_avoid_points = _accepts(inflator.inflate, "avoid_points")
 
     def inflate(self, seed, domain: HPolyhedron, *, rng=None, containment_points=None):
-        from .graph import RegionGraph
-        from .iris.base import as_inflation_result
-
         kw: dict[str, Any] = {"rng": rng}
         if containment_points is not None:
             kw["containment_points"] = containment_points
@@ -517,7 +335,7 @@ def _split_at_waypoints(stretches, times, waypoint_times) -> list[tuple[int, int
 def fallback_stretches(
     trajectory: Any,
     verification: TrajectoryVerification,
-    checker: Any,
+    checker: CollisionChecker,
     *,
     velocity_limits=None,
     waypoint_times: Sequence[float] = (),
@@ -543,10 +361,6 @@ def fallback_stretches(
         The patched trajectory (``trajectory`` itself when some stretch could not be patched; see the patches).
     patches : list of FallbackPatch
     """
-    from .gcs.trajectory import Trajectory
-    from .rrt import RRTConnectOptions, rrt_connect
-    from .typing import as_rng
-
     step = verification.step
     times = verification.times
     _, Q = trajectory.verification_samples(step)
@@ -658,8 +472,9 @@ class RepairOptions:
     rebridge : bool
         When the cuts of a round disconnect a leg's start and goal: re-run GCS-Bridging on that leg (True; the
         inflator gets the collisions found so far as ``avoid_points``), or undo cuts, most recent region first, until
-        the leg is connected again (False, default), leaving those collisions to the fallback. Re-bridging was
-        measured at 10–55 s per round on the Panda (``docs/algorithms/repair.md``), undoing at well under 1 s.
+        the leg is connected again (False, default), leaving those collisions to the fallback. Re-bridging costs
+        a GCS-Bridging run per round, undoing a few graph updates (``docs/algorithms/repair.md`` has measured
+        times).
     rrt_options : RRTConnectOptions, optional
         Options of the fallback's RRT-Connect (its ``resolution`` is always the verification step).
     """
@@ -674,21 +489,13 @@ class RepairOptions:
     rrt_options: Any = None
 
     def __post_init__(self) -> None:
-        if isinstance(self.max_rounds, bool) or int(self.max_rounds) != self.max_rounds or self.max_rounds < 0:
-            raise InvalidInputError(f"RepairOptions: max_rounds must be a non-negative integer, got {self.max_rounds!r}")
-        object.__setattr__(self, "max_rounds", int(self.max_rounds))
-        ms = float(self.max_seconds)
-        if not (ms >= 0) or math.isnan(ms):
-            raise InvalidInputError(f"RepairOptions: max_seconds must be >= 0, got {self.max_seconds!r}")
-        if int(self.bisection_steps) != self.bisection_steps or self.bisection_steps < 0:
-            raise InvalidInputError(f"RepairOptions: bisection_steps must be >= 0, got {self.bisection_steps!r}")
-        if not (math.isfinite(float(self.margin)) and self.margin >= 0):
-            raise InvalidInputError(f"RepairOptions: margin must be finite and >= 0, got {self.margin!r}")
-        if self.step is not None:
-            verification_step(None, self.step)
+        check_options_fields(self, max_rounds=dict(kind=int, min_val=0),
+                             max_seconds=dict(min_val=0.0, finite=False),
+                             step=dict(min_val=0.0, include_min=False, optional=True),
+                             bisection_steps=dict(kind=int, min_val=0),
+                             margin=dict(min_val=0.0))
         for name in ("fallback", "rebridge"):
-            if not isinstance(getattr(self, name), bool):
-                raise InvalidInputError(f"RepairOptions: {name} must be a bool, got {getattr(self, name)!r}")
+            check_instance(getattr(self, name), f"RepairOptions.{name}", bool)
 
     @property
     def has_budget(self) -> bool:
@@ -771,8 +578,16 @@ class RepairResult:
     initial_trajectory: Any = None
 
     @property
-    def ok(self) -> bool:
+    def success(self) -> bool:
+        """The returned trajectory is verified (every status but ``FAILED``)."""
         return self.status is not RepairStatus.FAILED
+
+    @property
+    def ok(self) -> bool:
+        """Deprecated alias of :attr:`success` (goes away in gcsbridge 0.3)."""
+        warnings.warn("RepairResult.ok is deprecated, use .success (the name every result uses; .ok goes away in "
+                      "gcsbridge 0.3)", DeprecationWarning, stacklevel=2)
+        return self.success
 
     @property
     def num_rounds(self) -> int:
@@ -780,7 +595,7 @@ class RepairResult:
 
     def __repr__(self) -> str:
         return (f"RepairResult(status={self.status.name}, rounds={len(self.rounds)}, planes={len(self.planes)}, "
-                f"patches={len(self.patches)}, bridging={len(self.bridging)}, verified={bool(self.verification.ok)}, "
+                f"patches={len(self.patches)}, bridging={len(self.bridging)}, verified={bool(self.verification.success)}, "
                 f"{_repr.seconds(self.seconds)})")
 
     def summary(self) -> str:
@@ -794,15 +609,7 @@ class RepairResult:
         return "\n".join(lines)
 
 
-def _result_with(initial_trajectory: Any):
-    """``RepairResult(...)`` with ``initial_trajectory`` filled in."""
-    def make(*args, **kw) -> RepairResult:
-        return RepairResult(*args, **kw, initial_trajectory=initial_trajectory)
-
-    return make
-
-
-def _legs_connected(graph: Any, points: Sequence[np.ndarray]) -> list[int]:
+def _disconnected_legs(graph: Any, points: Sequence[np.ndarray]) -> list[int]:
     """Indices ``k`` of the legs ``points[k] -> points[k + 1]`` whose ends are in no common component."""
     out = []
     for k, (a, b) in enumerate(zip(points[:-1], points[1:])):
@@ -822,7 +629,7 @@ def _undo_disconnecting_cuts(G: Any, planes: list[CutPlane], snapshot: Mapping[i
         by_new[p.new_region_id] = p.region_id
     undone: set[int] = set()
     for new_id in sorted(by_new, reverse=True):
-        if not _legs_connected(G, points):
+        if not _disconnected_legs(G, points):
             break
         old_R, seed = snapshot[by_new[new_id]]
         G.remove_regions([new_id])
@@ -838,14 +645,190 @@ def _waypoint_times(trajopt: Any) -> list[float]:
     return list(np.cumsum([leg.trajectory.duration for leg in legs])[:-1])
 
 
+@dataclasses.dataclass
+class _RepairRun:
+    """The inputs of one :func:`repair_trajectory` call and what its stages have found so far (bookkeeping)."""
+
+    graph: Any  # the copy being repaired (replaced by re-bridging)
+    checker: CollisionChecker
+    points: list[np.ndarray]  # q_s, then the goals
+    options: RepairOptions
+    step: float
+    deadline: float
+    inflator: RegionInflator | None
+    strategy: str
+    bridging_options: Any
+    executor: Any
+    trajopt_options: Any
+    solver: str
+    solver_options: Mapping[str, Any] | None
+    trajectory: Any = None  # the current trajectory, its check and the GCS solve that produced it
+    verification: Any = None
+    trajopt: Any = None
+    best: tuple = ()  # (trajectory, verification, trajopt) with the fewest colliding edges
+    rounds: list[RepairRound] = dataclasses.field(default_factory=list)
+    planes: list[CutPlane] = dataclasses.field(default_factory=list)
+    bridging: list[Any] = dataclasses.field(default_factory=list)
+    avoid: list[np.ndarray] = dataclasses.field(default_factory=list)
+    ellipsoids: dict = dataclasses.field(default_factory=dict)
+
+    def regions(self) -> list[HPolyhedron]:
+        return [self.graph.region(i) for i in self.graph.ids()]
+
+    def verify(self, trajectory: Any, *, with_regions: bool = True) -> TrajectoryVerification:
+        return verify_trajectory(trajectory, self.checker, step=self.step,
+                                 regions=self.regions() if with_regions else None)
+
+
+def _repair_inputs(graph, checker, start, goals, options, trajopt_options, velocity_limits):
+    """Check the inputs of :func:`repair_trajectory`: ``(graph copy, points, options, step, velocity_limits)``."""
+    require_edges_free(checker, "repair_trajectory")
+    options = RepairOptions() if options is None else options
+    if not isinstance(options, RepairOptions):
+        raise InvalidInputError(f"repair_trajectory: options must be RepairOptions, got {type(options)!r}")
+    G = graph.copy() if isinstance(graph, RegionGraph) else RegionGraph(list(graph))
+    dim = int(checker.dim)
+    q_s = as_config(start, dim, "start")
+    goal_list = [as_config(g, dim, f"goals[{k}]") for k, g in enumerate(goals)]
+    if not goal_list:
+        raise InvalidInputError("repair_trajectory: goals is empty")
+    points = [q_s, *goal_list]
+    free = np.asarray(checker.are_free(np.array(points)), dtype=bool)
+    if not free[0]:
+        raise InvalidInputError(f"repair_trajectory: start {q_s.tolist()} is in collision")
+    if not np.all(free[1:]):
+        raise InvalidInputError(f"repair_trajectory: goal {int(np.flatnonzero(~free[1:])[0])} is in collision")
+    step = verification_step(checker, options.step)
+    if velocity_limits is None and trajopt_options is not None and trajopt_options.velocity_upper is not None:
+        lo, hi = trajopt_options.velocity_bounds(dim)
+        velocity_limits = np.minimum(np.abs(lo), hi) if lo is not None else hi
+        if np.any(velocity_limits <= 0):
+            velocity_limits = None
+    return G, points, options, step, velocity_limits
+
+
+def _cut_stage(run: _RepairRun, k: int) -> tuple[list[CutPlane], list[np.ndarray], int]:
+    """Stage "cut" of round ``k``: :func:`cut_regions` at the colliding configurations (start, goals, seeds kept).
+
+    Without re-bridging, cuts that disconnect a leg are undone (:func:`_undo_disconnecting_cuts`). Returns the
+    kept planes, the configurations no plane separated, and the number of regions restored.
+    """
+    snapshot = {i: (run.graph.region(i), run.graph.seed(i)) for i in run.graph.ids()}
+    new_planes, uncut = cut_regions(run.graph, run.verification.colliding_points, run.checker,
+                                    keep_points=run.points, bisection_steps=run.options.bisection_steps,
+                                    margin=run.options.margin, round_index=k, ellipsoids=run.ellipsoids,
+                                    solver=run.solver, solver_options=run.solver_options)
+    run.avoid += list(run.verification.colliding_points)
+    n_undone = 0
+    will_rebridge = run.options.rebridge and run.inflator is not None
+    if new_planes and _disconnected_legs(run.graph, run.points) and not will_rebridge:
+        new_planes, n_undone = _undo_disconnecting_cuts(run.graph, new_planes, snapshot, run.points)
+    run.planes += new_planes
+    return new_planes, uncut, n_undone
+
+
+def _rebridge_stage(run: _RepairRun, rng: np.random.Generator) -> tuple[bool, str]:
+    """Stage "re-bridge": GCS-Bridging on each leg whose ends the cuts disconnected.
+
+    The inflator is wrapped in :class:`AvoidingInflator` (every collision found so far), bridging's ``max_time``
+    is capped by the rounds' deadline. Returns ``(rebridged, why it failed or "")``.
+    """
+    broken = _disconnected_legs(run.graph, run.points)
+    if not broken:
+        return False, ""
+    if not run.options.rebridge or run.inflator is None:
+        return False, "the cuts disconnected start and goal and re-bridging is off (or no inflator)"
+    opts = run.bridging_options if run.bridging_options is not None else \
+        GcsBridgingOptions(stop_when_start_goal_connected=True)
+    left = max(run.deadline - time.perf_counter(), 1e-3)
+    opts = dataclasses.replace(opts, max_time=min(opts.max_time or math.inf, left))
+    avoiding = AvoidingInflator(run.inflator, np.array(run.avoid), run.checker)
+    for leg, gb in zip(broken, rng.spawn(len(broken))):
+        a, b = run.points[leg], run.points[leg + 1]
+        if not _disconnected_legs(run.graph, [a, b]):
+            continue
+        res = gcs_bridging(run.graph, run.checker, avoiding, strategy=run.strategy, options=opts,
+                           executor=run.executor, rng=gb, start=a, goal=b)
+        run.bridging.append(res)
+        run.graph = res.graph
+        if not res.success:
+            return True, f"re-bridging leg {leg} failed ({res.status.value})"
+    return True, ""
+
+
+def _resolve_stage(run: _RepairRun, rng: np.random.Generator):
+    """Stage "re-solve": :func:`~gcsbridge.gcs.solve_gcs_trajopt` through the cut (and re-bridged) map."""
+    ids = run.graph.ids()
+    index = {i: n for n, i in enumerate(ids)}
+    edges = [(index[i], index[j]) for i, j in run.graph.edges()]
+    q_s, goal_list = run.points[0], run.points[1:]
+    kw: dict[str, Any] = {"goals": goal_list} if len(goal_list) > 1 else {}
+    return solve_gcs_trajopt(run.regions(), q_s, None if len(goal_list) > 1 else goal_list[0],
+                             options=run.trajopt_options, edges=edges, solver=run.solver,
+                             solver_options=run.solver_options, rng=rng, **kw)
+
+
+def _repair_round(run: _RepairRun, k: int, rng: np.random.Generator) -> str:
+    """Round ``k``: cut -> (re-bridge) -> re-solve -> re-verify. Returns why the rounds must stop, or ``""``."""
+    t_round = time.perf_counter()
+    n_before = run.verification.num_colliding
+
+    def record(n_planes, n_uncut, rebridged, trajopt_status, n_after, n_undone):
+        run.rounds.append(RepairRound(k, n_before, n_planes, n_uncut, rebridged, trajopt_status, n_after,
+                                      time.perf_counter() - t_round, n_undone))
+
+    new_planes, uncut, n_undone = _cut_stage(run, k)
+    g_bridge, g_gcs = rng.spawn(2)
+    if not new_planes:
+        record(0, len(uncut), False, "not_run", n_before, n_undone)
+        return (f"round {k}: no cut kept ({len(uncut)} colliding configurations lie in no region or cannot be "
+                f"separated from the start, goals or seeds; {n_undone} cut regions undone because they "
+                "disconnected start and goal)")
+    rebridged, failed = _rebridge_stage(run, g_bridge)
+    if failed:
+        record(len(new_planes), len(uncut), rebridged, "not_run", n_before, n_undone)
+        return f"round {k}: {failed}"
+    tr = _resolve_stage(run, g_gcs)
+    if tr.trajectory is None:
+        record(len(new_planes), len(uncut), rebridged, tr.status.value, n_before, n_undone)
+        return f"round {k}: GCS re-solve failed ({tr.status.value}: {tr.message})"
+    run.trajectory, run.trajopt = tr.trajectory, tr
+    run.verification = run.verify(tr.trajectory)  # re-verify
+    if run.verification.colliding_edges.size <= run.best[1].colliding_edges.size:
+        run.best = (run.trajectory, run.verification, tr)
+    record(len(new_planes), len(uncut), rebridged, tr.status.value, run.verification.num_colliding, n_undone)
+    return ""
+
+
+def _fallback_stage(run: _RepairRun, velocity_limits, rng: np.random.Generator):
+    """Stage "fallback": :func:`fallback_stretches` on the trajectory with the fewest colliding edges.
+
+    Restriction resamples the kept parts, so the patched trajectory is verified again and what a finer look finds
+    is patched too (at most 3 passes). Returns ``(trajectory, its verification, patches)``.
+    """
+    traj_b, ver_b, tr_b = run.best
+    patched, patches = traj_b, []
+    for attempt in range(3):
+        patched, new = fallback_stretches(patched, ver_b, run.checker, velocity_limits=velocity_limits,
+                                          waypoint_times=_waypoint_times(tr_b) if attempt == 0 else (),
+                                          rrt_options=run.options.rrt_options, rng=rng.spawn(1)[0])
+        patches += new
+        if any(p.path is None for p in new):
+            break
+        ver_b = run.verify(patched, with_regions=False)
+        if ver_b.success:
+            break
+    return patched, ver_b, patches
+
+
 def repair_trajectory(
     graph: Any,
-    checker: Any,
+    checker: CollisionChecker,
     trajectory: Any,
     *,
     start,
     goals: Sequence[Any],
-    inflator: Any = None,
+    inflator: RegionInflator | None = None,
     strategy: str = "hybrid",
     bridging_options: Any = None,
     trajopt_options: Any = None,
@@ -856,14 +839,16 @@ def repair_trajectory(
     options: RepairOptions | None = None,
     trajopt: Any = None,
     velocity_limits=None,
+    verification: TrajectoryVerification | None = None,
 ) -> RepairResult:
     """Automatic repair of a GCS trajectory (the step after GCSTrajOpt; see ``docs/algorithms/repair.md``).
 
-    Rounds, while the trajectory collides and the budget lasts: :func:`cut_regions` at the colliding
-    configurations (start, goals and seeds kept) -> incremental overlap-graph update -> GCS-Bridging on each leg
-    whose ends disconnected (inflator wrapped in :class:`AvoidingInflator` with every collision found so far) ->
-    :func:`~gcsbridge.gcs.solve_gcs_trajopt` -> :func:`verify_trajectory`. Then, if collisions remain,
-    :func:`fallback_stretches` on the trajectory with the fewest colliding edges.
+    The stages, in order: **verify** (:func:`verify_trajectory`; skipped when ``verification`` is given) ->
+    rounds, while the trajectory collides and the budget lasts, of **cut** (:func:`cut_regions` at the colliding
+    configurations, start, goals and seeds kept; incremental overlap-graph update) -> **re-bridge** (GCS-Bridging
+    on each leg whose ends disconnected, inflator wrapped in :class:`AvoidingInflator` with every collision found
+    so far) -> **re-solve** (:func:`~gcsbridge.gcs.solve_gcs_trajopt`) -> **re-verify** -> then, if collisions
+    remain, the **fallback** (:func:`fallback_stretches` on the trajectory with the fewest colliding edges).
 
     Parameters
     ----------
@@ -888,6 +873,10 @@ def repair_trajectory(
         The result that produced ``trajectory`` (its legs give the goal times the fallback must keep).
     velocity_limits : array_like, optional
         Timing of the fallback's straight segments (default: ``trajopt_options``' velocity bounds, else unit speed).
+    verification : TrajectoryVerification, optional
+        The dense check of ``trajectory`` the caller already has (``GcsTrajoptResult.verification``, made with
+        ``regions`` in the graph's id order). Used as the first check when its step is the repair's step;
+        otherwise (or when omitted) the trajectory is verified here.
 
     Returns
     -------
@@ -898,161 +887,59 @@ def repair_trajectory(
     InvalidInputError
         A checker without ``edges_free``, bad options, a start or goal in collision.
     """
-    from .bridging import GcsBridgingOptions, gcs_bridging
-    from .gcs import solve_gcs_trajopt
-    from .graph import RegionGraph
-    from .typing import as_config, as_rng
-
+    clock = StageClock()
     t_begin = time.perf_counter()
-    result = _result_with(trajectory)
-    _require_edges_free(checker, "repair_trajectory")
-    options = RepairOptions() if options is None else options
-    if not isinstance(options, RepairOptions):
-        raise InvalidInputError(f"repair_trajectory: options must be RepairOptions, got {type(options)!r}")
-    G = graph.copy() if isinstance(graph, RegionGraph) else RegionGraph(list(graph))
-    dim = int(checker.dim)
-    q_s = as_config(start, dim, "start")
-    goal_list = [as_config(g, dim, f"goals[{k}]") for k, g in enumerate(goals)]
-    if not goal_list:
-        raise InvalidInputError("repair_trajectory: goals is empty")
-    points = [q_s, *goal_list]
-    free = np.asarray(checker.are_free(np.array(points)), dtype=bool)
-    if not free[0]:
-        raise InvalidInputError(f"repair_trajectory: start {q_s.tolist()} is in collision")
-    if not np.all(free[1:]):
-        raise InvalidInputError(f"repair_trajectory: goal {int(np.flatnonzero(~free[1:])[0])} is in collision")
-    step = verification_step(checker, options.step)
-    if velocity_limits is None and trajopt_options is not None and trajopt_options.velocity_upper is not None:
-        lo, hi = trajopt_options.velocity_bounds(dim)
-        velocity_limits = np.minimum(np.abs(lo), hi) if lo is not None else hi
-        if np.any(velocity_limits <= 0):
-            velocity_limits = None
+    G, points, options, step, velocity_limits = _repair_inputs(graph, checker, start, goals, options,
+                                                               trajopt_options, velocity_limits)
     g_rounds, g_fallback = as_rng(rng).spawn(2)
+    run = _RepairRun(G, checker, points, options, step, t_begin + options.max_seconds, inflator, strategy,
+                     bridging_options, executor, trajopt_options, solver, solver_options)
 
-    def regions_list():
-        return [G.region(i) for i in G.ids()]
+    def result(status, trajectory, ver, message, patches=(), seconds_rounds=0.0, seconds_fallback=0.0):
+        return RepairResult(status, trajectory, ver, ver0, run.graph, run.trajopt, tuple(run.rounds),
+                            tuple(run.planes), tuple(patches), tuple(run.bridging), message, clock.elapsed(),
+                            seconds_rounds, seconds_fallback, initial_trajectory=trajectory0)
 
-    ver0 = verify_trajectory(trajectory, checker, step=step, regions=regions_list())
-    traj, ver, tr_last = trajectory, ver0, trajopt
-    best = (traj, ver, trajopt)
-    rounds: list[RepairRound] = []
-    planes: list[CutPlane] = []
-    bridging: list[Any] = []
-    avoid: list[np.ndarray] = []
-    ellipsoids: dict = {}
-    message = ""
-    if ver.ok:
-        return result(RepairStatus.VERIFIED, traj, ver, ver0, G, trajopt, (), (), (), (), "",
-                            time.perf_counter() - t_begin)
-    if not options.has_budget:
-        message = f"repair budget is zero (max_rounds={options.max_rounds}, max_seconds={options.max_seconds})"
-    deadline = t_begin + options.max_seconds
+    trajectory0 = trajectory
+    # 1. verify
+    if verification is not None and verification.step == step:
+        ver0 = verification
+    else:
+        ver0 = run.verify(trajectory)
+    run.trajectory, run.verification, run.trajopt = trajectory, ver0, trajopt
+    run.best = (trajectory, ver0, trajopt)
+    if ver0.success:
+        return result(RepairStatus.VERIFIED, trajectory, ver0, "")
+    # 2.-5. rounds of cut -> re-bridge -> re-solve -> re-verify, within the budget
+    message = "" if options.has_budget else \
+        f"repair budget is zero (max_rounds={options.max_rounds}, max_seconds={options.max_seconds})"
     round_rngs = g_rounds.spawn(max(options.max_rounds, 1))
     k = 0
-    while not ver.ok and k < options.max_rounds and time.perf_counter() < deadline:
-        t_round = time.perf_counter()
-        n_before = ver.num_colliding
-        snapshot = {i: (G.region(i), G.seed(i)) for i in G.ids()}
-        n_undone = 0
-        new_planes, uncut = cut_regions(G, ver.colliding_points, checker, keep_points=points,
-                                        bisection_steps=options.bisection_steps, margin=options.margin,
-                                        round_index=k, ellipsoids=ellipsoids, solver=solver,
-                                        solver_options=solver_options)
-        avoid += list(ver.colliding_points)
-        g_bridge, g_gcs = round_rngs[k].spawn(2)
-        if new_planes and _legs_connected(G, points) and not (options.rebridge and inflator is not None):
-            new_planes, n_undone = _undo_disconnecting_cuts(G, new_planes, snapshot, points)
-        planes += new_planes
-        if not new_planes:
-            message = (f"round {k}: no cut kept ({len(uncut)} colliding configurations lie in no region or cannot "
-                       f"be separated from the start, goals or seeds; {n_undone} cut regions undone because they "
-                       "disconnected start and goal)")
-            rounds.append(RepairRound(k, n_before, 0, len(uncut), False, "not_run", n_before,
-                                      time.perf_counter() - t_round, n_undone))
+    while not run.verification.success and k < options.max_rounds and time.perf_counter() < run.deadline:
+        stop = _repair_round(run, k, round_rngs[k])
+        if stop:
+            message = stop
             break
-        # re-bridge the legs whose ends the cuts disconnected
-        rebridged = False
-        broken = _legs_connected(G, points)
-        failed = ""
-        if broken:
-            if not options.rebridge or inflator is None:
-                failed = "the cuts disconnected start and goal and re-bridging is off (or no inflator)"
-            else:
-                rebridged = True
-                opts = bridging_options if bridging_options is not None else \
-                    GcsBridgingOptions(stop_when_start_goal_connected=True)
-                left = max(deadline - time.perf_counter(), 1e-3)
-                opts = dataclasses.replace(opts, max_time=min(opts.max_time or math.inf, left))
-                avoiding = AvoidingInflator(inflator, np.array(avoid), checker)
-                for leg, gb in zip(broken, g_bridge.spawn(len(broken))):
-                    a, b = points[leg], points[leg + 1]
-                    if not _legs_connected(G, [a, b]):
-                        continue
-                    res = gcs_bridging(G, checker, avoiding, strategy=strategy, options=opts, executor=executor,
-                                       rng=gb, start=a, goal=b)
-                    bridging.append(res)
-                    G = res.graph
-                    if not res.success:
-                        failed = f"re-bridging leg {leg} failed ({res.status.value})"
-                        break
-        if failed:
-            message = f"round {k}: {failed}"
-            rounds.append(RepairRound(k, n_before, len(new_planes), len(uncut), rebridged, "not_run", n_before,
-                                      time.perf_counter() - t_round, n_undone))
-            break
-        # re-solve and re-verify
-        ids = G.ids()
-        index = {i: n for n, i in enumerate(ids)}
-        edges = [(index[i], index[j]) for i, j in G.edges()]
-        regs = regions_list()
-        kw: dict[str, Any] = {"goals": goal_list} if len(goal_list) > 1 else {}
-        tr = solve_gcs_trajopt(regs, q_s, None if len(goal_list) > 1 else goal_list[0], options=trajopt_options,
-                               edges=edges, solver=solver, solver_options=solver_options, rng=g_gcs, **kw)
-        if tr.trajectory is None:
-            message = f"round {k}: GCS re-solve failed ({tr.status.value}: {tr.message})"
-            rounds.append(RepairRound(k, n_before, len(new_planes), len(uncut), rebridged, tr.status.value, n_before,
-                                      time.perf_counter() - t_round, n_undone))
-            break
-        traj, tr_last = tr.trajectory, tr
-        ver = verify_trajectory(traj, checker, step=step, regions=regs)
-        if ver.colliding_edges.size <= best[1].colliding_edges.size:
-            best = (traj, ver, tr)
-        rounds.append(RepairRound(k, n_before, len(new_planes), len(uncut), rebridged, tr.status.value,
-                                  ver.num_colliding, time.perf_counter() - t_round, n_undone))
         k += 1
-    t_rounds = time.perf_counter() - t_begin
-    if ver.ok:
-        return result(RepairStatus.REPAIRED, traj, ver, ver0, G, tr_last, tuple(rounds), tuple(planes), (),
-                            tuple(bridging), "", time.perf_counter() - t_begin, t_rounds, 0.0)
+    t_rounds = clock.elapsed()
+    if run.verification.success:
+        return result(RepairStatus.REPAIRED, run.trajectory, run.verification, "", (), t_rounds)
     if not message:
-        message = (f"budget exhausted after {len(rounds)} round(s) "
+        message = (f"budget exhausted after {len(run.rounds)} round(s) "
                    f"(max_rounds={options.max_rounds}, max_seconds={options.max_seconds:g})")
     if not options.fallback:
-        return result(RepairStatus.FAILED, traj, ver, ver0, G, tr_last, tuple(rounds), tuple(planes), (),
-                            tuple(bridging), message + "; fallback off", time.perf_counter() - t_begin, t_rounds,
-                            0.0)
-    # the guaranteed fallback, on the trajectory with the fewest colliding edges
-    t_fb = time.perf_counter()
-    traj_b, ver_b, tr_b = best
-    patched, patches = traj_b, []
-    for attempt in range(3):  # restriction resamples the kept parts: re-verify and patch what a finer look finds
-        patched, new = fallback_stretches(patched, ver_b, checker, velocity_limits=velocity_limits,
-                                          waypoint_times=_waypoint_times(tr_b) if attempt == 0 else (),
-                                          rrt_options=options.rrt_options, rng=g_fallback.spawn(1)[0])
-        patches += new
-        if any(p.path is None for p in new):
-            break
-        ver_b = verify_trajectory(patched, checker, step=step)
-        if ver_b.ok:
-            break
-    seconds_fb = time.perf_counter() - t_fb
-    if ver_b.ok:
-        return result(RepairStatus.FALLBACK, patched, ver_b, ver0, G, tr_last, tuple(rounds), tuple(planes),
-                            tuple(patches), tuple(bridging), message + f"; {len(patches)} stretch(es) replaced by "
-                            "RRT-Connect paths", time.perf_counter() - t_begin, t_rounds, seconds_fb)
+        return result(RepairStatus.FAILED, run.trajectory, run.verification, message + "; fallback off", (),
+                      t_rounds)
+    # 6. the guaranteed fallback
+    with clock("fallback"):
+        patched, ver_b, patches = _fallback_stage(run, velocity_limits, g_fallback)
+    seconds_fb = clock.seconds("fallback")
+    if ver_b.success:
+        return result(RepairStatus.FALLBACK, patched, ver_b, message + f"; {len(patches)} stretch(es) replaced "
+                      "by RRT-Connect paths", patches, t_rounds, seconds_fb)
     bad = [p for p in patches if p.path is None]
     why = f"RRT-Connect failed on {len(bad)} stretch(es) ({', '.join(sorted({p.status for p in bad}))})" if bad \
         else "the patched trajectory still collides"
-    return result(RepairStatus.FAILED, traj_b, verify_trajectory(traj_b, checker, step=step), ver0, G, tr_last,
-                        tuple(rounds), tuple(planes), tuple(patches), tuple(bridging), f"{message}; fallback: {why}",
-                        time.perf_counter() - t_begin, t_rounds, seconds_fb)
+    traj_b = run.best[0]
+    return result(RepairStatus.FAILED, traj_b, run.verify(traj_b, with_regions=False),
+                  f"{message}; fallback: {why}", patches, t_rounds, seconds_fb)

@@ -27,7 +27,7 @@ def test_plan_bridges_then_plans_a_free_trajectory():
     assert res.trajectory.verify(WORLD) == 0.0
     assert res.cost >= np.linalg.norm(GOAL - START)  # L alone is at least the straight-line distance
     assert set(res.seconds) == {"inflate", "bridge", "trajopt", "verify", "repair", "total"}
-    assert res.verification.ok and res.verification.step <= 1 / 64 and res.repair is None
+    assert res.verification.success and res.verification.step <= 1 / 64 and res.repair is None
 
 
 def test_plan_with_given_regions_needs_no_bridging_when_connected():

@@ -258,3 +258,12 @@ def test_candidate_pair_deprecated_q_i_q_j_aliases_warn_and_agree():
     with pytest.warns(DeprecationWarning, match="q_b"):
         qj = c.q_j
     assert qi is c.q_a and qj is c.q_b
+
+
+def test_seed_or_center_is_the_seed_or_the_chebyshev_centre():
+    R0, R1 = HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0]), HPolyhedron.from_box([2.0, 0.0], [4.0, 1.0])
+    G = RegionGraph([R0, R1], [np.array([0.2, 0.3]), None])
+    i0, i1 = G.ids()
+    np.testing.assert_array_equal(G.seed_or_center(i0), [0.2, 0.3])
+    c = G.seed_or_center(i1)  # no seed: the centre of the largest inscribed ball, found here independently
+    assert R1.contains(c) and min(c[0] - 2.0, 4.0 - c[0], c[1], 1.0 - c[1]) == pytest.approx(0.5, abs=1e-7)

@@ -108,7 +108,7 @@ def test_verify_reports_collisions_the_oracle_confirms():
     world, regions, start, goal = poke_world(2)
     traj = Trajectory.from_polyline([start, goal], order=3)
     v = verify_trajectory(traj, world, regions=regions)
-    assert not v.ok and v.method == "edges_free" and v.step == verification_step(world) == 1 / 64
+    assert not v.success and v.method == "edges_free" and v.step == verification_step(world) == 1 / 64
     assert len(v.stretches) == 1 and v.num_colliding > 0
     # every reported configuration is inside the obstacle (exact), at the reported time, in the regions named
     inside = np.all((v.colliding_points >= world.box_lo[0]) & (v.colliding_points <= world.box_hi[0]), axis=1)
@@ -120,7 +120,7 @@ def test_verify_reports_collisions_the_oracle_confirms():
     _, Q = traj.verification_samples(v.step)
     assert world.is_free(Q[a]) and world.is_free(Q[b]) and not world.segment_free_exact(Q[a], Q[b])
     free = Trajectory.from_polyline([start, [0.1, 0.9], [0.9, 0.9], goal], order=2)
-    assert verify_trajectory(free, world).ok
+    assert verify_trajectory(free, world).success
 
 
 @given(seed=st.integers(0, 2**32 - 1))
@@ -134,11 +134,11 @@ def test_verify_never_passes_a_curve_that_goes_deep_into_a_box(seed):
     traj = Trajectory.from_polyline(pts, order=int(rng.integers(1, 4)))
     v = verify_trajectory(traj, world)
     ok, why = oracle_free(world, traj, v.step)
-    if v.ok:
+    if v.success:
         assert ok, why
     exact = all(world.segment_free_exact(a, b) for a, b in zip(pts[:-1], pts[1:]))
     if exact:
-        assert v.ok  # no false alarms on an exactly free polyline
+        assert v.success  # no false alarms on an exactly free polyline
 
 
 @given(seed=st.integers(0, 2**32 - 1))
@@ -166,7 +166,7 @@ def test_solve_gcs_trajopt_with_checker_never_reports_a_colliding_success():
     world, regions, start, goal = poke_world(2)
     res = solve_gcs_trajopt(regions, start, goal, options=FAST_GCS, checker=world)
     assert res.status is GcsTrajoptStatus.IN_COLLISION and not res.success
-    assert res.trajectory is not None and not res.verification.ok and res.verification.num_colliding > 0
+    assert res.trajectory is not None and not res.verification.success and res.verification.num_colliding > 0
     assert all(len(r) >= 1 for r in res.verification.colliding_regions)
     assert not oracle_free(world, res.trajectory, res.verification.step)[0]  # the oracle sees it too
     plain = solve_gcs_trajopt(regions, start, goal, options=FAST_GCS)
@@ -181,10 +181,10 @@ def test_plan_repairs_regions_that_poke_into_an_obstacle(dim):
     before = graph_fingerprint(G)
     h_regions = region_hash(regions)
     res = plan(checker=world, start=start, goal=goal, regions=G, inflator="convex", trajopt_options=FAST_GCS, rng=0)
-    assert res.initial_verification is not None and not res.initial_verification.ok  # it did collide
+    assert res.initial_verification is not None and not res.initial_verification.success  # it did collide
     assert res.collided_before_repair
     assert res.status in (PlanStatus.REPAIRED, PlanStatus.SUCCESS_WITH_FALLBACK) and res.success
-    assert res.verification.ok
+    assert res.verification.success
     ok, why = oracle_free(world, res.trajectory, res.verification.step, res.repair.patches)
     assert ok, why
     assert np.allclose(res.trajectory.value(res.trajectory.start_time), start)
@@ -206,14 +206,14 @@ def test_cuts_that_disconnect_are_undone_or_rebridged():
     halves = regions[:2]  # no detour: cutting both halves at the obstacle disconnects start and goal
     res = plan(checker=world, start=start, goal=goal, regions=halves, inflator="convex", trajopt_options=FAST_GCS,
                rng=0)
-    assert res.success and res.verification.ok and res.status is PlanStatus.SUCCESS_WITH_FALLBACK
+    assert res.success and res.verification.success and res.status is PlanStatus.SUCCESS_WITH_FALLBACK
     assert res.repair.rounds[0].num_undone >= 1 and not res.repair.bridging
     assert res.graph.num_components == 1
     assert oracle_free(world, res.trajectory, res.verification.step, res.repair.patches)[0]
     # re-bridging instead: the exact convex inflator adds free regions around the obstacle, GCS takes them
     res = plan(checker=world, start=start, goal=goal, regions=halves, inflator="convex", trajopt_options=FAST_GCS,
                repair=RepairOptions(rebridge=True), rng=0)
-    assert res.success and res.verification.ok and res.repair.bridging and res.repair.rounds[0].rebridged
+    assert res.success and res.verification.success and res.repair.bridging and res.repair.rounds[0].rebridged
     assert res.status is PlanStatus.REPAIRED
     assert oracle_free(world, res.trajectory, res.verification.step, res.repair.patches)[0]
 
@@ -253,7 +253,7 @@ def test_fallback_when_no_rounds_are_allowed():
     world, regions, start, goal = poke_world(2)
     res = plan(checker=world, start=start, goal=goal, regions=regions, inflator="convex", trajopt_options=FAST_GCS,
                repair=RepairOptions(max_rounds=0), rng=1)
-    assert res.status is PlanStatus.SUCCESS_WITH_FALLBACK and res.success and res.verification.ok
+    assert res.status is PlanStatus.SUCCESS_WITH_FALLBACK and res.success and res.verification.success
     assert "budget is zero" in res.message and res.repair.patches
     ok, why = oracle_free(world, res.trajectory, res.verification.step, res.repair.patches)
     assert ok, why
@@ -267,7 +267,7 @@ def test_fallback_keeps_every_goal_of_a_sequence():
     goals = [np.array([0.556, 0.5]), np.array([0.1, 0.45])]
     res = plan(checker=world, start=start, goals=goals, regions=regions, inflator="convex", trajopt_options=FAST_GCS,
                repair=RepairOptions(max_rounds=0), rng=2)
-    assert res.status is PlanStatus.SUCCESS_WITH_FALLBACK and res.verification.ok
+    assert res.status is PlanStatus.SUCCESS_WITH_FALLBACK and res.verification.success
     assert oracle_free(world, res.trajectory, res.verification.step, res.repair.patches)[0]
     Q = dense_curve(res.trajectory, 1e-3)
     assert np.min(np.linalg.norm(Q - goals[0], axis=1)) < 1e-6  # the waypoint is visited
@@ -279,7 +279,7 @@ def test_repair_off_gives_a_non_success_status():
     res = plan(checker=world, start=start, goal=goal, regions=regions, inflator="convex", trajopt_options=FAST_GCS,
                repair=False, rng=0)
     assert res.status is PlanStatus.IN_COLLISION and not res.success and res.trajectory is not None
-    assert not res.verification.ok and "repair off" in res.message and res.repair is None
+    assert not res.verification.success and "repair off" in res.message and res.repair is None
 
 
 def test_large_epsilon_iris_zo_regions_are_repaired():
@@ -358,14 +358,14 @@ def test_repaired_trajectory_is_free_or_the_status_says_why(seed):
     rep = repair_trajectory(G, world, tr.trajectory, start=start, goals=[goal], trajopt_options=FAST_GCS,
                             options=RepairOptions(max_rounds=2, max_seconds=10), rng=seed % 1000, trajopt=tr)
     assert graph_fingerprint(G) == before
-    if rep.ok:
-        assert rep.verification.ok
+    if rep.success:
+        assert rep.verification.success
         ok, why = oracle_free(world, rep.trajectory, rep.verification.step, rep.patches)
         assert ok, why
         assert np.allclose(rep.trajectory.value(rep.trajectory.start_time), start)
         assert np.allclose(rep.trajectory.value(rep.trajectory.end_time), goal)
     else:
-        assert rep.status is RepairStatus.FAILED and rep.message and not rep.verification.ok
+        assert rep.status is RepairStatus.FAILED and rep.message and not rep.verification.success
 
 
 # ---------------------------------------------------------------------------------------------- bad input
@@ -404,12 +404,12 @@ def test_bad_input_trajectory_outside_every_region_and_zero_budget():
     elsewhere = RegionGraph([HPolyhedron.from_box([0, 0], [0.2, 1]), HPolyhedron.from_box([0.8, 0], [1, 1])])
     before = graph_fingerprint(elsewhere)
     rep = repair_trajectory(elsewhere, world, traj, start=start, goals=[goal], rng=0)
-    assert "lie in no region" in rep.message and rep.ok and rep.status is RepairStatus.FALLBACK
+    assert "lie in no region" in rep.message and rep.success and rep.status is RepairStatus.FALLBACK
     assert oracle_free(world, rep.trajectory, rep.verification.step, rep.patches)[0]
     assert graph_fingerprint(elsewhere) == before
     rep = repair_trajectory(RegionGraph(regions), world, traj, start=start, goals=[goal],
                             options=RepairOptions(max_rounds=0, fallback=False))
-    assert rep.status is RepairStatus.FAILED and "budget is zero" in rep.message and not rep.verification.ok
+    assert rep.status is RepairStatus.FAILED and "budget is zero" in rep.message and not rep.verification.success
     res = plan(checker=world, start=start, goal=goal, regions=regions, inflator="convex", trajopt_options=FAST_GCS,
                repair=RepairOptions(max_seconds=0, fallback=False))
     assert res.status is PlanStatus.IN_COLLISION and "budget is zero" in res.message
@@ -440,3 +440,43 @@ def test_bench_safety_toy_problem_and_resume(tmp_path):
     assert (tmp_path / "safety.md").exists() and (tmp_path / "safety.json").exists()
     s2 = run_safety_sweep(pids[1:2], out=tmp_path, progress=False)  # resumed: nothing rerun
     assert repr(s2) == repr(s)  # (repr: nan fields compare equal)
+
+
+def test_repair_reuses_the_callers_verification_and_gives_the_same_result():
+    # plan() passes GCSTrajOpt's dense check: the repair must not check the trajectory again, and the result must
+    # be the one it gets when it checks for itself (a check with another step is not reused)
+    world, regions, start, goal = poke_world(2)
+    tr = solve_gcs_trajopt(regions, start, goal, options=FAST_GCS, checker=world)
+    kw = dict(start=start, goals=[goal], trajopt_options=FAST_GCS, trajopt=tr, rng=0)
+    own = repair_trajectory(RegionGraph(regions), world, tr.trajectory, **kw)
+    c0 = world.num_checks
+    given = repair_trajectory(RegionGraph(regions), world, tr.trajectory, verification=tr.verification, **kw)
+    c_given = world.num_checks - c0
+    assert given.initial_verification is tr.verification
+    assert given.status is own.status and len(given.planes) == len(own.planes)
+    np.testing.assert_array_equal(given.trajectory.control_points, own.trajectory.control_points)
+    c0 = world.num_checks
+    repair_trajectory(RegionGraph(regions), world, tr.trajectory, **kw)
+    c_own = world.num_checks - c0
+    assert c_own == c_given + _checks_of_one_verification(world, tr.trajectory)  # one dense check saved
+    coarse = repair_trajectory(RegionGraph(regions), world, tr.trajectory, verification=tr.verification,
+                               options=RepairOptions(step=0.01), **kw)
+    assert coarse.initial_verification is not tr.verification and coarse.initial_verification.step == 0.01
+
+
+def _checks_of_one_verification(world, traj) -> int:
+    c0 = world.num_checks
+    verify_trajectory(traj, world)
+    return world.num_checks - c0
+
+
+def test_deprecated_ok_aliases_warn_and_agree():
+    world, regions, start, goal = poke_world(2)
+    traj = Trajectory.from_polyline([start, goal], order=1)
+    v = verify_trajectory(traj, world)
+    with pytest.warns(DeprecationWarning, match="success"):
+        assert v.ok is v.success is False
+    rep = repair_trajectory(RegionGraph(regions), world, traj, start=start, goals=[goal], rng=0,
+                            options=RepairOptions(max_rounds=0, fallback=False))
+    with pytest.warns(DeprecationWarning, match="success"):
+        assert rep.ok is rep.success is False

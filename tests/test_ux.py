@@ -514,7 +514,7 @@ def test_repair_results_print_on_one_screen():
                HPolyhedron.from_box([0.3, 0.75], [0.7, 1])]
     res = plan(checker=world, start=[0.1, 0.5], goal=[0.9, 0.5], regions=regions, inflator="convex", rng=0,
                trajopt_options=GcsTrajoptOptions(order=1, velocity_lower=-1.0, velocity_upper=1.0))
-    assert res.repair is not None and res.initial_verification is not None and not res.initial_verification.ok
+    assert res.repair is not None and res.initial_verification is not None and not res.initial_verification.success
     r = _check_short(res.repair)
     assert r.startswith("RepairResult(status=")
     _check_short(res.initial_verification)

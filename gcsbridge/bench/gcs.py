@@ -349,7 +349,7 @@ def _ours_waypoints(regions, edges, W, opts, solver, rng, checker):
 
         c3 = time.process_time()
         ver = verify_trajectory(res.trajectory, checker, regions=opt.regions)
-        rec["verified"] = bool(ver.ok)
+        rec["verified"] = bool(ver.success)
         rec["verify_cpu_s"] = time.process_time() - c3
         rec["verify_points"] = int(ver.num_points)
     return rec, opt, res
@@ -477,7 +477,7 @@ def compare_waypoint_gcs(regions, edges, waypoints, options, *, solver: str = "C
     if checker is not None and ok:
         from ..repair import verify_trajectory
 
-        dr["verified"] = bool(all(verify_trajectory(_drake_trajectory(t), checker).ok for t in trajs))
+        dr["verified"] = bool(all(verify_trajectory(_drake_trajectory(t), checker).success for t in trajs))
     out["drake"] = dr
     out["ratio_cpu"] = ours["cpu_s"] / dr["cpu_s"]
     out["ratio_wall"] = ours["wall_s"] / dr["wall_s"]

@@ -14,7 +14,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..typing import as_config, as_configs
 
-__all__ = ["CollisionChecker", "BatchCollisionChecker", "interpolate_edges"]
+__all__ = ["CollisionChecker", "BatchCollisionChecker", "interpolate_edges", "num_checks", "require_edges_free"]
 
 
 @runtime_checkable
@@ -51,6 +51,28 @@ class CollisionChecker(Protocol):
         """Dense check of the segments ``Qa[i] -> Qb[i]`` at C-space resolution ``step``: ``bool[n]``."""
         ...
 
+
+
+def num_checks(checker) -> int:
+    """``checker.num_checks`` (configurations checked so far), or 0 for a checker without that counter.
+
+    Algorithms report the checks a call made as the difference of two readings, so a third-party checker without
+    a counter reports 0 instead of failing.
+    """
+    return int(getattr(checker, "num_checks", 0))
+
+
+def require_edges_free(checker, what: str) -> None:
+    """Raise :class:`~gcsbridge.errors.InvalidInputError` unless ``checker`` has ``edges_free`` and ``are_free``.
+
+    Dense trajectory verification (:func:`gcsbridge.repair.verify_trajectory`) needs both; ``what`` names the
+    function the user called.
+    """
+    if not callable(getattr(checker, "edges_free", None)) or not callable(getattr(checker, "are_free", None)):
+        raise InvalidInputError(
+            f"{what}: checker {type(checker).__name__} has no edges_free(Qa, Qb, step) and are_free(Q) methods; "
+            "dense trajectory verification needs both (gcsbridge.collision.BatchCollisionChecker provides them)"
+        )
 
 def interpolate_edges(Qa: np.ndarray, Qb: np.ndarray, step: float):
     """All interpolation points of the segments ``Qa[i] -> Qb[i]`` at spacing at most ``step``.

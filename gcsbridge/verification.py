@@ -1,0 +1,213 @@
+"""Dense verification of a trajectory against a collision checker (the check behind :func:`gcsbridge.api.plan`).
+
+:func:`verify_trajectory` checks ``checker.edges_free`` between consecutive points of
+:meth:`Trajectory.verification_samples <gcsbridge.gcs.trajectory.Trajectory.verification_samples>` at
+``step = min(checker.resolution, 1/64)`` (endpoints included) and reports the colliding configurations, their
+times, the regions containing them and the colliding stretches (:class:`TrajectoryVerification`). GCSTrajOpt
+(:func:`gcsbridge.gcs.solve_gcs_trajopt` with a checker) and the repair step (:mod:`gcsbridge.repair`,
+``docs/algorithms/repair.md``) both use it; it depends on nothing above the collision layer.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import warnings
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from . import _repr
+from ._validation import check_scalar
+from .collision.base import CollisionChecker, require_edges_free
+from .errors import InvalidInputError
+from .sets import HPolyhedron
+
+__all__ = ["DEFAULT_MAX_STEP", "verification_step", "TrajectoryVerification", "verify_trajectory"]
+
+DEFAULT_MAX_STEP = 1.0 / 64.0
+"""Coarsest verification step (configuration units, rad on the Panda): the issue's 1/64 rad."""
+
+
+def verification_step(checker: Any, step: float | None = None) -> float:
+    """The verification step: ``step`` if given, else ``min(checker.resolution, DEFAULT_MAX_STEP)``.
+
+    Raises
+    ------
+    InvalidInputError
+        ``step`` not positive and finite, or no ``step`` and a checker without a positive ``resolution``.
+    """
+    if step is not None:
+        return check_scalar(step, "verification step", float, min_val=0.0, include_min=False)
+    res = getattr(checker, "resolution", None)
+    try:
+        res = float(res) if res is not None else float("inf")
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"checker.resolution must be a number, got {res!r}") from None
+    if not (res > 0):
+        raise InvalidInputError(f"checker.resolution must be positive, got {res!r}")
+    return min(res, DEFAULT_MAX_STEP)
+
+
+@dataclasses.dataclass(frozen=True)
+class TrajectoryVerification:
+    """Outcome of :func:`verify_trajectory`.
+
+    Attributes
+    ----------
+    success : bool
+        Every edge between consecutive verification points is free. (``ok`` is a deprecated alias that warns.)
+    step : float
+        Maximum distance between consecutive verification points (configuration units).
+    method : str
+        The check used: ``"edges_free"`` (``checker.edges_free(Q[:-1], Q[1:], step)``).
+    checker : str
+        Type name of the checker.
+    num_points, num_edges : int
+        Verification points and edges checked.
+    times : numpy.ndarray, shape (m,)
+        Times of the verification points.
+    colliding_edges : numpy.ndarray of int
+        Edge ``k`` joins verification points ``k`` and ``k + 1``.
+    colliding_points : numpy.ndarray, shape (c, dim)
+        Configurations in collision (``are_free`` False) at the ends of colliding edges; when neither end collides
+        (a checker whose edges_free checks more than the points), the edge's midpoint.
+    colliding_times : numpy.ndarray, shape (c,)
+    colliding_regions : tuple of tuple of int
+        For each colliding configuration, the indices (into ``regions`` as given) of the regions containing it;
+        empty tuples when no regions were given or the configuration lies in none.
+    stretches : tuple of (int, int)
+        Maximal runs of colliding edges as verification point indices ``(a, b)``: points ``a`` and ``b`` are the
+        free configurations around the run (``b = a + number of edges``).
+    seconds : float
+    """
+
+    success: bool
+    step: float
+    method: str
+    checker: str
+    num_points: int
+    num_edges: int
+    times: np.ndarray
+    colliding_edges: np.ndarray
+    colliding_points: np.ndarray
+    colliding_times: np.ndarray
+    colliding_regions: tuple[tuple[int, ...], ...]
+    stretches: tuple[tuple[int, int], ...]
+    seconds: float
+
+    @property
+    def ok(self) -> bool:
+        """Deprecated alias of :attr:`success` (goes away in gcsbridge 0.3)."""
+        warnings.warn("TrajectoryVerification.ok is deprecated, use .success (the name every result uses; .ok goes "
+                      "away in gcsbridge 0.3)", DeprecationWarning, stacklevel=2)
+        return self.success
+
+    @property
+    def num_colliding(self) -> int:
+        """Number of colliding configurations found."""
+        return int(self.colliding_points.shape[0])
+
+    @property
+    def colliding_fraction(self) -> float:
+        """Colliding edges / edges checked."""
+        return float(self.colliding_edges.size) / max(self.num_edges, 1)
+
+    def __repr__(self) -> str:
+        return (f"TrajectoryVerification(success={self.success}, step={self.step:.4g}, edges={self.num_edges}, colliding edges="
+                f"{int(np.size(self.colliding_edges))}, colliding configurations={self.num_colliding}, stretches="
+                f"{len(self.stretches)}, {self.method}, {self.checker}, {_repr.seconds(self.seconds)})")
+
+    def summary(self) -> str:
+        if self.success:
+            return f"verified: {self.num_edges} edges free at step {self.step:.4g} ({self.method}, {self.checker})"
+        return (f"in collision: {self.colliding_edges.size}/{self.num_edges} edges, {self.num_colliding} "
+                f"configurations, {len(self.stretches)} stretches at step {self.step:.4g} ({self.method}, "
+                f"{self.checker})")
+
+
+def verify_trajectory(trajectory: Any, checker: CollisionChecker, *, step: float | None = None,
+                      regions: Sequence[HPolyhedron] | None = None) -> TrajectoryVerification:
+    """Check ``trajectory`` densely with ``checker``: ``edges_free`` between consecutive verification points.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+    checker : CollisionChecker
+        Needs ``edges_free(Qa, Qb, step)`` and ``are_free(Q)``.
+    step : float, optional
+        Verification step; default :func:`verification_step` (``min(checker.resolution, 1/64)``).
+    regions : sequence of HPolyhedron, optional
+        The map, to report which regions contain each colliding configuration.
+
+    Returns
+    -------
+    TrajectoryVerification
+
+    Raises
+    ------
+    InvalidInputError
+        A checker without ``edges_free`` / ``are_free``, a bad step, or a trajectory of another dimension.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gcsbridge.collision.base import BatchCollisionChecker
+    >>> from gcsbridge.gcs.trajectory import Trajectory
+    >>> class Wall(BatchCollisionChecker):  # x in [0.4, 0.6] is an obstacle
+    ...     def _are_free(self, Q):
+    ...         return ~((Q[:, 0] >= 0.4) & (Q[:, 0] <= 0.6))
+    >>> traj = Trajectory.from_polyline([[0.0, 0.0], [1.0, 0.0]], order=1)
+    >>> v = verify_trajectory(traj, Wall([0, 0], [1, 1], resolution=0.05))
+    >>> v.success, v.step, len(v.stretches), bool(np.all(np.abs(v.colliding_points[:, 0] - 0.5) <= 0.1 + 1e-9))
+    (False, 0.015625, 1, True)
+    """
+    require_edges_free(checker, "verify_trajectory")
+    t0 = time.perf_counter()
+    step = verification_step(checker, step)
+    if int(getattr(checker, "dim", trajectory.dim)) != trajectory.dim:
+        raise InvalidInputError(f"verify_trajectory: trajectory is {trajectory.dim}-D, checker is {checker.dim}-D")
+    times, Q = trajectory.verification_samples(step)
+    if Q.shape[0] == 1:
+        times, Q = np.repeat(times, 2), np.repeat(Q, 2, axis=0)
+    free_edges = np.asarray(checker.edges_free(Q[:-1], Q[1:], step), dtype=bool)
+    bad = np.flatnonzero(~free_edges)
+    pts: list[np.ndarray] = []
+    tms: list[float] = []
+    if bad.size:
+        idx = np.unique(np.concatenate([bad, bad + 1]))
+        pfree = dict(zip(idx.tolist(), np.asarray(checker.are_free(Q[idx]), dtype=bool).tolist()))
+        seen: set[int] = set()
+        for k in bad.tolist():
+            found = False
+            for i in (k, k + 1):
+                if not pfree[i]:
+                    found = True
+                    if i not in seen:
+                        seen.add(i)
+                        pts.append(Q[i])
+                        tms.append(float(times[i]))
+            if not found:
+                pts.append(0.5 * (Q[k] + Q[k + 1]))
+                tms.append(0.5 * float(times[k] + times[k + 1]))
+    P = np.array(pts).reshape(-1, trajectory.dim)
+    T = np.array(tms, dtype=float)
+    order = np.argsort(T, kind="stable")
+    P, T = P[order], T[order]
+    if regions is not None and len(P):
+        regs = list(regions)
+        containing = tuple(tuple(k for k, R in enumerate(regs) if R.contains(p, tol=1e-9)) for p in P)
+    else:
+        containing = tuple(() for _ in range(len(P)))
+    stretches: list[tuple[int, int]] = []
+    for k in bad.tolist():
+        if stretches and stretches[-1][1] == k:
+            stretches[-1] = (stretches[-1][0], k + 1)
+        else:
+            stretches.append((k, k + 1))
+    return TrajectoryVerification(
+        success=bad.size == 0, step=step, method="edges_free", checker=type(checker).__name__, num_points=int(Q.shape[0]),
+        num_edges=int(Q.shape[0] - 1), times=times, colliding_edges=bad, colliding_points=P, colliding_times=T,
+        colliding_regions=containing, stretches=tuple(stretches), seconds=time.perf_counter() - t0,
+    )
