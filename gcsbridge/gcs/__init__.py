@@ -1,11 +1,11 @@
 """GCS trajectory optimization (Marcucci et al. 2023): convex relaxation, rounding, convex restrictions.
 
-The programs are built directly in conic form (:mod:`gcsbridge.gcs.conic`) and solved by Clarabel's API or, for
-any other solver name, through CVXPY on the same matrices.
+The programs are built directly in conic form (:mod:`gcsbridge.gcs.conic`) and solved by Clarabel's API or,
+for any other solver name, through CVXPY on the same matrices.
 
 Public entry point: :func:`solve_gcs_trajopt` (the paper's Eq. (5) with the cost of Eq. (11)); reusable across
-queries: :class:`GcsTrajectoryOptimizer`. The package takes a list of ``HPolyhedron`` regions and knows nothing of
-IRIS or bridging.
+queries: :class:`GcsTrajectoryOptimizer`. The package takes a list of ``HPolyhedron`` regions and knows
+nothing of IRIS or bridging.
 """
 
 from .bezier import bernstein_basis, bezier_value, derivative_control_points

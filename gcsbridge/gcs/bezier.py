@@ -1,8 +1,8 @@
 """Bézier-curve algebra used by GCS trajectory optimization (Marcucci et al. 2023, Sec. 5.1).
 
-A segment of order ``N`` is ``r(s) = sum_{k=0..N} B_{k,N}(s) p_k`` for ``s in [0, 1]`` with Bernstein polynomials
-``B_{k,N}(s) = C(N, k) s^k (1 - s)^(N - k)``; the trajectory piece is ``q(t) = r((t - t0) / h)``. Two facts carry
-the whole formulation:
+A segment of order ``N`` is ``r(s) = sum_{k=0..N} B_{k,N}(s) p_k`` for ``s in [0, 1]`` with Bernstein
+polynomials ``B_{k,N}(s) = C(N, k) s^k (1 - s)^(N - k)``; the trajectory piece is ``q(t) = r((t - t0) / h)``.
+Two facts carry the whole formulation:
 
 * convex hull: ``r(s)`` lies in the convex hull of ``p_0..p_N`` so control points in a convex region keep the
   whole piece in it;
@@ -98,10 +98,12 @@ def derivative_control_points(control_points, order: int = 1) -> np.ndarray:
 
 
 def difference_matrix(order: int, dim: int) -> sp.csr_matrix:
-    """Sparse ``(N n) x ((N + 1) n)`` matrix mapping ``vec(p_0..p_N)`` to ``vec(p_1 - p_0, ..., p_N - p_{N-1})``.
+    """Sparse ``(N n) x ((N + 1) n)`` matrix mapping ``vec(p_0..p_N)`` to
+    ``vec(p_1 - p_0, ..., p_N - p_{N-1})``.
 
-    The vector layout is control-point-major: entries ``k n .. (k + 1) n - 1`` are ``p_k``. Used for the path-length
-    cost ``sum_k ||p_{k+1} - p_k||`` (Drake's ``AddPathLengthCost``), the energy cost and the velocity bounds.
+    The vector layout is control-point-major: entries ``k n .. (k + 1) n - 1`` are ``p_k``. Used for the
+    path-length cost ``sum_k ||p_{k+1} - p_k||`` (Drake's ``AddPathLengthCost``), the energy cost and the
+    velocity bounds.
     """
     N = int(order)
     if N < 1:
@@ -113,8 +115,8 @@ def difference_matrix(order: int, dim: int) -> sp.csr_matrix:
 def derivative_matrix(order: int, dim: int, derivative: int) -> sp.csr_matrix:
     """Sparse matrix ``M_d`` with ``vec(derivative control points of r^(d)) = M_d vec(p_0..p_N)``.
 
-    Shape ``((N + 1 - d) n) x ((N + 1) n)`` (Drake's ``AsLinearInControlPoints(d)``, in our layout). ``d = 0`` is the
-    identity.
+    Shape ``((N + 1 - d) n) x ((N + 1) n)`` (Drake's ``AsLinearInControlPoints(d)``, in our layout). ``d = 0``
+    is the identity.
     """
     N = int(order)
     d = int(derivative)

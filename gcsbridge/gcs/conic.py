@@ -1,37 +1,38 @@
 """Conic programs in matrix form, built once and re-solved with new start/goal data.
 
-The GCS relaxation and its convex restrictions are linear programs with second-order cones. Building them through
-CVXPY costs far more than solving them on small maps (measured with cProfile on SimpleEnv2D, order 3: ~0.12 s of
-CVXPY canonicalization for ~0.03 s of Clarabel iterations). This module builds the standard conic form directly,
+The GCS relaxation and its convex restrictions are linear programs with second-order cones. Building them
+through CVXPY costs more than solving them on small maps (the profile is in ``docs/algorithms/gcs_trajopt.md``
+§9), so this module builds the standard conic form directly,
 
     minimize  c^T x   subject to   A x + s = b,   s in K = {0}^{m_0} x R_+^{m_1} x Q^{k_1} x ... x Q^{k_r}
 
-(Clarabel's and SCS's convention; ``Q^k`` the second-order cone ``{(t, u) : ||u||_2 <= t}``), from sparse blocks
-(:class:`ConicBuilder`), with *parametric* entries: coefficients of ``A`` or entries of ``b`` that are linear in a
-parameter vector (the start and goal configurations). :meth:`ConicProgram.solve` writes the parameter values into
-the stored sparse matrix (no rebuild) and calls the solver:
+(Clarabel's and SCS's convention; ``Q^k`` the second-order cone ``{(t, u) : ||u||_2 <= t}``), from sparse
+blocks (:class:`ConicBuilder`), with *parametric* entries: coefficients of ``A`` or entries of ``b`` that are
+linear in a parameter vector (the start and goal configurations). :meth:`ConicProgram.solve` writes the
+parameter values into the stored sparse matrix (no rebuild) and calls the solver:
 
 * ``"CLARABEL"``: Clarabel's Python API directly (``clarabel.DefaultSolver``), no modelling layer;
-* any other CVXPY solver name (``"SCS"``, ``"ECOS"``, ``"MOSEK"``, a mixed-integer solver when some variables are
-  boolean): the same matrices as one CVXPY problem ``A_z x == b_z``, ``A_l x <= b_l``, ``SOC`` blocks, so the
-  solver stays a parameter and every solver sees the identical program.
+* any other CVXPY solver name (``"SCS"``, ``"ECOS"``, ``"MOSEK"``, a mixed-integer solver when some variables
+  are boolean): the same matrices as one CVXPY problem ``A_z x == b_z``, ``A_l x <= b_l``, ``SOC`` blocks, so
+  the solver stays a parameter and every solver sees the identical program.
 
 Statuses use CVXPY's strings (``"optimal"``, ``"optimal_inaccurate"``, ``"infeasible"``, ...,
 ``"solver_error"``); a solver failure is a status, never an exception.
 
 Fallback chain (``docs/numerics.md``)
     A definite answer is ``optimal``, ``infeasible`` or ``unbounded``. On anything else from the first solve
-    (Clarabel's ``NumericalError``, ``InsufficientProgress``, ``MaxIterations``, ``MaxTime``, ``AlmostSolved``,
-    ``AlmostPrimalInfeasible``, ``AlmostDualInfeasible``, ``Unsolved``, a panic; an ``AlmostSolved`` whose residuals
-    and relative gap are within :data:`ALMOST_SOLVED_ACCEPT` is kept, as ``optimal_inaccurate``, and logged at
-    DEBUG on ``"gcsbridge.solvers"``) :meth:`ConicProgram.solve` retries
-    Clarabel with each of :data:`gcsbridge._lp.CONIC_RETRY_SETTINGS` ``["CLARABEL"]`` (merged over the caller's
-    options), then hands the same matrices, as one CVXPY problem, to :func:`gcsbridge._lp.solve_cvxpy` with the
-    other installed solvers of :data:`gcsbridge._lp.CONIC_FALLBACK_ORDER` (ECOS, SCS) and their settings. The
-    first definite answer wins and is named in :attr:`ConicSolution.solver`; if only an ``AlmostSolved`` answer
-    came back it is returned as ``optimal_inaccurate`` (logged on ``"gcsbridge.solvers"``); if nothing answers the
-    status is ``"solver_error"`` and the message names every attempt. A first solve that answers costs nothing
-    extra (one status comparison).
+    (Clarabel's ``NumericalError``, ``InsufficientProgress``, ``MaxIterations``, ``MaxTime``,
+    ``AlmostSolved``, ``AlmostPrimalInfeasible``, ``AlmostDualInfeasible``, ``Unsolved``, a panic; an
+    ``AlmostSolved`` whose residuals and relative gap are within :data:`ALMOST_SOLVED_ACCEPT` is kept, as
+    ``optimal_inaccurate``, and logged at DEBUG on ``"gcsbridge.solvers"``) :meth:`ConicProgram.solve` retries
+    Clarabel with each of :data:`gcsbridge._lp.CONIC_RETRY_SETTINGS` ``["CLARABEL"]`` (merged over the
+    caller's options), then hands the same matrices, as one CVXPY problem, to
+    :func:`gcsbridge._lp.solve_cvxpy` with the other installed solvers of
+    :data:`gcsbridge._lp.CONIC_FALLBACK_ORDER` (ECOS, SCS) and their settings. The first definite answer wins
+    and is named in :attr:`ConicSolution.solver`; if only an ``AlmostSolved`` answer came back it is returned
+    as ``optimal_inaccurate`` (logged on ``"gcsbridge.solvers"``); if nothing answers the status is
+    ``"solver_error"`` and the message names every attempt. A first solve that answers costs nothing extra
+    (one status comparison).
 """
 
 from __future__ import annotations
@@ -48,11 +49,12 @@ from .._lp import (CONIC_FALLBACK_ORDER, CONIC_FALLBACK_SETTINGS, CONIC_RETRY_SE
                    format_options, installed_cvxpy_solvers, solve_cvxpy)
 from ..errors import InvalidInputError, SolverFailedError
 
-__all__ = ["ConicBuilder", "ConicProgram", "ConicSolution", "CLARABEL_STATUS", "ALMOST_SOLVED_ACCEPT", "Coo", "coo",
-           "kron", "sel", "eye", "block_diag", "hsum"]
+__all__ = ["ConicBuilder", "ConicProgram", "ConicSolution", "CLARABEL_STATUS", "ALMOST_SOLVED_ACCEPT", "Coo",
+           "coo", "kron", "sel", "eye", "block_diag", "hsum"]
 
 solver_log = logging.getLogger(LOGGER_NAME)
-"""The ``"gcsbridge.solvers"`` logger (:mod:`gcsbridge._lp`): the fallback chain logs its steps there at DEBUG."""
+"""The ``"gcsbridge.solvers"`` logger (:mod:`gcsbridge._lp`): the fallback chain logs its steps there at
+DEBUG."""
 
 CLARABEL_STATUS = {
     "Solved": "optimal",
@@ -67,7 +69,8 @@ CLARABEL_STATUS = {
     "InsufficientProgress": "solver_error",
     "Unsolved": "solver_error",
 }
-"""Clarabel's ``SolverStatus`` names mapped to CVXPY's status strings (as CVXPY's own Clarabel interface does)."""
+"""Clarabel's ``SolverStatus`` names mapped to CVXPY's status strings (as CVXPY's own Clarabel interface
+does)."""
 
 _OK = ("optimal", "optimal_inaccurate")
 _DEFINITE = ("optimal", "infeasible", "unbounded")
@@ -76,15 +79,16 @@ _ALMOST_ACCEPTED = "Clarabel: AlmostSolved, accepted"
 
 #: an ``AlmostSolved`` answer of Clarabel is kept without a retry when its primal and dual residuals and its
 #: relative duality gap ``|p - d| / max(1, |p|)`` are all at most this (100 times tighter than Clarabel's own
-#: reduced tolerances, 1e-4 / 5e-5); the GCS relaxations of the bench stop there with residuals ~1e-9 and gaps
-#: ~1e-7 to 1e-8, just short of the 1e-8 default tolerances.
+#: reduced tolerances, 1e-4 / 5e-5): relaxations that stop just short of the 1e-8 default tolerances keep
+#: their answer (``docs/algorithms/gcs_trajopt.md`` §9).
 ALMOST_SOLVED_ACCEPT = 1e-6
 _CVXPY_ONLY_OPTIONS = ("accept_unknown", "use_quad_obj")
 
 
 class Coo(NamedTuple):
-    """A sparse matrix as plain COO triplets (numpy arrays); cheaper to combine than scipy objects for the many
-    small blocks of a GCS program (each scipy.sparse construction costs tens of microseconds of index checks)."""
+    """A sparse matrix as plain COO triplets (numpy arrays); cheaper to combine than scipy objects for the
+    many small blocks of a GCS program (each scipy.sparse construction costs tens of microseconds of index
+    checks)."""
 
     r: np.ndarray
     c: np.ndarray
@@ -126,7 +130,10 @@ def sel(rows, cols, shape, vals=None) -> Coo:
     """Entries ``vals`` (default ones) at ``(rows[k], cols[k])``."""
     rows = np.asarray(rows, dtype=np.int64).ravel()
     cols = np.asarray(cols, dtype=np.int64).ravel()
-    vals = np.ones(rows.size) if vals is None else np.broadcast_to(np.asarray(vals, dtype=float), rows.shape).copy()
+    if vals is None:
+        vals = np.ones(rows.size)
+    else:
+        vals = np.broadcast_to(np.asarray(vals, dtype=float), rows.shape).copy()
     return Coo(rows, cols, vals, (int(shape[0]), int(shape[1])))
 
 
@@ -184,7 +191,8 @@ class ConicSolution:
         The solver (and settings) that gave this answer, e.g. ``"CLARABEL"``,
         ``"CLARABEL(max_step_fraction=0.95)"`` or ``"SCS"`` (the fallback chain of the module docstring).
     attempts : tuple of (str, str)
-        ``(solver and settings, outcome)`` of every try before the answer (empty when the first solve answered).
+        ``(solver and settings, outcome)`` of every try before the answer (empty when the first solve
+        answered).
     """
 
     status: str
@@ -202,11 +210,13 @@ class ConicSolution:
 
 
 class ConicBuilder:
-    """Accumulate variables, a linear objective and constraint blocks; :meth:`build` returns a :class:`ConicProgram`.
+    """Accumulate variables, a linear objective and constraint blocks; :meth:`build` returns a
+    :class:`ConicProgram`.
 
-    Constraint blocks are given as ``terms``: a list of ``(M, offset)`` pairs meaning ``sum M @ x[offset:offset +
-    M.shape[1]]``. Parametric coefficients (``param`` entries) are triples ``(local_row, column, (name, index,
-    scale))``: the coefficient of ``x[column]`` in that row is ``scale * params[name][index]``.
+    Constraint blocks are given as ``terms``: a list of ``(M, offset)`` pairs meaning
+    ``sum M @ x[offset:offset + M.shape[1]]``. Parametric coefficients (``param`` entries) are triples
+    ``(local_row, column, (name, index, scale))``: the coefficient of ``x[column]`` in that row is
+    ``scale * params[name][index]``.
     """
 
     def __init__(self) -> None:
@@ -254,7 +264,8 @@ class ConicBuilder:
         self._block("soc", terms, const, size * count, cone_sizes=(size, count), negate=True)
 
     def build(self) -> "ConicProgram":
-        """Stack the blocks (zero cone, then nonnegative orthant, then second-order cones) into one CSC matrix.
+        """Stack the blocks (zero cone, then nonnegative orthant, then second-order cones) into one CSC
+        matrix.
 
         A parametric coefficient is stored as an explicit zero, so that it has a slot in the sparsity pattern;
         the slot's position in ``A.data`` is recorded (:func:`_data_positions`) and
@@ -306,17 +317,18 @@ def _stack_blocks(blocks: Mapping[str, list]) -> dict[str, Any]:
                 dims[kind] += blk["rows"]
             r0 += blk["rows"]
     # parametric entries are stored as explicit zeros so that they have a slot in the sparsity pattern
-    rows = np.concatenate(rows_l + [np.asarray(pa_rows, dtype=int)]) if rows_l or pa_rows else np.zeros(0, int)
-    cols = np.concatenate(cols_l + [np.asarray(pa_cols, dtype=int)]) if cols_l or pa_cols else np.zeros(0, int)
-    vals = np.concatenate(vals_l + [np.zeros(len(pa_rows))]) if vals_l or pa_rows else np.zeros(0)
+    any_entries = bool(rows_l or pa_rows)
+    rows = np.concatenate(rows_l + [np.asarray(pa_rows, dtype=int)]) if any_entries else np.zeros(0, int)
+    cols = np.concatenate(cols_l + [np.asarray(pa_cols, dtype=int)]) if any_entries else np.zeros(0, int)
+    vals = np.concatenate(vals_l + [np.zeros(len(pa_rows))]) if any_entries else np.zeros(0)
     return dict(rows=rows, cols=cols, vals=vals, num_rows=r0, b=np.concatenate(b_l) if b_l else np.zeros(0),
-                zero=dims["zero"], nonneg=dims["nonneg"], soc=tuple(soc_sizes), pa_rows=pa_rows, pa_cols=pa_cols,
-                pa_spec=pa_spec, pb_rows=pb_rows, pb_spec=pb_spec)
+                zero=dims["zero"], nonneg=dims["nonneg"], soc=tuple(soc_sizes), pa_rows=pa_rows,
+                pa_cols=pa_cols, pa_spec=pa_spec, pb_rows=pb_rows, pb_spec=pb_spec)
 
 
 def _data_positions(A: sp.csc_matrix, rows: Sequence[int], cols: Sequence[int]) -> np.ndarray:
-    """Index into ``A.data`` of the entry ``(rows[k], cols[k])`` of a CSC matrix with sorted indices (the entry
-    must be in the sparsity pattern)."""
+    """Index into ``A.data`` of the entry ``(rows[k], cols[k])`` of a CSC matrix with sorted indices (the
+    entry must be in the sparsity pattern)."""
     pos = np.empty(len(rows), dtype=np.int64)
     for k, (r, cidx) in enumerate(zip(rows, cols)):
         lo, hi = A.indptr[cidx], A.indptr[cidx + 1]
@@ -333,7 +345,8 @@ class ConicProgram:
     ----------
     c, A, b : numpy.ndarray, scipy.sparse.csc_matrix, numpy.ndarray
     zero, nonneg : int
-        Row counts of the zero cone and of the nonnegative orthant (in this order, then the second-order cones).
+        Row counts of the zero cone and of the nonnegative orthant (in this order, then the second-order
+        cones).
     soc : tuple of int
         Dimensions of the second-order cones, in row order.
     integer : numpy.ndarray of int
@@ -364,8 +377,8 @@ class ConicProgram:
         return out
 
     def with_nonneg_rows(self, G: sp.spmatrix, h: np.ndarray) -> "ConicProgram":
-        """A copy with the rows ``G x <= h`` put in front of the nonnegative orthant (needs no parametric ``A``
-        entries; parametric right-hand sides must lie in the zero cone)."""
+        """A copy with the rows ``G x <= h`` put in front of the nonnegative orthant (needs no parametric
+        ``A`` entries; parametric right-hand sides must lie in the zero cone)."""
         if self._pa_pos.size or np.any(self._pb_rows >= self.zero):
             raise ValueError("with_nonneg_rows: parametric entries outside the zero cone")
         z = self.zero
@@ -404,10 +417,11 @@ class ConicProgram:
 
     def solve(self, solver: str, solver_options: Mapping[str, Any] | None = None,
               params: Mapping[str, np.ndarray] | None = None, *, fallback: bool = True) -> ConicSolution:
-        """Solve with ``solver`` (``"CLARABEL"`` directly; anything else through CVXPY); never raises on failure.
+        """Solve with ``solver`` (``"CLARABEL"`` directly; anything else through CVXPY); never raises on
+        failure.
 
-        When the first solve gives no definite answer and ``fallback`` is true, the fallback chain of the module
-        docstring runs; :attr:`ConicSolution.solver` names the step that answered.
+        When the first solve gives no definite answer and ``fallback`` is true, the fallback chain of the
+        module docstring runs; :attr:`ConicSolution.solver` names the step that answered.
         """
         t0 = time.perf_counter()
         if params is not None:
@@ -416,7 +430,8 @@ class ConicProgram:
         name = solver.upper()
         if name == "CLARABEL" and self.integer.size == 0:
             res = self._solve_clarabel(dict(opts), t0)
-            if res.status in _DEFINITE or not fallback or res.message.startswith((_ALMOST_ACCEPTED, _BAD_SETTING)):
+            final = res.status in _DEFINITE or res.message.startswith((_ALMOST_ACCEPTED, _BAD_SETTING))
+            if final or not fallback:
                 return res
             return self._clarabel_fallback(opts, res, t0)
         return self._solve_cvxpy(name, opts, t0, fallback=fallback)
@@ -427,7 +442,8 @@ class ConicProgram:
         one came back, else ``"solver_error"`` naming every attempt."""
         what = f"GCS conic program ({self.num_vars} variables, {self.num_rows} rows)"
         attempts = [("CLARABEL", first.message or first.status)]
-        solver_log.debug("%s: CLARABEL returned %s; trying the fallback chain", what, first.message or first.status)
+        solver_log.debug("%s: CLARABEL returned %s; trying the fallback chain", what,
+                         first.message or first.status)
         inaccurate = first if first.status == "optimal_inaccurate" else None
         solve_s = first.solve_seconds
         for extra in CONIC_RETRY_SETTINGS.get("CLARABEL", []):
@@ -443,29 +459,35 @@ class ConicProgram:
             if res.status == "optimal_inaccurate" and inaccurate is None:
                 inaccurate = dataclasses.replace(res, solver=label)
         installed = installed_cvxpy_solvers()
-        others = [s.upper() for s in CONIC_FALLBACK_ORDER if s.upper() != "CLARABEL" and s.upper() in installed]
+        others = [s.upper() for s in CONIC_FALLBACK_ORDER
+                  if s.upper() != "CLARABEL" and s.upper() in installed]
         res = None
         if others:  # the same matrices through CVXPY, with the other solvers of the chain
-            res = self._solve_cvxpy(others[0], {}, time.perf_counter(), fallback=True, fallback_solvers=others,
-                                    first_options=None)
+            res = self._solve_cvxpy(others[0], {}, time.perf_counter(), fallback=True,
+                                    fallback_solvers=others, first_options=None)
             attempts += list(res.attempts)
             if res.status not in _DEFINITE and not res.attempts:
                 attempts.append((others[0], res.message or res.status))
             solve_s += res.solve_seconds
-        if res is not None and (res.status in _DEFINITE or (res.status == "optimal_inaccurate" and res.x is not None)):
+        answered = res is not None and (
+            res.status in _DEFINITE or (res.status == "optimal_inaccurate" and res.x is not None))
+        if answered:
             solver_log.debug("%s: answered by %s after %s", what, res.solver, attempts)
             return dataclasses.replace(res, attempts=tuple(attempts), solve_seconds=solve_s,
                                        setup_seconds=time.perf_counter() - t0 - solve_s)
         if inaccurate is not None:
-            solver_log.debug("%s: no definite answer; accepting the AlmostSolved answer of %s (tried %s)", what,
-                             inaccurate.solver or "CLARABEL", attempts)
-            return dataclasses.replace(inaccurate, solver=inaccurate.solver or "CLARABEL", attempts=tuple(attempts),
-                                       message=f"AlmostSolved (no definite answer from {len(attempts)} attempts)",
-                                       solve_seconds=solve_s, setup_seconds=time.perf_counter() - t0 - solve_s)
+            solver_log.debug("%s: no definite answer; accepting the AlmostSolved answer of %s (tried %s)",
+                             what, inaccurate.solver or "CLARABEL", attempts)
+            return dataclasses.replace(
+                inaccurate, solver=inaccurate.solver or "CLARABEL", attempts=tuple(attempts),
+                message=f"AlmostSolved (no definite answer from {len(attempts)} attempts)",
+                solve_seconds=solve_s, setup_seconds=time.perf_counter() - t0 - solve_s)
         tried = "; ".join(f"{lab}: {out}" for lab, out in attempts)
-        return ConicSolution("solver_error", None, float("nan"), solve_s, time.perf_counter() - t0 - solve_s,
-                             f"no solver gave a definite answer for the {self.num_rows}x{self.num_vars} program; "
-                             f"tried {tried}", solver="", attempts=tuple(attempts))
+        return ConicSolution(
+            "solver_error", None, float("nan"), solve_s, time.perf_counter() - t0 - solve_s,
+            f"no solver gave a definite answer for the {self.num_rows}x{self.num_vars} program; "
+            f"tried {tried}",
+            solver="", attempts=tuple(attempts))
 
     def _solve_clarabel(self, opts: dict, t0: float) -> ConicSolution:
         """One solve through Clarabel's Python API (``P = 0``; cones: zero, nonnegative, second-order)."""
@@ -505,7 +527,8 @@ class ConicProgram:
                                  solver="CLARABEL")
         x = np.asarray(sol.x, dtype=float)
         msg = self._almost_solved_message(sol) if status == "optimal_inaccurate" else ""
-        return ConicSolution(status, x, float(self.c @ x) + self.offset, t2 - t1, t1 - t0, msg, solver="CLARABEL")
+        return ConicSolution(status, x, float(self.c @ x) + self.offset, t2 - t1, t1 - t0, msg,
+                             solver="CLARABEL")
 
     def _almost_solved_message(self, sol) -> str:
         """The message of an ``AlmostSolved`` answer: marked accepted (:data:`ALMOST_SOLVED_ACCEPT`, logged at
@@ -519,7 +542,8 @@ class ConicProgram:
             gap = rp = rd = float("inf")
         if max(gap, rp, rd) <= ALMOST_SOLVED_ACCEPT:
             msg = f"{_ALMOST_ACCEPTED} (r_prim {rp:.1e}, r_dual {rd:.1e}, gap {gap:.1e})"
-            solver_log.debug("GCS conic program (%d variables, %d rows): %s", self.num_vars, self.num_rows, msg)
+            solver_log.debug("GCS conic program (%d variables, %d rows): %s", self.num_vars, self.num_rows,
+                             msg)
         return msg
 
     def _cvxpy_problem(self):
@@ -555,7 +579,8 @@ class ConicProgram:
         return cp.Problem(cp.Minimize(self.c @ x), cons), x
 
     def _solve_cvxpy(self, solver: str, opts: dict, t0: float, *, fallback: bool = True,
-                     fallback_solvers: Sequence[str] | None = None, first_options: Any = "user") -> ConicSolution:
+                     fallback_solvers: Sequence[str] | None = None,
+                     first_options: Any = "user") -> ConicSolution:
         """The same matrices as one CVXPY problem (:meth:`_cvxpy_problem`), solved by
         :func:`gcsbridge._lp.solve_cvxpy` (its chain when ``fallback``); a failure of the whole chain is a
         ``"solver_error"`` status naming the attempts."""
@@ -567,7 +592,8 @@ class ConicProgram:
             opts = dict(CONIC_FALLBACK_SETTINGS.get(solver, {}))
         order = CONIC_FALLBACK_ORDER if fallback_solvers is None else fallback_solvers
         try:
-            sol = solve_cvxpy(prob, solver=solver, solver_options=opts, fallback=fallback, fallback_solvers=order,
+            sol = solve_cvxpy(prob, solver=solver, solver_options=opts, fallback=fallback,
+                              fallback_solvers=order,
                               what=f"GCS conic program ({n} variables, {self.num_rows} rows)",
                               shape=(self.num_rows, n))
             status, label, attempts = sol.status, sol.solver, sol.attempts
@@ -583,5 +609,5 @@ class ConicProgram:
             return ConicSolution(status if status not in _OK else "solver_error", None, float("nan"),
                                  t2 - t1 - comp, t1 - t0 + comp, msg, solver=label, attempts=tuple(attempts))
         xv = np.asarray(x.value, dtype=float)
-        return ConicSolution(status, xv, float(self.c @ xv) + self.offset, t2 - t1 - comp, t1 - t0 + comp, msg,
-                             solver=label, attempts=tuple(attempts))
+        return ConicSolution(status, xv, float(self.c @ xv) + self.offset, t2 - t1 - comp, t1 - t0 + comp,
+                             msg, solver=label, attempts=tuple(attempts))

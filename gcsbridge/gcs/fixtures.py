@@ -1,14 +1,15 @@
 """Region maps with known answers for GCS tests, examples and benchmarks.
 
 * :func:`simple_env_2d`: Drake's ``SimpleEnv2D`` fixture of ``gcs_trajectory_optimization_test.cc`` (twelve
-  polygons in ``[0, 5]^2`` that only touch along their boundaries), facts taken from the Drake reference notes
-  (Drake v1.51.1, BSD-3-Clause). Drake's reported optima on it (Clarabel, region path
-  0→1→2→3→4→6→9→10→11): 10.9572 for order 1, path length, ``h_min = 1``; 21.7572 for order 3, path length + time,
-  ``|v| <= 1`` per axis (:data:`SIMPLE_ENV_2D_REFERENCE`).
-* :func:`synthetic_region_chain`: a random branching chain of overlapping polytopes in ``n`` dimensions (a stand-in
-  for a 7-D Panda map in benchmarks).
-* :func:`random_box_corridor`: a short chain of strongly overlapping boxes, like the issue-13 regression fixture
-  ``gcs_corridor3d_boxes.npz``, on which many region paths are optimal (a hard case for rounding).
+  polygons in ``[0, 5]^2`` that only touch along their boundaries; Drake v1.51.1, BSD-3-Clause). Drake's
+  reported optima on it (Clarabel, region path
+  0→1→2→3→4→6→9→10→11): 10.9572 for order 1, path length, ``h_min = 1``; 21.7572 for order 3, path length +
+  time, ``|v| <= 1`` per axis (:data:`SIMPLE_ENV_2D_REFERENCE`).
+* :func:`synthetic_region_chain`: a random branching chain of overlapping polytopes in ``n`` dimensions (a
+  stand-in for a 7-D Panda map in benchmarks).
+* :func:`random_box_corridor`: a short chain of strongly overlapping boxes, like the regression fixture
+  ``gcs_corridor3d_boxes.npz`` (:func:`corridor_3d_boxes`), on which many region paths are optimal (a hard
+  case for rounding, ``docs/algorithms/gcs_trajopt.md`` §5).
 """
 
 from __future__ import annotations
@@ -44,7 +45,8 @@ SIMPLE_ENV_2D_REFERENCE = {
     "order1_path_length_hmin1": 10.9572,
     "order3_length_plus_time_v1": 21.7572,
 }
-"""Drake's optimal costs on :func:`simple_env_2d` (Clarabel), from the Drake reference notes §3.7."""
+"""Drake's optimal costs on :func:`simple_env_2d` (Clarabel), as its ``gcs_trajectory_optimization_test.cc``
+reports them (``docs/algorithms/gcs_trajopt.md`` §8)."""
 
 
 def simple_env_2d() -> tuple[list[HPolyhedron], np.ndarray, np.ndarray]:
@@ -79,11 +81,12 @@ def synthetic_region_chain(
     """A random branching chain of overlapping polytopes in ``[-limit, limit]^dim``.
 
     Each branch walks in a persistent direction (two random axes, with noise; reflected at the limits): region
-    ``k`` is a box of random half-widths around a centre ``step`` away from its parent's centre (the previous region,
-    or with ``branch_probability`` a random earlier one, which starts a new branch in a new direction), with
-    ``num_cuts`` random corner cuts; each region is redrawn until it overlaps its parent with a positive Chebyshev
-    radius. Regions two steps apart rarely overlap, so the overlap graph is sparse, with loops where branches
-    cross. The start is the first centre and the goal the centre farthest (in tree hops) from it.
+    ``k`` is a box of random half-widths around a centre ``step`` away from its parent's centre (the previous
+    region, or with ``branch_probability`` a random earlier one, which starts a new branch in a new
+    direction), with ``num_cuts`` random corner cuts; each region is redrawn until it overlaps its parent with
+    a positive Chebyshev radius. Regions two steps apart rarely overlap, so the overlap graph is sparse, with
+    loops where branches cross. The start is the first centre and the goal the centre farthest (in tree hops)
+    from it.
 
     Returns
     -------
@@ -91,7 +94,8 @@ def synthetic_region_chain(
     start, goal : numpy.ndarray, shape (dim,)
     """
     if dim < 1 or num_regions < 2:
-        raise InvalidInputError(f"synthetic_region_chain: need dim >= 1 and num_regions >= 2, got {dim}, {num_regions}")
+        raise InvalidInputError(
+            f"synthetic_region_chain: need dim >= 1 and num_regions >= 2, got {dim}, {num_regions}")
     gen = as_rng(rng)
 
     def new_direction() -> np.ndarray:
@@ -143,12 +147,13 @@ def random_box_corridor(
     half_width: tuple[float, float] = (0.3, 0.8),
     step: tuple[float, float] = (0.5, 1.0),
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """A chain of overlapping axis-aligned boxes: box 0 centred at the origin, each next centre a random step away.
+    """A chain of overlapping axis-aligned boxes: box 0 centred at the origin, each next centre a random step
+    away.
 
-    The walk keeps a persistent direction (a unit vector redrawn with noise at each step); a step is shortened until
-    the new box overlaps its predecessor with a positive margin on every axis. Boxes several steps apart usually
-    overlap too, so the overlap graph is dense and many region paths share the optimal trajectory. The start is the
-    origin, the goal a uniform point of the last box.
+    The walk keeps a persistent direction (a unit vector redrawn with noise at each step); a step is shortened
+    until the new box overlaps its predecessor with a positive margin on every axis. Boxes several steps apart
+    usually overlap too, so the overlap graph is dense and many region paths share the optimal trajectory. The
+    start is the origin, the goal a uniform point of the last box.
 
     Returns
     -------
@@ -157,7 +162,8 @@ def random_box_corridor(
     start, goal : numpy.ndarray, shape (dim,)
     """
     if num_boxes < 2 or dim < 1:
-        raise InvalidInputError(f"random_box_corridor: need num_boxes >= 2 and dim >= 1, got {num_boxes}, {dim}")
+        raise InvalidInputError(
+            f"random_box_corridor: need num_boxes >= 2 and dim >= 1, got {num_boxes}, {dim}")
     gen = as_rng(rng)
     hw = [gen.uniform(*half_width, dim)]
     centers = [np.zeros(dim)]
@@ -178,15 +184,34 @@ def random_box_corridor(
     return lower, upper, np.zeros(dim), goal
 
 
-_CORRIDOR_3D_LOWER = [[-0.6125477333023335, -0.7486069004847877, -0.6878428451225967], [0.529993230828121, -0.736776722698131, -0.30263265228278735], [0.28154165890771055, -0.5339674764218604, -0.9357284570621165], [-0.5650139635449657, -0.5225381529413233, -1.0364863731314364], [-0.9353293114350998, 0.1397300850992409, -1.0953018583730412], [-0.5452335188357029, 0.45595502777719515, -2.068225429341905], [-1.1076662676931806, 0.2786166345704323, -1.9950586398680346], [-1.4044392555518876, 0.27900222140636055, -1.1574275246419108]]
-_CORRIDOR_3D_UPPER = [[0.6125477333023335, 0.7486069004847877, 0.6878428451225967], [1.4301595157393463, 0.736776722698131, 0.30263265228278735], [1.6786110876597569, 0.5339674764218604, -0.03269603024280304], [0.2898556241091589, 0.5225381529413233, 0.06806188582651679], [0.660170971999293, 1.532392004312994, 0.12687737106812152], [0.27007517939989606, 1.2161670616350397, -0.8556858250688746], [-0.4719859889195845, 1.3935054548418027, -0.9288526145427454], [-0.17521300106087734, 1.3931198680058743, -0.06055408924840644]]
+_CORRIDOR_3D_LOWER = [
+    [-0.6125477333023335, -0.7486069004847877, -0.6878428451225967],
+    [0.529993230828121, -0.736776722698131, -0.30263265228278735],
+    [0.28154165890771055, -0.5339674764218604, -0.9357284570621165],
+    [-0.5650139635449657, -0.5225381529413233, -1.0364863731314364],
+    [-0.9353293114350998, 0.1397300850992409, -1.0953018583730412],
+    [-0.5452335188357029, 0.45595502777719515, -2.068225429341905],
+    [-1.1076662676931806, 0.2786166345704323, -1.9950586398680346],
+    [-1.4044392555518876, 0.27900222140636055, -1.1574275246419108],
+]
+_CORRIDOR_3D_UPPER = [
+    [0.6125477333023335, 0.7486069004847877, 0.6878428451225967],
+    [1.4301595157393463, 0.736776722698131, 0.30263265228278735],
+    [1.6786110876597569, 0.5339674764218604, -0.03269603024280304],
+    [0.2898556241091589, 0.5225381529413233, 0.06806188582651679],
+    [0.660170971999293, 1.532392004312994, 0.12687737106812152],
+    [0.27007517939989606, 1.2161670616350397, -0.8556858250688746],
+    [-0.4719859889195845, 1.3935054548418027, -0.9288526145427454],
+    [-0.17521300106087734, 1.3931198680058743, -0.06055408924840644],
+]
 _CORRIDOR_3D_GOAL = [-0.7898261283063825, 0.8360610447061174, -0.6089908069451586]
 CORRIDOR_3D_DRAKE_COST = 2.137480726894855
-"""Drake's ``SolvePath`` cost on :func:`corridor_3d_boxes` (order 3, ``h_min = 1e-6``, ``|v| <= 1``, L + T)."""
+"""Drake's ``SolvePath`` cost on :func:`corridor_3d_boxes` (order 3, ``h_min = 1e-6``, ``|v| <= 1``,
+L + T)."""
 
 
 def corridor_3d_boxes() -> tuple[list[HPolyhedron], np.ndarray, np.ndarray]:
-    """The issue-13 regression corridor (``tests/data/gcs_corridor3d_boxes.npz``): 8 overlapping 3-D boxes, start at
-    the origin; many region paths are optimal (see ``docs/algorithms/gcs_trajopt.md`` §5)."""
+    """The rounding regression corridor (``tests/data/gcs_corridor3d_boxes.npz``): 8 overlapping 3-D boxes,
+    start at the origin; many region paths are optimal (see ``docs/algorithms/gcs_trajopt.md`` §5)."""
     regions = [HPolyhedron.from_box(lo, hi) for lo, hi in zip(_CORRIDOR_3D_LOWER, _CORRIDOR_3D_UPPER)]
     return regions, np.zeros(3), np.array(_CORRIDOR_3D_GOAL)

@@ -1,15 +1,15 @@
 """Graph preprocessing for GCS: drop edges that no simple ``s``-``t`` path can use.
 
-Marcucci et al. 2023, Appendix A.2 (Drake's ``GraphOfConvexSetsOptions.preprocessing``). Edge ``(u, v)`` is kept
-iff the LP below is feasible: flows ``f, g in [0, 1]^E``, ``f`` carries one unit from ``s`` to ``u`` and ``g`` one
-unit from ``v`` to ``t`` (conservation elsewhere), and at every vertex ``w``
-``sum_in f_w + sum_in g_w <= 1`` with equality to ``0`` at ``w = v`` (so the two pieces plus ``(u, v)`` can form a
-simple path). The LP is a relaxation, so the test is conservative: some useless edges may survive; no useful edge is
-removed. First the edges outside the set reachable from ``s`` and co-reachable from ``t`` are dropped by two
-breadth-first searches (cheap and exact).
+Marcucci et al. 2023, Appendix A.2 (Drake's ``GraphOfConvexSetsOptions.preprocessing``). Edge ``(u, v)`` is
+kept iff the LP below is feasible: flows ``f, g in [0, 1]^E``, ``f`` carries one unit from ``s`` to ``u`` and
+``g`` one unit from ``v`` to ``t`` (conservation elsewhere), and at every vertex ``w``
+``sum_in f_w + sum_in g_w <= 1`` with equality to ``0`` at ``w = v`` (so the two pieces plus ``(u, v)`` can
+form a simple path). The LP is a relaxation, so the test is conservative: some useless edges may survive; no
+useful edge is removed. First the edges outside the set reachable from ``s`` and co-reachable from ``t`` are
+dropped by two breadth-first searches (cheap and exact).
 
-All LPs share one constraint matrix; only a few row bounds change per edge, so the model is passed to HiGHS once
-and re-solved warm (``highspy``); other LP solvers go through :func:`scipy.optimize.linprog`.
+All LPs share one constraint matrix; only a few row bounds change per edge, so the model is passed to HiGHS
+once and re-solved warm (``highspy``); other LP solvers go through :func:`scipy.optimize.linprog`.
 """
 
 from __future__ import annotations
@@ -49,7 +49,8 @@ class PreprocessingResult:
 
 
 def reachable_edges(edges: Sequence[tuple[int, int]]) -> list[tuple[int, int]]:
-    """Edges ``(u, v)`` with ``u`` reachable from ``SOURCE`` and ``TARGET`` reachable from ``v``; none into ``s``."""
+    """Edges ``(u, v)`` with ``u`` reachable from ``SOURCE`` and ``TARGET`` reachable from ``v``; none into
+    ``s``."""
     import networkx as nx
 
     G = nx.DiGraph()
@@ -86,8 +87,8 @@ def preprocess_edges(edges: Sequence[tuple[int, int]], *, solver: str = "highs")
     tl = np.array([idx[u] for u, _ in kept])
     hd = np.array([idx[v] for _, v in kept])
     e = np.arange(E)
-    Inc = sp.csr_matrix((np.ones(E), (hd, e)), shape=(nV, E)) - sp.csr_matrix((np.ones(E), (tl, e)), shape=(nV, E))
     In = sp.csr_matrix((np.ones(E), (hd, e)), shape=(nV, E))
+    Inc = In - sp.csr_matrix((np.ones(E), (tl, e)), shape=(nV, E))
     Z = sp.csr_matrix((nV, E))
     # rows: [f conservation (nV); g conservation (nV); capacity (nV)], columns [f (E); g (E)]
     A = sp.vstack([sp.hstack([Inc, Z]), sp.hstack([Z, Inc]), sp.hstack([In, In])], format="csc")
@@ -117,7 +118,8 @@ def preprocess_edges(edges: Sequence[tuple[int, int]], *, solver: str = "highs")
             eq = rlo == rhi
             ub = ~eq & np.isfinite(rhi)
             res = scipy.optimize.linprog(
-                np.zeros(2 * E), A_ub=A[ub], b_ub=rhi[ub], A_eq=A[eq], b_eq=rhi[eq], bounds=(0, 1), method=solver
+                np.zeros(2 * E), A_ub=A[ub], b_ub=rhi[ub], A_eq=A[eq], b_eq=rhi[eq], bounds=(0, 1),
+                method=solver,
             )
             if res.status == 2:
                 keep[k] = False
@@ -158,7 +160,8 @@ def _run_highspy(A: sp.csc_matrix, E: int, bounds_for, tl, hd) -> np.ndarray:
     rows = np.arange(A.shape[0], dtype=np.int32)
     for k in range(E):
         rlo, rhi = bounds_for(int(tl[k]), int(hd[k]))
-        h.changeRowsBounds(rows.size, rows, np.where(np.isfinite(rlo), rlo, -inf), np.where(np.isfinite(rhi), rhi, inf))
+        h.changeRowsBounds(rows.size, rows, np.where(np.isfinite(rlo), rlo, -inf),
+                           np.where(np.isfinite(rhi), rhi, inf))
         h.run()
         st = h.getModelStatus()
         if st == highspy.HighsModelStatus.kInfeasible:

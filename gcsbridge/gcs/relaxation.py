@@ -6,18 +6,18 @@ optimization", Sec. 4–5): region ``R_i = {q : A_i q <= b_i}`` becomes vertex `
 
     X_i = {x : A_i p_k <= b_i (k = 0..N),  h_min <= h <= h_max,  lb h <= N (p_{k+1} - p_k) <= ub h}
 
-written once as the sparse matrix inequality ``H_i x <= g_i`` (:func:`vertex_set_matrix`). The source ``s`` and
-target ``t`` are the fixed points ``q_s``, ``q_g``; edge ``s -> i`` exists for every region containing ``q_s`` and
-edge ``i -> t`` for every region containing ``q_g``.
+written once as the sparse matrix inequality ``H_i x <= g_i`` (:func:`vertex_set_matrix`). The source ``s``
+and target ``t`` are the fixed points ``q_s``, ``q_g``; edge ``s -> i`` exists for every region containing
+``q_s`` and edge ``i -> t`` for every region containing ``q_g``.
 
 Convex relaxation (Marcucci et al. 2023; Drake's ``SolveShortestPath`` with ``convex_relaxation``): per
 edge ``e = (u, v)`` a flow ``phi_e in [0, 1]`` and perspective copies ``y_e`` (of ``x_u``) and ``z_e`` (of
 ``x_v``):
 
-* perspective sets:        ``H_u y_e <= phi_e g_u``,  ``H_v^set z_e <= phi_e g_v^set`` (the velocity rows of the
-  head copy are implied for the flow through ``v`` by its outgoing copies)
-* edge constraints:        ``last(y_e) = first(z_e)`` (position, and path derivatives up to ``continuity_order``),
-  ``first(z_e) = phi_e q_s`` on source edges, ``last(y_e) = phi_e q_g`` on target edges
+* perspective sets:        ``H_u y_e <= phi_e g_u``,  ``H_v^set z_e <= phi_e g_v^set`` (the velocity rows of
+  the head copy are implied for the flow through ``v`` by its outgoing copies)
+* edge constraints:        ``last(y_e) = first(z_e)`` (position, and path derivatives up to
+  ``continuity_order``), ``first(z_e) = phi_e q_s`` on source edges, ``last(y_e) = phi_e q_g`` on target edges
 * flow conservation:       ``sum_out phi - sum_in phi = [v = s] - [v = t]``; degree ``sum_in phi_v <= 1``
 * spatial conservation:    ``sum_in z_e = sum_out y_e`` at every region vertex
 * two-cycle cuts (u <-> w): ``sum_out phi_u - phi_uw - phi_wu >= 0`` and
@@ -25,10 +25,10 @@ edge ``e = (u, v)`` a flow ``phi_e in [0, 1]`` and perspective copies ``y_e`` (o
 * objective:               ``sum_e c~(y_e, phi_e)`` with the perspective of the vertex cost of ``u``:
   ``a sum_k ||Δy_k|| + b y_h`` (+ energy ``w sum_k ||Δy_k||^2 / phi_e`` as a rotated cone).
 
-With ``phi`` boolean the same program is the exact mixed-integer formulation. Every group of constraints above is
-one block of sparse rows of the conic standard form (:mod:`gcsbridge.gcs.conic`, no modelling layer, no Python loop
-over vertices or edges), and ``q_s``, ``q_g`` are parameters written into the stored matrix, so a second query on
-the same map and the same source/target regions re-uses the built program.
+With ``phi`` boolean the same program is the exact mixed-integer formulation. Every group of constraints above
+is one block of sparse rows of the conic standard form (:mod:`gcsbridge.gcs.conic`, no modelling layer, no
+Python loop over vertices or edges), and ``q_s``, ``q_g`` are parameters written into the stored matrix, so a
+second query on the same map and the same source/target regions re-uses the built program.
 """
 
 from __future__ import annotations
@@ -78,9 +78,10 @@ def vertex_set_matrix(
     """The vertex set ``X_i`` as ``H x <= g`` for ``x = (p_0, ..., p_N, h)``.
 
     Rows, in order: ``(I_{N+1} ⊗ A_i) p <= 1 ⊗ b_i`` (every control point in the region), ``h <= h_max``,
-    ``-h <= -h_min``, and the velocity bounds of Drake's ``AddVelocityBounds``: for every derivative control point
-    ``N (p_{k+1} - p_k) - ub h <= 0`` and ``-N (p_{k+1} - p_k) + lb h <= 0`` (only finite bounds). All rows
-    except the region rows and the ``h`` bounds are homogeneous, so the perspective ``H y <= phi g`` is exact.
+    ``-h <= -h_min``, and the velocity bounds of Drake's ``AddVelocityBounds``: for every derivative control
+    point ``N (p_{k+1} - p_k) - ub h <= 0`` and ``-N (p_{k+1} - p_k) + lb h <= 0`` (only finite bounds). All
+    rows except the region rows and the ``h`` bounds are homogeneous, so the perspective ``H y <= phi g`` is
+    exact.
 
     Parameters
     ----------
@@ -136,7 +137,8 @@ def vertex_set_matrix(
 
 @dataclasses.dataclass(frozen=True)
 class Formulation:
-    """Everything about the vertices that does not depend on the graph: per-region ``(H_i, g_i)`` and cost data.
+    """Everything about the vertices that does not depend on the graph: per-region ``(H_i, g_i)`` and cost
+    data.
 
     Attributes
     ----------
@@ -147,7 +149,8 @@ class Formulation:
     path_length_weight, time_weight, energy_weight : float
         ``a``, ``b`` and the energy weight ``w`` (already squared when Drake's quirk is requested).
     continuity_order : int
-        Path derivatives ``r^(d)``, ``d = 1..continuity_order``, are continuous across edges (position always).
+        Path derivatives ``r^(d)``, ``d = 1..continuity_order``, are continuous across edges (position
+        always).
     num_set_rows : tuple of int
         Per region, how many leading rows of ``H_i`` describe ``R_i^(N+1) x [h_min, h_max]`` (the rest are the
         homogeneous velocity rows). The two-cycle cuts use only these rows, as Drake does.
@@ -177,9 +180,10 @@ class Formulation:
 
     # ---- small selector matrices, all (rows, dx), built once per formulation
     def cached(self, key, build):
-        """``build()`` memoized under ``key``: on this (immutable) formulation, or, for the matrices that depend only
-        on the dimensions and cost weights (selectors, restriction templates; ``key[0] != "H_coo"``), in a small
-        module-level cache shared by all formulations with the same signature (a new map costs no rebuild)."""
+        """``build()`` memoized under ``key``: on this (immutable) formulation, or, for the matrices that
+        depend only on the dimensions and cost weights (selectors, restriction templates;
+        ``key[0] != "H_coo"``), in a small module-level cache shared by all formulations with the same
+        signature (a new map costs no rebuild)."""
         if key[0] == "H_coo":
             cache = self.__dict__.setdefault("_cache", {})
         else:
@@ -203,7 +207,10 @@ class Formulation:
 
     def first(self, d: int = 0) -> sp.csr_matrix:
         """First control point of ``r^(d)``, shape ``(n, dx)``."""
-        return self.cached(("first", d), lambda: self._pad(derivative_matrix(self.order, self.dim, d)[: self.dim]))
+        def build():
+            return self._pad(derivative_matrix(self.order, self.dim, d)[: self.dim])
+
+        return self.cached(("first", d), build)
 
     def last(self, d: int = 0) -> sp.csr_matrix:
         """Last control point of ``r^(d)``, shape ``(n, dx)``."""
@@ -220,8 +227,8 @@ class Formulation:
             sp.vstack([self.first(d) for d in range(self.continuity_order + 1)], format="csr")))
 
     def coo(self, name: str, *args) -> Coo:
-        """Cached triplets of :meth:`diff` (``"diff"``), :meth:`first` / :meth:`last` (``"first", d``) or of the
-        two halves of :meth:`continuity` (``"L"``, ``"F"``)."""
+        """Cached triplets of :meth:`diff` (``"diff"``), :meth:`first` / :meth:`last` (``"first", d``) or of
+        the two halves of :meth:`continuity` (``"L"``, ``"F"``)."""
         def build():
             if name in ("L", "F"):
                 return coo(self.continuity()[0 if name == "L" else 1])
@@ -257,7 +264,8 @@ class Formulation:
 
 def add_vertex_costs(builder: ConicBuilder, form: Formulation, y_off: int, num: int,
                      phi_off: int | None = None) -> None:
-    """Objective ``sum_e c(y_e)`` of ``num`` stacked vertex copies at ``x[y_off:]`` (perspective when ``phi_off``).
+    """Objective ``sum_e c(y_e)`` of ``num`` stacked vertex copies at ``x[y_off:]`` (perspective when
+    ``phi_off``).
 
     The vertex cost ``c(x) = a sum_k ||p_{k+1} - p_k|| + b h + w sum_k ||p_{k+1} - p_k||^2`` term by term:
     :func:`_add_time_cost`, :func:`_add_path_length_cost`, :func:`_add_energy_cost`. Length and time are
@@ -329,11 +337,11 @@ def _add_energy_cost(builder: ConicBuilder, form: Formulation, D: Coo, y_off: in
 class EdgeLayout:
     """The edge order of a :class:`GcsConvexProgram` and where each edge's copies live.
 
-    Edges are sorted into region->region (``nR``), region->target (``nT``) and source->region (``nS``), in this
-    order: ``phi`` indices ``0..nR-1``, ``nR..nR+nT-1``, ``nR+nT..E-1``. An edge with a tail region (the first
-    ``Ey = nR + nT``) has a tail copy ``y_e``, row ``k`` of ``Y`` for ``phi`` index ``k``; an edge with a head
-    region (region->region and source edges, ``Ez = nR + nS``) has a head copy ``z_e``, in that order, whose
-    ``phi`` indices are :attr:`z_phi`.
+    Edges are sorted into region->region (``nR``), region->target (``nT``) and source->region (``nS``), in
+    this order: ``phi`` indices ``0..nR-1``, ``nR..nR+nT-1``, ``nR+nT..E-1``. An edge with a tail region (the
+    first ``Ey = nR + nT``) has a tail copy ``y_e``, row ``k`` of ``Y`` for ``phi`` index ``k``; an edge with
+    a head region (region->region and source edges, ``Ez = nR + nS``) has a head copy ``z_e``, in that order,
+    whose ``phi`` indices are :attr:`z_phi`.
 
     Attributes
     ----------
@@ -392,9 +400,9 @@ class EdgeLayout:
         return sel(self.heads[mh], e[mh], (self.V, self.E))
 
     def two_cycles(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Both directions of a region pair: per ordered pair ``(u, w)`` whose reverse exists, the region ``u``,
-        the index of ``u -> w`` and the index of ``w -> u`` (region->region edges come first, so an index is both
-        a ``phi`` index and a row of ``Y`` / ``Z``)."""
+        """Both directions of a region pair: per ordered pair ``(u, w)`` whose reverse exists, the region
+        ``u``, the index of ``u -> w`` and the index of ``w -> u`` (region->region edges come first, so an
+        index is both a ``phi`` index and a row of ``Y`` / ``Z``)."""
         R = self.edges[: self.nR]
         pos = {e: k for k, e in enumerate(R)}
         cut_u, cut_a, cut_b = [], [], []
@@ -444,12 +452,13 @@ class RelaxationSolution:
 class GcsConvexProgram:
     """The relaxed (or exact, ``integer=True``) GCS program for a fixed edge list, built once in conic form.
 
-    The constructor reads as the program's constraint groups, one method each (``docs/algorithms/gcs_trajopt.md``
-    §3 has the same table): variables (:meth:`_add_variables`), ``0 <= phi <= 1`` (:meth:`_add_flow_bounds`),
-    perspective vertex sets (:meth:`_add_perspective_sets`), edge continuity (:meth:`_add_edge_continuity`),
-    source and target points (:meth:`_add_endpoints`), flow conservation and degree
-    (:meth:`_add_flow_conservation`), spatial conservation (:meth:`_add_spatial_conservation`), two-cycle cuts
-    (:meth:`_add_two_cycle_cuts`) and the perspective vertex costs (:func:`add_vertex_costs`).
+    The constructor reads as the program's constraint groups, one method each
+    (``docs/algorithms/gcs_trajopt.md`` §3 has the same table): variables (:meth:`_add_variables`),
+    ``0 <= phi <= 1`` (:meth:`_add_flow_bounds`), perspective vertex sets (:meth:`_add_perspective_sets`),
+    edge continuity (:meth:`_add_edge_continuity`), source and target points (:meth:`_add_endpoints`), flow
+    conservation and degree (:meth:`_add_flow_conservation`), spatial conservation
+    (:meth:`_add_spatial_conservation`), two-cycle cuts (:meth:`_add_two_cycle_cuts`) and the perspective
+    vertex costs (:func:`add_vertex_costs`).
 
     Parameters
     ----------
@@ -461,9 +470,9 @@ class GcsConvexProgram:
 
     Notes
     -----
-    The program is assembled as sparse matrices (:class:`~gcsbridge.gcs.conic.ConicBuilder`); ``q_s`` and ``q_g``
-    enter only as coefficients of ``phi`` on the source / target edges, written into the stored matrix by
-    :meth:`solve`, so re-solving for new endpoints that lie in the same regions rebuilds nothing.
+    The program is assembled as sparse matrices (:class:`~gcsbridge.gcs.conic.ConicBuilder`); ``q_s`` and
+    ``q_g`` enter only as coefficients of ``phi`` on the source / target edges, written into the stored matrix
+    by :meth:`solve`, so re-solving for new endpoints that lie in the same regions rebuilds nothing.
     """
 
     def __init__(self, form: Formulation, edges: Sequence[tuple[int, int]], *, integer: bool = False) -> None:
@@ -481,7 +490,8 @@ class GcsConvexProgram:
         self._add_flow_conservation(bld)
         self._add_spatial_conservation(bld)
         self.num_two_cycle_cuts = self._add_two_cycle_cuts(bld)
-        add_vertex_costs(bld, form, self._y_off, self.layout.Ey, self._phi_off if form.energy_weight else None)
+        add_vertex_costs(bld, form, self._y_off, self.layout.Ey,
+                         self._phi_off if form.energy_weight else None)
         self.program = bld.build()
         self.num_constraints = self.program.num_rows
         self.build_seconds = time.perf_counter() - t0
@@ -490,8 +500,8 @@ class GcsConvexProgram:
 
     # ---- constraint groups, in the order of their rows (within each cone)
     def _add_variables(self, bld: ConicBuilder) -> None:
-        """Variables ``phi_e`` (boolean for the MICP), ``Y = [y_e]`` and ``Z = [z_e]`` (edge-major, ``dx`` each),
-        and ``W_v`` (``dx`` per region, the spatial flow ``sum_out y_e`` out of ``v``)."""
+        """Variables ``phi_e`` (boolean for the MICP), ``Y = [y_e]`` and ``Z = [z_e]`` (edge-major, ``dx``
+        each), and ``W_v`` (``dx`` per region, the spatial flow ``sum_out y_e`` out of ``v``)."""
         lay, dx = self.layout, self.form.dx
         self._phi_off = bld.variable(lay.E, boolean=self.integer)
         self._y_off = bld.variable(lay.Ey * dx)
@@ -505,13 +515,13 @@ class GcsConvexProgram:
         bld.le([(eye(E), self._phi_off)], np.ones(E), rows=E)
 
     def _add_perspective_sets(self, bld: ConicBuilder) -> None:
-        """Containment of the control points under the perspective: ``H_u y_e <= phi_e g_u`` on every tail copy
-        (all rows of ``X_u``: control points in ``R_u``, ``h_min phi_e <= y_h <= h_max phi_e``, the homogeneous
-        velocity rows) and ``H_v^set z_e <= phi_e g_v^set`` on every head copy (only the set rows of
-        ``X_v = R_v^(N+1) x [h_min, h_max]``).
+        """Containment of the control points under the perspective: ``H_u y_e <= phi_e g_u`` on every tail
+        copy (all rows of ``X_u``: control points in ``R_u``, ``h_min phi_e <= y_h <= h_max phi_e``, the
+        homogeneous velocity rows) and ``H_v^set z_e <= phi_e g_v^set`` on every head copy (only the set rows
+        of ``X_v = R_v^(N+1) x [h_min, h_max]``).
 
-        The velocity rows hold for all flow through ``v`` already, because every unit of flow that enters ``v``
-        leaves it by an outgoing copy ``y_e`` (as in Drake)."""
+        The velocity rows hold for all flow through ``v`` already, because every unit of flow that enters
+        ``v`` leaves it by an outgoing copy ``y_e`` (as in Drake)."""
         lay = self.layout
         self._perspective_rows(bld, lay.tails[: lay.Ey], np.arange(lay.Ey), self._y_off, only_set=False)
         self._perspective_rows(bld, lay.heads[lay.z_phi], lay.z_phi, self._z_off, only_set=True)
@@ -531,9 +541,10 @@ class GcsConvexProgram:
         bld.le([(Hb, off), (-G, self._phi_off)], rows=rows.size)
 
     def _add_edge_continuity(self, bld: ConicBuilder) -> None:
-        """Edge constraints on region->region edges: ``L y_e = F z_e``, i.e. ``last(y_e) = first(z_e)`` for the
-        position and for the path derivatives ``r^(d)``, ``d = 1..continuity_order`` (:meth:`Formulation.continuity`;
-        the constraint is linear and homogeneous, so it is its own perspective)."""
+        """Edge constraints on region->region edges: ``L y_e = F z_e``, i.e. ``last(y_e) = first(z_e)`` for
+        the position and for the path derivatives ``r^(d)``, ``d = 1..continuity_order``
+        (:meth:`Formulation.continuity`; the constraint is linear and homogeneous, so it is its own
+        perspective)."""
         nR, Ey, Ez = self.layout.nR, self.layout.Ey, self.layout.Ez
         if not nR:
             return
@@ -543,16 +554,18 @@ class GcsConvexProgram:
         bld.eq([(SelY, self._y_off), (-SelZ, self._z_off)], rows=SelY.shape[0])
 
     def _add_endpoints(self, bld: ConicBuilder) -> None:
-        """Start and goal: ``first(z_e) = phi_e q_s`` on source edges, ``last(y_e) = phi_e q_g`` on target edges.
+        """Start and goal: ``first(z_e) = phi_e q_s`` on source edges, ``last(y_e) = phi_e q_g`` on target
+        edges.
 
-        ``q_s`` and ``q_g`` are the parameters ``"q_start"``, ``"q_goal"``: coefficients of ``phi_e`` written into
-        the stored matrix at solve time."""
+        ``q_s`` and ``q_g`` are the parameters ``"q_start"``, ``"q_goal"``: coefficients of ``phi_e`` written
+        into the stored matrix at solve time."""
         lay, n, PHI = self.layout, self.form.dim, self._phi_off
         nR, nT, nS = lay.nR, lay.nT, lay.nS
         if nS:
             j = np.arange(nS)
             Fs = kron(sel(j, nR + j, (nS, lay.Ez)), self.form.coo("first", 0))
-            pa = [(jj * n + k, PHI + nR + nT + jj, ("q_start", k, -1.0)) for jj in range(nS) for k in range(n)]
+            pa = [(jj * n + k, PHI + nR + nT + jj, ("q_start", k, -1.0))
+                  for jj in range(nS) for k in range(n)]
             bld.eq([(Fs, self._z_off)], rows=nS * n, param_a=pa)
         if nT:
             j = np.arange(nT)
@@ -561,9 +574,10 @@ class GcsConvexProgram:
             bld.eq([(Lt, self._y_off)], rows=nT * n, param_a=pa)
 
     def _add_flow_conservation(self, bld: ConicBuilder) -> None:
-        """Flow conservation and degree constraints: one unit leaves ``s`` (``sum_{e out of s} phi_e = 1``) and
-        one enters ``t``; ``sum_in phi - sum_out phi = 0`` at every region; ``sum_in phi <= 1`` (each region is
-        visited at most once). Without a source (or target) edge the first row reads ``0 = 1``: infeasible."""
+        """Flow conservation and degree constraints: one unit leaves ``s`` (``sum_{e out of s} phi_e = 1``)
+        and one enters ``t``; ``sum_in phi - sum_out phi = 0`` at every region; ``sum_in phi <= 1`` (each
+        region is visited at most once). Without a source (or target) edge the first row reads ``0 = 1``:
+        infeasible."""
         lay, PHI = self.layout, self._phi_off
         nR, nT, nS, E, V = lay.nR, lay.nT, lay.nS, lay.E, lay.V
         bld.eq([(sel(np.zeros(nS), nR + nT + np.arange(nS), (1, E)), PHI)], 1.0, rows=1)
@@ -581,20 +595,21 @@ class GcsConvexProgram:
         V, Ey, Ez = lay.V, lay.Ey, lay.Ez
         Iy = eye(dx)
         IW = eye(V * dx)
-        bld.eq([(kron(sel(lay.tails[:Ey], np.arange(Ey), (V, Ey)), Iy), self._y_off), (-IW, self._w_off)],
-               rows=V * dx)
-        bld.eq([(kron(sel(lay.heads[lay.z_phi], np.arange(Ez), (V, Ez)), Iy), self._z_off), (-IW, self._w_off)],
-               rows=V * dx)
+        out_y = kron(sel(lay.tails[:Ey], np.arange(Ey), (V, Ey)), Iy)  # sum of the y_e leaving each region
+        in_z = kron(sel(lay.heads[lay.z_phi], np.arange(Ez), (V, Ez)), Iy)  # sum of the z_e entering it
+        bld.eq([(out_y, self._y_off), (-IW, self._w_off)], rows=V * dx)
+        bld.eq([(in_z, self._z_off), (-IW, self._w_off)], rows=V * dx)
 
     def _add_two_cycle_cuts(self, bld: ConicBuilder) -> int:
-        """Two-cycle cuts for every pair ``u <-> w`` with both directions present, with ``psi_v = sum_out phi_e``
+        """Two-cycle cuts for every pair ``u <-> w`` with both directions present, with
+        ``psi_v = sum_out phi_e``
         (own variables, like ``W_v``)::
 
             psi_u - phi_uw - phi_wu >= 0,    H_u^set (W_u - y_uw - z_wu) <= (psi_u - phi_uw - phi_wu) g_u^set
 
         (the flow through ``u`` that uses neither direction of the pair, and its spatial part, lie in the
-        perspective of ``X_u``; only the set rows, as in Drake). Added to the relaxation only; returns the number
-        of cuts (also for the MICP, which does not need them)."""
+        perspective of ``X_u``; only the set rows, as in Drake). Added to the relaxation only; returns the
+        number of cuts (also for the MICP, which does not need them)."""
         lay, form, dx = self.layout, self.form, self.form.dx
         V, E, Ey, Ez = lay.V, lay.E, lay.Ey, lay.Ez
         cu, ca, cb = lay.two_cycles()  # cut k: region u, phi/y index of u -> w, phi/z index of w -> u
@@ -627,15 +642,17 @@ class GcsConvexProgram:
                      vals=np.concatenate([gv, gv])), PHI)], rows=Rn)
         return C
 
-    def solve(self, q_start: np.ndarray, q_goal: np.ndarray, *, solver: str, solver_options=None) -> RelaxationSolution:
-        """Write ``q_s``, ``q_g`` into the program and solve it (Clarabel directly, other solvers through CVXPY)."""
+    def solve(self, q_start: np.ndarray, q_goal: np.ndarray, *, solver: str,
+              solver_options=None) -> RelaxationSolution:
+        """Write ``q_s``, ``q_g`` into the program and solve it (Clarabel directly, other solvers through
+        CVXPY)."""
         params = {"q_start": np.asarray(q_start, dtype=float), "q_goal": np.asarray(q_goal, dtype=float)}
         res = self.program.solve(solver, solver_options, params)
         self.compiled = True
         self.last_compile_seconds = res.setup_seconds
         if not res.ok:
-            return RelaxationSolution(res.status, float("nan"), None, None, None, res.solve_seconds, res.message,
-                                      res.solver)
+            return RelaxationSolution(res.status, float("nan"), None, None, None, res.solve_seconds,
+                                      res.message, res.solver)
         dx, lay = self.form.dx, self.layout
         x = res.x
         phi = np.clip(x[self._phi_off : self._phi_off + lay.E], 0.0, 1.0)

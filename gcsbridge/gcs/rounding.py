@@ -1,11 +1,12 @@
 """Rounding the GCS relaxation: candidate paths from the flows, and the convex restriction on each path.
 
-Marcucci et al. 2023, Sec. 4.2 ("randomized rounding") as in Drake's ``SolveShortestPath``: repeated depth-first
-searches from ``s`` that pick each next edge with probability proportional to its flow ``phi_e`` (edges with
-``phi_e <= flow_tolerance`` or into an already visited vertex are skipped); dead ends are popped. The candidate set
-always starts with the greedy largest-flow path (:func:`max_flow_path`, Drake's ``GetSolutionPath``). Each distinct
-``s``-``t`` path then gets its *convex restriction*, the trajectory program with the region sequence fixed (a
-small SOCP), solved on its own (:func:`solve_convex_restrictions`); the cheapest is the rounded solution.
+Marcucci et al. 2023, Sec. 4.2 ("randomized rounding") as in Drake's ``SolveShortestPath``: repeated
+depth-first searches from ``s`` that pick each next edge with probability proportional to its flow ``phi_e``
+(edges with ``phi_e <= flow_tolerance`` or into an already visited vertex are skipped); dead ends are popped.
+The candidate set always starts with the greedy largest-flow path (:func:`max_flow_path`, Drake's
+``GetSolutionPath``). Each distinct ``s``-``t`` path then gets its *convex restriction*, the trajectory
+program with the region sequence fixed (a small SOCP), solved on its own (:func:`solve_convex_restrictions`);
+the cheapest is the rounded solution.
 
 Why the candidate set matters (``docs/algorithms/gcs_trajopt.md`` §5, the corridor of
 ``tests/data/gcs_corridor3d_boxes.npz``): when many region paths are optimal (a straight segment that runs
@@ -13,9 +14,9 @@ through the common intersection of several regions) and the time cost of an idle
 unit of flow, the relaxation's optimal flow is split over all optimal paths *and* over near-zero-cost
 circulations between overlapping regions. A flow-weighted random walk then mostly draws long detours through
 those circulations and can miss every optimal path, although the largest-flow path is optimal. Keeping the
-largest-flow path as a candidate, a fixed default seed, and solving every restriction on its own (exact per-path
-costs instead of one joint program solved to a tolerance on the sum) make the rounding deterministic and never
-worse than the largest-flow path.
+largest-flow path as a candidate, a fixed default seed, and solving every restriction on its own (exact
+per-path costs instead of one joint program solved to a tolerance on the sum) make the rounding deterministic
+and never worse than the largest-flow path.
 """
 
 from __future__ import annotations
@@ -31,8 +32,8 @@ from ..errors import InvalidInputError
 from .conic import ConicBuilder, ConicProgram, Coo, block_diag, hsum, kron, sel
 from .relaxation import SOURCE, TARGET, Formulation, add_vertex_costs
 
-__all__ = ["sample_paths", "max_flow_path", "cheapest_relaxed_path", "relaxed_edge_costs", "RestrictionSolution",
-           "restriction_program", "solve_convex_restrictions", "DEFAULT_ROUNDING_SEED"]
+__all__ = ["sample_paths", "max_flow_path", "cheapest_relaxed_path", "relaxed_edge_costs",
+           "RestrictionSolution", "restriction_program", "solve_convex_restrictions", "DEFAULT_ROUNDING_SEED"]
 
 _OK = ("optimal", "optimal_inaccurate")
 
@@ -45,8 +46,8 @@ DEFAULT_ROUNDING_SEED = 0
 def max_flow_path(edges: Sequence[tuple[int, int]], phi: np.ndarray) -> tuple[int, ...]:
     """Follow the largest outgoing flow from ``s`` without revisiting (Drake's ``GetSolutionPath``).
 
-    Ties are broken by the lower edge index. Returns the region sequence (``s`` and ``t`` removed), or ``()`` when the
-    greedy walk reaches a vertex whose every successor was visited.
+    Ties are broken by the lower edge index. Returns the region sequence (``s`` and ``t`` removed), or ``()``
+    when the greedy walk reaches a vertex whose every successor was visited.
     """
     out: dict[int, list[int]] = {}
     for k, (u, _) in enumerate(edges):
@@ -67,7 +68,8 @@ def max_flow_path(edges: Sequence[tuple[int, int]], phi: np.ndarray) -> tuple[in
 def relaxed_edge_costs(form: Formulation, Y: np.ndarray) -> np.ndarray:
     """``c(y_e)`` for every edge with a tail region (rows of ``Y`` that are not NaN), 0 for source edges.
 
-    Path length and time are 1-homogeneous, so ``c(y_e)`` is the perspective cost the relaxation pays on ``e``.
+    Path length and time are 1-homogeneous, so ``c(y_e)`` is the perspective cost the relaxation pays on
+    ``e``.
     """
     Y = np.asarray(Y, dtype=float)
     out = np.zeros(Y.shape[0])
@@ -79,16 +81,17 @@ def relaxed_edge_costs(form: Formulation, Y: np.ndarray) -> np.ndarray:
 
 def cheapest_relaxed_path(edges: Sequence[tuple[int, int]], phi: np.ndarray, edge_costs: np.ndarray,
                           flow_tolerance: float = 1e-5) -> tuple[int, ...]:
-    """Shortest ``s``-``t`` path when edge ``e`` costs the relaxation's cost per unit of flow, ``c~_e / phi_e``.
+    """Shortest ``s``-``t`` path when edge ``e`` costs the relaxation's cost per unit of flow,
+    ``c~_e / phi_e``.
 
     Only edges with ``phi_e > flow_tolerance`` are used (Dijkstra; the weights are nonnegative). When the
-    relaxation is tight, the flow is a mixture of optimal paths and each edge's unit cost is the average segment
-    cost of the paths through it, so this path is a second deterministic candidate beside :func:`max_flow_path`
-    that does not depend on how the flow happens to be split.
+    relaxation is tight, the flow is a mixture of optimal paths and each edge's unit cost is the average
+    segment cost of the paths through it, so this path is a second deterministic candidate beside
+    :func:`max_flow_path` that does not depend on how the flow happens to be split.
     """
     phi = np.asarray(phi, dtype=float)
-    w = np.where(phi > flow_tolerance, np.maximum(np.asarray(edge_costs, dtype=float), 0.0) / np.maximum(phi, 1e-300),
-                 np.inf)
+    unit = np.maximum(np.asarray(edge_costs, dtype=float), 0.0) / np.maximum(phi, 1e-300)
+    w = np.where(phi > flow_tolerance, unit, np.inf)
     out: dict[int, list[tuple[int, float]]] = {}
     for k, (u, v) in enumerate(edges):
         if np.isfinite(w[k]):
@@ -173,7 +176,8 @@ def sample_paths(
         if p and p not in seen:
             paths.append(p)
             seen.add(p)
-    # adjacency restricted to edges with flow above the tolerance; plain Python floats (small graphs, many steps)
+    # adjacency restricted to edges with flow above the tolerance; plain Python floats (small graphs, many
+    # steps)
     out: dict[int, list[tuple[int, float]]] = {}
     for k, (u, v) in enumerate(edges):
         if phi[k] > flow_tolerance:
@@ -242,7 +246,8 @@ class RestrictionSolution:
 
 
 def _restriction_template(form: Formulation, M: int) -> ConicProgram:
-    """Everything of a length-``M`` restriction that does not depend on the regions: continuity, endpoints, costs."""
+    """Everything of a length-``M`` restriction that does not depend on the regions: continuity, endpoints,
+    costs."""
     dx = form.dx
     bld = ConicBuilder()
     XO = bld.variable(M * dx)
@@ -262,10 +267,11 @@ def _restriction_template(form: Formulation, M: int) -> ConicProgram:
 def restriction_program(form: Formulation, path: Sequence[int]) -> ConicProgram:
     """The convex restriction on one region path as a conic program with parameters ``q_start``, ``q_goal``.
 
-    Variables ``x_j = (p_0..p_N, h)`` of the ``j``-th region of the path (first ``len(path) dx`` variables, then
-    the cost epigraphs): ``H_{v_j} x_j <= g_{v_j}``, ``L x_j = F x_{j+1}`` (continuity), ``first(x_0) = q_s``,
-    ``last(x_M) = q_g``, objective ``sum_j c(x_j)``. The region-independent rows are built once per path length
-    (:func:`_restriction_template`); only the vertex-set rows ``H_{v_j}`` are stacked per path.
+    Variables ``x_j = (p_0..p_N, h)`` of the ``j``-th region of the path (first ``len(path) dx`` variables,
+    then the cost epigraphs): ``H_{v_j} x_j <= g_{v_j}``, ``L x_j = F x_{j+1}`` (continuity),
+    ``first(x_0) = q_s``, ``last(x_M) = q_g``, objective ``sum_j c(x_j)``. The region-independent rows are
+    built once per path length (:func:`_restriction_template`); only the vertex-set rows ``H_{v_j}`` are
+    stacked per path.
     """
     M = len(path)
     tmpl = form.cached(("restriction", M), lambda: _restriction_template(form, M))
@@ -284,12 +290,13 @@ def solve_convex_restrictions(
     solver_options: Mapping[str, Any] | None = None,
     cache: MutableMapping[tuple[int, ...], ConicProgram] | None = None,
 ) -> tuple[list[RestrictionSolution], float, float]:
-    """Convex restriction (the trajectory program on a fixed region sequence) for each path, each solved on its own.
+    """Convex restriction (the trajectory program on a fixed region sequence) for each path, each solved on
+    its own.
 
-    Every path is its own program (:func:`restriction_program`), so each cost is that path's optimum to the solver's
-    tolerance and paths are ranked by their exact costs (a joint block-separable program solved to a tolerance on
-    the *sum* of the costs could misrank two paths). ``cache`` (path -> program) keeps the built programs between
-    calls: a later query only writes the new ``q_s``, ``q_g``.
+    Every path is its own program (:func:`restriction_program`), so each cost is that path's optimum to the
+    solver's tolerance and paths are ranked by their exact costs (a joint block-separable program solved to a
+    tolerance on the *sum* of the costs could misrank two paths). ``cache`` (path -> program) keeps the built
+    programs between calls: a later query only writes the new ``q_s``, ``q_g``.
 
     Returns
     -------

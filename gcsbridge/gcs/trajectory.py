@@ -1,7 +1,7 @@
 """Piecewise Bézier trajectories: the output of GCS trajectory optimization.
 
-Segment ``j`` covers ``[t_j, t_j + h_j]`` and is ``q(t) = r_j((t - t_j) / h_j)`` with ``r_j`` a Bézier curve of order
-``N`` (:mod:`gcsbridge.gcs.bezier`). Segments are stored as one array of control points of shape
+Segment ``j`` covers ``[t_j, t_j + h_j]`` and is ``q(t) = r_j((t - t_j) / h_j)`` with ``r_j`` a Bézier curve
+of order ``N`` (:mod:`gcsbridge.gcs.bezier`). Segments are stored as one array of control points of shape
 ``(num_segments, N + 1, dim)`` so that evaluation over many times is one batched numpy operation.
 """
 
@@ -16,7 +16,8 @@ from .bezier import bernstein_basis, derivative_control_points
 
 __all__ = ["Trajectory"]
 
-# Gauss-Legendre nodes on [0, 1] for the numerical arc length (composite rule, 8 panels x 8 nodes per segment).
+# Gauss-Legendre nodes on [0, 1] for the numerical arc length (composite rule, 8 panels x 8 nodes per
+# segment).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 _PANELS = 8
 
@@ -46,12 +47,14 @@ class Trajectory:
 
     __slots__ = ("_P", "_h", "_t0", "_breaks", "_regions")
 
-    def __init__(self, control_points, durations, start_time: float = 0.0, region_sequence: Sequence[int] | None = None):
+    def __init__(self, control_points, durations, start_time: float = 0.0,
+                 region_sequence: Sequence[int] | None = None):
         P = np.array(control_points, dtype=float)
         h = np.atleast_1d(np.array(durations, dtype=float))
         if P.ndim != 3 or P.shape[0] < 1 or P.shape[1] < 1:
             raise InvalidInputError(
-                f"Trajectory: control_points must have shape (num_segments >= 1, N + 1 >= 1, dim), got {P.shape}"
+                "Trajectory: control_points must have shape (num_segments >= 1, N + 1 >= 1, dim), "
+                f"got {P.shape}"
             )
         if h.shape != (P.shape[0],):
             raise InvalidInputError(f"Trajectory: durations must have shape ({P.shape[0]},), got {h.shape}")
@@ -71,7 +74,8 @@ class Trajectory:
             region_sequence = tuple(int(r) for r in region_sequence)
             if len(region_sequence) != P.shape[0]:
                 raise InvalidInputError(
-                    f"Trajectory: region_sequence has {len(region_sequence)} entries for {P.shape[0]} segments"
+                    f"Trajectory: region_sequence has {len(region_sequence)} entries for {P.shape[0]} "
+                    "segments"
                 )
         self._regions = region_sequence
 
@@ -165,11 +169,12 @@ class Trajectory:
     def derivative(self, order: int = 1) -> "Trajectory":
         """The trajectory ``d^order q / dt^order`` (piecewise Bézier of order ``N - order``).
 
-        Segment ``j`` has control points ``(d^order r_j / ds^order) / h_j^order``. Zero-duration segments get zero
-        derivative. ``order = 0`` returns ``self``.
+        Segment ``j`` has control points ``(d^order r_j / ds^order) / h_j^order``. Zero-duration segments get
+        zero derivative. ``order = 0`` returns ``self``.
         """
         if int(order) != order or order < 0:
-            raise InvalidInputError(f"Trajectory.derivative: order must be a non-negative integer, got {order!r}")
+            raise InvalidInputError(
+                f"Trajectory.derivative: order must be a non-negative integer, got {order!r}")
         if order == 0:
             return self
         D = derivative_control_points(self._P, int(order))
@@ -193,7 +198,8 @@ class Trajectory:
         return times, self.value(times)
 
     def path_length(self) -> float:
-        """Arc length ``int ||q'(t)|| dt`` by composite Gauss-Legendre quadrature (8 panels x 8 nodes per segment).
+        """Arc length ``int ||q'(t)|| dt`` by composite Gauss-Legendre quadrature (8 panels x 8 nodes per
+        segment).
 
         It is at most the control-polygon length ``sum ||p_{k+1} - p_k||`` (the path-length cost).
         """
@@ -207,15 +213,17 @@ class Trajectory:
         return float(np.sum(speed @ w))
 
     def control_polygon_length(self) -> float:
-        """``sum_j sum_k ||p_{j,k+1} - p_{j,k}||``, the path-length cost term (an upper bound on the arc length)."""
+        """``sum_j sum_k ||p_{j,k+1} - p_{j,k}||``, the path-length cost term (an upper bound on the arc
+        length)."""
         return float(np.sum(np.linalg.norm(np.diff(self._P, axis=1), axis=2)))
 
     # ------------------------------------------------------------------ checking
     def verification_points(self, step: float) -> np.ndarray:
         """Points along the curve no more than ``step`` apart (Euclidean, consecutive), endpoints included.
 
-        Segment ``j`` is sampled uniformly in ``s`` with ``ceil(N max_k ||p_{k+1} - p_k|| / step) + 1`` points: the
-        speed ``||r'(s)||`` is at most ``N max_k ||p_{k+1} - p_k||``, so consecutive points are at most ``step`` apart.
+        Segment ``j`` is sampled uniformly in ``s`` with ``ceil(N max_k ||p_{k+1} - p_k|| / step) + 1``
+        points: the speed ``||r'(s)||`` is at most ``N max_k ||p_{k+1} - p_k||``, so consecutive points are at
+        most ``step`` apart.
         """
         return self.verification_samples(step)[1]
 
@@ -245,8 +253,8 @@ class Trajectory:
     def verify(self, checker, step: float | None = None) -> float:
         """Fraction of sampled configurations that are in collision.
 
-        IRIS regions are only probabilistically collision-free (the paper, Sec. II), so a trajectory inside the
-        regions may still touch obstacles; this measures how much.
+        IRIS regions are only probabilistically collision-free (the paper, Sec. II), so a trajectory inside
+        the regions may still touch obstacles; this measures how much.
 
         Parameters
         ----------
@@ -301,15 +309,17 @@ class Trajectory:
     @staticmethod
     def from_polyline(points, order: int, velocity_limits=None, start_time: float = 0.0,
                       min_duration: float = 1e-6) -> "Trajectory":
-        """Straight segments through ``points`` as Bézier segments of ``order`` (control points evenly spaced).
+        """Straight segments through ``points`` as Bézier segments of ``order`` (control points evenly
+        spaced).
 
         Segment ``k`` takes ``max_i |Δq_i| / v_i`` seconds with ``velocity_limits`` ``v`` (shape ``(dim,)``,
-        positive), else ``||Δq||`` (unit speed); at least ``min_duration``. Its velocity is constant, so it meets
-        the same velocity bounds.
+        positive), else ``||Δq||`` (unit speed); at least ``min_duration``. Its velocity is constant, so it
+        meets the same velocity bounds.
         """
         Q = np.asarray(points, dtype=float)
         if Q.ndim != 2 or Q.shape[0] < 2:
-            raise InvalidInputError(f"Trajectory.from_polyline: points must have shape (k >= 2, dim), got {Q.shape}")
+            raise InvalidInputError(
+                f"Trajectory.from_polyline: points must have shape (k >= 2, dim), got {Q.shape}")
         if int(order) != order or order < 1:
             raise InvalidInputError(f"Trajectory.from_polyline: order must be >= 1, got {order!r}")
         D = np.diff(Q, axis=0)
