@@ -1,27 +1,34 @@
 """In-house RRT-Connect (Kuffner & LaValle, ICRA 2000) over an axis-aligned box domain.
 
-GCS-Bridging uses RRT-Connect as the local planner of Algorithm 2 (line 9, ``RRTConnect(q_a, q_b, B_k)``): it grows
-one tree from ``q_start`` and one from ``q_goal`` inside the box ``[lower, upper]`` and stops when they meet.
+GCS-Bridging uses RRT-Connect as the local planner of Algorithm 2 (line 9, ``RRTConnect(q_a, q_b, B_k)``): it
+grows one tree from ``q_start`` and one from ``q_goal`` inside the box ``[lower, upper]`` and stops when they
+meet.
 
 Design (see ``docs/algorithms/local_rrtc.md``):
 
-* One step function, :func:`extend_towards`, is shared by both trees: ``EXTEND`` is ``extend_towards`` with one
-  step of length ``range``, ``CONNECT`` is ``extend_towards`` with an unbounded number of steps (the greedy
-  extension of Kuffner & LaValle).
-* Trees are preallocated arrays (:class:`_ArrayTree`): node coordinates ``(capacity, dim)`` and parent indices.
-  Nearest neighbours are one vectorized squared-distance ``argmin`` (optionally a ``scipy.spatial.cKDTree`` over
-  the older nodes, rebuilt each time the tree doubles, plus brute force over the newer ones). No per-node Python
-  objects exist in the hot loop.
-* Edge checks are batched at the checker's ``resolution``: every interpolation point of one extension goes to the
-  checker in ONE ``are_free`` call; ``CONNECT`` checks its greedy multi-step extension in chunks of 1, 2, 4, ...
-  steps (one call per chunk) and keeps the longest collision-free prefix of whole steps.
+* One step function, :func:`extend_towards`, is shared by both trees: ``EXTEND`` is ``extend_towards`` with
+  one step of length ``range``, ``CONNECT`` is ``extend_towards`` with an unbounded number of steps (the
+  greedy extension of Kuffner & LaValle).
+* Trees are preallocated arrays (:class:`_ArrayTree`): node coordinates ``(capacity, dim)`` and parent
+  indices. Nearest neighbours are one vectorized squared-distance ``argmin`` (optionally a
+  ``scipy.spatial.cKDTree`` over the older nodes, rebuilt each time the tree doubles, plus brute force over
+  the newer ones). No per-node Python objects exist in the hot loop.
+* Edge checks are batched at the checker's ``resolution``: every interpolation point of one extension goes to
+  the checker in ONE ``are_free`` call; ``CONNECT`` checks its greedy multi-step extension in chunks of 1, 2,
+  4, ... steps (one call per chunk) and keeps the longest collision-free prefix of whole steps.
 * ``batch_size = m > 1`` (opt-in; ``gcsbridge bench rrtc`` runs it as ``gcsbridge-batched``, m = 8) runs
   rounds of ``m`` targets: their EXTEND steps and the first CONNECT step towards each candidate go to the
   checker in one call (parallel RRT-Connect in the spirit of pRRTC). ``batch_size = 1`` (the default) is the
-  classic algorithm, whose EXTEND step and first CONNECT chunk are fused into one call (``fuse_extend_connect``)
-  without changing the trees.
-* Randomness comes only from ``rng`` (``gcsbridge.typing.as_rng``); the tree stream and the shortcut stream are
-  split with ``rng.spawn(2)`` so that turning shortcutting on or off does not change the trees.
+  classic algorithm, whose EXTEND step and first CONNECT chunk are fused into one call
+  (``fuse_extend_connect``) without changing the trees.
+* Randomness comes only from ``rng`` (``gcsbridge.typing.as_rng``); the tree stream and the shortcut stream
+  are split with ``rng.spawn(2)`` so that turning shortcutting on or off does not change the trees.
+
+:func:`rrt_connect` reads as its stages: :func:`_planning_inputs` (checks, step and resolution),
+:func:`_endpoint_status` (start, then goal), the main loop (:func:`_classic_iterations` with one target per
+iteration, :func:`_batched_rounds` with ``batch_size`` targets per round; each iteration is
+:func:`_extend_then_connect`), :func:`_join_branches` (the path through the meeting node) and
+:func:`_shortcut_stage`; the counters live in :class:`_Record`, outside the loops.
 """
 
 from __future__ import annotations
@@ -30,12 +37,18 @@ import dataclasses
 import enum
 import math
 import time
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import _repr
+from ._timing import StageClock
+from ._validation import check_instance, check_options_fields, check_scalar
 from .errors import InvalidInputError
 from .typing import RngLike, as_config, as_rng
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .collision.base import CollisionChecker
 
 __all__ = [
     "ExtendStatus",
@@ -44,6 +57,8 @@ __all__ = [
     "RRTConnectStats",
     "RRTStatus",
     "RRTTree",
+    "as_box",
+    "check_inside",
     "extend_towards",
     "path_length",
     "rrt_connect",
@@ -52,9 +67,9 @@ __all__ = [
 ]
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Options, statuses, results
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 class RRTStatus(enum.Enum):
     """Outcome of :func:`rrt_connect` (each returned exactly when it applies; checked in this order)."""
 
@@ -63,7 +78,8 @@ class RRTStatus(enum.Enum):
     GOAL_IN_COLLISION = "goal_in_collision"
     """``q_start`` is free but ``q_goal`` is not."""
     SUCCESS = "success"
-    """The trees met; ``path`` is a collision-free (at ``resolution``) polyline from ``q_start`` to ``q_goal``."""
+    """The trees met; ``path`` is a collision-free (at ``resolution``) polyline from ``q_start`` to
+    ``q_goal``."""
     BUDGET_EXHAUSTED = "budget_exhausted"
     """``max_iterations`` or ``max_seconds`` ran out before the trees met."""
 
@@ -86,10 +102,12 @@ class RRTConnectOptions:
     Parameters
     ----------
     range : float or None
-        Maximum length of one EXTEND step, Euclidean, in configuration units (rad for revolute joints). ``None``:
-        ``0.2 * ||upper - lower||`` of the planning box (OMPL's default: 20 % of the space's maximum extent).
+        Maximum length of one EXTEND step, Euclidean, in configuration units (rad for revolute joints).
+        ``None``: ``0.2 * ||upper - lower||`` of the planning box (OMPL's default: 20 % of the space's maximum
+        extent).
     goal_bias : float
-        Probability in ``[0, 1]`` that a tree extends towards the other tree's root instead of a uniform sample.
+        Probability in ``[0, 1]`` that a tree extends towards the other tree's root instead of a uniform
+        sample.
     max_iterations : int
         Iteration budget (one iteration = one EXTEND of one tree + one CONNECT of the other), ``>= 1``.
     max_seconds : float
@@ -98,8 +116,8 @@ class RRTConnectOptions:
     resolution : float or None
         C-space step (Euclidean, configuration units) of edge checks; ``None``: the checker's ``resolution``.
     connect_first : bool
-        If ``True``, the first iteration extends the start tree towards ``q_goal`` (and then CONNECTs the goal tree),
-        so a straight collision-free segment is found in the first iteration.
+        If ``True``, the first iteration extends the start tree towards ``q_goal`` (and then CONNECTs the goal
+        tree), so a straight collision-free segment is found in the first iteration.
     shortcut : bool
         Shortcut the path after success (random vertex pairs, each candidate segment densely checked at
         ``resolution``).
@@ -111,18 +129,19 @@ class RRTConnectOptions:
     initial_capacity : int
         Initial number of preallocated node rows per tree (grown by doubling), ``>= 2``.
     connect_chunk_steps : int
-        Steps of the greedy CONNECT checked in its first checker call (then 2x, 4x, ...), ``>= 1``. Larger values
-        mean fewer calls and more wasted checks when CONNECT is trapped early.
+        Steps of the greedy CONNECT checked in its first checker call (then 2x, 4x, ...), ``>= 1``. Larger
+        values mean fewer calls and more wasted checks when CONNECT is trapped early.
     fuse_extend_connect : bool
-        Check EXTEND's step and CONNECT's first chunk (towards the would-be new node) in one checker call. The trees
-        are exactly those of separate calls; only wasted checks (when EXTEND is trapped) and the call count change.
+        Check EXTEND's step and CONNECT's first chunk (towards the would-be new node) in one checker call. The
+        trees are exactly those of separate calls; only wasted checks (when EXTEND is trapped) and the call
+        count change.
     batch_size : int
-        Targets per round, ``>= 1``. ``1`` is classic RRT-Connect. With ``m > 1`` each round draws ``m`` targets,
-        EXTENDs the active tree towards all of them from the tree as it was at the start of the round, and checks
-        the ``m`` EXTEND steps together with the first CONNECT step of the other tree towards each candidate in ONE
-        checker call (in the spirit of parallel RRT-Connect, e.g. pRRTC); CONNECTs that advance continue one by
-        one. Each target counts as one iteration. Pays off when a checker call costs much more than a
-        configuration.
+        Targets per round, ``>= 1``. ``1`` is classic RRT-Connect. With ``m > 1`` each round draws ``m``
+        targets, EXTENDs the active tree towards all of them from the tree as it was at the start of the
+        round, and checks the ``m`` EXTEND steps together with the first CONNECT step of the other tree
+        towards each candidate in ONE checker call (in the spirit of parallel RRT-Connect, e.g. pRRTC);
+        CONNECTs that advance continue one by one. Each target counts as one iteration. Pays off when a
+        checker call costs much more than a configuration.
     """
 
     range: float | None = None
@@ -140,32 +159,19 @@ class RRTConnectOptions:
     batch_size: int = 1
 
     def __post_init__(self) -> None:
-        if self.range is not None and not (math.isfinite(self.range) and self.range > 0):
-            raise InvalidInputError(f"RRTConnectOptions.range must be positive and finite (or None), got {self.range!r}")
-        if not (0.0 <= self.goal_bias <= 1.0):
-            raise InvalidInputError(f"RRTConnectOptions.goal_bias must lie in [0, 1], got {self.goal_bias!r}")
-        if int(self.max_iterations) != self.max_iterations or self.max_iterations < 1:
-            raise InvalidInputError(f"RRTConnectOptions.max_iterations must be an int >= 1, got {self.max_iterations!r}")
-        if not (self.max_seconds > 0):
-            raise InvalidInputError(f"RRTConnectOptions.max_seconds must be > 0, got {self.max_seconds!r}")
-        if self.resolution is not None and not (math.isfinite(self.resolution) and self.resolution > 0):
-            raise InvalidInputError(
-                f"RRTConnectOptions.resolution must be positive and finite (or None), got {self.resolution!r}"
-            )
-        if int(self.shortcut_iterations) != self.shortcut_iterations or self.shortcut_iterations < 0:
-            raise InvalidInputError(
-                f"RRTConnectOptions.shortcut_iterations must be an int >= 0, got {self.shortcut_iterations!r}"
-            )
-        if self.kdtree_min_nodes is not None and self.kdtree_min_nodes < 1:
-            raise InvalidInputError(f"RRTConnectOptions.kdtree_min_nodes must be >= 1 or None, got {self.kdtree_min_nodes!r}")
-        if int(self.connect_chunk_steps) != self.connect_chunk_steps or self.connect_chunk_steps < 1:
-            raise InvalidInputError(
-                f"RRTConnectOptions.connect_chunk_steps must be an int >= 1, got {self.connect_chunk_steps!r}"
-            )
-        if int(self.batch_size) != self.batch_size or self.batch_size < 1:
-            raise InvalidInputError(f"RRTConnectOptions.batch_size must be an int >= 1, got {self.batch_size!r}")
-        if self.initial_capacity < 2:
-            raise InvalidInputError(f"RRTConnectOptions.initial_capacity must be >= 2, got {self.initial_capacity!r}")
+        check_options_fields(
+            self,
+            range=dict(min_val=0, include_min=False, optional=True),
+            goal_bias=dict(min_val=0, max_val=1),
+            max_iterations=dict(kind=int, min_val=1),
+            max_seconds=dict(min_val=0, include_min=False, finite=False),
+            resolution=dict(min_val=0, include_min=False, optional=True),
+            shortcut_iterations=dict(kind=int, min_val=0),
+            kdtree_min_nodes=dict(kind=int, min_val=1, optional=True),
+            initial_capacity=dict(kind=int, min_val=2),
+            connect_chunk_steps=dict(kind=int, min_val=1),
+            batch_size=dict(kind=int, min_val=1),
+        )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -217,10 +223,9 @@ class RRTConnectStats:
     shortcut_checks: int = 0
 
     def __repr__(self) -> str:
-        from ._repr import seconds
-
-        return (f"RRTConnectStats(iterations={self.iterations}, nodes={tuple(self.nodes)}, checks={self.checks}, "
-                f"shortcut_checks={self.shortcut_checks}, {seconds(self.seconds)})")
+        return (f"RRTConnectStats(iterations={self.iterations}, nodes={tuple(self.nodes)}, "
+                f"checks={self.checks}, "
+                f"shortcut_checks={self.shortcut_checks}, {_repr.seconds(self.seconds)})")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -275,11 +280,12 @@ class RRTConnectResult:
         return ax
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Tree storage and nearest neighbours
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 class _ArrayTree:
-    """Preallocated node array + parent indices; nearest neighbour by vectorized distance (or cKDTree + tail)."""
+    """Preallocated node array + parent indices; nearest neighbour by vectorized distance (or a cKDTree over
+    the older nodes + brute force over the newer ones)."""
 
     __slots__ = ("nodes", "parents", "n", "kd", "kd_n", "kd_min")
 
@@ -348,22 +354,20 @@ class _ArrayTree:
         return RRTTree(nodes, parents)
 
 
-def _num_checks(checker: Any) -> int:
-    return int(getattr(checker, "num_checks", 0))
-
-
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # EXTEND / CONNECT
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 class _Extension:
-    """The state of one :func:`extend_towards` call, split into "next points to check" and "commit the answer".
+    """The state of one :func:`extend_towards` call, split into "next points to check" and "commit the
+    answer".
 
-    The split lets :func:`rrt_connect` check the EXTEND step of one tree and the first CONNECT chunk of the other
-    in ONE checker call (the CONNECT target, the new EXTEND node, is known before it is checked); the trees grow
-    exactly as with two separate calls.
+    The split lets :func:`rrt_connect` check the EXTEND step of one tree and the first CONNECT chunk of the
+    other in ONE checker call (the CONNECT target, the new EXTEND node, is known before it is checked); the
+    trees grow exactly as with two separate calls.
     """
 
-    __slots__ = ("tree", "q_target", "q_near", "u", "dist", "step", "k_full", "resolution", "n_total", "n_steps",
+    __slots__ = ("tree", "q_target", "q_near", "u", "dist", "step", "k_full", "resolution", "n_total",
+                 "n_steps",
                  "done", "chunk", "parent", "added", "status", "_pending")
 
     def __init__(self, tree: _ArrayTree, q_target: np.ndarray, *, step: float, resolution: float,
@@ -442,7 +446,7 @@ class _Extension:
         else:
             self.chunk *= 2
 
-    def run(self, checker: Any) -> tuple[ExtendStatus, int]:
+    def run(self, checker: "CollisionChecker") -> tuple[ExtendStatus, int]:
         """Check and commit chunks until the extension ends; return ``(status, last index)``."""
         while self.status is None:
             self.commit(checker.are_free(self.next_points()))
@@ -452,21 +456,23 @@ class _Extension:
 def extend_towards(
     tree: _ArrayTree,
     q_target: np.ndarray,
-    checker: Any,
+    checker: "CollisionChecker",
     *,
     step: float,
     resolution: float,
     max_steps: int | float = 1,
     first_chunk: int = 1,
 ) -> tuple[ExtendStatus, int]:
-    """Grow ``tree`` from its nearest node towards ``q_target`` by up to ``max_steps`` steps of length ``step``.
+    """Grow ``tree`` from its nearest node towards ``q_target`` by up to ``max_steps`` steps of length
+    ``step``.
 
     This one function is both trees' EXTEND (``max_steps=1``) and CONNECT (``max_steps=inf``) of Kuffner &
-    LaValle (2000). The new nodes lie on the segment nearest -> target at arc lengths ``step, 2 step, ...`` (the
-    last one at the target if it is reached). Each chunk of steps is checked in ONE batched ``checker.are_free``
-    call on all its interpolation points (spacing ``<= resolution``, the nearest node excluded); chunks hold
-    ``first_chunk``, then twice as many, ... steps, so a long CONNECT costs O(log) calls and checks at most about
-    twice the configurations it needs. Only whole collision-free steps are added.
+    LaValle (2000). The new nodes lie on the segment nearest -> target at arc lengths ``step, 2 step, ...``
+    (the last one at the target if it is reached). Each chunk of steps is checked in ONE batched
+    ``checker.are_free`` call on all its interpolation points (spacing ``<= resolution``, the nearest node
+    excluded); chunks hold ``first_chunk``, then twice as many, ... steps, so a long CONNECT costs O(log)
+    calls and checks at most about twice the configurations it needs. Only whole collision-free steps are
+    added.
 
     Parameters
     ----------
@@ -487,16 +493,16 @@ def extend_towards(
     -------
     status : ExtendStatus
     index : int
-        Index of the last node added (``REACHED`` / ``ADVANCED``) or of the nearest node (``TRAPPED``, or a target
-        already in the tree).
+        Index of the last node added (``REACHED`` / ``ADVANCED``) or of the nearest node (``TRAPPED``, or a
+        target already in the tree).
     """
     return _Extension(tree, q_target, step=step, resolution=resolution, max_steps=max_steps,
                       first_chunk=first_chunk).run(checker)
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Path utilities
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def path_length(path: np.ndarray) -> float:
     """Euclidean length of the polyline ``path`` (shape ``(k, dim)``), configuration units."""
     path = np.asarray(path, dtype=float)
@@ -520,7 +526,8 @@ def subdivide_path(path: np.ndarray, max_spacing: float) -> np.ndarray:
     """
     path = np.asarray(path, dtype=float)
     if not (math.isfinite(max_spacing) and max_spacing > 0):
-        raise InvalidInputError(f"subdivide_path: max_spacing must be positive and finite, got {max_spacing!r}")
+        raise InvalidInputError(f"subdivide_path: max_spacing must be positive and finite, "
+                                f"got {max_spacing!r}")
     if path.ndim != 2 or path.shape[0] < 2:
         return path.copy()
     seg = np.diff(path, axis=0)
@@ -534,7 +541,7 @@ def subdivide_path(path: np.ndarray, max_spacing: float) -> np.ndarray:
 
 
 def shortcut_path(
-    path: np.ndarray, checker: Any, *, iterations: int, resolution: float, rng: RngLike = None
+    path: np.ndarray, checker: "CollisionChecker", *, iterations: int, resolution: float, rng: RngLike = None
 ) -> np.ndarray:
     """Random shortcutting: try ``iterations`` random vertex pairs ``i < j - 1``; if the straight segment
     ``path[i] -> path[j]`` is free (checked densely at ``resolution`` with one ``edges_free`` call), drop the
@@ -568,71 +575,17 @@ def shortcut_path(
     return path
 
 
-# ---------------------------------------------------------------------------------------------------------------
-# RRT-Connect
-# ---------------------------------------------------------------------------------------------------------------
-def _batched_rounds(trees, roots, checker, options: RRTConnectOptions, step: float, resolution: float,
-                    lower: np.ndarray, span: np.ndarray, rng: np.random.Generator, deadline: float):
-    """The main loop of :func:`rrt_connect` with ``batch_size = m > 1`` targets per round.
+# ------------------------------------------------------------------------------------------------------------
+# Inputs and bookkeeping
+# ------------------------------------------------------------------------------------------------------------
+def as_box(lower, upper, dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """Validated finite bounds ``(lower, upper)`` of dimension ``dim`` with ``lower <= upper``.
 
-    Returns ``(connected, iterations)`` with ``connected = (side, i_new, j)`` or ``None``.
+    Raises
+    ------
+    InvalidInputError
+        Wrong dimension, NaN / inf, or ``lower > upper`` (the message names the indices).
     """
-    m = int(options.batch_size)
-    dim = lower.shape[0]
-    max_it = int(options.max_iterations)
-    iterations = 0
-    rnd = 0
-    while iterations < max_it:
-        if rnd and time.perf_counter() > deadline:
-            break
-        mm = min(m, max_it - iterations)
-        targets = lower + rng.random((mm, dim)) * span
-        coins = rng.random(mm)
-        side = rnd & 1
-        grow, other = trees[side], trees[1 - side]
-        biased = coins < options.goal_bias
-        if rnd == 0 and options.connect_first:
-            biased[0] = True
-        targets[biased] = roots[side]
-        iterations += mm
-        rnd += 1
-        # EXTEND candidates from the tree as it is now, and a speculative first CONNECT step towards each
-        exts, cons, pts, sizes = [], [], [], []
-        for t in targets:
-            ext = _Extension(grow, t, step=step, resolution=resolution, max_steps=1)
-            q_cand = ext.first_end()
-            if q_cand is None:
-                continue
-            con = _Extension(other, q_cand, step=step, resolution=resolution, max_steps=math.inf, first_chunk=1)
-            pa = ext.next_points()
-            pb = con.next_points()
-            exts.append(ext)
-            cons.append(con)
-            pts.append(pa)
-            sizes.append(pa.shape[0])
-            if pb is not None:
-                pts.append(pb)
-                sizes.append(pb.shape[0])
-            else:
-                sizes.append(0)
-        if not exts:
-            continue
-        free = np.asarray(checker.are_free(np.vstack(pts)), dtype=bool)
-        bounds = np.concatenate(([0], np.cumsum(sizes)))
-        for idx, (ext, con) in enumerate(zip(exts, cons)):
-            ext.commit(free[bounds[2 * idx] : bounds[2 * idx + 1]])
-            if ext.status is ExtendStatus.TRAPPED:
-                continue
-            if con.status is None:
-                con.commit(free[bounds[2 * idx + 1] : bounds[2 * idx + 2]])
-            status_b, j = con.run(checker)
-            if status_b is ExtendStatus.REACHED:
-                return (side, ext.parent, j), iterations
-    return None, iterations
-
-
-def _validate_box(lower, upper, dim: int) -> tuple[np.ndarray, np.ndarray]:
-    """Validated finite bounds of dimension ``dim`` with ``lower <= upper``."""
     lower = as_config(lower, dim=dim, name="lower")
     upper = as_config(upper, dim=dim, name="upper")
     if np.any(lower > upper):
@@ -640,9 +593,10 @@ def _validate_box(lower, upper, dim: int) -> tuple[np.ndarray, np.ndarray]:
     return lower, upper
 
 
-def _check_inside(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, name: str, tol: float = 1e-9,
-                  what: str = "the box [lower, upper]") -> None:
-    """Raise :class:`InvalidInputError` naming the coordinates where ``q`` leaves ``[lower, upper]``."""
+def check_inside(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, name: str, tol: float = 1e-9,
+                 what: str = "the box [lower, upper]") -> None:
+    """Raise :class:`InvalidInputError` naming the coordinates where ``q`` leaves ``[lower, upper]`` by more
+    than ``tol``."""
     out = np.flatnonzero((q < lower - tol) | (q > upper + tol))
     if out.size:
         raise InvalidInputError(
@@ -651,10 +605,271 @@ def _check_inside(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, name: str
         )
 
 
+def _num_checks(checker: "CollisionChecker") -> int:
+    return int(getattr(checker, "num_checks", 0))
+
+
+def _planning_inputs(q_start, q_goal, checker: "CollisionChecker", lower, upper, options):
+    """Checked options, endpoints (clipped into the box after the inside test) and box of
+    :func:`rrt_connect`."""
+    options = RRTConnectOptions() if options is None else options
+    check_instance(options, "options", RRTConnectOptions)
+    dim = int(checker.dim)
+    q_start = as_config(q_start, dim=dim, name="q_start")
+    q_goal = as_config(q_goal, dim=dim, name="q_goal")
+    lower, upper = as_box(lower, upper, dim)
+    check_inside(q_start, lower, upper, "q_start")
+    check_inside(q_goal, lower, upper, "q_goal")
+    return options, np.clip(q_start, lower, upper), np.clip(q_goal, lower, upper), lower, upper
+
+
+def _step_and_resolution(options: RRTConnectOptions, checker: "CollisionChecker", lower, upper):
+    """EXTEND step ``range`` (default ``0.2 ||upper - lower||``, 1 for a point box) and edge-check spacing."""
+    step = float(options.range) if options.range is not None else 0.2 * float(np.linalg.norm(upper - lower))
+    if step <= 0:  # degenerate box (a point): any positive step works
+        step = 1.0
+    resolution = options.resolution if options.resolution is not None else checker.resolution
+    resolution = check_scalar(resolution, "rrt_connect: resolution", min_val=0, include_min=False)
+    return step, resolution
+
+
+class _Record:
+    """Counters and times of one :func:`rrt_connect` call, and the result they go into."""
+
+    def __init__(self, checker: "CollisionChecker", trees: tuple[_ArrayTree, _ArrayTree],
+                 options: RRTConnectOptions, clock: StageClock) -> None:
+        self.checker, self.trees, self.options, self.clock = checker, trees, options, clock
+        self.checks0 = _num_checks(checker)
+
+    def result(self, status: RRTStatus, path=None, iterations: int = 0,
+               shortcut_checks: int = 0) -> RRTConnectResult:
+        if path is not None:
+            path.setflags(write=False)
+        ta, tb = self.trees
+        stats = RRTConnectStats(iterations=iterations, nodes=(ta.n, tb.n),
+                                checks=_num_checks(self.checker) - self.checks0, seconds=self.clock.elapsed(),
+                                shortcut_checks=shortcut_checks)
+        return RRTConnectResult(status, path, stats, (ta.freeze(), tb.freeze()), self.options)
+
+
+# ------------------------------------------------------------------------------------------------------------
+# The stages of RRT-Connect
+# ------------------------------------------------------------------------------------------------------------
+def _endpoint_status(q_start, q_goal, checker: "CollisionChecker") -> RRTStatus | None:
+    """``START_IN_COLLISION`` / ``GOAL_IN_COLLISION`` exactly when they apply (start first), else ``None``.
+
+    Both endpoints go to the checker in one call.
+    """
+    free = np.asarray(checker.are_free(np.vstack([q_start, q_goal])), dtype=bool)
+    if not free[0]:
+        return RRTStatus.START_IN_COLLISION
+    if not free[1]:
+        return RRTStatus.GOAL_IN_COLLISION
+    return None
+
+
+class _TargetStream:
+    """Targets of the classic loop: uniform samples of the box and goal-bias coins, drawn in blocks of 256."""
+
+    block = 256
+
+    def __init__(self, lower: np.ndarray, span: np.ndarray, rng: np.random.Generator,
+                 goal_bias: float) -> None:
+        self.lower, self.span, self.rng, self.goal_bias = lower, span, rng, goal_bias
+        self.samples = np.empty((0, lower.shape[0]))
+        self.coins = np.empty(0)
+        self.pos = self.block
+
+    def next(self, root: np.ndarray, force_root: bool) -> np.ndarray:
+        """The other tree's ``root`` (if ``force_root`` or with probability ``goal_bias``), else a sample."""
+        if self.pos >= self.samples.shape[0]:
+            self.samples = self.lower + self.rng.random((self.block, self.lower.shape[0])) * self.span
+            self.coins = self.rng.random(self.block)
+            self.pos = 0
+        i = self.pos
+        self.pos += 1
+        return root if force_root or self.coins[i] < self.goal_bias else self.samples[i]
+
+
+def _extend_then_connect(grow: _ArrayTree, other: _ArrayTree, target: np.ndarray, checker: "CollisionChecker",
+                         options: RRTConnectOptions, step: float,
+                         resolution: float) -> tuple[int, int] | None:
+    """One iteration: EXTEND ``grow`` one step towards ``target``, then CONNECT ``other`` to the new node.
+
+    Returns ``(i_new, j)`` (the meeting nodes of ``grow`` and ``other``) when CONNECT reaches the new node,
+    else ``None``. With ``fuse_extend_connect`` the EXTEND step and the first CONNECT chunk share one checker
+    call.
+    """
+    chunk = int(options.connect_chunk_steps)
+    ext = _Extension(grow, target, step=step, resolution=resolution, max_steps=1)
+    q_cand = ext.first_end()
+    if q_cand is None:  # the target is already a node of `grow`
+        status, i_new = ext.status, ext.parent
+    elif options.fuse_extend_connect:
+        return _fused_extend_connect(ext, q_cand, other, checker, step, resolution, chunk)
+    else:
+        status, i_new = ext.run(checker)
+    if status is ExtendStatus.TRAPPED:
+        return None
+    status_b, j = extend_towards(other, grow.nodes[i_new], checker, step=step, resolution=resolution,
+                                 max_steps=math.inf, first_chunk=chunk)
+    return (i_new, j) if status_b is ExtendStatus.REACHED else None
+
+
+def _fused_extend_connect(ext: _Extension, q_cand: np.ndarray, other: _ArrayTree, checker: "CollisionChecker",
+                          step: float, resolution: float, chunk: int) -> tuple[int, int] | None:
+    """EXTEND's step and CONNECT's first chunk towards the candidate node ``q_cand`` in one checker call."""
+    con = _Extension(other, q_cand, step=step, resolution=resolution, max_steps=math.inf, first_chunk=chunk)
+    pts_a = ext.next_points()
+    pts_b = con.next_points()
+    if pts_b is None:
+        free = np.asarray(checker.are_free(pts_a), dtype=bool)
+    else:
+        free = np.asarray(checker.are_free(np.vstack([pts_a, pts_b])), dtype=bool)
+    ext.commit(free[: pts_a.shape[0]])
+    if ext.status is ExtendStatus.TRAPPED:
+        return None
+    i_new = ext.parent
+    if pts_b is not None:
+        con.commit(free[pts_a.shape[0]:])
+    status_b, j = con.run(checker)
+    return (i_new, j) if status_b is ExtendStatus.REACHED else None
+
+
+def _classic_iterations(trees, roots, checker: "CollisionChecker", options: RRTConnectOptions, step: float,
+                        resolution: float, lower: np.ndarray, span: np.ndarray, rng: np.random.Generator,
+                        deadline: float):
+    """The main loop with ``batch_size = 1``: one target per iteration; the trees swap roles every iteration.
+
+    Returns ``(connected, iterations)`` with ``connected = (side, i_new, j)`` (``side``: the tree that was
+    grown) or ``None``.
+    """
+    targets = _TargetStream(lower, span, rng, options.goal_bias)
+    max_it = int(options.max_iterations)
+    for it in range(max_it):
+        if it and time.perf_counter() > deadline:
+            return None, it
+        side = it & 1
+        target = targets.next(roots[side], force_root=it == 0 and options.connect_first)
+        met = _extend_then_connect(trees[side], trees[1 - side], target, checker, options, step, resolution)
+        if met is not None:
+            return (side, *met), it + 1
+    return None, max_it
+
+
+def _round_targets(mm: int, root: np.ndarray, lower: np.ndarray, span: np.ndarray, rng: np.random.Generator,
+                   goal_bias: float, force_first: bool) -> np.ndarray:
+    """The ``mm`` targets of one batched round: uniform samples, each replaced by ``root`` with probability
+    ``goal_bias`` (the first one always when ``force_first``)."""
+    targets = lower + rng.random((mm, lower.shape[0])) * span
+    biased = rng.random(mm) < goal_bias
+    if force_first:
+        biased[0] = True
+    targets[biased] = root
+    return targets
+
+
+def _batched_round(grow: _ArrayTree, other: _ArrayTree, targets: np.ndarray, checker: "CollisionChecker",
+                   step: float, resolution: float) -> tuple[int, int] | None:
+    """One round of ``m`` targets: EXTEND candidates from ``grow`` as it is now, and a speculative first
+    CONNECT step of ``other`` towards each candidate, all checked in ONE call; then each CONNECT continues on
+    its own.
+
+    Returns ``(i_new, j)`` for the first CONNECT that reaches its candidate, else ``None``.
+    """
+    exts, cons, pts, sizes = [], [], [], []
+    for t in targets:
+        ext = _Extension(grow, t, step=step, resolution=resolution, max_steps=1)
+        q_cand = ext.first_end()
+        if q_cand is None:
+            continue
+        con = _Extension(other, q_cand, step=step, resolution=resolution, max_steps=math.inf, first_chunk=1)
+        pa = ext.next_points()
+        pb = con.next_points()
+        exts.append(ext)
+        cons.append(con)
+        pts.append(pa)
+        sizes.append(pa.shape[0])
+        if pb is not None:
+            pts.append(pb)
+        sizes.append(0 if pb is None else pb.shape[0])
+    if not exts:
+        return None
+    free = np.asarray(checker.are_free(np.vstack(pts)), dtype=bool)
+    bounds = np.concatenate(([0], np.cumsum(sizes)))
+    for idx, (ext, con) in enumerate(zip(exts, cons)):
+        ext.commit(free[bounds[2 * idx] : bounds[2 * idx + 1]])
+        if ext.status is ExtendStatus.TRAPPED:
+            continue
+        if con.status is None:
+            con.commit(free[bounds[2 * idx + 1] : bounds[2 * idx + 2]])
+        status_b, j = con.run(checker)
+        if status_b is ExtendStatus.REACHED:
+            return ext.parent, j
+    return None
+
+
+def _batched_rounds(trees, roots, checker: "CollisionChecker", options: RRTConnectOptions, step: float,
+                    resolution: float, lower: np.ndarray, span: np.ndarray, rng: np.random.Generator,
+                    deadline: float):
+    """The main loop with ``batch_size = m > 1`` targets per round (each target counts as one iteration).
+
+    Returns ``(connected, iterations)`` as :func:`_classic_iterations`.
+    """
+    m = int(options.batch_size)
+    max_it = int(options.max_iterations)
+    iterations = rnd = 0
+    while iterations < max_it:
+        if rnd and time.perf_counter() > deadline:
+            break
+        side = rnd & 1
+        mm = min(m, max_it - iterations)
+        targets = _round_targets(mm, roots[side], lower, span, rng, options.goal_bias,
+                                 force_first=rnd == 0 and options.connect_first)
+        iterations += mm
+        rnd += 1
+        met = _batched_round(trees[side], trees[1 - side], targets, checker, step, resolution)
+        if met is not None:
+            return (side, *met), iterations
+    return None, iterations
+
+
+def _join_branches(trees, connected: tuple[int, int, int], q_start: np.ndarray,
+                   q_goal: np.ndarray) -> np.ndarray:
+    """The path ``q_start -> q_goal`` through the meeting nodes ``connected = (side, i_new, j)``; ``k >= 2``
+    rows."""
+    side, i_new, j = connected
+    branch_grow = trees[side].branch(i_new)[::-1]  # root_grow -> meeting node
+    branch_other = trees[1 - side].branch(j)[1:]  # node after the meeting node -> root_other
+    path = np.vstack([branch_grow, branch_other])
+    if path.shape[0] == 1:  # q_start == q_goal: keep the (k >= 2)-row contract
+        path = np.vstack([path, path])
+    if side == 1:  # grown tree was the goal tree
+        path = path[::-1].copy()
+    path[0] = q_start
+    path[-1] = q_goal
+    return path
+
+
+def _shortcut_stage(path: np.ndarray, checker: "CollisionChecker", options: RRTConnectOptions,
+                    resolution: float, rng: np.random.Generator) -> tuple[np.ndarray, int]:
+    """:func:`shortcut_path` when ``options.shortcut`` asks for it; returns the path and the checks it
+    cost."""
+    if not (options.shortcut and options.shortcut_iterations > 0 and path.shape[0] > 2):
+        return path, 0
+    c0 = _num_checks(checker)
+    path = shortcut_path(path, checker, iterations=options.shortcut_iterations, resolution=resolution,
+                         rng=rng)
+    return path, _num_checks(checker) - c0
+
+
+# ------------------------------------------------------------------------------------------------------------
+# RRT-Connect
+# ------------------------------------------------------------------------------------------------------------
 def rrt_connect(
     q_start,
     q_goal,
-    checker: Any,
+    checker: "CollisionChecker",
     *,
     lower,
     upper,
@@ -663,12 +878,16 @@ def rrt_connect(
 ) -> RRTConnectResult:
     """RRT-Connect (Kuffner & LaValle 2000) from ``q_start`` to ``q_goal`` inside the box ``[lower, upper]``.
 
-    This is ``RRTConnect(q_a, q_b, B_k)`` of Algorithm 2, line 9. Each iteration picks a target (the other tree's
-    root with probability ``goal_bias``, else a uniform sample of the box), EXTENDs the active tree one step of
-    length ``range`` towards it and, if that step was free, CONNECTs the other tree greedily towards the new node;
-    the trees swap roles every iteration (every round of ``batch_size`` targets, whose EXTEND steps and first
-    CONNECT steps share one checker call). Both use :func:`extend_towards` / its ``_Extension`` state. Samples are drawn in blocks, nearest
-    neighbours are vectorized, and edges are checked in batches at ``resolution``.
+    This is ``RRTConnect(q_a, q_b, B_k)`` of Algorithm 2, line 9. Each iteration picks a target (the other
+    tree's root with probability ``goal_bias``, else a uniform sample of the box), EXTENDs the active tree one
+    step of length ``range`` towards it and, if that step was free, CONNECTs the other tree greedily towards
+    the new node; the trees swap roles every iteration (every round of ``batch_size`` targets, whose EXTEND
+    steps and first CONNECT steps share one checker call). Both use :func:`extend_towards` / its
+    ``_Extension`` state. Samples are drawn in blocks, nearest neighbours are vectorized, and edges are
+    checked in batches at ``resolution``.
+
+    The body reads as its stages: inputs, endpoint statuses (start first), the main loop, the path through the
+    meeting node, shortcutting; counters and times are kept by a :class:`_Record` outside the loop.
 
     Parameters
     ----------
@@ -686,8 +905,8 @@ def rrt_connect(
     Returns
     -------
     RRTConnectResult
-        ``status`` is ``START_IN_COLLISION`` if ``q_start`` collides (checked first), else ``GOAL_IN_COLLISION`` if
-        ``q_goal`` collides, else ``SUCCESS`` or ``BUDGET_EXHAUSTED``.
+        ``status`` is ``START_IN_COLLISION`` if ``q_start`` collides (checked first), else
+        ``GOAL_IN_COLLISION`` if ``q_goal`` collides, else ``SUCCESS`` or ``BUDGET_EXHAUSTED``.
 
     Raises
     ------
@@ -705,134 +924,25 @@ def rrt_connect(
     >>> res.status.name, res.path[0].tolist(), res.path[-1].tolist()
     ('SUCCESS', [0.0, 0.0], [1.0, 1.0])
     """
-    t0 = time.perf_counter()
-    options = RRTConnectOptions() if options is None else options
-    if not isinstance(options, RRTConnectOptions):
-        raise InvalidInputError(f"options must be an RRTConnectOptions, got {type(options)!r}")
-    dim = int(checker.dim)
-    q_start = as_config(q_start, dim=dim, name="q_start")
-    q_goal = as_config(q_goal, dim=dim, name="q_goal")
-    lower, upper = _validate_box(lower, upper, dim)
-    _check_inside(q_start, lower, upper, "q_start")
-    _check_inside(q_goal, lower, upper, "q_goal")
-    q_start = np.clip(q_start, lower, upper)
-    q_goal = np.clip(q_goal, lower, upper)
-    rng = as_rng(rng)
-    rng_tree, rng_short = rng.spawn(2)
-
-    step = float(options.range) if options.range is not None else 0.2 * float(np.linalg.norm(upper - lower))
-    if step <= 0:  # degenerate box (a point): any positive step works
-        step = 1.0
-    resolution = float(options.resolution) if options.resolution is not None else float(checker.resolution)
-    if not (math.isfinite(resolution) and resolution > 0):
-        raise InvalidInputError(f"rrt_connect: resolution must be positive and finite, got {resolution!r}")
-    checks0 = _num_checks(checker)
-
+    clock = StageClock()
+    options, q_start, q_goal, lower, upper = _planning_inputs(q_start, q_goal, checker, lower, upper, options)
+    rng_tree, rng_short = as_rng(rng).spawn(2)
+    step, resolution = _step_and_resolution(options, checker, lower, upper)
+    deadline = time.perf_counter() + float(options.max_seconds)
     cap = int(options.initial_capacity)
-    ta = _ArrayTree(q_start, cap, options.kdtree_min_nodes)
-    tb = _ArrayTree(q_goal, cap, options.kdtree_min_nodes)
+    trees = (_ArrayTree(q_start, cap, options.kdtree_min_nodes),
+             _ArrayTree(q_goal, cap, options.kdtree_min_nodes))
+    record = _Record(checker, trees, options, clock)
 
-    def result(status: RRTStatus, path, iterations: int, shortcut_checks: int = 0) -> RRTConnectResult:
-        if path is not None:
-            path.setflags(write=False)
-        stats = RRTConnectStats(
-            iterations=iterations,
-            nodes=(ta.n, tb.n),
-            checks=_num_checks(checker) - checks0,
-            seconds=time.perf_counter() - t0,
-            shortcut_checks=shortcut_checks,
-        )
-        return RRTConnectResult(status, path, stats, (ta.freeze(), tb.freeze()), options)
-
-    # Endpoint statuses, exactly when they apply: start first, then goal.
-    free = np.asarray(checker.are_free(np.vstack([q_start, q_goal])), dtype=bool)
-    if not free[0]:
-        return result(RRTStatus.START_IN_COLLISION, None, 0)
-    if not free[1]:
-        return result(RRTStatus.GOAL_IN_COLLISION, None, 0)
-
-    trees = (ta, tb)
-    roots = (q_goal, q_start)  # the other tree's root, for goal bias
-    block = 256
-    span = upper - lower
-    samples = np.empty((0, dim))
-    coins = np.empty(0)
-    pos = block
-    max_seconds = float(options.max_seconds)
-    deadline = t0 + max_seconds
-    connected = None
-    iterations = 0
-    connect_chunk = int(options.connect_chunk_steps)
-    if options.batch_size > 1:
-        connected, iterations = _batched_rounds(trees, roots, checker, options, step, resolution, lower, span,
-                                                rng_tree, deadline)
-    for it in range(int(options.max_iterations) if options.batch_size == 1 else 0):
-        if it and time.perf_counter() > deadline:
-            break
-        iterations = it + 1
-        if pos >= samples.shape[0]:
-            samples = lower + rng_tree.random((block, dim)) * span
-            coins = rng_tree.random(block)
-            pos = 0
-        side = it & 1
-        grow, other = trees[side], trees[1 - side]
-        if (it == 0 and options.connect_first) or coins[pos] < options.goal_bias:
-            target = roots[side]
-        else:
-            target = samples[pos]
-        pos += 1
-        ext = _Extension(grow, target, step=step, resolution=resolution, max_steps=1)
-        q_cand = ext.first_end()
-        if q_cand is None:  # the target is already a node of `grow`
-            status, i_new = ext.status, ext.parent
-        elif not options.fuse_extend_connect:
-            status, i_new = ext.run(checker)
-        else:
-            # EXTEND's step and CONNECT's first chunk towards the candidate node in one checker call
-            con = _Extension(other, q_cand, step=step, resolution=resolution, max_steps=math.inf,
-                             first_chunk=connect_chunk)
-            pts_a = ext.next_points()
-            pts_b = con.next_points()
-            if pts_b is None:
-                free = np.asarray(checker.are_free(pts_a), dtype=bool)
-            else:
-                free = np.asarray(checker.are_free(np.vstack([pts_a, pts_b])), dtype=bool)
-            ext.commit(free[: pts_a.shape[0]])
-            if ext.status is ExtendStatus.TRAPPED:
-                continue
-            i_new = ext.parent
-            if pts_b is not None:
-                con.commit(free[pts_a.shape[0]:])
-            status_b, j = con.run(checker)
-            if status_b is ExtendStatus.REACHED:
-                connected = (side, i_new, j)
-                break
-            continue
-        if status is ExtendStatus.TRAPPED:
-            continue
-        q_new = grow.nodes[i_new]
-        status_b, j = extend_towards(other, q_new, checker, step=step, resolution=resolution, max_steps=math.inf,
-                                     first_chunk=connect_chunk)
-        if status_b is ExtendStatus.REACHED:
-            connected = (side, i_new, j)
-            break
-
+    endpoint = _endpoint_status(q_start, q_goal, checker)
+    if endpoint is not None:
+        return record.result(endpoint)
+    main_loop = _batched_rounds if options.batch_size > 1 else _classic_iterations
+    roots = (q_goal, q_start)  # for each side, the other tree's root (goal bias)
+    connected, iterations = main_loop(trees, roots, checker, options, step, resolution, lower, upper - lower,
+                                      rng_tree, deadline)
     if connected is None:
-        return result(RRTStatus.BUDGET_EXHAUSTED, None, iterations)
-
-    side, i_new, j = connected
-    branch_grow = trees[side].branch(i_new)[::-1]  # root_grow -> meeting node
-    branch_other = trees[1 - side].branch(j)[1:]  # node after the meeting node -> root_other
-    path = np.vstack([branch_grow, branch_other])
-    if path.shape[0] == 1:  # q_start == q_goal: keep the (k >= 2)-row contract
-        path = np.vstack([path, path])
-    if side == 1:  # grown tree was the goal tree
-        path = path[::-1].copy()
-    path[0] = q_start
-    path[-1] = q_goal
-    shortcut_checks = 0
-    if options.shortcut and options.shortcut_iterations > 0 and path.shape[0] > 2:
-        c0 = _num_checks(checker)
-        path = shortcut_path(path, checker, iterations=options.shortcut_iterations, resolution=resolution, rng=rng_short)
-        shortcut_checks = _num_checks(checker) - c0
-    return result(RRTStatus.SUCCESS, np.ascontiguousarray(path), iterations, shortcut_checks)
+        return record.result(RRTStatus.BUDGET_EXHAUSTED, None, iterations)
+    path = _join_branches(trees, connected, q_start, q_goal)
+    path, shortcut_checks = _shortcut_stage(path, checker, options, resolution, rng_short)
+    return record.result(RRTStatus.SUCCESS, np.ascontiguousarray(path), iterations, shortcut_checks)

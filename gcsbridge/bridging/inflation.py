@@ -1,23 +1,31 @@
-"""BinaryInflation (Algorithm 3, Section III.C): turn a bridge path into a chain of overlapping convex regions.
+"""BinaryInflation (Algorithm 3, Section III.C): turn a bridge path into a chain of overlapping convex
+regions.
 
-Given a collision-free path ``P = (q_0, ..., q_{m-1})`` (Eq. 9) with ``q_0`` in ``R_a`` and ``q_{m-1}`` in ``R_b``
-(two regions of different connected components), inflate regions at path points in *binary midpoint order*
-(coarse to fine), a batch at a time, until ``R_a`` and ``R_b`` are connected in the overlap graph; then keep only the
-new regions on the shortest overlap chain ``R_a <-> R_{m_1} <-> ... <-> R_{m_s} <-> R_b`` (Eq. 10) and discard the
-rest.
+Given a collision-free path ``P = (q_0, ..., q_{m-1})`` (Eq. 9) with ``q_0`` in ``R_a`` and ``q_{m-1}`` in
+``R_b`` (two regions of different connected components), inflate regions at path points in *binary midpoint
+order* (coarse to fine), a batch at a time, until ``R_a`` and ``R_b`` are connected in the overlap graph; then
+keep only the new regions on the shortest overlap chain ``R_a <-> R_{m_1} <-> ... <-> R_{m_s} <-> R_b`` (Eq.
+10) and discard the rest.
 
-==========================================  ===============================================================
-Algorithm 3                                 here
-==========================================  ===============================================================
-line 1  ``O <- BinaryMidpointOrder(P)``     :func:`binary_midpoint_order` (after :func:`resample_path`)
-line 2  ``R_staged <- {}``                  ``tmp = graph.copy()`` in :func:`binary_inflation`
-line 3  ``for M in ConsecutiveBatches(O)``  :func:`consecutive_batches`
-line 4  ``R_new <- ParallelInflation(M)``   :func:`gcsbridge.bridging.parallel.run_inflation_tasks`
-lines 5-6  stage, ``BuildConnectivityGraph``  ``tmp.add_regions(R_new)`` (only new pairs are tested)
-line 7  ``ConnectivityCheck``               ``tmp.connected(a, b)``
-line 8  ``ShortestOverlapPath``             ``tmp.shortest_overlap_path(a, b)``
-line 9  ``return (True, L_s ∩ R_staged)``   :class:`BinaryInflationResult` (``committed``, ``graph``)
-==========================================  ===============================================================
+Algorithm 3 line by line (numbered as the paper's ``algorithmic`` environment prints them; lines 10-11 are
+``end if`` / ``end for``):
+
+* line 1, ``O <- BinaryMidpointOrder(P)``: :func:`binary_midpoint_order`, on the points of
+  :func:`resample_path` (Eq. 9);
+* line 2, ``R_staged <- {}``: :func:`binary_inflation` (``staged = {}``, ``graph_tmp = graph.copy()``);
+* line 3, ``for M in ConsecutiveBatches(O)``: :func:`_batches` (:func:`consecutive_batches` with the inflation
+  budget, and covered points skipped if asked);
+* line 4, ``R_new <- ParallelInflation(M)``: :class:`_ParallelInflation`
+  (:func:`~gcsbridge.bridging.parallel.run_inflation_tasks`);
+* lines 5-6, ``R_staged <- R_staged ∪ R_new`` and ``G_tmp <- BuildConnectivityGraph(R ∪ R_staged)``:
+  :func:`_stage` (incremental: only the new regions' pairs are LP-tested);
+* line 7, ``ConnectivityCheck(G_tmp, R_a, R_b)``: ``graph_tmp.connected(a, b)`` in :func:`binary_inflation`;
+* lines 8-9, ``L_s <- ShortestOverlapPath(G_tmp, R_a, R_b)``, ``return (True, L_s ∩ R_staged)``:
+  :func:`_commit_chain`, then :class:`BinaryInflationResult` (``committed``, ``graph``); when the order runs
+  out, ``PATH_EXHAUSTED`` / ``BUDGET_EXHAUSTED`` with nothing committed.
+
+Counters and times (:class:`_Record`, with a :class:`~gcsbridge._timing.StageClock`) are kept outside the
+loop.
 """
 
 from __future__ import annotations
@@ -27,28 +35,33 @@ import enum
 import heapq
 import logging
 import math
-import time
-from typing import TYPE_CHECKING, Any, Callable, Sequence
+import warnings
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Sequence
 
 import numpy as np
 
 from .. import _repr
+from .._timing import StageClock
+from .._validation import check_instance, check_options_fields, check_scalar
 from ..errors import InvalidInputError
 from ..iris.base import InflationResult
 from ..sets import HPolyhedron
 from ..typing import RngLike, as_configs, as_rng
-from .parallel import ExecutorLike, InflationTask, resolve_executor, run_inflation_tasks
+from .parallel import ExecutorLike, InflationOutcome, InflationTask, resolve_executor, run_inflation_tasks
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..graph import RegionGraph
+    from ..iris.base import RegionInflator
 
 __all__ = [
+    "BatchEvent",
     "BinaryInflationOptions",
     "BinaryInflationResult",
     "BinaryInflationStatus",
     "binary_inflation",
     "binary_midpoint_order",
     "consecutive_batches",
+    "default_domain",
     "resample_path",
 ]
 
@@ -63,27 +76,26 @@ class BinaryInflationOptions:
     Attributes
     ----------
     batch_size : int
-        Path points inflated per parallel batch ``M`` (Algorithm 3, line 3). The paper inflates 8 per iteration
-        (Section IV.B).
+        Path points inflated per parallel batch ``M`` (Algorithm 3, line 3). The paper inflates 8 per
+        iteration (Section IV.B).
     max_step : float or None
-        If set, the path is first resampled so that consecutive points are at most ``max_step`` apart (Euclidean,
-        configuration units, e.g. rad). ``None``: use ``max_step_fraction`` (if that is ``None`` too, the path's
-        own points are kept).
+        If set, the path is first resampled so that consecutive points are at most ``max_step`` apart
+        (Euclidean, configuration units, e.g. rad). ``None``: use ``max_step_fraction`` (if that is ``None``
+        too, the path's own points are kept).
     max_step_fraction : float or None
-        When ``max_step`` is ``None``, the spacing is ``max_step_fraction`` times the diagonal of the inflation
-        domain's bounding box (default 0.0075: 0.10 rad for the Panda's joint limits). The paper inflates at
-        the points of the RRT-C path (Eq. 9) without fixing their density; the vertices of an RRT-Connect path
-        are up to one ``range`` apart (0.5 rad), and regions grown at seeds that far apart near obstacles often do
-        not overlap, so no chain (Eq. 10) forms. Points inserted on the densely checked path cost nothing unless
-        the binary order reaches them. Measured on the generated cage scenes (``--quick`` budgets): trials 0, 1
-        and 3 of seed 0 failed with the path's own points (``inflation_failed`` on every bridged pair) and
-        succeeded in 1.1-13 s per bridged pair with resampling.
+        When ``max_step`` is ``None``, the spacing is ``max_step_fraction`` times the diagonal of the
+        inflation domain's bounding box (default 0.0075: 0.10 rad for the Panda's joint limits). The paper
+        inflates at the points of the RRT-C path (Eq. 9) without fixing their density; the vertices of an
+        RRT-Connect path are up to one ``range`` apart, and regions grown at seeds that far apart near
+        obstacles often do not overlap, so no chain (Eq. 10) forms. Points inserted on the densely checked
+        path cost nothing unless the binary order reaches them. ``docs/algorithms/binary_inflation.md`` has
+        the runs that motivated the default.
     min_num_points : int
-        If the (resampled) path has fewer points, points are inserted uniformly by arc length so that it has at
-        least this many (>= 3, so that there is an interior point to inflate). A DirectLine bridge is only the
-        two witness points, so without this it would have nothing to inflate. Inserted points lie on segments
-        that were densely collision-checked; an inserted point that the inflator nevertheless finds in
-        collision is skipped.
+        If the (resampled) path has fewer points, points are inserted uniformly by arc length so that it has
+        at least this many (>= 3, so that there is an interior point to inflate). A DirectLine bridge is only
+        the two witness points, so without this it would have nothing to inflate. Inserted points lie on
+        segments that were densely collision-checked; an inserted point that the inflator nevertheless finds
+        in collision is skipped.
     skip_covered_points : bool
         If ``True``, a path point already inside an existing or staged region is not inflated (it would mostly
         reproduce that region). Default ``False``: the paper inflates every point in binary order.
@@ -91,12 +103,12 @@ class BinaryInflationOptions:
         Budget: at most this many inflations in this call (``None``: the whole order).
     skip_invalid_seeds : bool
         If ``True`` (default), a path point at which the inflator raises an input error (other than a seed in
-        collision, which is always skipped) or a solver error is skipped too and recorded in ``failed_indices``,
-        e.g. IRIS-ZO's "centre within ``configuration_space_margin`` of an obstacle" for a bridge point that grazes
-        an obstacle, or a maximum-volume-ellipsoid failure on a tiny region. One bad path point then costs one
-        inflation, not the whole run (if no chain forms, the pair is recorded as failed, as in Algorithm 1 line
-        24). ``False``: such an error stops the run (:class:`ParallelInflationError`); errors of any other type
-        always do.
+        collision, which is always skipped) or a solver error is skipped too and recorded in
+        ``failed_indices``, e.g. IRIS-ZO's "centre within ``configuration_space_margin`` of an obstacle" for a
+        bridge point that grazes an obstacle, or a maximum-volume-ellipsoid failure on a tiny region. One bad
+        path point then costs one inflation, not the whole run (if no chain forms, the pair is recorded as
+        failed, as in Algorithm 1 line 23). ``False``: such an error stops the run
+        (:class:`ParallelInflationError`); errors of any other type always do.
     endpoint_tolerance : float
         Tolerance of the checks ``q_0 in R_a`` and ``q_{m-1} in R_b`` (configuration units).
     """
@@ -111,27 +123,15 @@ class BinaryInflationOptions:
     endpoint_tolerance: float = 1e-6
 
     def __post_init__(self) -> None:
-        if isinstance(self.batch_size, bool) or int(self.batch_size) != self.batch_size or self.batch_size < 1:
-            raise InvalidInputError(f"BinaryInflationOptions.batch_size must be a positive integer, "
-                                    f"got {self.batch_size!r}")
-        if self.max_step is not None and not (np.isfinite(self.max_step) and self.max_step > 0):
-            raise InvalidInputError(f"BinaryInflationOptions.max_step must be positive and finite or None, "
-                                    f"got {self.max_step!r}")
-        if self.max_step_fraction is not None and not (
-            np.isfinite(self.max_step_fraction) and 0 < self.max_step_fraction <= 1
-        ):
-            raise InvalidInputError(f"BinaryInflationOptions.max_step_fraction must be in (0, 1] or None, "
-                                    f"got {self.max_step_fraction!r}")
-        if int(self.min_num_points) != self.min_num_points or self.min_num_points < 3:
-            raise InvalidInputError(f"BinaryInflationOptions.min_num_points must be an integer >= 3, "
-                                    f"got {self.min_num_points!r}")
-        if self.max_inflations is not None and (int(self.max_inflations) != self.max_inflations
-                                                or self.max_inflations < 1):
-            raise InvalidInputError(f"BinaryInflationOptions.max_inflations must be a positive integer or None, "
-                                    f"got {self.max_inflations!r}")
-        if not (np.isfinite(self.endpoint_tolerance) and self.endpoint_tolerance >= 0):
-            raise InvalidInputError(f"BinaryInflationOptions.endpoint_tolerance must be >= 0, "
-                                    f"got {self.endpoint_tolerance!r}")
+        check_options_fields(
+            self,
+            batch_size=dict(kind=int, min_val=1),
+            max_step=dict(min_val=0, include_min=False, optional=True),
+            max_step_fraction=dict(min_val=0, max_val=1, include_min=False, optional=True),
+            min_num_points=dict(kind=int, min_val=3),
+            max_inflations=dict(kind=int, min_val=1, optional=True),
+            endpoint_tolerance=dict(min_val=0),
+        )
 
 
 class BinaryInflationStatus(enum.Enum):
@@ -155,8 +155,8 @@ class BinaryInflationResult:
     ----------
     status : BinaryInflationStatus
     committed : tuple of InflationResult
-        ``R_P = L_s ∩ R_staged``: the new regions on the shortest overlap chain, in chain order from ``R_a`` to
-        ``R_b``, each with the inflator's certificate. Empty unless ``connected``.
+        ``R_P = L_s ∩ R_staged``: the new regions on the shortest overlap chain, in chain order from ``R_a``
+        to ``R_b``, each with the inflator's certificate. Empty unless ``connected``.
     committed_ids : tuple of int
         Their ids in ``graph``.
     chain : tuple of int
@@ -164,8 +164,8 @@ class BinaryInflationResult:
         regions included). Empty unless connected.
     graph : RegionGraph or None
         A new graph: the input graph plus exactly the committed regions, with their LP-verified overlap edges
-        (the discarded staged regions removed). ``None`` unless ``status is CONNECTED``. The input graph is never
-        modified.
+        (the discarded staged regions removed). ``None`` unless ``status is CONNECTED``. The input graph is
+        never modified.
     staged : tuple of InflationResult
         Every region inflated in this call (committed or discarded), in inflation order.
     path : numpy.ndarray, shape (m, dim)
@@ -203,7 +203,8 @@ class BinaryInflationResult:
 
     def __repr__(self) -> str:
         return (f"BinaryInflationResult(status={self.status.name}, committed {len(self.committed)} of "
-                f"{len(self.staged)} inflated, chain {list(self.chain) if len(self.chain) <= 8 else len(self.chain)}"
+                f"{len(self.staged)} inflated, "
+                f"chain {list(self.chain) if len(self.chain) <= 8 else len(self.chain)}"
                 f", path {len(self.path)} points, skipped {len(self.skipped_indices)}, failed "
                 f"{len(self.failed_indices)}, batches {self.num_batches}, {_repr.seconds(self.seconds)})")
 
@@ -213,16 +214,26 @@ class BinaryInflationResult:
         return "\n".join([
             f"BinaryInflation: {self.status.name}",
             f"  path: {len(self.path)} points; inflated {self.num_inflations}, skipped (covered) "
-            f"{len(self.skipped_indices)}, failed {len(self.failed_indices)}; batches (I): {self.num_batches}",
-            f"  committed: {len(self.committed)} regions, ids {list(self.committed_ids)}; chain {list(self.chain)}",
-            f"  time: inflation {s(self.seconds_inflation)}, connectivity {s(self.seconds_connectivity)}, total "
+            f"{len(self.skipped_indices)}, failed {len(self.failed_indices)}; "
+            f"batches (I): {self.num_batches}",
+            f"  committed: {len(self.committed)} regions, ids {list(self.committed_ids)}; "
+            f"chain {list(self.chain)}",
+            f"  time: inflation {s(self.seconds_inflation)}, connectivity {s(self.seconds_connectivity)}, "
+            f"total "
             f"{s(self.seconds)}",
         ])
 
     @property
-    def connected(self) -> bool:
-        """Algorithm 3's ``Connected`` flag."""
+    def success(self) -> bool:
+        """Algorithm 3's ``Connected`` flag: ``status`` is ``CONNECTED`` or ``ALREADY_CONNECTED``."""
         return self.status in (BinaryInflationStatus.CONNECTED, BinaryInflationStatus.ALREADY_CONNECTED)
+
+    @property
+    def connected(self) -> bool:
+        """Deprecated alias of :attr:`success`."""
+        warnings.warn("BinaryInflationResult.connected is deprecated, use BinaryInflationResult.success "
+                      "(goes away in gcsbridge 0.3)", DeprecationWarning, stacklevel=2)
+        return self.success
 
     @property
     def num_inflations(self) -> int:
@@ -237,13 +248,14 @@ class BinaryInflationResult:
 
 # ------------------------------------------------------------------------------------------------ line 1
 def binary_midpoint_order(m: int) -> list[int]:
-    """``BinaryMidpointOrder`` (Algorithm 3, line 1; Section III.C): the order in which path points are inflated.
+    """``BinaryMidpointOrder`` (Algorithm 3, line 1; Section III.C): the order in which path points are
+    inflated.
 
-    Start from the index interval ``[0, m-1]`` of the path ``P = (q_0, ..., q_{m-1})`` (Eq. 9). Repeatedly take
-    the interval ``[u, v]`` of largest span ``v - u`` (ties: the leftmost), emit its midpoint
+    Start from the index interval ``[0, m-1]`` of the path ``P = (q_0, ..., q_{m-1})`` (Eq. 9). Repeatedly
+    take the interval ``[u, v]`` of largest span ``v - u`` (ties: the leftmost), emit its midpoint
     ``t = floor((u + v) / 2)`` and split it into ``[u, t]`` and ``[t, v]``, until no interval has an interior
-    point. The end points ``0`` and ``m-1`` are never emitted: ``q_0`` lies in ``R_a`` and ``q_{m-1}`` in ``R_b``,
-    which are already regions (inflating there would mostly reproduce them).
+    point. The end points ``0`` and ``m-1`` are never emitted: ``q_0`` lies in ``R_a`` and ``q_{m-1}`` in
+    ``R_b``, which are already regions (inflating there would mostly reproduce them).
 
     Parameters
     ----------
@@ -262,9 +274,7 @@ def binary_midpoint_order(m: int) -> list[int]:
     >>> binary_midpoint_order(6)
     [2, 3, 1, 4]
     """
-    if isinstance(m, bool) or int(m) != m or m < 0:
-        raise InvalidInputError(f"binary_midpoint_order: m must be a non-negative integer, got {m!r}")
-    m = int(m)
+    m = check_scalar(m, "binary_midpoint_order: m", int, min_val=0)
     order: list[int] = []
     heap: list[tuple[int, int, int]] = []  # (-span, u, v): largest span first, then leftmost
     if m >= 3:
@@ -281,17 +291,16 @@ def binary_midpoint_order(m: int) -> list[int]:
 
 # ------------------------------------------------------------------------------------------------ line 3
 def consecutive_batches(order: Sequence[int], batch_size: int) -> list[list[int]]:
-    """``ConsecutiveBatches(O)`` (Algorithm 3, line 3): split the order into consecutive batches of ``batch_size``.
+    """``ConsecutiveBatches(O)`` (Algorithm 3, line 3): split the order into consecutive batches of
+    ``batch_size``.
 
     Examples
     --------
     >>> consecutive_batches([4, 2, 6, 1, 3], 2)
     [[4, 2], [6, 1], [3]]
     """
-    if isinstance(batch_size, bool) or int(batch_size) != batch_size or batch_size < 1:
-        raise InvalidInputError(f"consecutive_batches: batch_size must be a positive integer, got {batch_size!r}")
+    b = check_scalar(batch_size, "consecutive_batches: batch_size", int, min_val=1)
     order = [int(k) for k in order]
-    b = int(batch_size)
     return [order[i:i + b] for i in range(0, len(order), b)]
 
 
@@ -300,8 +309,8 @@ def resample_path(path, *, max_step: float | None = None, min_num_points: int = 
 
     Each segment ``q_i -> q_{i+1}`` of length ``L_i`` is split into ``ceil(L_i / h)`` equal pieces with
     ``h = max_step``; when the path would still have fewer than ``min_num_points`` points (or ``max_step`` is
-    ``None`` and it has fewer), ``h`` is lowered to ``L / (min_num_points - 1)`` with ``L`` the total length, which
-    guarantees at least ``min_num_points`` points. Consecutive duplicate points are dropped first.
+    ``None`` and it has fewer), ``h`` is lowered to ``L / (min_num_points - 1)`` with ``L`` the total length,
+    which guarantees at least ``min_num_points`` points. Consecutive duplicate points are dropped first.
 
     Parameters
     ----------
@@ -331,8 +340,10 @@ def resample_path(path, *, max_step: float | None = None, min_num_points: int = 
     seg = np.linalg.norm(P[1:] - P[:-1], axis=1)
     total = float(seg.sum())
     h = math.inf if max_step is None else float(max_step)
-    pieces = np.maximum(1, np.ceil(seg / h - 1e-12)).astype(np.int64) if np.isfinite(h) else np.ones_like(seg,
-                                                                                                       np.int64)
+    if np.isfinite(h):
+        pieces = np.maximum(1, np.ceil(seg / h - 1e-12)).astype(np.int64)
+    else:
+        pieces = np.ones_like(seg, np.int64)
     if int(pieces.sum()) + 1 < min_num_points:
         h = min(h, total / (min_num_points - 1))
         pieces = np.maximum(1, np.ceil(seg / h - 1e-12)).astype(np.int64)
@@ -360,10 +371,11 @@ def _resolve_region_id(graph: "RegionGraph", R: Any, name: str) -> int:
             if graph.region(i) == R:
                 return i
         raise InvalidInputError(f"binary_inflation: {name} is not a region of the graph")
-    raise InvalidInputError(f"binary_inflation: {name} must be a region id or an HPolyhedron, got {type(R)!r}")
+    raise InvalidInputError(f"binary_inflation: {name} must be a region id or an HPolyhedron, "
+                            f"got {type(R)!r}")
 
 
-def default_domain(inflator: Any) -> HPolyhedron:
+def default_domain(inflator: "RegionInflator") -> HPolyhedron:
     """The joint-limit box of the inflator's collision checker (``inflator.checker.lower/upper``)."""
     checker = getattr(inflator, "checker", None)
     if checker is not None and hasattr(checker, "lower") and hasattr(checker, "upper"):
@@ -393,13 +405,183 @@ class BatchEvent:
     __repr__ = _repr.dataclass_repr
 
 
+# ------------------------------------------------------------------------------------------------ bookkeeping
+class _Record:
+    """Path indices, staged regions, batch count and times of one :func:`binary_inflation` call.
+
+    Times come from a :class:`~gcsbridge._timing.StageClock` with the stages ``"inflation"``
+    (ParallelInflation) and ``"connectivity"`` (overlap-graph updates and checks).
+    """
+
+    def __init__(self, clock: StageClock, path: np.ndarray, order: list[int]) -> None:
+        self.clock, self.path, self.order = clock, path, order
+        self.inflated: list[int] = []
+        self.skipped: list[int] = []
+        self.failed: list[int] = []
+        self.staged: list[InflationResult] = []
+        self.num_batches = 0
+
+    def inflation_batch(self, batch: list[tuple[int, int]],
+                        outcomes: Sequence[InflationOutcome]) -> list[InflationResult]:
+        """Record one batch's outcomes; return ``R_new``, the regions of the seeds that did not fail."""
+        self.num_batches += 1
+        self.inflated.extend(k for _, k in batch)
+        new_regions = [o.result for o in outcomes if o.result is not None]
+        self.failed.extend(o.path_index for o in outcomes if o.result is None)
+        for o in outcomes:
+            if o.result is None:
+                log.info("binary_inflation: path point %d skipped (%s)", o.path_index, o.reason)
+        return new_regions
+
+    def result(self, status: BinaryInflationStatus, *, committed=(), committed_ids=(), chain=(),
+               graph: "RegionGraph | None" = None) -> BinaryInflationResult:
+        return BinaryInflationResult(
+            status=status, committed=tuple(committed), committed_ids=tuple(committed_ids), chain=tuple(chain),
+            graph=graph, staged=tuple(self.staged), path=self.path, order=tuple(self.order),
+            inflated_indices=tuple(self.inflated), skipped_indices=tuple(self.skipped),
+            failed_indices=tuple(self.failed), num_batches=self.num_batches,
+            seconds_inflation=self.clock.seconds("inflation"),
+            seconds_connectivity=self.clock.seconds("connectivity"), seconds=self.clock.elapsed())
+
+
+class _ParallelInflation:
+    """``ParallelInflation`` (Algorithm 3, line 4) through ``executor``.
+
+    The executor is resolved at the first batch (nothing is started when no batch is inflated) and, if this
+    call created it, shut down when the ``with`` block ends (also on an error).
+    """
+
+    def __init__(self, executor: ExecutorLike, inflator: "RegionInflator", clock: StageClock,
+                 skip_invalid_seeds: bool) -> None:
+        self.executor, self.inflator, self.clock = executor, inflator, clock
+        self.skip_invalid_seeds = skip_invalid_seeds
+        self.runner, self.owned = None, False
+
+    def __enter__(self) -> "_ParallelInflation":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.owned and self.runner is not None:
+            self.runner.shutdown()
+
+    def __call__(self, tasks: list[InflationTask]) -> list[InflationOutcome]:
+        if self.runner is None:
+            self.runner, self.owned = resolve_executor(self.executor, self.inflator)
+        with self.clock("inflation"):
+            return run_inflation_tasks(self.inflator, tasks, self.runner,
+                                       skip_invalid_seeds=self.skip_invalid_seeds)
+
+
+# ------------------------------------------------------------------------------------------------ stages
+def _inputs(path, R_a, R_b, graph: "RegionGraph", inflator: "RegionInflator", domain, options):
+    """Checked options, path, region ids ``a, b`` and inflation domain of :func:`binary_inflation`."""
+    options = BinaryInflationOptions() if options is None else options
+    check_instance(options, "binary_inflation: options", BinaryInflationOptions)
+    dim = graph.dim
+    if dim is None:
+        raise InvalidInputError("binary_inflation: the graph has no regions")
+    path = as_configs(path, dim=dim, name="path")
+    if path.shape[0] < 1:
+        raise InvalidInputError("binary_inflation: the path has no points")
+    a = _resolve_region_id(graph, R_a, "R_a")
+    b = _resolve_region_id(graph, R_b, "R_b")
+    tol = options.endpoint_tolerance
+    if not graph.region(a).contains(path[0], tol=tol):
+        raise InvalidInputError("binary_inflation: the path's first point q_0 is not in R_a")
+    if not graph.region(b).contains(path[-1], tol=tol):
+        raise InvalidInputError("binary_inflation: the path's last point q_{m-1} is not in R_b")
+    domain = default_domain(inflator) if domain is None else domain
+    if not isinstance(domain, HPolyhedron) or domain.ambient_dimension != dim:
+        raise InvalidInputError(f"binary_inflation: domain must be an HPolyhedron of dimension {dim}")
+    return options, path, a, b, domain
+
+
+def _point_spacing(options: BinaryInflationOptions, domain: HPolyhedron) -> float | None:
+    """Largest spacing of the inflation points: ``max_step``, else ``max_step_fraction`` of the domain's
+    diagonal (``None``: the path's own points)."""
+    if options.max_step is None and options.max_step_fraction is not None:
+        lo, hi = domain.bounding_box()
+        return float(options.max_step_fraction * np.linalg.norm(hi - lo))
+    return options.max_step
+
+
+def _budget(order: list[int], options: BinaryInflationOptions) -> int:
+    """How many points of the order may be inflated (``max_inflations``, at most the whole order)."""
+    return len(order) if options.max_inflations is None else min(len(order), int(options.max_inflations))
+
+
+def _batches(order: list[int], path: np.ndarray, graph_tmp: "RegionGraph", options: BinaryInflationOptions,
+             record: _Record) -> Iterator[list[tuple[int, int]]]:
+    """``ConsecutiveBatches(O)`` (Algorithm 3, line 3), as consumed: batches of ``(position in O, path
+    index)``.
+
+    As :func:`consecutive_batches`, but a point already inside a region of ``graph_tmp`` is skipped (recorded
+    in ``record.skipped``) when ``skip_covered_points`` is set (the test sees the regions staged by the
+    previous batches, so the next batch is built only after the previous one was staged), and no more than
+    :func:`_budget` points are handed out.
+    """
+    budget = _budget(order, options)
+    position = num_inflated = 0  # next position in the order; points handed out so far
+    while position < len(order) and num_inflated < budget:
+        batch: list[tuple[int, int]] = []
+        while (position < len(order) and len(batch) < options.batch_size
+               and num_inflated + len(batch) < budget):
+            k = order[position]
+            if options.skip_covered_points and graph_tmp.region_containing(path[k]) is not None:
+                record.skipped.append(k)
+            else:
+                batch.append((position, k))
+            position += 1
+        if batch:
+            num_inflated += len(batch)
+            yield batch
+
+
+def _tasks(batch: list[tuple[int, int]], path: np.ndarray, domain: HPolyhedron,
+           streams: Sequence[np.random.Generator]) -> list[InflationTask]:
+    """The inflation tasks of a batch ``M``: seed ``q_k``, and the random stream of its position in the
+    order."""
+    return [InflationTask(index=pos, path_index=k, seed=path[k].copy(), domain=domain, rng=streams[pos])
+            for pos, k in batch]
+
+
+def _stage(graph_tmp: "RegionGraph", new_regions: list[InflationResult], staged: dict[int, InflationResult],
+           record: _Record) -> None:
+    """Algorithm 3, lines 5-6: ``R_staged <- R_staged ∪ R_new``,
+    ``G_tmp <- BuildConnectivityGraph(R ∪ R_staged)``.
+
+    ``graph_tmp`` is updated incrementally: only the pairs of the new regions are LP-tested.
+    """
+    if not new_regions:
+        return
+    ids = graph_tmp.add_regions([r.region for r in new_regions],
+                                seeds=[np.asarray(r.seed, float) for r in new_regions])
+    for i, r in zip(ids, new_regions):
+        staged[i] = r
+        record.staged.append(r)
+
+
+def _commit_chain(graph_tmp: "RegionGraph", a: int, b: int,
+                  staged: dict[int, InflationResult]) -> tuple[list[int], list[int]]:
+    """Algorithm 3, lines 8-9: ``L_s <- ShortestOverlapPath(G_tmp, R_a, R_b)``; keep ``L_s ∩ R_staged``.
+
+    The staged regions off the chain are removed from ``graph_tmp``. Returns ``(chain, kept ids)``.
+    """
+    chain = graph_tmp.shortest_overlap_path(a, b)
+    keep = [i for i in chain if i in staged]
+    discard = [i for i in staged if i not in set(keep)]
+    if discard:
+        graph_tmp.remove_regions(discard)
+    return chain, keep
+
+
 # ------------------------------------------------------------------------------------------------ Algorithm 3
 def binary_inflation(
     path,
     R_a: "int | HPolyhedron",
     R_b: "int | HPolyhedron",
     graph: "RegionGraph",
-    inflator: Any,
+    inflator: "RegionInflator",
     *,
     domain: HPolyhedron | None = None,
     options: BinaryInflationOptions | None = None,
@@ -411,9 +593,12 @@ def binary_inflation(
 
     Inflate regions at the path points in binary midpoint order, ``options.batch_size`` at a time (in parallel
     through ``executor``), staging them in a copy of the overlap graph that is updated incrementally (only the
-    new regions' pairs are LP-tested); as soon as ``R_a`` and ``R_b`` are connected, commit only the staged regions
-    on the shortest overlap chain (Eq. 10) and discard the others. If the order runs out first, nothing is
-    committed.
+    new regions' pairs are LP-tested); as soon as ``R_a`` and ``R_b`` are connected, commit only the staged
+    regions on the shortest overlap chain (Eq. 10) and discard the others. If the order runs out first,
+    nothing is committed.
+
+    The body follows the pseudocode line by line (see the module docstring's table); counters and times are
+    kept by a :class:`_Record` outside the loop.
 
     Parameters
     ----------
@@ -430,11 +615,11 @@ def binary_inflation(
         Inflation domain; default the box of ``inflator.checker``'s joint limits.
     options : BinaryInflationOptions, optional
     executor : None, "serial", "process", InflationPool or concurrent.futures.Executor
-        How batches are inflated (see :mod:`gcsbridge.bridging.parallel`); ``None`` creates a process pool sized
-        to the machine for this call and shuts it down at the end.
+        How batches are inflated (see :mod:`gcsbridge.bridging.parallel`); ``None`` creates a process pool
+        sized to the machine for this call and shuts it down at the end.
     rng : int, Generator or None
-        One stream is spawned per point of the binary order (keyed by its position), so the regions do not depend
-        on the executor or on the batch size.
+        One stream is spawned per point of the binary order (keyed by its position), so the regions do not
+        depend on the executor or on the batch size.
     callback : callable, optional
         Called with a :class:`BatchEvent` after each batch.
 
@@ -445,120 +630,40 @@ def binary_inflation(
     Raises
     ------
     InvalidInputError
-        If the path has the wrong dimension, does not start in ``R_a`` or end in ``R_b``, or a region is unknown.
+        If the path has the wrong dimension, does not start in ``R_a`` or end in ``R_b``, or a region is
+        unknown.
     ParallelInflationError
         If an inflation raised; nothing is committed and ``graph`` is unchanged.
     """
-    t_start = time.perf_counter()
-    options = BinaryInflationOptions() if options is None else options
-    if not isinstance(options, BinaryInflationOptions):
-        raise InvalidInputError(f"binary_inflation: options must be BinaryInflationOptions, got {type(options)!r}")
-    dim = graph.dim
-    if dim is None:
-        raise InvalidInputError("binary_inflation: the graph has no regions")
-    P = as_configs(path, dim=dim, name="path")
-    if P.shape[0] < 1:
-        raise InvalidInputError("binary_inflation: the path has no points")
-    a = _resolve_region_id(graph, R_a, "R_a")
-    b = _resolve_region_id(graph, R_b, "R_b")
-    tol = options.endpoint_tolerance
-    if not graph.region(a).contains(P[0], tol=tol):
-        raise InvalidInputError("binary_inflation: the path's first point q_0 is not in R_a")
-    if not graph.region(b).contains(P[-1], tol=tol):
-        raise InvalidInputError("binary_inflation: the path's last point q_{m-1} is not in R_b")
+    clock = StageClock()
+    options, path, a, b, domain = _inputs(path, R_a, R_b, graph, inflator, domain, options)
     gen = as_rng(rng)
-    dom = default_domain(inflator) if domain is None else domain
-    if not isinstance(dom, HPolyhedron) or dom.ambient_dimension != dim:
-        raise InvalidInputError(f"binary_inflation: domain must be an HPolyhedron of dimension {dim}")
-
-    max_step = options.max_step
-    if max_step is None and options.max_step_fraction is not None:
-        lo, hi = dom.bounding_box()
-        max_step = float(options.max_step_fraction * np.linalg.norm(hi - lo))
-    Q = resample_path(P, max_step=max_step, min_num_points=options.min_num_points)
-    order = binary_midpoint_order(Q.shape[0])  # line 1
-    streams = gen.spawn(len(order)) if order else []
-
-    def finish(status, *, committed=(), committed_ids=(), chain=(), out_graph=None, staged=(), inflated=(),
-               skipped=(), failed=(), num_batches=0, t_inf=0.0, t_con=0.0) -> BinaryInflationResult:
-        return BinaryInflationResult(
-            status=status, committed=tuple(committed), committed_ids=tuple(committed_ids), chain=tuple(chain),
-            graph=out_graph, staged=tuple(staged), path=Q, order=tuple(order), inflated_indices=tuple(inflated),
-            skipped_indices=tuple(skipped), failed_indices=tuple(failed), num_batches=num_batches,
-            seconds_inflation=t_inf, seconds_connectivity=t_con, seconds=time.perf_counter() - t_start)
-
+    path = resample_path(path, max_step=_point_spacing(options, domain),  # the points of Eq. 9
+                         min_num_points=options.min_num_points)
+    order = binary_midpoint_order(path.shape[0])  # line 1
+    streams = gen.spawn(len(order)) if order else []  # one stream per position of the order
+    record = _Record(clock, path, order)
     if graph.connected(a, b):
-        return finish(BinaryInflationStatus.ALREADY_CONNECTED, chain=graph.shortest_overlap_path(a, b))
+        return record.result(BinaryInflationStatus.ALREADY_CONNECTED, chain=graph.shortest_overlap_path(a, b))
 
-    t0 = time.perf_counter()
-    tmp = graph.copy()  # line 2: G_tmp = G ∪ R_staged, staged regions added incrementally
-    t_con = time.perf_counter() - t0
-    t_inf = 0.0
-    staged: dict[int, InflationResult] = {}
-    staged_order: list[InflationResult] = []
-    inflated: list[int] = []
-    skipped: list[int] = []
-    failed: list[int] = []
-    budget = len(order) if options.max_inflations is None else min(len(order), int(options.max_inflations))
-    num_batches = 0
-    runner, owned = (None, False)
-    position = 0  # next position in the order
-    try:
-        while position < len(order) and len(inflated) < budget:
-            # line 3: the next consecutive batch of the order (covered points dropped if asked)
-            batch: list[tuple[int, int]] = []  # (position in order, path index)
-            while position < len(order) and len(batch) < options.batch_size and len(inflated) + len(batch) < budget:
-                k = order[position]
-                if options.skip_covered_points and tmp.region_containing(Q[k]) is not None:
-                    skipped.append(k)
-                else:
-                    batch.append((position, k))
-                position += 1
-            if not batch:
-                continue
-            if runner is None:
-                runner, owned = resolve_executor(executor, inflator)
-            tasks = [InflationTask(index=pos, path_index=k, seed=Q[k].copy(), domain=dom, rng=streams[pos])
-                     for pos, k in batch]
-            # line 4: R_new <- ParallelInflation(M)
-            t0 = time.perf_counter()
-            outcomes = run_inflation_tasks(inflator, tasks, runner, skip_invalid_seeds=options.skip_invalid_seeds)
-            t_inf += time.perf_counter() - t0
-            num_batches += 1
-            inflated.extend(k for _, k in batch)
-            new = [o.result for o in outcomes if o.result is not None]
-            failed.extend(o.path_index for o in outcomes if o.result is None)
-            for o in outcomes:
-                if o.result is None:
-                    log.info("binary_inflation: path point %d skipped (%s)", o.path_index, o.reason)
-            # lines 5-7: stage, update G_tmp incrementally, ConnectivityCheck
-            t0 = time.perf_counter()
-            ids = tmp.add_regions([r.region for r in new], seeds=[np.asarray(r.seed, float) for r in new]) \
-                if new else []
-            for i, r in zip(ids, new):
-                staged[i] = r
-                staged_order.append(r)
-            now_connected = tmp.connected(a, b)
-            t_con += time.perf_counter() - t0
-            _emit(callback, BatchEvent("inflation_batch", num_batches, tuple(k for _, k in batch), len(new),
-                                       now_connected))
-            if now_connected:
-                # line 8: L_s <- ShortestOverlapPath(G_tmp, R_a, R_b); line 9: commit L_s ∩ R_staged only
-                t0 = time.perf_counter()
-                chain = tmp.shortest_overlap_path(a, b)
-                keep = [i for i in chain if i in staged]
-                discard = [i for i in staged if i not in set(keep)]
-                if discard:
-                    tmp.remove_regions(discard)
-                t_con += time.perf_counter() - t0
-                return finish(BinaryInflationStatus.CONNECTED, committed=[staged[i] for i in keep],
-                              committed_ids=keep, chain=chain, out_graph=tmp, staged=staged_order,
-                              inflated=inflated, skipped=skipped, failed=failed, num_batches=num_batches,
-                              t_inf=t_inf, t_con=t_con)
-    finally:
-        if owned and runner is not None:
-            runner.shutdown()
-    status = (BinaryInflationStatus.BUDGET_EXHAUSTED if len(inflated) >= budget and budget < len(order)
-              else BinaryInflationStatus.PATH_EXHAUSTED)
-    return finish(status, staged=staged_order, inflated=inflated, skipped=skipped, failed=failed,
-                  num_batches=num_batches, t_inf=t_inf, t_con=t_con)
+    staged: dict[int, InflationResult] = {}  # line 2: R_staged <- {}
+    with clock("connectivity"):
+        graph_tmp = graph.copy()  # G_tmp = G ∪ R_staged, kept up to date as regions are staged
+    with _ParallelInflation(executor, inflator, clock, options.skip_invalid_seeds) as parallel_inflation:
+        for batch in _batches(order, path, graph_tmp, options, record):  # line 3
+            outcomes = parallel_inflation(_tasks(batch, path, domain, streams))  # line 4
+            new_regions = record.inflation_batch(batch, outcomes)
+            with clock("connectivity"):
+                _stage(graph_tmp, new_regions, staged, record)  # lines 5-6
+                connected = graph_tmp.connected(a, b)  # line 7
+            _emit(callback, BatchEvent("inflation_batch", record.num_batches, tuple(k for _, k in batch),
+                                       len(new_regions), connected))
+            if connected:
+                with clock("connectivity"):
+                    chain, keep = _commit_chain(graph_tmp, a, b, staged)  # lines 8-9
+                return record.result(BinaryInflationStatus.CONNECTED, committed=[staged[i] for i in keep],
+                                     committed_ids=keep, chain=chain, graph=graph_tmp)
+    budget = _budget(order, options)
+    exhausted = len(record.inflated) >= budget and budget < len(order)
+    return record.result(BinaryInflationStatus.BUDGET_EXHAUSTED if exhausted
+                         else BinaryInflationStatus.PATH_EXHAUSTED)
