@@ -90,7 +90,8 @@ def test_clarabel_always_failing_falls_back_to_another_conic_solver(monkeypatch,
 
 
 def test_every_attempt_failing_is_a_typed_solver_failure(monkeypatch):
-    monkeypatch.setattr(ConicProgram, "_solve_clarabel", lambda self, opts, t0: _fail("user_limit", "MaxIterations"))
+    monkeypatch.setattr(ConicProgram, "_solve_clarabel",
+                        lambda self, opts, t0: _fail("user_limit", "MaxIterations"))
 
     def no_cvxpy(self, *a, **k):
         raise cp.error.SolverError("forced failure")

@@ -55,7 +55,8 @@ def overlap_graph_by_linprog(regions):
         for j in range(i + 1, len(regions)):
             A = np.vstack([regions[i].A, regions[j].A])
             b = np.concatenate([regions[i].b, regions[j].b])
-            res = scipy.optimize.linprog(np.zeros(A.shape[1]), A_ub=A, b_ub=b + 1e-9, bounds=[(None, None)] * A.shape[1],
+            res = scipy.optimize.linprog(np.zeros(A.shape[1]), A_ub=A, b_ub=b + 1e-9,
+                                         bounds=[(None, None)] * A.shape[1],
                                          method="highs")
             if res.status == 0:
                 G.add_edge(i, j)
@@ -63,11 +64,11 @@ def overlap_graph_by_linprog(regions):
 
 
 def independent_path_cost(regions, path, q_s, q_g, opts):
-    """The trajectory program on a FIXED region sequence, written here from the paper's Eq. (5) and Drake's cost
-    definitions without any gcsbridge code: one Bézier segment of order N per region (control points P_j, duration
-    h_j), control points in their region, h_min <= h_j <= h_max, velocity bounds lb h <= N (p_{k+1} - p_k) <= ub h,
-    position continuity and continuity of the path derivatives r^(d) (d <= continuity_order), cost
-    a sum ||Δp|| + b sum h + w sum ||Δp||^2. Returns the optimal cost (inf if infeasible)."""
+    """The trajectory program on a FIXED region sequence, written here from the paper's Eq. (5) and Drake's
+    cost definitions without any gcsbridge code: one Bézier segment of order N per region (control points P_j,
+    duration h_j), control points in their region, h_min <= h_j <= h_max, velocity bounds lb h <= N (p_{k+1} -
+    p_k) <= ub h, position continuity and continuity of the path derivatives r^(d) (d <= continuity_order),
+    cost a sum ||Δp|| + b sum h + w sum ||Δp||^2. Returns the optimal cost (inf if infeasible)."""
     N, n = opts.order, len(q_s)
     P = [cp.Variable((N + 1, n)) for _ in path]
     h = cp.Variable(len(path))
@@ -82,10 +83,12 @@ def independent_path_cost(regions, path, q_s, q_g, opts):
             cons.append(N * dP <= h[j] * np.tile(ub, (N, 1)))
         if lb is not None:
             cons.append(N * dP >= h[j] * np.tile(lb, (N, 1)))
-        cost = cost + opts.path_length_weight * cp.sum(cp.norm(dP, 2, axis=1)) + opts.energy_weight * cp.sum_squares(dP)
+        cost = (cost + opts.path_length_weight * cp.sum(cp.norm(dP, 2, axis=1))
+                + opts.energy_weight * cp.sum_squares(dP))
     for j in range(len(path) - 1):
         A, B = P[j], P[j + 1]
-        for d in range(opts.continuity_order + 1):  # r^(d) control points are N!/(N-d)! times the d-th differences
+        # r^(d) control points are N!/(N-d)! times the d-th differences
+        for d in range(opts.continuity_order + 1):
             dA, dB = A, B
             for _ in range(d):
                 dA, dB = dA[1:] - dA[:-1], dB[1:] - dB[:-1]
@@ -122,10 +125,12 @@ def drake_solve_path(regions, q_s, q_g, opts):
 def test_simple_env_order1_path_length(solver):
     regions, s, g = simple_env_2d()
     opts = GcsTrajoptOptions(order=1, h_min=1.0, time_weight=0.0, path_length_weight=1.0, max_rounded_paths=3)
-    res = solve_gcs_trajopt(regions, s, g, options=opts, solver=solver, solver_options=SOLVER_OPTIONS.get(solver), rng=0)
+    res = solve_gcs_trajopt(regions, s, g, options=opts, solver=solver,
+                            solver_options=SOLVER_OPTIONS.get(solver), rng=0)
     assert res.success, res.message
     assert res.region_path == REF_PATH
-    assert res.cost == pytest.approx(SIMPLE_ENV_2D_REFERENCE["order1_path_length_hmin1"], rel=max(1e-4, SOLVER_RTOL[solver]))
+    assert res.cost == pytest.approx(SIMPLE_ENV_2D_REFERENCE["order1_path_length_hmin1"],
+                                     rel=max(1e-4, SOLVER_RTOL[solver]))
     assert res.relaxation_cost <= res.cost + 1e-6
     np.testing.assert_allclose(res.trajectory.value(res.trajectory.start_time), s, atol=1e-6)
     np.testing.assert_allclose(res.trajectory.value(res.trajectory.end_time), g, atol=1e-6)
@@ -180,7 +185,8 @@ def test_ring_matches_brute_force(opts):
     assert res.relaxation_cost <= best + 1e-6
 
 
-@pytest.mark.parametrize("opts", RING_OPTIONS[:2])  # Drake has no un-squared scalar energy weight (see options)
+# Drake has no un-squared scalar energy weight (see options)
+@pytest.mark.parametrize("opts", RING_OPTIONS[:2])
 def test_ring_matches_drake(opts):
     pytest.importorskip("pydrake")
     regions, s, g = ring()
@@ -193,10 +199,12 @@ def test_ring_matches_drake(opts):
     assert res.cost == pytest.approx(best, rel=1e-5)
 
 
-MILP_SOLVERS = [s for s in mixed_integer_solvers(conic=False) if s in ("HIGHS", "SCIPY", "SCIP", "GLPK_MI", "CBC")]
+MILP_SOLVERS = [s for s in mixed_integer_solvers(conic=False)
+                if s in ("HIGHS", "SCIPY", "SCIP", "GLPK_MI", "CBC")]
 
 
-@pytest.mark.parametrize("solver", MILP_SOLVERS or [pytest.param("HIGHS", marks=pytest.mark.skip("no MILP solver"))])
+@pytest.mark.parametrize("solver",
+                         MILP_SOLVERS or [pytest.param("HIGHS", marks=pytest.mark.skip("no MILP solver"))])
 def test_exact_micp_with_milp_solver_matches_brute_force(solver):
     # time cost with velocity bounds and no path length: the exact program is a MILP
     regions, s, g = ring()
@@ -256,7 +264,8 @@ def test_properties_on_random_chains(case, seed):
 # ------------------------------------------------------------------ reuse, sequences, disconnected
 def test_second_query_reuses_the_compiled_program():
     regions, s, g = simple_env_2d()
-    opt = GcsTrajectoryOptimizer(regions, options=GcsTrajoptOptions(order=3, velocity_lower=-1, velocity_upper=1))
+    opt = GcsTrajectoryOptimizer(regions,
+                                 options=GcsTrajoptOptions(order=3, velocity_lower=-1, velocity_upper=1))
     first = opt.solve(s, g, rng=0)
     prog = next(iter(opt._programs.values()))[0]
     second = opt.solve(s + 0.05, g - 0.05, rng=0)
@@ -407,7 +416,8 @@ def test_path_continuity_constraints_hold_at_region_boundaries():
 
 def test_trajectory_stays_in_the_union_of_regions():
     regions, s, g = simple_env_2d()
-    res = solve_gcs_trajopt(regions, s, g, options=GcsTrajoptOptions(order=3, velocity_lower=-1, velocity_upper=1))
+    res = solve_gcs_trajopt(regions, s, g,
+                            options=GcsTrajoptOptions(order=3, velocity_lower=-1, velocity_upper=1))
 
     class UnionOfRegions:  # free iff inside some region (tolerance for points on shared boundaries)
         resolution = 0.01
@@ -426,7 +436,7 @@ def test_trajectory_stays_in_the_union_of_regions():
     assert 0.0 < res.trajectory.verify(Obstacle()) < 0.2
 
 
-# ------------------------------------------------------------------ issue 13: deterministic rounding, never worse than Drake
+# ---------------------------------------------- issue 13: deterministic rounding, never worse than Drake
 DATA = Path(__file__).resolve().parent / "data"
 CORRIDOR_OPTS = GcsTrajoptOptions(order=3, h_min=1e-6, velocity_lower=-1.0, velocity_upper=1.0)  # cost L + T
 
@@ -463,8 +473,9 @@ def test_corridor_fixture_20_calls_match_drake_and_are_identical():
 
 
 def test_corridor_fixture_discriminates_the_old_candidate_set():
-    """The fixture can fail: random flow-weighted searches alone (gcsbridge 0.1.0's candidate set, Drake's rule)
-    miss every optimal path for some seeds, because the relaxed flow is split over many optimal paths."""
+    """The fixture can fail: random flow-weighted searches alone (gcsbridge 0.1.0's candidate set, Drake's
+    rule) miss every optimal path for some seeds, because the relaxed flow is split over many optimal
+    paths."""
     regions, s, g, stored = corridor_fixture()
     opt = GcsTrajectoryOptimizer(regions, options=CORRIDOR_OPTS)
     opt.solve(s, g)
@@ -477,7 +488,8 @@ def test_corridor_fixture_discriminates_the_old_candidate_set():
         worst = max(worst, min(r.cost for r in rest if r.ok) - stored)
     assert worst > 1e-2
     # and the largest-flow path, always a candidate now, is optimal
-    best, = solve_convex_restrictions(opt.formulation, [max_flow_path(prog.edges, sol.phi)], s, g, solver="CLARABEL")[0]
+    best, = solve_convex_restrictions(opt.formulation, [max_flow_path(prog.edges, sol.phi)], s, g,
+                                      solver="CLARABEL")[0]
     assert best.cost == pytest.approx(stored, abs=1e-4)
 
 
@@ -516,14 +528,16 @@ def small_corridors(draw):
     return [HPolyhedron.from_box(a, b) for a, b in zip(lo, hi)], s, g
 
 
-@given(small_corridors(), st.sampled_from([CORRIDOR_OPTS, GcsTrajoptOptions(order=1, h_min=1e-3, time_weight=0.0)]))
+@given(small_corridors(),
+       st.sampled_from([CORRIDOR_OPTS, GcsTrajoptOptions(order=1, h_min=1e-3, time_weight=0.0)]))
 def test_rounding_equals_relaxation_when_tight(case, opts):
     regions, s, g = case
     res = solve_gcs_trajopt(regions, s, g, options=opts)
     assert res.success, res.message
     tol = 1e-6 * max(1.0, abs(res.cost))
     assert res.cost >= res.relaxation_cost - tol
-    # tightness by the oracle: some simple region path's program (independent model) attains the relaxation value
+    # tightness by the oracle: some simple region path's program (independent model) attains the relaxation
+    # value
     best, _, _ = brute_force(regions, s, g, opts)
     assert res.cost >= best - 1e-5 * max(1.0, best)  # no trajectory beats the best path
     if best <= res.relaxation_cost + 1e-5 * max(1.0, best):
@@ -555,6 +569,7 @@ def test_bench_corridors_records_agreeing_calls(tmp_path):
     import json
 
     (rec,) = json.loads((tmp_path / "gcs_corridors.json").read_text())
-    assert rec["agree"] and len(rec["ours_costs"]) == 2 and rec["ours_costs"][0] >= rec["relaxation_cost"] - 1e-6
+    assert rec["agree"] and len(rec["ours_costs"]) == 2
+    assert rec["ours_costs"][0] >= rec["relaxation_cost"] - 1e-6
     regions, s, g, opts = bench_gcs.corridor_case(0)
     assert rec["ours_costs"][0] == solve_gcs_trajopt(regions, s, g, options=opts).cost
