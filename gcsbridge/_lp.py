@@ -39,6 +39,7 @@ Solver warnings
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 import threading
@@ -329,8 +330,7 @@ def _solve_scipy(lp: _LP, method: str, solver_options, label: str) -> LPSolution
                       [None if not np.isfinite(v) else v for v in lp.ub]))
     has_ub, has_eq = lp.A_ub.shape[0] > 0, lp.A_eq.shape[0] > 0
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
+        with solver_warnings() as caught:
             res = scipy.optimize.linprog(
                 lp.c, A_ub=lp.A_ub if has_ub else None, b_ub=lp.b_ub if has_ub else None,
                 A_eq=lp.A_eq if has_eq else None, b_eq=lp.b_eq if has_eq else None, bounds=bounds,
@@ -361,8 +361,7 @@ def _solve_cvxpy_lp(lp: _LP, solver: str, solver_options, label: str) -> LPSolut
         cons.append(x[np.flatnonzero(fin_hi)] <= lp.ub[fin_hi])
     prob = cp.Problem(cp.Minimize(lp.c @ x), cons)
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
+        with solver_warnings() as caught:
             prob.solve(solver=solver.upper(), **dict(solver_options or {}))
     except cp.error.SolverError as exc:
         raise _NotAnAnswer(f"{label}: {exc}") from exc
@@ -370,6 +369,68 @@ def _solve_cvxpy_lp(lp: _LP, solver: str, solver_options, label: str) -> LPSolut
     status = {cp.OPTIMAL: "optimal", cp.INFEASIBLE: "infeasible", cp.UNBOUNDED: "unbounded"}.get(
         prob.status, f"CVXPY status {prob.status}")
     return _final(lp, status, x.value, label)
+
+
+class _SolverWarningCapture:
+    """The state behind :func:`solver_warnings` (one per process)."""
+
+    lock = threading.Lock()
+    depth = 0  # threads inside solver_warnings() right now
+    saved: tuple | None = None  # (filters, showwarning) before the first of them entered
+    local = threading.local()  # .caught: the list of the calling thread, None outside
+
+
+def _dispatch_warning(message, category, filename, lineno, file=None, line=None):
+    """``warnings.showwarning`` while some thread is inside :func:`solver_warnings`."""
+    caught = getattr(_SolverWarningCapture.local, "caught", None)
+    if caught is not None:
+        caught.append(warnings.WarningMessage(message, category, filename, lineno, file, line))
+        return
+    saved = _SolverWarningCapture.saved
+    if saved is not None:  # a warning of a thread outside any solver call: shown as before
+        saved[1](message, category, filename, lineno, file, line)
+
+
+@contextlib.contextmanager
+def solver_warnings():
+    """Collect the warnings a solver call emits in the calling thread (they are logged at DEBUG, not shown).
+
+    A thread-safe replacement of ``warnings.catch_warnings(record=True)`` + ``simplefilter("always")``, which
+    swap the process-wide filters and ``showwarning`` on entry and put back what they saw on exit: when two
+    threads' solver calls interleave (A enters, B enters, A exits, B exits) B restores A's temporary state and the
+    "always" filter leaks, or A's exit removes B's capture while B still solves. Here the first thread to enter
+    installs one capture (an "always" filter and a ``showwarning`` that hands each warning to the list of the
+    thread that raised it), a counter under a lock tracks the threads inside, and the last one to leave restores
+    the state the first one saw. Warnings of threads outside a solver call during that time are shown as before
+    (through the saved ``showwarning``; the "always" filter can show a repeated one again).
+
+    Yields
+    ------
+    list of warnings.WarningMessage
+        The warnings of this thread's call, filled while inside.
+    """
+    cap = _SolverWarningCapture
+    with cap.lock:
+        if cap.depth == 0:
+            cap.saved = (warnings.filters[:], warnings.showwarning)
+            warnings.simplefilter("always")
+            warnings.showwarning = _dispatch_warning
+        cap.depth += 1
+    caught: list = []
+    outer = getattr(cap.local, "caught", None)  # nested use in one thread: the inner call collects its own
+    cap.local.caught = caught
+    try:
+        yield caught
+    finally:
+        cap.local.caught = outer
+        with cap.lock:
+            cap.depth -= 1
+            if cap.depth == 0:
+                filters, show = cap.saved
+                warnings.filters[:] = filters
+                warnings._filters_mutated()
+                warnings.showwarning = show
+                cap.saved = None
 
 
 def _log_warnings(caught, label: str) -> None:
@@ -665,8 +726,7 @@ def solve_cvxpy(
     best = None  # (violation, label, value, {var: value}) of the best inaccurate answer
     for label, name, opts in steps:
         try:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
+            with solver_warnings() as caught:
                 prob.solve(solver=name, **opts)
         except cp.error.SolverError as exc:
             attempts.append((label, f"solver error ({str(exc).splitlines()[0][:80]})"))

@@ -274,3 +274,40 @@ def test_witness_points_deprecated_p_q_aliases_warn_and_agree():
         q = w.q
     assert p is w.q_a and q is w.q_b
     assert w.distance == pytest.approx(float(np.linalg.norm(w.q_a - w.q_b)))
+
+
+def test_solver_warnings_capture_is_thread_safe():
+    # two threads' solver calls interleave as A enters, B enters, A leaves, B leaves; warnings.catch_warnings
+    # would leave B's exit restoring A's temporary state (the "always" filter leaks) and drop B's capture early
+    import threading
+    import warnings
+
+    from gcsbridge._lp import solver_warnings
+
+    filters0, show0 = warnings.filters[:], warnings.showwarning
+    a_in, b_in, a_out = threading.Event(), threading.Event(), threading.Event()
+    got: dict[str, list] = {}
+
+    def thread_a():
+        with solver_warnings() as caught:
+            a_in.set()
+            b_in.wait(5)
+            warnings.warn("from A", RuntimeWarning)
+        got["A"] = [str(w.message) for w in caught]
+        a_out.set()
+
+    def thread_b():
+        a_in.wait(5)
+        with solver_warnings() as caught:
+            b_in.set()
+            a_out.wait(5)
+            warnings.warn("from B", RuntimeWarning)  # after A left: must still be captured here
+        got["B"] = [str(w.message) for w in caught]
+
+    ts = [threading.Thread(target=thread_a), threading.Thread(target=thread_b)]
+    for t in ts:
+        t.start()
+    for t in ts:
+        t.join(10)
+    assert got == {"A": ["from A"], "B": ["from B"]}
+    assert warnings.filters == filters0 and warnings.showwarning is show0
