@@ -75,8 +75,9 @@ def _world(seed: int, dim: int):
     return obstacles, cand[~inside]
 
 
-# max_examples=12, below the profile's count: each example runs convex IRIS twice (5 rounds of QPs and an MVE
-# SDP) plus the LP re-checks (about 0.75 s per example on a loaded 2-core machine, 30 s at the CI profile's 40)
+# max_examples=12, below the profile's count: each example runs convex IRIS twice (5 rounds of QPs and an
+# MVE SDP) plus the LP re-checks (about 0.75 s per example on a loaded 2-core machine, 30 s at the CI
+# profile's 40)
 @settings(max_examples=12, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), dim=st.sampled_from([2, 3]))
 def test_property_region_is_obstacle_free_and_contains_seed(seed, dim):
@@ -97,10 +98,11 @@ def test_property_region_is_obstacle_free_and_contains_seed(seed, dim):
 
 
 def test_seed_not_contained_returns_previous():
-    # a seed in a corner pocket: the third round's planes (from the MVE, which moved into the open space) cut the
-    # seed off; convex_iris must stop with SEED_NOT_CONTAINED and return the second round's region
+    # a seed in a corner pocket: the third round's planes (from the MVE, which moved into the open space) cut
+    # the seed off; convex_iris must stop with SEED_NOT_CONTAINED and return the second round's region
     dom = HPolyhedron.from_box([-2.0, -2.0], [2.0, 2.0])
-    obs = [HPolyhedron.from_box([0.84, -0.09], [2.0, 0.84]), HPolyhedron.from_box([-1.33, -0.55], [0.19, -0.07])]
+    obs = [HPolyhedron.from_box([0.84, -0.09], [2.0, 0.84]),
+           HPolyhedron.from_box([-1.33, -0.55], [0.19, -0.07])]
     seed = [1.85, 0.98]
     res = convex_iris(seed, dom, obs)
     assert res.status is ConvexIrisStatus.SEED_NOT_CONTAINED and res.num_iterations == 3
@@ -176,3 +178,30 @@ def test_deprecated_module_path_convex_iris(monkeypatch):
         np.testing.assert_array_equal(via_shim.region.b, new.convex_iris([0.0, 0.0], dom, [box]).region.b)
     finally:
         sys.modules.pop(name, None)
+
+
+def test_is_separated_matches_scipy_linprog_and_goes_through_solve_lp():
+    """``is_separated`` decides ``min_{x in O} a^T x >= beta`` like ``scipy.optimize.linprog`` (the oracle), on
+    random polytopes with ``beta`` on both sides of the minimum; its LP is solved by ``_lp.solve_lp`` (an
+    unknown solver name is refused there, naming the caller)."""
+    import scipy.optimize
+
+    from gcsbridge.iris.convex import is_separated
+
+    rng = np.random.default_rng(7)
+    num_lps = 0
+    for _ in range(60):
+        d = int(rng.integers(2, 4))
+        c = rng.normal(size=d)
+        A = np.vstack([np.eye(d), -np.eye(d), rng.normal(size=(2, d))])  # bounded: a box cut by two rows
+        b = A @ c + rng.uniform(0.1, 1.0, size=A.shape[0])
+        a = rng.normal(size=d)
+        a /= np.linalg.norm(a)
+        ref = scipy.optimize.linprog(a, A_ub=A, b_ub=b, bounds=[(None, None)] * d, method="highs")
+        for beta in (ref.fun - 1e-3, ref.fun + 1e-3):
+            sep, k = is_separated(HPolyhedron(A, b), a, beta)
+            num_lps += k
+            assert sep == (ref.fun >= beta)
+    assert num_lps > 0  # the LP path was exercised, not only the bounding-box shortcut
+    with pytest.raises(InvalidInputError, match="convex_iris: separation LP"):
+        is_separated(HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0]), np.array([1.0, 0.0]), 0.5, solver="no-such")

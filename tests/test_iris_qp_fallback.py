@@ -32,7 +32,7 @@ def test_convex_iris_closest_point_falls_back(monkeypatch, caplog):
     dom, box = _single_box()
     plain = convex_iris([0.0, 0.0], dom, [box])
     C = sys.modules["gcsbridge.iris.convex"]
-    orig = C._ClosestPoint.solve
+    orig = C.ClosestPointQP.solve
     seen = []
 
     def only_qp(self, E):  # the forced failure applies to the closest-point QP only
@@ -43,7 +43,7 @@ def test_convex_iris_closest_point_falls_back(monkeypatch, caplog):
             monkeypatch.setattr(cp.Problem, "solve", _SOLVE)
             seen.append(1)
 
-    monkeypatch.setattr(C._ClosestPoint, "solve", only_qp)
+    monkeypatch.setattr(C.ClosestPointQP, "solve", only_qp)
     with caplog.at_level(logging.DEBUG, logger="gcsbridge.solvers"):
         res = convex_iris([0.0, 0.0], dom, [box])
     assert seen
@@ -57,7 +57,7 @@ def test_convex_iris_closest_point_falls_back(monkeypatch, caplog):
 def test_convex_iris_closest_point_all_solvers_failing_is_typed(monkeypatch):
     dom, box = _single_box()
     C = sys.modules["gcsbridge.iris.convex"]
-    qp = C._ClosestPoint(box, "CLARABEL", None)
+    qp = C.ClosestPointQP(box, "CLARABEL", None)
 
     def fails(self, *a, **k):
         raise cp.error.SolverError("forced failure")

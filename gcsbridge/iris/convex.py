@@ -1,18 +1,20 @@
-"""Exact IRIS for a point robot among convex obstacles (Deits & Tedrake 2015, "Computing large convex regions of
-obstacle-free space through semidefinite programming").
+"""Exact IRIS for a point robot among convex obstacles (Deits & Tedrake 2015, "Computing large convex regions
+of obstacle-free space through semidefinite programming").
 
 Given convex obstacles ``O_j = {x : A_j x <= b_j}`` (C-space obstacles of a point robot), IRIS alternates
 
-1. **SeparatingHyperplanes** (Deits & Tedrake, Alg. 2): with the current ellipsoid ``E = {x : ||A(x - c)|| <= 1}``,
-   find each obstacle's closest point in the ellipsoid metric, ``x_j* = argmin_{x in O_j} ||A (x - c)||^2`` (a QP);
-   visit obstacles nearest first, add the plane tangent to the scaled ellipsoid at ``x_j*``,
-   ``a = normalize(A^T A (x_j* - c))``, ``beta = a^T x_j* - margin``, and drop every obstacle that plane already
-   separates (``min_{x in O_l} a^T x >= beta``);
-2. **InscribedEllipsoid** (Alg. 1, line 5): the maximum-volume ellipsoid inscribed in ``P = domain ∩ planes``;
+1. **SeparatingHyperplanes** (Deits & Tedrake, Alg. 2; :func:`separating_hyperplanes`): with the current
+   ellipsoid ``E = {x : ||A(x - c)|| <= 1}``, find each obstacle's closest point in the ellipsoid metric,
+   ``x_j* = argmin_{x in O_j} ||A (x - c)||^2`` (a QP, :class:`ClosestPointQP`); visit obstacles nearest
+   first, add the plane tangent to the scaled ellipsoid at ``x_j*``, ``a = normalize(A^T A (x_j* - c))``,
+   ``beta = a^T x_j* - margin``, and drop every obstacle that plane already separates
+   (``min_{x in O_l} a^T x >= beta``, :func:`is_separated`);
+2. **InscribedEllipsoid** (Alg. 1): the maximum-volume ellipsoid inscribed in ``P = domain ∩ planes``;
 
-until the ellipsoid volume grows by less than ``termination_threshold`` (relative). Unlike IRIS-ZO the region is
-exactly free of the given obstacles (up to solver tolerances), so it serves as the exact generator for 2-D/3-D toys
-and as the second generator in ablations.
+until the ellipsoid volume grows by less than ``termination_threshold`` (relative). Unlike IRIS-ZO the region
+is exactly free of the given obstacles (up to solver tolerances), so it serves as the exact generator for
+2-D/3-D toys and as the second generator in ablations (``docs/algorithms/iris_zo.md``, "Exact IRIS among
+convex obstacles").
 """
 
 from __future__ import annotations
@@ -21,21 +23,29 @@ import dataclasses
 import enum
 import math
 import time
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import scipy.optimize
 
+from .._lp import solve_cvxpy, solve_lp
+from .._validation import check_instance, check_options_fields
 from ..errors import InCollisionError, InvalidInputError, SolverError, UnboundedSetError
 from ..sets import HPolyhedron, Hyperellipsoid
 from ..typing import RngLike, as_config
 from .base import InflationResult
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..collision.base import CollisionChecker
 
 __all__ = [
     "ConvexIrisOptions",
     "ConvexIrisStatus",
     "ConvexIrisResult",
     "convex_iris",
+    "separating_hyperplanes",
+    "ClosestPointQP",
+    "is_separated",
     "ConvexObstacleIris",
 ]
 
@@ -49,7 +59,8 @@ class ConvexIrisOptions:
     max_iterations : int
         Outer iterations (planes <-> ellipsoid), ``>= 1``. Default 100.
     termination_threshold : float
-        Stop when the ellipsoid volume grows by less than this fraction (Deits & Tedrake use 2e-2). Default 2e-2.
+        Stop when the ellipsoid volume grows by less than this fraction (Deits & Tedrake use 2e-2). Default
+        2e-2.
     require_sample_point_is_contained : bool
         If a new polytope loses the seed, return the previous one. Default True.
     configuration_space_margin : float
@@ -61,7 +72,9 @@ class ConvexIrisOptions:
     qp_solver, qp_solver_options :
         CVXPY solver of the closest-point QPs. Default ``"CLARABEL"``.
     lp_solver : str
-        SciPy ``linprog`` method of the separation LPs. Default ``"highs"``.
+        First solver of :func:`gcsbridge._lp.solve_lp` for the separation LPs and the boundedness check of the
+        domain (``"highs"``: HiGHS through highspy; a SciPy ``linprog`` method or a CVXPY solver name).
+        Default ``"highs"``.
     """
 
     max_iterations: int = 100
@@ -76,19 +89,17 @@ class ConvexIrisOptions:
     lp_solver: str = "highs"
 
     def __post_init__(self) -> None:
-        if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, (int, np.integer)):
-            raise InvalidInputError(f"ConvexIrisOptions.max_iterations must be an int, got {self.max_iterations!r}")
-        if self.max_iterations < 1:
-            raise InvalidInputError(f"ConvexIrisOptions.max_iterations must be >= 1, got {self.max_iterations}")
-        for name in ("termination_threshold", "configuration_space_margin", "starting_ellipsoid_radius"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise InvalidInputError(f"ConvexIrisOptions.{name} must be a finite number >= 0, got {v!r}")
-        if self.starting_ellipsoid_radius <= 0:
-            raise InvalidInputError("ConvexIrisOptions.starting_ellipsoid_radius must be > 0")
+        check_options_fields(
+            self,
+            max_iterations=dict(kind=int, min_val=1),
+            termination_threshold=dict(min_val=0.0),
+            configuration_space_margin=dict(min_val=0.0),
+            starting_ellipsoid_radius=dict(min_val=0.0, include_min=False),
+        )
         for name in ("solver", "qp_solver", "lp_solver"):
-            if not isinstance(getattr(self, name), str):
-                raise InvalidInputError(f"ConvexIrisOptions.{name} must be a string")
+            check_instance(getattr(self, name), f"ConvexIrisOptions.{name}", str)
+        for name in ("solver_options", "qp_solver_options"):
+            check_instance(getattr(self, name), f"ConvexIrisOptions.{name}", Mapping, optional=True)
 
 
 class ConvexIrisStatus(enum.Enum):
@@ -114,11 +125,20 @@ class ConvexIrisResult:
     seconds: float
 
 
-class _ClosestPoint:
-    """The DPP-parametrized QP ``min ||A_E x - d||^2  s.t.  A_O x <= b_O`` (``d = A_E c``) for one obstacle."""
+class ClosestPointQP:
+    """The closest point of one obstacle to an ellipsoid's centre, in the ellipsoid's metric (Deits & Tedrake,
+    Alg. 2): the DPP-parametrized QP ``min ||A_E x - d||^2  s.t.  A_O x <= b_O`` (``d = A_E c``),
+    built once per obstacle and re-solved for every ellipsoid.
+
+    Parameters
+    ----------
+    obstacle : HPolyhedron
+    solver, solver_options
+        CVXPY solver of the QP (through :func:`gcsbridge._lp.solve_cvxpy` and its fallback chain).
+    """
 
     def __init__(self, obstacle: HPolyhedron, solver: str, solver_options: Mapping[str, Any] | None) -> None:
-        import cvxpy as cp
+        import cvxpy as cp  # lazy: CVXPY loads in about a second, and gcsbridge.iris is imported everywhere
 
         n = obstacle.ambient_dimension
         self._x = cp.Variable(n)
@@ -131,17 +151,16 @@ class _ClosestPoint:
         self._opts = dict(solver_options or {})
         self._shape = tuple(obstacle.A.shape)
 
-    def solve(self, E: Hyperellipsoid) -> tuple[np.ndarray, float]:
-        """Closest point of the obstacle to ``E``'s centre in ``E``'s metric, through
-        :func:`gcsbridge._lp.solve_cvxpy` (its fallback chain; warnings logged at DEBUG on ``"gcsbridge.solvers"``).
+    def solve(self, E: Hyperellipsoid) -> tuple[np.ndarray | None, float]:
+        """Closest point of the obstacle to ``E``'s centre in ``E``'s metric and its distance
+        ``||A (x - c)||`` (``(None, inf)`` for an empty obstacle), through :func:`gcsbridge._lp.solve_cvxpy`
+        (its fallback chain; warnings logged at DEBUG on ``"gcsbridge.solvers"``).
 
         Raises
         ------
         SolverFailedError
             No solver of the chain gave a definite answer (a subclass of :class:`SolverError`).
         """
-        from .._lp import solve_cvxpy
-
         A = E.A
         if A.shape[0] != A.shape[1]:  # reduce a tall A to a square factor of the same metric
             A = np.linalg.cholesky(E.metric).T
@@ -157,30 +176,46 @@ class _ClosestPoint:
         return x, float(np.linalg.norm(A @ (x - E.center)))
 
 
-def _separated(obstacle: HPolyhedron, a: np.ndarray, beta: float, solver: str) -> tuple[bool, int]:
-    """Whether ``min_{x in obstacle} a^T x >= beta`` (bounding-box shortcut, then one LP). Returns (sep, #LPs)."""
+def is_separated(
+    obstacle: HPolyhedron, a: np.ndarray, beta: float, solver: str = "highs"
+) -> tuple[bool, int]:
+    """Whether the plane ``a^T x <= beta`` already separates ``obstacle``:
+    ``min_{x in obstacle} a^T x >= beta`` (Deits & Tedrake, Alg. 2). A bounding-box shortcut first,
+    then one LP through :func:`gcsbridge._lp.solve_lp` (``solver`` first, then its fallback chain).
+
+    Returns
+    -------
+    separated : bool
+        An empty obstacle is separated, one unbounded below along ``a`` is not.
+    num_lps : int
+        LPs solved (0 or 1).
+    """
     lo, hi = obstacle.bounding_box()
     mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
     if float(a @ mid - np.abs(a) @ half) >= beta:
         return True, 0
-    n = obstacle.ambient_dimension
-    res = scipy.optimize.linprog(a, A_ub=obstacle.A, b_ub=obstacle.b, bounds=[(None, None)] * n, method=solver)
-    if res.status == 2:
+    sol = solve_lp(a, obstacle.A, obstacle.b, solver=solver, what="convex_iris: separation LP")
+    if sol.status == "infeasible":
         return True, 1
-    if res.status != 0:
-        raise SolverError(f"convex_iris: separation LP failed with status {res.status}: {res.message}")
-    return bool(res.fun >= beta - 1e-9), 1
+    if sol.status == "unbounded":
+        return False, 1
+    return bool(sol.fun >= beta - 1e-9), 1
 
 
 def separating_hyperplanes(
     ellipsoid: Hyperellipsoid,
     obstacles: Sequence[HPolyhedron],
-    qps: Sequence[_ClosestPoint],
+    qps: Sequence[ClosestPointQP],
     *,
     margin: float,
     lp_solver: str,
 ) -> tuple[np.ndarray, np.ndarray, int, int]:
-    """Deits & Tedrake (2015), Alg. 2: planes separating the ellipsoid's centre from every obstacle, nearest first.
+    """Deits & Tedrake (2015), Alg. 2: planes separating the ellipsoid's centre from every obstacle, nearest
+    first.
+
+    Every obstacle's closest point (:meth:`ClosestPointQP.solve`); then, nearest obstacle first, the plane
+    tangent to the scaled ellipsoid there, ``a = normalize(A^T A (x* - c))``, ``beta = a^T x* - margin``; an
+    obstacle that an earlier plane already separates (:func:`is_separated`) gets no plane.
 
     Returns ``(A_new, b_new, num_qps, num_lps)``. Raises :class:`InCollisionError` if the centre is inside an
     obstacle.
@@ -213,10 +248,41 @@ def separating_hyperplanes(
         for m in np.flatnonzero(~separated):
             if float(a @ closest[m]) < beta:  # a point of O_m on the kept side: not separated
                 continue
-            sep, k = _separated(obstacles[m], a, beta, lp_solver)
+            sep, k = is_separated(obstacles[m], a, beta, lp_solver)
             num_lps += k
             separated[m] = sep
     return np.asarray(rows).reshape(-1, n), np.asarray(offs, float), len(qps), num_lps
+
+
+def _check_inputs(seed, domain, obstacles, o: ConvexIrisOptions, starting_ellipsoid):
+    """Returns ``(seed, obstacles as a list, starting ellipsoid)``; raises on a bad domain, a seed outside it
+    or inside an obstacle, or a starting ellipsoid of the wrong type or dimension."""
+    if not isinstance(domain, HPolyhedron):
+        raise InvalidInputError(f"convex_iris: domain must be an HPolyhedron, got {type(domain)!r}")
+    n = domain.ambient_dimension
+    seed = as_config(seed, dim=n, name="seed")
+    obstacles = list(obstacles)
+    for j, O in enumerate(obstacles):
+        if not isinstance(O, HPolyhedron) or O.ambient_dimension != n:
+            raise InvalidInputError(f"convex_iris: obstacle {j} must be an HPolyhedron of dimension {n}")
+    if not domain.is_bounded(solver=o.lp_solver):
+        raise UnboundedSetError("convex_iris: the domain must be bounded")
+    if not domain.contains(seed, tol=1e-9):
+        raise InvalidInputError(f"convex_iris: the seed {seed.tolist()} is outside the domain")
+    for j, O in enumerate(obstacles):
+        if O.contains(seed, tol=0.0):
+            raise InCollisionError(f"convex_iris: the seed {seed.tolist()} is inside obstacle {j}")
+    if starting_ellipsoid is None:
+        return seed, obstacles, Hyperellipsoid.from_ball(seed, o.starting_ellipsoid_radius)
+    if not isinstance(starting_ellipsoid, Hyperellipsoid) or starting_ellipsoid.ambient_dimension != n:
+        raise InvalidInputError(f"convex_iris: starting_ellipsoid must be a Hyperellipsoid of dimension {n}")
+    return seed, obstacles, starting_ellipsoid
+
+
+def _volume_growth(previous: Hyperellipsoid | None, new: Hyperellipsoid) -> float:
+    """Relative growth ``vol(new) / vol(previous) - 1`` of the ellipsoid volume (``inf`` on the first
+    iteration), computed from log-volumes (the stop test of Deits & Tedrake, Alg. 1)."""
+    return math.inf if previous is None else math.expm1(new.log_volume() - previous.log_volume())
 
 
 def convex_iris(
@@ -227,7 +293,8 @@ def convex_iris(
     options: ConvexIrisOptions | None = None,
     starting_ellipsoid: Hyperellipsoid | None = None,
 ) -> ConvexIrisResult:
-    """IRIS of Deits & Tedrake (2015), Alg. 1: a large polytope in ``domain`` free of the convex ``obstacles``.
+    """IRIS of Deits & Tedrake (2015), Alg. 1: a large polytope in ``domain`` free of the convex
+    ``obstacles``.
 
     Parameters
     ----------
@@ -254,59 +321,36 @@ def convex_iris(
     (True, False)
     """
     t0 = time.perf_counter()
-    o = options if options is not None else ConvexIrisOptions()
-    if not isinstance(domain, HPolyhedron):
-        raise InvalidInputError(f"convex_iris: domain must be an HPolyhedron, got {type(domain)!r}")
-    n = domain.ambient_dimension
-    seed = as_config(seed, dim=n, name="seed")
-    obstacles = list(obstacles)
-    for j, O in enumerate(obstacles):
-        if not isinstance(O, HPolyhedron) or O.ambient_dimension != n:
-            raise InvalidInputError(f"convex_iris: obstacle {j} must be an HPolyhedron of dimension {n}")
-    if not domain.is_bounded(solver=o.lp_solver):
-        raise UnboundedSetError("convex_iris: the domain must be bounded")
-    if not domain.contains(seed, tol=1e-9):
-        raise InvalidInputError(f"convex_iris: the seed {seed.tolist()} is outside the domain")
-    for j, O in enumerate(obstacles):
-        if O.contains(seed, tol=0.0):
-            raise InCollisionError(f"convex_iris: the seed {seed.tolist()} is inside obstacle {j}")
-    if starting_ellipsoid is None:
-        E = Hyperellipsoid.from_ball(seed, o.starting_ellipsoid_radius)
-    else:
-        if not isinstance(starting_ellipsoid, Hyperellipsoid) or starting_ellipsoid.ambient_dimension != n:
-            raise InvalidInputError(f"convex_iris: starting_ellipsoid must be a Hyperellipsoid of dimension {n}")
-        E = starting_ellipsoid
-    qps = [_ClosestPoint(O, o.qp_solver, o.qp_solver_options) for O in obstacles]
+    o = check_instance(ConvexIrisOptions() if options is None else options, "convex_iris: options",
+                       ConvexIrisOptions)
+    seed, obstacles, E = _check_inputs(seed, domain, obstacles, o, starting_ellipsoid)
+    qps = [ClosestPointQP(O, o.qp_solver, o.qp_solver_options) for O in obstacles]
     num_qps = num_lps = 0
     prev_P: HPolyhedron | None = None
     prev_E: Hyperellipsoid | None = None
     volumes: list[float] = []
     status = ConvexIrisStatus.MAX_ITERATIONS
-    it = 0
     P = domain
-    while it < o.max_iterations:
-        A_new, b_new, nq, nl = separating_hyperplanes(
+    for num_iterations in range(1, o.max_iterations + 1):
+        A_new, b_new, nq, nl = separating_hyperplanes(                            # SeparatingHyperplanes
             E, obstacles, qps, margin=o.configuration_space_margin, lp_solver=o.lp_solver
         )
-        num_qps += nq
-        num_lps += nl
+        num_qps, num_lps = num_qps + nq, num_lps + nl
         P = domain.add_halfspaces(A_new, b_new) if A_new.shape[0] else domain
-        it += 1
         if o.require_sample_point_is_contained and prev_P is not None and not P.contains(seed, tol=1e-8):
             P, E = prev_P, prev_E
             status = ConvexIrisStatus.SEED_NOT_CONTAINED
             break
         E_new = P.max_volume_inscribed_ellipsoid(solver=o.solver, solver_options=o.solver_options)
-        lv_new = E_new.log_volume()
-        volumes.append(math.exp(lv_new))
-        grew = math.inf if prev_E is None else math.expm1(lv_new - prev_E.log_volume())
+        volumes.append(math.exp(E_new.log_volume()))                              # InscribedEllipsoid
+        growth = _volume_growth(prev_E, E_new)
         prev_P, prev_E, E = P, E_new, E_new
-        if grew < o.termination_threshold:
+        if growth < o.termination_threshold:
             status = ConvexIrisStatus.CONVERGED
             break
     return ConvexIrisResult(
-        region=P, ellipsoid=E, status=status, seed=seed, num_iterations=it, num_qps=num_qps, num_lps=num_lps,
-        volumes=tuple(volumes), seconds=time.perf_counter() - t0,
+        region=P, ellipsoid=E, status=status, seed=seed, num_iterations=num_iterations, num_qps=num_qps,
+        num_lps=num_lps, volumes=tuple(volumes), seconds=time.perf_counter() - t0,
     )
 
 
@@ -329,19 +373,27 @@ class ConvexObstacleIris:
         self.obstacles = tuple(obstacles)
         for j, O in enumerate(self.obstacles):
             if not isinstance(O, HPolyhedron):
-                raise InvalidInputError(f"ConvexObstacleIris: obstacle {j} is not an HPolyhedron ({type(O)!r})")
-        self.options = options if options is not None else ConvexIrisOptions()
+                raise InvalidInputError(
+                    f"ConvexObstacleIris: obstacle {j} is not an HPolyhedron ({type(O)!r})"
+                )
+        options = ConvexIrisOptions() if options is None else options
+        self.options = check_instance(options, "ConvexObstacleIris: options", ConvexIrisOptions)
 
     @classmethod
-    def from_checker(cls, checker, options: ConvexIrisOptions | None = None) -> "ConvexObstacleIris":
+    def from_checker(
+        cls, checker: CollisionChecker, options: ConvexIrisOptions | None = None
+    ) -> "ConvexObstacleIris":
         """Build from a toy world exposing ``obstacle_polytopes(inflate=True)`` (e.g. ``PointWorld``).
 
-        For a ball robot the faces are pushed out by its radius (a convex outer bound of the rounded C-obstacle,
-        so the regions stay free). Raises :class:`InvalidInputError` if the world has non-polytope obstacles.
+        For a ball robot the faces are pushed out by its radius (a convex outer bound of the rounded
+        C-obstacle, so the regions stay free). Raises :class:`InvalidInputError` if the world has non-polytope
+        obstacles.
         """
         get = getattr(checker, "obstacle_polytopes", None)
         if get is None:
-            raise InvalidInputError(f"ConvexObstacleIris.from_checker: {type(checker)!r} has no obstacle_polytopes()")
+            raise InvalidInputError(
+                f"ConvexObstacleIris.from_checker: {type(checker)!r} has no obstacle_polytopes()"
+            )
         try:
             polys = list(get(inflate=True))
         except TypeError:
