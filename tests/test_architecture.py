@@ -49,9 +49,6 @@ ALLOWED_CYCLE_IMPORTS: dict[tuple[str, str], str] = {
     ("gcsbridge.collision.spheres", "gcsbridge.collision.fcl_checker"): (
         "spheres imports fcl_checker inside a function; fcl_checker imports spheres at module level"
     ),
-    ("gcsbridge.gcs.trajopt", "gcsbridge.repair"): (
-        "GCSTrajOpt calls the repair layer's verify_trajectory inside a function; repair -> gcs otherwise"
-    ),
 }
 
 #: Private names imported across modules: (importing module, module imported from, name).
@@ -60,7 +57,6 @@ ALLOWED_PRIVATE_IMPORTS: dict[tuple[str, str, str], str] = {
     ("gcsbridge.bridging.connect", "gcsbridge.rrt", "_check_inside"): "box checks shared with RRT",
     ("gcsbridge.bridging.connect", "gcsbridge.rrt", "_validate_box"): "box checks shared with RRT",
     ("gcsbridge.collision.spheres", "gcsbridge.robots.model", "_axis_frame"): "cylinder frame from the model",
-    ("gcsbridge.gcs.trajopt", "gcsbridge.repair", "_require_edges_free"): "edge-check helper of repair",
     ("gcsbridge.scenes.generators", "gcsbridge.scenes.format", "_rotation_to_quat"): "pose conversion",
 }
 

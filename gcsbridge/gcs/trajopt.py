@@ -28,14 +28,19 @@ import time
 import warnings
 from typing import Any, Mapping, Sequence
 
+import networkx as nx
 import numpy as np
 
 from .. import _repr
 from .._lp import installed_cvxpy_solvers
+from .._validation import check_instance, check_options_fields
+from ..collision.base import CollisionChecker, require_edges_free
 from ..errors import InvalidInputError, UnboundedSetError
 from ..sets import HPolyhedron, as_region_list
 from ..typing import RngLike, as_config, as_rng
+from ..verification import TrajectoryVerification, verify_trajectory
 from .preprocessing import preprocess_edges
+from .conic import ConicProgram
 from .relaxation import SOURCE, TARGET, Formulation, GcsConvexProgram, vertex_set_matrix
 from .rounding import (DEFAULT_ROUNDING_SEED, max_flow_path, relaxed_edge_costs, sample_paths,
                        solve_convex_restrictions)
@@ -71,7 +76,13 @@ class GcsTrajoptStatus(enum.Enum):
     """A trajectory was found but the dense check with ``checker`` found collisions (see ``verification``)."""
 
 
+def _fail_options(msg: str):
+    raise InvalidInputError(f"GcsTrajoptOptions: {msg}")
+
+
 def _bound_tuple(value, name: str) -> tuple[float, ...] | float | None:
+    """A velocity bound as a float or a tuple of floats (``None`` stays ``None``); NaN and bad shapes
+    raise."""
     if value is None:
         return None
     arr = np.asarray(value, dtype=float)
@@ -80,7 +91,8 @@ def _bound_tuple(value, name: str) -> tuple[float, ...] | float | None:
             raise InvalidInputError(f"GcsTrajoptOptions: {name} is NaN")
         return float(arr)
     if arr.ndim != 1 or arr.size == 0:
-        raise InvalidInputError(f"GcsTrajoptOptions: {name} must be a scalar or a 1-D sequence, got shape {arr.shape}")
+        raise InvalidInputError(
+            f"GcsTrajoptOptions: {name} must be a scalar or a 1-D sequence, got shape {arr.shape}")
     if np.any(np.isnan(arr)):
         raise InvalidInputError(f"GcsTrajoptOptions: {name} contains NaN")
     return tuple(float(x) for x in arr)
@@ -98,7 +110,8 @@ class GcsTrajoptOptions:
         Segment duration bounds (s). ``h_min > 0`` is required when ``order >= 1`` (Drake issue #21722).
         Defaults 1e-6 and 20 (Drake's Python defaults).
     path_length_weight : float
-        ``a`` in Eq. (5): weight of ``sum_k ||p_{k+1} - p_k||`` (``AddPathLengthCost``; no ``1/N``). Default 1.
+        ``a`` in Eq. (5): weight of ``sum_k ||p_{k+1} - p_k||`` (``AddPathLengthCost``; no ``1/N``). Default
+        1.
     time_weight : float
         ``b`` in Eq. (5): weight of ``T = sum h`` (``AddTimeCost``). Default 1.
     energy_weight : float
@@ -111,21 +124,22 @@ class GcsTrajoptOptions:
         a scalar applies to every axis. Default unbounded. With the time term on (``time_weight > 0``) and no
         bounds, nothing ties ``T`` to the path: every segment takes ``h_min`` and ``T`` collapses to about
         ``h_min`` times the number of segments (the cost is then ~``L``), so :func:`solve_gcs_trajopt` warns
-        (``UserWarning`` and the ``gcsbridge.gcs.trajopt`` logger); :func:`gcsbridge.api.plan` passes the robot's
-        velocity limits, else 1 per axis.
+        (``UserWarning`` and the ``gcsbridge.gcs.trajopt`` logger); :func:`gcsbridge.api.plan` passes the
+        robot's velocity limits, else 1 per axis.
     continuity_order : int
-        Path derivatives ``r^(1)..r^(d)`` continuous across region boundaries (``AddPathContinuityConstraints``;
-        linear, on ``r``, so ``q'`` may still jump when durations differ). Default 0 (position only).
+        Path derivatives ``r^(1)..r^(d)`` continuous across region boundaries
+        (``AddPathContinuityConstraints``; linear, on ``r``, so ``q'`` may still jump when durations differ).
+        Default 0 (position only).
     convex_relaxation : bool
-        Solve the convex relaxation and round (True, Drake ``SolvePath`` default) or the exact mixed-integer program
-        (False; needs a mixed-integer solver for the problem class, passed explicitly). Default True.
+        Solve the convex relaxation and round (True, Drake ``SolvePath`` default) or the exact mixed-integer
+        program (False; needs a mixed-integer solver for the problem class, passed explicitly). Default True.
     preprocessing : bool
         Prune edges no simple s–t path can use (App. A.2). Default True.
     preprocessing_solver : str
         LP solver of the preprocessing: ``"highs"`` (highspy) or a ``scipy.optimize.linprog`` method.
     max_rounded_paths : int
-        Distinct random paths to sample and restrict (Drake default for SolvePath: 5); the largest-flow path is
-        always restricted as well. 0 -> only the largest-flow path.
+        Distinct random paths to sample and restrict (Drake default for SolvePath: 5); the largest-flow path
+        is always restricted as well. 0 -> only the largest-flow path.
     max_rounding_trials : int
         Random depth-first searches at most (100).
     flow_tolerance : float
@@ -156,56 +170,50 @@ class GcsTrajoptOptions:
     containment_tolerance: float = 1e-9
 
     def __post_init__(self) -> None:
-        def fail(msg: str):
-            raise InvalidInputError(f"GcsTrajoptOptions: {msg}")
+        """Check every field (:func:`gcsbridge._validation.check_options_fields`), then the relations between
+        fields and the velocity bounds."""
+        nonneg = dict(min_val=0.0)
+        check_options_fields(
+            self, order=dict(kind=int, min_val=0), h_min=nonneg, h_max=nonneg, path_length_weight=nonneg,
+            time_weight=nonneg, energy_weight=nonneg,
+            flow_tolerance=dict(min_val=0.0, max_val=1.0, include_max=False),
+            intersection_tolerance=dict(min_val=0.0, include_min=False), containment_tolerance=nonneg,
+            continuity_order=dict(kind=int, min_val=0), max_rounded_paths=dict(kind=int, min_val=0),
+            max_rounding_trials=dict(kind=int, min_val=1))
+        for name in ("convex_relaxation", "preprocessing", "drake_compat_energy_weight_squared"):
+            check_instance(getattr(self, name), f"GcsTrajoptOptions.{name}", bool)
+        self._check_relations()
+        self._check_velocity_bounds()
 
-        if isinstance(self.order, bool) or int(self.order) != self.order or self.order < 0:
-            fail(f"order must be a non-negative integer, got {self.order!r}")
-        object.__setattr__(self, "order", int(self.order))
-        for name in ("h_min", "h_max", "path_length_weight", "time_weight", "energy_weight", "flow_tolerance",
-                     "intersection_tolerance", "containment_tolerance"):
-            v = float(getattr(self, name))
-            if not math.isfinite(v):
-                fail(f"{name} must be finite, got {v!r}")
-            if v < 0:
-                fail(f"{name} must be >= 0, got {v!r}")
-            object.__setattr__(self, name, v)
+    def _check_relations(self) -> None:
         if self.order >= 1 and self.h_min <= 0:
-            fail(f"h_min must be > 0 when order >= 1 (a zero-duration Bézier segment is degenerate), got {self.h_min}")
+            _fail_options("h_min must be > 0 when order >= 1 (a zero-duration Bézier segment is degenerate), "
+                          f"got {self.h_min}")
         if self.h_max < self.h_min or self.h_max <= 0:
-            fail(f"need 0 < h_max and h_min <= h_max, got h_min={self.h_min}, h_max={self.h_max}")
+            _fail_options(f"need 0 < h_max and h_min <= h_max, got h_min={self.h_min}, h_max={self.h_max}")
         if self.order == 0 and (self.path_length_weight > 0 or self.energy_weight > 0):
-            fail("path_length_weight and energy_weight need order >= 1 (an order-0 segment has no length)")
-        if self.intersection_tolerance <= 0:
-            fail("intersection_tolerance must be > 0")
-        if self.flow_tolerance >= 1:
-            fail(f"flow_tolerance must be in [0, 1), got {self.flow_tolerance}")
-        for name in ("continuity_order", "max_rounded_paths", "max_rounding_trials"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or int(v) != v or v < 0:
-                fail(f"{name} must be a non-negative integer, got {v!r}")
-            object.__setattr__(self, name, int(v))
-        if self.max_rounding_trials < 1:
-            fail("max_rounding_trials must be >= 1")
+            _fail_options("path_length_weight and energy_weight need order >= 1 "
+                          "(an order-0 segment has no length)")
         if self.continuity_order > self.order:
-            fail(f"continuity_order ({self.continuity_order}) cannot exceed order ({self.order})")
+            _fail_options(f"continuity_order ({self.continuity_order}) cannot exceed order ({self.order})")
+
+    def _check_velocity_bounds(self) -> None:
+        """Scalars or equal-length tuples with ``lower <= 0 <= upper`` (stored as float or tuple of float)."""
         lo = _bound_tuple(self.velocity_lower, "velocity_lower")
         hi = _bound_tuple(self.velocity_upper, "velocity_upper")
         if (lo is not None or hi is not None) and self.order < 1:
-            fail("velocity bounds need order >= 1")
+            _fail_options("velocity bounds need order >= 1")
         if isinstance(lo, tuple) and isinstance(hi, tuple) and len(lo) != len(hi):
-            fail(f"velocity_lower has {len(lo)} entries but velocity_upper has {len(hi)}; they must match")
+            _fail_options(f"velocity_lower has {len(lo)} entries but velocity_upper has {len(hi)}; "
+                          "they must match")
         if lo is not None and hi is not None and np.any(np.asarray(lo) > np.asarray(hi)):
-            fail(f"velocity_lower must be <= velocity_upper, got {lo} and {hi}")
+            _fail_options(f"velocity_lower must be <= velocity_upper, got {lo} and {hi}")
         if lo is not None and np.any(np.asarray(lo) > 0):
-            fail(f"velocity_lower must be <= 0 (a trajectory may need to stand still), got {lo}")
+            _fail_options(f"velocity_lower must be <= 0 (a trajectory may need to stand still), got {lo}")
         if hi is not None and np.any(np.asarray(hi) < 0):
-            fail(f"velocity_upper must be >= 0, got {hi}")
+            _fail_options(f"velocity_upper must be >= 0, got {hi}")
         object.__setattr__(self, "velocity_lower", lo)
         object.__setattr__(self, "velocity_upper", hi)
-        for name in ("convex_relaxation", "preprocessing", "drake_compat_energy_weight_squared"):
-            if not isinstance(getattr(self, name), bool):
-                fail(f"{name} must be a bool, got {getattr(self, name)!r}")
 
     def velocity_bounds(self, dim: int) -> tuple[np.ndarray | None, np.ndarray | None]:
         """The velocity bounds as arrays of shape ``(dim,)`` (``None`` when unset); checks their length."""
@@ -215,9 +223,13 @@ class GcsTrajoptOptions:
             if v is None:
                 out.append(None)
                 continue
-            arr = np.broadcast_to(np.asarray(v, dtype=float), (dim,)) if np.ndim(v) == 0 else np.asarray(v, float)
+            if np.ndim(v) == 0:
+                arr = np.broadcast_to(np.asarray(v, dtype=float), (dim,))
+            else:
+                arr = np.asarray(v, float)
             if arr.shape != (dim,):
-                raise InvalidInputError(f"GcsTrajoptOptions: {name} has {arr.size} entries but the regions are {dim}-D")
+                raise InvalidInputError(
+                    f"GcsTrajoptOptions: {name} has {arr.size} entries but the regions are {dim}-D")
             out.append(np.array(arr))
         return out[0], out[1]
 
@@ -234,9 +246,11 @@ class GcsTrajoptResult:
     cost : float
         ``a L + b T (+ energy)`` of the returned trajectory (the rounded cost); ``nan`` on failure.
     relaxation_cost : float
-        Optimal value of the convex relaxation (a lower bound on the optimum); for the exact MICP equal to ``cost``.
+        Optimal value of the convex relaxation (a lower bound on the optimum); for the exact MICP equal to
+        ``cost``.
     gap : float
-        ``(cost - relaxation_cost) / relaxation_cost``, Marcucci et al.'s relaxation gap (``nan`` if undefined).
+        ``(cost - relaxation_cost) / relaxation_cost``, Marcucci et al.'s relaxation gap (``nan`` if
+        undefined).
     region_path : tuple of int
         Region index of every trajectory segment.
     build_seconds : float
@@ -254,12 +268,12 @@ class GcsTrajoptResult:
     legs : tuple of GcsTrajoptResult
         One result per start -> goal leg when a sequence of goals was given (empty otherwise).
     solver : str
-        The solver that answered (``docs/numerics.md``): the requested one (e.g. ``"CLARABEL"``) when its first
-        solve answered, else the fallback step that did (``"CLARABEL(max_step_fraction=0.95)"``, ``"SCS"``, ...);
-        ``"relaxation: A; restriction: B"`` when the relaxation and the returned restriction were answered by
-        different steps. On failure, the requested solver.
+        The solver that answered (``docs/numerics.md``): the requested one (e.g. ``"CLARABEL"``) when its
+        first solve answered, else the fallback step that did (``"CLARABEL(max_step_fraction=0.95)"``,
+        ``"SCS"``, ...); ``"relaxation: A; restriction: B"`` when the relaxation and the returned restriction
+        were answered by different steps. On failure, the requested solver.
     options : GcsTrajoptOptions
-    verification : gcsbridge.repair.TrajectoryVerification or None
+    verification : gcsbridge.verification.TrajectoryVerification or None
         Dense check of the trajectory when a ``checker`` was given (colliding configurations, times, regions).
     """
 
@@ -281,7 +295,7 @@ class GcsTrajoptResult:
     legs: tuple["GcsTrajoptResult", ...] = ()
     solver: str = ""
     options: GcsTrajoptOptions | None = None
-    verification: Any = None
+    verification: TrajectoryVerification | None = None
 
     @property
     def success(self) -> bool:
@@ -294,18 +308,20 @@ class GcsTrajoptResult:
 
     def __repr__(self) -> str:
         traj = _repr.trajectory(self.trajectory)
-        ver = "" if self.verification is None else f", verified={bool(self.verification.ok)}"
+        ver = "" if self.verification is None else f", verified={bool(self.verification.success)}"
         legs = f", legs={len(self.legs)}" if self.legs else ""
         return (f"GcsTrajoptResult(status={self.status.name}, cost={_repr.fmt(self.cost)}, relaxation_cost="
-                f"{_repr.fmt(self.relaxation_cost)}, gap={_repr.fmt(self.gap)}, trajectory={traj}, regions visited="
-                f"{len(self.region_path)}, paths tried={self.num_paths_tried}, edges={self.num_edges} "
-                f"(-{self.num_edges_pruned} pruned){legs}{ver}, {_repr.seconds(self.seconds)})")
+                f"{_repr.fmt(self.relaxation_cost)}, gap={_repr.fmt(self.gap)}, trajectory={traj}, "
+                f"regions visited={len(self.region_path)}, paths tried={self.num_paths_tried}, "
+                f"edges={self.num_edges} (-{self.num_edges_pruned} pruned){legs}{ver}, "
+                f"{_repr.seconds(self.seconds)})")
 
     def summary(self) -> str:
         """A few lines: status, costs and gap, the region path, the trajectory, times."""
         s = _repr.seconds
         path = list(self.region_path) if len(self.region_path) <= 12 else f"{len(self.region_path)} regions"
-        lines = [f"GCS trajectory optimization: {self.status.name}" + (f" ({self.message})" if self.message else ""),
+        lines = [f"GCS trajectory optimization: {self.status.name}"
+                 + (f" ({self.message})" if self.message else ""),
                  f"  cost {_repr.fmt(self.cost)}, relaxation {_repr.fmt(self.relaxation_cost)}, gap "
                  f"{_repr.fmt(self.gap)}; region path {path}; {self.num_paths_tried} paths tried",
                  f"  edges: {self.num_edges} ({self.num_edges_pruned} pruned); solver {self.solver or '-'}",
@@ -337,11 +353,12 @@ def region_edges(regions: Sequence[HPolyhedron], tol: float = 1e-7) -> list[tupl
 
 
 class GcsTrajectoryOptimizer:
-    """A GCS trajectory optimizer over fixed regions, reusable across queries (like Drake's class of this name).
+    """A GCS trajectory optimizer over fixed regions, reusable across queries (like Drake's class of this
+    name).
 
-    Programs are cached per ``(source regions, target regions)`` (the relaxation) and per region path (the convex
-    restrictions): a second query whose endpoints lie in the same regions only writes the new ``q_s``, ``q_g`` into
-    the built programs (no rebuild).
+    Programs are cached per ``(source regions, target regions)`` (the relaxation) and per region path (the
+    convex restrictions): a second query whose endpoints lie in the same regions only writes the new ``q_s``,
+    ``q_g`` into the built programs (no rebuild).
 
     Parameters
     ----------
@@ -351,7 +368,8 @@ class GcsTrajectoryOptimizer:
         Intersecting pairs; both directions are used. Default: computed by LP overlap tests.
     options : GcsTrajoptOptions, optional
     solver : str
-        CVXPY solver for the relaxation and the restrictions (default ``"CLARABEL"``; never chosen implicitly).
+        CVXPY solver for the relaxation and the restrictions (default ``"CLARABEL"``; never chosen
+        implicitly).
     solver_options : mapping, optional
         Passed to ``cvxpy.Problem.solve``. For Clarabel, ``direct_solve_method`` defaults to ``"qdldl"``.
     """
@@ -366,80 +384,19 @@ class GcsTrajectoryOptimizer:
         solver_options: Mapping[str, Any] | None = None,
     ) -> None:
         t0 = time.perf_counter()
-        regions = as_region_list(regions, "solve_gcs_trajopt")
-        for k, R in enumerate(regions):
-            if not _is_bounded(R):
-                raise UnboundedSetError(
-                    f"solve_gcs_trajopt: regions[{k}] is unbounded (the perspective relaxation needs bounded regions)"
-                )
-        if options is None:
-            options = GcsTrajoptOptions()
-        if not isinstance(options, GcsTrajoptOptions):
-            raise InvalidInputError(f"solve_gcs_trajopt: options must be GcsTrajoptOptions, got {type(options)!r}")
-        if not isinstance(solver, str) or not solver:
-            raise InvalidInputError(f"solve_gcs_trajopt: solver must be a CVXPY solver name, got {solver!r}")
-        if solver.upper() not in installed_cvxpy_solvers():
-            raise InvalidInputError(
-                f"solve_gcs_trajopt: solver {solver!r} is not installed; installed: {installed_cvxpy_solvers()}"
-            )
-        self.regions = regions
-        self.options = options
-        self.solver = solver.upper()
-        self.solver_options = dict(solver_options or {})
-        if self.solver == "CLARABEL":
-            # Clarabel's single-threaded QDLDL factorization (Drake's configuration); CVXPY's Clarabel defaults to
-            # faer, measured ~2.4x slower per iteration on 60-region 7-D relaxations here (equal on small ones).
-            self.solver_options.setdefault("direct_solve_method", "qdldl")
-        self.dim = regions[0].ambient_dimension
+        self.regions = _check_regions(regions)
+        self.options = options = _check_options(options)
+        self.solver, self.solver_options = _check_solver(solver, solver_options)
+        self.dim = self.regions[0].ambient_dimension
         lb, ub = options.velocity_bounds(self.dim)
         if lb is None and ub is None and options.time_weight > 0 and options.order >= 1:
-            msg = ("solve_gcs_trajopt: the time term is on (time_weight > 0) but no velocity bounds are given, so "
-                   "nothing links path and time: every segment takes h_min and T is about h_min * segments. Pass "
-                   "velocity_lower/velocity_upper (plan() uses the robot's limits, else 1 per axis) or time_weight=0")
-            log.warning(msg)
-            warnings.warn(msg, UserWarning, stacklevel=3)
-        if edges is None:
-            pairs = region_edges(regions, options.intersection_tolerance)
-        else:
-            pairs = []
-            for e in edges:
-                if len(e) != 2:
-                    raise InvalidInputError(f"solve_gcs_trajopt: an edge must be a pair (i, j), got {e!r}")
-                i, j = int(e[0]), int(e[1])
-                if not (0 <= i < len(regions) and 0 <= j < len(regions)) or i == j:
-                    raise InvalidInputError(
-                        f"solve_gcs_trajopt: edge {e!r} must join two different regions in 0..{len(regions) - 1}"
-                    )
-                pairs.append((min(i, j), max(i, j)))
-        self.pairs = sorted(set(pairs))
+            _warn_time_unlinked()
+        self.pairs = _region_pairs(self.regions, edges, options.intersection_tolerance)
         self.directed_edges = [e for (i, j) in self.pairs for e in ((i, j), (j, i))]
-        import networkx as nx
-
-        G = nx.Graph()
-        G.add_nodes_from(range(len(regions)))
-        G.add_edges_from(self.pairs)
-        self.graph = G
-        comp_of: dict[int, int] = {}
-        self.components = sorted((frozenset(c) for c in nx.connected_components(G)), key=min)
-        for k, c in enumerate(self.components):
-            for v in c:
-                comp_of[v] = k
-        self._comp_of = comp_of
-        energy = options.energy_weight**2 if options.drake_compat_energy_weight_squared else options.energy_weight
-        HG = [vertex_set_matrix(R, options.order, options.h_min, options.h_max, lb, ub) for R in regions]
-        self.formulation = Formulation(
-            dim=self.dim,
-            order=options.order,
-            H=tuple(h for h, _ in HG),
-            g=tuple(g for _, g in HG),
-            path_length_weight=options.path_length_weight,
-            time_weight=options.time_weight,
-            energy_weight=energy,
-            continuity_order=options.continuity_order,
-            num_set_rows=tuple(R.num_faces * (options.order + 1) + 2 for R in regions),
-        )
-        self._programs: dict[tuple[frozenset[int], frozenset[int]], tuple[GcsConvexProgram, Any]] = {}
-        self._restrictions: dict[tuple[int, ...], Any] = {}  # region path -> built convex restriction
+        self.graph, self.components, self._comp_of = _components(len(self.regions), self.pairs)
+        self.formulation = _formulation(self.regions, options, lb, ub)
+        self._programs: dict[tuple[frozenset[int], frozenset[int]], tuple[GcsConvexProgram, int]] = {}
+        self._restrictions: dict[tuple[int, ...], ConicProgram] = {}  # region path -> convex restriction
         self.setup_seconds = time.perf_counter() - t0
 
     # ------------------------------------------------------------------ helpers
@@ -456,9 +413,9 @@ class GcsTrajectoryOptimizer:
     def solve(self, q_start, q_goal=None, *, goals=None, rng: RngLike = None) -> GcsTrajoptResult:
         """Plan ``q_start -> q_goal`` or ``q_start -> goals[0] -> goals[1] -> ...``.
 
-        A sequence of goals is solved leg by leg. Because every waypoint is a fixed point, the program of the whole
-        sequence separates into independent legs (no cost or constraint couples two legs), so this equals a single
-        solve through the sequence.
+        A sequence of goals is solved leg by leg. Because every waypoint is a fixed point, the program of the
+        whole sequence separates into independent legs (no cost or constraint couples two legs), so this
+        equals a single solve through the sequence.
 
         Raises
         ------
@@ -481,8 +438,8 @@ class GcsTrajectoryOptimizer:
         outside = [names[k] for k, (_, regs) in enumerate(points) if not regs]
         if outside:
             raise InvalidInputError(
-                f"solve_gcs_trajopt: {' and '.join(outside)} {'is' if len(outside) == 1 else 'are'} outside every "
-                f"region (containment tolerance {self.options.containment_tolerance:g})"
+                f"solve_gcs_trajopt: {' and '.join(outside)} {'is' if len(outside) == 1 else 'are'} outside "
+                f"every region (containment tolerance {self.options.containment_tolerance:g})"
             )
         gen = as_rng(DEFAULT_ROUNDING_SEED if rng is None else rng)
         leg_rngs = gen.spawn(len(goal_list)) if len(goal_list) > 1 else [gen]
@@ -521,44 +478,26 @@ class GcsTrajectoryOptimizer:
     def _fail(self, status, msg, Sc, Tc, *, relaxation_cost: float = float("nan"), build_seconds: float = 0.0,
               solve_seconds: float = 0.0, **kw) -> GcsTrajoptResult:
         return GcsTrajoptResult(
-            status=status, trajectory=None, cost=float("nan"), relaxation_cost=relaxation_cost, gap=float("nan"),
+            status=status, trajectory=None, cost=float("nan"), relaxation_cost=relaxation_cost,
+            gap=float("nan"),
             region_path=(), build_seconds=build_seconds, solve_seconds=solve_seconds, start_components=Sc,
             goal_components=Tc, message=msg, solver=self.solver, options=self.options, **kw,
         )
 
     def _solve_leg(self, start, goal, rng: np.random.Generator) -> GcsTrajoptResult:
-        """One ``q_s -> q_g`` query: connectivity test, preprocessing, relaxation (or MICP), rounding, restrictions.
+        """One ``q_s -> q_g`` query: connectivity test, preprocessing, relaxation (or MICP), rounding,
+        restrictions.
 
         Eq. (5) of the paper via Marcucci et al. 2023 (convex relaxation, rounding as in their Sec. 4.2,
         preprocessing as in their App. A.2).
         """
         (q_s, S), (q_g, T) = start, goal
-        opts = self.options
-        Sc = tuple(self.components[k] for k in sorted({self._comp_of[v] for v in S}))
-        Tc = tuple(self.components[k] for k in sorted({self._comp_of[v] for v in T}))
-        # Connectivity (the paper's Sec. II): no component holds both a start and a goal region -> infeasible.
-        if not set(Sc) & set(Tc):
-            msg = (f"start regions {sorted(S)} (components {[sorted(c) for c in Sc]}) and goal regions {sorted(T)} "
-                   f"(components {[sorted(c) for c in Tc]}) are not connected")
+        Sc, Tc = self._components_of(S), self._components_of(T)
+        if not set(Sc) & set(Tc):  # the paper's Sec. II: no component holds a start and a goal region
+            msg = (f"start regions {sorted(S)} (components {[sorted(c) for c in Sc]}) and goal regions "
+                   f"{sorted(T)} (components {[sorted(c) for c in Tc]}) are not connected")
             return self._fail(GcsTrajoptStatus.DISCONNECTED, msg, Sc, Tc)
-        key = (frozenset(S), frozenset(T))
-        t_pre = 0.0
-        n_pruned = 0
-        if key not in self._programs:
-            edges = self.directed_edges + [(SOURCE, v) for v in S] + [(u, TARGET) for u in T]
-            if opts.preprocessing:
-                pre = preprocess_edges(edges, solver=opts.preprocessing_solver)
-                kept = list(pre.edges)
-                t_pre = pre.seconds
-            else:
-                kept = edges
-            n_pruned = len(edges) - len(kept)
-            prog = GcsConvexProgram(self.formulation, kept, integer=not opts.convex_relaxation)
-            self._programs[key] = (prog, n_pruned)
-            py_build = prog.build_seconds
-        else:
-            prog, n_pruned = self._programs[key]
-            py_build = 0.0
+        prog, n_pruned, t_pre, py_build = self._program_for(S, T)
         sol = prog.solve(q_s, q_g, solver=self.solver, solver_options=self.solver_options)
         build = py_build + prog.last_compile_seconds
         solve = sol.solve_seconds
@@ -567,16 +506,9 @@ class GcsTrajectoryOptimizer:
             status = GcsTrajoptStatus.INFEASIBLE if sol.status in ("infeasible", "infeasible_inaccurate") \
                 else GcsTrajoptStatus.SOLVER_FAILED
             return self._fail(status, f"{'MICP' if prog.integer else 'relaxation'}: {self.solver} returned "
-                              f"{sol.status} {sol.message}".strip(), Sc, Tc, build_seconds=build, solve_seconds=solve,
-                              **kw)
-        # Rounding (or read off the MICP path), then the convex restriction on each path.
-        if prog.integer or opts.max_rounded_paths == 0:
-            paths = [max_flow_path(prog.edges, sol.phi)]
-        else:
-            paths = sample_paths(prog.edges, sol.phi, rng, max_rounded_paths=opts.max_rounded_paths,
-                                 max_rounding_trials=opts.max_rounding_trials, flow_tolerance=opts.flow_tolerance,
-                                 edge_costs=relaxed_edge_costs(self.formulation, sol.Y))
-        paths = [p for p in paths if p]
+                              f"{sol.status} {sol.message}".strip(), Sc, Tc, build_seconds=build,
+                              solve_seconds=solve, **kw)
+        paths = self._candidate_paths(prog, sol, rng)
         rest, rb, rs = solve_convex_restrictions(self.formulation, paths, q_s, q_g, solver=self.solver,
                                                  solver_options=self.solver_options, cache=self._restrictions)
         build += rb
@@ -584,34 +516,177 @@ class GcsTrajectoryOptimizer:
         good = [r for r in rest if r.ok]
         if not good:
             return self._fail(GcsTrajoptStatus.ROUNDING_FAILED,
-                              f"none of the {len(paths)} rounded paths had a feasible convex restriction", Sc, Tc,
+                              f"none of the {len(paths)} rounded paths had a feasible convex restriction",
+                              Sc, Tc,
                               build_seconds=build, solve_seconds=solve, relaxation_cost=sol.cost,
                               num_paths_tried=len(paths), **kw)
         best = min(good, key=lambda r: r.cost)
-        form = self.formulation
-        n, K = form.dim, form.order + 1
-        X = best.X
-        assert X is not None
-        traj = Trajectory(X[:, : n * K].reshape(-1, K, n), np.maximum(X[:, form.h_index], 0.0), 0.0, best.path)
         relax = best.cost if prog.integer else sol.cost
         used = sol.solver or self.solver
         if best.solver and best.solver != used:
             used = f"relaxation: {used}; restriction: {best.solver}"
         return GcsTrajoptResult(
-            status=GcsTrajoptStatus.SUCCESS, trajectory=traj, cost=best.cost, relaxation_cost=relax,
-            gap=_gap(best.cost, relax), region_path=best.path, build_seconds=build, solve_seconds=solve,
-            num_paths_tried=len(paths), message="", solver=used, options=self.options,
+            status=GcsTrajoptStatus.SUCCESS, trajectory=self._trajectory(best), cost=best.cost,
+            relaxation_cost=relax, gap=_gap(best.cost, relax), region_path=best.path, build_seconds=build,
+            solve_seconds=solve, num_paths_tried=len(paths), message="", solver=used, options=self.options,
             start_components=Sc, goal_components=Tc, **kw,
         )
+
+    def _components_of(self, regions: Sequence[int]) -> tuple[frozenset[int], ...]:
+        """The components of the region graph that hold some of ``regions``, in component order."""
+        return tuple(self.components[k] for k in sorted({self._comp_of[v] for v in regions}))
+
+    def _program_for(self, S: Sequence[int], T: Sequence[int]) -> tuple[GcsConvexProgram, int, float, float]:
+        """The program for start regions ``S`` and goal regions ``T``: built once (region edges plus
+        ``s -> S`` and ``T -> t``, preprocessed when asked), then cached. Returns
+        ``(program, edges pruned, preprocessing seconds, build seconds)``; both times are 0 for a cached
+        program."""
+        key = (frozenset(S), frozenset(T))
+        if key in self._programs:
+            prog, n_pruned = self._programs[key]
+            return prog, n_pruned, 0.0, 0.0
+        edges = self.directed_edges + [(SOURCE, v) for v in S] + [(u, TARGET) for u in T]
+        t_pre = 0.0
+        if self.options.preprocessing:
+            pre = preprocess_edges(edges, solver=self.options.preprocessing_solver)
+            kept = list(pre.edges)
+            t_pre = pre.seconds
+        else:
+            kept = edges
+        n_pruned = len(edges) - len(kept)
+        prog = GcsConvexProgram(self.formulation, kept, integer=not self.options.convex_relaxation)
+        self._programs[key] = (prog, n_pruned)
+        return prog, n_pruned, t_pre, prog.build_seconds
+
+    def _candidate_paths(self, prog: GcsConvexProgram, sol,
+                         rng: np.random.Generator) -> list[tuple[int, ...]]:
+        """Region paths to restrict: the MICP's path (or only the largest-flow path when ``max_rounded_paths``
+        is 0), else the rounding candidates of :func:`~gcsbridge.gcs.rounding.sample_paths`; empty paths
+        dropped."""
+        opts = self.options
+        if prog.integer or opts.max_rounded_paths == 0:
+            paths = [max_flow_path(prog.edges, sol.phi)]
+        else:
+            paths = sample_paths(prog.edges, sol.phi, rng, max_rounded_paths=opts.max_rounded_paths,
+                                 max_rounding_trials=opts.max_rounding_trials,
+                                 flow_tolerance=opts.flow_tolerance,
+                                 edge_costs=relaxed_edge_costs(self.formulation, sol.Y))
+        return [p for p in paths if p]
+
+    def _trajectory(self, best) -> Trajectory:
+        """The piecewise Bézier trajectory of a restriction's solution (rows ``(p_0..p_N, h)``)."""
+        form = self.formulation
+        n, K = form.dim, form.order + 1
+        X = best.X
+        assert X is not None
+        durations = np.maximum(X[:, form.h_index], 0.0)
+        return Trajectory(X[:, : n * K].reshape(-1, K, n), durations, 0.0, best.path)
+
+
+def _check_regions(regions: Sequence[HPolyhedron]) -> list[HPolyhedron]:
+    """The regions as a list of ``HPolyhedron`` of one dimension, each bounded (:func:`_is_bounded`)."""
+    regions = as_region_list(regions, "solve_gcs_trajopt")
+    for k, R in enumerate(regions):
+        if not _is_bounded(R):
+            raise UnboundedSetError(
+                f"solve_gcs_trajopt: regions[{k}] is unbounded (the perspective relaxation needs bounded "
+                "regions)"
+            )
+    return regions
+
+
+def _check_options(options: GcsTrajoptOptions | None) -> GcsTrajoptOptions:
+    if options is None:
+        return GcsTrajoptOptions()
+    if not isinstance(options, GcsTrajoptOptions):
+        raise InvalidInputError(
+            f"solve_gcs_trajopt: options must be GcsTrajoptOptions, got {type(options)!r}")
+    return options
+
+
+def _check_solver(solver: str, solver_options: Mapping[str, Any] | None) -> tuple[str, dict[str, Any]]:
+    """The upper-case name of an installed CVXPY solver and a copy of its options; for Clarabel,
+    ``direct_solve_method`` defaults to ``"qdldl"`` (its single-threaded QDLDL factorization, Drake's
+    configuration; CVXPY's Clarabel default is faer, slower per iteration on large relaxations,
+    ``docs/algorithms/gcs_trajopt.md`` §9)."""
+    if not isinstance(solver, str) or not solver:
+        raise InvalidInputError(f"solve_gcs_trajopt: solver must be a CVXPY solver name, got {solver!r}")
+    if solver.upper() not in installed_cvxpy_solvers():
+        raise InvalidInputError(
+            f"solve_gcs_trajopt: solver {solver!r} is not installed; installed: {installed_cvxpy_solvers()}"
+        )
+    name, opts = solver.upper(), dict(solver_options or {})
+    if name == "CLARABEL":
+        opts.setdefault("direct_solve_method", "qdldl")
+    return name, opts
+
+
+def _warn_time_unlinked() -> None:
+    """Warn (``UserWarning`` and the module logger) that without velocity bounds the time term is
+    ~``h_min``."""
+    msg = ("solve_gcs_trajopt: the time term is on (time_weight > 0) but no velocity bounds are given, so "
+           "nothing links path and time: every segment takes h_min and T is about h_min * segments. Pass "
+           "velocity_lower/velocity_upper (plan() uses the robot's limits, else 1 per axis) or time_weight=0")
+    log.warning(msg)
+    warnings.warn(msg, UserWarning, stacklevel=4)
+
+
+def _region_pairs(regions: Sequence[HPolyhedron], edges: Sequence[tuple[int, int]] | None,
+                  tol: float) -> list[tuple[int, int]]:
+    """Sorted unordered pairs ``(i, j)``, ``i < j``: the given ``edges`` (checked) or the overlap tests (Eq.
+    4)."""
+    if edges is None:
+        pairs = region_edges(regions, tol)
+    else:
+        pairs = []
+        for e in edges:
+            if len(e) != 2:
+                raise InvalidInputError(f"solve_gcs_trajopt: an edge must be a pair (i, j), got {e!r}")
+            i, j = int(e[0]), int(e[1])
+            if not (0 <= i < len(regions) and 0 <= j < len(regions)) or i == j:
+                raise InvalidInputError(
+                    f"solve_gcs_trajopt: edge {e!r} must join two different regions in 0..{len(regions) - 1}"
+                )
+            pairs.append((min(i, j), max(i, j)))
+    return sorted(set(pairs))
+
+
+def _components(num_regions: int, pairs: Sequence[tuple[int, int]]):
+    """The region graph (networkx), its connected components sorted by smallest region, and region ->
+    component index."""
+    G = nx.Graph()
+    G.add_nodes_from(range(num_regions))
+    G.add_edges_from(pairs)
+    components = sorted((frozenset(c) for c in nx.connected_components(G)), key=min)
+    comp_of = {v: k for k, c in enumerate(components) for v in c}
+    return G, components, comp_of
+
+
+def _formulation(regions: Sequence[HPolyhedron], options: GcsTrajoptOptions, lb, ub) -> Formulation:
+    """Vertex sets ``H_i x <= g_i`` (:func:`~gcsbridge.gcs.relaxation.vertex_set_matrix`) and cost weights;
+    the energy weight is squared when Drake's quirk is asked for."""
+    energy = options.energy_weight**2 if options.drake_compat_energy_weight_squared else options.energy_weight
+    HG = [vertex_set_matrix(R, options.order, options.h_min, options.h_max, lb, ub) for R in regions]
+    return Formulation(
+        dim=regions[0].ambient_dimension,
+        order=options.order,
+        H=tuple(h for h, _ in HG),
+        g=tuple(g for _, g in HG),
+        path_length_weight=options.path_length_weight,
+        time_weight=options.time_weight,
+        energy_weight=energy,
+        continuity_order=options.continuity_order,
+        num_set_rows=tuple(R.num_faces * (options.order + 1) + 2 for R in regions),
+    )
 
 
 def mixed_integer_solvers(conic: bool = True) -> list[str]:
     """Installed CVXPY solvers for the exact program (``convex_relaxation=False``).
 
     ``conic=True``: mixed-integer SOCP solvers (needed with a path-length or energy cost); ``conic=False``:
-    mixed-integer LP solvers (enough for a time-only cost with linear constraints). Commercial solvers appear when
-    their Python package is importable, licensed or not (MOSEK is importable here without a licence); nothing is
-    ever chosen implicitly: pass one as ``solver``.
+    mixed-integer LP solvers (enough for a time-only cost with linear constraints). Commercial solvers appear
+    when their Python package is importable, licensed or not (MOSEK is importable here without a licence);
+    nothing is ever chosen implicitly: pass one as ``solver``.
     """
     import cvxpy as cp
     from cvxpy.reductions.solvers import defines
@@ -621,8 +696,8 @@ def mixed_integer_solvers(conic: bool = True) -> list[str]:
 
 
 def _is_bounded(R: HPolyhedron) -> bool:
-    """Boundedness: a fast sufficient test (rows ``+e_k`` and ``-e_k`` for every axis, as IRIS regions have from
-    their domain), else the LP of :meth:`HPolyhedron.is_bounded` (cached on the region)."""
+    """Boundedness: a fast sufficient test (rows ``+e_k`` and ``-e_k`` for every axis, as IRIS regions have
+    from their domain), else the LP of :meth:`HPolyhedron.is_bounded` (cached on the region)."""
     A = R.A
     nrm = np.linalg.norm(A, axis=1)
     nrm[nrm == 0] = 1.0
@@ -657,9 +732,10 @@ def solve_gcs_trajopt(
     solver: str = "CLARABEL",
     solver_options: Mapping[str, Any] | None = None,
     rng: RngLike = None,
-    checker: Any = None,
+    checker: CollisionChecker | None = None,
 ) -> GcsTrajoptResult:
-    """GCS trajectory optimization from ``q_start`` to ``q_goal`` (or through ``goals``): Eq. (5), cost Eq. (11).
+    """GCS trajectory optimization from ``q_start`` to ``q_goal`` (or through ``goals``): Eq. (5), cost Eq.
+    (11).
 
     Parameters
     ----------
@@ -677,12 +753,13 @@ def solve_gcs_trajopt(
     solver, solver_options :
         CVXPY solver name (default Clarabel) and its options.
     rng : int, Generator or None
-        Seed or generator of the rounding. ``None`` (default) is the fixed seed 0 (Drake's ``rounding_seed``), so
-        repeated calls give the same answer.
+        Seed or generator of the rounding. ``None`` (default) is the fixed seed 0 (Drake's ``rounding_seed``),
+        so repeated calls give the same answer.
     checker : CollisionChecker, optional
-        When given, the trajectory is checked densely (:func:`gcsbridge.repair.verify_trajectory`: ``edges_free``
-        between points at most ``min(checker.resolution, 1/64)`` apart, endpoints included); a trajectory that
-        collides gets status ``IN_COLLISION`` (trajectory kept) and ``verification`` says where.
+        When given, the trajectory is checked densely (:func:`gcsbridge.verification.verify_trajectory`:
+        ``edges_free`` between points at most ``min(checker.resolution, 1/64)`` apart, endpoints included); a
+        trajectory that collides gets status ``IN_COLLISION`` (trajectory kept) and ``verification`` says
+        where.
 
     Returns
     -------
@@ -692,21 +769,19 @@ def solve_gcs_trajopt(
     --------
     >>> from gcsbridge import HPolyhedron
     >>> regions = [HPolyhedron.from_box([0, 0], [2, 1]), HPolyhedron.from_box([1, 0], [3, 3])]
-    >>> res = solve_gcs_trajopt(regions, [0.5, 0.5], [2.5, 2.5], options=GcsTrajoptOptions(order=1, time_weight=0))
+    >>> opts = GcsTrajoptOptions(order=1, time_weight=0)
+    >>> res = solve_gcs_trajopt(regions, [0.5, 0.5], [2.5, 2.5], options=opts)
     >>> res.status.name, res.region_path, round(res.cost, 4)
     ('SUCCESS', (0, 1), 2.8284)
     """
     if checker is not None:
-        from ..repair import _require_edges_free
-
-        _require_edges_free(checker, "solve_gcs_trajopt")
-    opt = GcsTrajectoryOptimizer(regions, edges=edges, options=options, solver=solver, solver_options=solver_options)
+        require_edges_free(checker, "solve_gcs_trajopt")
+    opt = GcsTrajectoryOptimizer(regions, edges=edges, options=options, solver=solver,
+                                 solver_options=solver_options)
     res = opt.solve(q_start, q_goal, goals=goals, rng=rng)
     res = dataclasses.replace(res, build_seconds=res.build_seconds + opt.setup_seconds)
     if checker is not None and res.trajectory is not None:
-        from ..repair import verify_trajectory
-
         ver = verify_trajectory(res.trajectory, checker, regions=opt.regions)
-        res = dataclasses.replace(res, verification=ver, **({} if ver.ok else {
+        res = dataclasses.replace(res, verification=ver, **({} if ver.success else {
             "status": GcsTrajoptStatus.IN_COLLISION, "message": ver.summary()}))
     return res
