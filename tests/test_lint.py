@@ -30,9 +30,8 @@ E501_NOT_YET_CLEAN = frozenset(
     gcsbridge/cli.py gcsbridge/collision/__init__.py gcsbridge/collision/base.py
     gcsbridge/collision/fcl_checker.py gcsbridge/collision/fcl_geometry.py gcsbridge/collision/kernels.py
     gcsbridge/collision/spheres.py gcsbridge/collision/toys.py gcsbridge/demo.py gcsbridge/demo_bridging.py
-    gcsbridge/errors.py gcsbridge/gcs/__init__.py gcsbridge/gcs/bezier.py gcsbridge/gcs/conic.py
-    gcsbridge/gcs/fixtures.py gcsbridge/gcs/preprocessing.py gcsbridge/gcs/relaxation.py
-    gcsbridge/gcs/rounding.py gcsbridge/gcs/trajectory.py gcsbridge/gcs/trajopt.py gcsbridge/geometry.py
+    gcsbridge/errors.py
+    gcsbridge/geometry.py
     gcsbridge/graph.py gcsbridge/iris/__init__.py gcsbridge/iris/base.py gcsbridge/iris/convex.py
     gcsbridge/iris/drake_adapter.py gcsbridge/iris/iris_zo.py gcsbridge/iris/registry.py gcsbridge/iris/zo.py
     gcsbridge/overlap.py gcsbridge/progress.py gcsbridge/regions_io.py gcsbridge/repair.py
@@ -48,8 +47,8 @@ E501_NOT_YET_CLEAN = frozenset(
     tests/_bridging_worlds.py tests/_oracles.py tests/_rrtc_worlds.py tests/strategies.py tests/test_api.py
     tests/test_bench_bridging.py tests/test_bench_harness.py tests/test_bench_iris_compat.py
     tests/test_bench_summary.py tests/test_binary_inflation.py tests/test_convex_iris.py tests/test_demo.py
-    tests/test_docs.py tests/test_e2e_panda.py tests/test_gcs_bridging.py tests/test_gcs_fallback.py
-    tests/test_gcs_trajopt.py tests/test_iris_qp_fallback.py tests/test_iris_registry.py tests/test_iris_zo.py
+    tests/test_docs.py tests/test_e2e_panda.py tests/test_gcs_bridging.py
+    tests/test_iris_qp_fallback.py tests/test_iris_registry.py tests/test_iris_zo.py
     tests/test_local_rrtc.py tests/test_numerics_fuzz.py tests/test_overlap.py
     tests/test_regions_io.py tests/test_robots.py tests/test_rrt_connect.py tests/test_safety.py
     tests/test_sampling_uniformity.py tests/test_scenes.py tests/test_sets.py tests/test_spheres.py
