@@ -48,7 +48,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from .errors import InvalidInputError, SolverError, SolverFailedError
+from .errors import EmptySetError, InvalidInputError, SolverError, SolverFailedError, UnboundedSetError
 
 __all__ = ["LPSolution", "ConicSolution", "MarginSolution", "solve_lp", "solve_cvxpy", "solve_margin_lp", "box_lps",
            "SCIPY_METHODS", "LOGGER_NAME", "installed_cvxpy_solvers", "format_options"]
@@ -808,8 +808,6 @@ def box_lps(A, b, *, solver: str = "highs", solver_options: Mapping[str, Any] | 
     EmptySetError, UnboundedSetError
         If the set is empty, or unbounded along some axis.
     """
-    from .errors import EmptySetError, UnboundedSetError
-
     A = np.ascontiguousarray(A, dtype=float)
     b = np.ascontiguousarray(b, dtype=float)
     n = A.shape[1]

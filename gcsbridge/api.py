@@ -35,6 +35,7 @@ from ._validation import check_options_fields, check_scalar
 from .collision.base import CollisionChecker, require_edges_free
 from .errors import InCollisionError, InvalidInputError
 from .bridging import GcsBridgingOptions, LocalRRTCOptions, gcs_bridging
+from .bridging.initial_map import sample_free_seeds
 from .gcs import GcsTrajoptOptions, solve_gcs_trajopt
 from .graph import RegionGraph
 from .iris.base import RegionInflator, as_inflation_result
@@ -422,7 +423,7 @@ def default_trajopt_options(checker: CollisionChecker | None = None):
     return GcsTrajoptOptions(velocity_lower=tuple(-vel), velocity_upper=tuple(vel))
 
 
-def _initial_map(checker, q_s, G, regions, seeds, inflator, rng, *, deadline=None, catch_interrupt=False,
+def _initial_map(checker, q_s, goals, regions, seeds, inflator, rng, *, deadline=None, catch_interrupt=False,
                  budget_text="no limit", num_random_seeds=0):
     """Stage 1: the initial map — the given regions (a RegionGraph is copied), or regions inflated at start,
     goals, ``seeds`` and ``num_random_seeds`` uniform collision-free samples (the paper's protocol,
@@ -430,11 +431,9 @@ def _initial_map(checker, q_s, G, regions, seeds, inflator, rng, *, deadline=Non
     (see :func:`_inflate_seeds`)."""
     if regions is None:
         rng_sample, rng_inflate = as_rng(rng).spawn(2)
-        S = [q_s, *G] + ([] if seeds is None else list(np.atleast_2d(np.asarray(seeds, float))))
+        S = [q_s, *goals] + ([] if seeds is None else list(np.atleast_2d(np.asarray(seeds, float))))
         n_fixed = len(S)
         if num_random_seeds:
-            from .bridging.initial_map import sample_free_seeds
-
             extra = sample_free_seeds(checker, int(num_random_seeds), rng=rng_sample)[0]
             S += list(extra)
         regs, used, stopped = _inflate_seeds(np.vstack(S), checker, inflator, rng=rng_inflate, deadline=deadline,
@@ -477,14 +476,14 @@ def _bridge_legs(graph, points, checker, inflator, strategy, bridging_options, e
     return graph, results, True
 
 
-def _solve_trajopt(graph, q_s, G, checker, trajopt_options, solver, solver_options, rng):
+def _solve_trajopt(graph, q_s, goals, checker, trajopt_options, solver, solver_options, rng):
     """Stage 3: GCS trajectory optimization (Eq. 5) through the connected map, verified densely with ``checker``
     (status ``IN_COLLISION`` when the check finds collisions)."""
     ids = graph.ids()
     index = {i: k for k, i in enumerate(ids)}
     edges = [(index[i], index[j]) for i, j in graph.edges()]
-    kw: dict[str, Any] = {"goals": G} if len(G) > 1 else {}
-    return solve_gcs_trajopt([graph.region(i) for i in ids], q_s, None if len(G) > 1 else G[0],
+    kw: dict[str, Any] = {"goals": goals} if len(goals) > 1 else {}
+    return solve_gcs_trajopt([graph.region(i) for i in ids], q_s, None if len(goals) > 1 else goals[0],
                              options=trajopt_options, edges=edges, solver=solver, solver_options=solver_options,
                              rng=rng, checker=checker, **kw)
 
@@ -510,13 +509,13 @@ def _resolve_budget(budget: Any, preset: PlanPreset | None) -> PlanBudget:
                             f"got {budget!r}")
 
 
-def _check_endpoints_free(checker, q_s, G, goal_names) -> None:
+def _check_endpoints_free(checker, q_s, goals, goal_names) -> None:
     """Start and goals must be collision-free; the error names the one the user passed."""
     are_free = getattr(checker, "are_free", None)
     if are_free is None:
         return
-    free = np.asarray(are_free(np.vstack([q_s, *G])), dtype=bool).ravel()
-    for ok, q, name in zip(free, [q_s, *G], ["start", *goal_names]):
+    free = np.asarray(are_free(np.vstack([q_s, *goals])), dtype=bool).ravel()
+    for ok, q, name in zip(free, [q_s, *goals], ["start", *goal_names]):
         if not ok:
             raise InCollisionError(f"plan: the {name} {np.round(q, 6).tolist()} is in collision")
 
@@ -703,10 +702,10 @@ def _plan_inputs(scene, *, checker, start, goal, goals, regions, seeds, inflator
         goals = [goal]
     single_goal = goal is not None
     goal_names = ["goal"] if single_goal else [f"goals[{k}]" for k in range(len(goals))]
-    G = [as_config(g, dim, name) for g, name in zip(goals, goal_names)]
-    if not G:
+    goal_list = [as_config(g, dim, name) for g, name in zip(goals, goal_names)]
+    if not goal_list:
         raise InvalidInputError("plan: goals is empty")
-    _check_endpoints_free(checker, q_s, G, goal_names)
+    _check_endpoints_free(checker, q_s, goal_list, goal_names)
     preset = _resolve_preset(preset)
     bud = _resolve_budget(budget, preset)
     if preset is not None:
@@ -722,7 +721,7 @@ def _plan_inputs(scene, *, checker, start, goal, goals, regions, seeds, inflator
     inflator = _resolve_inflator(inflator, checker, inflator_options)
     if trajopt_options is None:
         trajopt_options = default_trajopt_options(checker)
-    return _PlanInputs(checker, q_s, G, goal_names, regions, seeds, inflator, strategy, bridging_options,
+    return _PlanInputs(checker, q_s, goal_list, goal_names, regions, seeds, inflator, strategy, bridging_options,
                        trajopt_options, solver, solver_options, executor, repair_options, preset, bud,
                        catch_interrupt, num_random_seeds, rngs)
 

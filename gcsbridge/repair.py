@@ -269,11 +269,11 @@ class AvoidingInflator:
         inside = np.atleast_1d(res.region.contains(self.avoid_points)) if len(self.avoid_points) else np.zeros(0, bool)
         if not np.any(inside):
             return res
-        G = RegionGraph([res.region], [res.seed])
+        graph = RegionGraph([res.region], [res.seed])
         keep = [np.asarray(seed, float)] + ([] if containment_points is None else
                                             list(np.atleast_2d(np.asarray(containment_points, float))))
-        cut_regions(G, self.avoid_points[inside], self.checker, keep_points=keep)
-        return dataclasses.replace(res, region=G.region(G.ids()[0]))
+        cut_regions(graph, self.avoid_points[inside], self.checker, keep_points=keep)
+        return dataclasses.replace(res, region=graph.region(graph.ids()[0]))
 
     def __repr__(self) -> str:
         return f"AvoidingInflator({self.inflator!r}, {len(self.avoid_points)} avoid points)"
@@ -619,21 +619,21 @@ def _disconnected_legs(graph: Any, points: Sequence[np.ndarray]) -> list[int]:
     return out
 
 
-def _undo_disconnecting_cuts(G: Any, planes: list[CutPlane], snapshot: Mapping[int, tuple], points) -> tuple:
+def _undo_disconnecting_cuts(graph: Any, planes: list[CutPlane], snapshot: Mapping[int, tuple], points) -> tuple:
     """Restore cut regions (the most recently cut first) until every leg of ``points`` is connected again.
 
-    Returns the planes that stay and the number of regions restored. ``G`` is modified in place (a copy).
+    Returns the planes that stay and the number of regions restored. ``graph`` is modified in place (a copy).
     """
     by_new: dict[int, int] = {}
     for p in planes:
         by_new[p.new_region_id] = p.region_id
     undone: set[int] = set()
     for new_id in sorted(by_new, reverse=True):
-        if not _disconnected_legs(G, points):
+        if not _disconnected_legs(graph, points):
             break
         old_R, seed = snapshot[by_new[new_id]]
-        G.remove_regions([new_id])
-        G.add_regions([old_R], [seed])
+        graph.remove_regions([new_id])
+        graph.add_regions([old_R], [seed])
         undone.add(new_id)
     return [p for p in planes if p.new_region_id not in undone], len(undone)
 
@@ -683,10 +683,9 @@ class _RepairRun:
 def _repair_inputs(graph, checker, start, goals, options, trajopt_options, velocity_limits):
     """Check the inputs of :func:`repair_trajectory`: ``(graph copy, points, options, step, velocity_limits)``."""
     require_edges_free(checker, "repair_trajectory")
-    options = RepairOptions() if options is None else options
-    if not isinstance(options, RepairOptions):
-        raise InvalidInputError(f"repair_trajectory: options must be RepairOptions, got {type(options)!r}")
-    G = graph.copy() if isinstance(graph, RegionGraph) else RegionGraph(list(graph))
+    options = RepairOptions() if options is None else check_instance(options, "repair_trajectory: options",
+                                                                     RepairOptions)
+    graph = graph.copy() if isinstance(graph, RegionGraph) else RegionGraph(list(graph))
     dim = int(checker.dim)
     q_s = as_config(start, dim, "start")
     goal_list = [as_config(g, dim, f"goals[{k}]") for k, g in enumerate(goals)]
@@ -704,7 +703,7 @@ def _repair_inputs(graph, checker, start, goals, options, trajopt_options, veloc
         velocity_limits = np.minimum(np.abs(lo), hi) if lo is not None else hi
         if np.any(velocity_limits <= 0):
             velocity_limits = None
-    return G, points, options, step, velocity_limits
+    return graph, points, options, step, velocity_limits
 
 
 def _cut_stage(run: _RepairRun, k: int) -> tuple[list[CutPlane], list[np.ndarray], int]:
@@ -889,10 +888,10 @@ def repair_trajectory(
     """
     clock = StageClock()
     t_begin = time.perf_counter()
-    G, points, options, step, velocity_limits = _repair_inputs(graph, checker, start, goals, options,
+    graph_copy, points, options, step, velocity_limits = _repair_inputs(graph, checker, start, goals, options,
                                                                trajopt_options, velocity_limits)
     g_rounds, g_fallback = as_rng(rng).spawn(2)
-    run = _RepairRun(G, checker, points, options, step, t_begin + options.max_seconds, inflator, strategy,
+    run = _RepairRun(graph_copy, checker, points, options, step, t_begin + options.max_seconds, inflator, strategy,
                      bridging_options, executor, trajopt_options, solver, solver_options)
 
     def result(status, trajectory, ver, message, patches=(), seconds_rounds=0.0, seconds_fallback=0.0):
