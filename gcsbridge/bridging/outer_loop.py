@@ -1,29 +1,44 @@
 """GCS-Bridging (Algorithm 1, Section III): repair a disconnected map of convex regions.
 
 Build the overlap graph of the regions, find its connected components, rank the region pairs of different
-components by distance (with their closest witness points), and try the pairs in that order: bridge the witness
-points with a local RRT-Connect (Algorithm 2), a straight line, or a straight line first and RRT-Connect second;
-inflate regions along the bridge in binary midpoint order (Algorithm 3) until the two regions connect; a pair that
-fails is never tried again. Stop when the map has one component (or, optionally, as soon as start and goal are
-connected), when no untried pair is left, or when the budget is spent.
+components by distance (with their closest witness points), and try the pairs in that order: bridge the
+witness points with a local RRT-Connect (Algorithm 2), a straight line, or a straight line first and
+RRT-Connect second; inflate regions along the bridge in binary midpoint order (Algorithm 3) until the two
+regions connect; a pair that fails is never tried again. Stop when the map has one component (or, optionally,
+as soon as start and goal are connected), when no untried pair is left, or when the budget is spent.
 
-=======================================================  =========================================================
-Algorithm 1                                              here
-=======================================================  =========================================================
-line 1  input ``R``, ``Q_min``, ``Q_max``                 ``regions``, ``checker.lower``, ``checker.upper``
-line 2  ``FailedPairs <- {}``                             ``failed`` in :func:`gcs_bridging`
-line 3  ``G <- BuildConnectivityGraph(R)``                :class:`gcsbridge.graph.RegionGraph` (LP per pair)
-line 4  ``V <- ConnectedComponents(G)``                   :meth:`RegionGraph.components`
-lines 5-6  ``|V| = 1`` -> return                          status ``ALREADY_CONNECTED``
-line 8  ``L <- RankCrossComponentPairs``                  :meth:`RegionGraph.rank_cross_component_pairs`
-line 9  ``for (R_a, R_b, q_a, q_b) in L``                 the pair loop, :func:`attempt_pair`
-line 10  ``P <- LocalRRTC | DirectLine & LocalRRTC``      :func:`bridge_witness_points` (strategies)
-lines 11-13  ``P = {}`` -> FailedPairs                    outcome ``NO_PATH``
-line 15  ``(R_P, Connected) <- BinaryInflation``          :func:`gcsbridge.bridging.binary_inflation`
-lines 17-21  commit, record, update ``G`` and ``V``      ``graph = bi.graph`` (incremental), then re-rank
-line 23  not connected -> FailedPairs                     outcome ``INFLATION_FAILED``
-line 26  return ``R``                                     :class:`GcsBridgingResult`
-=======================================================  =========================================================
+:func:`gcs_bridging` is the driver; its lines follow the pseudocode, each stage a helper below. Line numbers
+are those of the paper's ``algorithmic`` listing, which has 26 numbered lines (``end if`` and ``end for``
+count; the second half of line 10 is not numbered).
+
+=================================================  ==========================================================
+Algorithm 1                                        here
+=================================================  ==========================================================
+line 1  input ``R``, ``Q_min``, ``Q_max``          :func:`_check_inputs` (``Q_min, Q_max`` are
+                                                   ``checker.lower`` / ``checker.upper``)
+line 2  ``FailedPairs <- {}``                      ``failed_pairs`` in :func:`gcs_bridging`
+line 3  ``G <- BuildConnectivityGraph(R)``         :func:`_build_connectivity_graph` (a
+                                                   :class:`~gcsbridge.graph.RegionGraph`, one LP per pair)
+line 4  ``V <- ConnectedComponents(G)``            ``RegionGraph.components()``
+lines 5-7  ``|V| = 1``: return ``R``               :func:`_stop_test` (status ``ALREADY_CONNECTED``)
+line 8  ``L <- RankCrossComponentPairs(...)``      :func:`_rank_cross_component_pairs`
+line 9  ``for (R_a, R_b, q_a, q_b) in L``          the loop of :func:`gcs_bridging`; :func:`_unpack_pair`
+line 10  ``P <- LocalRRTC`` or                     :func:`_bridge`: :func:`bridge_witness_points`, then
+``DirectLine & LocalRRTC``                         :func:`verify_bridge_path`
+lines 11-14  ``P = {}``: FailedPairs, continue     outcome ``NO_PATH`` (or ``PATH_REJECTED``)
+line 15  ``BinaryInflation(P, R_a, R_b)``          :func:`~gcsbridge.bridging.binary_inflation` (Algorithm 3)
+line 16  ``if Connected``                          ``inflation.status is CONNECTED``
+line 17  ``R <- R ∪ R_P``                          ``graph = inflation.graph`` (old graph + committed chain)
+line 18  record ``(R_a, R_b)`` as bridged          :meth:`_Recorder.pair_done` (outcome ``BRIDGED``)
+lines 19-20  rebuild ``G``, ``V``                  incremental: that graph already holds the new edges
+line 21  ``continue``                              ``ranked = None``: ``L`` is ranked again (line 8)
+lines 22-23  else: FailedPairs                     outcome ``INFLATION_FAILED``
+line 25  end of the loop over ``L``                :func:`_stop_test` (``NO_UNTRIED_PAIRS``, other rules)
+line 26  return ``R``                              :meth:`_Recorder.result`: a :class:`GcsBridgingResult`
+=================================================  ==========================================================
+
+Timing and counts (Table I's ``[O, R, I]`` and ``R + I + C``), the pair log, progress events and log lines
+are kept out of the driver, in :class:`_Recorder`.
 """
 
 from __future__ import annotations
@@ -31,24 +46,26 @@ from __future__ import annotations
 import dataclasses
 import enum
 import logging
-import time
 from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from .. import _repr
+from .._timing import StageClock
+from .._validation import check_instance, check_options_fields
+from ..collision.base import CollisionChecker
 from ..errors import InvalidInputError
 from ..graph import CandidatePair, RegionGraph
-from ..iris.base import InflationResult
+from ..iris.base import InflationResult, RegionInflator
 from ..sets import HPolyhedron, as_region_list
 from ..typing import RngLike, as_config, as_rng
+from .connect import LocalRRTCOptions, direct_line, hybrid, local_rrtc, validate_witness_points
 from .inflation import (
     BinaryInflationOptions,
     BinaryInflationResult,
     BinaryInflationStatus,
     binary_inflation,
 )
-from .connect import LocalRRTCOptions, direct_line, hybrid, local_rrtc, validate_witness_points
 from .parallel import ExecutorLike, resolve_executor
 
 __all__ = [
@@ -71,7 +88,8 @@ stage_log = logging.getLogger("gcsbridge.bridge")
 """The bridging stage's logger (INFO: start, one heartbeat per pair and per inflation batch, end)."""
 
 STRATEGIES = ("rrtc", "direct_line", "hybrid")
-"""Bridge strategies of Algorithm 1, line 10 (Sections III.A–B): LocalRRTC, DirectLine, DirectLine & LocalRRTC."""
+"""Bridge strategies of Algorithm 1, line 10 (Sections III.A–B): LocalRRTC, DirectLine, and DirectLine &
+LocalRRTC."""
 
 
 # ------------------------------------------------------------------------------------------------ options
@@ -86,15 +104,15 @@ class GcsBridgingOptions:
     binary_inflation : BinaryInflationOptions
         Options of BinaryInflation (Algorithm 3), e.g. ``batch_size`` (8 in the paper).
     stop_when_start_goal_connected : bool
-        Stop as soon as the regions containing ``start`` and ``goal`` are connected (needs ``start`` and ``goal``),
-        instead of continuing until the map has one component.
+        Stop as soon as the regions containing ``start`` and ``goal`` are connected (needs ``start`` and
+        ``goal``), instead of continuing until the map has one component.
     max_iterations : int or None
         Budget on outer-loop iterations ``O`` (pairs attempted); ``None``: no limit.
     max_time : float or None
         Wall-clock budget (s), checked before each pair (a pair in progress is finished); ``None``: no limit.
     max_ranked_pairs : int or None
-        Rank at most this many candidate pairs at a time (``max_pairs`` of ``rank_cross_component_pairs``); when
-        they all fail the next ones are ranked. ``None``: all pairs.
+        Rank at most this many candidate pairs at a time (``max_pairs`` of ``rank_cross_component_pairs``);
+        when they all fail the next ones are ranked. ``None``: all pairs.
     verify_paths : bool
         Re-check every bridge path before inflation: end points in ``R_a`` / ``R_b`` and every segment densely
         collision-checked at ``path_check_step``. A path that fails is rejected (outcome ``PATH_REJECTED``).
@@ -112,21 +130,15 @@ class GcsBridgingOptions:
     path_check_step: float | None = None
 
     def __post_init__(self) -> None:
-        if not isinstance(self.local_rrtc, LocalRRTCOptions):
-            raise InvalidInputError(f"GcsBridgingOptions.local_rrtc must be LocalRRTCOptions, "
-                                    f"got {type(self.local_rrtc)!r}")
-        if not isinstance(self.binary_inflation, BinaryInflationOptions):
-            raise InvalidInputError(f"GcsBridgingOptions.binary_inflation must be BinaryInflationOptions, "
-                                    f"got {type(self.binary_inflation)!r}")
-        for name in ("max_iterations", "max_ranked_pairs"):
-            v = getattr(self, name)
-            if v is not None and (isinstance(v, bool) or int(v) != v or v < 1):
-                raise InvalidInputError(f"GcsBridgingOptions.{name} must be a positive integer or None, got {v!r}")
-        if self.max_time is not None and not (self.max_time > 0):
-            raise InvalidInputError(f"GcsBridgingOptions.max_time must be > 0 s or None, got {self.max_time!r}")
-        if self.path_check_step is not None and not (np.isfinite(self.path_check_step) and self.path_check_step > 0):
-            raise InvalidInputError(f"GcsBridgingOptions.path_check_step must be positive or None, "
-                                    f"got {self.path_check_step!r}")
+        check_instance(self.local_rrtc, "GcsBridgingOptions.local_rrtc", LocalRRTCOptions)
+        check_instance(self.binary_inflation, "GcsBridgingOptions.binary_inflation", BinaryInflationOptions)
+        check_options_fields(
+            self,
+            max_iterations=dict(kind=int, min_val=1, optional=True),
+            max_time=dict(min_val=0, include_min=False, optional=True, finite=False),  # s; inf: no limit
+            max_ranked_pairs=dict(kind=int, min_val=1, optional=True),
+            path_check_step=dict(min_val=0, include_min=False, optional=True),
+        )
 
 
 # ------------------------------------------------------------------------------------------------ results
@@ -136,17 +148,18 @@ class BridgingStatus(enum.Enum):
     CONNECTED = "connected"
     """The map has one connected component."""
     START_GOAL_CONNECTED = "start_goal_connected"
-    """``stop_when_start_goal_connected``: start and goal became connected (the map may have more components)."""
+    """``stop_when_start_goal_connected``: start and goal became connected (the map may have more
+    components)."""
     NO_UNTRIED_PAIRS = "no_untried_pairs"
     """Every cross-component pair was tried and failed (``FailedPairs`` holds them all)."""
     BUDGET_EXHAUSTED = "budget_exhausted"
     """``max_iterations`` or ``max_time`` was reached."""
     INTERRUPTED = "interrupted"
-    """``on_interrupt="return"``: Ctrl-C (KeyboardInterrupt) stopped the pair loop; the result holds the map as
-    committed so far (the pair in progress is dropped)."""
+    """``on_interrupt="return"``: Ctrl-C (KeyboardInterrupt) stopped the pair loop; the result holds the map
+    as committed so far (the pair in progress is dropped)."""
     ALREADY_CONNECTED = "already_connected"
-    """Nothing to do: one component from the start (Algorithm 1, lines 5–6), or start and goal already connected
-    with ``stop_when_start_goal_connected``."""
+    """Nothing to do: one component from the start (Algorithm 1, lines 5–7), or start and goal already
+    connected with ``stop_when_start_goal_connected``."""
 
 
 class PairOutcome(enum.Enum):
@@ -155,11 +168,11 @@ class PairOutcome(enum.Enum):
     BRIDGED = "bridged"
     """Algorithm 1, lines 17–21: the pair was connected and the chain committed."""
     NO_PATH = "no_path"
-    """Lines 11–13: no bridge path (witness points invalid, or no collision-free line / RRT path)."""
+    """Lines 11–14: no bridge path (witness points invalid, or no collision-free line / RRT path)."""
     PATH_REJECTED = "path_rejected"
     """The bridge path failed :func:`verify_bridge_path` (treated like ``NO_PATH``)."""
     INFLATION_FAILED = "inflation_failed"
-    """Line 23: BinaryInflation did not connect the pair; nothing committed."""
+    """Lines 22–23: BinaryInflation did not connect the pair; nothing committed."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -205,8 +218,9 @@ class TimeSplit:
     inflation : float
         ``I``: time in ``ParallelInflation`` (Algorithm 3, line 4).
     connectivity : float
-        ``C``: time in connectivity work: building the initial overlap graph (line 3), ranking pairs with their
-        witness-point QPs (line 8), and the incremental overlap updates and checks of Algorithm 3 (lines 5–8).
+        ``C``: time in connectivity work: building the initial overlap graph (line 3), ranking pairs with
+        their witness-point QPs (line 8), and the incremental overlap updates and checks of Algorithm 3
+        (lines 5–8).
     total : float
         Wall time of the whole call (the small remainder is bookkeeping and path verification).
     """
@@ -227,8 +241,8 @@ class TimeSplit:
 
     def __repr__(self) -> str:
         s = _repr.seconds
-        return (f"TimeSplit(rrt={s(self.rrt)}, inflation={s(self.inflation)}, connectivity={s(self.connectivity)}, "
-                f"total={s(self.total)})")
+        return (f"TimeSplit(rrt={s(self.rrt)}, inflation={s(self.inflation)}, "
+                f"connectivity={s(self.connectivity)}, total={s(self.total)})")
 
     def summary(self) -> str:
         """One line: ``R + I + C (+ other) = total``, rounded."""
@@ -252,8 +266,8 @@ class PairAttempt:
     q_a, q_b : numpy.ndarray
         The witness points.
     method : str
-        How the bridge was found: ``"local_rrtc"`` or ``"direct_line"`` (for the hybrid strategy whichever of the
-        two produced the result).
+        How the bridge was found: ``"local_rrtc"`` or ``"direct_line"`` (for the hybrid strategy whichever of
+        the two produced the result).
     outcome : PairOutcome
     seconds : float
         Wall time of the attempt (s).
@@ -295,8 +309,9 @@ class PairAttempt:
 
     def __repr__(self) -> str:
         added = f", +{len(self.added_ids)} regions" if self.added_ids else ""
-        return (f"PairAttempt(#{self.iteration} pair {self.pair}, distance {self.distance:.4g}, {self.method} -> "
-                f"{self.outcome.name}{added}, {_repr.seconds(self.seconds)}, {self.num_components} components)")
+        return (f"PairAttempt(#{self.iteration} pair {self.pair}, distance {self.distance:.4g}, "
+                f"{self.method} -> {self.outcome.name}{added}, {_repr.seconds(self.seconds)}, "
+                f"{self.num_components} components)")
 
     def summary(self) -> str:
         """One line (the repr plus the detail)."""
@@ -407,12 +422,15 @@ class GcsBridgingResult:
                 f"[O, R, I]={self.iterations.as_list()}, total {_repr.seconds(self.times.total)})")
 
     def summary(self, max_pairs: int = 10) -> str:
-        """A few lines: status, counts, ``[O, R, I]``, the time split and the first ``max_pairs`` pair attempts."""
+        """A few lines: status, counts, ``[O, R, I]``, the time split and the first ``max_pairs`` pair
+        attempts."""
         lines = [
             f"GCS-Bridging ({self.strategy}): {self.status.name}"
-            + ("" if self.start_goal_connected is None else f", start-goal connected: {self.start_goal_connected}"),
-            f"  regions: {self.num_regions_before} -> {self.num_regions_after} (+{self.num_added}); components: "
-            f"{self.num_components_before} -> {self.num_components_after}; inflations: {self.num_inflations}",
+            + ("" if self.start_goal_connected is None
+               else f", start-goal connected: {self.start_goal_connected}"),
+            f"  regions: {self.num_regions_before} -> {self.num_regions_after} (+{self.num_added}); "
+            f"components: {self.num_components_before} -> {self.num_components_after}; "
+            f"inflations: {self.num_inflations}",
             f"  {self.iterations.summary()}",
             f"  time: {self.times.summary()}",
         ]
@@ -428,9 +446,9 @@ class GcsBridgingResult:
     def plot(self, ax=None, *, dims=(0, 1)):
         """Draw the result (matplotlib; imports :mod:`gcsbridge.viz`).
 
-        2-D and 3-D maps: the final regions coloured by component, the added regions highlighted, and the bridge
-        paths and witness pairs of the bridged pairs. Higher dimensions: the pair log (components after each
-        attempt, coloured by outcome). Returns the axes.
+        2-D and 3-D maps: the final regions coloured by component, the added regions highlighted, and the
+        bridge paths and witness pairs of the bridged pairs. Higher dimensions: the pair log (components after
+        each attempt, coloured by outcome). Returns the axes.
         """
         from ..viz import plots
 
@@ -466,10 +484,18 @@ class BridgingEvent:
 # ------------------------------------------------------------------------------------------------ line 10
 @dataclasses.dataclass(frozen=True)
 class _Bridge:
+    """A bridge path ``P`` between the witness points (Algorithm 1, line 10), or none.
+
+    ``path`` is ``None`` when no path was found or when :func:`verify_bridge_path` rejected it (then
+    ``rejected`` holds it and ``detail`` says why); ``method`` is the planner that produced the result,
+    ``num_rrt_calls`` its RRT-Connect calls, ``detail`` its status.
+    """
+
     path: np.ndarray | None
     method: str
     num_rrt_calls: int
     detail: str
+    rejected: np.ndarray | None = None
 
 
 def bridge_witness_points(
@@ -478,7 +504,7 @@ def bridge_witness_points(
     q_b: np.ndarray,
     R_a: HPolyhedron,
     R_b: HPolyhedron,
-    checker: Any,
+    checker: CollisionChecker,
     *,
     seeds: tuple[np.ndarray, np.ndarray],
     options: LocalRRTCOptions,
@@ -490,24 +516,24 @@ def bridge_witness_points(
     (and if needed repairs, Eq. 6) the witness points with
     :func:`~gcsbridge.bridging.connect.validate_witness_points` and runs
     :func:`~gcsbridge.bridging.connect.direct_line` (Section III.B) between them at LocalRRTC's dense-check
-    step; ``"hybrid"`` runs :func:`~gcsbridge.bridging.connect.hybrid` (DirectLine first, LocalRRTC if the line
-    collides). The witness points are first clipped to the joint limits (a QP solution may leave them by the
-    solver's tolerance).
+    step; ``"hybrid"`` runs :func:`~gcsbridge.bridging.connect.hybrid` (DirectLine first, LocalRRTC if the
+    line collides). The witness points are first clipped to the joint limits (a QP solution may leave them by
+    the solver's tolerance). ``seeds`` are ``(s_a, s_b)`` of Eq. (6).
     """
-    lo, hi = np.asarray(checker.lower, float), np.asarray(checker.upper, float)
-    q_a = np.clip(np.asarray(q_a, float), lo, hi)
-    q_b = np.clip(np.asarray(q_b, float), lo, hi)
+    q_min, q_max = np.asarray(checker.lower, float), np.asarray(checker.upper, float)
+    q_a = np.clip(np.asarray(q_a, float), q_min, q_max)
+    q_b = np.clip(np.asarray(q_b, float), q_min, q_max)
     if strategy == "rrtc":
         out = local_rrtc(q_a, q_b, R_a, R_b, checker, seeds=seeds, options=options, rng=rng)
     elif strategy == "direct_line":
-        wv = validate_witness_points(q_a, q_b, R_a, R_b, seeds[0], seeds[1], checker, options=options)
-        if not wv.ok:
-            return _Bridge(None, "direct_line", 0, f"witness_invalid ({wv.status.value})")
+        witness = validate_witness_points(q_a, q_b, R_a, R_b, seeds[0], seeds[1], checker, options=options)
+        if not witness.success:
+            return _Bridge(None, "direct_line", 0, f"witness_invalid ({witness.status.value})")
         step = options.dense_step
         if step is None:
             res = options.rrt.resolution if options.rrt.resolution is not None else float(checker.resolution)
             step = 0.5 * float(res)
-        out = direct_line(wv.q_a, wv.q_b, checker, step, waypoint_spacing=options.waypoint_spacing)
+        out = direct_line(witness.q_a, witness.q_b, checker, step, waypoint_spacing=options.waypoint_spacing)
     elif strategy == "hybrid":
         out = hybrid(q_a, q_b, R_a, R_b, checker, seeds=seeds, options=options, rng=rng)
     else:  # pragma: no cover - validated by gcs_bridging
@@ -516,66 +542,33 @@ def bridge_witness_points(
     return _Bridge(path, str(out.method), int(out.stats.rrt_calls), str(out.status.value))
 
 
-def verify_bridge_path(path: np.ndarray, R_a: HPolyhedron, R_b: HPolyhedron, checker: Any, *,
+def verify_bridge_path(path: np.ndarray, R_a: HPolyhedron, R_b: HPolyhedron, checker: CollisionChecker, *,
                        step: float | None = None, tol: float = 1e-6) -> str:
     """Safety check of a bridge path (end of Section III): ``""`` if valid, else the reason.
 
-    The path must be a finite ``(k, dim)`` array with ``k >= 2`` (or 1), start in ``R_a``, end in ``R_b``, and
+    The path must be a finite ``(K, n)`` array with ``K >= 2`` (or 1), start in ``R_a``, end in ``R_b``, and
     every segment must be collision-free under a dense check at ``step`` (``checker.edges_free``).
     """
-    P = np.asarray(path, dtype=float)
-    if P.ndim != 2 or P.shape[0] < 1 or P.shape[1] != R_a.ambient_dimension or not np.all(np.isfinite(P)):
-        return f"malformed path of shape {P.shape}"
-    if not R_a.contains(P[0], tol=tol):
+    path = np.asarray(path, dtype=float)
+    if (path.ndim != 2 or path.shape[0] < 1 or path.shape[1] != R_a.ambient_dimension
+            or not np.all(np.isfinite(path))):
+        return f"malformed path of shape {path.shape}"
+    if not R_a.contains(path[0], tol=tol):
         return "path does not start in R_a"
-    if not R_b.contains(P[-1], tol=tol):
+    if not R_b.contains(path[-1], tol=tol):
         return "path does not end in R_b"
-    if P.shape[0] == 1:
-        return "" if bool(checker.is_free(P[0])) else "path point in collision"
-    if not bool(np.all(checker.edges_free(P[:-1], P[1:], step))):
+    if path.shape[0] == 1:
+        return "" if bool(checker.is_free(path[0])) else "path point in collision"
+    if not bool(np.all(checker.edges_free(path[:-1], path[1:], step))):
         return "a path segment is in collision (dense check)"
     return ""
-
-
-# ------------------------------------------------------------------------------------------------ helpers
-def _validate_regions(regions: Any) -> tuple[list[HPolyhedron], int]:
-    regions = as_region_list(regions, "gcs_bridging")
-    return regions, regions[0].ambient_dimension
-
-
-def _region_seeds(regions: list[HPolyhedron], seeds: Any, dim: int) -> list[np.ndarray]:
-    if seeds is None:
-        out = []
-        for R in regions:
-            c, _ = R.chebyshev_center()
-            out.append(np.asarray(c, dtype=float))
-        return out
-    seeds = list(seeds)
-    if len(seeds) != len(regions):
-        raise InvalidInputError(f"gcs_bridging: {len(seeds)} seeds for {len(regions)} regions; they must match")
-    out = []
-    for k, (s, R) in enumerate(zip(seeds, regions)):
-        if s is None:
-            c, _ = R.chebyshev_center()
-            out.append(np.asarray(c, dtype=float))
-        else:
-            out.append(as_config(s, dim=dim, name=f"seeds[{k}]"))
-    return out
-
-
-def _sg_connected(graph: RegionGraph, start_ids: list[int], goal_ids: list[int]) -> bool:
-    return any(graph.connected(i, j) for i in start_ids for j in goal_ids)
-
-
-def _containing(graph: RegionGraph, q: np.ndarray, tol: float) -> list[int]:
-    return list(graph.regions_containing(q, tol=tol))
 
 
 # ------------------------------------------------------------------------------------------------ Algorithm 1
 def gcs_bridging(
     regions: Sequence[HPolyhedron] | RegionGraph,
-    checker: Any,
-    inflator: Any,
+    checker: CollisionChecker,
+    inflator: RegionInflator,
     *,
     seeds: Sequence[Any] | None = None,
     strategy: str = "rrtc",
@@ -619,11 +612,12 @@ def gcs_bridging(
     domain : HPolyhedron, optional
         Inflation domain; default the box ``[checker.lower, checker.upper]``.
     on_interrupt : {"raise", "return"}
-        What Ctrl-C (``KeyboardInterrupt``) during the pair loop does: re-raise (default), or return the result so
-        far with status ``INTERRUPTED`` (what :func:`gcsbridge.api.plan` uses).
+        What Ctrl-C (``KeyboardInterrupt``) during the pair loop does: re-raise (default), or return the
+        result so far with status ``INTERRUPTED`` (what :func:`gcsbridge.api.plan` uses).
 
     Progress is logged on the ``gcsbridge.bridge`` logger at INFO: the start, one heartbeat per pair attempt
-    (pairs tried, regions added, current component count, elapsed / ``max_time``) and per inflation batch, the end.
+    (pairs tried, regions added, current component count, elapsed / ``max_time``) and per inflation batch, the
+    end.
 
     Returns
     -------
@@ -632,40 +626,110 @@ def gcs_bridging(
     Raises
     ------
     InvalidInputError
-        Regions empty / not polytopes / of mixed dimension; checker dimension differs; seeds of the wrong number
-        or shape; unknown strategy; start or goal outside every region; ``stop_when_start_goal_connected``
-        without start and goal.
+        Regions empty / not polytopes / of mixed dimension; checker dimension differs; seeds of the wrong
+        number or shape; unknown strategy; start or goal outside every region;
+        ``stop_when_start_goal_connected`` without start and goal.
     ParallelInflationError
         If an inflation raised; the inputs are unchanged (nothing is ever written into them).
     """
-    t_begin = time.perf_counter()
+    clock = StageClock()  # wall time since the call (the budget) and Table I's R + I + C
+    options = _check_arguments(options, strategy, on_interrupt)  # line 1 (the call's own arguments)
+    with clock("connectivity"):
+        problem = _check_inputs(regions, checker, seeds, options, start=start, goal=goal, domain=domain,
+                                rng=rng)  # line 1
+        failed_pairs: set[tuple[int, int]] = set()  # line 2
+        graph = _build_connectivity_graph(regions, problem)  # line 3
+        components = tuple(graph.components())  # line 4
+        terminals = _locate_start_goal(graph, problem)
+    record = _Recorder(clock, graph, components, strategy, options, callback)
+    runner, owned = resolve_executor(executor, inflator)
+    try:
+        ranked: list[CandidatePair] | None = None  # L; None: (re-)rank at line 8
+        while (status := _stop_test(graph, ranked, terminals, options, record)) is None:  # lines 5-7, 25
+            if ranked is None:
+                ranked = _rank_cross_component_pairs(graph, failed_pairs, options, record)  # line 8
+                continue
+            candidate, ranked = ranked[0], ranked[1:] or None  # line 9 (L used up: None, ranked again)
+            pair = _unpack_pair(candidate, graph, problem.rng.spawn(1)[0])  # (R_a, R_b, q_a, q_b)
+            record.pair_start(pair)  # O <- O + 1
+            bridge = _bridge(pair, checker, strategy, options, record)  # line 10
+            if bridge.path is None:  # line 11
+                record.pair_done(pair, bridge, None, graph)
+                failed_pairs.add(pair.key)  # lines 12-13
+                continue
+            inflation = binary_inflation(bridge.path, pair.a, pair.b, graph, inflator, domain=problem.domain,
+                                         options=options.binary_inflation, executor=runner,
+                                         rng=pair.inflation_rng, callback=record.inflation_batch)  # line 15
+            if inflation.status is BinaryInflationStatus.CONNECTED:  # line 16
+                graph, ranked = inflation.graph, None  # lines 17, 19-21: R ∪ R_P, new G and V; re-rank L
+                record.pair_done(pair, bridge, inflation, graph)  # line 18
+            else:
+                record.pair_done(pair, bridge, inflation, graph)
+                failed_pairs.add(pair.key)  # line 23
+    except KeyboardInterrupt:
+        if on_interrupt == "raise":
+            raise
+        status = record.interrupted()  # the pair in progress is dropped: graph holds commits only
+    finally:
+        if owned:
+            runner.shutdown()
+    return record.result(status, graph, failed_pairs, terminals.connected(graph))  # line 26
+
+
+# ------------------------------------------------------------------------------------------------ stages
+@dataclasses.dataclass(frozen=True)
+class _Problem:
+    """The checked inputs of Algorithm 1 (line 1)."""
+
+    regions: list[HPolyhedron]
+    seeds: list[np.ndarray] | None  # None when a RegionGraph (which holds its seeds) was given
+    dim: int
+    domain: HPolyhedron
+    start: np.ndarray | None  # q_s
+    goal: np.ndarray | None  # q_g
+    tol: float  # containment tolerance of start and goal (BinaryInflationOptions.endpoint_tolerance)
+    rng: np.random.Generator  # one stream is spawned per pair
+
+
+def _check_arguments(options: GcsBridgingOptions | None, strategy: str,
+                     on_interrupt: str) -> GcsBridgingOptions:
+    """The options (default :class:`GcsBridgingOptions`), ``strategy`` and ``on_interrupt`` of the call."""
     options = GcsBridgingOptions() if options is None else options
-    if not isinstance(options, GcsBridgingOptions):
-        raise InvalidInputError(f"gcs_bridging: options must be GcsBridgingOptions, got {type(options)!r}")
+    check_instance(options, "gcs_bridging: options", GcsBridgingOptions)
     if strategy not in STRATEGIES:
         raise InvalidInputError(f"gcs_bridging: strategy must be one of {STRATEGIES}, got {strategy!r}")
     if on_interrupt not in ("raise", "return"):
-        raise InvalidInputError(f"gcs_bridging: on_interrupt must be 'raise' or 'return', got {on_interrupt!r}")
+        raise InvalidInputError(f"gcs_bridging: on_interrupt must be 'raise' or 'return', "
+                                f"got {on_interrupt!r}")
+    return options
 
-    # ---- line 1: inputs
-    t0 = time.perf_counter()
+
+def _check_inputs(regions, checker: CollisionChecker, seeds, options: GcsBridgingOptions, *, start, goal,
+                  domain, rng: RngLike) -> _Problem:
+    """Algorithm 1, line 1: ``Input: R = {R_1, ..., R_n}, Q_min, Q_max``, checked.
+
+    ``Q_min, Q_max`` are ``checker.lower`` / ``checker.upper``; the inflation domain defaults to that box.
+    Raises :class:`InvalidInputError` naming the argument (see :func:`gcs_bridging`).
+    """
     if isinstance(regions, RegionGraph):
         if seeds is not None:
             raise InvalidInputError("gcs_bridging: pass seeds inside the RegionGraph, not as seeds=")
-        in_ids = regions.ids()
-        if not in_ids:
+        ids = regions.ids()
+        if not ids:
             raise InvalidInputError("gcs_bridging: the RegionGraph is empty")
-        region_list, dim = _validate_regions([regions.region(i) for i in in_ids])
-        graph = regions.copy()  # regions without a seed use their Chebyshev centre in Eq. (6)
+        region_list = as_region_list([regions.region(i) for i in ids], "gcs_bridging")
+        dim = region_list[0].ambient_dimension
+        seed_list = None  # regions without a seed use their Chebyshev centre in Eq. (6)
     else:
-        region_list, dim = _validate_regions(regions)
+        region_list = as_region_list(regions, "gcs_bridging")
+        dim = region_list[0].ambient_dimension
         seed_list = _region_seeds(region_list, seeds, dim)
-        graph = None
-    cdim = getattr(checker, "dim", None)
-    if cdim is None or int(cdim) != dim:
-        raise InvalidInputError(f"gcs_bridging: the checker has dimension {cdim}, the regions have dimension {dim}")
-    dom = HPolyhedron.from_box(checker.lower, checker.upper) if domain is None else domain
-    if not isinstance(dom, HPolyhedron) or dom.ambient_dimension != dim:
+    checker_dim = getattr(checker, "dim", None)
+    if checker_dim is None or int(checker_dim) != dim:
+        raise InvalidInputError(f"gcs_bridging: the checker has dimension {checker_dim}, the regions have "
+                                f"dimension {dim}")
+    domain = HPolyhedron.from_box(checker.lower, checker.upper) if domain is None else domain
+    if not isinstance(domain, HPolyhedron) or domain.ambient_dimension != dim:
         raise InvalidInputError(f"gcs_bridging: domain must be an HPolyhedron of dimension {dim}")
     if (start is None) != (goal is None):
         raise InvalidInputError("gcs_bridging: give both start and goal, or neither")
@@ -673,218 +737,271 @@ def gcs_bridging(
         raise InvalidInputError("gcs_bridging: stop_when_start_goal_connected needs start= and goal=")
     q_s = as_config(start, dim=dim, name="start") if start is not None else None
     q_g = as_config(goal, dim=dim, name="goal") if goal is not None else None
-    gen = as_rng(rng)
-    sg_tol = options.binary_inflation.endpoint_tolerance
-
-    # ---- lines 2-4: FailedPairs, G, V
-    if graph is None:
-        graph = RegionGraph(region_list, seed_list)  # line 3: BuildConnectivityGraph (one LP per candidate pair)
-    input_ids = tuple(graph.ids())
-    start_ids: list[int] = []
-    goal_ids: list[int] = []
-    if q_s is not None:
-        start_ids = _containing(graph, q_s, sg_tol)
-        goal_ids = _containing(graph, q_g, sg_tol)
-        if not start_ids:
-            raise InvalidInputError("gcs_bridging: start is not inside any region")
-        if not goal_ids:
-            raise InvalidInputError("gcs_bridging: goal is not inside any region")
-    components_before = tuple(graph.components())  # line 4
-    t_con = time.perf_counter() - t0
-    t_rrt = t_inf = 0.0
-    failed: set[tuple[int, int]] = set()  # line 2
-    log_entries: list[PairAttempt] = []
-    added: list[tuple[int, InflationResult]] = []
-    O = R = I = 0
-    num_inflations = 0
-
-    budget_text = "no time limit" if options.max_time is None else f"budget {options.max_time:.0f} s"
-
-    def emit(kind: str, data: Any = None) -> None:
-        if kind == "pair_done":
-            stage_log.info("pair %d %s: %s; %d pairs tried, +%d regions, %d components, %.0f s (%s)", O, data.pair,
-                           data.outcome.value, O, len(added), data.num_components,
-                           time.perf_counter() - t_begin, budget_text)
-        elif kind == "inflation_batch":
-            stage_log.info("pair %d: inflation batch %d, %d new regions%s; %.0f s (%s)", O, data.batch,
-                           data.num_new_regions, ", connected" if data.connected else "",
-                           time.perf_counter() - t_begin, budget_text)
-        elif kind == "pair_start":
-            stage_log.debug("pair %d %s: distance %.3g", O, (data.i, data.j), data.distance)
-        if callback is not None:
-            callback(BridgingEvent(kind, O, data))
-
-    stage_log.info("GCS-Bridging (%s): %d regions, %d components; %s", strategy, len(graph), len(components_before),
-                   budget_text)
-
-    emit("start", components_before)
-
-    def budget_spent() -> bool:
-        if options.max_iterations is not None and O >= options.max_iterations:
-            return True
-        if options.max_time is not None and time.perf_counter() - t_begin >= options.max_time:
-            return True
-        return False
-
-    def sg_now() -> bool | None:
-        return None if q_s is None else _sg_connected(graph, start_ids, goal_ids)
-
-    runner, owned = resolve_executor(executor, inflator)
-    status: BridgingStatus
-    try:
-        if graph.num_components == 1 or (options.stop_when_start_goal_connected and sg_now()):
-            status = BridgingStatus.ALREADY_CONNECTED  # lines 5-6
-        else:
-            try:
-                while True:
-                    if graph.num_components == 1:
-                        status = BridgingStatus.CONNECTED
-                        break
-                    if options.stop_when_start_goal_connected and sg_now():
-                        status = BridgingStatus.START_GOAL_CONNECTED
-                        break
-                    if budget_spent():
-                        status = BridgingStatus.BUDGET_EXHAUSTED
-                        break
-                    # line 8: L <- RankCrossComponentPairs(R, V, FailedPairs)
-                    t0 = time.perf_counter()
-                    ranked = graph.rank_cross_component_pairs(sorted(failed), max_pairs=options.max_ranked_pairs)
-                    t_con += time.perf_counter() - t0
-                    emit("ranked", ranked)
-                    if not ranked:
-                        status = BridgingStatus.NO_UNTRIED_PAIRS
-                        break
-                    out_of_budget = False
-                    for cand in ranked:  # line 9
-                        if budget_spent():
-                            out_of_budget = True
-                            break
-                        O += 1
-                        attempt, new_graph = _attempt_pair(
-                            cand, graph, checker, inflator, strategy=strategy, options=options, runner=runner,
-                            domain=dom, rng=gen.spawn(1)[0], iteration=O, emit=emit)
-                        R += attempt.num_rrt_calls
-                        I += attempt.num_batches
-                        num_inflations += attempt.num_inflations
-                        t_rrt += attempt.seconds_bridge
-                        t_inf += attempt.seconds_inflation
-                        t_con += attempt.seconds_connectivity
-                        if attempt.outcome is PairOutcome.BRIDGED:  # lines 17-21
-                            assert new_graph is not None and attempt.inflation is not None
-                            graph = new_graph
-                            added.extend(zip(attempt.added_ids, attempt.inflation.committed))
-                        attempt = dataclasses.replace(attempt, num_components=graph.num_components)
-                        log_entries.append(attempt)
-                        emit("pair_done", attempt)
-                        if attempt.outcome is PairOutcome.BRIDGED:
-                            break  # re-rank with the updated components
-                        failed.add((min(cand.i, cand.j), max(cand.i, cand.j)))  # lines 12, 23
-                    if out_of_budget:
-                        status = BridgingStatus.BUDGET_EXHAUSTED
-                        break
-                    # next round: re-rank after a bridge, or rank the remaining pairs (FailedPairs grew)
-            except KeyboardInterrupt:
-                if on_interrupt == "raise":
-                    raise
-                status = BridgingStatus.INTERRUPTED  # the pair in progress is dropped: graph holds commits only
-                stage_log.warning("GCS-Bridging interrupted after %d pairs; returning the map so far", O)
-    finally:
-        if owned:
-            runner.shutdown()
-
-    ids = tuple(graph.ids())
-    final_regions = tuple(graph.region(i) for i in ids)
-    final_seeds = []
-    for i in ids:
-        s = graph.seed(i)
-        final_seeds.append(np.asarray(s, dtype=float) if s is not None else graph.region(i).chebyshev_center()[0])
-    opts = dataclasses.asdict(options)
-    opts["strategy"] = strategy
-    result = GcsBridgingResult(
-        status=status,
-        strategy=strategy,
-        regions=final_regions,
-        seeds=tuple(final_seeds),
-        region_ids=ids,
-        graph=graph,
-        added_ids=tuple(i for i, _ in added),
-        added_regions=tuple(r.region for _, r in added),
-        added_inflations=tuple(r for _, r in added),
-        components_before=components_before,
-        components_after=tuple(graph.components()),
-        pair_log=tuple(log_entries),
-        failed_pairs=tuple(sorted(failed)),
-        iterations=IterationCounts(O, R, I),
-        times=TimeSplit(t_rrt, t_inf, t_con, time.perf_counter() - t_begin),
-        num_inflations=num_inflations,
-        start_goal_connected=sg_now(),
-        options=opts,
-    )
-    assert set(input_ids) <= set(ids)
-    stage_log.info("GCS-Bridging %s: %d pairs tried, +%d regions, %d components, %.1f s", status.value, O,
-                   len(added), graph.num_components, result.times.total)
-    emit("finish", status)
-    return result
+    tol = options.binary_inflation.endpoint_tolerance
+    return _Problem(region_list, seed_list, dim, domain, q_s, q_g, tol, as_rng(rng))
 
 
-def _attempt_pair(
-    cand: CandidatePair,
-    graph: RegionGraph,
-    checker: Any,
-    inflator: Any,
-    *,
-    strategy: str,
-    options: GcsBridgingOptions,
-    runner: Any,
-    domain: HPolyhedron,
-    rng: np.random.Generator,
-    iteration: int,
-    emit: Callable[[str, Any], None],
-) -> tuple[PairAttempt, RegionGraph | None]:
-    """One iteration of the pair loop (Algorithm 1, lines 9–24). Never modifies ``graph``."""
-    t_start = time.perf_counter()
-    a, b = int(cand.i), int(cand.j)
-    R_a, R_b = graph.region(a), graph.region(b)
-    s_a, s_b = graph.seed(a), graph.seed(b)
-    s_a = graph.region(a).chebyshev_center()[0] if s_a is None else np.asarray(s_a, float)
-    s_b = graph.region(b).chebyshev_center()[0] if s_b is None else np.asarray(s_b, float)
-    q_a, q_b = np.asarray(cand.q_i, dtype=float), np.asarray(cand.q_j, dtype=float)
+def _region_seeds(regions: list[HPolyhedron], seeds: Any, dim: int) -> list[np.ndarray]:
+    """One seed ``s_i`` per input region for Eq. (6): ``seeds=`` of :func:`gcs_bridging`, the Chebyshev centre
+    where it is ``None`` or has a ``None`` entry."""
+    seeds = [None] * len(regions) if seeds is None else list(seeds)
+    if len(seeds) != len(regions):
+        raise InvalidInputError(f"gcs_bridging: {len(seeds)} seeds for {len(regions)} regions; "
+                                f"they must match")
+    return [region.chebyshev_center()[0] if s is None else as_config(s, dim=dim, name=f"seeds[{k}]")
+            for k, (s, region) in enumerate(zip(seeds, regions))]
+
+
+def _build_connectivity_graph(regions, problem: _Problem) -> RegionGraph:
+    """Algorithm 1, line 3: ``G <- BuildConnectivityGraph(R)``: one LP per pair of regions whose bounding
+    boxes overlap (:class:`~gcsbridge.graph.RegionGraph`). A given :class:`RegionGraph` is copied, never
+    modified."""
+    if isinstance(regions, RegionGraph):
+        return regions.copy()
+    return RegionGraph(problem.regions, problem.seeds)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Terminals:
+    """The regions containing ``q_s`` and ``q_g`` (both empty when no start and goal were given)."""
+
+    given: bool
+    start_ids: tuple[int, ...] = ()
+    goal_ids: tuple[int, ...] = ()
+
+    def connected(self, graph: RegionGraph) -> bool | None:
+        """Whether ``q_s`` and ``q_g`` are connected in ``graph`` (``None`` when they were not given)."""
+        if not self.given:
+            return None
+        return any(graph.connected(i, j) for i in self.start_ids for j in self.goal_ids)
+
+
+def _locate_start_goal(graph: RegionGraph, problem: _Problem) -> _Terminals:
+    """The regions containing ``start`` and ``goal``; raises :class:`InvalidInputError` if one is in none."""
+    if problem.start is None:
+        return _Terminals(False)
+    start_ids = tuple(graph.regions_containing(problem.start, tol=problem.tol))
+    goal_ids = tuple(graph.regions_containing(problem.goal, tol=problem.tol))
+    if not start_ids:
+        raise InvalidInputError("gcs_bridging: start is not inside any region")
+    if not goal_ids:
+        raise InvalidInputError("gcs_bridging: goal is not inside any region")
+    return _Terminals(True, start_ids, goal_ids)
+
+
+def _stop_test(graph: RegionGraph, ranked: list[CandidatePair] | None, terminals: _Terminals,
+               options: GcsBridgingOptions, record: _Recorder) -> BridgingStatus | None:
+    """Every stop rule of Algorithm 1 in one place, tested before each ranking and each pair; ``None``: go on.
+
+    In this order: one component (lines 5-7 before the first pair: ``ALREADY_CONNECTED``; after a bridge:
+    ``CONNECTED``); start and goal connected with ``stop_when_start_goal_connected`` (``ALREADY_CONNECTED`` /
+    ``START_GOAL_CONNECTED``); the budget ``max_iterations`` / ``max_time`` (``BUDGET_EXHAUSTED``); line 8
+    found no untried cross-component pair, so the loop over ``L`` ends (line 25, ``NO_UNTRIED_PAIRS``).
+    """
+    nothing_tried = record.num_outer == 0
+    if graph.num_components == 1:
+        return BridgingStatus.ALREADY_CONNECTED if nothing_tried else BridgingStatus.CONNECTED
+    if options.stop_when_start_goal_connected and terminals.connected(graph):
+        return BridgingStatus.ALREADY_CONNECTED if nothing_tried else BridgingStatus.START_GOAL_CONNECTED
+    if options.max_iterations is not None and record.num_outer >= options.max_iterations:
+        return BridgingStatus.BUDGET_EXHAUSTED
+    if options.max_time is not None and record.clock.elapsed() >= options.max_time:
+        return BridgingStatus.BUDGET_EXHAUSTED
+    if ranked is not None and not ranked:
+        return BridgingStatus.NO_UNTRIED_PAIRS
+    return None
+
+
+def _rank_cross_component_pairs(graph: RegionGraph, failed_pairs: set[tuple[int, int]],
+                                options: GcsBridgingOptions, record: _Recorder) -> list[CandidatePair]:
+    """Algorithm 1, line 8: ``L <- RankCrossComponentPairs(R, V, FailedPairs)``.
+
+    The pairs of regions in different components, not in ``FailedPairs``, by distance ``d_ab`` with their
+    witness points (:meth:`~gcsbridge.graph.RegionGraph.rank_cross_component_pairs`; at most
+    ``max_ranked_pairs`` of them). Ranked again after each commit and whenever ``L`` runs out.
+    """
+    with record.clock("connectivity"):
+        ranked = graph.rank_cross_component_pairs(sorted(failed_pairs), max_pairs=options.max_ranked_pairs)
+    record.emit("ranked", ranked)
+    return ranked
+
+
+@dataclasses.dataclass(frozen=True)
+class _Pair:
+    """One entry ``(R_a, R_b, q_a, q_b)`` of ``L`` (Algorithm 1, line 9), with the seeds and random streams
+    the stages use."""
+
+    candidate: CandidatePair
+    a: int
+    b: int
+    region_a: HPolyhedron
+    region_b: HPolyhedron
+    seed_a: np.ndarray  # s_a, s_b of Eq. (6)
+    seed_b: np.ndarray
+    q_a: np.ndarray
+    q_b: np.ndarray
+    bridge_rng: np.random.Generator
+    inflation_rng: np.random.Generator
+
+    @property
+    def key(self) -> tuple[int, int]:
+        """``(a, b)`` with ``a < b``: the pair's entry in ``FailedPairs``."""
+        return (min(self.a, self.b), max(self.a, self.b))
+
+
+def _unpack_pair(candidate: CandidatePair, graph: RegionGraph, rng: np.random.Generator) -> _Pair:
+    """Algorithm 1, line 9: the regions, seeds and witness points of a ranked pair; ``rng`` (this pair's
+    stream) is split into a bridge and an inflation stream."""
+    a, b = int(candidate.i), int(candidate.j)
+    region_a, region_b = graph.region(a), graph.region(b)
+    seed_a, seed_b = graph.seed_or_center(a), graph.seed_or_center(b)
+    q_a, q_b = np.asarray(candidate.q_a, dtype=float), np.asarray(candidate.q_b, dtype=float)
     bridge_rng, inflation_rng = rng.spawn(2)
-    emit("pair_start", cand)
+    return _Pair(candidate, a, b, region_a, region_b, seed_a, seed_b, q_a, q_b, bridge_rng, inflation_rng)
 
-    def make(outcome, *, method, path=None, bi=None, t_bridge=0.0, rrt_calls=0, detail="", added_ids=()):
-        return PairAttempt(
-            iteration=iteration, pair=(a, b), distance=float(cand.distance), q_a=q_a, q_b=q_b, method=method,
-            outcome=outcome, seconds=time.perf_counter() - t_start, seconds_bridge=t_bridge,
-            seconds_inflation=bi.seconds_inflation if bi is not None else 0.0,
-            seconds_connectivity=bi.seconds_connectivity if bi is not None else 0.0,
-            num_rrt_calls=rrt_calls, num_inflations=bi.num_inflations if bi is not None else 0,
-            num_batches=bi.num_batches if bi is not None else 0, added_ids=tuple(added_ids), path=path,
-            inflation=dataclasses.replace(bi, graph=None) if bi is not None else None, detail=detail)
 
-    # line 10: P <- LocalRRTC(q_a, q_b, R_a, R_b) or DirectLine & LocalRRTC
-    t0 = time.perf_counter()
-    br = bridge_witness_points(strategy, q_a, q_b, R_a, R_b, checker, seeds=(s_a, s_b),
-                               options=options.local_rrtc, rng=bridge_rng)
-    t_bridge = time.perf_counter() - t0
-    emit("bridge_path", br.path)
-    if br.path is None:  # lines 11-13
-        return make(PairOutcome.NO_PATH, method=br.method, t_bridge=t_bridge, rrt_calls=br.num_rrt_calls,
-                    detail=br.detail or "no bridge path"), None
-    if options.verify_paths:
-        why = verify_bridge_path(br.path, R_a, R_b, checker, step=options.path_check_step,
-                                 tol=options.binary_inflation.endpoint_tolerance)
-        if why:
-            log.warning("gcs_bridging: bridge path for pair (%d, %d) rejected: %s", a, b, why)
-            return make(PairOutcome.PATH_REJECTED, method=br.method, path=br.path, t_bridge=t_bridge,
-                        rrt_calls=br.num_rrt_calls, detail=why), None
-    # line 15: (R_P, Connected) <- BinaryInflation(P, R_a, R_b); line 16: if Connected
-    bi = binary_inflation(br.path, a, b, graph, inflator, domain=domain, options=options.binary_inflation,
-                          executor=runner, rng=inflation_rng,
-                          callback=lambda ev: emit("inflation_batch", ev))
-    if bi.status is BinaryInflationStatus.CONNECTED:
-        return make(PairOutcome.BRIDGED, method=br.method, path=br.path, bi=bi, t_bridge=t_bridge,
-                    rrt_calls=br.num_rrt_calls, added_ids=bi.committed_ids,
-                    detail=f"{len(bi.committed_ids)} region(s) committed"), bi.graph
-    return make(PairOutcome.INFLATION_FAILED, method=br.method, path=br.path, bi=bi, t_bridge=t_bridge,
-                rrt_calls=br.num_rrt_calls, detail=bi.status.value), None
+def _bridge(pair: _Pair, checker: CollisionChecker, strategy: str, options: GcsBridgingOptions,
+            record: _Recorder) -> _Bridge:
+    """Algorithm 1, line 10: ``P <- LocalRRTC(q_a, q_b, R_a, R_b)`` or ``DirectLine & LocalRRTC(...)``.
+
+    :func:`bridge_witness_points` with the chosen strategy, then (``verify_paths``) the safety check
+    :func:`verify_bridge_path`: a path that fails it counts as ``P = {}`` (lines 11-14, ``PATH_REJECTED``).
+    """
+    with record.pair_clock("rrt"):
+        bridge = bridge_witness_points(strategy, pair.q_a, pair.q_b, pair.region_a, pair.region_b, checker,
+                                       seeds=(pair.seed_a, pair.seed_b), options=options.local_rrtc,
+                                       rng=pair.bridge_rng)
+    record.emit("bridge_path", bridge.path)
+    if bridge.path is None or not options.verify_paths:
+        return bridge
+    why = verify_bridge_path(bridge.path, pair.region_a, pair.region_b, checker, step=options.path_check_step,
+                             tol=options.binary_inflation.endpoint_tolerance)
+    if not why:
+        return bridge
+    log.warning("gcs_bridging: bridge path for pair (%d, %d) rejected: %s", pair.a, pair.b, why)
+    return dataclasses.replace(bridge, path=None, rejected=bridge.path, detail=why)
+
+
+# ------------------------------------------------------------------------------------------------ bookkeeping
+class _Recorder:
+    """What :func:`gcs_bridging` counts, times, logs and reports, kept out of the driver.
+
+    Table I's ``[O, R, I]`` (``num_outer``, ``num_rrt_calls``, ``num_batches``) and ``R + I + C`` (stages
+    ``"rrt"``, ``"inflation"``, ``"connectivity"`` of ``clock``), the pair log (:class:`PairAttempt`), the
+    committed regions, the :class:`BridgingEvent` callback and the ``gcsbridge.bridge`` log lines.
+    """
+
+    def __init__(self, clock: StageClock, graph: RegionGraph, components: tuple[frozenset, ...],
+                 strategy: str, options: GcsBridgingOptions,
+                 callback: Callable[[BridgingEvent], None] | None) -> None:
+        self.clock = clock
+        self.pair_clock = StageClock()
+        self.strategy, self.options, self.callback = strategy, options, callback
+        self.components_before = components
+        self.input_ids = tuple(graph.ids())
+        self.pair_log: list[PairAttempt] = []
+        self.added: list[tuple[int, InflationResult]] = []
+        self.num_outer = self.num_rrt_calls = self.num_batches = self.num_inflations = 0
+        self.budget_text = "no time limit" if options.max_time is None else f"budget {options.max_time:.0f} s"
+        stage_log.info("GCS-Bridging (%s): %d regions, %d components; %s", strategy, len(graph),
+                       len(components), self.budget_text)
+        self.emit("start", components)
+
+    def emit(self, kind: str, data: Any = None) -> None:
+        """Log a progress line for ``kind`` and send a :class:`BridgingEvent` to the callback."""
+        if kind == "pair_done":
+            stage_log.info("pair %d %s: %s; %d pairs tried, +%d regions, %d components, %.0f s (%s)",
+                           self.num_outer, data.pair, data.outcome.value, self.num_outer, len(self.added),
+                           data.num_components, self.clock.elapsed(), self.budget_text)
+        elif kind == "inflation_batch":
+            stage_log.info("pair %d: inflation batch %d, %d new regions%s; %.0f s (%s)", self.num_outer,
+                           data.batch, data.num_new_regions, ", connected" if data.connected else "",
+                           self.clock.elapsed(), self.budget_text)
+        elif kind == "pair_start":
+            stage_log.debug("pair %d %s: distance %.3g", self.num_outer, (data.i, data.j), data.distance)
+        if self.callback is not None:
+            self.callback(BridgingEvent(kind, self.num_outer, data))
+
+    def inflation_batch(self, event: Any) -> None:
+        """BinaryInflation's per-batch callback."""
+        self.emit("inflation_batch", event)
+
+    def pair_start(self, pair: _Pair) -> None:
+        """A new outer iteration ``O`` (line 9)."""
+        self.num_outer += 1
+        self.pair_clock = StageClock()
+        self.emit("pair_start", pair.candidate)
+
+    def pair_done(self, pair: _Pair, bridge: _Bridge, inflation: BinaryInflationResult | None,
+                  graph: RegionGraph) -> None:
+        """Record the attempt (line 18 for a bridged pair) with its outcome, counts and times."""
+        connected = inflation is not None and inflation.status is BinaryInflationStatus.CONNECTED
+        if bridge.path is None:
+            outcome = PairOutcome.PATH_REJECTED if bridge.rejected is not None else PairOutcome.NO_PATH
+            detail = bridge.detail if bridge.rejected is not None else (bridge.detail or "no bridge path")
+        elif connected:
+            outcome, detail = PairOutcome.BRIDGED, f"{len(inflation.committed_ids)} region(s) committed"
+        else:
+            outcome, detail = PairOutcome.INFLATION_FAILED, inflation.status.value
+        attempt = PairAttempt(
+            iteration=self.num_outer, pair=(pair.a, pair.b), distance=float(pair.candidate.distance),
+            q_a=pair.q_a, q_b=pair.q_b, method=bridge.method, outcome=outcome,
+            seconds=self.pair_clock.elapsed(),
+            seconds_bridge=self.pair_clock.seconds("rrt"),
+            seconds_inflation=inflation.seconds_inflation if inflation is not None else 0.0,
+            seconds_connectivity=inflation.seconds_connectivity if inflation is not None else 0.0,
+            num_rrt_calls=bridge.num_rrt_calls,
+            num_inflations=inflation.num_inflations if inflation is not None else 0,
+            num_batches=inflation.num_batches if inflation is not None else 0,
+            added_ids=tuple(inflation.committed_ids) if connected else (),
+            path=bridge.path if bridge.rejected is None else bridge.rejected,
+            inflation=dataclasses.replace(inflation, graph=None) if inflation is not None else None,
+            num_components=graph.num_components, detail=detail)
+        self.num_rrt_calls += attempt.num_rrt_calls
+        self.num_batches += attempt.num_batches
+        self.num_inflations += attempt.num_inflations
+        self.clock.add("rrt", attempt.seconds_bridge)
+        self.clock.add("inflation", attempt.seconds_inflation)
+        self.clock.add("connectivity", attempt.seconds_connectivity)
+        if connected:
+            self.added.extend(zip(attempt.added_ids, inflation.committed))
+        self.pair_log.append(attempt)
+        self.emit("pair_done", attempt)
+
+    def interrupted(self) -> BridgingStatus:
+        """``on_interrupt="return"``: log the Ctrl-C and return status ``INTERRUPTED``."""
+        stage_log.warning("GCS-Bridging interrupted after %d pairs; returning the map so far", self.num_outer)
+        return BridgingStatus.INTERRUPTED
+
+    def result(self, status: BridgingStatus, graph: RegionGraph, failed_pairs: set[tuple[int, int]],
+               start_goal_connected: bool | None) -> GcsBridgingResult:
+        """Algorithm 1, line 26: ``return R``, as a :class:`GcsBridgingResult` (then log the end)."""
+        ids = tuple(graph.ids())
+        assert set(self.input_ids) <= set(ids)
+        options = dataclasses.asdict(self.options)
+        options["strategy"] = self.strategy
+        result = GcsBridgingResult(
+            status=status,
+            strategy=self.strategy,
+            regions=tuple(graph.region(i) for i in ids),
+            seeds=tuple(graph.seed_or_center(i) for i in ids),
+            region_ids=ids,
+            graph=graph,
+            added_ids=tuple(i for i, _ in self.added),
+            added_regions=tuple(r.region for _, r in self.added),
+            added_inflations=tuple(r for _, r in self.added),
+            components_before=self.components_before,
+            components_after=tuple(graph.components()),
+            pair_log=tuple(self.pair_log),
+            failed_pairs=tuple(sorted(failed_pairs)),
+            iterations=IterationCounts(self.num_outer, self.num_rrt_calls, self.num_batches),
+            times=TimeSplit(self.clock.seconds("rrt"), self.clock.seconds("inflation"),
+                            self.clock.seconds("connectivity"), self.clock.elapsed()),
+            num_inflations=self.num_inflations,
+            start_goal_connected=start_goal_connected,
+            options=options,
+        )
+        stage_log.info("GCS-Bridging %s: %d pairs tried, +%d regions, %d components, %.1f s", status.value,
+                       self.num_outer, len(self.added), graph.num_components, result.times.total)
+        self.emit("finish", status)
+        return result
