@@ -1,14 +1,16 @@
 """Rigid-body geometry shared by robots, collision checkers and scenes: rotations and obstacle primitives.
 
-This module is the bottom of the robot / collision / scene stack: it imports nothing of gcsbridge but its errors,
-so :mod:`gcsbridge.robots`, :mod:`gcsbridge.collision` and :mod:`gcsbridge.scenes` can all build on it.
+This module is the bottom of the robot / collision / scene stack: it imports nothing of gcsbridge but its
+errors, so :mod:`gcsbridge.robots`, :mod:`gcsbridge.collision` and :mod:`gcsbridge.scenes` can all build on
+it.
 
 Rotations: :func:`quat_wxyz_to_rotation` and its inverse :func:`rotation_to_quat_wxyz` (unit quaternions
-``[w, x, y, z]``, Hamilton convention), and :func:`axis_frame` (a rotation whose ``z`` column is a given axis).
+``[w, x, y, z]``, Hamilton convention), and :func:`axis_frame` (a rotation whose ``z`` column is a given
+axis).
 
-Obstacles (SI units, world frame): an :class:`Obstacle` is a box, sphere, cylinder or capsule with a pose (``center``, unit quaternion ``quat_wxyz``
-in Hamilton convention, ``[w, x, y, z]``): a point ``p_local`` of the primitive's own frame is at
-``R(quat) @ p_local + center`` in the world.
+Obstacles (SI units, world frame): an :class:`Obstacle` is a box, sphere, cylinder or capsule with a pose
+(``center``, unit quaternion ``quat_wxyz`` in Hamilton convention, ``[w, x, y, z]``): a point ``p_local`` of
+the primitive's own frame is at ``R(quat) @ p_local + center`` in the world.
 
 * box: ``half_extents`` ``(hx, hy, hz)`` along the local axes;
 * sphere: ``radius``;
@@ -39,12 +41,13 @@ OBSTACLE_TYPES = ("box", "sphere", "cylinder", "capsule")
 """The obstacle primitives."""
 
 CYLINDER_MODELS = ("capsule", "box", "cylinder")
-"""How a collision checker may treat a cylinder obstacle: as the capsule of its length and radius (VAMP's model),
-as the box with half extents ``(r, r, length / 2)``, or as the exact finite cylinder."""
+"""How a collision checker may treat a cylinder obstacle: as the capsule of its length and radius (VAMP's
+model), as the box with half extents ``(r, r, length / 2)``, or as the exact finite cylinder."""
 
 
 def quat_wxyz_to_rotation(quat_wxyz, *, tol: float = 1e-6) -> np.ndarray:
-    """Rotation matrix of a unit quaternion ``[w, x, y, z]``; raises if its norm differs from 1 by more than tol."""
+    """Rotation matrix of a unit quaternion ``[w, x, y, z]``; raises if its norm differs from 1 by more than
+    tol."""
     q = np.asarray(quat_wxyz, dtype=float)
     if q.shape != (4,) or not np.all(np.isfinite(q)):
         raise InvalidInputError(f"quat_wxyz must be 4 finite numbers [w, x, y, z], got {quat_wxyz!r}")
@@ -152,7 +155,8 @@ class Obstacle:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (the scene format's obstacle entry)."""
-        d: dict[str, Any] = {"type": self.type, "center": self.center.tolist(), "quat_wxyz": self.quat_wxyz.tolist()}
+        d: dict[str, Any] = {"type": self.type, "center": self.center.tolist(),
+                             "quat_wxyz": self.quat_wxyz.tolist()}
         if self.name:
             d["name"] = self.name
         if self.type == "box":
@@ -165,7 +169,8 @@ class Obstacle:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "Obstacle":
-        """Inverse of :meth:`to_dict`; unknown keys are ignored, missing required ones raise naming the field."""
+        """Inverse of :meth:`to_dict`; unknown keys are ignored, missing required ones raise naming the
+        field."""
         if not isinstance(d, Mapping):
             raise InvalidInputError(f"an obstacle must be a JSON object, got {type(d).__name__}")
         if "type" not in d:

@@ -80,7 +80,8 @@ def test_iiwa_facts():
     arm = [p for p in r.primitives if p.link.startswith("iiwa_link")]
     assert len(arm) == 13 and kinds.count("cylinder") == 1 and kinds.count("box") == 3
     np.testing.assert_allclose(r.upper, [2.96705972839, 2.09439510239] * 3 + [3.05432619099])
-    np.testing.assert_allclose(r.velocity_limits, [1.48353, 1.48353, 1.74533, 1.30900, 2.26893, 2.35619, 2.35619],
+    np.testing.assert_allclose(r.velocity_limits,
+                               [1.48353, 1.48353, 1.74533, 1.30900, 2.26893, 2.35619, 2.35619],
                                atol=1e-5)
     pairs = {frozenset(p) for p in r.collision_link_pairs}
     assert frozenset(("iiwa_link_0", "iiwa_link_4")) in pairs
@@ -122,11 +123,12 @@ def test_sampling_deterministic():
     assert not np.array_equal(r.sample_uniform(5, rng=7), r.sample_uniform(5, rng=8))
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # general URDFs: prismatic, continuous, mimic, arbitrary axes and origins (hypothesis)
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def _urdf(axes, origins, rpys, types):
-    links = "".join(f'<link name="l{i}"><collision><geometry><sphere radius="0.05"/></geometry></collision></link>'
+    links = "".join(f'<link name="l{i}"><collision><geometry><sphere '
+                    'radius="0.05"/></geometry></collision></link>'
                     for i in range(len(axes) + 1))
     joints = []
     for i, (a, o, r, t) in enumerate(zip(axes, origins, rpys, types)):
@@ -136,7 +138,8 @@ def _urdf(axes, origins, rpys, types):
         jt = "revolute" if t == "mimic" else t
         joints.append(
             f'<joint name="j{i}" type="{jt}"><parent link="l{i}"/><child link="l{i + 1}"/>'
-            f'<origin xyz="{o[0]} {o[1]} {o[2]}" rpy="{r[0]} {r[1]} {r[2]}"/><axis xyz="{a[0]} {a[1]} {a[2]}"/>'
+            f'<origin xyz="{o[0]} {o[1]} {o[2]}" rpy="{r[0]} {r[1]} {r[2]}"/><axis xyz="{a[0]} {a[1]} '
+            f'{a[2]}"/>'
             f"{lim}{mimic}</joint>")
     return f'<robot name="t">{links}{"".join(joints)}</robot>'
 
@@ -147,7 +150,8 @@ vec = st.tuples(*[st.floats(-1, 1, allow_nan=False)] * 3)
 @settings(deadline=None)
 @given(axes=st.lists(vec.filter(lambda v: np.linalg.norm(v) > 0.1), min_size=4, max_size=4),
        origins=st.lists(vec, min_size=4, max_size=4), rpys=st.lists(vec, min_size=4, max_size=4),
-       types=st.lists(st.sampled_from(["revolute", "prismatic", "continuous", "fixed"]), min_size=3, max_size=3),
+       types=st.lists(st.sampled_from(["revolute", "prismatic", "continuous", "fixed"]), min_size=3,
+                      max_size=3),
        seed=st.integers(0, 2**16))
 def test_fk_general_urdf_matches_yourdfpy(tmp_path_factory, axes, origins, rpys, types, seed):
     path = tmp_path_factory.mktemp("urdf") / "t.urdf"
@@ -160,9 +164,9 @@ def test_fk_general_urdf_matches_yourdfpy(tmp_path_factory, axes, origins, rpys,
     assert r.collision_link_pairs  # adjacency filtering leaves non-adjacent pairs
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # bad input
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def test_bad_files(tmp_path):
     p = tmp_path / "bad.urdf"
     p.write_text("<robot name='x'><link name='a'/><joint name='j' type='fixed'><parent link='a'/>")

@@ -1,4 +1,5 @@
-"""Scene format (JSON round trip, validation, atomic writes), MotionBenchMaker loader, generators, bimanual scenes."""
+"""Scene format (JSON round trip, validation, atomic writes), MotionBenchMaker loader, generators, bimanual
+scenes."""
 
 from __future__ import annotations
 
@@ -141,7 +142,8 @@ def _doc(**over):
         (json.dumps({"robot": "panda"}), "'format'"),
         (_doc(format="gcsbridge-scene/0"), "'format'"),
         (_doc(obstacles=[{"type": "cone", "center": [0, 0, 0]}]), "obstacles\\[0\\].*unknown obstacle type"),
-        (_doc(obstacles=[{"type": "box", "center": [0, 0, 0], "half_extents": [1, 1, 1], "quat_wxyz": [1, 1, 0, 0]}]),
+        (_doc(obstacles=[{"type": "box", "center": [0, 0, 0], "half_extents": [1, 1, 1],
+                          "quat_wxyz": [1, 1, 0, 0]}]),
          "obstacles\\[0\\].*unit quaternion"),
         (_doc(obstacles=[{"type": "sphere", "center": [0, 0]}]), "obstacles\\[0\\]"),
         (_doc(obstacles=[{"type": "sphere", "center": [0, 0, 0]}]), "obstacles\\[0\\].*radius"),
@@ -180,8 +182,8 @@ def test_bad_python_input_names_the_field():
 
 
 def test_robot_name_dimension_and_joint_limits_checked_when_the_scene_is_made():
-    """Issue 15: a typo in the robot, a 6-value start, or a start outside the robot's limits fail at load time,
-    blaming the field the user gave, with plain numbers."""
+    """Issue 15: a typo in the robot, a 6-value start, or a start outside the robot's limits fail at load
+    time, blaming the field the user gave, with plain numbers."""
     with pytest.raises(InvalidInputError, match="'robot'.*unknown robot 'pandaa'.*'panda'"):
         Scene("pandaa", start=Q0, goals=[Q0])
     with pytest.raises(InvalidInputError, match="'start': expected 7 values per configuration, got 6"):
@@ -207,8 +209,10 @@ def test_read_missing_file(tmp_path):
         read_scene(tmp_path / "nope.json")
 
 
-# ------------------------------------------------------------------------------------------------ MotionBenchMaker
-FAMILIES = ["bookshelf_small", "bookshelf_tall", "bookshelf_thin", "box", "cage", "table_pick", "table_under_pick"]
+# ------------------------------------------------------------------------------------------------
+# MotionBenchMaker
+FAMILIES = ["bookshelf_small", "bookshelf_tall", "bookshelf_thin", "box", "cage", "table_pick",
+            "table_under_pick"]
 
 
 def test_mbm_scene_names():
@@ -220,7 +224,8 @@ def test_mbm_problems_load_with_vamp_cylinders(family):
     problems = load_mbm_problems(family)
     assert len(problems) == 5
     raw = json.loads(
-        (__import__("importlib").resources.files("gcsbridge.scenes") / f"data/mbm_sample/{family}.json").read_text()
+        (__import__("importlib").resources.files("gcsbridge.scenes")
+         / f"data/mbm_sample/{family}.json").read_text()
     )
     for scene, p in zip(problems, raw["problems"]):
         assert scene.robot == "panda" and scene.dim == 7 and len(scene.goals) == 1
@@ -267,7 +272,8 @@ from gcsbridge.scenes import (  # noqa: E402
     make_checker,
 )
 
-import gcsbridge.collision.spheres  # noqa: F401  (ships with the package: a broken import must fail, not skip)
+# the sphere checker ships with the package: a broken import must fail, not skip
+import gcsbridge.collision.spheres  # noqa: F401
 
 
 def test_generate_scene_deterministic_without_checker():
@@ -343,7 +349,8 @@ def test_mbm_flags_agree_with_sphere_checker(family):
     assert fcl.are_free(np.vstack([scene.start, *scene.goals])).tolist() == [
         scene.metadata["start_valid"], *scene.metadata["goals_valid"]]
     # Scene.checker is make_checker(scene), built once
-    assert scene.checker is scene.checker and scene.checker.is_free(scene.start) == scene.metadata["start_valid"]
+    assert scene.checker is scene.checker
+    assert scene.checker.is_free(scene.start) == scene.metadata["start_valid"]
 
 
 # ------------------------------------------------------------------------------------------------ bimanual
@@ -351,7 +358,8 @@ def test_bimanual_scene_facts():
     s = bimanual_shelves_scene()
     assert s.robot == "dual_iiwa14" and s.dim == 14
     assert len(s.goals) == 3 and s.seeds.shape == (22, 14)
-    assert len(s.metadata["seed_names"]) == 22 and s.metadata["seed_names"][-1] == "shelf_2_cross/top_shelf_cross"
+    assert len(s.metadata["seed_names"]) == 22
+    assert s.metadata["seed_names"][-1] == "shelf_2_cross/top_shelf_cross"
     # milestone q0 is the neutral pose and equals seed neutral/neutral
     np.testing.assert_allclose(s.start, [0, -0.2, 0, -1.2, 0, 1.6, 0] * 2)
     np.testing.assert_allclose(s.seeds[s.metadata["seed_names"].index("neutral/neutral")], s.start)
@@ -421,19 +429,22 @@ def test_scenes_obstacles_is_a_deprecated_alias_of_geometry():
 
     saved = sys.modules.pop("gcsbridge.scenes.obstacles", None)
     try:
-        with pytest.warns(DeprecationWarning, match=r"gcsbridge\.scenes\.obstacles was renamed gcsbridge\.geometry"):
+        with pytest.warns(DeprecationWarning,
+                          match=r"gcsbridge\.scenes\.obstacles was renamed gcsbridge\.geometry"):
             old = importlib.import_module("gcsbridge.scenes.obstacles")
         for name in ("Obstacle", "OBSTACLE_TYPES", "quat_wxyz_to_rotation"):
             assert getattr(old, name) is getattr(geometry, name)
             assert name in old.__all__
-        assert scenes.Obstacle is geometry.Obstacle and scenes.quat_wxyz_to_rotation is geometry.quat_wxyz_to_rotation
+        assert scenes.Obstacle is geometry.Obstacle
+        assert scenes.quat_wxyz_to_rotation is geometry.quat_wxyz_to_rotation
     finally:
         if saved is not None:
             sys.modules["gcsbridge.scenes.obstacles"] = saved
 
 
 def test_rotation_quaternion_round_trip():
-    """rotation_to_quat_wxyz inverts quat_wxyz_to_rotation (up to the sign of q; w >= 0), checked with scipy."""
+    """rotation_to_quat_wxyz inverts quat_wxyz_to_rotation (up to the sign of q; w >= 0), checked with
+    scipy."""
     from scipy.spatial.transform import Rotation
 
     from gcsbridge.geometry import quat_wxyz_to_rotation, rotation_to_quat_wxyz

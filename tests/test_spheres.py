@@ -17,7 +17,8 @@ from gcsbridge.geometry import Obstacle
 
 PANDA = load_robot("panda")
 MBM = resources.files("gcsbridge.scenes").joinpath("data", "mbm_sample")
-FAMILIES = ["bookshelf_small", "bookshelf_tall", "bookshelf_thin", "box", "cage", "table_pick", "table_under_pick"]
+FAMILIES = ["bookshelf_small", "bookshelf_tall", "bookshelf_thin", "box", "cage", "table_pick",
+            "table_under_pick"]
 
 
 def mbm_problems(family):
@@ -31,9 +32,9 @@ def mbm_problems(family):
     return out
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # an independent, slow reference: every sphere vs every obstacle and every enabled sphere pair, float64
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def reference_free(robot, obstacles, Q, cylinder_model="capsule", padding=0.0, self_collision=True):
     li, C, r = robot.spheres
     T = robot.fk(Q)[:, li]
@@ -112,7 +113,8 @@ def obstacle_lists(draw):
 
 
 @settings(deadline=None)
-@given(obs=obstacle_lists(), seed=st.integers(0, 2**16), model=st.sampled_from(["capsule", "box", "cylinder"]),
+@given(obs=obstacle_lists(), seed=st.integers(0, 2**16),
+       model=st.sampled_from(["capsule", "box", "cylinder"]),
        padding=st.sampled_from([0.0, 0.02]))
 def test_random_obstacles_equal_reference(obs, seed, model, padding):
     Q = PANDA.sample_uniform(300, rng=seed)
@@ -141,7 +143,8 @@ def test_strict_contact_semantics():
     k = int(np.argmax(X[0, :, 0]))  # the sphere farthest along +x
     for gap, free in ((1e-6, True), (-1e-6, False)):
         c = X[0, k] + np.array([r[k] + 0.05 + gap, 0, 0])
-        ch = SphereRobotChecker(PANDA, [Obstacle("sphere", c, radius=0.05)], dtype=np.float64, self_collision=False)
+        ch = SphereRobotChecker(PANDA, [Obstacle("sphere", c, radius=0.05)], dtype=np.float64,
+                                self_collision=False)
         assert ch.is_free(q) == free
 
 
@@ -240,7 +243,8 @@ def test_ignored_obstacle_links_on_every_path():
 
 
 def test_pair_pruning_and_free_cells_are_exact_near_self_contact():
-    """Configurations sampled near the joint-6/7 limits (where link 5 meets the hand) equal the brute force."""
+    """Configurations sampled near the joint-6/7 limits (where link 5 meets the hand) equal the brute
+    force."""
     rng = np.random.default_rng(9)
     Q = PANDA.sample_uniform(3000, rng=rng)
     Q[:, 5] = rng.choice([PANDA.lower[5], PANDA.upper[5]], 3000) + rng.normal(0, 0.3, 3000)
@@ -257,9 +261,9 @@ def test_pair_pruning_and_free_cells_are_exact_near_self_contact():
     assert np.array_equal(ch2.are_free(Qo), reference_free(PANDA, [], Qo))
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the small-batch path (_dense_free: fast FK, every sphere against every obstacle) equals the reference
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("family", ["cage", "box", "bookshelf_thin", "table_pick"])
 def test_small_batch_path_equals_reference(family):
     p, obs, model = mbm_problems(family)[2]
@@ -286,7 +290,8 @@ def test_small_batch_path_padding_and_obstacle_kinds():
            Obstacle("cylinder", [-0.3, -0.4, 0.8], [0.5, 0.5, 0.5, 0.5], radius=0.05, length=0.3)]
     Q = PANDA.sample_uniform(400, rng=rng)
     for model in ("capsule", "box", "cylinder"):
-        for padding, selfc in ((0.0, True), (0.03, False)):  # with padding the adjacent links' spheres always touch
+        # with padding the adjacent links' spheres always touch
+        for padding, selfc in ((0.0, True), (0.03, False)):
             ref = reference_free(PANDA, obs, Q, model, padding, self_collision=selfc)
             ch = SphereRobotChecker(PANDA, obs, cylinder_model=model, padding=padding, self_collision=selfc)
             got = np.concatenate([ch.are_free(Q[i:i + 50]) for i in range(0, 400, 50)])
@@ -320,7 +325,8 @@ def test_fast_fk_equals_fk(name):
 
     r = load_robot(name)
     Q = r.sample_uniform(30, rng=3)
-    base = as_pose(([0.1, -0.2, 0.3], np.array([0.9, 0.1, -0.3, 0.2]) / np.linalg.norm([0.9, 0.1, -0.3, 0.2])))
+    base = as_pose(([0.1, -0.2, 0.3],
+                    np.array([0.9, 0.1, -0.3, 0.2]) / np.linalg.norm([0.9, 0.1, -0.3, 0.2])))
     n = len(r.link_names)
     for links in (list(range(n)), [n - 1], [0, n // 2]):
         plan = r._fk_plan(links, base)

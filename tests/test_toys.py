@@ -7,7 +7,14 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from gcsbridge.collision.toys import Ball, Box, PlanarArm, PointWorld, _PolytopeDistance, point_segment_distance
+from gcsbridge.collision.toys import (
+    Ball,
+    Box,
+    PlanarArm,
+    PointWorld,
+    _PolytopeDistance,
+    point_segment_distance,
+)
 from gcsbridge.errors import EmptySetError, InvalidInputError
 from gcsbridge.scenes.toys import (
     cross_cspace,
@@ -179,7 +186,8 @@ def test_pointworld_bad_input():
 
 
 def test_point_segment_distance_known_values():
-    d = point_segment_distance(np.array([[0.0, 1.0], [2.0, 0.0], [-1.0, 0.0]]), np.zeros(2), np.array([1.0, 0.0]))
+    d = point_segment_distance(np.array([[0.0, 1.0], [2.0, 0.0], [-1.0, 0.0]]), np.zeros(2),
+                               np.array([1.0, 0.0]))
     np.testing.assert_allclose(d, [1.0, 1.0, 1.0])
     assert point_segment_distance([1.0, 1.0], [0.0, 0.0], [0.0, 0.0]) == pytest.approx(np.sqrt(2))
 
@@ -281,7 +289,8 @@ def test_cross_cspace_matches_drake_facts():
     np.testing.assert_array_equal(w.lower, [-2, -2])
     # the nearest obstacle corner from the origin is at distance sqrt(0.5); minus the radius 0.6071
     assert w.distance_to_obstacles(np.zeros(2)) - 0.1 == pytest.approx(np.sqrt(0.5) - 0.1)
-    assert w.are_free([[0.39, 1.0], [0.41, 1.0], [1.61, 1.0], [1.59, 1.0]]).tolist() == [True, False, True, False]
+    assert w.are_free([[0.39, 1.0], [0.41, 1.0], [1.61, 1.0], [1.59, 1.0]]).tolist() == [True, False, True,
+                                                                                         False]
     assert not w.edge_free(s.start, s.goal)
     check_collision_checker(w)
 
@@ -327,14 +336,16 @@ def test_toy_scene_bad_input():
         planar_arm_scene(4)
 
 
-# ------------------------------------------------------------------------------------------------ peer cross-check
+# ------------------------------------------------------------------------------------------------ peer
+# cross-check
 def test_point_world_agrees_with_drake():
     pytest.importorskip("pydrake")
     from gcsbridge.iris.drake_adapter import build_drake_checker
 
     rng = np.random.default_rng(0)
     worlds = [cross_cspace().checker,
-              PointWorld(-np.ones(3), np.ones(3), [Box([0.2, 0.1, 0.0], [0.3, 0.2, 0.25], random_rotation(rng, 3)),
+              PointWorld(-np.ones(3), np.ones(3),
+                         [Box([0.2, 0.1, 0.0], [0.3, 0.2, 0.25], random_rotation(rng, 3)),
                                                    Ball([-0.5, 0.4, 0.3], 0.25)], robot_radius=0.05)]
     for world in worlds:
         drake = build_drake_checker(world)

@@ -4,4 +4,5 @@ from .base import BatchCollisionChecker, CollisionChecker, interpolate_edges
 from .fcl_checker import FclChecker
 from .spheres import SphereRobotChecker
 
-__all__ = ["BatchCollisionChecker", "CollisionChecker", "interpolate_edges", "SphereRobotChecker", "FclChecker"]
+__all__ = ["BatchCollisionChecker", "CollisionChecker", "interpolate_edges", "SphereRobotChecker",
+           "FclChecker"]

@@ -1,15 +1,15 @@
 """python-fcl collision checker over a URDF's collision geometry (:class:`FclChecker`).
 
-The exact reference for :class:`~gcsbridge.collision.SphereRobotChecker` (``geometry="spheres"``: the same sphere
-/ box / cylinder primitives) and the mesh-level re-check (``geometry="meshes"``: the robot's collision meshes as
-``fcl.BVHModel`` triangle soups). The sphere model approximates the meshes and does not cover them (Panda: mesh
-surface points lie up to ~6 cm outside the spheres on link 5), so a path validated with spheres should be
-re-checked here on meshes when mesh-level safety matters.
+The exact reference for :class:`~gcsbridge.collision.SphereRobotChecker` (``geometry="spheres"``: the same
+sphere / box / cylinder primitives) and the mesh-level re-check (``geometry="meshes"``: the robot's collision
+meshes as ``fcl.BVHModel`` triangle soups). The sphere model approximates the meshes and does not cover them
+(Panda: mesh surface points lie up to ~6 cm outside the spheres on link 5), so a path validated with spheres
+should be re-checked here on meshes when mesh-level safety matters.
 
-Per configuration the robot's collision objects are moved to their forward-kinematics poses (computed for the whole
-batch at once) and checked with two broad-phase managers (``fcl.DynamicAABBTreeCollisionManager``): robot vs
-environment, and robot vs itself filtered to the enabled self-collision link pairs. This is a Python loop over
-configurations, much slower than the sphere checker (rates: ``gcsbridge bench collision``).
+Per configuration the robot's collision objects are moved to their forward-kinematics poses (computed for the
+whole batch at once) and checked with two broad-phase managers (``fcl.DynamicAABBTreeCollisionManager``):
+robot vs environment, and robot vs itself filtered to the enabled self-collision link pairs. This is a Python
+loop over configurations, much slower than the sphere checker (rates: ``gcsbridge bench collision``).
 """
 
 from __future__ import annotations
@@ -39,17 +39,18 @@ class FclChecker(BatchCollisionChecker):
     obstacles : sequence of Obstacle (or dicts)
         World-frame obstacles.
     geometry : {"spheres", "meshes"}
-        ``"spheres"``: the robot's URDF primitives (spheres, boxes, cylinders); ``"meshes"``: the collision meshes of
-        ``robot.mesh_urdf_path`` (same kinematics; e.g. the Panda's ``panda_meshes.urdf``).
+        ``"spheres"``: the robot's URDF primitives (spheres, boxes, cylinders); ``"meshes"``: the collision
+        meshes of ``robot.mesh_urdf_path`` (same kinematics; e.g. the Panda's ``panda_meshes.urdf``).
     padding : float
-        Margin (m) per robot-obstacle and robot-robot pair, as in :class:`SphereRobotChecker` (primitives only).
+        Margin (m) per robot-obstacle and robot-robot pair, as in :class:`SphereRobotChecker` (primitives
+        only).
     self_collision, cylinder_model, resolution, base_pose, lower, upper, check_limits, ignored_obstacle_links
         As in :class:`~gcsbridge.collision.SphereRobotChecker`.
 
     Notes
     -----
-    FCL reports touching shapes as colliding, the sphere checker reports them free: the two differ only at exact
-    contact.
+    FCL reports touching shapes as colliding, the sphere checker reports them free: the two differ only at
+    exact contact.
     """
 
     def __init__(self, robot, obstacles: Sequence[Obstacle] = (), *, geometry: str = "spheres",
@@ -63,7 +64,8 @@ class FclChecker(BatchCollisionChecker):
         if geometry not in GEOMETRIES:
             raise InvalidInputError(f"geometry must be one of {GEOMETRIES}, got {geometry!r}")
         if cylinder_model not in CYLINDER_MODELS:
-            raise InvalidInputError(f"cylinder_model must be one of {CYLINDER_MODELS}, got {cylinder_model!r}")
+            raise InvalidInputError(
+                f"cylinder_model must be one of {CYLINDER_MODELS}, got {cylinder_model!r}")
         padding = check_scalar(padding, "padding")
         super().__init__(robot.lower if lower is None else lower, robot.upper if upper is None else upper,
                          resolution)
@@ -79,7 +81,8 @@ class FclChecker(BatchCollisionChecker):
         if geometry == "meshes":
             if robot.mesh_urdf_path is None:
                 raise InvalidInputError(f"robot {robot.name!r} has no mesh collision model (mesh_urdf_path)")
-            geom_robot = robot if robot.urdf_path == robot.mesh_urdf_path else load_robot(robot.mesh_urdf_path)
+            same = robot.urdf_path == robot.mesh_urdf_path
+            geom_robot = robot if same else load_robot(robot.mesh_urdf_path)
             if geom_robot.link_names != robot.link_names:
                 raise FileFormatError("the mesh URDF's links differ from the robot's")
             prims = [p for p in geom_robot.primitives if p.kind == "mesh"]
@@ -147,12 +150,14 @@ class FclChecker(BatchCollisionChecker):
             bad = (Q < self.lower - 1e-5) | (Q > self.upper + 1e-5)
             if np.any(bad):
                 r, c = np.argwhere(bad)[0]
-                raise InvalidInputError(f"Q[{r}]: joint {self.robot.joint_names[c]!r} = {Q[r, c]!r} is outside "
+                raise InvalidInputError(f"Q[{r}]: joint {self.robot.joint_names[c]!r} = {Q[r, c]!r} is "
+                                        "outside "
                                         f"the joint limits [{self.lower[c]!r}, {self.upper[c]!r}]")
         T_links = self.robot.fk(Q, base_pose=self.base_pose)  # (N, L, 4, 4)
         T = np.einsum("nlij,ljk->nlik", T_links[:, self._link_idx], self._local)
         out = np.ones(Q.shape[0], dtype=bool)
-        sets = [self._robot_env] if self._robot_self is self._robot_env else [self._robot_env, self._robot_self]
+        sets = [self._robot_env] if self._robot_self is self._robot_env else [self._robot_env,
+                                                                              self._robot_self]
         for n in range(Q.shape[0]):
             for objs in sets:
                 for k, ob in enumerate(objs):
@@ -179,5 +184,6 @@ class FclChecker(BatchCollisionChecker):
         return out
 
     def __repr__(self) -> str:
-        return (f"FclChecker({self.robot.name!r}, {len(self.obstacles)} obstacles, geometry={self.geometry!r}, "
+        return (f"FclChecker({self.robot.name!r}, {len(self.obstacles)} obstacles, "
+                f"geometry={self.geometry!r}, "
                 f"padding={self.padding})")

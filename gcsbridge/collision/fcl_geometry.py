@@ -2,8 +2,8 @@
 
 :class:`~gcsbridge.collision.FclChecker` builds every robot and obstacle shape here;
 :class:`~gcsbridge.collision.SphereRobotChecker` uses the same functions for its rare fallback pairs (a box or
-cylinder robot primitive against a capsule or cylinder). python-fcl and trimesh are imported inside the functions,
-so importing the collision package does not load them.
+cylinder robot primitive against a capsule or cylinder). python-fcl and trimesh are imported inside the
+functions, so importing the collision package does not load them.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ _MESH_CACHE: dict = {}
 
 
 def mesh_geometry(path: str, scale):
-    """An ``fcl.BVHModel`` of the triangle mesh file ``path`` scaled by ``scale`` (vertices and faces are read once
-    per ``(path, scale)`` and cached)."""
+    """An ``fcl.BVHModel`` of the triangle mesh file ``path`` scaled by ``scale`` (vertices and faces are read
+    once per ``(path, scale)`` and cached)."""
     import fcl
     import trimesh
 
@@ -42,8 +42,8 @@ def mesh_geometry(path: str, scale):
 
 
 def primitive_geometry(prim, padding: float = 0.0):
-    """An ``fcl`` geometry for a :class:`~gcsbridge.robots.CollisionPrimitive`, inflated by ``padding`` (m; boxes
-    by their half extents, round shapes by their radius; meshes cannot be inflated)."""
+    """An ``fcl`` geometry for a :class:`~gcsbridge.robots.CollisionPrimitive`, inflated by ``padding`` (m;
+    boxes by their half extents, round shapes by their radius; meshes cannot be inflated)."""
     import fcl
 
     if prim.kind == "sphere":

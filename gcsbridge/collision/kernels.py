@@ -1,8 +1,8 @@
 """Exact distance kernels and obstacle tables of :class:`~gcsbridge.collision.SphereRobotChecker`.
 
-Collision semantics are those of :mod:`gcsbridge.collision.spheres` (a robot sphere of radius ``r`` at ``x`` hits
-an obstacle iff ``dist(x, obstacle)^2 < (r + padding)^2``). This module holds the numerical pieces that semantics
-needs, independent of any robot:
+Collision semantics are those of :mod:`gcsbridge.collision.spheres` (a robot sphere of radius ``r`` at ``x``
+hits an obstacle iff ``dist(x, obstacle)^2 < (r + padding)^2``). This module holds the numerical pieces that
+semantics needs, independent of any robot:
 
 * point--primitive squared distances: :func:`sq_box` (world frame), :func:`sq_box_local` and
   :func:`sq_cylinder_local` (points already in the primitive's frame), :func:`sq_sphere`, :func:`sq_capsule`,
@@ -10,8 +10,8 @@ needs, independent of any robot:
   parameters broadcast against ``X[0]``;
 * box--box intersection by the separating-axis theorem: :func:`obb_overlap` (batched over the last axis) and
   :func:`sat_overlap` (the same 15 axes, batched over the leading axes);
-* :class:`ObstacleSet`: a scene's obstacles grouped by kernel (:func:`kernel_kind`: how ``cylinder_model`` maps a
-  cylinder to a box, capsule or cylinder kernel) as arrays of the checker's dtype.
+* :class:`ObstacleSet`: a scene's obstacles grouped by kernel (:func:`kernel_kind`: how ``cylinder_model``
+  maps a cylinder to a box, capsule or cylinder kernel) as arrays of the checker's dtype.
 """
 
 from __future__ import annotations
@@ -35,7 +35,8 @@ __all__ = [
 
 
 def sq_box(X, c, Rt, h):
-    """Squared distance from points to solid boxes. ``Rt`` (3, 3, ...) maps world offsets to box coordinates."""
+    """Squared distance from points to solid boxes. ``Rt`` (3, 3, ...) maps world offsets to box
+    coordinates."""
     s = None
     for j in range(3):
         d = Rt[j, 0] * (X[0] - c[0])
@@ -50,7 +51,8 @@ def sq_box(X, c, Rt, h):
 
 
 def sq_box_local(loc, h):
-    """Squared distance from points ``loc`` (3, ...) given in a box's own frame to the box of half extents h."""
+    """Squared distance from points ``loc`` (3, ...) given in a box's own frame to the box of half extents
+    h."""
     s = None
     for j in range(3):
         d = np.abs(loc[j]) - loc.dtype.type(h[j])
@@ -92,7 +94,8 @@ def sq_capsule(X, a, u, L):
 
 
 def sq_cylinder(X, c, u, hl, r):
-    """Squared distance from points to solid finite cylinders (centre c, unit axis u, half length hl, radius r)."""
+    """Squared distance from points to solid finite cylinders (centre c, unit axis u, half length hl, radius
+    r)."""
     d0, d1, d2 = X[0] - c[0], X[1] - c[1], X[2] - c[2]
     z = d0 * u[0] + d1 * u[1] + d2 * u[2]
     rad2 = d0 * d0 + d1 * d1 + d2 * d2 - z * z
@@ -106,8 +109,9 @@ def sq_cylinder(X, c, u, hl, r):
 
 
 def obb_overlap(ca, Ra, ha, cb, Rb, hb, eps=1e-9):
-    """Separating-axis test of oriented boxes, batched over the last axis. ``Ra`` (3, 3, K): columns = box axes in
-    the world. Returns ``bool[K]``: True where the boxes intersect (touching counts as intersecting)."""
+    """Separating-axis test of oriented boxes, batched over the last axis. ``Ra`` (3, 3, K): columns = box
+    axes in the world. Returns ``bool[K]``: True where the boxes intersect (touching counts as
+    intersecting)."""
     R = np.einsum("ji...,jk...->ik...", Ra, Rb)  # Ra^T Rb
     t = np.einsum("ji...,j...->i...", Ra, cb - ca)  # Ra^T (cb - ca)
     AR = np.abs(R) + eps
@@ -132,9 +136,10 @@ _I2 = np.array([2, 0, 1])
 
 
 def sat_overlap(ca, Ra, ha, cb, Rb, hb, eps=1e-9):
-    """Separating-axis test of oriented boxes (the 15 axes of :func:`obb_overlap`, all at once), batched over the
-    leading axes: centres ``(..., 3)``, axes ``(..., 3, 3)`` (columns = box axes in the world), half extents
-    ``(..., 3)``. Returns ``bool[...]``: True where the boxes intersect (touching counts as intersecting)."""
+    """Separating-axis test of oriented boxes (the 15 axes of :func:`obb_overlap`, all at once), batched over
+    the leading axes: centres ``(..., 3)``, axes ``(..., 3, 3)`` (columns = box axes in the world), half
+    extents ``(..., 3)``. Returns ``bool[...]``: True where the boxes intersect (touching counts as
+    intersecting)."""
     RaT = np.swapaxes(Ra, -1, -2)
     R = np.matmul(RaT, Rb)  # Ra^T Rb
     t = np.matmul(RaT, (cb - ca)[..., None])[..., 0]  # Ra^T (cb - ca)
@@ -142,7 +147,8 @@ def sat_overlap(ca, Ra, ha, cb, Rb, hb, eps=1e-9):
     sep = (np.abs(t) > ha + np.matmul(AR, hb[..., None])[..., 0]).any(-1)  # the axes of box a
     tb = np.matmul(t[..., None, :], R)[..., 0, :]  # R^T t
     sep |= (np.abs(tb) > np.matmul(ha[..., None, :], AR)[..., 0, :] + hb).any(-1)  # the axes of box b
-    lhs = np.abs(t[..., _I2, None] * R[..., _I1, :] - t[..., _I1, None] * R[..., _I2, :])  # cross products a_i x b_j
+    # cross products a_i x b_j
+    lhs = np.abs(t[..., _I2, None] * R[..., _I1, :] - t[..., _I1, None] * R[..., _I2, :])
     rhs = (ha[..., _I1, None] * AR[..., _I2, :] + ha[..., _I2, None] * AR[..., _I1, :]
            + hb[..., None, _I1] * AR[..., :, _I2] + hb[..., None, _I2] * AR[..., :, _I1])
     sep |= (lhs > rhs).any(axis=(-1, -2))
@@ -204,14 +210,15 @@ class ObstacleSet:
             br.append(float(np.hypot(hl, r)))
         self.bound_c = np.array(bc, dtype=float).reshape(-1, 3)
         self.bound_r = np.array(br, dtype=float)
-        self.kinds = ["box"] * len(boxes) + ["sphere"] * len(spheres) + ["capsule"] * len(capsules) + [
-            "cylinder"] * len(cylinders)
-        self.local_index = list(range(len(boxes))) + list(range(len(spheres))) + list(range(len(capsules))) + list(
-            range(len(cylinders)))
+        self.kinds = (["box"] * len(boxes) + ["sphere"] * len(spheres) + ["capsule"] * len(capsules)
+                      + ["cylinder"] * len(cylinders))
+        self.local_index = (list(range(len(boxes))) + list(range(len(spheres))) + list(range(len(capsules)))
+                            + list(range(len(cylinders))))
         self.n = len(self.kinds)
 
     def sqdist(self, kind: str, X, idx, dense: bool):
-        """Squared distance and the obstacle's own radius (0 for boxes) for points ``X`` and obstacles ``idx``.
+        """Squared distance and the obstacle's own radius (0 for boxes) for points ``X`` and obstacles
+        ``idx``.
 
         ``dense``: X (3, M), idx int[O] -> (O, M); else X (3, S, K), idx int[K] -> (S, K).
         """

@@ -1,26 +1,29 @@
-"""Vectorized collision checking of a sphere-model robot among primitive obstacles (:class:`SphereRobotChecker`).
+"""Vectorized collision checking of a sphere-model robot among primitive obstacles
+(:class:`SphereRobotChecker`).
 
 Collision semantics (those of VAMP and of the MotionBenchMaker files shipped in ``gcsbridge/scenes/data``): a
-robot sphere of radius ``r`` at ``x`` hits an obstacle iff ``dist(x, obstacle)^2 - (r + padding)^2 < 0`` (strict:
-touching is free), where ``dist`` is the exact Euclidean distance to the obstacle's solid (box, sphere, capsule,
-finite cylinder); two robot spheres hit iff ``|x1 - x2|^2 - (r1 + r2 + padding)^2 < 0``. Cylinder obstacles are
-checked as the ``cylinder_model`` says: ``"capsule"`` (segment of the cylinder's length along its axis, radius r;
-VAMP's model), ``"box"`` (half extents ``(r, r, length/2)``) or ``"cylinder"`` (the exact finite cylinder).
+robot sphere of radius ``r`` at ``x`` hits an obstacle iff ``dist(x, obstacle)^2 - (r + padding)^2 < 0``
+(strict: touching is free), where ``dist`` is the exact Euclidean distance to the obstacle's solid (box,
+sphere, capsule, finite cylinder); two robot spheres hit iff ``|x1 - x2|^2 - (r1 + r2 + padding)^2 < 0``.
+Cylinder obstacles are checked as the ``cylinder_model`` says: ``"capsule"`` (segment of the cylinder's length
+along its axis, radius r; VAMP's model), ``"box"`` (half extents ``(r, r, length/2)``) or ``"cylinder"`` (the
+exact finite cylinder).
 
 Algorithm (per chunk of configurations, everything batched over the chunk):
 
 1. forward kinematics of the *bodies* (links merged with everything welded to them) in float32 (or float64);
 2. coarse pass: one bounding sphere per body against every obstacle (exact distance to the obstacle), and one
    bounding sphere pair per body pair for self-collision;
-3. fine pass: only for the (configuration, body, obstacle) and (configuration, body pair) triples the coarse pass
-   flags, all spheres of the body against that obstacle / all enabled sphere pairs of the body pair;
+3. fine pass: only for the (configuration, body, obstacle) and (configuration, body pair) triples the coarse
+   pass flags, all spheres of the body against that obstacle / all enabled sphere pairs of the body pair;
 4. configurations already found in collision are dropped from later passes.
 
-Obstacles that no body can reach (farther from the body's static pivot than its reach) are discarded per body at
-construction; bodies rigidly attached to the world (e.g. a welded base) are checked against the obstacles once, at
-construction. Non-sphere robot primitives (boxes and cylinders, e.g. the iiwa's base cylinder and WSG gripper
-boxes) are checked exactly: sphere-box and sphere-cylinder in closed form, box-box by the separating-axis theorem,
-and the remaining rare pairs (box or cylinder vs capsule/cylinder) by python-fcl on the flagged instances.
+Obstacles that no body can reach (farther from the body's static pivot than its reach) are discarded per body
+at construction; bodies rigidly attached to the world (e.g. a welded base) are checked against the obstacles
+once, at construction. Non-sphere robot primitives (boxes and cylinders, e.g. the iiwa's base cylinder and WSG
+gripper boxes) are checked exactly: sphere-box and sphere-cylinder in closed form, box-box by the
+separating-axis theorem, and the remaining rare pairs (box or cylinder vs capsule/cylinder) by python-fcl on
+the flagged instances.
 """
 
 from __future__ import annotations
@@ -55,7 +58,8 @@ _ONES4 = np.ones(4)
 
 
 class _Frames:
-    """FK result of one chunk (``R`` (L, 3, 3, n), ``p`` (L, 3, n)) with a cache of derived per-body arrays."""
+    """FK result of one chunk (``R`` (L, 3, 3, n), ``p`` (L, 3, n)) with a cache of derived per-body
+    arrays."""
 
     __slots__ = ("R", "p", "cache")
 
@@ -67,7 +71,8 @@ class _Frames:
 
 
 class SphereRobotChecker(BatchCollisionChecker):
-    """Collision checker of a robot's sphere (and primitive) model among box/sphere/cylinder/capsule obstacles.
+    """Collision checker of a robot's sphere (and primitive) model among box/sphere/cylinder/capsule
+    obstacles.
 
     Parameters
     ----------
@@ -93,7 +98,8 @@ class SphereRobotChecker(BatchCollisionChecker):
     lower, upper : array_like, optional
         Joint limits (default: the robot's).
     check_limits : bool
-        Raise :class:`~gcsbridge.errors.InvalidInputError` for configurations outside ``[lower, upper]`` (+1e-5).
+        Raise :class:`~gcsbridge.errors.InvalidInputError` for configurations outside ``[lower, upper]``
+        (+1e-5).
     """
 
     def __init__(self, robot, obstacles: Sequence[Obstacle] = (), *, padding: float = 0.0,
@@ -103,7 +109,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         if not isinstance(robot, RobotModel):
             robot = load_robot(robot)
         if cylinder_model not in CYLINDER_MODELS:
-            raise InvalidInputError(f"cylinder_model must be one of {CYLINDER_MODELS}, got {cylinder_model!r}")
+            raise InvalidInputError(
+                f"cylinder_model must be one of {CYLINDER_MODELS}, got {cylinder_model!r}")
         dtype = np.dtype(dtype).type
         if dtype not in (np.float32, np.float64):
             raise InvalidInputError(f"dtype must be float32 or float64, got {dtype!r}")
@@ -112,7 +119,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         super().__init__(robot.lower if lower is None else lower, robot.upper if upper is None else upper,
                          resolution)
         if self.dim != robot.dim:
-            raise InvalidInputError(f"lower/upper have dimension {self.dim}, robot {robot.name!r} has {robot.dim}")
+            raise InvalidInputError(f"lower/upper have dimension {self.dim}, robot {robot.name!r} has "
+                                    f"{robot.dim}")
         self.robot = robot
         self.padding = float(padding)
         self.self_collision = bool(self_collision)
@@ -140,9 +148,10 @@ class SphereRobotChecker(BatchCollisionChecker):
         if self._dense is not None and self._dense["extras"] is not None:
             self.dense_max = 1024  # the chunked path is slower for non-sphere primitives (measured crossover)
 
-    # ------------------------------------------------------------------------------------------------------------
+    # --------------------------------------------------------------------------------------------------------
     def _build_bodies(self) -> None:
-        """Merge welded links into bodies; express primitives in body frames; bounding spheres; reach culling."""
+        """Merge welded links into bodies; express primitives in body frames; bounding spheres; reach
+        culling."""
         rb = self.robot
         parent = {s.link: s for s in rb._steps}
         body_of = {}
@@ -215,7 +224,8 @@ class SphereRobotChecker(BatchCollisionChecker):
                     b["obs_by_kind"][kind] = np.array(idx, dtype=np.int64)
 
     def _pivots(self):
-        """For a body: (world point fixed for all configurations, upper bound of the distance of any body point)."""
+        """For a body: (world point fixed for all configurations, upper bound of the distance of any body
+        point)."""
         rb = self.robot
         parent = {s.link: s for s in rb._steps}
         T0 = self.base_pose
@@ -289,7 +299,8 @@ class SphereRobotChecker(BatchCollisionChecker):
                             ex.append(("b", f, "sphere", s))
                 if not ia and not ex:
                     continue
-                self._pairs.append(dict(a=i, b=j, ia=np.array(ia, dtype=np.int64), ib=np.array(ib, dtype=np.int64),
+                self._pairs.append(dict(a=i, b=j, ia=np.array(ia, dtype=np.int64),
+                                        ib=np.array(ib, dtype=np.int64),
                                         extras=ex, static=kind_static))
         for pr in self._pairs:
             self._prune_chain_pairs(pr)
@@ -299,11 +310,12 @@ class SphereRobotChecker(BatchCollisionChecker):
     def _prune_chain_pairs(self, pr, max_joints: int = 2, step: float = 0.05) -> None:
         """Drop sphere pairs that can never collide, for body pairs joined by <= ``max_joints`` moving joints.
 
-        The relative pose of two bodies on one chain depends only on the joints between them. Over a grid of those
-        joints (spacing ``step`` rad) the smallest centre distance of each sphere pair is computed; between grid
-        points a centre moves by at most ``sum_j lever_j * step / 2`` (``lever_j`` bounds its distance to joint
-        ``j``'s origin), so a pair whose grid minimum minus that margin is >= ``r_a + r_b + padding`` is provably
-        never in collision and is removed (exact pruning, no approximation of the semantics).
+        The relative pose of two bodies on one chain depends only on the joints between them. Over a grid of
+        those joints (spacing ``step`` rad) the smallest centre distance of each sphere pair is computed;
+        between grid points a centre moves by at most ``sum_j lever_j * step / 2`` (``lever_j`` bounds its
+        distance to joint ``j``'s origin), so a pair whose grid minimum minus that margin is
+        >= ``r_a + r_b + padding`` is provably never in collision and is removed (exact pruning, no
+        approximation of the semantics).
         """
         rb = self.robot
         if len(pr["ia"]) <= 16:
@@ -361,7 +373,8 @@ class SphereRobotChecker(BatchCollisionChecker):
                 slack[g0:g0 + 2048] = (np.sqrt(dd) - thr[:, None]).min(axis=0)
             keep = np.sqrt(d2) - margin < thr
             # cells whose every configuration is provably free of this body pair's collisions
-            table = dict(dofs=np.array(dofs), lo=self.lower[dofs].astype(float), hi=self.upper[dofs].astype(float),
+            table = dict(dofs=np.array(dofs), lo=self.lower[dofs].astype(float),
+                         hi=self.upper[dofs].astype(float),
                          step=step,
                          shape=tuple(len(ax) for ax in axes), free=slack - margin > 0)
             cache[key] = (keep, table)
@@ -378,18 +391,20 @@ class SphereRobotChecker(BatchCollisionChecker):
         for bi, b in enumerate(self._bodies):
             if not b["static"]:
                 continue
-            free = self._env_body(bi, frames, np.zeros(1, dtype=np.int64), np.ones(1, dtype=bool), coarse=False)
+            free = self._env_body(bi, frames, np.zeros(1, dtype=np.int64), np.ones(1, dtype=bool),
+                                  coarse=False)
             if not free[0]:
                 self._always_colliding = True
                 self._static_reason = f"static body {self.robot.link_names[b['root']]!r} touches an obstacle"
         for pr in self._pairs:
             if pr["static"]:
-                free = self._self_pair(pr, frames, np.zeros(1, dtype=np.int64), np.ones(1, dtype=bool), coarse=False)
+                free = self._self_pair(pr, frames, np.zeros(1, dtype=np.int64), np.ones(1, dtype=bool),
+                                       coarse=False)
                 if not free[0]:
                     self._always_colliding = True
                     self._static_reason = "static bodies collide with each other"
 
-    # ------------------------------------------------------------------------------------------------------------
+    # --------------------------------------------------------------------------------------------------------
     def _body_frames(self, Q):
         R, p = self.robot._fk_soa(Q, self.dtype, self.base_pose, links=self._fk_links,
                                   zero_tol=1e-12 if self.dtype == np.float32 else 0.0)
@@ -421,7 +436,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         return frames.cache[key]
 
     def _env_body(self, bi, frames, cols, free, coarse=True):
-        """Environment check of body ``bi`` at configurations ``cols`` (int[K], chunk-local); returns free[K]."""
+        """Environment check of body ``bi`` at configurations ``cols`` (int[K], chunk-local); returns
+        free[K]."""
         b = self._bodies[bi]
         obs = self._obs
         pad = self.dtype(self.padding)
@@ -469,7 +485,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         return c[:, cols], A[:, :, cols]
 
     def _extra_vs_obstacles(self, b, prim, P, frames, cols, kind, oidx):
-        """bool[F]: extra primitive ``prim`` of body ``b`` hits obstacle ``oidx[f]`` at configuration ``cols[f]``."""
+        """bool[F]: extra primitive ``prim`` of body ``b`` hits obstacle ``oidx[f]`` at configuration
+        ``cols[f]``."""
         if len(cols) == 0:
             return np.zeros(0, dtype=bool)
         obs = self._obs
@@ -503,7 +520,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         out = np.zeros(len(others), dtype=bool)
         req = fcl.CollisionRequest()
         for k, spec in enumerate(others):
-            oa = fcl.CollisionObject(ga, fcl.Transform(np.asarray(A[:, :, k], float), np.asarray(c[:, k], float)))
+            oa = fcl.CollisionObject(ga,
+                                     fcl.Transform(np.asarray(A[:, :, k], float), np.asarray(c[:, k], float)))
             if spec[0] == "obstacle":
                 o = self._obs_by_kind_index(spec[1], spec[2])
                 gb, Tb = obstacle_geometry(o, self.cylinder_model)
@@ -548,8 +566,8 @@ class SphereRobotChecker(BatchCollisionChecker):
                 thr = (a["r"][ia] + b["r"][ib] + pad)[:, None]
                 hit = np.any(s < thr * thr, axis=0)
             else:
-                # second level: each sphere against the other body's bounding sphere, then exact pairs only where
-                # both spheres pass
+                # second level: each sphere against the other body's bounding sphere, then exact pairs only
+                # where both spheres pass
                 R, p = frames
                 ca = self._body_center(a, frames)[:, sub]
                 cb = self._body_center(b, frames)[:, sub]
@@ -602,12 +620,13 @@ class SphereRobotChecker(BatchCollisionChecker):
                     hit = np.zeros(len(sub), dtype=bool)
                     cand = np.flatnonzero(s2 < rq * rq)
                     if len(cand):
-                        hit[cand] = self._fcl_pairs(prim, c[:, cand], A[:, :, cand], [("prim", qprim)] * len(cand),
+                        hit[cand] = self._fcl_pairs(prim, c[:, cand], A[:, :, cand],
+                                                    [("prim", qprim)] * len(cand),
                                                     (cb[:, cand], Ab[:, :, cand]))
             out[k_loc[hit]] = False
         return out
 
-    # ------------------------------------------------------------------------------------------------------------
+    # --------------------------------------------------------------------------------------------------------
     def _are_free(self, Q: np.ndarray) -> np.ndarray:
         if self.check_limits:
             bad = (Q < self.lower - 1e-5) | (Q > self.upper + 1e-5)
@@ -633,11 +652,12 @@ class SphereRobotChecker(BatchCollisionChecker):
     def are_free(self, Q) -> np.ndarray:
         """``bool[n]``: which rows of ``Q`` (shape ``(n, dim)``) are collision-free. Counts ``n`` checks.
 
-        A float64 ``(n, dim)`` array inside the limits goes straight to the checker (one fused bounds test, which
-        NaN also fails); anything else takes the base class's full validation and its error messages.
+        A float64 ``(n, dim)`` array inside the limits goes straight to the checker (one fused bounds test,
+        which NaN also fails); anything else takes the base class's full validation and its error messages.
         """
         if (self.check_limits and type(Q) is np.ndarray and Q.dtype == np.float64 and Q.ndim == 2
-                and Q.shape[1] == self.dim and Q.shape[0] and ((Q >= self._lo_tol) & (Q <= self._hi_tol)).all()):
+                and Q.shape[1] == self.dim and Q.shape[0]
+                and ((Q >= self._lo_tol) & (Q <= self._hi_tol)).all()):
             self.num_checks += Q.shape[0]
             return self._free_valid(Q)
         return super().are_free(Q)
@@ -651,13 +671,14 @@ class SphereRobotChecker(BatchCollisionChecker):
         return super().is_free(q)
 
     dense_max = 128
-    """Batches of at most this many configurations (1024 for robots with non-sphere primitives) take the small-batch path (:meth:`_dense_free`: every moving
-    sphere against every obstacle it may hit and every enabled sphere pair, in float64, with a fixed number of numpy
-    calls); larger ones the chunked coarse-to-fine path. Both give the same answers (tests/test_spheres.py)."""
+    """Batches of at most this many configurations (1024 for robots with non-sphere primitives) take the
+    small-batch path (:meth:`_dense_free`: every moving sphere against every obstacle it may hit and every
+    enabled sphere pair, in float64, with a fixed number of numpy calls); larger ones the chunked
+    coarse-to-fine path. Both give the same answers (tests/test_spheres.py)."""
 
     def _build_dense(self) -> None:
-        """Precomputed float64 tables of :meth:`_dense_free` (``self._dense``; None if some non-sphere primitive
-        needs the fcl fallback against obstacles, then every batch takes the chunked path)."""
+        """Precomputed float64 tables of :meth:`_dense_free` (``self._dense``; None if some non-sphere
+        primitive needs the fcl fallback against obstacles, then every batch takes the chunked path)."""
         self._dense = None
         ex = self._build_dense_extras()
         if ex is False:
@@ -677,7 +698,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         ib = [offs[pr["b"]] + pr["ib"] for pr in self._pairs if not pr["static"]]
         ia = np.concatenate(ia).astype(np.int64) if ia else np.zeros(0, np.int64)
         ib = np.concatenate(ib).astype(np.int64) if ib else np.zeros(0, np.int64)
-        # every obstacle as an affine map world -> obstacle frame, all in one (4, 3 O) matrix: loc = [x, 1] @ W
+        # every obstacle as an affine map world -> obstacle frame, all in one (4, 3 O) matrix: loc = [x, 1] @
+        # W
         o = ObstacleSet(self.obstacles, self.cylinder_model, np.float64)
         frames = []
         for k in range(len(o.box_c)):
@@ -694,7 +716,8 @@ class SphereRobotChecker(BatchCollisionChecker):
             W[:3, 3 * k:3 * k + 3] = R
             W[3, 3 * k:3 * k + 3] = -(R.T @ c)
         nb, ns, nc = len(o.box_c), len(o.sph_c), len(o.cap_a)
-        # squared thresholds (moving sphere, obstacle); -1 where the pair is not checked (reach culling, filters)
+        # squared thresholds (moving sphere, obstacle); -1 where the pair is not checked (reach culling,
+        # filters)
         ro = np.concatenate([np.zeros(nb), o.sph_r, o.cap_r, np.zeros(len(o.cyl_c))])
         thr = (r[mv][:, None] + ro[None, :] + pad) ** 2
         start = {"box": 0, "sphere": nb, "capsule": nb + ns, "cylinder": nb + ns + nc}
@@ -715,7 +738,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         cols3 = (3 * used[:, None] + np.arange(3)).ravel()
         half = np.concatenate([o.box_h, np.zeros((ns, 3)),
                                np.stack([np.zeros(nc), np.zeros(nc), o.cap_L / 2], axis=1).reshape(-1, 3),
-                               np.stack([o.cyl_r, np.zeros(len(o.cyl_c)), o.cyl_hl], axis=1).reshape(-1, 3)])[used]
+                               np.stack([o.cyl_r, np.zeros(len(o.cyl_c)), o.cyl_hl],
+                                        axis=1).reshape(-1, 3)])[used]
         self._dense = dict(
             plan=plan, sph_slot=_rows(plan, [slot[li] for li in root]), Ch=Ch, mv=mv,
             W=W[:, cols3], nO=len(used), thr=thr_all[:, used].ravel(),
@@ -725,17 +749,18 @@ class SphereRobotChecker(BatchCollisionChecker):
         )
 
     def _dense_free(self, Q: np.ndarray) -> np.ndarray:
-        """Small batches: every moving sphere against every obstacle it may hit and every enabled sphere pair, with
-        a fixed number of numpy calls (one product for all obstacle frames), in float64."""
+        """Small batches: every moving sphere against every obstacle it may hit and every enabled sphere pair,
+        with a fixed number of numpy calls (one product for all obstacle frames), in float64."""
         D = self._dense
         n = Q.shape[0]
         Ts = self.robot._fk_fast(Q, D["plan"], raw=True)  # (n, rows, 4, 4); body k is row _rows(plan, k)
         Xh = np.matmul(Ts[:, D["sph_slot"]], D["Ch"])[..., 0]  # (n, S, 4) homogeneous world centres
         hit = np.zeros(n, dtype=bool)
         if D["nO"]:
-            loc = np.matmul(Xh, D["W"]).reshape(n, Xh.shape[1], D["nO"], 3)  # every sphere in every obstacle frame
-            # boxes, spheres (half extents 0) and capsules (0, 0, L/2: the distance to a segment is the distance
-            # to that degenerate box) share one kernel; their radii are in the thresholds
+            # every sphere in every obstacle frame
+            loc = np.matmul(Xh, D["W"]).reshape(n, Xh.shape[1], D["nO"], 3)
+            # boxes, spheres (half extents 0) and capsules (0, 0, L/2: the distance to a segment is the
+            # distance to that degenerate box) share one kernel; their radii are in the thresholds
             q = np.abs(loc)
             q -= D["half"]
             np.maximum(q, 0.0, out=q)
@@ -827,13 +852,15 @@ class SphereRobotChecker(BatchCollisionChecker):
         sat = None
         if sa:
             ha = np.array([prims[k].half_extents for k in sa]) + max(self.padding, 0)
-            hb = np.array([obs.box_h[o] for _, o in env_bb] + [prims[b].half_extents for _, b in bb]).reshape(-1, 3)
+            hb = np.array([obs.box_h[o] for _, o in env_bb] + [prims[b].half_extents for _,
+                                                               b in bb]).reshape(-1, 3)
             sat = dict(a=np.array(sa, np.int64), b_rob=np.array([b for _, b in bb], np.int64), n_env=n_env,
                        cb_env=obs.box_c[[o for _, o in env_bb]].astype(dt).reshape(-1, 3),
                        Rb_env=obs.box_R[[o for _, o in env_bb]].astype(dt).reshape(-1, 3, 3),
                        ha=ha.astype(dt), hb=hb.astype(dt))
         return dict(E=E, roots=roots, P=P, env_bb=np.array(env_bb, np.int64).reshape(-1, 2),
-                    env_bs=np.array(env_bs, np.int64).reshape(-1, 2), xs=np.array(xs, np.int64).reshape(-1, 2),
+                    env_bs=np.array(env_bs, np.int64).reshape(-1, 2),
+                    xs=np.array(xs, np.int64).reshape(-1, 2),
                     xx=xx, prims=prims, sat=sat)
 
     def _small_extras_tables(self, ex: dict, slot: dict) -> dict:
@@ -843,8 +870,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         o = self._obs
         pad = self.padding
         # separating-axis tests, each behind an exact, conservative prefilter (boxes that intersect have the
-        # bounding sphere of one within reach of the other): robot box centre vs obstacle box (squared distance
-        # < |h_a|^2) and robot box vs robot box (centre distance < |h_a| + |h_b|)
+        # bounding sphere of one within reach of the other): robot box centre vs obstacle box (squared
+        # distance < |h_a|^2) and robot box vs robot box (centre distance < |h_a| + |h_b|)
         sat = None
         env_bb = ex["env_bb"]
         bbx = [(ka, kb) for ka, kb in ex["xx"] if prims[ka].kind == "box" and prims[kb].kind == "box"]
@@ -865,14 +892,16 @@ class SphereRobotChecker(BatchCollisionChecker):
                 thr[eb.index(int(k)), ob.index(int(oi))] = rho[int(k)] ** 2
             sat = dict(eb=np.array(eb, np.int64), ob=np.array(ob, np.int64), Wb=Wb,
                        hb_env=o.box_h.astype(float)[ob].reshape(-1, 3), thr_env=thr,
-                       cb_env=o.box_c.astype(float)[ob].reshape(-1, 3), Rb_env=o.box_R.astype(float)[ob].reshape(-1, 3, 3),
+                       cb_env=o.box_c.astype(float)[ob].reshape(-1, 3),
+                       Rb_env=o.box_R.astype(float)[ob].reshape(-1, 3, 3),
                        ha_eb=np.array([ha[k] for k in eb]).reshape(-1, 3),
                        ra=np.array([a for a, _ in bbx], np.int64), rb=np.array([b for _, b in bbx], np.int64),
                        ha_ra=np.array([ha[a] for a, _ in bbx]).reshape(-1, 3),
                        hb_rb=np.array([prims[b].half_extents for _, b in bbx], float).reshape(-1, 3),
                        thr_rob=np.array([(rho[a] + np.linalg.norm(prims[b].half_extents) + 1e-9) ** 2
                                          for a, b in bbx]))
-        point_sets = []  # (extra ids, obstacle-sphere or robot-sphere index, is_obstacle, per-kind selections)
+        # (extra ids, obstacle-sphere or robot-sphere index, is_obstacle, per-kind selections)
+        point_sets = []
         for rows, is_obs in ((ex["env_bs"], True), (ex["xs"], False)):
             if not len(rows):
                 continue
@@ -898,16 +927,19 @@ class SphereRobotChecker(BatchCollisionChecker):
                 continue
             bo.append((kb, ka) if prims[ka].kind != "box" else (ka, kb))
         fallback = None
-        padc = 2.0 * pad if pad > 0 else pad  # a box padded by p per side reaches sqrt(3) p beyond its corners
+        # a box padded by p per side reaches sqrt(3) p beyond its corners
+        padc = 2.0 * pad if pad > 0 else pad
         if bo:
             ka = np.array([a for a, _ in bo])
             kb = np.array([b for _, b in bo])
             fallback = dict(pairs=bo, ka=ka, kb=kb, isbox=np.array([prims[a].kind == "box" for a in ka]),
-                            h=np.array([prims[a].half_extents if prims[a].kind == "box" else np.zeros(3) for a in ka]),
+                            h=np.array([prims[a].half_extents if prims[a].kind == "box" else np.zeros(3)
+                                        for a in ka]),
                             rq2=(np.array([prims[b].bounding_radius + (0 if prims[a].kind == "box" else
                                                                        prims[a].bounding_radius)
                                            for a, b in bo]) + padc) ** 2,
-                            pre=(np.array([prims[a].bounding_radius + prims[b].bounding_radius for a, b in bo])
+                            pre=(np.array([prims[a].bounding_radius + prims[b].bounding_radius for a,
+                                           b in bo])
                                  + max(padc, 0.0) + 1e-9) ** 2)
         plan = self.robot._fk_plan(self._fk_links, self.base_pose)
         return dict(slots=_rows(plan, [slot[int(li)] for li in ex["roots"]]), P=ex["P"].astype(float),
@@ -917,14 +949,15 @@ class SphereRobotChecker(BatchCollisionChecker):
         return np.concatenate([b["radii"] for b in self._bodies]).astype(float)
 
     def _dense_extras_hit(self, D, Ts, Xh) -> np.ndarray:
-        """bool[n]: a non-sphere primitive collides (obstacle boxes and spheres, robot spheres, other primitives);
-        small-batch path, float64, precomputed tables (:meth:`_small_extras_tables`)."""
+        """bool[n]: a non-sphere primitive collides (obstacle boxes and spheres, robot spheres, other
+        primitives); small-batch path, float64, precomputed tables (:meth:`_small_extras_tables`)."""
         n = Ts.shape[0]
         TE = np.matmul(Ts[:, D["slots"]], D["P"])  # (n, E, 4, 4) world poses of the primitives
         hit = np.zeros(n, dtype=bool)
         sat = D["sat"]
         if sat is not None:
-            cand = []  # (configuration, robot box centre, axes, half extents, other centre, axes, half extents)
+            # (configuration, robot box centre, axes, half extents, other centre, axes, half extents)
+            cand = []
             if len(sat["eb"]):
                 Te = TE[:, sat["eb"]]
                 loc = np.matmul(Te[:, :, :, 3], sat["Wb"]).reshape(n, len(sat["eb"]), len(sat["ob"]), 3)
@@ -942,7 +975,8 @@ class SphereRobotChecker(BatchCollisionChecker):
                 ni, ki = np.nonzero(np.einsum("nki,nki->nk", dlt, dlt) < sat["thr_rob"])
                 if len(ni):
                     Ta, Tb = Ta_[ni, ki], Tb_[ni, ki]
-                    cand.append((ni, Ta[:, :3, 3], Ta[:, :3, :3], sat["ha_ra"][ki], Tb[:, :3, 3], Tb[:, :3, :3],
+                    cand.append((ni, Ta[:, :3, 3], Ta[:, :3, :3], sat["ha_ra"][ki], Tb[:, :3, 3],
+                                 Tb[:, :3, :3],
                                  sat["hb_rb"][ki]))
             for ni, ca, Ra, ha, cb, Rb, hb in cand:
                 hit[ni[sat_overlap(ca, Ra, ha, cb, Rb, hb)]] = True
@@ -982,7 +1016,8 @@ class SphereRobotChecker(BatchCollisionChecker):
                     continue
                 a, b = fb["pairs"][k]
                 hit[i] = self._fcl_pairs(prims[a], TE[i, a, :3, 3][:, None], TE[i, a, :3, :3][:, :, None],
-                                         [("prim", prims[b])], (TE[i, b, :3, 3][:, None], TE[i, b, :3, :3][:, :, None]))[0]
+                                         [("prim", prims[b])],
+                                         (TE[i, b, :3, 3][:, None], TE[i, b, :3, :3][:, :, None]))[0]
         return hit
 
     def _coarse_tables(self):
@@ -1005,8 +1040,9 @@ class SphereRobotChecker(BatchCollisionChecker):
         return self._ct
 
     def _env_all(self, frames, free):
-        """Environment pass of all moving bodies: one coarse test of every body's bounding sphere against every
-        obstacle per kind, then the fine pass per body on the flagged (configuration, obstacle) pairs."""
+        """Environment pass of all moving bodies: one coarse test of every body's bounding sphere against
+        every obstacle per kind, then the fine pass per body on the flagged (configuration, obstacle)
+        pairs."""
         mb, tables, br = self._coarse_tables()
         if not mb:
             return free
@@ -1069,7 +1105,8 @@ class SphereRobotChecker(BatchCollisionChecker):
                 qd = Q[cols][:, tab["dofs"]]
                 idx = np.rint((qd - tab["lo"]) / tab["step"]).astype(np.int64)
                 np.clip(idx, 0, np.array(tab["shape"]) - 1, out=idx)
-                inside = np.all((qd >= tab["lo"]) & (qd <= tab["hi"]), axis=1)  # the table covers the limits only
+                # the table covers the limits only
+                inside = np.all((qd >= tab["lo"]) & (qd <= tab["hi"]), axis=1)
                 flag[k] &= ~(tab["free"][np.ravel_multi_index(idx.T, tab["shape"])] & inside)
             sel = np.flatnonzero(flag[k] & free[cols])
             if len(sel) == 0:
@@ -1078,7 +1115,7 @@ class SphereRobotChecker(BatchCollisionChecker):
             free[sub] = self._self_pair(pairs[k], frames, sub, free, coarse=False)
         return free
 
-    # ------------------------------------------------------------------------------------------------------------
+    # --------------------------------------------------------------------------------------------------------
     def sphere_centers(self, Q) -> tuple[np.ndarray, np.ndarray]:
         """World centres ``(N, S, 3)`` and radii ``(S,)`` of all robot spheres (body order), float64."""
         Q = self.robot.validate_configs(Q, check_limits=False)
@@ -1091,7 +1128,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         return np.concatenate(Xs, axis=1).transpose(2, 1, 0), np.concatenate(rs)
 
     def __repr__(self) -> str:
-        return (f"SphereRobotChecker({self.robot.name!r}, {len(self.obstacles)} obstacles, padding={self.padding}, "
+        return (f"SphereRobotChecker({self.robot.name!r}, {len(self.obstacles)} obstacles, "
+                f"padding={self.padding}, "
                 f"self_collision={self.self_collision}, cylinder_model={self.cylinder_model!r}, "
                 f"dtype={np.dtype(self.dtype).name})")
 

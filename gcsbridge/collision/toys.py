@@ -3,20 +3,21 @@
 Two checkers, both :class:`~gcsbridge.collision.base.BatchCollisionChecker` subclasses (batched numpy, no loop
 over configurations; the only Python loop runs over obstacles):
 
-* :class:`PointWorld` -- the configuration *is* the robot's position in ``R^dim`` (any ``dim``); the robot is a
-  ball of radius ``robot_radius >= 0`` (a point when 0). A configuration ``q`` is in collision iff
+* :class:`PointWorld` -- the configuration *is* the robot's position in ``R^dim`` (any ``dim``); the robot is
+  a ball of radius ``robot_radius >= 0`` (a point when 0). A configuration ``q`` is in collision iff
   ``dist(q, O) <= robot_radius`` for some obstacle ``O`` (touching counts as collision). Obstacles are
-  :class:`Ball`, :class:`Box` (axis-aligned or rotated, any ``dim``) or convex :class:`~gcsbridge.sets.HPolyhedron`.
-  Distances are exact: closed form for balls and boxes, vertex/edge/facet enumeration for bounded polytopes in
-  1-D/2-D/3-D, and a documented QP fallback (CVXPY + Clarabel, one small QP per *ambiguous* configuration) for
-  polytopes in more than three dimensions.
+  :class:`Ball`, :class:`Box` (axis-aligned or rotated, any ``dim``) or convex
+  :class:`~gcsbridge.sets.HPolyhedron`. Distances are exact: closed form for balls and boxes,
+  vertex/edge/facet enumeration for bounded polytopes in 1-D/2-D/3-D, and a documented QP fallback (CVXPY +
+  Clarabel, one small QP per *ambiguous* configuration) for polytopes in more than three dimensions.
 * :class:`PlanarArm` -- a 2- or 3-link planar serial arm with its base at the origin; joint ``i`` rotates link
-  ``i`` relative to link ``i - 1`` (so link ``i`` points along the angle ``q_0 + ... + q_i``). Links are segments
-  (optionally thickened to capsules of radius ``link_radius``). Obstacles are discs (:class:`Ball` in 2-D),
-  :class:`Box` in 2-D and convex polygons (2-D :class:`~gcsbridge.sets.HPolyhedron`, bounded). Segment--disc
-  distance, segment--polygon intersection (Liang--Barsky clipping against every half-plane) and segment--polygon
-  distance are exact and vectorized over configurations. Self-collision is not modelled. The C-space obstacles
-  are non-convex: a teaching example for IRIS-ZO on a world whose free space no convex-obstacle method describes.
+  ``i`` relative to link ``i - 1`` (so link ``i`` points along the angle ``q_0 + ... + q_i``). Links are
+  segments (optionally thickened to capsules of radius ``link_radius``). Obstacles are discs (:class:`Ball` in
+  2-D), :class:`Box` in 2-D and convex polygons (2-D :class:`~gcsbridge.sets.HPolyhedron`, bounded).
+  Segment--disc distance, segment--polygon intersection (Liang--Barsky clipping against every half-plane) and
+  segment--polygon distance are exact and vectorized over configurations. Self-collision is not modelled. The
+  C-space obstacles are non-convex: a teaching example for IRIS-ZO on a world whose free space no
+  convex-obstacle method describes.
 """
 
 from __future__ import annotations
@@ -35,9 +36,9 @@ from .base import BatchCollisionChecker
 __all__ = ["Ball", "Box", "PointWorld", "PlanarArm", "point_segment_distance", "polytope_vertices"]
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Obstacle types
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 @dataclasses.dataclass(frozen=True)
 class Ball:
     """The closed Euclidean ball ``{x : ||x - center|| <= radius}`` in ``R^dim``.
@@ -57,7 +58,8 @@ class Ball:
         c = as_config(self.center, name="Ball.center").copy()
         c.setflags(write=False)
         object.__setattr__(self, "center", c)
-        object.__setattr__(self, "radius", check_scalar(self.radius, "Ball.radius", min_val=0, include_min=False))
+        object.__setattr__(self, "radius",
+                           check_scalar(self.radius, "Ball.radius", min_val=0, include_min=False))
 
     @property
     def dim(self) -> int:
@@ -105,7 +107,8 @@ class Box:
         else:
             R = np.array(self.rotation, dtype=float)
             if R.shape != (n, n) or not np.all(np.isfinite(R)):
-                raise InvalidInputError(f"Box.rotation must be a finite ({n}, {n}) matrix, got shape {R.shape}")
+                raise InvalidInputError(f"Box.rotation must be a finite ({n}, {n}) matrix, got shape "
+                                        f"{R.shape}")
             if not np.allclose(R.T @ R, np.eye(n), atol=1e-6):
                 raise InvalidInputError("Box.rotation must be orthogonal (R^T R = I to 1e-6)")
             u, _, vt = np.linalg.svd(R)
@@ -152,7 +155,8 @@ class Box:
         """The box as ``{x : A x <= b}`` with ``A = [R^T; -R^T]``, ``b = [h + R^T c; h - R^T c]``."""
         Rt = self.rotation.T
         rc = Rt @ self.center
-        return HPolyhedron(np.vstack([Rt, -Rt]), np.concatenate([self.half_extents + rc, self.half_extents - rc]))
+        return HPolyhedron(np.vstack([Rt, -Rt]),
+                           np.concatenate([self.half_extents + rc, self.half_extents - rc]))
 
     def vertices(self) -> np.ndarray:
         """The ``2^dim`` corners, shape ``(2^dim, dim)`` (in counter-clockwise order when ``dim == 2``)."""
@@ -167,9 +171,9 @@ class Box:
 ToyObstacle = Union[HPolyhedron, Ball, Box]
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Geometry helpers (vectorized)
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def point_segment_distance(P, A, B) -> np.ndarray:
     """Exact distances between points and segments, broadcast over leading axes.
 
@@ -193,7 +197,8 @@ def point_segment_distance(P, A, B) -> np.ndarray:
 
 
 def polytope_vertices(P: HPolyhedron) -> np.ndarray:
-    """Vertices of a bounded, full-dimensional polytope (``scipy.spatial.HalfspaceIntersection``), deduplicated.
+    """Vertices of a bounded, full-dimensional polytope (``scipy.spatial.HalfspaceIntersection``),
+    deduplicated.
 
     In 2-D they are returned in counter-clockwise order.
 
@@ -222,20 +227,20 @@ def polytope_vertices(P: HPolyhedron) -> np.ndarray:
     return V
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Exact point-to-polytope distance
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 class _PolytopeDistance:
     """Exact distance from points to one convex polytope ``{x : A x <= b}``.
 
     * any dimension, inside test: ``A q <= b`` (tol 0) gives distance 0;
     * 1-D: the interval end points; 2-D: min over the polygon's edges of the point--segment distance;
       3-D: min over the hull triangles of (edge distances, and the plane distance where the projection falls
-      inside the triangle); every candidate is the distance to a point of the polytope and the closest point is
-      on a face, an edge or a vertex, so the minimum is exact;
-    * more than 3-D, or an unbounded polytope: the Euclidean projection QP ``min ||x - q||^2 s.t. A x <= b`` in
-      CVXPY with an explicit solver (Clarabel by default), one per point not decided by the half-space lower
-      bound ``max_i (a_i q - b_i) / ||a_i||``.
+      inside the triangle); every candidate is the distance to a point of the polytope and the closest point
+      is on a face, an edge or a vertex, so the minimum is exact;
+    * more than 3-D, or an unbounded polytope: the Euclidean projection QP ``min ||x - q||^2 s.t. A x <= b``
+      in CVXPY with an explicit solver (Clarabel by default), one per point not decided by the half-space
+      lower bound ``max_i (a_i q - b_i) / ||a_i||``.
     """
 
     def __init__(self, P: HPolyhedron, *, solver: str = "CLARABEL") -> None:
@@ -338,9 +343,9 @@ class _PolytopeDistance:
         return out
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # PointWorld
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 class PointWorld(BatchCollisionChecker):
     """A point (or ball) robot in ``R^dim`` among convex obstacles, with exact collision answers.
 
@@ -355,7 +360,8 @@ class PointWorld(BatchCollisionChecker):
     resolution : float, keyword-only
         Default step of dense edge checks (world units).
     qp_solver : str, keyword-only
-        CVXPY solver of the projection QP used only for polytopes in more than 3-D (or unbounded) with ``r > 0``.
+        CVXPY solver of the projection QP used only for polytopes in more than 3-D (or unbounded) with
+        ``r > 0``.
 
     Examples
     --------
@@ -388,7 +394,8 @@ class PointWorld(BatchCollisionChecker):
                     f"PointWorld: obstacle {k} must be an HPolyhedron, Ball or Box, got {type(obs).__name__}"
                 )
             if od != self.dim:
-                raise InvalidInputError(f"PointWorld: obstacle {k} has dimension {od}, the world has {self.dim}")
+                raise InvalidInputError(f"PointWorld: obstacle {k} has dimension {od}, the world has "
+                                        f"{self.dim}")
             if isinstance(obs, HPolyhedron):
                 self._polys[k] = _PolytopeDistance(obs, solver=qp_solver)
         self._build_groups()
@@ -396,8 +403,9 @@ class PointWorld(BatchCollisionChecker):
     def obstacle_polytopes(self, *, inflate: bool = False) -> list[HPolyhedron]:
         """The polytopic obstacles (boxes converted) as HPolyhedra, in order; balls are excluded.
 
-        With ``inflate=True`` every face is pushed out by ``robot_radius`` (``b_i + r ||a_i||``): a convex outer
-        approximation of the configuration-space obstacle ``O + B_r`` (exact at faces, conservative at corners).
+        With ``inflate=True`` every face is pushed out by ``robot_radius`` (``b_i + r ||a_i||``): a convex
+        outer approximation of the configuration-space obstacle ``O + B_r`` (exact at faces, conservative at
+        corners).
         """
         out = []
         for obs in self.obstacles:
@@ -418,8 +426,8 @@ class PointWorld(BatchCollisionChecker):
     def distances(self, Q) -> np.ndarray:
         """Exact Euclidean distance from every row of ``Q`` to every obstacle: shape ``(n, num_obstacles)``.
 
-        Distances are measured from the configuration (the ball's centre), 0 inside an obstacle; the robot radius
-        is not subtracted. Does not count as collision checks.
+        Distances are measured from the configuration (the ball's centre), 0 inside an obstacle; the robot
+        radius is not subtracted. Does not count as collision checks.
         """
         Q = as_configs(Q, dim=self.dim, name="Q")
         if not self.obstacles:
@@ -427,10 +435,11 @@ class PointWorld(BatchCollisionChecker):
         return np.stack([self._obstacle_distance(k, Q) for k in range(len(self.obstacles))], axis=1)
 
     def distance_to_obstacles(self, Q) -> np.ndarray:
-        """Exact Euclidean distance from each row of ``Q`` to the nearest obstacle (``inf`` without obstacles).
+        """Exact Euclidean distance from each row of ``Q`` to the nearest obstacle (``inf`` without
+        obstacles).
 
-        Returns ``(n,)``; ``Q`` of shape ``(dim,)`` gives a float. The robot radius is not subtracted: ``q`` is
-        in collision iff ``distance_to_obstacles(q) <= robot_radius``.
+        Returns ``(n,)``; ``Q`` of shape ``(dim,)`` gives a float. The robot radius is not subtracted: ``q``
+        is in collision iff ``distance_to_obstacles(q) <= robot_radius``.
         """
         arr = np.asarray(Q, dtype=float)
         single = arr.ndim == 1
@@ -440,7 +449,8 @@ class PointWorld(BatchCollisionChecker):
         return float(d[0]) if single else d
 
     def _build_groups(self) -> None:
-        """Stack balls and boxes into arrays so each kind is tested for all obstacles in one numpy expression."""
+        """Stack balls and boxes into arrays so each kind is tested for all obstacles in one numpy
+        expression."""
         balls = [o for o in self.obstacles if isinstance(o, Ball)]
         boxes = [o for o in self.obstacles if isinstance(o, Box)]
         self._ball_c = np.array([o.center for o in balls]).reshape(len(balls), self.dim)
@@ -512,12 +522,13 @@ class PointWorld(BatchCollisionChecker):
         return ~hit
 
     def __repr__(self) -> str:
-        return f"PointWorld(dim={self.dim}, obstacles={len(self.obstacles)}, robot_radius={self.robot_radius})"
+        return (f"PointWorld(dim={self.dim}, obstacles={len(self.obstacles)}, "
+                f"robot_radius={self.robot_radius})")
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # PlanarArm
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 class _Polygon:
     """A convex polygon as half-planes (for clipping) and counter-clockwise vertices (for distances)."""
 
@@ -526,11 +537,12 @@ class _Polygon:
 
 
 class PlanarArm(BatchCollisionChecker):
-    """A planar serial arm of 2 or 3 revolute joints, base at the origin, among discs, boxes and convex polygons.
+    """A planar serial arm of 2 or 3 revolute joints, base at the origin, among discs, boxes and convex
+    polygons.
 
     Forward kinematics: joint ``j`` is at ``p_j = sum_{i<j} l_i [cos theta_i, sin theta_i]`` with
-    ``theta_i = q_0 + ... + q_i`` (rad). Link ``i`` is the segment ``p_i p_{i+1}`` (thickened to a capsule of radius
-    ``link_radius``). A configuration is in collision iff some link's distance to some obstacle is
+    ``theta_i = q_0 + ... + q_i`` (rad). Link ``i`` is the segment ``p_i p_{i+1}`` (thickened to a capsule of
+    radius ``link_radius``). A configuration is in collision iff some link's distance to some obstacle is
     ``<= link_radius`` (touching counts). Exact and vectorized over configurations.
 
     Parameters
@@ -561,7 +573,8 @@ class PlanarArm(BatchCollisionChecker):
         if lengths.ndim != 1 or lengths.shape[0] not in (2, 3):
             raise InvalidInputError(f"PlanarArm: link_lengths must be 2 or 3 numbers, got {link_lengths!r}")
         if not np.all(np.isfinite(lengths)) or np.any(lengths <= 0):
-            raise InvalidInputError(f"PlanarArm: link_lengths must be positive and finite, got {lengths.tolist()}")
+            raise InvalidInputError("PlanarArm: link_lengths must be positive and finite, got "
+                                    f"{lengths.tolist()}")
         L = lengths.shape[0]
         lower = np.full(L, -np.pi) if lower is None else lower
         upper = np.full(L, np.pi) if upper is None else upper
@@ -600,15 +613,16 @@ class PlanarArm(BatchCollisionChecker):
         return int(self.link_lengths.shape[0])
 
     def joint_positions(self, Q) -> np.ndarray:
-        """Forward kinematics: positions of the base, the joints and the tip, shape ``(n, num_links + 1, 2)``."""
+        """Forward kinematics: the base, joint and tip positions, shape ``(n, num_links + 1, 2)``."""
         Q = as_configs(Q, dim=self.dim, name="Q")
         theta = np.cumsum(Q, axis=1)
-        steps = self.link_lengths[None, :, None] * np.stack([np.cos(theta), np.sin(theta)], axis=-1)  # (n, L, 2)
+        # (n, L, 2)
+        steps = self.link_lengths[None, :, None] * np.stack([np.cos(theta), np.sin(theta)], axis=-1)
         P = np.zeros((Q.shape[0], self.num_links + 1, 2))
         P[:, 1:] = np.cumsum(steps, axis=1)
         return P
 
-    # -- exact segment tests --------------------------------------------------------------------------------------
+    # -- exact segment tests ------------------------------------------------------------------------------
     @staticmethod
     def _segment_hits_polygon(A0: np.ndarray, A1: np.ndarray, poly: _Polygon) -> np.ndarray:
         """Liang--Barsky: does the segment ``A0 -> A1`` (shape (..., 2)) meet the closed polygon?"""
@@ -634,7 +648,8 @@ class PlanarArm(BatchCollisionChecker):
         return np.where(hits, 0.0, d)
 
     def link_distances(self, Q) -> np.ndarray:
-        """Exact distance from each link segment to the nearest obstacle, shape ``(n, num_links)`` (``inf`` if none).
+        """Exact distance from each link segment to the nearest obstacle, shape ``(n, num_links)`` (``inf`` if
+        none).
 
         Distances are to the link's centre segment (``link_radius`` not subtracted). Not counted as checks.
         """

@@ -1,18 +1,19 @@
-"""Robot facts (kinematics, collision primitives, collision filters) from which the package URDF/SRDF are written.
+"""Robot facts (kinematics, collision primitives, collision filters) from which the package URDF/SRDF are
+written.
 
 Sources (numbers only; see ``data/README.md``):
 
 * Franka Emika Panda: kinematics, limits and the 59-sphere model of ``panda_spherized.urdf`` and the
-  ``disable_collisions`` pairs of ``panda.srdf`` from robowflex_resources (Kavraki Lab) as redistributed in the VAMP
-  planner (vamp-planner 0.6.4, Apache-2.0); kinematics originally from Franka Emika's franka_description
-  (Apache-2.0). Fingers are fixed at 0.065 m (as in the MotionBenchMaker problems).
+  ``disable_collisions`` pairs of ``panda.srdf`` from robowflex_resources (Kavraki Lab) as redistributed in
+  the VAMP planner (vamp-planner 0.6.4, Apache-2.0); kinematics originally from Franka Emika's
+  franka_description (Apache-2.0). Fingers are fixed at 0.065 m (as in the MotionBenchMaker problems).
 * KUKA iiwa14: chain, limits and the 13-primitive collision model of Drake's ``iiwa14_spheres_collision.urdf``
   (BSD-3-Clause), the Schunk WSG-50 welded-finger boxes and the collision filters of
   RobotLocomotion/gcs-science-robotics (``models/schunk_wsg_50_welded_fingers.sdf``, ``bimanual_iiwa.yaml``,
   ``reproduction/bimanual/helpers.py``; MIT).
 
-Units: metres, radians, rad/s. Each joint: (name, type, parent, child, xyz, rpy, axis, (lower, upper, velocity,
-effort) or None).
+Units: metres, radians, rad/s. Each joint: (name, type, parent, child, xyz, rpy, axis, (lower, upper,
+velocity, effort) or None).
 """
 
 from __future__ import annotations
@@ -21,23 +22,34 @@ import math
 
 PI = math.pi
 
-# --------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Franka Emika Panda
-# --------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 PANDA_JOINTS = [
-    ("panda_joint1", "revolute", "panda_link0", "panda_link1", (0, 0, 0.333), (0, 0, 0), (0, 0, 1), (-2.9671, 2.9671, 2.3925, 87)),
-    ("panda_joint2", "revolute", "panda_link1", "panda_link2", (0, 0, 0), (-1.57079632679, 0, 0), (0, 0, 1), (-1.8326, 1.8326, 2.3925, 87)),
-    ("panda_joint3", "revolute", "panda_link2", "panda_link3", (0, -0.316, 0), (1.57079632679, 0, 0), (0, 0, 1), (-2.9671, 2.9671, 2.3925, 87)),
-    ("panda_joint4", "revolute", "panda_link3", "panda_link4", (0.0825, 0, 0), (1.57079632679, 0, 0), (0, 0, 1), (-3.1416, 0.0873, 2.3925, 87)),
-    ("panda_joint5", "revolute", "panda_link4", "panda_link5", (-0.0825, 0.384, 0), (-1.57079632679, 0, 0), (0, 0, 1), (-2.9671, 2.9671, 2.8710, 12)),
-    ("panda_joint6", "revolute", "panda_link5", "panda_link6", (0, 0, 0), (1.57079632679, 0, 0), (0, 0, 1), (-0.0873, 3.8223, 2.8710, 12)),
-    ("panda_joint7", "revolute", "panda_link6", "panda_link7", (0.088, 0, 0), (1.57079632679, 0, 0), (0, 0, 1), (-2.9671, 2.9671, 2.8710, 12)),
+    ("panda_joint1", "revolute", "panda_link0", "panda_link1", (0, 0, 0.333), (0, 0, 0), (0, 0, 1),
+     (-2.9671, 2.9671, 2.3925, 87)),
+    ("panda_joint2", "revolute", "panda_link1", "panda_link2", (0, 0, 0), (-1.57079632679, 0, 0), (0, 0, 1),
+     (-1.8326, 1.8326, 2.3925, 87)),
+    ("panda_joint3", "revolute", "panda_link2", "panda_link3", (0, -0.316, 0), (1.57079632679, 0, 0),
+     (0, 0, 1), (-2.9671, 2.9671, 2.3925, 87)),
+    ("panda_joint4", "revolute", "panda_link3", "panda_link4", (0.0825, 0, 0), (1.57079632679, 0, 0),
+     (0, 0, 1), (-3.1416, 0.0873, 2.3925, 87)),
+    ("panda_joint5", "revolute", "panda_link4", "panda_link5", (-0.0825, 0.384, 0), (-1.57079632679, 0, 0),
+     (0, 0, 1), (-2.9671, 2.9671, 2.8710, 12)),
+    ("panda_joint6", "revolute", "panda_link5", "panda_link6", (0, 0, 0), (1.57079632679, 0, 0), (0, 0, 1),
+     (-0.0873, 3.8223, 2.8710, 12)),
+    ("panda_joint7", "revolute", "panda_link6", "panda_link7", (0.088, 0, 0), (1.57079632679, 0, 0),
+     (0, 0, 1), (-2.9671, 2.9671, 2.8710, 12)),
     ("panda_joint8", "fixed", "panda_link7", "panda_link8", (0, 0, 0.107), (0, 0, 0), None, None),
-    ("panda_hand_joint", "fixed", "panda_link8", "panda_hand", (0, 0, 0), (0, 0, -0.785398163397), None, None),
+    ("panda_hand_joint", "fixed", "panda_link8", "panda_hand", (0, 0, 0), (0, 0, -0.785398163397), None,
+     None),
     # fingers fixed at 0.065 m (MotionBenchMaker problems)
-    ("panda_finger_joint1", "fixed", "panda_hand", "panda_leftfinger", (0, 0.065, 0.0584), (0, 0, 0), None, None),
-    ("panda_finger_joint2", "fixed", "panda_hand", "panda_rightfinger", (0, -0.065, 0.0584), (0, 0, 0), None, None),
-    ("panda_grasptarget_hand", "fixed", "panda_hand", "panda_grasptarget", (0, 0, 0.105), (0, 0, 0), None, None),
+    ("panda_finger_joint1", "fixed", "panda_hand", "panda_leftfinger", (0, 0.065, 0.0584), (0, 0, 0), None,
+     None),
+    ("panda_finger_joint2", "fixed", "panda_hand", "panda_rightfinger", (0, -0.065, 0.0584), (0, 0, 0), None,
+     None),
+    ("panda_grasptarget_hand", "fixed", "panda_hand", "panda_grasptarget", (0, 0, 0.105), (0, 0, 0), None,
+     None),
 ]
 PANDA_LINKS = [
     "panda_link0", "panda_link1", "panda_link2", "panda_link3", "panda_link4", "panda_link5", "panda_link6",
@@ -46,13 +58,19 @@ PANDA_LINKS = [
 # radius, centre (link frame)
 PANDA_SPHERES = {
     "panda_link0": [(0.08, (0.0, 0.0, 0.05))],
-    "panda_link1": [(0.06, (0.0, -0.08, 0.0)), (0.06, (0.0, -0.03, 0.0)), (0.06, (0.0, 0.0, -0.12)), (0.06, (0.0, 0.0, -0.17))],
-    "panda_link2": [(0.06, (0.0, 0.0, 0.03)), (0.06, (0.0, 0.0, 0.08)), (0.06, (0.0, -0.12, 0.0)), (0.06, (0.0, -0.17, 0.0))],
-    "panda_link3": [(0.06, (0.0, 0.0, -0.1)), (0.05, (0.0, 0.0, -0.06)), (0.055, (0.08, 0.06, 0.0)), (0.055, (0.08, 0.02, 0.0))],
-    "panda_link4": [(0.06, (-0.08, 0.095, 0.0)), (0.055, (0.0, 0.0, 0.02)), (0.055, (0.0, 0.0, 0.06)), (0.055, (-0.08, 0.06, 0.0))],
-    "panda_link5": [(0.06, (0.0, 0.055, 0.0)), (0.06, (0.0, 0.075, 0.0)), (0.06, (0.0, 0.0, -0.22)), (0.05, (0.0, 0.05, -0.18)),
+    "panda_link1": [(0.06, (0.0, -0.08, 0.0)), (0.06, (0.0, -0.03, 0.0)), (0.06, (0.0, 0.0, -0.12)),
+                    (0.06, (0.0, 0.0, -0.17))],
+    "panda_link2": [(0.06, (0.0, 0.0, 0.03)), (0.06, (0.0, 0.0, 0.08)), (0.06, (0.0, -0.12, 0.0)),
+                    (0.06, (0.0, -0.17, 0.0))],
+    "panda_link3": [(0.06, (0.0, 0.0, -0.1)), (0.05, (0.0, 0.0, -0.06)), (0.055, (0.08, 0.06, 0.0)),
+                    (0.055, (0.08, 0.02, 0.0))],
+    "panda_link4": [(0.06, (-0.08, 0.095, 0.0)), (0.055, (0.0, 0.0, 0.02)), (0.055, (0.0, 0.0, 0.06)),
+                    (0.055, (-0.08, 0.06, 0.0))],
+    "panda_link5": [(0.06, (0.0, 0.055, 0.0)), (0.06, (0.0, 0.075, 0.0)), (0.06, (0.0, 0.0, -0.22)),
+                    (0.05, (0.0, 0.05, -0.18)),
                     (0.025, (0.01, 0.08, -0.14)), (0.025, (0.01, 0.085, -0.11)), (0.025, (0.01, 0.09, -0.08)),
-                    (0.025, (0.01, 0.095, -0.05)), (0.025, (-0.01, 0.08, -0.14)), (0.025, (-0.01, 0.085, -0.11)),
+                    (0.025, (0.01, 0.095, -0.05)), (0.025, (-0.01, 0.08, -0.14)),
+                    (0.025, (-0.01, 0.085, -0.11)),
                     (0.025, (-0.01, 0.09, -0.08)), (0.025, (-0.01, 0.095, -0.05))],
     "panda_link6": [(0.05, (0.0, 0.0, 0.0)), (0.05, (0.08, -0.01, 0.0)), (0.052, (0.08, 0.035, 0.0))],
     "panda_link7": [(0.05, (0.0, 0.0, 0.07)), (0.025, (0.02, 0.04, 0.08)), (0.025, (0.04, 0.02, 0.08)),
@@ -82,16 +100,20 @@ PANDA_DISABLED = [
     ("panda_link6", "panda_link7"), ("panda_hand", "panda_leftfinger"), ("panda_hand", "panda_rightfinger"),
     ("panda_leftfinger", "panda_rightfinger"), ("panda_hand", "panda_link3"), ("panda_hand", "panda_link4"),
     ("panda_hand", "panda_link6"), ("panda_hand", "panda_link7"), ("panda_leftfinger", "panda_link3"),
-    ("panda_leftfinger", "panda_link4"), ("panda_leftfinger", "panda_link6"), ("panda_leftfinger", "panda_link7"),
-    ("panda_link3", "panda_rightfinger"), ("panda_link4", "panda_rightfinger"), ("panda_link6", "panda_rightfinger"),
+    ("panda_leftfinger", "panda_link4"), ("panda_leftfinger", "panda_link6"),
+    ("panda_leftfinger", "panda_link7"),
+    ("panda_link3", "panda_rightfinger"), ("panda_link4", "panda_rightfinger"),
+    ("panda_link6", "panda_rightfinger"),
     ("panda_link7", "panda_rightfinger"),
 ]
 
-# --------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # KUKA iiwa14 with a welded Schunk WSG-50
-# --------------------------------------------------------------------------------------------------------------
-_IIWA_POS = (2.96705972839, 2.09439510239, 2.96705972839, 2.09439510239, 2.96705972839, 2.09439510239, 3.05432619099)
-_IIWA_VEL = (1.4835298641951802, 1.4835298641951802, 1.7453292519943295, 1.3089969389957472, 2.2689280275926285,
+# ------------------------------------------------------------------------------------------------------------
+_IIWA_POS = (2.96705972839, 2.09439510239, 2.96705972839, 2.09439510239, 2.96705972839, 2.09439510239,
+             3.05432619099)
+_IIWA_VEL = (1.4835298641951802, 1.4835298641951802, 1.7453292519943295, 1.3089969389957472,
+             2.2689280275926285,
              2.356194490192345, 2.356194490192345)
 _IIWA_EFFORT = (320, 320, 176, 176, 110, 40, 40)
 _IIWA_ORIGINS = [
@@ -138,10 +160,12 @@ IIWA_BOXES = [
 
 
 def iiwa_disabled_pairs() -> list[tuple[str, str]]:
-    """Self-collision filters of one arm (gcs-science-robotics ``filterCollsionGeometry`` + Drake's adjacency).
+    """Self-collision filters of one arm (gcs-science-robotics ``filterCollsionGeometry`` + Drake's
+    adjacency).
 
-    Filtered: all pairs within links 0-3; links 1-3 vs links 4-5; links 3-4 vs link 6; links 2-6 vs link 7 and the
-    gripper; and the joint-adjacent pairs (4, 5), (5, 6), (6, 7), (7, gripper) that Drake filters by default.
+    Filtered: all pairs within links 0-3; links 1-3 vs links 4-5; links 3-4 vs link 6; links 2-6 vs link 7 and
+    the gripper; and the joint-adjacent pairs (4, 5), (5, 6), (6, 7), (7, gripper) that Drake filters by
+    default.
     """
     L = [f"iiwa_link_{i}" for i in range(8)]
     g = "wsg_body"
@@ -169,8 +193,8 @@ def iiwa_disabled_pairs() -> list[tuple[str, str]]:
 
 
 def dual_iiwa_cross_disabled(p1: str, p2: str) -> list[tuple[str, str]]:
-    """Cross-arm filters: arm1 links 0-1 vs arm2 links 0-1; arm1 link 2 vs arm2 links 0-1; arm1 links 0-1 vs arm2
-    link 2."""
+    """Cross-arm filters: arm1 links 0-1 vs arm2 links 0-1; arm1 link 2 vs arm2 links 0-1; arm1 links 0-1 vs
+    arm2 link 2."""
     out = []
     for i in (0, 1):
         for j in (0, 1):

@@ -1,8 +1,9 @@
-"""Robot-environment collision filters of the bimanual iiwa scene (gcs-science-robotics ``filterCollsionGeometry``).
+"""Robot-environment collision filters of the bimanual iiwa scene (gcs-science-robotics
+``filterCollsionGeometry``).
 
-The bimanual scene of Marcucci et al. (2023) excludes some robot-link / obstacle pairs from collision checking; the
-filters refer to obstacle *names*, so they are returned as ``(obstacle_name, link_name)`` pairs for the
-``ignored_obstacle_links`` argument of :class:`~gcsbridge.collision.SphereRobotChecker` and
+The bimanual scene of Marcucci et al. (2023) excludes some robot-link / obstacle pairs from collision
+checking; the filters refer to obstacle *names*, so they are returned as ``(obstacle_name, link_name)`` pairs
+for the ``ignored_obstacle_links`` argument of :class:`~gcsbridge.collision.SphereRobotChecker` and
 :class:`~gcsbridge.collision.FclChecker`.
 """
 
@@ -14,7 +15,8 @@ __all__ = ["dual_iiwa_obstacle_filters"]
 
 
 def dual_iiwa_obstacle_filters(*, shelves: Iterable[str] = (), bin_right: Iterable[str] = (),
-                               bin_left: Iterable[str] = (), table: Iterable[str] = ()) -> list[tuple[str, str]]:
+                               bin_left: Iterable[str] = (),
+                               table: Iterable[str] = ()) -> list[tuple[str, str]]:
     """``(obstacle name, link name)`` pairs ignored in the bimanual iiwa scene (both arms, mirrored).
 
     * shelves vs links 0-3 (they share a filter group);

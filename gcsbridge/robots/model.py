@@ -1,14 +1,15 @@
 """Robot models: URDF (+ SRDF) parsing with yourdfpy, batched forward kinematics, collision primitives.
 
-:func:`load_robot` returns a :class:`RobotModel`: the kinematic tree (revolute, continuous, prismatic and fixed
-joints with arbitrary origins and axes; mimic joints), joint and velocity limits, the collision primitives of every
-link (spheres, boxes, cylinders, capsules, meshes) and the link pairs checked for self-collision (those an SRDF does
-not disable, or, without SRDF, all pairs of links not connected by a joint).
+:func:`load_robot` returns a :class:`RobotModel`: the kinematic tree (revolute, continuous, prismatic and
+fixed joints with arbitrary origins and axes; mimic joints), joint and velocity limits, the collision
+primitives of every link (spheres, boxes, cylinders, capsules, meshes) and the link pairs checked for
+self-collision (those an SRDF does not disable, or, without SRDF, all pairs of links not connected by a
+joint).
 
 Forward kinematics is batched numpy: :meth:`RobotModel.fk` computes the world pose of every link for ``N``
-configurations at once. Each joint's constant origin rotation is folded with the rotation that maps its axis to
-``z`` at load time, so one joint costs one constant 3x3 product and one planar rotation of two columns, evaluated
-on length-``N`` vectors (structure-of-arrays layout ``(link, 3, 3, N)``).
+configurations at once. Each joint's constant origin rotation is folded with the rotation that maps its axis
+to ``z`` at load time, so one joint costs one constant 3x3 product and one planar rotation of two columns,
+evaluated on length-``N`` vectors (structure-of-arrays layout ``(link, 3, 3, N)``).
 """
 
 from __future__ import annotations
@@ -92,12 +93,13 @@ class CollisionPrimitive:
 
 
 def as_pose(pose) -> np.ndarray:
-    """A 4x4 homogeneous transform from ``None`` (identity), a 4x4 array, ``(xyz, quat_wxyz)``, a 3-vector (pure
-    translation), or a mapping with ``xyz``/``position``/``translation`` and optional ``quat_wxyz``."""
+    """A 4x4 homogeneous transform from ``None`` (identity), a 4x4 array, ``(xyz, quat_wxyz)``, a 3-vector
+    (pure translation), or a mapping with ``xyz``/``position``/``translation`` and optional ``quat_wxyz``."""
     if pose is None:
         return np.eye(4)
     if isinstance(pose, Mapping):
-        xyz = next((pose[k] for k in ("xyz", "position", "translation", "center") if k in pose), (0.0, 0.0, 0.0))
+        xyz = next((pose[k] for k in ("xyz", "position", "translation", "center") if k in pose),
+                   (0.0, 0.0, 0.0))
         quat = pose.get("quat_wxyz", (1.0, 0.0, 0.0, 0.0))
         pose = (xyz, quat)
     if isinstance(pose, (tuple, list)) and len(pose) == 2:
@@ -116,7 +118,8 @@ def as_pose(pose) -> np.ndarray:
     if arr.shape != (4, 4) or not np.all(np.isfinite(arr)):
         raise InvalidInputError(f"base pose must be a finite 4x4 transform, got shape {arr.shape}")
     R = arr[:3, :3]
-    if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0 or not np.allclose(arr[3], [0, 0, 0, 1]):
+    if (not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0
+            or not np.allclose(arr[3], [0, 0, 0, 1])):
         raise InvalidInputError("base pose: the 4x4 transform is not a rigid motion")
     return arr.copy()
 
@@ -138,13 +141,13 @@ class _JointStep:
 class RobotModel:
     """A kinematic tree with collision primitives and self-collision pairs; batched forward kinematics.
 
-    Build with :func:`load_robot`. Attributes (read-only by convention): ``name``, ``urdf_path``, ``srdf_path``,
-    ``mesh_urdf_path`` (a mesh-geometry twin, for :class:`~gcsbridge.collision.FclChecker`, or None),
-    ``link_names`` (topological order, root first), ``base_link``, ``joint_names`` (the actuated joints, in URDF
-    order = the configuration order), ``dim``, ``lower``, ``upper`` (rad or m), ``velocity_limits`` (rad/s or m/s;
-    inf if absent), ``primitives`` (tuple of :class:`CollisionPrimitive`), ``collision_link_pairs`` (sorted pairs of
-    link names checked for self-collision, both having geometry), ``static_links`` (links rigidly attached to the
-    root).
+    Build with :func:`load_robot`. Attributes (read-only by convention): ``name``, ``urdf_path``,
+    ``srdf_path``, ``mesh_urdf_path`` (a mesh-geometry twin, for :class:`~gcsbridge.collision.FclChecker`, or
+    None), ``link_names`` (topological order, root first), ``base_link``, ``joint_names`` (the actuated
+    joints, in URDF order = the configuration order), ``dim``, ``lower``, ``upper`` (rad or m),
+    ``velocity_limits`` (rad/s or m/s; inf if absent), ``primitives`` (tuple of :class:`CollisionPrimitive`),
+    ``collision_link_pairs`` (sorted pairs of link names checked for self-collision, both having geometry),
+    ``static_links`` (links rigidly attached to the root).
     """
 
     def __init__(self, urdf, *, name: str, urdf_path: str | None, srdf_path: str | None = None,
@@ -185,7 +188,8 @@ class RobotModel:
                 order.append(j.child)
             k += 1
         if len(order) != len(links):
-            raise FileFormatError(f"URDF {urdf_path!r}: the joints do not form a tree (cycle or detached links)")
+            raise FileFormatError(f"URDF {urdf_path!r}: the joints do not form a tree (cycle or detached "
+                                  "links)")
         self.link_names = tuple(order)
         self._link_index = {n: i for i, n in enumerate(order)}
 
@@ -305,7 +309,7 @@ class RobotModel:
                     pairs.append((a, b))
         self.collision_link_pairs = tuple(pairs)
 
-    # ------------------------------------------------------------------------------------------------------------
+    # --------------------------------------------------------------------------------------------------------
     def __repr__(self) -> str:
         return (f"RobotModel({self.name!r}, dim={self.dim}, links={len(self.link_names)}, "
                 f"primitives={len(self.primitives)}, self_pairs={len(self.collision_link_pairs)})")
@@ -334,15 +338,17 @@ class RobotModel:
                if names[i] != names[j] and frozenset((names[i], names[j])) in enabled]
         return np.array(out, dtype=np.int64).reshape(-1, 2)
 
-    def validate_configs(self, Q, *, check_limits: bool = True, tol: float = 1e-9, name: str = "Q") -> np.ndarray:
+    def validate_configs(self, Q, *, check_limits: bool = True, tol: float = 1e-9,
+                         name: str = "Q") -> np.ndarray:
         """``(N, dim)`` float array from ``Q`` (a ``(dim,)`` vector is promoted); raises
-        :class:`~gcsbridge.errors.InvalidInputError` for a wrong dimension, NaN/inf, or values outside the joint
-        limits (by more than ``tol``), naming the joint."""
+        :class:`~gcsbridge.errors.InvalidInputError` for a wrong dimension, NaN/inf, or values outside the
+        joint limits (by more than ``tol``), naming the joint."""
         arr = np.asarray(Q, dtype=float)
         if arr.ndim == 1:
             arr = arr[None, :]
         if arr.ndim != 2 or arr.shape[1] != self.dim:
-            raise InvalidInputError(f"{name}: robot {self.name!r} has {self.dim} joints, got an array of shape "
+            raise InvalidInputError(f"{name}: robot {self.name!r} has {self.dim} joints, got an array of "
+                                    "shape "
                                     f"{np.shape(Q)}")
         if not np.all(np.isfinite(arr)):
             raise InvalidInputError(f"{name} contains NaN or inf")
@@ -355,14 +361,15 @@ class RobotModel:
                     f"[{self.lower[c]!r}, {self.upper[c]!r}]")
         return arr
 
-    # ------------------------------------------------------------------------------------------------------------
+    # --------------------------------------------------------------------------------------------------------
     def _fk_soa(self, Q: np.ndarray, dtype=np.float64, base_pose: np.ndarray | None = None,
                 links: Sequence[int] | None = None, zero_tol: float = 0.0):
         """Forward kinematics in structure-of-arrays layout (no validation).
 
-        Returns ``R`` of shape ``(L, 3, 3, N)`` and ``p`` of shape ``(L, 3, N)`` (world frame, ``dtype``). Entries of
-        the constant matrices with ``|m| <= zero_tol`` are skipped (use 0 for exact results; ~1e-9 for float32).
-        ``links`` (optional) restricts the work to the ancestors of those links (other entries are left undefined).
+        Returns ``R`` of shape ``(L, 3, 3, N)`` and ``p`` of shape ``(L, 3, N)`` (world frame, ``dtype``).
+        Entries of the constant matrices with ``|m| <= zero_tol`` are skipped (use 0 for exact results; ~1e-9
+        for float32). ``links`` (optional) restricts the work to the ancestors of those links (other entries
+        are left undefined).
         """
         Q = np.asarray(Q)
         N = Q.shape[0]
@@ -386,7 +393,8 @@ class RobotModel:
             B = R[s.link] if (s.kind != "revolute" or s.At is None) else np.empty((3, 3, N), dtype=dtype)
             _const_mul(Rp, s.M, B, zero_tol, dtype)
             if s.kind == "revolute":
-                th = Qt[s.dof] if s.multiplier == 1.0 and s.offset == 0.0 else Qt[s.dof] * dtype(s.multiplier) + dtype(s.offset)
+                th = (Qt[s.dof] if s.multiplier == 1.0 and s.offset == 0.0
+                      else Qt[s.dof] * dtype(s.multiplier) + dtype(s.offset))
                 c, sn = np.cos(th), np.sin(th)
                 b0 = B[:, 0].copy()
                 B[:, 0] *= c
@@ -403,7 +411,8 @@ class RobotModel:
         return R, p
 
     def _need(self, links) -> frozenset:
-        """The links whose poses are needed to get those of ``links`` (their ancestors, themselves included)."""
+        """The links whose poses are needed to get those of ``links`` (their ancestors, themselves
+        included)."""
         key = tuple(links)
         cache = self.__dict__.setdefault("_need_cache", {})
         if key not in cache:
@@ -419,11 +428,12 @@ class RobotModel:
     def _fk_plan(self, links: Sequence[int], base_pose: np.ndarray | None = None) -> dict:
         """Precomputed tables of :meth:`_fk_fast` for the poses of ``links`` (cached per links and base pose).
 
-        Every moving joint's local transform, with the base pose and the fixed joints above it folded in, is an
-        affine function of ``(cos θ, sin θ)`` (revolute; ``θ = multiplier q + offset``) or of ``d`` (prismatic):
-        ``F C Rz(θ) A^T = K0 + cos θ K1 + sin θ K2`` and ``F C Tr(d axis) = K0 + d K1`` with constant 4x4 ``K``.
-        Links rigidly attached to the world get constant poses. The plan lists, in topological order, the moving
-        links with the *slot* of the pose they are multiplied onto (-1: their ``K`` already contains it).
+        Every moving joint's local transform, with the base pose and the fixed joints above it folded in, is
+        an affine function of ``(cos θ, sin θ)`` (revolute; ``θ = multiplier q + offset``) or of ``d``
+        (prismatic): ``F C Rz(θ) A^T = K0 + cos θ K1 + sin θ K2`` and ``F C Tr(d axis) = K0 + d K1`` with
+        constant 4x4 ``K``. Links rigidly attached to the world get constant poses. The plan lists, in
+        topological order, the moving links with the *slot* of the pose they are multiplied onto (-1: their
+        ``K`` already contains it).
         """
         B = np.eye(4) if base_pose is None else np.asarray(base_pose, dtype=float)
         key = (tuple(int(i) for i in links), B.tobytes())
@@ -463,8 +473,8 @@ class RobotModel:
             off.append(s.offset)
             parent_slot.append(a)
             is_rev.append(s.kind == "revolute")
-        # the requested links: a moving joint's row itself, or an extra row with a constant K0 = F (K1 = K2 = 0)
-        # on top of its anchor row (or of the world: a constant pose)
+        # the requested links: a moving joint's row itself, or an extra row with a constant K0 = F (K1 = K2 =
+        # 0) on top of its anchor row (or of the world: a constant pose)
         rows = []
         zero = np.zeros((4, 4))
         for li in links:
@@ -507,22 +517,24 @@ class RobotModel:
         sel = np.array(order, dtype=np.int64)
         mult_a, off_a = np.array(mult, dtype=float)[sel], np.array(off, dtype=float)[sel]
         rows = [new_of[j] for j in rows]
-        plan = dict(K=np.array(K, dtype=float).reshape(-1, 3, 16)[sel][:, None], cols=np.array(cols, np.int64)[sel],
+        plan = dict(K=np.array(K, dtype=float).reshape(-1, 3, 16)[sel][:, None],
+                    cols=np.array(cols, np.int64)[sel],
                     mult=mult_a, off=off_a, trivial=bool(np.all(mult_a == 1.0) and np.all(off_a == 0.0)),
                     all_rev=bool(all(is_rev)), is_rev=np.array(is_rev, dtype=bool)[sel], steps=tuple(steps),
-                    n_world=n_world, rows=None if rows == list(range(n_rows)) else np.array(rows, dtype=np.int64))
+                    n_world=n_world,
+                    rows=None if rows == list(range(n_rows)) else np.array(rows, dtype=np.int64))
         cache[key] = plan
         return plan
 
     def _fk_fast(self, Q: np.ndarray, plan: dict, raw: bool = False) -> np.ndarray:
-        """Poses ``(N, len(links), 4, 4)`` (float64) of the links of ``plan`` (:meth:`_fk_plan`); no validation.
-        ``raw=True`` returns all rows of the plan instead (link ``k`` is row ``plan["rows"][k]``, or ``k`` when
-        ``plan["rows"]`` is None), saving a gather for callers that index the rows themselves.
+        """Poses ``(N, len(links), 4, 4)`` (float64) of the links of ``plan`` (:meth:`_fk_plan`); no
+        validation. ``raw=True`` returns all rows of the plan instead (link ``k`` is row ``plan["rows"][k]``,
+        or ``k`` when ``plan["rows"]`` is None), saving a gather for callers that index the rows themselves.
 
-        A fixed number of small numpy calls (one product for all local transforms, then one 4x4 product per tree
-        level, or per joint where a level's parents are not consecutive rows): the fast choice for small batches
-        (RRT-Connect, bisection, single checks). Rows are stored ``(row, N, 4, 4)`` so that every product writes
-        a contiguous block that overlaps none of its inputs.
+        A fixed number of small numpy calls (one product for all local transforms, then one 4x4 product per
+        tree level, or per joint where a level's parents are not consecutive rows): the fast choice for small
+        batches (RRT-Connect, bisection, single checks). Rows are stored ``(row, N, 4, 4)`` so that every
+        product writes a contiguous block that overlaps none of its inputs.
         """
         N = Q.shape[0]
         J = len(plan["cols"])
@@ -580,12 +592,14 @@ class RobotModel:
         return {n: T[:, i] for i, n in enumerate(self.link_names)}
 
     def sample_uniform(self, n: int, rng=None) -> np.ndarray:
-        """``n`` configurations uniform in the joint limits (``rng`` as in :func:`gcsbridge.typing.as_rng`)."""
+        """``n`` configurations uniform in the joint limits (``rng`` as in
+        :func:`gcsbridge.typing.as_rng`)."""
         return as_rng(rng).uniform(self.lower, self.upper, size=(int(n), self.dim))
 
 
 def _const_mul(P: np.ndarray, M: np.ndarray, out: np.ndarray, zero_tol: float, dtype) -> None:
-    """``out = P @ M`` for ``P`` of shape (3, 3, N) (SoA) and a constant 3x3 ``M``; skips ``|M[k, j]| <= zero_tol``."""
+    """``out = P @ M`` for ``P`` of shape (3, 3, N) (SoA) and a constant 3x3 ``M``; skips the entries with
+    ``|M[k, j]| <= zero_tol``."""
     for j in range(3):
         first = True
         for k in range(3):
@@ -623,7 +637,8 @@ def _read_srdf_disabled(path: str, links: set[str]) -> set[frozenset]:
             if ln is None:
                 raise FileFormatError(f"SRDF {path!r}: <disable_collisions> needs link1 and link2")
             if ln not in links:
-                raise FileFormatError(f"SRDF {path!r}: <disable_collisions> names link {ln!r}, which is not in "
+                raise FileFormatError(f"SRDF {path!r}: <disable_collisions> names link {ln!r}, which is not "
+                                      "in "
                                       "the URDF")
         out.add(frozenset((a, b)))
     return out
@@ -633,9 +648,9 @@ def load_robot(name_or_urdf_path: str | os.PathLike, *, srdf: str | os.PathLike 
     """Load a robot: a built-in name (:func:`robot_names`) or the path of a URDF file (with an optional SRDF).
 
     Built-ins: ``"panda"`` (Franka Panda, 7 DoF, 59 spheres, fingers fixed at 0.065 m, SRDF self-collision
-    pairs), ``"iiwa14"`` (KUKA iiwa14 with a welded WSG-50: 13 primitives + 3 gripper boxes), ``"dual_iiwa14"``
-    (14 DoF; bases at the origin and at (0, 0.5, 0)), ``"dual_panda"`` (14 DoF; bases at the origin and at
-    (0, 0.8, 0)). Sources and conventions: ``gcsbridge/robots/data/README.md``.
+    pairs), ``"iiwa14"`` (KUKA iiwa14 with a welded WSG-50: 13 primitives + 3 gripper boxes),
+    ``"dual_iiwa14"`` (14 DoF; bases at the origin and at (0, 0.5, 0)), ``"dual_panda"`` (14 DoF; bases at the
+    origin and at (0, 0.8, 0)). Sources and conventions: ``gcsbridge/robots/data/README.md``.
 
     Raises
     ------
@@ -664,7 +679,8 @@ def load_robot(name_or_urdf_path: str | os.PathLike, *, srdf: str | os.PathLike 
         raise FileFormatError(f"URDF {path!r} cannot be parsed: {exc}") from exc
     if name is None:
         name = urdf.robot.name or Path(path).stem
-        if any(p for lk in urdf.robot.links for c in lk.collisions for p in [c.geometry.mesh] if p is not None):
+        meshes = (c.geometry.mesh for lk in urdf.robot.links for c in lk.collisions)
+        if any(p for p in meshes if p is not None):
             mesh_path = path
     if srdf is not None and not os.path.isfile(os.fspath(srdf)):
         raise FileFormatError(f"SRDF {os.fspath(srdf)!r} does not exist")

@@ -1,8 +1,8 @@
 """Scene format (JSON) and seeded scene generators; 2-D/3-D toy scenes.
 
-Toy scenes (:mod:`gcsbridge.scenes.toys`) come with exact checkers; robot scenes (:class:`Scene`) are built by the
-MotionBenchMaker loader (:mod:`gcsbridge.scenes.mbm`), the generators (:mod:`gcsbridge.scenes.generators`) and the
-bimanual scenes (:mod:`gcsbridge.scenes.bimanual`).
+Toy scenes (:mod:`gcsbridge.scenes.toys`) come with exact checkers; robot scenes (:class:`Scene`) are built by
+the MotionBenchMaker loader (:mod:`gcsbridge.scenes.mbm`), the generators (:mod:`gcsbridge.scenes.generators`)
+and the bimanual scenes (:mod:`gcsbridge.scenes.bimanual`).
 """
 
 from .bimanual import bimanual_configurations, bimanual_obstacles, bimanual_shelves_scene, dual_panda_scene

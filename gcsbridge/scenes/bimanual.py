@@ -1,22 +1,24 @@
-"""Bimanual scenes: the dual-iiwa shelves + bins + table scene of Marcucci et al. 2023, and a dual-Panda scene.
+"""Bimanual scenes: the dual-iiwa shelves + bins + table scene of Marcucci et al. 2023, and a dual-Panda
+scene.
 
 **Bimanual iiwa** (:func:`bimanual_shelves_scene`; GCS-Bridging Table I). Facts from
-RobotLocomotion/gcs-science-robotics (``models/``, ``reproduction/bimanual/helpers.py``, MIT), restated in our own
-words and numbers in this module and in ``data/bimanual_iiwa/configurations.json``:
+RobotLocomotion/gcs-science-robotics (``models/``, ``reproduction/bimanual/helpers.py``, MIT), restated in our
+own words and numbers in this module and in ``data/bimanual_iiwa/configurations.json``:
 
-* robot ``"dual_iiwa14"``: iiwa 1 welded at the world origin, iiwa 2 at ``(0, 0.5, 0)``; ``q`` = arm 1 joints 1-7,
-  then arm 2 joints 1-7; joint limits ``+-[2.96706, 2.09440, 2.96706, 2.09440, 2.96706, 2.09440, 3.05433]`` rad
-  per arm (iiwa14 URDF after Drake PR #16003);
+* robot ``"dual_iiwa14"``: iiwa 1 welded at the world origin, iiwa 2 at ``(0, 0.5, 0)``; ``q`` = arm 1 joints
+  1-7, then arm 2 joints 1-7; joint limits
+  ``+-[2.96706, 2.09440, 2.96706, 2.09440, 2.96706, 2.09440, 3.05433]`` rad per arm (iiwa14 URDF after Drake
+  PR #16003);
 * shelves at ``(0.8, 0.25, 0.4)``: two walls 0.3 x 0.016 x 0.783 at local ``y = +-0.292`` and three boards
   0.3 x 0.6 x 0.016 at local ``z = 0.3995, 0.13115, -0.13115`` (the bottom board has no collision geometry);
-* bins ``binR`` at ``(0, -0.6, 0)`` and ``binL`` at ``(0, 1.1, 0)``, both turned 90 deg about z: front/back walls
-  0.05 x 0.63 x 0.21 at local ``x = +-0.22``, sides 0.49 x 0.05 x 0.21 at local ``y = +-0.29`` (wall centres at
-  height 0.105), bottom 0.49 x 0.63 x 0.015 at height 0.0075;
+* bins ``binR`` at ``(0, -0.6, 0)`` and ``binL`` at ``(0, 1.1, 0)``, both turned 90 deg about z: front/back
+  walls 0.05 x 0.63 x 0.21 at local ``x = +-0.22``, sides 0.49 x 0.05 x 0.21 at local ``y = +-0.29`` (wall
+  centres at height 0.105), bottom 0.49 x 0.63 x 0.015 at height 0.0075;
 * table ``[-0.85, -1.0, -0.2]`` -- ``[1.65, 1.5, 0.0]`` (top surface at z = 0);
 * obstacle--robot collision filters of ``filterCollsionGeometry`` (mirrored per arm; arm 1's own bin is binR,
   arm 2's is binL): links 0-3 vs the shelves; own bin vs links 0 and 2 (link 1 is missing in the original, a
-  typo we keep); far bin vs links 0-4; table vs links 0 and 2. They are stored as ``[obstacle, link]`` pairs in
-  ``metadata["ignored_obstacle_links"]`` and applied by :func:`~gcsbridge.scenes.make_checker`.
+  typo we keep); far bin vs links 0-4; table vs links 0 and 2. They are stored as ``[obstacle, link]`` pairs
+  in ``metadata["ignored_obstacle_links"]`` and applied by :func:`~gcsbridge.scenes.make_checker`.
   (The robot's own self-collision filters live in the robot model.)
 * 4 milestones (start = q0 neutral, goals = q1 middle shelf, q2 crossed, q3 over the bins: planned in sequence
   0 -> 1 -> 2 -> 3) and the 22 active IRIS seeds of ``getConfigurationSeeds``. The paper says 26 seeds;
@@ -51,7 +53,8 @@ __all__ = [
 ]
 
 IIWA_JOINT_LIMITS = np.array([2.96706, 2.09440, 2.96706, 2.09440, 2.96706, 2.09440, 3.05433])
-"""Symmetric iiwa14 position limits (rad), joints 1-7 (the iiwa14 URDF after Drake PR #16003; see the module docstring)."""
+"""Symmetric iiwa14 position limits (rad), joints 1-7 (the iiwa14 URDF after Drake PR #16003; see the module
+docstring)."""
 
 DUAL_PANDA_BASES = ((0.0, 0.0, 0.0), (0.0, 0.8, 0.0))
 """Base positions (m) of the two Pandas of ``load_robot("dual_panda")`` (both facing +x)."""
@@ -76,7 +79,8 @@ def bimanual_configurations() -> dict[str, Any]:
 
 
 def bimanual_obstacles() -> list[Obstacle]:
-    """The shelves, the two bins and the table as 16 world-frame, axis-aligned boxes (names as in the module doc)."""
+    """The shelves, the two bins and the table as 16 world-frame, axis-aligned boxes (names as in the module
+    doc)."""
     obs = []
     # shelves at (0.8, 0.25, 0.4), yaw 0
     sx, sy, sz = 0.8, 0.25, 0.4
@@ -119,10 +123,11 @@ def bimanual_shelves_scene() -> Scene:
     Returns
     -------
     Scene
-        Robot ``"dual_iiwa14"`` (identity base pose; the second arm's base offset is in the robot model), the 16
-        obstacles of :func:`bimanual_obstacles`, ``start`` = milestone q0 and ``goals`` = [q1, q2, q3] (planned in
-        sequence), the 22 seeds (names in ``metadata["seed_names"]``), joint limits :data:`IIWA_JOINT_LIMITS` per
-        arm, and the collision filters in ``metadata["ignored_obstacle_links"]``.
+        Robot ``"dual_iiwa14"`` (identity base pose; the second arm's base offset is in the robot model), the
+        16 obstacles of :func:`bimanual_obstacles`, ``start`` = milestone q0 and ``goals`` = [q1, q2, q3]
+        (planned in sequence), the 22 seeds (names in ``metadata["seed_names"]``), joint limits
+        :data:`IIWA_JOINT_LIMITS` per arm, and the collision filters in
+        ``metadata["ignored_obstacle_links"]``.
     """
     cfg = bimanual_configurations()
     obstacles = bimanual_obstacles()
@@ -148,13 +153,14 @@ def bimanual_shelves_scene() -> Scene:
     )
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def dual_panda_obstacles() -> list[Obstacle]:
     """Obstacles of :func:`dual_panda_scene`: a table and a two-compartment shelf shared by both arms.
 
     World frame (m): table top ``x in [0.25, 1.05]``, ``y in [-0.6, 1.4]``, top surface at ``z = 0``; shelf
     on the table centred at ``(0.75, 0.4)``: depth 0.3 (x from 0.6 to 0.9), width 0.9 (y from -0.05 to 0.85),
-    boards 0.02 thick with top faces at z = 0.3 and 0.6 plus a roof at z = 0.9, two side walls and a back wall.
+    boards 0.02 thick with top faces at z = 0.3 and 0.6 plus a roof at z = 0.9, two side walls and a back
+    wall.
     """
     obs = [_aabb("table", [0.25, -0.6, -0.04], [1.05, 1.4, 0.0])]
     x0, x1, y0, y1 = 0.6, 0.9, -0.05, 0.85
@@ -170,7 +176,8 @@ _PANDA_READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 
 
 def _hand_targets_free(arm_q: np.ndarray, base_xyz, boxes: list[tuple[np.ndarray, np.ndarray]]):
-    """Which 7-D Panda configurations put the grasp target inside one of the axis-aligned ``boxes`` (world)."""
+    """Which 7-D Panda configurations put the grasp target inside one of the axis-aligned ``boxes``
+    (world)."""
     robot = load_robot("panda")
     T = robot.fk(arm_q, base_pose=np.asarray(base_xyz, float))
     p = T[:, robot.link_names.index("panda_grasptarget"), :3, 3]
@@ -184,10 +191,10 @@ def dual_panda_scene(rng: RngLike = None, *, num_seeds: int = 6, max_samples: in
     """Two Pandas (bases at ``(0, 0, 0)`` and ``(0, 0.8, 0)``, facing +x) sharing a table and a shelf.
 
     The obstacles are :func:`dual_panda_obstacles`. Start: both arms in the Panda "ready" pose
-    ``[0, -0.785, 0, -2.356, 0, 1.571, 0.785]``. Goals (found by seeded rejection sampling, then checked with the
-    14-D sphere checker including arm--arm collisions): goal 0 has arm 1's grasp target in the lower compartment
-    and arm 2's in the upper one; goal 1 the other way round. Seeds: start, goals and ``num_seeds`` further free
-    configurations. Deterministic under ``rng`` (default seed 0).
+    ``[0, -0.785, 0, -2.356, 0, 1.571, 0.785]``. Goals (found by seeded rejection sampling, then checked with
+    the 14-D sphere checker including arm--arm collisions): goal 0 has arm 1's grasp target in the lower
+    compartment and arm 2's in the upper one; goal 1 the other way round. Seeds: start, goals and
+    ``num_seeds`` further free configurations. Deterministic under ``rng`` (default seed 0).
 
     Raises
     ------
@@ -245,6 +252,7 @@ def dual_panda_scene(rng: RngLike = None, *, num_seeds: int = 6, max_samples: in
         metadata={
             "source": "gcsbridge composition (not from a paper)",
             "base_positions": [list(b) for b in DUAL_PANDA_BASES],
-            "goal_description": ["arm 1 lower / arm 2 upper compartment", "arm 1 upper / arm 2 lower compartment"],
+            "goal_description": ["arm 1 lower / arm 2 upper compartment",
+                                 "arm 1 upper / arm 2 lower compartment"],
         },
     )

@@ -1,9 +1,10 @@
-"""The checker of a scene: :func:`make_checker` builds a collision checker from a :class:`~gcsbridge.scenes.Scene`.
+"""The checker of a scene: :func:`make_checker` builds a collision checker from a
+:class:`~gcsbridge.scenes.Scene`.
 
 This is the one place where scenes meet the collision layer: it reads the scene's robot, obstacles, base pose,
 joint limits and the checker-related metadata, and passes them to
-:class:`~gcsbridge.collision.SphereRobotChecker` or :class:`~gcsbridge.collision.FclChecker`. It only reads the
-scene's attributes, so it imports no other scene module (:attr:`Scene.checker` calls it).
+:class:`~gcsbridge.collision.SphereRobotChecker` or :class:`~gcsbridge.collision.FclChecker`. It only reads
+the scene's attributes, so it imports no other scene module (:attr:`Scene.checker` calls it).
 """
 
 from __future__ import annotations
@@ -24,8 +25,8 @@ def make_checker(scene: Scene, *, backend: str = "spheres", **kw):
     """A collision checker for ``scene``: :class:`~gcsbridge.collision.spheres.SphereRobotChecker` by default.
 
     Passes the scene's robot, obstacles, base pose, joint limits (when given), ``metadata["cylinder_model"]``
-    (default ``"capsule"``) and ``metadata["ignored_obstacle_links"]`` (``[obstacle name, link name]`` pairs that
-    are not checked, e.g. the bimanual scene's collision filters); keyword arguments override any of them
+    (default ``"capsule"``) and ``metadata["ignored_obstacle_links"]`` (``[obstacle name, link name]`` pairs
+    that are not checked, e.g. the bimanual scene's collision filters); keyword arguments override any of them
     (``padding=...``, ``dtype=...``, ``resolution=...``).
 
     Parameters
@@ -33,7 +34,8 @@ def make_checker(scene: Scene, *, backend: str = "spheres", **kw):
     scene : Scene
     backend : {"spheres", "fcl"}
         ``"spheres"``: the vectorized sphere checker; ``"fcl"``:
-        :class:`~gcsbridge.collision.fcl_checker.FclChecker` (pass ``geometry="meshes"`` for the mesh re-check).
+        :class:`~gcsbridge.collision.fcl_checker.FclChecker` (pass ``geometry="meshes"`` for the mesh
+        re-check).
     """
     if backend == "spheres":
         Checker = SphereRobotChecker

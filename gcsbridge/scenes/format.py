@@ -1,15 +1,17 @@
-"""The gcsbridge scene: a robot, its base pose, obstacles, a start and goals; JSON format ``gcsbridge-scene/1``.
+"""The gcsbridge scene: a robot, its base pose, obstacles, a start and goals; JSON format
+``gcsbridge-scene/1``.
 
-A :class:`Scene` holds everything a planning problem needs besides the algorithms: which robot (a name known to
-:func:`gcsbridge.robots.load_robot`, e.g. ``"panda"``, or a URDF path), where its base sits in the world, the
-obstacles (:class:`~gcsbridge.geometry.Obstacle`: box, sphere, cylinder, capsule, world frame), the start
+A :class:`Scene` holds everything a planning problem needs besides the algorithms: which robot (a name known
+to :func:`gcsbridge.robots.load_robot`, e.g. ``"panda"``, or a URDF path), where its base sits in the world,
+the obstacles (:class:`~gcsbridge.geometry.Obstacle`: box, sphere, cylinder, capsule, world frame), the start
 configuration, one or more goal configurations, optional joint limits overriding the robot's, optional seed
 configurations for region inflation, and free-form JSON metadata. SI units throughout: metres and radians.
 
 The JSON layout is documented in ``docs/scenes.md``. Reading validates every field and raises
-:class:`~gcsbridge.errors.FileFormatError` naming the offending field (``goals[1]``, ``obstacles[3].quat_wxyz``,
-...); writing is atomic (a temporary file in the same folder, then :func:`os.replace`), so a failed write leaves
-no half-written file behind.
+:class:`~gcsbridge.errors.FileFormatError` naming the offending field (``goals[1]``,
+``obstacles[3].quat_wxyz``,
+...); writing is atomic (a temporary file in the same folder, then :func:`os.replace`), so a failed write
+leaves no half-written file behind.
 """
 
 from __future__ import annotations
@@ -43,7 +45,8 @@ _TOP_LEVEL = {
 
 
 def _array(value, field: str, *, ndim: int, dim: int | None = None, exc=InvalidInputError) -> np.ndarray:
-    """A finite float array of ``ndim`` dimensions (and ``dim`` columns / entries), read-only; errors name the field."""
+    """A finite float array of ``ndim`` dimensions (and ``dim`` columns / entries), read-only; errors name the
+    field."""
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as err:
@@ -85,7 +88,8 @@ class Pose:
 
     @classmethod
     def coerce(cls, value) -> "Pose":
-        """A :class:`Pose` from a Pose, ``None`` (identity) or a mapping ``{"xyz": ..., "quat_wxyz": ...}``."""
+        """A :class:`Pose` from a Pose, ``None`` (identity) or a mapping
+        ``{"xyz": ..., "quat_wxyz": ...}``."""
         if value is None:
             return cls()
         if isinstance(value, Pose):
@@ -95,7 +99,8 @@ class Pose:
             if unknown:
                 raise InvalidInputError(f"scene field 'base_pose': unknown keys {sorted(unknown)}")
             return cls(value.get("xyz", [0.0, 0.0, 0.0]), value.get("quat_wxyz", [1.0, 0.0, 0.0, 0.0]))
-        raise InvalidInputError(f"scene field 'base_pose': expected a mapping {{xyz, quat_wxyz}}, got {value!r}")
+        raise InvalidInputError("scene field 'base_pose': expected a mapping {xyz, quat_wxyz}, got "
+                                f"{value!r}")
 
     @property
     def rotation(self) -> np.ndarray:
@@ -113,7 +118,8 @@ class Pose:
     @property
     def is_identity(self) -> bool:
         """Whether the pose is the identity (to 1e-12)."""
-        return bool(np.allclose(self.xyz, 0.0, atol=1e-12) and np.allclose(self.quat_wxyz, [1, 0, 0, 0], atol=1e-12))
+        return bool(np.allclose(self.xyz, 0.0, atol=1e-12) and np.allclose(self.quat_wxyz, [1, 0, 0, 0],
+                                                                           atol=1e-12))
 
     def to_dict(self) -> dict[str, list[float]]:
         """``{"xyz": [...], "quat_wxyz": [...]}``."""
@@ -192,7 +198,8 @@ class Scene:
 
     def __post_init__(self) -> None:
         if not isinstance(self.robot, (str, os.PathLike)) or not str(self.robot):
-            raise InvalidInputError(f"scene field 'robot': expected a robot name or URDF path, got {self.robot!r}")
+            raise InvalidInputError("scene field 'robot': expected a robot name or URDF path, got "
+                                    f"{self.robot!r}")
         object.__setattr__(self, "robot", str(self.robot))
         robot_dim, robot_limits = _robot_facts(self.robot)  # validates the name; (None, None) for a URDF path
         if not isinstance(self.name, str):
@@ -201,14 +208,16 @@ class Scene:
         obstacles = list(self.obstacles)
         for i, o in enumerate(obstacles):
             if not isinstance(o, Obstacle):
-                raise InvalidInputError(f"scene field 'obstacles[{i}]': expected an Obstacle, got {type(o).__name__}")
+                raise InvalidInputError(f"scene field 'obstacles[{i}]': expected an Obstacle, got "
+                                        f"{type(o).__name__}")
         object.__setattr__(self, "obstacles", obstacles)
         dim: int | None = robot_dim
         limits = self.joint_limits
         if limits is not None:
             if isinstance(limits, Mapping):
                 if set(limits) != {"lower", "upper"}:
-                    raise InvalidInputError("scene field 'joint_limits': expected exactly the keys 'lower', 'upper'")
+                    raise InvalidInputError("scene field 'joint_limits': expected exactly the keys 'lower', "
+                                            "'upper'")
                 lo, hi = limits["lower"], limits["upper"]
             else:
                 try:
@@ -230,7 +239,8 @@ class Scene:
             dim = start.shape[0]
         object.__setattr__(self, "start", start)
         if isinstance(self.goals, np.ndarray) and self.goals.ndim == 1:
-            raise InvalidInputError("scene field 'goals': expected a list of configurations, got one configuration")
+            raise InvalidInputError("scene field 'goals': expected a list of configurations, got one "
+                                    "configuration")
         goals = []
         for i, g in enumerate(self.goals):
             g = _array(g, f"goals[{i}]", ndim=1, dim=dim)
@@ -257,7 +267,8 @@ class Scene:
                         f"scene field {field!r}: joint {j} = {float(arr[j]):.6g} is outside {whose} "
                         f"[{float(lo[j]):.6g}, {float(hi[j]):.6g}]{more}")
         if not isinstance(self.metadata, Mapping):
-            raise InvalidInputError(f"scene field 'metadata': expected a mapping, got {type(self.metadata).__name__}")
+            raise InvalidInputError("scene field 'metadata': expected a mapping, got "
+                                    f"{type(self.metadata).__name__}")
         object.__setattr__(self, "metadata", _jsonable(dict(self.metadata), "metadata"))
 
     # ------------------------------------------------------------------ properties
@@ -278,8 +289,8 @@ class Scene:
     def checker(self):
         """The scene's default collision checker, ``make_checker(self)`` (built on first access, then cached).
 
-        A :class:`~gcsbridge.collision.spheres.SphereRobotChecker` with the scene's base pose, joint limits and
-        collision filters; call :func:`gcsbridge.scenes.make_checker` directly for other options.
+        A :class:`~gcsbridge.collision.spheres.SphereRobotChecker` with the scene's base pose, joint limits
+        and collision filters; call :func:`gcsbridge.scenes.make_checker` directly for other options.
         """
         return make_checker(self)
 
@@ -288,14 +299,16 @@ class Scene:
         return dataclasses.replace(self, **changes)
 
     def obstacles_in_base_frame(self) -> list[Obstacle]:
-        """The obstacles expressed in the robot's base frame (identical objects when the base pose is identity)."""
+        """The obstacles expressed in the robot's base frame (identical objects when the base pose is
+        identity)."""
         if self.base_pose.is_identity:
             return list(self.obstacles)
         R0, t0 = self.base_pose.rotation, self.base_pose.xyz
         out = []
         for o in self.obstacles:
             R = R0.T @ o.rotation
-            out.append(dataclasses.replace(o, center=R0.T @ (o.center - t0), quat_wxyz=rotation_to_quat_wxyz(R)))
+            out.append(dataclasses.replace(o, center=R0.T @ (o.center - t0),
+                                           quat_wxyz=rotation_to_quat_wxyz(R)))
         return out
 
     # ------------------------------------------------------------------ JSON
@@ -320,7 +333,8 @@ class Scene:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "Scene":
-        """Validate and build a scene from a ``gcsbridge-scene/1`` dictionary (FileFormatError names the field)."""
+        """Validate and build a scene from a ``gcsbridge-scene/1`` dictionary (FileFormatError names the
+        field)."""
         if not isinstance(d, Mapping):
             raise FileFormatError(f"a scene must be a JSON object, got {type(d).__name__}")
         fmt = d.get("format")
@@ -328,7 +342,8 @@ class Scene:
             raise FileFormatError(f"scene field 'format': expected {SCENE_FORMAT!r}, got {fmt!r}")
         unknown = set(d) - _TOP_LEVEL
         if unknown:
-            raise FileFormatError(f"scene: unknown fields {sorted(unknown)} (expected a subset of {sorted(_TOP_LEVEL)})")
+            raise FileFormatError(f"scene: unknown fields {sorted(unknown)} (expected a subset of "
+                                  f"{sorted(_TOP_LEVEL)})")
         for field in ("robot", "goals", "obstacles"):
             if field not in d:
                 raise FileFormatError(f"scene is missing the field {field!r}")
@@ -338,11 +353,13 @@ class Scene:
         if not isinstance(d["robot"], str):
             raise FileFormatError(f"scene field 'robot': expected a string, got {d['robot']!r}")
         if not isinstance(d["goals"], list):
-            raise FileFormatError(f"scene field 'goals': expected a list of configurations, got {d['goals']!r}")
+            raise FileFormatError("scene field 'goals': expected a list of configurations, got "
+                                  f"{d['goals']!r}")
         if d["goals"] and not all(isinstance(g, list) for g in d["goals"]):
             raise FileFormatError("scene field 'goals': expected a list of configurations (lists of numbers)")
         if not isinstance(d["obstacles"], list):
-            raise FileFormatError(f"scene field 'obstacles': expected a list, got {type(d['obstacles']).__name__}")
+            raise FileFormatError("scene field 'obstacles': expected a list, got "
+                                  f"{type(d['obstacles']).__name__}")
         obstacles = []
         for i, od in enumerate(d["obstacles"]):
             try:
@@ -400,13 +417,14 @@ class Scene:
 
     def __repr__(self) -> str:
         return (
-            f"Scene(name={self.name!r}, robot={self.robot!r}, dim={self.dim}, obstacles={len(self.obstacles)}, "
-            f"goals={len(self.goals)}, seeds={0 if self.seeds is None else len(self.seeds)})"
+            f"Scene(name={self.name!r}, robot={self.robot!r}, dim={self.dim}, "
+            f"obstacles={len(self.obstacles)}, goals={len(self.goals)}, "
+            f"seeds={0 if self.seeds is None else len(self.seeds)})"
         )
 
 
 def _robot_facts(robot: str) -> tuple[int | None, tuple[np.ndarray, np.ndarray] | None]:
-    """``(dof, (lower, upper))`` of a built-in robot name; ``(None, None)`` for a URDF path (checked when loaded).
+    """``(dof, (lower, upper))`` of a built-in robot name; ``(None, None)`` for a URDF path (checked on load).
 
     Raises InvalidInputError for a name that is neither a built-in robot nor a URDF path, so that a typo
     (``"pandaa"``) fails when the scene is made, not when its checker is built.
@@ -415,8 +433,8 @@ def _robot_facts(robot: str) -> tuple[int | None, tuple[np.ndarray, np.ndarray] 
         return _builtin_robot_facts(robot)
     if robot.lower().endswith(".urdf") or os.path.isfile(robot):
         return None, None
-    raise InvalidInputError(f"scene field 'robot': unknown robot {robot!r}; expected one of {robot_names()} or the "
-                            "path of a URDF file")
+    raise InvalidInputError(f"scene field 'robot': unknown robot {robot!r}; expected one of {robot_names()} "
+                            "or the path of a URDF file")
 
 
 @functools.lru_cache(maxsize=None)

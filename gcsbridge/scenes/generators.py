@@ -1,10 +1,10 @@
 """Seeded generators of randomized Panda scenes in the MotionBenchMaker families.
 
-MotionBenchMaker (Chamzas et al., RA-L 2021) builds each problem of a family by perturbing a nominal scene: the
-whole piece of furniture (box, cage, table, bookshelf) is placed at a random azimuth around the robot with small
-pose noise, and the loose objects (cans, cubes, table clutter) are moved on their support. A goal is an IK
-solution grasping a target object. :func:`generate_scene` follows the same recipe with the shipped sample problems
-as nominal scenes, in the *same geometry ranges as the samples*:
+MotionBenchMaker (Chamzas et al., RA-L 2021) builds each problem of a family by perturbing a nominal scene:
+the whole piece of furniture (box, cage, table, bookshelf) is placed at a random azimuth around the robot with
+small pose noise, and the loose objects (cans, cubes, table clutter) are moved on their support. A goal is an
+IK solution grasping a target object. :func:`generate_scene` follows the same recipe with the shipped sample
+problems as nominal scenes, in the *same geometry ranges as the samples*:
 
 1. pick one of the family's sample problems ``k`` (its obstacles, start and goal are a valid problem);
 2. rotate the whole scene about the world z axis (through the robot base) by ``Delta``, chosen so that the
@@ -12,8 +12,8 @@ as nominal scenes, in the *same geometry ranges as the samples*:
    the start and goal (the Panda's first joint turns the whole arm about the same axis, so the problem stays
    valid up to the fixed base link) -- kept within the joint limits;
 3. jitter the furniture's pose by a few millimetres / centi-radians (``pose_noise``);
-4. move each loose object, with probability ``move_probability``, to a pose drawn uniformly in the box spanned by
-   that object's poses (relative to the furniture) across the family's samples;
+4. move each loose object, with probability ``move_probability``, to a pose drawn uniformly in the box spanned
+   by that object's poses (relative to the furniture) across the family's samples;
 5. keep the scene only if the start and every goal are collision-free under ``checker_factory`` (default:
    :func:`make_checker`, the 59-sphere Panda model), otherwise try again (up to ``max_attempts``).
 
@@ -38,7 +38,8 @@ from .mbm import load_mbm_problems
 
 __all__ = ["FAMILIES", "generate_scene", "make_checker", "family_ranges"]
 
-FAMILIES = ("cage", "box", "table_pick", "table_under_pick", "bookshelf_small", "bookshelf_tall", "bookshelf_thin")
+FAMILIES = ("cage", "box", "table_pick", "table_under_pick", "bookshelf_small", "bookshelf_tall",
+            "bookshelf_thin")
 """Scene families :func:`generate_scene` knows."""
 
 _REFERENCE = {
@@ -66,9 +67,9 @@ def family_ranges(family: str) -> dict[str, Any]:
     """The geometry ranges of a family, measured on its shipped sample problems.
 
     Returns a dictionary with ``reference`` (the furniture obstacle whose frame the others are expressed in),
-    ``azimuth`` ``(min, max)`` of the furniture centre around the robot (rad), and ``objects``: for each obstacle
-    name, ``lo`` / ``hi`` of its local ``[x, y, z, yaw]`` relative to the furniture frame (m, rad) across samples,
-    and whether it is ``upright`` (only upright objects have their yaw varied).
+    ``azimuth`` ``(min, max)`` of the furniture centre around the robot (rad), and ``objects``: for each
+    obstacle name, ``lo`` / ``hi`` of its local ``[x, y, z, yaw]`` relative to the furniture frame (m, rad)
+    across samples, and whether it is ``upright`` (only upright objects have their yaw varied).
     """
     if family not in FAMILIES:
         raise InvalidInputError(f"unknown scene family {family!r}; expected one of {FAMILIES}")
@@ -128,7 +129,8 @@ def _perturbed(family: str, base: Scene, gen: np.random.Generator, pose_noise: t
             if rng_o["upright"] and width[3] > 1e-6:
                 Rl = _rz(v[3] - _yaw(Rl)) @ Rl
         R = R0n @ Rl
-        new_obs.append(Obstacle(o.type, c0n + R0n @ p_loc, rotation_to_quat_wxyz(R), o.half_extents, o.radius, o.length, o.name))
+        new_obs.append(Obstacle(o.type, c0n + R0n @ p_loc, rotation_to_quat_wxyz(R), o.half_extents, o.radius,
+                                o.length, o.name))
     start = base.start.copy()
     start[0] += delta
     goals = []
@@ -171,9 +173,9 @@ def generate_scene(
     Returns
     -------
     Scene
-        ``name`` ``"gen/<family>/<k>"``; ``metadata`` has ``family``, ``base_problem`` (index of the sample problem
-        it perturbs), the perturbation (``delta`` = rotation about z, ``dyaw``, ``dxyz``), ``attempts``,
-        ``cylinder_model`` and ``validated``.
+        ``name`` ``"gen/<family>/<k>"``; ``metadata`` has ``family``, ``base_problem`` (index of the sample
+        problem it perturbs), the perturbation (``delta`` = rotation about z, ``dyaw``, ``dxyz``),
+        ``attempts``, ``cylinder_model`` and ``validated``.
 
     Raises
     ------
@@ -214,5 +216,6 @@ def generate_scene(
         }
         return scene.replace(name=f"gen/{family}/{k}", metadata=meta)
     raise InCollisionError(
-        f"generate_scene({family!r}): no candidate with a collision-free start and goal in {max_attempts} attempts"
+        f"generate_scene({family!r}): no candidate with a collision-free start and goal in {max_attempts} "
+        "attempts"
     )

@@ -1,15 +1,17 @@
-"""MotionBenchMaker sample problems (Panda) shipped as package data, loaded as :class:`~gcsbridge.scenes.format.Scene`.
+"""MotionBenchMaker sample problems (Panda) shipped as package data, loaded as
+:class:`~gcsbridge.scenes.format.Scene`.
 
 Source: MotionBenchMaker (Chamzas et al., "MotionBenchMaker: A Tool to Generate and Benchmark Motion Planning
 Datasets", RA-L 2021), the Panda problems as redistributed with the VAMP planner (vamp-planner 0.6.4,
 Apache-2.0), converted from MoveIt YAML to the ``gcsbridge-mbm-json/1`` JSON files in
 ``gcsbridge/scenes/data/mbm_sample/`` (five problems per scene family; the schema is in each file).
 
-Cylinders are converted as VAMP collision-checks them (the file's ``cylinder.vamp_model``): a **capsule** of the
-same radius around the segment ``+-length/2`` along the local z axis in every family except ``box``, where a
-cylinder is a **box** with half extents ``[r, r, length/2]``. Pass ``cylinders="cylinder"`` to keep true cylinders
-(e.g. for an FCL re-check). The file's ``valid`` / ``start_valid`` / ``goals_valid`` flags (computed by an
-independent 59-sphere checker) are kept in ``Scene.metadata`` so a collision checker can be tested against them.
+Cylinders are converted as VAMP collision-checks them (the file's ``cylinder.vamp_model``): a **capsule** of
+the same radius around the segment ``+-length/2`` along the local z axis in every family except ``box``, where
+a cylinder is a **box** with half extents ``[r, r, length/2]``. Pass ``cylinders="cylinder"`` to keep true
+cylinders (e.g. for an FCL re-check). The file's ``valid`` / ``start_valid`` / ``goals_valid`` flags (computed
+by an independent 59-sphere checker) are kept in ``Scene.metadata`` so a collision checker can be tested
+against them.
 """
 
 from __future__ import annotations
@@ -34,8 +36,10 @@ _DATA = "data/mbm_sample"
 def _raw(scene_name: str) -> dict[str, Any]:
     names = mbm_scene_names()
     if scene_name not in names:
-        raise InvalidInputError(f"unknown MotionBenchMaker scene {scene_name!r}; expected one of {list(names)}")
-    text = resources.files("gcsbridge.scenes").joinpath(f"{_DATA}/{scene_name}.json").read_text(encoding="utf-8")
+        raise InvalidInputError(f"unknown MotionBenchMaker scene {scene_name!r}; expected one of "
+                                f"{list(names)}")
+    path = resources.files("gcsbridge.scenes").joinpath(f"{_DATA}/{scene_name}.json")
+    text = path.read_text(encoding="utf-8")
     d = json.loads(text)
     if d.get("format") != MBM_FORMAT:
         raise InvalidInputError(f"{scene_name}.json: expected format {MBM_FORMAT!r}, got {d.get('format')!r}")
@@ -44,13 +48,15 @@ def _raw(scene_name: str) -> dict[str, Any]:
 
 @functools.lru_cache(maxsize=None)
 def mbm_scene_names() -> tuple[str, ...]:
-    """Names of the shipped MotionBenchMaker scene families, sorted (``bookshelf_small``, ..., ``table_under_pick``)."""
+    """Names of the shipped MotionBenchMaker scene families, sorted (``bookshelf_small``, ...,
+    ``table_under_pick``)."""
     folder = resources.files("gcsbridge.scenes").joinpath(_DATA)
     return tuple(sorted(p.name[: -len(".json")] for p in folder.iterdir() if p.name.endswith(".json")))
 
 
 def _obstacle(o: dict[str, Any], cylinders: str) -> Obstacle:
-    """One MBM obstacle entry as an :class:`Obstacle` (cylinders per ``vamp_model`` unless kept as cylinders)."""
+    """One MBM obstacle entry as an :class:`Obstacle` (cylinders per ``vamp_model`` unless kept as
+    cylinders)."""
     kind = o["type"]
     common = dict(center=o["center"], quat_wxyz=o["quat_wxyz"], name=o.get("name", ""))
     if kind == "box":
@@ -85,8 +91,8 @@ def load_mbm_problems(scene_name: str, *, cylinders: str = "vamp") -> list[Scene
     -------
     list of Scene
         Robot ``"panda"``, identity base pose, the file's joint limits, start and goals; ``metadata`` holds
-        ``source``, ``family``, ``index`` (1-based MBM problem number), ``valid``, ``start_valid``, ``goals_valid``
-        and ``cylinder_model``.
+        ``source``, ``family``, ``index`` (1-based MBM problem number), ``valid``, ``start_valid``,
+        ``goals_valid`` and ``cylinder_model``.
     """
     if cylinders not in ("vamp", "cylinder"):
         raise InvalidInputError(f"cylinders must be 'vamp' or 'cylinder', got {cylinders!r}")

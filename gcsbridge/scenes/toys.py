@@ -1,10 +1,11 @@
 """Small 2-D / 3-D toy scenes with exact collision checkers (:mod:`gcsbridge.collision.toys`).
 
-Each builder returns a :class:`ToyScene` with a checker, a start, a goal and a list of seeds (all collision-free),
-and is deterministic under its ``rng`` argument (same seed, same scene).
+Each builder returns a :class:`ToyScene` with a checker, a start, a goal and a list of seeds (all
+collision-free), and is deterministic under its ``rng`` argument (same seed, same scene).
 
 * :func:`cross_cspace` -- Drake's "cross" C-space (``bindings/pydrake/planning/test/iris_test.py``): a ball of
-  radius 0.1 on x/y prismatic joints in ``[-2, 2]^2`` among four unit boxes (side 1) centred at ``(+-1, +-1)``.
+  radius 0.1 on x/y prismatic joints in ``[-2, 2]^2`` among four unit boxes (side 1) centred at
+  ``(+-1, +-1)``.
 * :func:`maze_2d` -- a random perfect maze (depth-first carving) on a grid, walls as thin boxes.
 * :func:`narrow_passage_2d` / :func:`narrow_passage_3d` -- a wall with one narrow gap / square hole.
 * :func:`two_rooms_2d` -- two rooms joined by a door, cluttered with random boxes.
@@ -83,7 +84,8 @@ def _check_free(scene: ToyScene) -> ToyScene:
     free = checker.are_free(pts)
     checker.num_checks = n0
     if not np.all(free):  # pragma: no cover - a builder bug
-        raise AssertionError(f"toy scene {scene.name!r}: configurations {np.flatnonzero(~free).tolist()} collide")
+        raise AssertionError(f"toy scene {scene.name!r}: configurations {np.flatnonzero(~free).tolist()} "
+                             "collide")
     return scene
 
 
@@ -91,9 +93,10 @@ def _positive(value, name: str) -> float:
     return check_scalar(value, name, min_val=0, include_min=False)
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def cross_cspace(*, robot_radius: float = 0.1, resolution: float = 0.01) -> ToyScene:
-    """Drake's "cross" C-space: a ball of radius 0.1 in ``[-2, 2]^2`` among four unit boxes centred ``(+-1, +-1)``.
+    """Drake's "cross" C-space: a ball of radius 0.1 in ``[-2, 2]^2`` among four unit boxes centred
+    ``(+-1, +-1)``.
 
     The free space is a cross (``|x| < 0.4`` or ``|y| < 0.4``) plus a frame (``|x| > 1.6`` or ``|y| > 1.6``).
     Start ``(-1.8, -1.8)``, goal ``(1.8, 1.8)``; seeds are the points used in Drake's IRIS tests and the
@@ -107,7 +110,7 @@ def cross_cspace(*, robot_radius: float = 0.1, resolution: float = 0.01) -> ToyS
     return _check_free(ToyScene(checker, np.array([-1.8, -1.8]), np.array([1.8, 1.8]), seeds, "cross"))
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def maze_2d(
     rng: RngLike = 0,
     *,
@@ -119,13 +122,15 @@ def maze_2d(
     extra_openings: int = 0,
     resolution: float = 0.01,
 ) -> ToyScene:
-    """A random perfect maze on a ``rows x cols`` grid of square cells (side ``cell``) in ``[0, cols c] x [0, rows c]``.
+    """A random perfect maze on a ``rows x cols`` grid of square cells (side ``cell``) in
+    ``[0, cols c] x [0, rows c]``.
 
     Passages are carved by a randomized depth-first search (every cell reachable by exactly one path); then
-    ``extra_openings`` further interior walls are removed at random (creating loops). Each remaining interior wall
-    is an axis-aligned box of thickness ``wall_thickness`` centred on its grid line, extended by half a thickness at
-    both ends so walls meet without gaps. The domain boundary is the outer wall. Start: the centre of the
-    bottom-left cell; goal: the centre of the top-right cell; seeds: every cell centre (row-major).
+    ``extra_openings`` further interior walls are removed at random (creating loops). Each remaining interior
+    wall is an axis-aligned box of thickness ``wall_thickness`` centred on its grid line, extended by half a
+    thickness at both ends so walls meet without gaps. The domain boundary is the outer wall. Start: the
+    centre of the bottom-left cell; goal: the centre of the top-right cell; seeds: every cell centre
+    (row-major).
     """
     gen = as_rng(rng)
     rows = check_scalar(rows, "maze_2d: rows", int, min_val=1)
@@ -136,7 +141,8 @@ def maze_2d(
     cell = _positive(cell, "maze_2d: cell")
     t = _positive(wall_thickness, "maze_2d: wall_thickness")
     if t / 2 + robot_radius >= cell / 2:
-        raise InvalidInputError("maze_2d: wall_thickness/2 + robot_radius must be < cell/2 (cells must stay open)")
+        raise InvalidInputError("maze_2d: wall_thickness/2 + robot_radius must be < cell/2 (cells must stay "
+                                "open)")
     # walls between (r, c) and (r, c+1): vertical; between (r, c) and (r+1, c): horizontal
     vwall = np.ones((rows, cols - 1), dtype=bool)
     hwall = np.ones((rows - 1, cols), dtype=bool)
@@ -157,9 +163,11 @@ def maze_2d(
             hwall[min(r, nr), c] = False
         visited[nr, nc] = True
         stack.append((nr, nc))
-    closed = [("v", r, c) for r, c in zip(*np.nonzero(vwall))] + [("h", r, c) for r, c in zip(*np.nonzero(hwall))]
+    closed = [("v", r, c) for r, c in zip(*np.nonzero(vwall))] + [("h", r, c) for r,
+                                                                  c in zip(*np.nonzero(hwall))]
     if extra_openings > 0 and closed:
-        drop = set(gen.choice(len(closed), size=min(int(extra_openings), len(closed)), replace=False).tolist())
+        drop = set(gen.choice(len(closed), size=min(int(extra_openings), len(closed)),
+                              replace=False).tolist())
         closed = [w for k, w in enumerate(closed) if k not in drop]
     boxes = []
     for kind, r, c in closed:
@@ -176,7 +184,7 @@ def maze_2d(
     return _check_free(ToyScene(checker, centers[0], centers[-1], centers, f"maze_{rows}x{cols}"))
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def narrow_passage_2d(
     width: float = 0.05,
     *,
@@ -185,11 +193,13 @@ def narrow_passage_2d(
     robot_radius: float = 0.0,
     resolution: float = 0.005,
 ) -> ToyScene:
-    """``[-1, 1]^2`` split by a vertical wall ``|x| <= wall_thickness / 2`` with one gap of free width ``width``.
+    """``[-1, 1]^2`` split by a vertical wall ``|x| <= wall_thickness / 2`` with one gap of free width
+    ``width``.
 
-    The gap's centre height is ``0`` when ``rng`` is None, else uniform in ``[-0.5, 0.5]``. ``width`` is the width
-    of the free channel the robot's centre can pass (the gap in the wall is ``width + 2 robot_radius``).
-    Start ``(-0.8, 0)``, goal ``(0.8, 0)``; seeds: start, goal, ``(-0.4, +-0.6)``, ``(0.4, +-0.6)`` and the gap centre.
+    The gap's centre height is ``0`` when ``rng`` is None, else uniform in ``[-0.5, 0.5]``. ``width`` is the
+    width of the free channel the robot's centre can pass (the gap in the wall is ``width + 2 robot_radius``).
+    Start ``(-0.8, 0)``, goal ``(0.8, 0)``; seeds: start, goal, ``(-0.4, +-0.6)``, ``(0.4, +-0.6)`` and the
+    gap centre.
     """
     width = _positive(width, "narrow_passage_2d: width")
     t = _positive(wall_thickness, "narrow_passage_2d: wall_thickness")
@@ -198,7 +208,8 @@ def narrow_passage_2d(
     yc = 0.0 if rng is None else float(as_rng(rng).uniform(-0.5, 0.5))
     gap = width + 2 * robot_radius
     lo_top, hi_bot = yc + gap / 2, yc - gap / 2
-    boxes = [Box.from_bounds([-t / 2, lo_top], [t / 2, 1.0]), Box.from_bounds([-t / 2, -1.0], [t / 2, hi_bot])]
+    boxes = [Box.from_bounds([-t / 2, lo_top], [t / 2, 1.0]),
+             Box.from_bounds([-t / 2, -1.0], [t / 2, hi_bot])]
     checker = PointWorld([-1.0, -1.0], [1.0, 1.0], boxes, robot_radius=robot_radius, resolution=resolution)
     seeds = np.array([[-0.8, 0.0], [0.8, 0.0], [-0.4, 0.6], [-0.4, -0.6], [0.4, 0.6], [0.4, -0.6], [0.0, yc]])
     return _check_free(ToyScene(checker, np.array([-0.8, 0.0]), np.array([0.8, 0.0]), seeds,
@@ -213,11 +224,12 @@ def narrow_passage_3d(
     robot_radius: float = 0.0,
     resolution: float = 0.01,
 ) -> ToyScene:
-    """``[-1, 1]^3`` split by a wall ``|x| <= wall_thickness / 2`` with one square hole of free side ``width``.
+    """``[-1, 1]^3`` split by a wall ``|x| <= wall_thickness / 2`` with one square hole of free side
+    ``width``.
 
-    The hole's centre ``(y, z)`` is ``(0, 0)`` when ``rng`` is None, else uniform in ``[-0.5, 0.5]^2``. The wall is
-    four boxes around the hole. Start ``(-0.8, 0, 0)``, goal ``(0.8, 0, 0)``; seeds: start, goal, four more
-    points on each side and the hole centre.
+    The hole's centre ``(y, z)`` is ``(0, 0)`` when ``rng`` is None, else uniform in ``[-0.5, 0.5]^2``. The
+    wall is four boxes around the hole. Start ``(-0.8, 0, 0)``, goal ``(0.8, 0, 0)``; seeds: start, goal, four
+    more points on each side and the hole centre.
     """
     width = _positive(width, "narrow_passage_3d: width")
     t = _positive(wall_thickness, "narrow_passage_3d: wall_thickness")
@@ -233,13 +245,14 @@ def narrow_passage_3d(
         Box.from_bounds([-h, yc - g, zc + g], [h, yc + g, 1.0]),  # over the hole
     ]
     checker = PointWorld(-np.ones(3), np.ones(3), boxes, robot_radius=robot_radius, resolution=resolution)
-    side = [[s * 0.5, y, z] for s in (-1.0, 1.0) for y, z in ((0.6, 0.6), (-0.6, 0.6), (0.6, -0.6), (-0.6, -0.6))]
+    side = [[s * 0.5, y, z] for s in (-1.0, 1.0) for y,
+            z in ((0.6, 0.6), (-0.6, 0.6), (0.6, -0.6), (-0.6, -0.6))]
     seeds = np.array([[-0.8, 0.0, 0.0], [0.8, 0.0, 0.0], *side, [0.0, yc, zc]])
     return _check_free(ToyScene(checker, np.array([-0.8, 0.0, 0.0]), np.array([0.8, 0.0, 0.0]), seeds,
                                 f"narrow_passage_3d(w={width:g})"))
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def two_rooms_2d(
     rng: RngLike = 0,
     *,
@@ -252,9 +265,10 @@ def two_rooms_2d(
 ) -> ToyScene:
     """Two rooms ``[-2, 0] x [-1, 1]`` and ``[0, 2] x [-1, 1]`` joined by a door in the wall ``|x| <= 0.05``.
 
-    The door's centre height is uniform in ``[-0.5, 0.5]``; each room gets ``num_clutter`` randomly rotated boxes
-    (half extents uniform in ``clutter_size``) kept away from the door. Start and goal are sampled (collision-free)
-    in the left and right room, seeds: start, goal and ``num_seeds`` further free points (half per room).
+    The door's centre height is uniform in ``[-0.5, 0.5]``; each room gets ``num_clutter`` randomly rotated
+    boxes (half extents uniform in ``clutter_size``) kept away from the door. Start and goal are sampled
+    (collision-free) in the left and right room, seeds: start, goal and ``num_seeds`` further free points
+    (half per room).
     """
     gen = as_rng(rng)
     door_width = _positive(door_width, "two_rooms_2d: door_width")
@@ -262,7 +276,8 @@ def two_rooms_2d(
         raise InvalidInputError("two_rooms_2d: door too wide")
     yc = float(gen.uniform(-0.5, 0.5))
     g = door_width / 2 + robot_radius
-    boxes: list[Box] = [Box.from_bounds([-0.05, -1.0], [0.05, yc - g]), Box.from_bounds([-0.05, yc + g], [0.05, 1.0])]
+    boxes: list[Box] = [Box.from_bounds([-0.05, -1.0], [0.05, yc - g]),
+                        Box.from_bounds([-0.05, yc + g], [0.05, 1.0])]
     lo_s, hi_s = clutter_size
     for side in (-1.0, 1.0):
         placed = 0
@@ -292,16 +307,16 @@ def two_rooms_2d(
     return _check_free(ToyScene(checker, start, goal, seeds, "two_rooms_2d"))
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def planar_arm_scene(
     num_links: int = 2, *, rng: RngLike = None, link_radius: float = 0.0, num_seeds: int = 6
 ) -> ToyScene:
     """A planar arm (links of 1 m, 2 or 3 joints in ``[-pi, pi]``) among two discs and a rotated box.
 
-    Obstacles are fixed: a disc of radius 0.3 at ``(1.4, 0.9)``, a disc of radius 0.25 at ``(-1.2, -1.1)`` and a box
-    of half extents ``(0.3, 0.15)`` at ``(0.2, -1.5)`` rotated by 0.4 rad (for 3 links every coordinate is scaled
-    by 1.5). Start and goal are fixed configurations on either side of the disc at ``(1.4, 0.9)``; seeds: start,
-    goal and ``num_seeds`` free configurations drawn with ``rng`` (default seed 0).
+    Obstacles are fixed: a disc of radius 0.3 at ``(1.4, 0.9)``, a disc of radius 0.25 at ``(-1.2, -1.1)`` and
+    a box of half extents ``(0.3, 0.15)`` at ``(0.2, -1.5)`` rotated by 0.4 rad (for 3 links every coordinate
+    is scaled by 1.5). Start and goal are fixed configurations on either side of the disc at ``(1.4, 0.9)``;
+    seeds: start, goal and ``num_seeds`` free configurations drawn with ``rng`` (default seed 0).
     """
     if num_links not in (2, 3):
         raise InvalidInputError(f"planar_arm_scene: num_links must be 2 or 3, got {num_links!r}")
