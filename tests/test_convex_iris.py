@@ -181,8 +181,8 @@ def test_deprecated_module_path_convex_iris(monkeypatch):
 
 
 def test_is_separated_matches_scipy_linprog_and_goes_through_solve_lp():
-    """``is_separated`` decides ``min_{x in O} a^T x >= beta`` like ``scipy.optimize.linprog`` (the oracle), on
-    random polytopes with ``beta`` on both sides of the minimum; its LP is solved by ``_lp.solve_lp`` (an
+    """``is_separated`` decides ``min_{x in O} a^T x >= beta`` like ``scipy.optimize.linprog`` (the oracle),
+    on random polytopes with ``beta`` on both sides of the minimum; its LP is solved by ``_lp.solve_lp`` (an
     unknown solver name is refused there, naming the caller)."""
     import scipy.optimize
 
@@ -204,4 +204,5 @@ def test_is_separated_matches_scipy_linprog_and_goes_through_solve_lp():
             assert sep == (ref.fun >= beta)
     assert num_lps > 0  # the LP path was exercised, not only the bounding-box shortcut
     with pytest.raises(InvalidInputError, match="convex_iris: separation LP"):
-        is_separated(HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0]), np.array([1.0, 0.0]), 0.5, solver="no-such")
+        unit_box = HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0])
+        is_separated(unit_box, np.array([1.0, 0.0]), 0.5, solver="no-such")

@@ -39,7 +39,8 @@ def test_available_and_make(cross):
     cv = make_inflator("convex", checker)
     assert isinstance(cv, ConvexObstacleIris)
     for inf in (zo, cv):
-        out = as_inflation_result(pickle.loads(pickle.dumps(inf)).inflate(np.zeros(2), dom, rng=0), np.zeros(2))
+        copy = pickle.loads(pickle.dumps(inf))
+        out = as_inflation_result(copy.inflate(np.zeros(2), dom, rng=0), np.zeros(2))
         assert out.region.contains(np.zeros(2))
         assert out.generator == inf.name
 
@@ -100,8 +101,8 @@ def test_drake_checker_agrees_with_point_world_3d():
     from gcsbridge.iris.drake_adapter import build_drake_checker
 
     R = Rotation.from_euler("xyz", [0.3, -0.2, 0.7]).as_matrix()
-    world = PointWorld([-1.0] * 3, [1.0] * 3, [Box([0.3, 0.2, 0.0], [0.2, 0.3, 0.25], R), Ball([-0.4, -0.3, 0.2], 0.25)],
-                       robot_radius=0.05)
+    obstacles = [Box([0.3, 0.2, 0.0], [0.2, 0.3, 0.25], R), Ball([-0.4, -0.3, 0.2], 0.25)]
+    world = PointWorld([-1.0] * 3, [1.0] * 3, obstacles, robot_radius=0.05)
     d = build_drake_checker(world)
     Q = np.random.default_rng(0).uniform(-1.0, 1.0, (3000, 3))
     ours = world.are_free(Q)

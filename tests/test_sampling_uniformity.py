@@ -1,17 +1,19 @@
 """Statistical tests of hit-and-run (:meth:`HPolyhedron.hit_and_run`) against exactly uniform oracles.
 
-The check: for random half-space cuts ``{x : d^T x > t}``, the fraction of sampler draws beyond the cut must match the
-fraction of the polytope's volume beyond it within ``Z_MAX`` standard errors. The reference fraction comes from an
-oracle that does not use hit-and-run: exactly uniform samples of a rotated box (``c + R diag(s) U[-1, 1]^n``) or of a
-simplex (Dirichlet weights of its vertices), and rejection sampling from enclosing boxes for the Panda fixture.
+The check: for random half-space cuts ``{x : d^T x > t}``, the fraction of sampler draws beyond the cut must
+match the fraction of the polytope's volume beyond it within ``Z_MAX`` standard errors. The reference fraction
+comes from an oracle that does not use hit-and-run: exactly uniform samples of a rotated box
+(``c + R diag(s) U[-1, 1]^n``) or of a simplex (Dirichlet weights of its vertices), and rejection sampling
+from enclosing boxes for the Panda fixture.
 
-Standard errors: the default sampler runs one independent chain per sample, so its draws are independent and the
-binomial standard error ``sqrt(p (1 - p) / N)`` is honest (no autocorrelation); it is combined with the oracle's own
-binomial error. For Drake's single correlated chain the error is estimated by batch means instead.
+Standard errors: the default sampler runs one independent chain per sample, so its draws are independent and
+the binomial standard error ``sqrt(p (1 - p) / N)`` is honest (no autocorrelation); it is combined with the
+oracle's own binomial error. For Drake's single correlated chain the error is estimated by batch means
+instead.
 
 Every test uses a fixed seed (deterministic). Negative controls show the check has teeth: the same check with
-``rounding=None`` (gcsbridge 0.1.0's sampler: independent chains of 50 isotropic steps from the Chebyshev centre)
-fails on the thin bodies.
+``rounding=None`` (gcsbridge 0.1.0's sampler: independent chains of 50 isotropic steps from the Chebyshev
+centre) fails on the thin bodies.
 """
 
 from __future__ import annotations
@@ -53,7 +55,8 @@ def rotated_box(dim: int, aspect: float, rng: np.random.Generator):
 
 
 def thin_simplex(dim: int, aspect: float, rng: np.random.Generator):
-    """A random simplex stretched by ``aspect`` along a random direction; exact sampler by Dirichlet weights."""
+    """A random simplex stretched by ``aspect`` along a random direction; exact sampler by Dirichlet
+    weights."""
     V = rng.standard_normal((dim + 1, dim))
     u = rng.standard_normal(dim)
     u /= np.linalg.norm(u)
@@ -67,7 +70,8 @@ def thin_simplex(dim: int, aspect: float, rng: np.random.Generator):
 
 
 def _box_lps(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Tight axis-aligned bounds of ``{y : A y <= b}`` by 2n LPs (``scipy.optimize.linprog``, not gcsbridge's LPs)."""
+    """Tight axis-aligned bounds of ``{y : A y <= b}`` by 2n LPs (``scipy.optimize.linprog``, not gcsbridge's
+    LPs)."""
     n = A.shape[1]
     lo, hi = np.empty(n), np.empty(n)
     for i in range(n):
@@ -82,12 +86,12 @@ def _box_lps(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def slab_rejection(P: HPolyhedron, k: int, rng: np.random.Generator, slabs: int = 8) -> np.ndarray:
     """``k`` exactly uniform points of ``P`` by rejection from a union of boxes that covers it.
 
-    Frame: the axes ``Q`` of the Dikin ellipsoid at the analytic centre (damped Newton from the Chebyshev centre).
-    In ``y = Q^T x`` the body is cut into ``slabs`` slabs of equal width along its longest axis; each slab's part of
-    ``P`` gets its tight bounding box. A box is picked with probability proportional to its volume, a point drawn
-    uniformly in it and kept iff it lies in ``P``. The boxes lie in disjoint slabs, so every point of ``P`` is
-    covered exactly once and the accepted points are exactly uniform; the frame and the slabs only set the
-    acceptance rate.
+    Frame: the axes ``Q`` of the Dikin ellipsoid at the analytic centre (damped Newton from the Chebyshev
+    centre). In ``y = Q^T x`` the body is cut into ``slabs`` slabs of equal width along its longest axis; each
+    slab's part of ``P`` gets its tight bounding box. A box is picked with probability proportional to its
+    volume, a point drawn uniformly in it and kept iff it lies in ``P``. The boxes lie in disjoint slabs, so
+    every point of ``P`` is covered exactly once and the accepted points are exactly uniform; the frame and
+    the slabs only set the acceptance rate.
     """
     A, b = P.A, P.b
     n = P.ambient_dimension
@@ -129,8 +133,8 @@ def slab_rejection(P: HPolyhedron, k: int, rng: np.random.Generator, slabs: int 
 
 # ------------------------------------------------------------------------------------------------ the check
 def random_cuts(P: HPolyhedron, ref: np.ndarray, rng: np.random.Generator, k: int = 6):
-    """``k`` cuts ``(d, t)``: half along the polytope's longest oracle axis, half random; ``t`` at a random quantile
-    in [0.03, 0.97] of ``d^T x`` under the oracle, so the far ends of thin bodies are probed."""
+    """``k`` cuts ``(d, t)``: half along the polytope's longest oracle axis, half random; ``t`` at a random
+    quantile in [0.03, 0.97] of ``d^T x`` under the oracle, so the far ends of thin bodies are probed."""
     centred = ref - ref.mean(axis=0)
     _, _, Vt = np.linalg.svd(centred[:5000], full_matrices=False)
     cuts = []
@@ -145,8 +149,8 @@ def random_cuts(P: HPolyhedron, ref: np.ndarray, rng: np.random.Generator, k: in
 def cut_zscores(X: np.ndarray, ref: np.ndarray, cuts, batch_means: int | None = None) -> np.ndarray:
     """z-scores of the sampler's fraction beyond each cut against the oracle's.
 
-    ``batch_means=None``: independent draws, binomial error. Otherwise the error of the correlated draws is the
-    standard deviation of ``batch_means`` batch fractions over ``sqrt(batch_means)`` (batch means).
+    ``batch_means=None``: independent draws, binomial error. Otherwise the error of the correlated draws is
+    the standard deviation of ``batch_means`` batch fractions over ``sqrt(batch_means)`` (batch means).
     """
     z = []
     for d, t in cuts:
@@ -165,7 +169,8 @@ def cut_zscores(X: np.ndarray, ref: np.ndarray, cuts, batch_means: int | None = 
 
 
 def _cases():
-    """(name, polytope, exact sampler) for rotated thin boxes and thin simplices, dims 2-7, aspect up to 100."""
+    """(name, polytope, exact sampler) for rotated thin boxes and thin simplices, dims 2-7, aspect up to
+    100."""
     rng = np.random.default_rng(20261218)
     out = []
     for dim in range(2, 8):
@@ -201,7 +206,8 @@ def test_rounded_sampler_matches_exact_fractions_on_thin_boxes_and_simplices():
 
 
 def test_negative_control_unrounded_sampler_fails_the_same_check():
-    # the same check, gcsbridge 0.1.0's sampler (isotropic directions from the Chebyshev centre): it must fail,
+    # the same check, gcsbridge 0.1.0's sampler (isotropic directions from the Chebyshev centre): it must
+    # fail,
     # or the check above proves nothing
     thin = [c for c in CASES if c[0].endswith("x100") or c[0].startswith("simplex")]
     worst, where = _max_abs_z(None, cases=thin)
@@ -209,7 +215,8 @@ def test_negative_control_unrounded_sampler_fails_the_same_check():
 
 
 def test_drake_single_chain_matches_with_batch_means():
-    # Drake's correlated single chain (rounded here, so that 50 steps between draws mix on the thin box; unrounded
+    # Drake's correlated single chain (rounded here, so that 50 steps between draws mix on the thin box;
+    # unrounded
     # the same chain has to crawl along the long axis), judged with batch-means errors
     rng = np.random.default_rng(3)
     name, P, exact = CASES[9]  # box 6-D, aspect 100
@@ -220,7 +227,8 @@ def test_drake_single_chain_matches_with_batch_means():
 
 
 def test_explicit_ellipsoid_and_start():
-    # any invertible frame is unbiased: an ellipsoid that is NOT the MVE (twice the MVE, off-centre start) passes
+    # any invertible frame is unbiased: an ellipsoid that is NOT the MVE (twice the MVE, off-centre start)
+    # passes
     from gcsbridge.sets import Hyperellipsoid
 
     rng = np.random.default_rng(11)

@@ -1,4 +1,5 @@
-"""Region inflation: the :class:`RegionInflator` protocol, IRIS-ZO, the exact convex-obstacle IRIS, Drake adapters.
+"""Region inflation: the :class:`RegionInflator` protocol, IRIS-ZO, the exact convex-obstacle IRIS, Drake
+adapters.
 
 * :func:`iris_zo` / :class:`IrisZoInflator` — IRIS-ZO (Werner et al. 2024), probabilistically certified.
 * :func:`convex_iris` / :class:`ConvexObstacleIris` — IRIS of Deits & Tedrake (2015) among convex obstacles.

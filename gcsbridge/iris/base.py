@@ -1,8 +1,8 @@
 """The :class:`RegionInflator` protocol: anything that grows a collision-free convex region around a seed.
 
-GCS-Bridging (Algorithm 3, ``ParallelInflation``) and the experiment harness only talk to inflators through this
-protocol, so IRIS-ZO, the exact convex-obstacle IRIS, Drake's IrisZo / IrisNp2, or a user's own generator can be
-swapped by passing a different object (the paper's Table I compares four generators).
+GCS-Bridging (Algorithm 3, ``ParallelInflation``) and the experiment harness only talk to inflators through
+this protocol, so IRIS-ZO, the exact convex-obstacle IRIS, Drake's IrisZo / IrisNp2, or a user's own generator
+can be swapped by passing a different object (the paper's Table I compares four generators).
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from .._repr import seconds
 from ..errors import InvalidInputError
 from ..sets import HPolyhedron
 from ..typing import RngLike
@@ -48,8 +49,6 @@ class InflationResult:
     generator: str = ""
 
     def __repr__(self) -> str:
-        from .._repr import seconds
-
         cert = "None" if self.certificate is None else type(self.certificate).__name__
         return (f"InflationResult(generator={self.generator!r}, region={self.region!r}, certificate={cert}, "
                 f"num_checks={self.num_checks}, {seconds(self.seconds)})")

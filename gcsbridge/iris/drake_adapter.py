@@ -1,25 +1,27 @@
 """Optional adapter to Drake's ``IrisZo`` and ``IrisNp2`` (pydrake imported only inside the functions here).
 
-Drake's region generators need a Drake ``CollisionChecker`` (a C++ object; a Python checker cannot be passed), so
-:func:`build_drake_checker` rebuilds the same geometry as a ``SceneGraphCollisionChecker``:
+Drake's region generators need a Drake ``CollisionChecker`` (a C++ object; a Python checker cannot be passed),
+so :func:`build_drake_checker` rebuilds the same geometry as a ``SceneGraphCollisionChecker``:
 
-* :class:`~gcsbridge.collision.toys.PointWorld` in 2-D or 3-D: a sphere of ``robot_radius`` (``1e-6`` for a point)
-  on prismatic x/y(/z) joints among the world's boxes (rotated allowed) and balls; 2-D obstacles are extruded to
-  1 m along z. General ``HPolyhedron`` obstacles are not supported (Drake would need meshes).
+* :class:`~gcsbridge.collision.toys.PointWorld` in 2-D or 3-D: a sphere of ``robot_radius`` (``1e-6`` for a
+  point) on prismatic x/y(/z) joints among the world's boxes (rotated allowed) and balls; 2-D obstacles are
+  extruded to 1 m along z. General ``HPolyhedron`` obstacles are not supported (Drake would need meshes).
 * sphere-model robot checkers (``SphereRobotChecker``: ``robot`` with ``urdf_path``, ``base_link``,
   ``primitives``, ``collision_link_pairs``; ``obstacles`` as :class:`~gcsbridge.geometry.Obstacle`): the
-  robot's spherized URDF welded at ``base_pose`` plus one welded body per obstacle, self-collision restricted to
-  the robot model's enabled link pairs (the same construction as ``gcsbridge bench collision``).
+  robot's spherized URDF welded at ``base_pose`` plus one welded body per obstacle, self-collision restricted
+  to the robot model's enabled link pairs (the same construction as ``gcsbridge bench collision``).
 * or pass your own pydrake checker (``drake_checker=``), e.g. one built from a full Drake model.
 
-:class:`DrakeInflator` implements :class:`~gcsbridge.iris.base.RegionInflator` and is picklable: the Drake objects
-are rebuilt lazily in every process.
+:class:`DrakeInflator` implements :class:`~gcsbridge.iris.base.RegionInflator` and is picklable: the Drake
+objects are rebuilt lazily in every process.
 """
 
 from __future__ import annotations
 
 import importlib.util
 import time
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..errors import InCollisionError, InvalidInputError
@@ -27,6 +29,9 @@ from ..sets import HPolyhedron
 from ..typing import RngLike, as_config, as_rng
 from .base import InflationResult
 from .zo import IrisZoOptions
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..collision.base import CollisionChecker
 
 __all__ = ["drake_available", "build_drake_checker", "to_drake_iris_zo_options", "to_drake_iris_np2_options",
            "DrakeInflator"]
@@ -42,7 +47,8 @@ def _require_drake() -> None:
         raise ImportError("pydrake is not installed: `pip install drake` to use the Drake inflators")
 
 
-_INERTIAL = '<inertial><mass value="1"/><inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial>'
+_INERTIAL = ('<inertial><mass value="1"/><inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/>'
+             "</inertial>")
 
 
 def _rpy_from_rotation(R: np.ndarray) -> tuple[float, float, float]:
@@ -60,7 +66,8 @@ def _rpy_from_rotation(R: np.ndarray) -> tuple[float, float, float]:
 
 def _origin(xyz, R=None) -> str:
     rpy = (0.0, 0.0, 0.0) if R is None else _rpy_from_rotation(np.asarray(R, float))
-    return f'<origin xyz="{xyz[0]:.17g} {xyz[1]:.17g} {xyz[2]:.17g}" rpy="{rpy[0]:.17g} {rpy[1]:.17g} {rpy[2]:.17g}"/>'
+    return (f'<origin xyz="{xyz[0]:.17g} {xyz[1]:.17g} {xyz[2]:.17g}" '
+            f'rpy="{rpy[0]:.17g} {rpy[1]:.17g} {rpy[2]:.17g}"/>')
 
 
 def _point_world_urdfs(world) -> tuple[str, str]:
@@ -106,7 +113,8 @@ def _point_world_urdfs(world) -> tuple[str, str]:
             g = f'<box size="{2 * h[0]:.17g} {2 * h[1]:.17g} {2 * h[2]:.17g}"/>'
         else:
             raise InvalidInputError(
-                f"build_drake_checker: obstacle {j} is a {type(obs).__name__}; only Box and Ball convert to Drake"
+                f"build_drake_checker: obstacle {j} is a {type(obs).__name__}; only Box and Ball convert to "
+                "Drake"
             )
         geoms.append(f'<collision name="obs{j}">{_origin(c, R)}<geometry>{g}</geometry></collision>')
     obstacles = (
@@ -117,8 +125,9 @@ def _point_world_urdfs(world) -> tuple[str, str]:
     return robot, obstacles
 
 
-def build_drake_checker(checker, *, edge_step_size: float | None = None):
-    """A pydrake ``SceneGraphCollisionChecker`` with the same geometry as ``checker`` (see the module docstring).
+def build_drake_checker(checker: CollisionChecker, *, edge_step_size: float | None = None):
+    """A pydrake ``SceneGraphCollisionChecker`` with the same geometry as ``checker`` (see the module
+    docstring).
 
     Parameters
     ----------
@@ -147,7 +156,8 @@ def build_drake_checker(checker, *, edge_step_size: float | None = None):
         return _sphere_robot_drake_checker(checker, step)
     else:
         raise InvalidInputError(
-            f"build_drake_checker: cannot convert {type(checker).__name__} to Drake; pass drake_checker= instead"
+            f"build_drake_checker: cannot convert {type(checker).__name__} to Drake; pass drake_checker= "
+            "instead"
         )
     diagram = builder.Build()
     dchecker = SceneGraphCollisionChecker(
@@ -158,10 +168,10 @@ def build_drake_checker(checker, *, edge_step_size: float | None = None):
 
 
 def _sphere_robot_drake_checker(checker, step: float):
-    """Drake checker for a sphere-model robot checker (``SphereRobotChecker``): the robot's URDF primitives (its
-    spherized URDF) welded at ``base_pose``, one welded body per obstacle (cylinders as the checker models them),
-    self-collision only between the link pairs the robot model enables, and the checker's ignored
-    (obstacle, link) pairs filtered."""
+    """Drake checker for a sphere-model robot checker (``SphereRobotChecker``): the robot's URDF primitives
+    (its spherized URDF) welded at ``base_pose``, one welded body per obstacle (cylinders as the checker
+    models them), self-collision only between the link pairs the robot model enables, and the checker's
+    ignored (obstacle, link) pairs filtered."""
     from pydrake.geometry import Box, Capsule, Cylinder, Sphere
     from pydrake.math import RigidTransform, RotationMatrix
     from pydrake.multibody.plant import CoulombFriction
@@ -183,7 +193,8 @@ def _sphere_robot_drake_checker(checker, step: float):
     for k, o in enumerate(checker.obstacles):
         name = o.name or f"obstacle_{k}"
         body = plant.AddRigidBody(f"{name}_{k}", env, SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1))
-        plant.WeldFrames(plant.world_frame(), body.body_frame(), RigidTransform(RotationMatrix(o.rotation), o.center))
+        X_WB = RigidTransform(RotationMatrix(o.rotation), o.center)
+        plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WB)
         if o.type == "box" or (o.type == "cylinder" and cylinder_model == "box"):
             h = o.half_extents if o.type == "box" else np.array([o.radius, o.radius, o.length / 2])
             shape = Box(*(2 * np.asarray(h, float)))
@@ -208,7 +219,8 @@ def _sphere_robot_drake_checker(checker, step: float):
     for i, a in enumerate(with_geom):
         for b in with_geom[i + 1:]:
             if frozenset((a, b)) not in enabled:
-                dchecker.SetCollisionFilteredBetween(plant.GetBodyByName(a, inst), plant.GetBodyByName(b, inst), True)
+                body_a, body_b = plant.GetBodyByName(a, inst), plant.GetBodyByName(b, inst)
+                dchecker.SetCollisionFilteredBetween(body_a, body_b, True)
     for oname, link in getattr(checker, "ignored_obstacle_links", ()):
         for body in bodies.get(oname, []):
             dchecker.SetCollisionFilteredBetween(body, plant.GetBodyByName(link, inst), True)
@@ -218,9 +230,9 @@ def _sphere_robot_drake_checker(checker, step: float):
 def _fill_sampled(dst, o: IrisZoOptions, random_seed: int) -> None:
     for name in (
         "num_particles", "tau", "delta", "epsilon", "max_iterations", "max_iterations_separating_planes",
-        "max_separating_planes_per_iteration", "require_sample_point_is_contained", "configuration_space_margin",
-        "relax_margin", "termination_threshold", "relative_termination_threshold", "remove_all_collisions_possible",
-        "mixing_steps", "verbose",
+        "max_separating_planes_per_iteration", "require_sample_point_is_contained",
+        "configuration_space_margin", "relax_margin", "termination_threshold",
+        "relative_termination_threshold", "remove_all_collisions_possible", "mixing_steps", "verbose",
     ):
         setattr(dst, name, getattr(o, name))
     dst.random_seed = int(random_seed)
@@ -228,7 +240,8 @@ def _fill_sampled(dst, o: IrisZoOptions, random_seed: int) -> None:
 
 def to_drake_iris_zo_options(options: IrisZoOptions | None = None, *, random_seed: int = 1234,
                              parallelism: int | None = None):
-    """pydrake ``IrisZoOptions`` with the same values as our :class:`IrisZoOptions` (solver options excepted)."""
+    """pydrake ``IrisZoOptions`` with the same values as our :class:`IrisZoOptions` (solver options
+    excepted)."""
     _require_drake()
     from pydrake.planning import IrisZoOptions as DrakeIrisZoOptions
 
@@ -260,7 +273,8 @@ def to_drake_iris_np2_options(options: IrisZoOptions | None = None, *, random_se
 
 
 class DrakeInflator:
-    """:class:`~gcsbridge.iris.base.RegionInflator` calling Drake's ``IrisZo`` (``kind="iris_zo"``) or ``IrisNp2``.
+    """:class:`~gcsbridge.iris.base.RegionInflator` calling Drake's ``IrisZo`` (``kind="iris_zo"``) or
+    ``IrisNp2``.
 
     Parameters
     ----------
@@ -279,13 +293,16 @@ class DrakeInflator:
     The ``certificate`` of the result is None (Drake reports none).
     """
 
-    def __init__(self, kind: str = "iris_zo", checker=None, *, drake_checker=None,
+    def __init__(self, kind: str = "iris_zo", checker: CollisionChecker | None = None, *,
+                 drake_checker=None,
                  options: IrisZoOptions | None = None, parallelism: int | None = None,
                  edge_step_size: float | None = None) -> None:
         if kind not in ("iris_zo", "iris_np2"):
             raise InvalidInputError(f"DrakeInflator: kind must be 'iris_zo' or 'iris_np2', got {kind!r}")
         if checker is None and drake_checker is None:
-            raise InvalidInputError("DrakeInflator: give checker= (ours, converted) or drake_checker= (pydrake)")
+            raise InvalidInputError(
+                "DrakeInflator: give checker= (ours, converted) or drake_checker= (pydrake)"
+            )
         _require_drake()
         self.kind = kind
         self.name = "drake_" + kind
@@ -298,7 +315,9 @@ class DrakeInflator:
     def __getstate__(self):
         state = dict(self.__dict__)
         if self.checker is None:
-            raise TypeError("DrakeInflator built from a pydrake checker cannot be pickled; pass checker= instead")
+            raise TypeError(
+                "DrakeInflator built from a pydrake checker cannot be pickled; pass checker= instead"
+            )
         state["_drake_checker"] = None
         return state
 
@@ -317,7 +336,9 @@ class DrakeInflator:
         seed = as_config(seed, dim=domain.ambient_dimension, name="seed")
         dc = self.drake_checker
         if not dc.CheckConfigCollisionFree(seed):
-            raise InCollisionError(f"DrakeInflator: the seed {seed.tolist()} is in collision (Drake's checker)")
+            raise InCollisionError(
+                f"DrakeInflator: the seed {seed.tolist()} is in collision (Drake's checker)"
+            )
         random_seed = int(as_rng(rng).integers(0, 2**31 - 1))
         E0 = DHyperellipsoid.MakeHypersphere(self.options.starting_ellipsoid_radius, seed)
         D = DHPolyhedron(np.asarray(domain.A), np.asarray(domain.b))
@@ -325,12 +346,14 @@ class DrakeInflator:
         if self.kind == "iris_zo":
             from pydrake.planning import IrisZo
 
-            opts = to_drake_iris_zo_options(self.options, random_seed=random_seed, parallelism=self.parallelism)
+            opts = to_drake_iris_zo_options(self.options, random_seed=random_seed,
+                                            parallelism=self.parallelism)
             P = IrisZo(dc, E0, D, opts)
         else:
             from pydrake.planning import IrisNp2
 
-            opts = to_drake_iris_np2_options(self.options, random_seed=random_seed, parallelism=self.parallelism)
+            opts = to_drake_iris_np2_options(self.options, random_seed=random_seed,
+                                             parallelism=self.parallelism)
             P = IrisNp2(dc, E0, D, opts)
         seconds = time.perf_counter() - t0
         return InflationResult(region=HPolyhedron(P.A(), P.b()), seed=seed, certificate=None, num_checks=0,
