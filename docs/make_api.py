@@ -54,9 +54,9 @@ def signature(obj) -> str:
 
 def render() -> str:
     out = ["# API reference", "",
-           "Generated from the docstrings by `python docs/make_api.py`; the numpydoc docstrings themselves (with "
-           "units, paper symbols and the Algorithm line / Equation each step implements) are the full reference: "
-           "`help(gcsbridge.bridging.outer_loop)`.", ""]
+           "Generated from the docstrings by `python docs/make_api.py`; the numpydoc docstrings themselves "
+           "(with units, paper symbols and the Algorithm line / Equation each step implements) are the full "
+           "reference: `help(gcsbridge.bridging.outer_loop)`.", ""]
     checks = []
     for name, title in MODULES:
         try:
@@ -64,7 +64,8 @@ def render() -> str:
         except ImportError:
             continue
         names = getattr(mod, "__all__", None) or []
-        out += [f"## `{name}` — {title}", "", first_line(mod), "", "| name | kind | summary |", "|---|---|---|"]
+        out += [f"## `{name}` — {title}", "", first_line(mod), "", "| name | kind | summary |",
+                "|---|---|---|"]
         for n in names:
             obj = getattr(mod, n, None)
             if obj is None:

@@ -1,12 +1,13 @@
 """GCS-Bridging (Algorithm 1) worked example on a 2-D toy, with one figure per step.
 
-A point robot lives in ``[0, 10] x [0, 6]`` among five boxes. The initial map is five small collision-free squares
-around five seeds; none overlap, so the map has five components. GCS-Bridging (strategy ``"rrtc"``, exact convex
-IRIS as the region generator) ranks the cross-component pairs by distance, bridges the witness points with
-LocalRRTC and inflates regions along each bridge in binary midpoint order until the pair connects, committing only
-the regions on the shortest overlap chain. The figures:
+A point robot lives in ``[0, 10] x [0, 6]`` among five boxes. The initial map is five small collision-free
+squares around five seeds; none overlap, so the map has five components. GCS-Bridging (strategy ``"rrtc"``,
+exact convex IRIS as the region generator) ranks the cross-component pairs by distance, bridges the witness
+points with LocalRRTC and inflates regions along each bridge in binary midpoint order until the pair connects,
+committing only the regions on the shortest overlap chain. The figures:
 
-1. ``bridging_2d_1_components.png`` — the initial regions coloured by connected component (Algorithm 1, lines 3–4);
+1. ``bridging_2d_1_components.png`` — the initial regions coloured by connected component (Algorithm 1,
+   lines 3–4);
 2. ``bridging_2d_2_ranked_pairs.png`` — the closest cross-component pairs and their witness points (line 8);
 3. ``bridging_2d_3_bridge.png`` — the first bridge path ``P`` (line 10, Algorithm 2);
 4. ``bridging_2d_4_binary_inflation.png`` — the binary inflation order on ``P``, the staged regions (dashed:
@@ -55,7 +56,8 @@ def run(rng: int = 0):
     """Run GCS-Bridging on the toy; returns ``(world, seeds, regions, result, events)``."""
     world, seeds, regions = build_problem()
     inflator = ConvexObstacleIris.from_checker(world, ConvexIrisOptions(max_iterations=3))
-    # small RRT budgets: a failed RRT-Connect run in a too-small local box B(rho) ends quickly and the margin doubles
+    # small RRT budgets: a failed RRT-Connect run in a too-small local box B(rho) ends quickly and the
+    # margin doubles
     options = GcsBridgingOptions(
         local_rrtc=LocalRRTCOptions(n_maxiter=5, n_restart=1, rrt=RRTConnectOptions(max_iterations=300)),
         binary_inflation=BinaryInflationOptions(batch_size=4, max_step=0.5),
@@ -107,7 +109,8 @@ def draw(out_dir: str | Path, run_output) -> list[Path]:
         paths.append(p)
 
     # 1. initial components
-    fig, ax = axes(f"1. initial map: {len(regions)} regions, {initial.num_components} components (Alg. 1, l. 3-4)")
+    fig, ax = axes(f"1. initial map: {len(regions)} regions, {initial.num_components} components (Alg. 1, l. "
+                   "3-4)")
     plot_regions(initial, ax)
     ax.plot(*seeds.T, "k+", ms=8)
     save(fig, "bridging_2d_1_components.png")

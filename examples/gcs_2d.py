@@ -1,6 +1,7 @@
 """GCS trajectory optimization on Drake's SimpleEnv2D: plan from (0.2, 0.2) to (4.8, 4.8) and plot.
 
-Run ``python examples/gcs_2d.py [out_dir]``; writes ``gcs_2d.png`` (regions, control points, trajectory) there.
+Run ``python examples/gcs_2d.py [out_dir]``; writes ``gcs_2d.png`` (regions, control points, trajectory)
+there.
 """
 
 from __future__ import annotations
@@ -26,9 +27,9 @@ def main(out_dir: str | Path = ".") -> Path:
     res = solve_gcs_trajopt(regions, q_s, q_g, options=opts, rng=0)
     if not res.success:
         raise RuntimeError(f"GCS failed: {res.status.name} {res.message}")
-    print(f"{res.status.name}: cost {res.cost:.4f} (relaxation {res.relaxation_cost:.4f}, gap {res.gap:.2%}), "
-          f"regions {res.region_path}, T = {res.trajectory.duration:.2f} s, "
-          f"build {res.build_seconds:.3f} s, solve {res.solve_seconds:.3f} s")
+    print(f"{res.status.name}: cost {res.cost:.4f} (relaxation {res.relaxation_cost:.4f}, gap "
+          f"{res.gap:.2%}), regions {res.region_path}, T = {res.trajectory.duration:.2f} s, build "
+          f"{res.build_seconds:.3f} s, solve {res.solve_seconds:.3f} s")
 
     fig, ax = plt.subplots(figsize=(6, 6))
     for i, R in enumerate(regions):

@@ -1,4 +1,5 @@
-"""IRIS-ZO on Drake's 2-D "cross" C-space: draw the region, its separating planes and the last round's particles.
+"""IRIS-ZO on Drake's 2-D "cross" C-space: draw the region, its separating planes and the last round's
+particles.
 
 Run ``python examples/iris_zo_2d.py [OUT_DIR]``; writes ``OUT_DIR/iris_zo_2d.png`` (default ``examples_out``).
 """
@@ -50,8 +51,8 @@ def main(out_dir: str = "examples_out", seed=(-1.8, 0.0), rng: int = 0) -> str:
     fig, ax = plt.subplots(figsize=(6, 6))
     for cx in (-1.0, 1.0):  # the four unit boxes and their 0.1 C-space inflation
         for cy in (-1.0, 1.0):
-            ax.add_patch(FancyBboxPatch((cx - 0.5, cy - 0.5), 1.0, 1.0, boxstyle="round,pad=0.1", color="0.85",
-                                        zorder=0))
+            ax.add_patch(FancyBboxPatch((cx - 0.5, cy - 0.5), 1.0, 1.0, boxstyle="round,pad=0.1",
+                                        color="0.85", zorder=0))
             ax.add_patch(Rectangle((cx - 0.5, cy - 0.5), 1.0, 1.0, color="0.55", zorder=1))
     ax.add_patch(Polygon(polygon_vertices(res.region), closed=True, fc="tab:blue", alpha=0.3, ec="tab:blue",
                          lw=2, zorder=2, label=f"region ({res.region.num_faces} faces)"))
@@ -61,7 +62,8 @@ def main(out_dir: str = "examples_out", seed=(-1.8, 0.0), rng: int = 0) -> str:
         p0 = a * beta
         d = np.array([-a[1], a[0]])
         ax.plot(p0[0] + t * d[0], p0[1] + t * d[1], "--", color="tab:red", lw=1, zorder=3)
-    # particles of a first round (samples of the domain, as IRIS-ZO draws them): free (black) / colliding (red)
+    # particles of a first round (samples of the domain, as IRIS-ZO draws them): free (black) /
+    # colliding (red)
     S = hit_and_run_samples(domain, 800, rng=np.random.default_rng(rng + 1))
     free = checker.are_free(S)
     ax.scatter(*S[free].T, s=3, color="k", alpha=0.5, zorder=4, label="particles (free)")
@@ -69,8 +71,8 @@ def main(out_dir: str = "examples_out", seed=(-1.8, 0.0), rng: int = 0) -> str:
     E = res.ellipsoid
     w, V = np.linalg.eigh(E.metric)
     ang = np.degrees(np.arctan2(V[1, 0], V[0, 0]))
-    ax.add_patch(Ellipse(E.center, 2 / np.sqrt(w[0]), 2 / np.sqrt(w[1]), angle=ang, fill=False, ec="tab:green",
-                         lw=2, zorder=5, label="MVE"))
+    ax.add_patch(Ellipse(E.center, 2 / np.sqrt(w[0]), 2 / np.sqrt(w[1]), angle=ang, fill=False,
+                         ec="tab:green", lw=2, zorder=5, label="MVE"))
     ax.add_patch(Circle(q, 0.04, color="tab:orange", zorder=6, label="seed"))
     ax.set_xlim(-2, 2)
     ax.set_ylim(-2, 2)

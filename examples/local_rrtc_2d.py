@@ -1,9 +1,9 @@
 """LocalRRTC (Algorithm 2) on a 2-D toy: the local boxes B(2^k rho) of Eq. (8) and both RRT-Connect trees.
 
-Two box regions sit on either side of a wall with a gap at the top. The witness points are too close for the first
-box B_0 to reach the gap, so LocalRRTC doubles the margin (Algorithm 2, line 7) until RRT-Connect finds a path.
-The figure shows the obstacles, the regions with their seeds and witness points, every box tried (dashed), the two
-trees of the successful run and the returned, densely checked path.
+Two box regions sit on either side of a wall with a gap at the top. The witness points are too close for the
+first box B_0 to reach the gap, so LocalRRTC doubles the margin (Algorithm 2, line 7) until RRT-Connect finds
+a path. The figure shows the obstacles, the regions with their seeds and witness points, every box tried
+(dashed), the two trees of the successful run and the returned, densely checked path.
 
 Run ``python examples/local_rrtc_2d.py [out_dir]``; writes ``local_rrtc_2d.png``.
 """
@@ -72,7 +72,8 @@ def main(out_dir: str | Path = ".", *, rng: int = 0, show: bool = False) -> Path
     ax.set_xlim(checker.lower[0], checker.upper[0])
     ax.set_ylim(checker.lower[1], checker.upper[1])
     ax.set_aspect("equal")
-    ax.set_title(f"LocalRRTC: {res.status.name}, level k={res.stats.margin_level}, restart r={res.stats.restart}")
+    ax.set_title(f"LocalRRTC: {res.status.name}, level k={res.stats.margin_level}, restart "
+                 f"r={res.stats.restart}")
     ax.legend(loc="lower left", fontsize=8)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -2,20 +2,20 @@
 
 For each scene family and each shipped problem (in order) until ``trials`` usable trials are found:
 
-1. build the initial map with :func:`gcsbridge.bridging.initial_map.build_initial_map` — IRIS-ZO regions at the
-   start, the goal and ``num_random_seeds`` random collision-free seeds;
-2. if start and goal are already connected, count the trial as an initialization failure and exclude it (as the
-   paper's Table II does);
-3. otherwise run the three strategies (``direct_line``, ``rrtc``, ``hybrid``) on the identical initial map with the
-   identical random stream, stopping as soon as start and goal are connected (the paper's success criterion), and
-   record success, regions added, ``[O, R, I]`` and the ``R + I + C`` time split.
+1. build the initial map with :func:`gcsbridge.bridging.initial_map.build_initial_map` — IRIS-ZO regions at
+   the start, the goal and ``num_random_seeds`` random collision-free seeds;
+2. if start and goal are already connected, count the trial as an initialization failure and exclude it (as
+   the paper's Table II does);
+3. otherwise run the three strategies (``direct_line``, ``rrtc``, ``hybrid``) on the identical initial map
+   with the identical random stream, stopping as soon as start and goal are connected (the paper's success
+   criterion), and record success, regions added, ``[O, R, I]`` and the ``R + I + C`` time split.
 
-IRIS-ZO runs with modest options (one outer iteration, few particles) so that a full run over the seven families
-takes minutes on two cores; the regions are then smaller and less certain than with Drake's defaults.
+IRIS-ZO runs with modest options (one outer iteration, few particles) so that a full run over the seven
+families takes minutes on two cores; the regions are then smaller and less certain than with Drake's defaults.
 
 Run ``python examples/panda_bridging_mbm.py OUT_DIR [--full]``; writes ``panda_bridging_mbm.json`` and
-``panda_bridging_mbm.md`` (and ``panda_bridging_mbm.png``). ``main()`` without ``full`` is a quick smoke run (one
-family, one trial, DirectLine only).
+``panda_bridging_mbm.md`` (and ``panda_bridging_mbm.png``). ``main()`` without ``full`` is a quick smoke run
+(one family, one trial, DirectLine only).
 """
 
 from __future__ import annotations
@@ -34,11 +34,12 @@ from gcsbridge.rrt import RRTConnectOptions
 from gcsbridge.scenes.generators import make_checker
 from gcsbridge.scenes.mbm import load_mbm_problems, mbm_scene_names
 
-MODEST_IRIS_ZO = IrisZoOptions(max_iterations=1, num_particles=200, epsilon=0.05, max_iterations_separating_planes=8,
-                               mixing_steps=20, relax_margin=True)
-"""IRIS-ZO options of this run: one outer iteration, 200 particles, epsilon 0.05, 8 inner rounds (about 1–2 s per
-region on one core; the regions pass IRIS-ZO's statistical test). ``relax_margin=True`` (Drake's option) because
-bridge-path points and random seeds may lie closer than ``configuration_space_margin`` to an obstacle."""
+MODEST_IRIS_ZO = IrisZoOptions(max_iterations=1, num_particles=200, epsilon=0.05,
+                               max_iterations_separating_planes=8, mixing_steps=20, relax_margin=True)
+"""IRIS-ZO options of this run: one outer iteration, 200 particles, epsilon 0.05, 8 inner rounds (about 1–2 s
+per region on one core; the regions pass IRIS-ZO's statistical test). ``relax_margin=True`` (Drake's option)
+because bridge-path points and random seeds may lie closer than ``configuration_space_margin`` to an
+obstacle."""
 
 BRIDGING = GcsBridgingOptions(
     local_rrtc=LocalRRTCOptions(n_maxiter=3, n_restart=2, witness_step=0.02, max_witness_repairs=50,
@@ -46,8 +47,9 @@ BRIDGING = GcsBridgingOptions(
     stop_when_start_goal_connected=True,
     max_time=120.0,
 )
-"""Stop when start and goal connect; at most 120 s per strategy and trial (checked between pairs). Witness points
-of sampled regions may sit in collision, so the Eq. (6) repair may retract them up to 1 rad towards the seed."""
+"""Stop when start and goal connect; at most 120 s per strategy and trial (checked between pairs). Witness
+points of sampled regions may sit in collision, so the Eq. (6) repair may retract them up to 1 rad towards the
+seed."""
 
 
 def run_trial(problem, strategies, *, num_random_seeds: int, rng: int, executor="serial") -> dict:
@@ -57,15 +59,16 @@ def run_trial(problem, strategies, *, num_random_seeds: int, rng: int, executor=
     start, goal = np.asarray(problem.start, float), np.asarray(problem.goals[0], float)
     init = build_initial_map(checker, start, goal, inflator, num_random_seeds=num_random_seeds, rng=rng,
                              executor=executor)
-    rec = {"problem": problem.name, "n_regions_init": init.num_regions, "n_components_init": init.num_components,
+    rec = {"problem": problem.name, "n_regions_init": init.num_regions,
+           "n_components_init": init.num_components,
            "seconds_initial_map": init.seconds}
     if init.start_goal_connected:
         rec["skipped"] = "already_connected"
         return rec
     rec["results"] = {}
     for strategy in strategies:
-        res = gcs_bridging(init.graph, checker, inflator, strategy=strategy, options=BRIDGING, executor=executor,
-                           rng=rng + 1, start=start, goal=goal)
+        res = gcs_bridging(init.graph, checker, inflator, strategy=strategy, options=BRIDGING,
+                           executor=executor, rng=rng + 1, start=start, goal=goal)
         rec["results"][strategy] = {
             "status": res.status.value, "success": bool(res.success), "delta_regions": res.num_added,
             "n_components_final": res.num_components_after, "iterations_ORI": res.iterations.as_list(),
@@ -99,14 +102,15 @@ def summarize(records: list[dict], strategies) -> str:
             t = np.median([x["seconds"] for x in rs])
             ori = np.sum([x["iterations_ORI"] for x in rs], axis=0).tolist()
             ric = np.sum([x["seconds_RIC"] for x in rs], axis=0)
-            lines.append(f"| {scene} | {s} | {nr:.1f} | {nv:.1f} | {dn:.2f} | {succ}/{len(rs)} (skipped {skipped}) "
-                         f"| {t:.1f} | {ori} | {ric[0]:.1f}+{ric[1]:.1f}+{ric[2]:.1f} |")
+            lines.append(f"| {scene} | {s} | {nr:.1f} | {nv:.1f} | {dn:.2f} | {succ}/{len(rs)} (skipped "
+                         f"{skipped}) | {t:.1f} | {ori} | {ric[0]:.1f}+{ric[1]:.1f}+{ric[2]:.1f} |")
     return "\n".join(lines) + "\n"
 
 
-def main(out_dir: str | Path = ".", *, full: bool = False, scenes=None, trials: int = 1, num_random_seeds: int = 8,
-         strategies=None, rng: int = 0, executor="serial") -> Path:
-    """Run the protocol and write the JSON records, a Markdown summary and a bar chart; returns the JSON path."""
+def main(out_dir: str | Path = ".", *, full: bool = False, scenes=None, trials: int = 1,
+         num_random_seeds: int = 8, strategies=None, rng: int = 0, executor="serial") -> Path:
+    """Run the protocol and write the JSON records, a Markdown summary and a bar chart; returns the JSON
+    path."""
     import matplotlib
 
     matplotlib.use("Agg")

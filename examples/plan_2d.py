@@ -1,8 +1,9 @@
 """The one-call facade: ``gcsbridge.api.plan`` on a 2-D door world, and a figure of the result.
 
-A point robot in ``[0, 4] x [0, 2]`` with a wall at ``x = 2`` and a door ``0.85 <= y <= 1.15``. ``plan`` inflates
-regions at start and goal (exact convex IRIS), finds them disconnected, bridges them with GCS-Bridging (hybrid
-strategy: the straight line through the door succeeds) and solves the GCS trajectory (cost ``L + T``).
+A point robot in ``[0, 4] x [0, 2]`` with a wall at ``x = 2`` and a door ``0.85 <= y <= 1.15``. ``plan``
+inflates regions at start and goal (exact convex IRIS), finds them disconnected, bridges them with
+GCS-Bridging (hybrid strategy: the straight line through the door succeeds) and solves the GCS trajectory
+(cost ``L + T``).
 
 Run ``python examples/plan_2d.py [OUT_DIR]``; writes ``plan_2d.png``.
 """
@@ -30,8 +31,9 @@ def main(out_dir: str | Path = ".", *, rng: int = 0) -> Path:
     res = plan(checker=world, start=start, goal=goal, inflator="convex", strategy="hybrid", rng=rng,
                bridging_options=GcsBridgingOptions(stop_when_start_goal_connected=True,
                                                    binary_inflation=BinaryInflationOptions(batch_size=2)))
-    print(f"{res.status.value}: {res.num_regions_initial} regions in {res.num_components_initial} components, "
-          f"+{res.num_added} by bridging; cost L + T = {res.cost:.3f}; {res.seconds['total']:.1f} s")
+    print(f"{res.status.value}: {res.num_regions_initial} regions in {res.num_components_initial} "
+          f"components, +{res.num_added} by bridging; cost L + T = {res.cost:.3f}; "
+          f"{res.seconds['total']:.1f} s")
     fig = Figure(figsize=(6, 3.2))
     ax = fig.add_subplot()
     plot_obstacles(world.obstacle_polytopes(), ax)
@@ -39,7 +41,8 @@ def main(out_dir: str | Path = ".", *, rng: int = 0) -> Path:
     plot_regions(res.graph, ax, highlight=added)
     if res.trajectory is not None:
         plot_trajectory(res.trajectory, ax)
-    ax.set_title(f"plan(): {res.status.value}, +{res.num_added} region(s), L + T = {res.cost:.2f}", fontsize=9)
+    ax.set_title(f"plan(): {res.status.value}, +{res.num_added} region(s), L + T = {res.cost:.2f}",
+                 fontsize=9)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "plan_2d.png"

@@ -1,16 +1,16 @@
 """``gcsbridge demo``: the main demo — GCS-Bridging end to end, with pictures.
 
-``gcsbridge demo`` runs the embedded 2-D scenario of :func:`gcsbridge.demo_bridging.run_demo_2d`: an initial map
-of exact convex-IRIS regions that is disconnected (start and goal in different components), GCS-Bridging (hybrid
-strategy), and the GCS trajectory; it prints a short summary (regions, components before and after, the bridge
-log, the trajectory cost) and writes five PNGs to ``--out``: regions coloured by component, witness pairs, bridge
-paths, binary-inflation order, final trajectory. ``gcsbridge demo --robot panda --scene cage`` does the same for the
-7-DoF Panda in a MotionBenchMaker scene and writes a self-contained HTML animation (``--check-html`` then loads it
-in headless Chromium and reports console errors).
+``gcsbridge demo`` runs the embedded 2-D scenario of :func:`gcsbridge.demo_bridging.run_demo_2d`: an initial
+map of exact convex-IRIS regions that is disconnected (start and goal in different components), GCS-Bridging
+(hybrid strategy), and the GCS trajectory; it prints a short summary (regions, components before and after,
+the bridge log, the trajectory cost) and writes five PNGs to ``--out``: regions coloured by component, witness
+pairs, bridge paths, binary-inflation order, final trajectory. ``gcsbridge demo --robot panda --scene cage``
+does the same for the 7-DoF Panda in a MotionBenchMaker scene and writes a self-contained HTML animation
+(``--check-html`` then loads it in headless Chromium and reports console errors).
 
-Stage 1 (foundation, :func:`foundation_stage`, ``--stage foundation``): a 2-D set of convex regions, its overlap
-graph (Eq. 4; Algorithm 1 lines 3–4), the connected components, and the ranked cross-component witness pairs
-(Algorithm 1 line 8), printed and drawn to ``<out>/foundation.png``.
+Stage 1 (foundation, :func:`foundation_stage`, ``--stage foundation``): a 2-D set of convex regions, its
+overlap graph (Eq. 4; Algorithm 1 lines 3–4), the connected components, and the ranked cross-component witness
+pairs (Algorithm 1 line 8), printed and drawn to ``<out>/foundation.png``.
 """
 
 from __future__ import annotations
@@ -26,7 +26,8 @@ from .graph import CandidatePair, RegionGraph
 from .overlap import intersection_chebyshev_radius
 from .sets import HPolyhedron
 
-__all__ = ["add_arguments", "prepare_args", "run", "demo_regions", "foundation_stage", "FoundationStage", "draw_foundation"]
+__all__ = ["add_arguments", "prepare_args", "run", "demo_regions", "foundation_stage",
+           "FoundationStage", "draw_foundation"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -46,10 +47,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def prepare_args(args: argparse.Namespace) -> None:
-    """Check the demo's arguments before anything runs (called by ``gcsbridge demo``; raises InvalidInputError).
+    """Check the demo's arguments before anything runs (called by ``gcsbridge demo``; raises
+    InvalidInputError).
 
-    ``--scene`` must name a MotionBenchMaker family when ``--robot`` is given; ``--out`` is checked for writing
-    (by :func:`gcsbridge.cli.validate_args`) unless nothing is written (``--no-figures`` without ``--robot``).
+    ``--scene`` must name a MotionBenchMaker family when ``--robot`` is given; ``--out`` is checked for
+    writing (by :func:`gcsbridge.cli.validate_args`) unless nothing is written (``--no-figures`` without
+    ``--robot``).
     """
     from .errors import InvalidInputError
 
@@ -57,8 +60,8 @@ def prepare_args(args: argparse.Namespace) -> None:
         from .scenes.mbm import mbm_scene_names
 
         if args.scene not in mbm_scene_names():
-            raise InvalidInputError(f"argument --scene: unknown MotionBenchMaker scene {args.scene!r}; choose from "
-                                    f"{', '.join(mbm_scene_names())}")
+            raise InvalidInputError(f"argument --scene: unknown MotionBenchMaker scene {args.scene!r}; "
+                                    f"choose from {', '.join(mbm_scene_names())}")
     elif args.check_html:
         raise InvalidInputError("argument --check-html: only for the robot demo (--robot panda)")
     args.writes_output = not (args.no_figures and args.robot is None)
@@ -67,8 +70,8 @@ def prepare_args(args: argparse.Namespace) -> None:
 def demo_regions() -> tuple[list[HPolyhedron], list[np.ndarray]]:
     """Seven convex regions in ``[0, 10]^2`` forming three components, and the seeds they were "grown" from.
 
-    Components: {0, 1, 2} (two boxes and a triangle, the triangle touching box 1 at a vertex), {3, 4} (a slanted
-    quadrilateral and a box) and {5, 6} (a hexagon and a box sharing a face).
+    Components: {0, 1, 2} (two boxes and a triangle, the triangle touching box 1 at a vertex), {3, 4} (a
+    slanted quadrilateral and a box) and {5, 6} (a hexagon and a box sharing a face).
     """
     regions = [
         HPolyhedron.from_box([0.5, 0.5], [3.0, 3.0]),
@@ -95,8 +98,8 @@ class FoundationStage:
     seconds: float
 
     def __repr__(self) -> str:
-        return (f"FoundationStage(graph={self.graph!r}, ranked pairs={len(self.ranked)}, edges={len(self.edge_radii)}, "
-                f"{self.seconds:.2g} s)")
+        return (f"FoundationStage(graph={self.graph!r}, ranked pairs={len(self.ranked)}, "
+                f"edges={len(self.edge_radii)}, {self.seconds:.2g} s)")
 
 
 def foundation_stage(
@@ -128,8 +131,8 @@ def foundation_stage(
         for i in G.ids():
             R = G.region(i)
             c, r = R.chebyshev_center()
-            print(f"  R{i}: {R.num_faces} faces, area {R.volume():.3f}, Chebyshev centre {np.round(c, 2).tolist()}, "
-                  f"radius {r:.3f}")
+            print(f"  R{i}: {R.num_faces} faces, area {R.volume():.3f}, Chebyshev centre "
+                  f"{np.round(c, 2).tolist()}, radius {r:.3f}")
         print(f"  overlap graph: {len(G.edges())} edges (touching counts):")
         for (i, j), r in radii.items():
             kind = "touch" if r <= 1e-9 else f"overlap, Chebyshev radius {r:.3f}"
@@ -192,7 +195,8 @@ def draw_foundation(stage: FoundationStage, path: Path) -> Path | None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """``gcsbridge demo``: run the chosen demo with a live progress line on stderr (unless ``--no-progress``)."""
+    """``gcsbridge demo``: run the chosen demo with a live progress line on stderr (unless
+    ``--no-progress``)."""
     from .progress import show_progress
 
     with show_progress("gcsbridge demo", enabled=not getattr(args, "no_progress", False)):

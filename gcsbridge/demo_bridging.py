@@ -1,15 +1,17 @@
 """The full GCS-Bridging demos behind ``gcsbridge demo``.
 
-- :func:`demo_world_2d` — the embedded 2-D scenario: three rooms joined by doors, a few obstacles, and six seeds
-  whose exact convex-IRIS regions form a *disconnected* initial map (4 components; start and goal apart).
-- :func:`run_demo_2d` — inflate the initial map, run GCS-Bridging (Algorithm 1, hybrid strategy: DirectLine then
-  LocalRRTC), solve the GCS trajectory (Eq. 5, cost L + T of Eq. 11), print a short summary and write five PNGs:
-  ``1_components.png`` (initial regions coloured by component), ``2_witness_pairs.png`` (ranked cross-component
-  witness pairs, Algorithm 1 line 8), ``3_bridge_paths.png`` (the committed bridge paths), ``4_binary_order.png``
-  (the binary-midpoint inflation order of each bridge, Algorithm 3 line 1, numbered, inflated points filled) and
-  ``5_trajectory.png`` (final map and trajectory).
-- :func:`run_demo_robot` — the same pipeline for a 7-DoF Panda in a MotionBenchMaker scene (``--robot panda
-  --scene cage``), writing a self-contained HTML animation of the arm's collision spheres along the trajectory.
+- :func:`demo_world_2d` — the embedded 2-D scenario: three rooms joined by doors, a few obstacles, and six
+  seeds whose exact convex-IRIS regions form a *disconnected* initial map (4 components; start and goal
+  apart).
+- :func:`run_demo_2d` — inflate the initial map, run GCS-Bridging (Algorithm 1, hybrid strategy: DirectLine
+  then LocalRRTC), solve the GCS trajectory (Eq. 5, cost L + T of Eq. 11), print a short summary and write
+  five PNGs: ``1_components.png`` (initial regions coloured by component), ``2_witness_pairs.png`` (ranked
+  cross-component witness pairs, Algorithm 1 line 8), ``3_bridge_paths.png`` (the committed bridge paths),
+  ``4_binary_order.png`` (the binary-midpoint inflation order of each bridge, Algorithm 3 line 1, numbered,
+  inflated points filled) and ``5_trajectory.png`` (final map and trajectory).
+- :func:`run_demo_robot` — the same pipeline for a 7-DoF Panda in a MotionBenchMaker scene
+  (``--robot panda --scene cage``), writing a self-contained HTML animation of the arm's collision spheres
+  along the trajectory.
 """
 
 from __future__ import annotations
@@ -38,14 +40,15 @@ class DemoWorld:
 
 
 def demo_world_2d() -> DemoWorld:
-    """Three rooms in ``[0, 10] x [0, 6]`` separated by walls at ``x = 4`` and ``x = 7.5`` with one door each, a
-    rotated box and a square in the rooms, and a triangle. A point robot; seeds: start ``(0.7, 0.7)``, goal
+    """Three rooms in ``[0, 10] x [0, 6]`` separated by walls at ``x = 4`` and ``x = 7.5`` with one door each,
+    a rotated box and a square in the rooms, and a triangle. A point robot; seeds: start ``(0.7, 0.7)``, goal
     ``(9.2, 5.3)``, then ``(1, 5)``, ``(5.6, 0.6)``, ``(5, 5.2)``, ``(9, 1)``."""
     from .collision.toys import Box, PointWorld
 
     boxes = [
-        Box.from_bounds([3.8, 0.0], [4.2, 2.4]), Box.from_bounds([3.8, 3.2], [4.2, 6.0]),  # wall 1, door y 2.4-3.2
-        Box.from_bounds([7.3, 0.0], [7.7, 3.8]), Box.from_bounds([7.3, 4.6], [7.7, 6.0]),  # wall 2, door y 3.8-4.6
+        # wall 1 with its door at y in [2.4, 3.2], wall 2 with its door at y in [3.8, 4.6]
+        Box.from_bounds([3.8, 0.0], [4.2, 2.4]), Box.from_bounds([3.8, 3.2], [4.2, 6.0]),
+        Box.from_bounds([7.3, 0.0], [7.7, 3.8]), Box.from_bounds([7.3, 4.6], [7.7, 6.0]),
         Box.from_angle([2.0, 3.0], [0.6, 0.3], 0.5), Box.from_angle([5.8, 2.0], [0.5, 0.5], 0.3),
     ]
     triangle = HPolyhedron.from_vertices(np.array([[5.6, 4.2], [6.5, 4.3], [6.0, 5.0]]))
@@ -57,7 +60,8 @@ def demo_world_2d() -> DemoWorld:
 
 @dataclasses.dataclass(frozen=True)
 class Demo2DResult:
-    """Everything the 2-D demo computed, and the figures it drew (``figures[name]`` is a matplotlib Figure)."""
+    """Everything the 2-D demo computed, and the figures it drew (``figures[name]`` is a matplotlib
+    Figure)."""
 
     world: DemoWorld
     initial_graph: Any
@@ -92,8 +96,10 @@ def run_demo_2d(out: str | Path | None = "gcsbridge-out", *, seed: int = 0, stra
 
     # Algorithm 1 with the hybrid strategy; batches of 2 inflations keep the demo fast on 2 cores (paper: 8)
     # RRT-Connect's wall-clock budget is lifted (iteration budgets only) so that the demo is deterministic
-    options = GcsBridgingOptions(binary_inflation=BinaryInflationOptions(batch_size=2, skip_covered_points=True),
-                                 local_rrtc=LocalRRTCOptions(rrt=RRTConnectOptions(max_seconds=3600.0)))
+    options = GcsBridgingOptions(
+        binary_inflation=BinaryInflationOptions(batch_size=2, skip_covered_points=True),
+        local_rrtc=LocalRRTCOptions(rrt=RRTConnectOptions(max_seconds=3600.0)),
+    )
     res = gcs_bridging(graph0, world.checker, inflator, strategy=strategy, options=options, executor="serial",
                        rng=rng_bridge, start=world.start, goal=world.goal)
 
@@ -102,7 +108,8 @@ def run_demo_2d(out: str | Path | None = "gcsbridge-out", *, seed: int = 0, stra
     index = {i: k for k, i in enumerate(ids)}
     tr = solve_gcs_trajopt([res.graph.region(i) for i in ids], world.start, world.goal,
                            edges=[(index[i], index[j]) for i, j in res.graph.edges()],
-                           options=GcsTrajoptOptions(order=3, velocity_lower=-1.0, velocity_upper=1.0), rng=rng_gcs)
+                           options=GcsTrajoptOptions(order=3, velocity_lower=-1.0, velocity_upper=1.0),
+                           rng=rng_gcs)
     t_gcs = time.perf_counter() - t0
     seconds = {"inflate": t_inflate, "bridge": res.times.total, "trajopt": t_gcs}
 
@@ -140,14 +147,15 @@ def print_summary(r: Demo2DResult) -> None:
         print(f"  pair (R{p.pair[0]}, R{p.pair[1]}) d={p.distance:.2f}: {p.method:11s} {p.outcome.value:16s} "
               f"added {added:10s} {p.seconds:.1f} s")
     if tr.trajectory is not None:
-        print(f"GCS trajectory: {tr.status.value}, cost L + T = {tr.cost:.3f} (relaxation {tr.relaxation_cost:.3f}), "
-              f"duration {tr.trajectory.duration:.2f} s, through {len(tr.region_path)} regions")
+        print(f"GCS trajectory: {tr.status.value}, cost L + T = {tr.cost:.3f} (relaxation "
+              f"{tr.relaxation_cost:.3f}), duration {tr.trajectory.duration:.2f} s, through "
+              f"{len(tr.region_path)} regions")
     else:
         print(f"GCS trajectory: {tr.status.value} ({tr.message})")
     for name, p in r.paths.items():
         print(f"wrote {p}")
-    print(f"total {r.seconds['total']:.1f} s (inflate {r.seconds['inflate']:.1f}, bridge {r.seconds['bridge']:.1f}, "
-          f"GCS {r.seconds['trajopt']:.1f})")
+    print(f"total {r.seconds['total']:.1f} s (inflate {r.seconds['inflate']:.1f}, bridge "
+          f"{r.seconds['bridge']:.1f}, GCS {r.seconds['trajopt']:.1f})")
 
 
 def draw_demo_2d(world: DemoWorld, graph0, ranked, res, tr) -> dict:
@@ -208,7 +216,8 @@ def draw_demo_2d(world: DemoWorld, graph0, ranked, res, tr) -> dict:
     for ax, p in zip(axes, inflated_pairs):
         bi = p.inflation
         plot_obstacles(world.obstacles, ax)
-        plot_regions(res.graph, ax, alpha=0.15, labels=False, colors={i: "lightsteelblue" for i in res.graph.ids()})
+        plot_regions(res.graph, ax, alpha=0.15, labels=False,
+                     colors={i: "lightsteelblue" for i in res.graph.ids()})
         plot_bridge(ax, path=bi.path, order=list(bi.order), seeds_inflated=list(bi.inflated_indices))
         P = np.asarray(bi.path)
         lo, hi = P.min(axis=0), P.max(axis=0)
@@ -234,14 +243,15 @@ def draw_demo_2d(world: DemoWorld, graph0, ranked, res, tr) -> dict:
     return figs
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the 7-DoF demo
-# ----------------------------------------------------------------------------------------------------------------
-def run_demo_robot(robot: str = "panda", scene: str = "cage", out: str | Path = "gcsbridge-out", *, seed: int = 0,
-                   num_random_seeds: int = 6, verbose: bool = True) -> dict:
+# ------------------------------------------------------------------------------------------------------------
+def run_demo_robot(robot: str = "panda", scene: str = "cage", out: str | Path = "gcsbridge-out", *,
+                   seed: int = 0, num_random_seeds: int = 6, verbose: bool = True) -> dict:
     """Panda in a MotionBenchMaker scene: initial map (IRIS-ZO at start, goal and random seeds), GCS-Bridging
-    (hybrid), GCS trajectory verified densely and repaired by ``plan`` (see ``docs/algorithms/repair.md``), and
-    ``<out>/<robot>_<scene>.html`` animating the arm's collision spheres along it (only a verified trajectory)."""
+    (hybrid), GCS trajectory verified densely and repaired by ``plan`` (see ``docs/algorithms/repair.md``),
+    and ``<out>/<robot>_<scene>.html`` animating the arm's collision spheres along it (only a verified
+    trajectory)."""
     from .api import plan
     from .bridging.initial_map import build_initial_map
     from .iris.registry import make_inflator
@@ -262,11 +272,11 @@ def run_demo_robot(robot: str = "panda", scene: str = "cage", out: str | Path = 
     g_map, g_plan = np.random.default_rng(seed).spawn(2)
     init = build_initial_map(checker, start, goal, inflator, num_random_seeds=num_random_seeds, rng=g_map)
     if verbose:
-        print(f"{robot} in {scene}: initial map {init.num_regions} regions, {init.num_components} components, "
-              f"start and goal {'connected' if init.start_goal_connected else 'disconnected'} "
+        print(f"{robot} in {scene}: initial map {init.num_regions} regions, {init.num_components} "
+              f"components, start and goal {'connected' if init.start_goal_connected else 'disconnected'} "
               f"({init.seconds:.1f} s)")
-    res = plan(checker=checker, start=start, goal=goal, regions=init.graph, inflator=inflator, strategy="hybrid",
-               rng=g_plan)
+    res = plan(checker=checker, start=start, goal=goal, regions=init.graph, inflator=inflator,
+               strategy="hybrid", rng=g_plan)
     out = Path(out)
     html_path = out / f"{robot}_{scene}.html"
     verified = res.success  # plan() verified the trajectory densely (and repaired it if it collided)
@@ -281,9 +291,11 @@ def run_demo_robot(robot: str = "panda", scene: str = "cage", out: str | Path = 
         if res.initial_verification is not None:
             print(f"GCS trajectory check: {res.initial_verification.summary()}")
         if res.repair is not None:
-            print(f"repair: {res.repair.status.value}; {res.repair.num_rounds} round(s), {len(res.repair.planes)} "
-                  f"cut planes, {len(res.repair.patches)} RRT-Connect patch(es); {res.repair.seconds:.1f} s")
-        print(f"plan: {res.status.value}; cost L + T = {res.cost:.3f}" + (f" ({res.message})" if res.message else ""))
+            print(f"repair: {res.repair.status.value}; {res.repair.num_rounds} round(s), "
+                  f"{len(res.repair.planes)} cut planes, {len(res.repair.patches)} RRT-Connect patch(es); "
+                  f"{res.repair.seconds:.1f} s")
+        print(f"plan: {res.status.value}; cost L + T = "
+              f"{res.cost:.3f}" + (f" ({res.message})" if res.message else ""))
         if res.verification is not None:
             print(f"returned trajectory: {res.verification.summary()}")
         print(f"wrote {html_path}" if verified else "no verified trajectory: no animation written")

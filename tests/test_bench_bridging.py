@@ -15,13 +15,13 @@ from gcsbridge.errors import InvalidInputError
 
 # a 2-D narrow passage: start and goal regions on either side of a wall, 2 random seeds; fast RRT budgets
 FAST = {"local_rrtc": {"n_maxiter": 3, "n_restart": 1, "rrt": {"max_iterations": 3000}}, "max_iterations": 3}
-ARGS = ["bench", "bridging", "--scene", "narrow_passage_2d", "--inflator", "convex", "--num-random-seeds", "2",
-        "--no-progress", "--no-figure"]
+ARGS = ["bench", "bridging", "--scene", "narrow_passage_2d", "--inflator", "convex", "--num-random-seeds",
+        "2", "--no-progress", "--no-figure"]
 
 
 def _sweep(out, trials, strategies, **kw):
-    return bench.run_bridging_sweep("narrow_passage_2d", trials=trials, strategies=strategies, seed=0, out=out,
-                                    inflator="convex", num_random_seeds=2, bridging_options=FAST,
+    return bench.run_bridging_sweep("narrow_passage_2d", trials=trials, strategies=strategies, seed=0,
+                                    out=out, inflator="convex", num_random_seeds=2, bridging_options=FAST,
                                     progress=False, figure=kw.pop("figure", False), **kw)
 
 
@@ -53,7 +53,8 @@ def test_all_strategies_paired_on_the_same_initial_map(tmp_path):
     again = _sweep(tmp_path / "again", 1, ["direct_line"])
     strip = lambda rs: sorted((r["trial"], r["n_regions_init"], r.get("delta_regions"), r.get("success"))  # noqa
                               for r in rs if r.get("strategy", "direct_line") == "direct_line")
-    assert strip(harness.read_results(again.markdown.parent / harness.RESULTS_NAME).records) == strip(sf.records)
+    again_records = harness.read_results(again.markdown.parent / harness.RESULTS_NAME).records
+    assert strip(again_records) == strip(sf.records)
 
 
 def test_interrupted_sweep_resumes(tmp_path, monkeypatch):
@@ -91,7 +92,8 @@ def test_cli_bad_input_and_config_mismatch(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "| point | narrow_passage_2d | DirectLine |" in text
     before = (out / harness.RESULTS_NAME).read_bytes()
-    assert main(ARGS + ["--trials", "1", "--strategies", "direct_line", "--seed", "1", "--out", str(out)]) == 2
+    assert main(ARGS + ["--trials", "1", "--strategies", "direct_line", "--seed", "1", "--out",
+                        str(out)]) == 2
     err = capsys.readouterr().err
     assert "another configuration" in err and "seed" in err
     # a corrupt line
@@ -122,8 +124,9 @@ def test_dask_local_cluster(tmp_path):
         files = _sweep(tmp_path, 2, ["direct_line"], executor=client.get_executor())
     recs = harness.read_results(tmp_path / harness.RESULTS_NAME).records
     assert sorted(r["trial"] for r in recs) == [0, 1]
-    # The reference runs serially in this (warm) thread, after whatever it solved before: the harness resets the
-    # per-thread solver caches at each trial, so trial t gives the same records wherever and after whatever it runs.
+    # The reference runs serially in this (warm) thread, after whatever it solved before: the harness resets
+    # the per-thread solver caches at each trial, so trial t gives the same records wherever and after
+    # whatever it runs.
     ref = _sweep(tmp_path / "serial", 2, ["direct_line"])
     strip = lambda rs: sorted((r["trial"], r["kind"], r["n_regions_init"], r.get("success")) for r in rs)  # noqa
     assert strip(recs) == strip(harness.read_results(ref.markdown.parent / harness.RESULTS_NAME).records)
@@ -131,9 +134,9 @@ def test_dask_local_cluster(tmp_path):
     json.dumps([r for r in recs])  # every record is plain JSON
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # protocol 2: the paper-calibrated seed count, dual-arm scenes, sessions
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("scene", ["cage", "box", "table_pick", "dual_iiwa", "dual_panda"])
 def test_seed_count_distribution_has_the_papers_moments(scene):
     """Sampling oracle: N_R = fixed + K has the paper's mean and std (binomial: std within 3 %)."""
@@ -179,7 +182,8 @@ def test_dual_arm_problems():
 
 
 def test_sequence_initial_map_and_legs_on_a_toy(tmp_path):
-    """A three-milestone sequence on the 2-D narrow passage: every milestone in a region; legs bridged in turn."""
+    """A three-milestone sequence on the 2-D narrow passage: every milestone in a region; legs bridged in
+    turn."""
     import numpy as np
 
     from gcsbridge.iris.registry import make_inflator

@@ -1,4 +1,5 @@
-"""The sweep runner: resumable JSON lines, config hash, corrupt files, executors (serial, process pool, Dask)."""
+"""The sweep runner: resumable JSON lines, config hash, corrupt files, executors (serial, process pool,
+Dask)."""
 
 from __future__ import annotations
 

@@ -28,8 +28,10 @@ from gcsbridge.errors import InvalidInputError
 
 
 def _write_synthetic(path):
-    """Scene 'cage', 11 trials: trials 9 and 10 skipped; 9 trials per strategy with seconds 1..9 (rrtc) or 10..90
-    (direct_line), ΔN_R 0..8, N_R^init = 10 + trial, N_V^init 2 or 4; rrtc succeeds on all, direct_line on 6."""
+    """Scene 'cage', 11 trials: trials 9 and 10 skipped; 9 trials per strategy with seconds 1..9 (rrtc) or
+    10..90 (direct_line), ΔN_R 0..8, N_R^init = 10 + trial, N_V^init 2 or 4; rrtc succeeds on all, direct_line
+    on
+    6."""
     lines = [{"kind": "header", "format": harness.FORMAT, "name": "bridging", "config": {"seed": 0},
               "config_hash": "x", "trial_fn": "t", "created": "now", "gcsbridge_version": "0"}]
     for t in range(9):
@@ -61,8 +63,8 @@ def test_known_quantiles(tmp_path):
     assert (dl.delta_regions.mean, dl.delta_regions.q1, dl.delta_regions.q3) == (4.0, 2.0, 6.0)
     md = to_markdown(rows)
     assert "| " + " | ".join(TABLE2_COLUMNS) + " |" in md
-    assert "| panda | cage | RRT-C | 14.00 ± 2.74 | 3.11 ± 1.05 | 4.00, [2.00, 6.00] | 9/9 | 5.00, [3.00, 7.00], 8.60 |" \
-        in md
+    assert ("| panda | cage | RRT-C | 14.00 ± 2.74 | 3.11 ± 1.05 | 4.00, [2.00, 6.00] | 9/9 "
+            "| 5.00, [3.00, 7.00], 8.60 |") in md
     assert "6/9" in md and "2 trial(s) skipped" in md
     parsed = list(csv.DictReader(io.StringIO(to_csv(rows))))
     assert tuple(parsed[0]) == CSV_FIELDS
@@ -117,11 +119,13 @@ def test_vs_paper_table_and_summarize_files(tmp_path):
     (tmp_path / "a" / "sessions.jsonl").write_text(json.dumps(
         {"command": "gcsbridge bench bridging --scene cage", "commit": "abc123", "started": "s", "ended": "e",
          "machine": {"host": "h", "cpus": 2, "loadavg": [1, 1, 1]}, "trials_run": 11}) + "\n")
-    rows = table2_rows(harness.read_results(tmp_path / "a" / "results.jsonl").records, ["rrtc", "direct_line"])
+    rows = table2_rows(harness.read_results(tmp_path / "a" / "results.jsonl").records,
+                       ["rrtc", "direct_line"])
     md = to_markdown_vs_paper(rows)
     # 9 evaluated + 2 skipped trials; the paper's cage numbers beside ours
     assert "| cage | RRT-C | 9 + 2 | 14.00 ± 2.74 vs " in md
-    assert f"{PAPER_INIT['cage'][0]:.2f} ± {PAPER_INIT['cage'][1]:.2f}" in md and "9/9 (100 %) vs 97/97 (100 %)" in md
+    assert f"{PAPER_INIT['cage'][0]:.2f} ± {PAPER_INIT['cage'][1]:.2f}" in md
+    assert "9/9 (100 %) vs 97/97 (100 %)" in md
     assert "6/9 (67 %) vs 77/97 (79 %)" in md
     # re-summarize from the folder, without rerunning: same rows, provenance listed
     files = summarize_files([tmp_path], tmp_path / "out", figure=False, strategies=["rrtc", "direct_line"])

@@ -1,4 +1,5 @@
-"""The main 2-D demo: its figures show what their captions say (the plotted artists are checked, not only files)."""
+"""The main 2-D demo: its figures show what their captions say (the plotted artists are checked, not only
+files)."""
 
 from __future__ import annotations
 
@@ -110,8 +111,9 @@ def test_trajectory_figure(demo):
     assert demo.world.checker.are_free(xy).all()
     traj = demo.trajopt.trajectory
     assert traj.verify(demo.world.checker, step=0.005) == 0.0
-    # exact certificate, independent of the checker: each Bezier piece lies in the convex hull of its control
-    # points, those lie in the piece's (convex-IRIS, exact) region, and that region meets no obstacle (scipy LP)
+    # exact certificate, independent of the checker: each Bezier piece lies in the convex hull of its
+    # control points, those lie in the piece's (convex-IRIS, exact) region, and that region meets no
+    # obstacle (scipy LP)
     ids = demo.bridging.graph.ids()
     regions = [demo.bridging.graph.region(i) for i in ids]
     obstacles = [_obstacle_polytope(O) for O in demo.world.checker.obstacles]

@@ -1,8 +1,9 @@
 """Every ```python block of docs/*.md and docs/algorithms/*.md runs.
 
-The blocks of one page run in order in one namespace (a page is a script told in pieces), in a temporary working
-directory, with matplotlib's Agg backend. A block fenced as ```python no-run is shown, not run (used sparingly, for
-commands that need a cluster or take minutes). Blocks in other languages (```bash, ```text) are not run.
+The blocks of one page run in order in one namespace (a page is a script told in pieces), in a temporary
+working directory, with matplotlib's Agg backend. A block fenced as ```python no-run is shown, not run (used
+sparingly, for commands that need a cluster or take minutes). Blocks in other languages (```bash, ```text) are
+not run.
 """
 
 from __future__ import annotations
@@ -29,7 +30,8 @@ def python_blocks(text: str) -> list[tuple[int, str]]:
 
 
 def test_block_parser():
-    text = "x\n```python\na = 1\n```\n```python no-run\nboom()\n```\n```bash\nls\n```\n```python\nb = a\n```\n"
+    text = ("x\n```python\na = 1\n```\n```python no-run\nboom()\n```\n```bash\nls\n```\n"
+            "```python\nb = a\n```\n")
     blocks = python_blocks(text)
     assert [code for _, code in blocks] == ["a = 1\n", "b = a\n"] and blocks[0][0] == 3
 
@@ -45,7 +47,8 @@ def test_page_code_blocks_run(page, tmp_path, monkeypatch):
         try:
             exec(compile(code, f"{page.relative_to(DOCS.parent)}:{line}", "exec"), ns)
         except Exception as exc:  # name the page and line of the failing block
-            raise AssertionError(f"{page.name}, block at line {line} failed: {type(exc).__name__}: {exc}") from exc
+            raise AssertionError(f"{page.name}, block at line {line} failed: {type(exc).__name__}: "
+                                 f"{exc}") from exc
     import matplotlib.pyplot as plt
 
     plt.close("all")

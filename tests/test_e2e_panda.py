@@ -1,20 +1,22 @@
-"""End to end on the 7-DoF Panda: ``plan`` on a shipped MotionBenchMaker problem, the trajectory re-checked densely.
+"""End to end on the 7-DoF Panda: ``plan`` on a shipped MotionBenchMaker problem, the trajectory re-checked
+densely.
 
 The planner checks collisions with :class:`~gcsbridge.collision.spheres.SphereRobotChecker`. The re-check here
 is independent of it:
 
 1. **A second sphere checker written in this file**: forward kinematics recomputed from the URDF as parsed by
-   ``yourdfpy`` (joint origins and axes, vectorised numpy; cross-checked against ``yourdfpy``'s own scene graph),
-   the robot's collision spheres read from the URDF, the obstacles read from the raw problem JSON (oriented boxes,
-   capsules as VAMP models cylinders), self-collision pairs = all pairs of links with geometry minus the SRDF's
-   ``disable_collisions``. Exact sphere/box and sphere/segment distances.
+   ``yourdfpy`` (joint origins and axes, vectorised numpy; cross-checked against ``yourdfpy``'s own scene
+   graph), the robot's collision spheres read from the URDF, the obstacles read from the raw problem JSON
+   (oriented boxes, capsules as VAMP models cylinders), self-collision pairs = all pairs of links with
+   geometry minus the SRDF's ``disable_collisions``. Exact sphere/box and sphere/segment distances.
 2. **python-fcl on the same spheres** (:class:`~gcsbridge.collision.fcl_checker.FclChecker`, another collision
    kernel).
-3. **python-fcl on the Panda's collision meshes**, reported (the planner's model is the sphere model, so the mesh
-   result is printed and recorded as a warning, not asserted).
+3. **python-fcl on the Panda's collision meshes**, reported (the planner's model is the sphere model, so the
+   mesh result is printed and recorded as a warning, not asserted).
 
-The trajectory is sampled here, from ``Trajectory.value`` on a time grid refined until consecutive configurations
-are at most ``STEP`` rad apart (checked), not with the trajectory's own ``verification_points``.
+The trajectory is sampled here, from ``Trajectory.value`` on a time grid refined until consecutive
+configurations are at most ``STEP`` rad apart (checked), not with the trajectory's own
+``verification_points``.
 """
 
 from __future__ import annotations
@@ -38,7 +40,8 @@ from gcsbridge.scenes.generators import make_checker  # noqa: E402
 from gcsbridge.scenes.mbm import load_mbm_problem  # noqa: E402
 
 STEP = 0.01  # rad between consecutive re-checked configurations (the planner's checker resolution is 0.05)
-PROBLEMS = [("table_pick", 0), ("box", 0)]  # box/0 exercises the repair path (SUCCESS_WITH_FALLBACK when written)
+PROBLEMS = [("table_pick", 0),
+            ("box", 0)]  # box/0 exercises the repair path (SUCCESS_WITH_FALLBACK when written)
 
 
 # ------------------------------------------------------------------------------------------ independent FK
@@ -66,7 +69,8 @@ class UrdfSpheres:
         centers, radii, links = [], [], []
         for link in robot.links:
             for c in link.collisions:
-                assert c.geometry.sphere is not None, f"{link.name}: only spheres expected in the spherized URDF"
+                msg = f"{link.name}: only spheres expected in the spherized URDF"
+                assert c.geometry.sphere is not None, msg
                 T = np.eye(4) if c.origin is None else np.asarray(c.origin, float)
                 centers.append(T[:3, 3])
                 radii.append(float(c.geometry.sphere.radius))
@@ -153,7 +157,8 @@ def raw_obstacles(family: str, index: int):
 
 
 def independent_collisions(model: UrdfSpheres, obstacles, Q) -> np.ndarray:
-    """bool (N,): configuration collides (robot sphere inside an obstacle, or an enabled self pair overlaps)."""
+    """bool (N,): configuration collides (robot sphere inside an obstacle, or an enabled self pair
+    overlaps)."""
     X = model.spheres(Q)
     r = model.radii
     hit = np.zeros(X.shape[0], dtype=bool)
@@ -173,7 +178,8 @@ def independent_collisions(model: UrdfSpheres, obstacles, Q) -> np.ndarray:
 
 
 def dense_samples(traj, step: float) -> np.ndarray:
-    """Configurations along ``traj`` from a uniform time grid, refined until consecutive ones are <= step apart."""
+    """Configurations along ``traj`` from a uniform time grid, refined until consecutive ones are <= step
+    apart."""
     n = 64
     while True:
         t = np.linspace(traj.start_time, traj.end_time, n)
@@ -192,7 +198,8 @@ def urdf_spheres():
 
 
 def test_independent_fk_matches_yourdfpy_and_finds_collisions(urdf_spheres):
-    """The re-check itself can fail: its FK agrees with yourdfpy's scene graph, and it flags known collisions."""
+    """The re-check itself can fail: its FK agrees with yourdfpy's scene graph, and it flags known
+    collisions."""
     robot = load_robot("panda")
     rng = np.random.default_rng(0)
     Q = rng.uniform(robot.lower, robot.upper, size=(5, 7))
@@ -244,8 +251,9 @@ def test_panda_plan_trajectory_is_collision_free(family, index, urdf_spheres):
     # (3) python-fcl on the collision meshes: reported, not asserted
     fcl_meshes = make_checker(sc, backend="fcl", geometry="meshes")
     mesh_hit = ~fcl_meshes.are_free(Qc)
-    msg = (f"{family}/{index} ({res.status.value}): {len(Qc)} configurations <= {STEP} rad apart; in collision: independent spheres "
-           f"{int(ours.sum())}, FCL spheres {int(fcl_hit.sum())}, FCL meshes {int(mesh_hit.sum())}")
+    msg = (f"{family}/{index} ({res.status.value}): {len(Qc)} configurations <= {STEP} rad apart; in "
+           f"collision: independent spheres {int(ours.sum())}, FCL spheres {int(fcl_hit.sum())}, FCL meshes "
+           f"{int(mesh_hit.sum())}")
     print(msg)
     warnings.warn(msg, UserWarning, stacklevel=1)
     assert not ours.any(), msg

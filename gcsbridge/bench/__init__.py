@@ -1,1 +1,2 @@
-"""Benchmarks and the experiment harness (``gcsbridge bench NAME``); run as commands, never inside the test suite."""
+"""Benchmarks and the experiment harness (``gcsbridge bench NAME``); run as commands, never inside the test
+suite."""

@@ -1,4 +1,5 @@
-"""``gcsbridge bench bridging``: the paper's Table II (Section IV.C) — reconnection strategies on randomized scenes.
+"""``gcsbridge bench bridging``: the paper's Table II (Section IV.C) — reconnection strategies on randomized
+scenes.
 
 For each trial ``t`` (seeded by ``(seed, t)`` only, see :func:`gcsbridge.bench.harness.trial_seed`):
 
@@ -8,25 +9,28 @@ For each trial ``t`` (seeded by ``(seed, t)`` only, see :func:`gcsbridge.bench.h
    collision checker;
 2. build the initial map by the documented protocol of
    :func:`gcsbridge.bridging.initial_map.build_initial_map` (regions at start and goal plus ``K`` randomly
-   sampled collision-free seeds, IRIS-ZO by default, inflator selectable; :func:`build_sequence_initial_map` for
-   a milestone sequence), ``K`` drawn per trial by :func:`seed_count_distribution` (``num_random_seeds="paper"``,
-   the default) so that ``N_R^init`` has the paper's per-scene mean and std;
-3. if start and goal (all milestones) are already connected, write a *skip* record (counted and excluded, as in
-   the paper);
+   sampled collision-free seeds, IRIS-ZO by default, inflator selectable; :func:`build_sequence_initial_map`
+   for a milestone sequence), ``K`` drawn per trial by :func:`seed_count_distribution`
+   (``num_random_seeds="paper"``, the default) so that ``N_R^init`` has the paper's per-scene mean and std;
+3. if start and goal (all milestones) are already connected, write a *skip* record (counted and excluded, as
+   in the paper);
 4. otherwise run each strategy (``direct_line``, ``rrtc``, ``hybrid``) on the identical initial map with the
-   identical random stream — a paired comparison — and write one JSON line per strategy: success (start and goal
-   connected), ``N_R^init``, ``N_V^init``, ``ΔN_R``, the reconnection time and its ``R + I + C`` split, ``[O, R, I]``.
+   identical random stream — a paired comparison — and write one JSON line per strategy: success (start and
+   goal connected), ``N_R^init``, ``N_V^init``, ``ΔN_R``, the reconnection time and its ``R + I + C`` split,
+   ``[O, R, I]``.
 
 Default fidelity: the inflator's default options (``iris_zo``: Drake's ``IrisZoOptions`` defaults) and the
-default bridging budgets; ``--quick`` is the labelled fast mode (:data:`QUICK_IRIS_ZO`, :data:`QUICK_BRIDGING`).
-The sweep is resumable (rerun the same command; each sitting appends its command, commit and machine to
-``sessions.jsonl``), runs on a process pool (``--jobs``) or a Dask cluster
-(``--executor``), and ends with a summary in Table II's columns (``table2.md``, ``table2.csv``, ``table2.png``)
-in ``--out``. Several scenes (``--scene cage,box``) run one sweep each (``--out/<scene>/``) and a combined summary.
+default bridging budgets; ``--quick`` is the labelled fast mode (:data:`QUICK_IRIS_ZO`,
+:data:`QUICK_BRIDGING`). The sweep is resumable (rerun the same command; each sitting appends its command,
+commit and machine to ``sessions.jsonl``), runs on a process pool (``--jobs``) or a Dask cluster
+(``--executor``), and ends with a summary in Table II's columns (``table2.md``, ``table2.csv``,
+``table2.png``) in ``--out``. Several scenes (``--scene cage,box``) run one sweep each (``--out/<scene>/``)
+and a combined summary.
 
 Example (a few minutes on 2 cores)::
 
-    gcsbridge bench bridging --scene cage --trials 3 --strategies direct_line,rrtc,hybrid --seed 0 --out runs/t2
+    gcsbridge bench bridging --scene cage --trials 3 --strategies direct_line,rrtc,hybrid --seed 0 \
+        --out runs/t2
 """
 
 from __future__ import annotations
@@ -46,8 +50,8 @@ from ..errors import FileFormatError, InvalidInputError
 from . import harness, summary
 
 __all__ = ["SCENES", "MBM_FAMILIES", "DUAL_FAMILIES", "TOY_FAMILIES", "STRATEGIES", "PAPER_SEEDS",
-           "seed_count_distribution", "draw_num_random_seeds", "build_sequence_initial_map", "initial_map_trial",
-           "write_session", "make_config", "parse_strategies", "parse_scenes",
+           "seed_count_distribution", "draw_num_random_seeds", "build_sequence_initial_map",
+           "initial_map_trial", "write_session", "make_config", "parse_strategies", "parse_scenes",
            "TrialProblem", "make_problem", "make_trial_inflator", "bridging_options", "options_from_dict",
            "build_initial", "bridging_trial", "run_bridging_sweep", "add_arguments", "prepare_args", "run"]
 
@@ -55,7 +59,8 @@ logger = logging.getLogger(__name__)
 
 NAME = "bridging"
 PROTOCOL_VERSION = 2
-"""2: the paper-calibrated seed count (``num_random_seeds="paper"``), dual-arm scenes, fidelity in the config."""
+"""2: the paper-calibrated seed count (``num_random_seeds="paper"``), dual-arm scenes, fidelity in the
+config."""
 
 MBM_FAMILIES = ("cage", "box", "table_pick", "table_under_pick", "bookshelf_small", "bookshelf_tall",
                 "bookshelf_thin")
@@ -63,19 +68,21 @@ MBM_FAMILIES = ("cage", "box", "table_pick", "table_under_pick", "bookshelf_smal
 TOY_FAMILIES = ("maze_2d", "narrow_passage_2d", "narrow_passage_3d", "two_rooms_2d")
 """Point-robot toy families (seconds per trial; for quick checks and the tests)."""
 DUAL_FAMILIES = ("dual_iiwa", "dual_panda")
-"""Dual-arm rows of Table II: (e) dual iiwa on the bimanual shelves, start q0 then the three goals q1 -> q2 -> q3
-(``gcsbridge.scenes.bimanual_shelves_scene``; the scene is fixed, the initial map's random seeds vary per trial);
+"""Dual-arm rows of Table II: (e) dual iiwa on the bimanual shelves, start q0 then the three goals q1 -> q2 ->
+q3 (``gcsbridge.scenes.bimanual_shelves_scene``; the scene is fixed, the initial map's random seeds vary per
+trial);
 (f) dual Panda pick (``gcsbridge.scenes.bimanual.dual_panda_scene(rng)``: goals drawn per trial; goal 0)."""
 SCENES = MBM_FAMILIES + DUAL_FAMILIES + TOY_FAMILIES
 STRATEGIES = ("direct_line", "rrtc", "hybrid")
 PAPER_SEEDS = "paper"
-"""``num_random_seeds="paper"`` (the default protocol): the number of random seeds of each trial's initial map is
-drawn from :func:`seed_count_distribution` so that ``N_R^init`` follows the paper's per-scene mean and std."""
+"""``num_random_seeds="paper"`` (the default protocol): the number of random seeds of each trial's initial map
+is drawn from :func:`seed_count_distribution` so that ``N_R^init`` follows the paper's per-scene mean and
+std."""
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # configuration
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def make_config(
     scene: str,
     *,
@@ -88,11 +95,12 @@ def make_config(
 ) -> dict:
     """The hashed configuration of one scene's sweep (validated; unknown scene -> InvalidInputError).
 
-    ``num_random_seeds``: ``"paper"`` (default; per-trial count from :func:`seed_count_distribution`), an integer
-    (that many seeds in every trial), or None (:func:`~gcsbridge.bridging.initial_map.build_initial_map`'s
-    default). ``quick`` selects :data:`QUICK_IRIS_ZO` and :data:`QUICK_BRIDGING`; otherwise the regions use the
-    inflator's default options (for ``iris_zo``: Drake's ``IrisZoOptions`` defaults, the paper's fidelity) and the
-    default :class:`~gcsbridge.bridging.GcsBridgingOptions`. The config records ``"fidelity"``.
+    ``num_random_seeds``: ``"paper"`` (default; per-trial count from :func:`seed_count_distribution`), an
+    integer (that many seeds in every trial), or None
+    (:func:`~gcsbridge.bridging.initial_map.build_initial_map`'s default). ``quick`` selects
+    :data:`QUICK_IRIS_ZO` and :data:`QUICK_BRIDGING`; otherwise the regions use the inflator's default options
+    (for ``iris_zo``: Drake's ``IrisZoOptions`` defaults, the paper's fidelity) and the default
+    :class:`~gcsbridge.bridging.GcsBridgingOptions`. The config records ``"fidelity"``.
     """
     if scene not in SCENES:
         raise InvalidInputError(f"unknown scene {scene!r}; choose from {', '.join(SCENES)}")
@@ -124,9 +132,9 @@ def make_config(
     return cfg
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the paper-calibrated number of random seeds
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 _FIXED_REGIONS = {"dual_iiwa": 4}
 """Regions at fixed configurations per scene: start and goal (2), the dual iiwa's four milestones (4)."""
 _PAPER_COUNTS = {k: (v[0], v[1], _FIXED_REGIONS.get(k, 2)) for k, v in summary.PAPER_INIT.items()}
@@ -136,19 +144,23 @@ _PAPER_COUNTS = {k: (v[0], v[1], _FIXED_REGIONS.get(k, 2)) for k, v in summary.P
 def seed_count_distribution(scene: str) -> dict:
     """The distribution of the number ``K`` of random seeds of a trial's initial map (our protocol choice).
 
-    The paper does not state its seed count; its Table II states ``N_R^init`` (mean ± std) per scene. A map has
-    ``N_R^init = F + K - f`` regions: ``F`` at the fixed configurations (start and goal; the four milestones of
-    the dual iiwa), ``K`` at random seeds, minus the ``f`` random seeds whose inflation is refused (0 in our
-    calibration runs, see docs/reproduction.md). So ``K`` gets mean ``m = mean - F`` and variance ``v = std^2``:
+    The paper does not state its seed count; its Table II states ``N_R^init`` (mean ± std) per scene. A map
+    has ``N_R^init = F + K - f`` regions: ``F`` at the fixed configurations (start and goal; the four
+    milestones of the dual iiwa), ``K`` at random seeds, minus the ``f`` random seeds whose inflation is
+    refused (0 in our calibration runs, see docs/reproduction.md). So ``K`` gets mean ``m = mean - F`` and
+    variance ``v = std^2``:
 
     * ``v > m``: negative binomial with ``r = m^2 / (v - m)`` and ``p = m / v`` (mean ``m``, variance ``v``);
-    * ``v < m``: binomial with ``n = round(m^2 / (m - v))`` and ``p = m / n`` (mean ``m``, variance about ``v``);
+    * ``v < m``: binomial with ``n = round(m^2 / (m - v))`` and ``p = m / n`` (mean ``m``, variance about
+      ``v``);
     * ``v == m``: Poisson with mean ``m``.
 
-    Returns a JSON-able dict: ``kind``, its parameters, ``fixed`` (``F``), and the paper's ``target`` mean and std.
+    Returns a JSON-able dict: ``kind``, its parameters, ``fixed`` (``F``), and the paper's ``target`` mean and
+    std.
     """
     if scene not in _PAPER_COUNTS:
-        raise InvalidInputError(f"no paper seed count for scene {scene!r}; choose from {', '.join(_PAPER_COUNTS)}")
+        raise InvalidInputError(f"no paper seed count for scene {scene!r}; choose from "
+                                f"{', '.join(_PAPER_COUNTS)}")
     mean, std, fixed = _PAPER_COUNTS[scene]
     m, v = mean - fixed, std * std
     out: dict[str, Any] = {"fixed": fixed, "target": [mean, std]}
@@ -200,9 +212,9 @@ def parse_scenes(text: str) -> list[str]:
     return list(dict.fromkeys(items))
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # one trial
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 @dataclasses.dataclass(frozen=True)
 class TrialProblem:
     """A generated planning problem: collision checker, start, goal and the obstacles for convex IRIS."""
@@ -267,22 +279,24 @@ def make_trial_inflator(config: Mapping[str, Any], problem: TrialProblem):
     return make_inflator(config["inflator"], problem.checker, **opts)
 
 
-QUICK_IRIS_ZO = {"max_iterations": 1, "num_particles": 200, "epsilon": 0.05, "max_iterations_separating_planes": 8,
-                 "mixing_steps": 20, "relax_margin": True}
-"""IRIS-ZO options of ``--quick``: one outer iteration, 200 particles, epsilon 0.05, 8 inner rounds (the modest
-options of ``examples/panda_bridging_mbm.py``: about 1–2 s per Panda region on one core, against minutes with
-Drake's defaults; smaller, less certain regions)."""
+QUICK_IRIS_ZO = {"max_iterations": 1, "num_particles": 200, "epsilon": 0.05,
+                 "max_iterations_separating_planes": 8, "mixing_steps": 20, "relax_margin": True}
+"""IRIS-ZO options of ``--quick``: one outer iteration, 200 particles, epsilon 0.05, 8 inner rounds (the
+modest options of ``examples/panda_bridging_mbm.py``: about 1–2 s per Panda region on one core, against
+minutes with Drake's defaults; smaller, less certain regions)."""
 
 QUICK_BRIDGING = {"max_iterations": 20, "max_time": 120.0,
-                  "local_rrtc": {"n_maxiter": 3, "n_restart": 2, "witness_step": 0.02, "max_witness_repairs": 50,
+                  "local_rrtc": {"n_maxiter": 3, "n_restart": 2, "witness_step": 0.02,
+                                 "max_witness_repairs": 50,
                                  "rrt": {"max_iterations": 1500, "max_seconds": 4.0}}}
-"""GCS-Bridging budgets of ``--quick`` (those of ``examples/panda_bridging_mbm.py``, plus at most 20 pairs): at most
-120 s per strategy and trial, RRT-Connect calls of at most 1500 iterations / 4 s, 3 box doublings x 2 restarts."""
+"""GCS-Bridging budgets of ``--quick`` (those of ``examples/panda_bridging_mbm.py``, plus at most 20 pairs):
+at most 120 s per strategy and trial, RRT-Connect calls of at most 1500 iterations / 4 s, 3 box doublings x 2
+restarts."""
 
 
 def bridging_options(config: Mapping[str, Any]):
-    """:class:`~gcsbridge.bridging.GcsBridgingOptions` of the config: stop as soon as start and goal connect (the
-    paper's success criterion), plus the user's overrides (``max_time``, ``max_iterations``, ...)."""
+    """:class:`~gcsbridge.bridging.GcsBridgingOptions` of the config: stop as soon as start and goal connect
+    (the paper's success criterion), plus the user's overrides (``max_time``, ``max_iterations``, ...)."""
     from ..bridging import GcsBridgingOptions
 
     kw: dict[str, Any] = {"stop_when_start_goal_connected": True}
@@ -291,9 +305,10 @@ def bridging_options(config: Mapping[str, Any]):
 
 
 def options_from_dict(cls, values: Mapping[str, Any], base: Any = None):
-    """Build an options dataclass from a JSON dict of overrides over ``base`` (default ``cls()``); a dict value for
-    a field whose value is itself an options dataclass overrides that nested dataclass field by field, keeping its
-    other defaults (``{"local_rrtc": {"rrt": {"max_iterations": 2000}}}`` keeps the default ``batch_size``)."""
+    """Build an options dataclass from a JSON dict of overrides over ``base`` (default ``cls()``); a dict
+    value for a field whose value is itself an options dataclass overrides that nested dataclass field by
+    field, keeping its other defaults (``{"local_rrtc": {"rrt": {"max_iterations": 2000}}}`` keeps the default
+    ``batch_size``)."""
     base = cls() if base is None else base
     kw: dict[str, Any] = {}
     for key, v in values.items():
@@ -308,8 +323,9 @@ def options_from_dict(cls, values: Mapping[str, Any], base: Any = None):
 
 def build_initial(config: Mapping[str, Any], problem: TrialProblem, inflator, rng: np.random.Generator,
                   num_random_seeds: int | None = None):
-    """The initial map of a trial (Section IV's protocol): see :func:`gcsbridge.bridging.initial_map.build_initial_map`
-    (start and goal), or :func:`build_sequence_initial_map` (a milestone sequence).
+    """The initial map of a trial (Section IV's protocol): see
+    :func:`gcsbridge.bridging.initial_map.build_initial_map` (start and goal), or
+    :func:`build_sequence_initial_map` (a milestone sequence).
 
     ``num_random_seeds`` (the trial's drawn count) overrides the config's; returns the
     :class:`~gcsbridge.bridging.initial_map.InitialMap`.
@@ -329,7 +345,8 @@ def build_initial(config: Mapping[str, Any], problem: TrialProblem, inflator, rn
 
 @dataclasses.dataclass(frozen=True)
 class SequenceInitialMap:
-    """The initial map of a milestone sequence (fields as :class:`~gcsbridge.bridging.initial_map.InitialMap`)."""
+    """The initial map of a milestone sequence (fields as
+    :class:`~gcsbridge.bridging.initial_map.InitialMap`)."""
 
     graph: Any
     milestones: tuple
@@ -353,12 +370,13 @@ def _legs_connected(graph, milestones) -> bool:
     return all(any(graph.connected(a, b) for a in ids[k] for b in ids[k + 1]) for k in range(len(ids) - 1))
 
 
-def build_sequence_initial_map(checker: Any, milestones: Sequence[np.ndarray], inflator, *, num_random_seeds: int,
+def build_sequence_initial_map(checker: Any, milestones: Sequence[np.ndarray], inflator, *,
+                               num_random_seeds: int,
                                rng: np.random.Generator, max_samples: int = 100_000) -> SequenceInitialMap:
     """Initial map for a sequence of milestones (the dual iiwa's q0 -> q1 -> q2 -> q3): one region at each
-    milestone, then ``num_random_seeds`` uniform collision-free seeds outside them, inflated in this process, and
-    the overlap graph. The same protocol as :func:`~gcsbridge.bridging.initial_map.build_initial_map` with more
-    than two fixed configurations.
+    milestone, then ``num_random_seeds`` uniform collision-free seeds outside them, inflated in this process,
+    and the overlap graph. The same protocol as :func:`~gcsbridge.bridging.initial_map.build_initial_map` with
+    more than two fixed configurations.
 
     Raises
     ------
@@ -382,14 +400,16 @@ def build_sequence_initial_map(checker: Any, milestones: Sequence[np.ndarray], i
         if o.result is None or not o.result.region.contains(ms[k], tol=1e-6):
             raise InCollisionError(f"build_sequence_initial_map: no region contains milestone {k}")
         base.append(o.result)
-    seeds, _, _, _ = sample_free_seeds(checker, int(num_random_seeds), rng=sample_rng, max_samples=max_samples,
-                                       exclude=[r.region for r in base])
+    seeds, _, _, _ = sample_free_seeds(checker, int(num_random_seeds), rng=sample_rng,
+                                       max_samples=max_samples, exclude=[r.region for r in base])
     streams = seed_rng.spawn(len(seeds)) if len(seeds) else []
-    tasks = [InflationTask(index=k, path_index=k, seed=q, domain=dom, rng=streams[k]) for k, q in enumerate(seeds)]
+    tasks = [InflationTask(index=k, path_index=k, seed=q, domain=dom, rng=streams[k])
+             for k, q in enumerate(seeds)]
     outs = run_inflation_tasks(inflator, tasks, "serial", skip_invalid_seeds=True)
     made = base + [o.result for o in outs if o.result is not None]
     graph = RegionGraph([r.region for r in made], [np.asarray(r.seed, float) for r in made])
-    return SequenceInitialMap(graph, tuple(ms), sum(1 for o in outs if o.result is None), time.perf_counter() - t0)
+    return SequenceInitialMap(graph, tuple(ms), sum(1 for o in outs if o.result is None),
+                              time.perf_counter() - t0)
 
 
 def _trial_setup(config: Mapping[str, Any], trial: int):
@@ -397,7 +417,8 @@ def _trial_setup(config: Mapping[str, Any], trial: int):
     problem = make_problem(config["scene"], np.random.default_rng(harness.trial_seed(seed, trial, 0)))
     inflator = make_trial_inflator(config, problem)
     k = _num_random_seeds(config, trial)
-    init = build_initial(config, problem, inflator, np.random.default_rng(harness.trial_seed(seed, trial, 1)), k)
+    init = build_initial(config, problem, inflator,
+                         np.random.default_rng(harness.trial_seed(seed, trial, 1)), k)
     graph = init.graph
     base = {
         "scene": config["scene"],
@@ -416,12 +437,15 @@ def initial_map_trial(config: Mapping[str, Any], trial: int, units: Sequence[str
     components and whether it is an initialization failure (unit ``"initial_map"``)."""
     problem, inflator, init, base = _trial_setup(config, trial)
     yield {"kind": "result", "unit": "initial_map", "strategy": "initial_map", "success": False,
-           "start_goal_connected": bool(init.start_goal_connected), "delta_regions": 0, "seconds": 0.0, **base}
+           "start_goal_connected": bool(init.start_goal_connected), "delta_regions": 0, "seconds": 0.0,
+           **base}
 
 
-def _bridge_sequence(graph, problem: TrialProblem, inflator, strategy: str, options, rng: np.random.Generator):
-    """Bridge each leg of the milestone sequence in turn (q0 -> q1, then q1 -> q2, ...) on the growing map, with
-    ``stop_when_start_goal_connected`` per leg; returns the per-leg results (a leg already connected is skipped)."""
+def _bridge_sequence(graph, problem: TrialProblem, inflator, strategy: str, options,
+                     rng: np.random.Generator):
+    """Bridge each leg of the milestone sequence in turn (q0 -> q1, then q1 -> q2, ...) on the growing map,
+    with ``stop_when_start_goal_connected`` per leg; returns the per-leg results (a leg already connected is
+    skipped)."""
     from ..bridging import gcs_bridging
 
     legs = []
@@ -430,8 +454,8 @@ def _bridge_sequence(graph, problem: TrialProblem, inflator, strategy: str, opti
         if _legs_connected(graph, (ms[k], ms[k + 1])):
             legs.append(None)
             continue
-        res = gcs_bridging(graph, problem.checker, inflator, strategy=strategy, options=options, executor="serial",
-                           rng=rng.spawn(1)[0], start=ms[k], goal=ms[k + 1])
+        res = gcs_bridging(graph, problem.checker, inflator, strategy=strategy, options=options,
+                           executor="serial", rng=rng.spawn(1)[0], start=ms[k], goal=ms[k + 1])
         legs.append(res)
         graph = res.graph
         if not res.success:
@@ -473,7 +497,8 @@ def bridging_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) 
         except Exception as exc:  # a failure of the method on this trial, recorded (not a harness error)
             logger.exception("trial %d, strategy %s raised", trial, strategy)
             rec.update(status="error", success=False, error=f"{type(exc).__name__}: {exc}",
-                       delta_regions=0, seconds=time.perf_counter() - t0, cpu_seconds=time.thread_time() - cpu0)
+                       delta_regions=0, seconds=time.perf_counter() - t0,
+                       cpu_seconds=time.thread_time() - cpu0)
             yield rec
             continue
         outcomes: dict[str, int] = {}
@@ -502,9 +527,9 @@ def bridging_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) 
         yield rec
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # sweep + summary (Python API)
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def run_bridging_sweep(
     scene: str,
     *,
@@ -527,8 +552,9 @@ def run_bridging_sweep(
     """Run (or resume) the Table II sweep of one scene and write its summary; see the module docstring.
 
     ``executor`` may be any :class:`concurrent.futures.Executor` (e.g. a Dask ``client.get_executor()``).
-    ``initial_maps_only`` builds the initial maps only (:func:`initial_map_trial`, the seed-count calibration; its
-    own config and results file). Each call appends one line to ``out/sessions.jsonl`` (:func:`write_session`).
+    ``initial_maps_only`` builds the initial maps only (:func:`initial_map_trial`, the seed-count calibration;
+    its own config and results file). Each call appends one line to ``out/sessions.jsonl``
+    (:func:`write_session`).
     """
     strategies = ["initial_map"] if initial_maps_only else parse_strategies(strategies)
     config = make_config(scene, seed=seed, inflator=inflator, inflator_options=inflator_options,
@@ -536,11 +562,13 @@ def run_bridging_sweep(
     if initial_maps_only:
         config["initial_maps_only"] = True
     t_session = time.time()
-    rep = harness.run_sweep(NAME, initial_map_trial if initial_maps_only else bridging_trial, config, trials=trials,
-                            units=strategies, out=out, executor=executor, jobs=jobs, progress=progress)
+    rep = harness.run_sweep(NAME, initial_map_trial if initial_maps_only else bridging_trial, config,
+                            trials=trials, units=strategies, out=out, executor=executor, jobs=jobs,
+                            progress=progress)
     write_session(Path(out), rep, command=command, started=t_session)
     if rep.num_errors:
-        logger.warning("%d trial(s) raised (tracebacks in %s); a rerun retries them", rep.num_errors, rep.log_path)
+        logger.warning("%d trial(s) raised (tracebacks in %s); a rerun retries them", rep.num_errors,
+                       rep.log_path)
     sf = harness.read_results(rep.path)
     sf = harness.SweepFile(sf.path, sf.header, [r for r in sf.records if r["trial"] < trials])
     return summary.write_summary(sf, strategies=strategies, figure=figure)
@@ -574,9 +602,10 @@ def write_session(out: Path, rep: harness.SweepReport, *, command: str | None = 
         "machine": {"host": platform.node(), "cpus": os.cpu_count(), "platform": platform.platform(),
                     "python": platform.python_version(), "numpy": np.__version__,
                     "loadavg": list(os.getloadavg()) if hasattr(os, "getloadavg") else None},
-        "started": iso(started if started is not None else time.time() - rep.seconds), "ended": iso(time.time()),
-        "trials_requested": rep.num_trials, "trials_done_before": rep.num_done_before, "trials_run": rep.num_run,
-        "records_written": rep.num_records, "errors": rep.num_errors,
+        "started": iso(started if started is not None else time.time() - rep.seconds),
+        "ended": iso(time.time()),
+        "trials_requested": rep.num_trials, "trials_done_before": rep.num_done_before,
+        "trials_run": rep.num_run, "records_written": rep.num_records, "errors": rep.num_errors,
     }
     with open(out / "sessions.jsonl", "a", encoding="utf-8") as f:
         f.write(json.dumps(line, sort_keys=True) + "\n")
@@ -592,36 +621,41 @@ def _seed_count_arg(text: str) -> int | str:
         raise argparse.ArgumentTypeError(f"expected 'paper' or an integer, got {text!r}") from None
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # CLI
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scene", default="cage",
                         help=f"scene family, or several separated by commas; one of {', '.join(SCENES)}")
     parser.add_argument("--trials", type=int, default=10, help="trials per scene, >= 1 (the paper: 100)")
     parser.add_argument("--strategies", default=",".join(STRATEGIES),
                         help="comma-separated reconnection strategies: direct_line, rrtc, hybrid")
-    parser.add_argument("--seed", type=int, default=0, help="sweep seed; trial t uses SeedSequence(seed, (t, ...))")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="sweep seed; trial t uses SeedSequence(seed, (t, ...))")
     parser.add_argument("--out", type=Path, default=Path("bench-results/bridging"),
                         help="output folder (created; must be writable)")
     parser.add_argument("--inflator", default="iris_zo", help="region generator: iris_zo, convex (toys), "
                         "drake_iris_zo, drake_iris_np2")
     parser.add_argument("--num-random-seeds", type=_seed_count_arg, default=PAPER_SEEDS,
-                        help="random collision-free seeds of each initial map: 'paper' (a per-trial count drawn so "
-                             "that N_R^init has the paper's per-scene mean and std, see seed_count_distribution) "
-                             "or an integer >= 0 for every trial")
+                        help="random collision-free seeds of each initial map: 'paper' (a per-trial count "
+                             "drawn so that N_R^init has the paper's per-scene mean and std, see "
+                             "seed_count_distribution) or an integer >= 0 for every trial")
     parser.add_argument("--initial-maps-only", action="store_true",
-                        help="build the initial maps only and summarize N_R^init / N_V^init beside the paper's "
-                             "(calibration of the seed count; no bridging)")
+                        help="build the initial maps only and summarize N_R^init / N_V^init beside the "
+                             "paper's (calibration of the seed count; no bridging)")
     parser.add_argument("--max-time", type=float, default=None,
                         help="bridging budget per strategy (s), > 0 (None: unlimited, or 120 with --quick)")
     parser.add_argument("--max-iterations", type=int, default=None,
-                        help="bridging budget: outer iterations O, >= 1 (None: unlimited, or 20 with --quick)")
+                        help="bridging budget: outer iterations O, >= 1 (None: unlimited, or 20 with "
+                             "--quick)")
     parser.add_argument("--quick", action="store_true",
-                        help="small IRIS-ZO and bridging budgets (QUICK_IRIS_ZO, QUICK_BRIDGING): fast, less faithful")
-    parser.add_argument("--jobs", type=int, default=1, help="local worker processes (trials run in parallel), >= 1")
+                        help="small IRIS-ZO and bridging budgets (QUICK_IRIS_ZO, QUICK_BRIDGING): fast, less "
+                             "faithful")
+    parser.add_argument("--jobs", type=int, default=1,
+                        help="local worker processes (trials run in parallel), >= 1")
     parser.add_argument("--executor", default=None,
-                        help="dask.distributed scheduler address (tcp://host:8786), or local[:N] for a LocalCluster")
+                        help="dask.distributed scheduler address (tcp://host:8786), or local[:N] for a "
+                             "LocalCluster")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-figure", action="store_true", help="no box-plot figure")
 
@@ -668,7 +702,8 @@ def run(args: argparse.Namespace) -> int:
         if args.inflator not in available_inflators():
             raise InvalidInputError(f"unknown or unavailable inflator {args.inflator!r}; available: "
                                     f"{', '.join(available_inflators())}")
-        executor, close = harness.make_executor(args.executor, args.jobs) if args.executor else (None, lambda: None)
+        executor, close = (harness.make_executor(args.executor, args.jobs) if args.executor
+                           else (None, lambda: None))
     except (InvalidInputError, FileFormatError) as exc:
         print(f"gcsbridge bench bridging: {exc}", file=sys.stderr)
         return 2
@@ -685,8 +720,8 @@ def run(args: argparse.Namespace) -> int:
                     inflator=args.inflator, num_random_seeds=args.num_random_seeds, bridging_options=bopts,
                     quick=args.quick, executor=executor, progress=not args.no_progress,
                     figure=not args.no_figure, initial_maps_only=getattr(args, "initial_maps_only", False),
-                    command="gcsbridge bench bridging " + " ".join(sys.argv[3:] if sys.argv[1:3] == ["bench", "bridging"]
-                                                                    else sys.argv[1:]),
+                    command="gcsbridge bench bridging " + " ".join(
+                        sys.argv[3:] if sys.argv[1:3] == ["bench", "bridging"] else sys.argv[1:]),
                 )
             except (InvalidInputError, FileFormatError) as exc:
                 print(f"gcsbridge bench bridging: {exc}", file=sys.stderr)
@@ -694,7 +729,8 @@ def run(args: argparse.Namespace) -> int:
             rows += files.rows
             print(f"{scene}: results {out / harness.RESULTS_NAME}, summary {files.markdown}")
             bad = _unfinished_trials(out / harness.RESULTS_NAME, args.trials,
-                                     ["initial_map"] if getattr(args, "initial_maps_only", False) else strategies)
+                                     ["initial_map"] if getattr(args, "initial_maps_only", False)
+                                     else strategies)
             if bad:
                 failed_trials[scene] = bad
     except KeyboardInterrupt:
@@ -710,7 +746,8 @@ def run(args: argparse.Namespace) -> int:
         return 0
     table = summary.to_markdown(rows)
     if len(scenes) > 1:
-        (args.out / "table2.md").write_text("# Table II (measured)\n\n" + table + "\n## Beside the paper's Table II\n\n"
+        (args.out / "table2.md").write_text("# Table II (measured)\n\n" + table
+                                            + "\n## Beside the paper's Table II\n\n"
                                             + summary.to_markdown_vs_paper(rows), encoding="utf-8")
         (args.out / "table2.csv").write_text(summary.to_csv(rows), encoding="utf-8")
     print()

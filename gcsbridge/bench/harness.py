@@ -1,29 +1,30 @@
 """The sweep runner behind ``gcsbridge bench bridging`` (and any other trial-by-trial experiment).
 
-A *sweep* runs ``trials`` independent trials; each trial produces one record per *unit* (for Table II a unit is a
-reconnection strategy, so the strategies of one trial run on the identical initial map: a paired comparison) or a
-single *skip* record (for Table II: start and goal already connected in the initial map).
+A *sweep* runs ``trials`` independent trials; each trial produces one record per *unit* (for Table II a unit
+is a reconnection strategy, so the strategies of one trial run on the identical initial map: a paired
+comparison) or a single *skip* record (for Table II: start and goal already connected in the initial map).
 
 Results file format (``results.jsonl``, one JSON object per line)
 -----------------------------------------------------------------
 - line 1, the header: ``{"kind": "header", "format": "gcsbridge-sweep/1", "name", "config", "config_hash",
   "trial_fn", "created", "gcsbridge_version"}``. ``config_hash`` is the SHA-256 of the canonical JSON of
-  ``config`` (sorted keys); the number of trials and the list of units are *not* part of it, so a finished sweep can
-  be extended with more trials or another strategy.
+  ``config`` (sorted keys); the number of trials and the list of units are *not* part of it, so a finished
+  sweep can be extended with more trials or another strategy.
 - then ``{"kind": "result", "trial": t, "unit": u, ...}`` for each finished (trial, unit) and
   ``{"kind": "skip", "trial": t, "reason": ..., ...}`` for a skipped trial.
 
-Each line is written with one ``write`` call, flushed and ``fsync``-ed as soon as it is known, so a killed run loses
-at most the trials in progress. Rerunning the same sweep resumes: finished (trial, unit) pairs are not run again. A
-file whose header hash differs, or with a line that is not a valid record, raises
-:class:`~gcsbridge.errors.FileFormatError` naming the file and line; existing results are never overwritten. The
-only repair done automatically is for a *torn* last line (no final newline, not valid JSON: the write of a killed
-run): its bytes are moved to ``results.jsonl.torn`` and the file is truncated to its last complete line.
+Each line is written with one ``write`` call, flushed and ``fsync``-ed as soon as it is known, so a killed run
+loses at most the trials in progress. Rerunning the same sweep resumes: finished (trial, unit) pairs are not
+run again. A file whose header hash differs, or with a line that is not a valid record, raises
+:class:`~gcsbridge.errors.FileFormatError` naming the file and line; existing results are never overwritten.
+The only repair done automatically is for a *torn* last line (no final newline, not valid JSON: the write of a
+killed run): its bytes are moved to ``results.jsonl.torn`` and the file is truncated to its last complete
+line.
 
 Parallelism: ``jobs=N`` runs trials on a local process pool; ``executor=`` accepts any
-:class:`concurrent.futures.Executor` (a ``dask.distributed`` cluster through ``Client(address).get_executor()``,
-see :func:`make_executor`). Trials are independent and seeded by ``(seed, trial)`` only, so the records do not
-depend on the executor or on the order in which trials finish.
+:class:`concurrent.futures.Executor` (a ``dask.distributed`` cluster through
+``Client(address).get_executor()``, see :func:`make_executor`). Trials are independent and seeded by
+``(seed, trial)`` only, so the records do not depend on the executor or on the order in which trials finish.
 """
 
 from __future__ import annotations
@@ -49,9 +50,9 @@ from .._lp import reset_solver_caches
 from ..errors import FileFormatError, InvalidInputError
 from ..progress import Progress, ProgressLogHandler, hms
 
-__all__ = ["FORMAT", "RESULTS_NAME", "LOG_NAME", "TrialFn", "SweepFile", "SweepReport", "Progress", "ResultsWriter",
-           "config_hash", "trial_seed", "to_jsonable", "read_results", "open_results", "make_executor", "run_sweep",
-           "iter_units", "resolve_fn", "synthetic_trial"]
+__all__ = ["FORMAT", "RESULTS_NAME", "LOG_NAME", "TrialFn", "SweepFile", "SweepReport", "Progress",
+           "ResultsWriter", "config_hash", "trial_seed", "to_jsonable", "read_results", "open_results",
+           "make_executor", "run_sweep", "iter_units", "resolve_fn", "synthetic_trial"]
 
 logger = logging.getLogger(__name__)
 
@@ -60,13 +61,14 @@ RESULTS_NAME = "results.jsonl"
 LOG_NAME = "sweep.log"
 
 TrialFn = Callable[[Mapping[str, Any], int, Sequence[str]], Iterable[dict]]
-"""``trial_fn(config, trial, units)`` yields records: ``{"kind": "result", "unit": u, ...}`` for each unit it runs,
-or one ``{"kind": "skip", "reason": ...}``. It must be a module-level function (it is pickled by name)."""
+"""``trial_fn(config, trial, units)`` yields records: ``{"kind": "result", "unit": u, ...}`` for each unit it
+runs, or one ``{"kind": "skip", "reason": ...}``. It must be a module-level function (it is pickled by
+name)."""
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # configuration hashing and JSON helpers
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def to_jsonable(obj: Any) -> Any:
     """Convert numpy scalars/arrays, dataclasses, enums, tuples and paths into plain JSON values."""
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
@@ -121,9 +123,9 @@ def resolve_fn(name: str) -> Callable:
     return obj
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the results file
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 @dataclasses.dataclass(frozen=True)
 class SweepFile:
     """The parsed content of a results file."""
@@ -133,7 +135,8 @@ class SweepFile:
     records: list[dict]
 
     def done(self) -> dict[int, set[str] | None]:
-        """Finished work: ``trial -> set of finished units``, or ``None`` for a skipped trial (all units done)."""
+        """Finished work: ``trial -> set of finished units``, or ``None`` for a skipped trial (all units
+        done)."""
         out: dict[int, set[str] | None] = {}
         for r in self.records:
             t = int(r["trial"])
@@ -171,8 +174,8 @@ def read_results(path: str | os.PathLike, *, allow_torn_tail: bool = True) -> Sw
     Raises
     ------
     FileFormatError
-        The file is empty, does not start with a header, or a line is not a valid record (the message names the
-        line). A torn last line (no final newline and not valid JSON) is ignored when ``allow_torn_tail``.
+        The file is empty, does not start with a header, or a line is not a valid record (the message names
+        the line). A torn last line (no final newline and not valid JSON) is ignored when ``allow_torn_tail``.
     """
     path = Path(path)
     data = path.read_bytes()
@@ -189,18 +192,20 @@ def read_results(path: str | os.PathLike, *, allow_torn_tail: bool = True) -> Sw
             rec = json.loads(raw)
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             if torn and k == len(lines) and allow_torn_tail and header is not None:
-                logger.warning("%s: ignoring a torn last line (%d bytes) from an interrupted run", path, len(raw))
+                logger.warning("%s: ignoring a torn last line (%d bytes) from an interrupted run", path,
+                               len(raw))
                 break
             raise FileFormatError(
-                f"{path}, line {k}: not valid JSON ({exc}); the file is corrupt. Move it away or choose another "
-                "--out folder; gcsbridge never overwrites existing results"
+                f"{path}, line {k}: not valid JSON ({exc}); the file is corrupt. Move it away or choose "
+                "another --out folder; gcsbridge never overwrites existing results"
             ) from None
         where = f"{path}, line {k}"
         if header is None:
             if not (isinstance(rec, dict) and rec.get("kind") == "header"):
                 raise FileFormatError(f"{where}: expected the header line first, got {str(raw[:80])}")
             if rec.get("format") != FORMAT:
-                raise FileFormatError(f"{where}: unknown results format {rec.get('format')!r}, expected {FORMAT!r}")
+                raise FileFormatError(f"{where}: unknown results format {rec.get('format')!r}, expected "
+                                      f"{FORMAT!r}")
             header = rec
             continue
         records.append(_check_record(rec, where))
@@ -265,7 +270,8 @@ class ResultsWriter:
 
 
 def open_results(path: Path, name: str, config: Mapping[str, Any], trial_fn: str) -> SweepFile:
-    """Create the results file with its header, or open an existing one after checking its configuration hash."""
+    """Create the results file with its header, or open an existing one after checking its configuration
+    hash."""
     h = config_hash(config)
     if path.exists() and path.stat().st_size > 0:
         sf = read_results(path)
@@ -305,21 +311,22 @@ def _version() -> str:
     return __version__
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # progress bar: gcsbridge.progress.Progress (stderr, no dependency), re-exported here
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 _hms = hms
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # executors
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def make_executor(address: str | None = None, jobs: int = 1) -> tuple[cf.Executor | None, Callable[[], None]]:
     """Build the executor of a sweep and return ``(executor, close)``.
 
-    ``address`` is a ``dask.distributed`` scheduler address (``tcp://host:8786``) or ``"local"`` / ``"local:N"``
-    for a :class:`~dask.distributed.LocalCluster` of ``N`` worker processes; ``None`` uses a local process pool of
-    ``jobs`` workers, or no executor at all (serial, in this process) when ``jobs == 1``.
+    ``address`` is a ``dask.distributed`` scheduler address (``tcp://host:8786``) or ``"local"`` /
+    ``"local:N"`` for a :class:`~dask.distributed.LocalCluster` of ``N`` worker processes; ``None`` uses a
+    local process pool of ``jobs`` workers, or no executor at all (serial, in this process) when
+    ``jobs == 1``.
     """
     if address:
         try:
@@ -348,9 +355,9 @@ def make_executor(address: str | None = None, jobs: int = 1) -> tuple[cf.Executo
     return ex, lambda: ex.shutdown(wait=True, cancel_futures=True)
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the sweep
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 @dataclasses.dataclass(frozen=True)
 class SweepReport:
     """What :func:`run_sweep` did: counts of (trial, unit) work items and the results file."""
@@ -365,18 +372,19 @@ class SweepReport:
     seconds: float
 
     def __repr__(self) -> str:
-        return (f"SweepReport(path={str(self.path)!r}, trials={self.num_trials}, done before={self.num_done_before}, "
-                f"run={self.num_run}, records={self.num_records}, errors={self.num_errors}, "
-                f"{hms(self.seconds)} (m:ss))")
+        return (f"SweepReport(path={str(self.path)!r}, trials={self.num_trials}, done "
+                f"before={self.num_done_before}, run={self.num_run}, records={self.num_records}, "
+                f"errors={self.num_errors}, {hms(self.seconds)} (m:ss))")
 
     def summary(self) -> str:
         """One line per count, plus the files."""
-        return "\n".join([f"sweep: {self.num_trials} trials; {self.num_done_before} finished before, {self.num_run} "
-                          f"run now, {self.num_errors} raised; {self.num_records} records in {hms(self.seconds)}",
-                          f"  results: {self.path}", f"  log: {self.log_path}"])
+        return "\n".join([f"sweep: {self.num_trials} trials; {self.num_done_before} finished before, "
+                          f"{self.num_run} run now, {self.num_errors} raised; {self.num_records} records in "
+                          f"{hms(self.seconds)}", f"  results: {self.path}", f"  log: {self.log_path}"])
 
 
-def _collect(trial_fn: Callable | str, config: Mapping[str, Any], trial: int, units: Sequence[str]) -> list[dict]:
+def _collect(trial_fn: Callable | str, config: Mapping[str, Any], trial: int,
+             units: Sequence[str]) -> list[dict]:
     """Run one trial to the end (in a worker) and return all its records."""
     fn = resolve_fn(trial_fn) if isinstance(trial_fn, str) else trial_fn
     reset_solver_caches()  # trial t must not depend on what this worker solved before
@@ -388,7 +396,8 @@ def _stamp(rec: Mapping[str, Any], trial: int, units: Sequence[str]) -> dict:
     rec.setdefault("kind", "result")
     rec["trial"] = int(trial)
     if rec["kind"] == "result" and rec.get("unit") not in units:
-        raise InvalidInputError(f"trial {trial}: record for unit {rec.get('unit')!r}, expected one of {list(units)}")
+        raise InvalidInputError(f"trial {trial}: record for unit {rec.get('unit')!r}, expected one of "
+                                f"{list(units)}")
     return rec
 
 
@@ -412,8 +421,8 @@ def run_sweep(
     name
         Benchmark name, stored in the header (a file of another benchmark is refused).
     trial_fn
-        ``trial_fn(config, trial, units)`` yielding the records of one trial (see :data:`TrialFn`). A module-level
-        function, so that it can be pickled for a process pool or a Dask cluster.
+        ``trial_fn(config, trial, units)`` yielding the records of one trial (see :data:`TrialFn`). A
+        module-level function, so that it can be pickled for a process pool or a Dask cluster.
     config
         The JSON-serializable configuration (scene, seed, options...). Its hash identifies the results file.
     trials, units
@@ -421,9 +430,9 @@ def run_sweep(
     out
         The output folder (results file ``results.jsonl`` and log file ``sweep.log``).
     executor, jobs
-        Any :class:`concurrent.futures.Executor`; else a process pool of ``jobs`` workers (``jobs > 1``) or the
-        current process. In the current process each record is written as soon as its unit finishes; through an
-        executor, when its trial finishes.
+        Any :class:`concurrent.futures.Executor`; else a process pool of ``jobs`` workers (``jobs > 1``) or
+        the current process. In the current process each record is written as soon as its unit finishes;
+        through an executor, when its trial finishes.
 
     Raises
     ------
@@ -505,7 +514,8 @@ def run_sweep(
                     if n_units < len(missing):  # skipped (or raised): its remaining units are done with
                         bar.update(len(missing) - n_units, note=f"errors {n_errors}" if n_errors else None)
             else:
-                futures = {ex.submit(_collect, trial_fn, config, t, missing): (t, missing) for t, missing in todo}
+                futures = {ex.submit(_collect, trial_fn, config, t, missing): (t, missing)
+                           for t, missing in todo}
                 try:
                     for fut in cf.as_completed(futures):
                         t, missing = futures[fut]
@@ -528,7 +538,8 @@ def run_sweep(
         finally:
             close()
     except KeyboardInterrupt:
-        logger.warning("sweep %s interrupted: %d records written in this run; rerun to resume", name, n_records)
+        logger.warning("sweep %s interrupted: %d records written in this run; rerun to resume", name,
+                       n_records)
         raise
     finally:
         writer.close()
@@ -547,12 +558,13 @@ def iter_units(records: Iterable[dict], unit: str) -> Iterator[dict]:
     return (r for r in records if r.get("kind") == "result" and r.get("unit") == unit)
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # a synthetic trial (tests, docs and a self-check of the harness; no robot, no solver)
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def synthetic_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) -> Iterator[dict]:
-    """A deterministic stand-in trial: skips every ``config["skip_every"]``-th trial, else yields one record per unit
-    with a seeded ``seconds`` and ``delta_regions`` and ``success`` drawn with probability ``config["p"][unit]``."""
+    """A deterministic stand-in trial: skips every ``config["skip_every"]``-th trial, else yields one record
+    per unit with a seeded ``seconds`` and ``delta_regions`` and ``success`` drawn with probability
+    ``config["p"][unit]``."""
     rng = np.random.default_rng(trial_seed(int(config.get("seed", 0)), trial))
     n_regions = int(rng.integers(5, 20))
     n_comp = int(rng.integers(2, 5))

@@ -1,27 +1,31 @@
-"""``gcsbridge bench iris``: IRIS-ZO regions on the MotionBenchMaker Panda problems, judged by an independent sampler.
+"""``gcsbridge bench iris``: IRIS-ZO regions on the MotionBenchMaker Panda problems, judged by an independent
+sampler.
 
-For every selected problem (Panda, 59-sphere model through :class:`~gcsbridge.collision.SphereRobotChecker`) a region
-is grown inside the joint-limit box at the start, at the first goal and at ``--random-seeds`` random collision-free
-configurations of that scene, with the same :class:`IrisZoOptions` (default: Drake's defaults) for
+For every selected problem (Panda, 59-sphere model through :class:`~gcsbridge.collision.SphereRobotChecker`) a
+region is grown inside the joint-limit box at the start, at the first goal and at ``--random-seeds`` random
+collision-free configurations of that scene, with the same :class:`IrisZoOptions` (default: Drake's defaults)
+for
 
 * ``ours``: :func:`gcsbridge.iris.iris_zo` (QUIRKS fixed, rounded sampler; ``--drake-compat`` turns every
   compatibility flag on, Drake's single-chain sampler included);
 * ``drake_np2`` (with ``--np2``): Drake's ``IrisNp2`` on the same checker;
-* ``drake``: Drake's ``IrisZo`` on a ``SceneGraphCollisionChecker`` built from the same sphere model and obstacles
-  (:func:`gcsbridge.iris.drake_adapter.build_drake_checker`), single-threaded by default, when pydrake imports.
+* ``drake``: Drake's ``IrisZo`` on a ``SceneGraphCollisionChecker`` built from the same sphere model and
+  obstacles (:func:`gcsbridge.iris.drake_adapter.build_drake_checker`), single-threaded by default, when
+  pydrake imports.
 
-Per region: wall and CPU seconds, faces, log-volume of the maximum-volume inscribed ellipsoid, Chebyshev radius, and
-the region's **true collision fraction** estimated by :func:`collision_fraction` (never with IRIS-ZO's own particles):
-exactly uniform points by rejection from the region's bounding box, or, when the box is so much larger than the
-region that too few points are accepted within ``--rejection-draws``, the validated sampler (rounded hit-and-run,
-:meth:`HPolyhedron.hit_and_run`, tested against rejection sampling in ``tests/test_sampling_uniformity.py``); the
-row's ``collision_method`` says which. Both generators' regions are judged by our sphere checker (the two checkers
-agree exactly on the sphere model).
+Per region: wall and CPU seconds, faces, log-volume of the maximum-volume inscribed ellipsoid, Chebyshev
+radius, and the region's **true collision fraction** estimated by :func:`collision_fraction` (never with
+IRIS-ZO's own particles): exactly uniform points by rejection from the region's bounding box, or, when the box
+is so much larger than the region that too few points are accepted within ``--rejection-draws``, the validated
+sampler (rounded hit-and-run, :meth:`HPolyhedron.hit_and_run`, tested against rejection sampling in
+``tests/test_sampling_uniformity.py``); the row's ``collision_method`` says which. Both generators' regions
+are judged by our sphere checker (the two checkers agree exactly on the sphere model).
 
-The summary gives the issue-12 region target: the fraction of regions whose collision fraction exceeds ``epsilon``
-(must be at most ``delta``), the number above ``2 epsilon`` (must be 0), and our time per region over Drake's on the
-same seeds in the same run. Rows go to ``<out>/iris.jsonl`` (``--resume`` skips the seeds already there), the
-summary to ``<out>/iris_summary.json``; ``--time-budget`` stops starting new seeds after that many seconds.
+The summary gives the issue-12 region target: the fraction of regions whose collision fraction exceeds
+``epsilon`` (must be at most ``delta``), the number above ``2 epsilon`` (must be 0), and our time per region
+over Drake's on the same seeds in the same run. Rows go to ``<out>/iris.jsonl`` (``--resume`` skips the seeds
+already there), the summary to ``<out>/iris_summary.json``; ``--time-budget`` stops starting new seeds after
+that many seconds.
 """
 
 from __future__ import annotations
@@ -38,7 +42,8 @@ import numpy as np
 
 __all__ = ["add_arguments", "run", "measure_region", "collision_fraction", "random_free_configurations"]
 
-FAMILIES = ("bookshelf_small", "bookshelf_tall", "bookshelf_thin", "box", "cage", "table_pick", "table_under_pick")
+FAMILIES = ("bookshelf_small", "bookshelf_tall", "bookshelf_thin", "box", "cage", "table_pick",
+            "table_under_pick")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -55,34 +60,43 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tau", type=float, default=0.5)
     parser.add_argument("--max-iterations", type=int, default=3)
     parser.add_argument("--mixing-steps", type=int, default=50)
-    parser.add_argument("--sampler", default=None, choices=["rounded", "independent_chains", "drake_single_chain"],
+    parser.add_argument("--sampler", default=None,
+                        choices=["rounded", "independent_chains", "drake_single_chain"],
                         help="IRIS-ZO particle sampler (ours; default rounded, or drake_single_chain with "
                              "--drake-compat)")
     parser.add_argument("--seed-radius", type=float, default=0.01, help="starting ball radius (rad)")
-    parser.add_argument("--drake-compat", action="store_true", help="turn every drake_compat_* flag on (ours)")
-    parser.add_argument("--mc-samples", type=int, default=4000, help="uniform points per region (collision fraction)")
+    parser.add_argument("--drake-compat", action="store_true",
+                        help="turn every drake_compat_* flag on (ours)")
+    parser.add_argument("--mc-samples", type=int, default=4000,
+                        help="uniform points per region (collision fraction)")
     parser.add_argument("--rejection-draws", type=int, default=4_000_000,
-                        help="most bounding-box draws for rejection sampling before the validated sampler is used")
+                        help="most bounding-box draws for rejection sampling before the validated sampler is "
+                             "used")
     parser.add_argument("--mc-mixing", type=int, default=100,
                         help="hit-and-run steps per point when the validated (rounded) sampler is used")
     parser.add_argument("--no-drake", action="store_true", help="skip Drake even if pydrake imports")
     parser.add_argument("--drake-threads", type=int, default=1, help="Drake's parallelism (default 1)")
-    parser.add_argument("--np2", action="store_true", help="also run Drake's IrisNp2 (SNOPT/IPOPT) on each seed")
+    parser.add_argument("--np2", action="store_true",
+                        help="also run Drake's IrisNp2 (SNOPT/IPOPT) on each seed")
     parser.add_argument("--seed", type=int, default=0, help="rng seed (ours) / random_seed source (Drake)")
-    parser.add_argument("--quick", action="store_true", help="cage, box, table_pick; 1 problem each; start + goal")
+    parser.add_argument("--quick", action="store_true",
+                        help="cage, box, table_pick; 1 problem each; start + goal")
     parser.add_argument("--resume", action="store_true", help="keep <out>/iris.jsonl and skip the seeds done")
-    parser.add_argument("--time-budget", type=float, default=None, help="stop starting new seeds after this (s)")
+    parser.add_argument("--time-budget", type=float, default=None,
+                        help="stop starting new seeds after this (s)")
     parser.add_argument("--out", default="bench_results/iris", help="output folder")
 
 
 def collision_fraction(region, checker, *, num_samples: int, rng, max_draws: int = 4_000_000,
                        mixing_steps: int = 100) -> dict:
-    """The fraction of ``region``'s volume in collision, from points that are uniform independently of IRIS-ZO.
+    """The fraction of ``region``'s volume in collision, from points that are uniform independently of
+    IRIS-ZO.
 
-    Rejection sampling from the bounding box (exactly uniform) in chunks of 200,000 draws until ``num_samples``
-    points are accepted or ``max_draws`` draws are spent. If fewer were accepted, the validated sampler is used
-    instead: ``num_samples`` independent chains of rounded hit-and-run (:meth:`HPolyhedron.hit_and_run`,
-    ``rounding="mve"``, ``mixing_steps`` steps). Standard error ``sqrt(p (1 - p) / N)`` (independent points).
+    Rejection sampling from the bounding box (exactly uniform) in chunks of 200,000 draws until
+    ``num_samples`` points are accepted or ``max_draws`` draws are spent. If fewer were accepted, the
+    validated sampler is used instead: ``num_samples`` independent chains of rounded hit-and-run
+    (:meth:`HPolyhedron.hit_and_run`, ``rounding="mve"``, ``mixing_steps`` steps). Standard error
+    ``sqrt(p (1 - p) / N)`` (independent points).
 
     Returns
     -------
@@ -166,7 +180,8 @@ def run(args) -> int:
         families, n_problems, which = ["cage", "box", "table_pick"], 1, "both"
     kw = dict(
         num_particles=args.num_particles, epsilon=args.epsilon, delta=args.delta, tau=args.tau,
-        max_iterations=args.max_iterations, mixing_steps=args.mixing_steps, starting_ellipsoid_radius=args.seed_radius,
+        max_iterations=args.max_iterations, mixing_steps=args.mixing_steps,
+        starting_ellipsoid_radius=args.seed_radius,
     )
     if getattr(args, "sampler", None):
         kw["sampler"] = args.sampler
@@ -213,7 +228,8 @@ def run(args) -> int:
                     seeds.append(("goal", 0, np.asarray(scene.goals[0], float)))
                 n_rand = int(getattr(args, "random_seeds", 0) or 0)
                 if n_rand > 0:
-                    Qr = random_free_configurations(checker, n_rand, _stable_seed(args.seed, scene.name, "random"))
+                    Qr = random_free_configurations(checker, n_rand,
+                                                    _stable_seed(args.seed, scene.name, "random"))
                     seeds += [("random", j, q) for j, q in enumerate(Qr)]
                 drake_runs = None
                 for kind, idx, q in seeds:
@@ -228,8 +244,8 @@ def run(args) -> int:
                     if use_drake and drake_runs is None:
                         from ..iris.drake_adapter import DrakeInflator
 
-                        dinf = DrakeInflator("iris_zo", checker, options=options, parallelism=args.drake_threads,
-                                             edge_step_size=0.05)
+                        dinf = DrakeInflator("iris_zo", checker, options=options,
+                                             parallelism=args.drake_threads, edge_step_size=0.05)
                         drake_runs = [("drake", dinf)]
                         if getattr(args, "np2", False):
                             drake_runs.append(("drake_np2", DrakeInflator(
@@ -249,8 +265,8 @@ def run(args) -> int:
                         sec, cpu = time.perf_counter() - t0, time.process_time() - c0
                         tm = res.certificate.timings
                         emit({**base, "generator": "ours", "seconds": sec, "cpu_seconds": cpu,
-                              "status": res.status.value, "certified": res.certified, "num_checks": res.num_checks,
-                              "rounds": len(res.certificate.rounds),
+                              "status": res.status.value, "certified": res.certified,
+                              "num_checks": res.num_checks, "rounds": len(res.certificate.rounds),
                               "contains_seed": bool(res.region.contains(q, tol=1e-8)),
                               "sampling_seconds": tm.sampling, "rounding_seconds": tm.rounding,
                               **measure_region(res.region, checker, rng=rm, **mc)})
@@ -279,9 +295,10 @@ def _fmt(row: dict) -> str:
     name = f"{row['scene']:26s} {row['seed_kind']:6s}{row.get('seed_index', 0):2d}"
     if "error" in row:
         return f"{name} {row['generator']:9s} ERROR {row['error']}"
-    return (f"{name} {row['generator']:9s} {row['seconds']:7.2f} s (cpu {row.get('cpu_seconds', float('nan')):6.2f})"
-            f" faces {row['faces']:4d} logvol {row['log_volume']:8.2f} cheb {row['chebyshev_radius']:.3f} "
-            f"col {row['collision_fraction']:.4f}±{row['collision_stderr']:.4f} ({row['collision_method']}) "
+    return (f"{name} {row['generator']:9s} {row['seconds']:7.2f} s (cpu "
+            f"{row.get('cpu_seconds', float('nan')):6.2f}) faces {row['faces']:4d} logvol "
+            f"{row['log_volume']:8.2f} cheb {row['chebyshev_radius']:.3f} col "
+            f"{row['collision_fraction']:.4f}±{row['collision_stderr']:.4f} ({row['collision_method']}) "
             f"seed_in {row['contains_seed']}")
 
 
@@ -293,7 +310,8 @@ def _summary(rows: list[dict], options) -> dict:
         rs = [r for r in rows if r.get("generator") == gen and "error" not in r]
         if not rs:
             continue
-        entry = {"regions": len(rs), "errors": sum(1 for r in rows if r.get("generator") == gen and "error" in r)}
+        entry = {"regions": len(rs),
+                 "errors": sum(1 for r in rows if r.get("generator") == gen and "error" in r)}
         for kind in ("all", "start", "goal", "random"):
             sel = [r for r in rs if kind == "all" or r["seed_kind"] == kind]
             if not sel:
@@ -341,8 +359,8 @@ def _summary(rows: list[dict], options) -> dict:
 
 
 def _print_summary(summary: dict) -> None:
-    print("\nper region (medians; collision fraction by rejection sampling or the validated sampler, our sphere "
-          "checker)")
+    print("\nper region (medians; collision fraction by rejection sampling or the validated sampler, our "
+          "sphere checker)")
     print(f"{'generator':9s} {'seeds':6s} {'n':>3s} {'sec':>7s} {'cpu':>7s} {'faces':>6s} {'logvol':>8s} "
           f"{'max col':>8s} {'>eps':>5s} {'>2eps':>5s} {'seed in':>7s}")
     for gen in ("ours", "drake", "drake_np2"):
@@ -352,10 +370,10 @@ def _print_summary(summary: dict) -> None:
             e = summary[gen].get(kind)
             if e is None:
                 continue
-            print(f"{gen:9s} {kind:6s} {e['regions']:3d} {e['median_seconds']:7.2f} {e['median_cpu_seconds']:7.2f} "
-                  f"{e['median_faces']:6.0f} {e['median_log_volume']:8.2f} {e['max_collision_fraction']:8.4f} "
-                  f"{e['frac_regions_over_epsilon']:5.2f} {e['regions_over_2_epsilon']:5d} "
-                  f"{e['frac_contains_seed']:7.2f}")
+            print(f"{gen:9s} {kind:6s} {e['regions']:3d} {e['median_seconds']:7.2f} "
+                  f"{e['median_cpu_seconds']:7.2f} {e['median_faces']:6.0f} {e['median_log_volume']:8.2f} "
+                  f"{e['max_collision_fraction']:8.4f} {e['frac_regions_over_epsilon']:5.2f} "
+                  f"{e['regions_over_2_epsilon']:5d} {e['frac_contains_seed']:7.2f}")
     p = summary.get("paired_ours_over_drake")
     if p:
         print(f"\nours / Drake on the same {p['pairs']} seeds: wall median {p['median_wall_ratio']:.2f}x "

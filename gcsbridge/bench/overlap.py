@@ -1,7 +1,7 @@
 """``gcsbridge bench overlap``: region-graph construction (Algorithm 1, line 3) and pair ranking (line 8).
 
-For each size ``N`` (default 10, 30, 100, 300) it draws ``N`` random bounded polytopes in ``dim`` (7) dimensions
-with ``faces`` (30) rows each, around centres uniform in ``[-spread, spread]^dim``, and reports:
+For each size ``N`` (default 10, 30, 100, 300) it draws ``N`` random bounded polytopes in ``dim`` (7)
+dimensions with ``faces`` (30) rows each, around centres uniform in ``[-spread, spread]^dim``, and reports:
 
 * ``RegionGraph(regions)``: seconds, bounding-box LPs, intersection LPs, pairs pruned (no LP), edges,
   components; the same with the optional certificate prefilter (``prefilter=True``, columns ``PF``);
@@ -36,8 +36,8 @@ def random_polytopes(n: int, dim: int = 7, faces: int = 30, *, rng=None, spread:
     """``n`` bounded random polytopes with ``faces`` rows each.
 
     Each has a centre ``c ~ U[-spread, spread]^dim``; its normals are a randomly rotated fan of ``dim + 1``
-    directions that positively span ``R^dim`` (so it is bounded) plus ``faces - dim - 1`` random unit normals, at
-    distances ``U[min_offset, max_offset]`` from ``c``.
+    directions that positively span ``R^dim`` (so it is bounded) plus ``faces - dim - 1`` random unit normals,
+    at distances ``U[min_offset, max_offset]`` from ``c``.
     """
     gen = as_rng(rng)
     if faces < dim + 1:
@@ -47,7 +47,8 @@ def random_polytopes(n: int, dim: int = 7, faces: int = 30, *, rng=None, spread:
         c = gen.uniform(-spread, spread, dim)
         Qm, R = np.linalg.qr(gen.standard_normal((dim, dim)))
         Qm = Qm * np.sign(np.diag(R))
-        fan = np.vstack([np.eye(dim), -np.ones((1, dim)) / np.sqrt(dim)]) if dim > 1 else np.array([[1.0], [-1.0]])
+        fan = (np.vstack([np.eye(dim), -np.ones((1, dim)) / np.sqrt(dim)]) if dim > 1
+               else np.array([[1.0], [-1.0]]))
         fan = fan @ Qm.T
         extra = gen.standard_normal((faces - fan.shape[0], dim))
         extra /= np.linalg.norm(extra, axis=1)[:, None]
@@ -70,7 +71,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="spread of the sparser sets used for the ranking benchmark (many components)")
     parser.add_argument("--rank-pairs", type=int, default=10, help="max_pairs of the ranking benchmark")
     parser.add_argument("--quick", action="store_true", help="sizes 10,30,100 only")
-    parser.add_argument("--out", type=Path, default=Path("gcsbridge-out/bench"), help="folder for overlap.json")
+    parser.add_argument("--out", type=Path, default=Path("gcsbridge-out/bench"),
+                        help="folder for overlap.json")
 
 
 def _fresh(regions):
@@ -106,7 +108,8 @@ def run(args: argparse.Namespace) -> int:
         except ImportError:
             print("pydrake not importable: Drake columns skipped")
     rows = []
-    print(f"gcsbridge bench overlap: dim={args.dim}, faces={args.faces}, spread={args.spread}, seed={args.seed}")
+    print(f"gcsbridge bench overlap: dim={args.dim}, faces={args.faces}, spread={args.spread}, "
+          f"seed={args.seed}")
     hdr = (f"{'N':>5} {'edges':>6} {'comp':>5} {'ours s':>8} {'boxLP':>6} {'LPs':>6} {'pruned':>7} "
            f"{'PF s':>8} {'PF LPs':>8} {'scipy s':>8} {'rank s':>7} {'QPs':>5} {'QPprun':>7}")
     if have_drake:
@@ -124,7 +127,8 @@ def run(args: argparse.Namespace) -> int:
         row: dict = {"N": N, "dim": args.dim, "faces": args.faces}
         t, G = _time(lambda: RegionGraph(_fresh(base)), reps)
         row.update(seconds=t, num_box_lps=G.num_box_lps, num_lps=G.num_lps, num_pairs=N * (N - 1) // 2,
-                   num_pairs_pruned=G.num_pairs_pruned, num_edges=len(G.edges()), num_components=G.num_components)
+                   num_pairs_pruned=G.num_pairs_pruned, num_edges=len(G.edges()),
+                   num_components=G.num_components)
         t2, G2 = _time(lambda: RegionGraph(_fresh(base), prefilter=True), reps)
         assert G2.edges() == G.edges(), "prefilter changed the edge set"
         row.update(seconds_prefilter=t2, num_lps_prefilter=G2.num_lps)
@@ -140,7 +144,8 @@ def run(args: argparse.Namespace) -> int:
         if have_drake:
             td1, ed1 = _time(lambda: _drake(base, 1), reps)
             td2, ed2 = _time(lambda: _drake(base, 2), reps)
-            row.update(seconds_drake_1thread=td1, seconds_drake_2threads=td2, drake_edges_equal=ed1 == G.edges(),
+            row.update(seconds_drake_1thread=td1, seconds_drake_2threads=td2,
+                       drake_edges_equal=ed1 == G.edges(),
                        num_drake_edges=len(ed1), ratio_ours_over_drake_1thread=t / td1,
                        ratio_ours_over_drake_2threads=t / td2)
             if ed1 != G.edges():
@@ -157,7 +162,8 @@ def run(args: argparse.Namespace) -> int:
         print(line, flush=True)
     # ranking (Algorithm 1 line 8) on sparser sets with many components: QPs solved vs all cross pairs
     print(f"\nrank_cross_component_pairs(max_pairs={args.rank_pairs}) on sets with spread={args.rank_spread}")
-    print(f"{'N':>5} {'comp':>5} {'cross':>7} {'QPs':>5} {'pruned':>7} {'rank s':>7} {'2nd call s':>10} {'best d':>8}")
+    print(f"{'N':>5} {'comp':>5} {'cross':>7} {'QPs':>5} {'pruned':>7} {'rank s':>7} {'2nd call s':>10} "
+          f"{'best d':>8}")
     rank_rows = []
     for N in [n for n in sizes if n <= 300]:
         base = random_polytopes(N, args.dim, args.faces, rng=np.random.default_rng([args.seed, N, 1]),
@@ -175,8 +181,8 @@ def run(args: argparse.Namespace) -> int:
               "num_qps_pruned_first_call": cross - G.num_qps, "seconds_rank": t1 - t0,
               "seconds_rank_cached": t2 - t1, "best_distance": L[0].distance if L else None}
         rank_rows.append(rr)
-        print(f"{N:>5} {G.num_components:>5} {cross:>7} {G.num_qps:>5} {cross - G.num_qps:>7} {t1 - t0:>7.3f} "
-              f"{t2 - t1:>10.3f} {(L[0].distance if L else float('nan')):>8.3f}", flush=True)
+        print(f"{N:>5} {G.num_components:>5} {cross:>7} {G.num_qps:>5} {cross - G.num_qps:>7} "
+              f"{t1 - t0:>7.3f} {t2 - t1:>10.3f} {(L[0].distance if L else float('nan')):>8.3f}", flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "overlap.json"
     meta = {"python": platform.python_version(), "machine": platform.machine(), "args": {

@@ -1,18 +1,19 @@
-"""``gcsbridge bench rrtc``: start-to-goal RRT-Connect on MotionBenchMaker Panda problems (and generated scenes),
-gcsbridge's :func:`~gcsbridge.rrt.rrt_connect` against OMPL's ``RRTConnect`` with the SAME checker.
+"""``gcsbridge bench rrtc``: start-to-goal RRT-Connect on MotionBenchMaker Panda problems (and generated
+scenes), gcsbridge's :func:`~gcsbridge.rrt.rrt_connect` against OMPL's ``RRTConnect`` with the SAME checker.
 
-For every problem and trial both planners get the same :class:`~gcsbridge.collision.spheres.SphereRobotChecker`
-(Panda sphere model), the same joint limits, the same step ``range`` and the same edge-check ``resolution``
-(C-space, rad): OMPL's ``setStateValidityCheckingResolution`` takes a fraction of the space's maximum extent, so
-it is set to ``resolution / maximum_extent``. OMPL's validity checker is a Python function calling
-``checker.is_free(q)`` (one configuration per call, as OMPL asks), ours sends batches; that difference is the
-point of the comparison. Neither path is simplified unless ``--shortcut`` is given (then only ours, documented).
-OMPL's random seed can be set once per process only (``ompl.util.RNG.setSeed`` before any planner is created), so
-its trials are seeded from ``--seed`` once; ours are seeded per trial.
+For every problem and trial both planners get the same
+:class:`~gcsbridge.collision.spheres.SphereRobotChecker` (Panda sphere model), the same joint limits, the same
+step ``range`` and the same edge-check ``resolution`` (C-space, rad): OMPL's
+``setStateValidityCheckingResolution`` takes a fraction of the space's maximum extent, so it is set to
+``resolution / maximum_extent``. OMPL's validity checker is a Python function calling ``checker.is_free(q)``
+(one configuration per call, as OMPL asks), ours sends batches; that difference is the point of the
+comparison. Neither path is simplified unless ``--shortcut`` is given (then only ours, documented). OMPL's
+random seed can be set once per process only (``ompl.util.RNG.setSeed`` before any planner is created), so its
+trials are seeded from ``--seed`` once; ours are seeded per trial.
 
-Reported per planner and scene family: success rate, median and P95 solve time over all runs (a failed run counts
-with its elapsed time, i.e. about the time budget), median configurations checked, and median checker calls.
-Results go to ``--out`` (``rrtc_runs.jsonl`` and ``rrtc_summary.md``), never into the source tree.
+Reported per planner and scene family: success rate, median and P95 solve time over all runs (a failed run
+counts with its elapsed time, i.e. about the time budget), median configurations checked, and median checker
+calls. Results go to ``--out`` (``rrtc_runs.jsonl`` and ``rrtc_summary.md``), never into the source tree.
 """
 
 from __future__ import annotations
@@ -36,30 +37,34 @@ GENERATED_FAMILIES = ("cage", "box", "table_pick", "table_under_pick", "bookshel
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Command-line options of ``gcsbridge bench rrtc``."""
     parser.add_argument("--out", default="bench_out/rrtc", help="output folder (default: %(default)s)")
-    parser.add_argument("--scenes", nargs="*", default=list(DEFAULT_SCENES), help="MotionBenchMaker scene families")
+    parser.add_argument("--scenes", nargs="*", default=list(DEFAULT_SCENES),
+                        help="MotionBenchMaker scene families")
     parser.add_argument("--problems", type=int, default=5, help="problems per MBM family (max 5)")
     parser.add_argument("--generated", type=int, default=0,
                         help="generated scenes per family (gcsbridge.scenes.generators; 0: none)")
     parser.add_argument("--trials", type=int, default=1, help="seeded trials per problem")
     parser.add_argument("--range", type=float, default=0.5, help="RRT step length, rad (both planners)")
-    parser.add_argument("--resolution", type=float, default=0.05, help="edge-check resolution, rad (both planners)")
+    parser.add_argument("--resolution", type=float, default=0.05,
+                        help="edge-check resolution, rad (both planners)")
     parser.add_argument("--max-seconds", type=float, default=10.0, help="time budget per solve, s")
     parser.add_argument("--max-iterations", type=int, default=100_000, help="iteration budget (ours)")
     parser.add_argument("--planners", nargs="*", default=["gcsbridge", "gcsbridge-batched", "ompl"],
                         choices=["gcsbridge", "gcsbridge-batched", "ompl"],
                         help="gcsbridge: default RRTConnectOptions (classic); gcsbridge-batched: batch_size "
                              "targets per round (--batch-size); ompl: OMPL's RRTConnect")
-    parser.add_argument("--shortcut", action="store_true", help="shortcut our paths (OMPL's are never simplified)")
+    parser.add_argument("--shortcut", action="store_true",
+                        help="shortcut our paths (OMPL's are never simplified)")
     parser.add_argument("--connect-chunk", type=int, default=None,
                         help="ours: CONNECT steps in the first checker call (default: RRTConnectOptions')")
     parser.add_argument("--batch-size", type=int, default=8,
                         help="gcsbridge-batched: targets per round (RRTConnectOptions.batch_size)")
-    parser.add_argument("--no-fuse", action="store_true", help="ours: separate EXTEND and CONNECT checker calls")
+    parser.add_argument("--no-fuse", action="store_true",
+                        help="ours: separate EXTEND and CONNECT checker calls")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--quick", action="store_true", help="2 problems per family, 5 s budget")
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def _scene_checker(scene, resolution: float):
     try:  # the scenes layer's factory (cylinder model, ignored links, limits) when present
         from ..scenes.generators import make_checker
@@ -109,7 +114,8 @@ class _CallCounter:
     def __init__(self, checker) -> None:
         self._c = checker
         self.calls = 0
-        self.dim, self.lower, self.upper, self.resolution = checker.dim, checker.lower, checker.upper, checker.resolution
+        self.dim, self.lower, self.upper, self.resolution = (checker.dim, checker.lower, checker.upper,
+                                                             checker.resolution)
 
     @property
     def num_checks(self) -> int:
@@ -272,8 +278,9 @@ def run(args: argparse.Namespace) -> int:
             if not d:
                 continue
             summary[f"{fam}/{planner}"] = d
-            lines.append(f"| {fam} | {planner} | {d['n']} | {100 * d['success']:.0f}% | {d['median_s']:.3f} | "
-                         f"{d['p95_s']:.3f} | {d['median_checks']:.0f} | {d['median_calls']:.0f} | {d['invalid']} |")
+            lines.append(f"| {fam} | {planner} | {d['n']} | {100 * d['success']:.0f}% | {d['median_s']:.3f} "
+                         f"| {d['p95_s']:.3f} | {d['median_checks']:.0f} | {d['median_calls']:.0f} | "
+                         f"{d['invalid']} |")
     if not summary:
         print("[rrtc] nothing ran")
         return 1

@@ -1,19 +1,20 @@
 """``gcsbridge bench safety``: are the trajectories :func:`gcsbridge.api.plan` returns collision-free?
 
-For each problem (the shipped MotionBenchMaker Panda problems, generated scenes of every family, the point-robot
-toy families), :func:`~gcsbridge.api.plan` runs end to end (inflate start, goal and the scene's seeds; GCS-Bridging
-when disconnected; GCSTrajOpt; dense verification; repair — see ``docs/algorithms/repair.md``) and every trajectory
-it returns is re-checked independently of the planner:
+For each problem (the shipped MotionBenchMaker Panda problems, generated scenes of every family, the
+point-robot toy families), :func:`~gcsbridge.api.plan` runs end to end (inflate start, goal and the scene's
+seeds; GCS-Bridging when disconnected; GCSTrajOpt; dense verification; repair — see
+``docs/algorithms/repair.md``) and every trajectory it returns is re-checked independently of the planner:
 
 * with a fresh sphere checker of the scene at 1/64 rad (``are_free`` on points at most 1/64 apart, endpoints
-  included), both the first GCS trajectory (what the code before repair returned as SUCCESS) and the final one;
+  included), both the first GCS trajectory (what the code before repair returned as SUCCESS) and the final
+  one;
 * with FCL on the Panda's collision meshes (:class:`~gcsbridge.collision.fcl_checker.FclChecker`,
   ``geometry="meshes"``) on the same points, reported separately (the planner never sees the meshes).
 
 One JSON line per problem (resumable: rerun the same command), and a summary (``safety.md``, ``safety.json``):
-success rate (a verified trajectory) overall and on the problems the old code planned (a GCS trajectory existed),
-trajectories in collision before and after repair, repair rounds, and repair's added time (verification + repair
-seconds; median plan time with and without them, same runs).
+success rate (a verified trajectory) overall and on the problems the old code planned (a GCS trajectory
+existed), trajectories in collision before and after repair, repair rounds, and repair's added time
+(verification + repair seconds; median plan time with and without them, same runs).
 
 Example (the 35 shipped Panda problems with the ``--quick`` budgets; tens of minutes on 2 cores)::
 
@@ -37,8 +38,8 @@ import numpy as np
 from ..errors import FileFormatError, InvalidInputError
 from . import harness
 
-__all__ = ["problem_ids", "make_config", "load_problem", "safety_trial", "recheck", "summarize", "run_safety_sweep",
-           "add_arguments", "run"]
+__all__ = ["problem_ids", "make_config", "load_problem", "safety_trial", "recheck", "summarize",
+           "run_safety_sweep", "add_arguments", "run"]
 
 logger = logging.getLogger(__name__)
 
@@ -48,12 +49,14 @@ RECHECK_STEP = 1.0 / 64.0
 """Step of the independent re-check (rad on the Panda)."""
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # problems
-# ----------------------------------------------------------------------------------------------------------------
-def problem_ids(sources: Sequence[str], *, generated_per_family: int = 1, toys_per_family: int = 1) -> list[str]:
-    """Problem ids of the sources: ``"mbm"`` (every shipped problem, ``mbm:<family>:<k>``), ``"gen"`` (generated
-    scenes of every MotionBenchMaker family, ``gen:<family>:<k>``), ``"toy"`` (``toy:<family>:<k>``)."""
+# ------------------------------------------------------------------------------------------------------------
+def problem_ids(sources: Sequence[str], *, generated_per_family: int = 1,
+                toys_per_family: int = 1) -> list[str]:
+    """Problem ids of the sources: ``"mbm"`` (every shipped problem, ``mbm:<family>:<k>``), ``"gen"``
+    (generated scenes of every MotionBenchMaker family, ``gen:<family>:<k>``), ``"toy"``
+    (``toy:<family>:<k>``)."""
     from ..scenes.mbm import load_mbm_problems, mbm_scene_names
     from .bridging import MBM_FAMILIES, TOY_FAMILIES
 
@@ -134,12 +137,12 @@ def make_config(problems: Sequence[str], *, seed: int = 0, quick: bool = False, 
     }
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # one problem
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def recheck(traj: Any, checker: Any, step: float = RECHECK_STEP) -> dict:
-    """``{"n", "colliding"}``: configurations of ``traj`` at most ``step`` apart (endpoints included) and how many
-    of them ``checker.are_free`` rejects."""
+    """``{"n", "colliding"}``: configurations of ``traj`` at most ``step`` apart (endpoints included) and how
+    many of them ``checker.are_free`` rejects."""
     Q = traj.verification_points(step)
     free = np.asarray(checker.are_free(Q), dtype=bool)
     return {"n": int(Q.shape[0]), "colliding": int((~free).sum())}
@@ -175,9 +178,11 @@ def safety_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) ->
     c0 = time.process_time()
     try:
         res = plan(checker=problem.checker, start=problem.start, goal=problem.goal, seeds=problem.seeds,
-                   inflator=config["inflator"], inflator_options=dict(config.get("inflator_options") or {}) or None,
+                   inflator=config["inflator"],
+                   inflator_options=dict(config.get("inflator_options") or {}) or None,
                    strategy="hybrid", bridging_options=bridging_options(config), executor="serial",
-                   rng=np.random.default_rng(harness.trial_seed(int(config["seed"]), trial, 0)), repair=repair)
+                   rng=np.random.default_rng(harness.trial_seed(int(config["seed"]), trial, 0)),
+                   repair=repair)
     except Exception as exc:  # a failure of the method on this problem, recorded
         logger.exception("%s raised", pid)
         rec.update(status="error", success=False, planned_old=False, error=f"{type(exc).__name__}: {exc}",
@@ -187,7 +192,8 @@ def safety_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) ->
     sec = dict(res.seconds)
     rec.update(
         status=res.status.value, success=bool(res.success), message=res.message,
-        planned_old=res.initial_verification is not None,  # a GCS trajectory existed: the old code said SUCCESS
+        # a GCS trajectory existed: the old code said SUCCESS
+        planned_old=res.initial_verification is not None,
         n_regions_init=res.num_regions_initial, n_components_init=res.num_components_initial,
         delta_regions=res.num_added, seconds=sec["total"], cpu_seconds=time.process_time() - c0,
         seconds_verify=sec.get("verify", 0.0), seconds_repair=sec.get("repair", 0.0),
@@ -198,12 +204,13 @@ def safety_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) ->
         yield rec
         return
     iv = res.initial_verification
-    rec.update(verify_step=iv.step, verify_method=iv.method, collided_before=not iv.ok,
+    rec.update(verify_step=iv.step, verify_method=iv.method, collided_before=not iv.success,
                n_colliding_before=iv.num_colliding, n_colliding_edges_before=int(iv.colliding_edges.size),
                n_edges_before=iv.num_edges)
     rep = res.repair
     if rep is not None:
-        rec.update(repair_status=rep.status.value, repair_rounds=rep.num_rounds, repair_planes=len(rep.planes),
+        rec.update(repair_status=rep.status.value, repair_rounds=rep.num_rounds,
+                   repair_planes=len(rep.planes),
                    repair_patches=len(rep.patches), repair_rebridged=sum(r.rebridged for r in rep.rounds),
                    repair_seconds_rounds=rep.seconds_rounds, repair_seconds_fallback=rep.seconds_fallback)
     else:
@@ -213,7 +220,7 @@ def safety_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) ->
     sphere = make_checker(problem.scene) if problem.robot != "point" else problem.checker
     rec["sphere_before"] = recheck(initial, sphere)
     rec["sphere_after"] = recheck(final, sphere)
-    rec["final_verified"] = bool(res.verification is not None and res.verification.ok)
+    rec["final_verified"] = bool(res.verification is not None and res.verification.success)
     if config.get("fcl", True):
         fcl = _fcl_checker(problem)
         if fcl is not None:
@@ -222,9 +229,9 @@ def safety_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) ->
     yield rec
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # summary
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def summarize(records: Sequence[Mapping[str, Any]]) -> dict:
     """The sweep's numbers (see the module docstring) from its result records."""
     recs = [r for r in records if r.get("kind") == "result"]
@@ -263,8 +270,10 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> dict:
         "fallback_problems": sum(r.get("status") == "success_with_fallback" for r in recs),
         "median_seconds_without_repair": med(base),
         "median_seconds_with_repair": med(total),
-        "median_added_fraction": (med(total) / med(base) - 1.0) if len(base) and med(base) > 0 else float("nan"),
-        "median_per_problem_added_fraction": med(extra / np.maximum(base, 1e-9)) if len(base) else float("nan"),
+        "median_added_fraction": ((med(total) / med(base) - 1.0) if len(base) and med(base) > 0
+                                  else float("nan")),
+        "median_per_problem_added_fraction": (med(extra / np.maximum(base, 1e-9)) if len(base)
+                                              else float("nan")),
         "max_seconds_added": float(extra.max()) if len(extra) else float("nan"),
         "errors": [r["problem"] for r in recs if r.get("status") == "error"],
     }
@@ -273,20 +282,24 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> dict:
 def to_markdown(s: Mapping[str, Any], command: str = "") -> str:
     pct = lambda a, b: f"{a}/{b} ({100.0 * a / b:.1f} %)" if b else f"{a}/{b}"  # noqa: E731
     lines = ["| quantity | value |", "|---|---|",
-             f"| problems | {s['problems']} (statuses: {', '.join(f'{k} {v}' for k, v in sorted(s['statuses'].items()))}) |",
+             f"| problems | {s['problems']} (statuses: "
+             f"{', '.join(f'{k} {v}' for k, v in sorted(s['statuses'].items()))}) |",
              f"| old code planned (a GCS trajectory existed) | {s['planned_old']} |",
              f"| verified trajectory (success) | {pct(s['success'], s['problems'])} |",
-             f"| success on the problems the old code planned | {100 * s['success_rate_of_planned_old']:.1f} % |",
+             f"| success on the problems the old code planned | {100 * s['success_rate_of_planned_old']:.1f} "
+             "% |",
              f"| first GCS trajectory in collision (sphere, 1/64 rad) | {s['collided_before_sphere']} |",
              f"| returned trajectory in collision (sphere, 1/64 rad) | {s['collided_after_sphere']} |",
              f"| SUCCESS-like statuses colliding (sphere, 1/64 rad) | {len(s['success_colliding_sphere'])} |",
              f"| FCL meshes, first / returned trajectory in collision | {s['collided_before_fcl']} / "
              f"{s['collided_after_fcl']} of {s['fcl_checked']} |",
-             f"| repaired (collided before) / via fallback | {s['repaired_problems']} / {s['fallback_problems']} |",
+             f"| repaired (collided before) / via fallback | {s['repaired_problems']} / "
+             f"{s['fallback_problems']} |",
              f"| repair rounds (total; median when collided) | {s['repair_rounds_total']}; "
              f"{s['repair_rounds_median_when_collided']} |",
-             f"| median plan time without / with verification+repair (s) | {s['median_seconds_without_repair']:.1f}"
-             f" / {s['median_seconds_with_repair']:.1f} ({100 * s['median_added_fraction']:+.1f} %) |",
+             "| median plan time without / with verification+repair (s) | "
+             f"{s['median_seconds_without_repair']:.1f} / {s['median_seconds_with_repair']:.1f} "
+             f"({100 * s['median_added_fraction']:+.1f} %) |",
              f"| median per-problem added fraction | {100 * s['median_per_problem_added_fraction']:.1f} % |",
              f"| max added seconds | {s['max_seconds_added']:.1f} |"]
     if s["errors"]:
@@ -310,17 +323,18 @@ def run_safety_sweep(problems: Sequence[str], *, out: str | Path, seed: int = 0,
     s = summarize(sf.records)
     out = Path(out)
     (out / "safety.json").write_text(json.dumps(harness.to_jsonable(s), indent=1), encoding="utf-8")
-    (out / "safety.md").write_text("# bench safety (measured)\n\n" + to_markdown(s, command), encoding="utf-8")
+    (out / "safety.md").write_text("# bench safety (measured)\n\n" + to_markdown(s, command),
+                                   encoding="utf-8")
     return s
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # CLI
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--problems", default="mbm",
-                        help="comma-separated sources: mbm (the 35 shipped Panda problems), gen (generated scenes of "
-                             "every MotionBenchMaker family), toy (point-robot toy families)")
+                        help="comma-separated sources: mbm (the 35 shipped Panda problems), gen (generated "
+                             "scenes of every MotionBenchMaker family), toy (point-robot toy families)")
     parser.add_argument("--generated", type=int, default=1, help="generated scenes per family (gen)")
     parser.add_argument("--toys", type=int, default=1, help="scenes per toy family (toy)")
     parser.add_argument("--limit", type=int, default=None, help="only the first N problems")
@@ -350,8 +364,8 @@ def run(args: argparse.Namespace) -> int:
         command = "gcsbridge bench safety " + " ".join(sys.argv[3:] if len(sys.argv) > 3 else [])
         s = run_safety_sweep(pids, out=args.out, seed=args.seed, quick=args.quick, max_time=args.max_time,
                              repair=not args.no_repair, repair_rounds=args.repair_rounds,
-                             repair_seconds=args.repair_seconds, fcl=not args.no_fcl, progress=not args.no_progress,
-                             jobs=args.jobs, command=command.strip())
+                             repair_seconds=args.repair_seconds, fcl=not args.no_fcl,
+                             progress=not args.no_progress, jobs=args.jobs, command=command.strip())
     except (InvalidInputError, FileFormatError) as exc:
         print(f"gcsbridge bench safety: {exc}", file=sys.stderr)
         return 2

@@ -1,9 +1,9 @@
 """``gcsbridge bench summarize``: re-summarize committed Table II results without rerunning anything.
 
-Reads ``results.jsonl`` files (or every one under the folders given, e.g. ``docs/results/table2``), pools their
-records, and writes ``table2.md`` (Table II in the paper's columns, the same rows beside the paper's numbers with
-the number of evaluated and skipped trials of every row, and each file's provenance from its header and
-``sessions.jsonl``), ``table2.csv`` and ``table2.png`` into ``--out``. Example::
+Reads ``results.jsonl`` files (or every one under the folders given, e.g. ``docs/results/table2``), pools
+their records, and writes ``table2.md`` (Table II in the paper's columns, the same rows beside the paper's
+numbers with the number of evaluated and skipped trials of every row, and each file's provenance from its
+header and ``sessions.jsonl``), ``table2.csv`` and ``table2.png`` into ``--out``. Example::
 
     gcsbridge bench summarize docs/results/table2 --out runs/table2-summary
 """

@@ -1,13 +1,15 @@
 """Statistics of a sweep in the paper's own columns (Table II), as Markdown, CSV and a box-plot figure.
 
-Every number is computed from the JSON lines of the results file (:mod:`gcsbridge.bench.harness`), nothing else:
+Every number is computed from the JSON lines of the results file (:mod:`gcsbridge.bench.harness`), nothing
+else:
 
-- the *trials* of a (scene, strategy) row are its result records; skipped trials (start and goal already connected
-  in the initial map) are counted separately and excluded, as in the paper ("excluding initialization failures");
+- the *trials* of a (scene, strategy) row are its result records; skipped trials (start and goal already
+  connected in the initial map) are counted separately and excluded, as in the paper ("excluding
+  initialization failures");
 - ``N_R^init`` and ``N_V^init`` (initial regions and connected components): mean ± sample standard deviation
   (``ddof = 1``; 0 for a single trial) over the row's trials;
-- ``ΔN_R`` (regions added by bridging): mean and quartiles [Q1, Q3] over *all* the row's trials, failed ones included
-  (the paper reports ΔN_R = 1.15 for a strategy with 0/50 successes, so failures count);
+- ``ΔN_R`` (regions added by bridging): mean and quartiles [Q1, Q3] over *all* the row's trials, failed ones
+  included (the paper reports ΔN_R = 1.15 for a strategy with 0/50 successes, so failures count);
 - success / trials: start and goal connected after bridging;
 - reconnection time (s): median, [Q1, Q3] and the 95th percentile over all the row's trials.
 
@@ -30,15 +32,17 @@ import numpy as np
 from ..errors import InvalidInputError
 from .harness import SweepFile, read_results
 
-__all__ = ["Describe", "describe", "Table2Row", "table2_rows", "TABLE2_COLUMNS", "CSV_FIELDS", "STRATEGY_LABELS",
-           "row_cells", "to_markdown", "to_csv", "box_figure", "SummaryFiles", "write_summary", "PAPER_TABLE_II",
-           "PAPER_INIT", "PAPER_ROWS", "VS_PAPER_COLUMNS", "to_markdown_vs_paper", "InitialMapRow",
-           "initial_map_rows", "initial_maps_markdown", "summarize_files"]
+__all__ = ["Describe", "describe", "Table2Row", "table2_rows", "TABLE2_COLUMNS", "CSV_FIELDS",
+           "STRATEGY_LABELS", "row_cells", "to_markdown", "to_csv", "box_figure", "SummaryFiles",
+           "write_summary", "PAPER_TABLE_II", "PAPER_INIT", "PAPER_ROWS", "VS_PAPER_COLUMNS",
+           "to_markdown_vs_paper", "InitialMapRow", "initial_map_rows", "initial_maps_markdown",
+           "summarize_files"]
 
 
 @dataclasses.dataclass(frozen=True)
 class Describe:
-    """Summary statistics of a sample: ``n``, ``mean``, ``std`` (ddof 1), ``q1``, ``median``, ``q3``, ``p95``."""
+    """Summary statistics of a sample: ``n``, ``mean``, ``std`` (ddof 1), ``q1``, ``median``, ``q3``,
+    ``p95``."""
 
     n: int
     mean: float
@@ -52,7 +56,8 @@ class Describe:
 
 
 def describe(x: Iterable[float]) -> Describe:
-    """Mean, sample standard deviation and the type-7 quantiles Q1, median, Q3, P95 of ``x`` (NaN when empty)."""
+    """Mean, sample standard deviation and the type-7 quantiles Q1, median, Q3, P95 of ``x`` (NaN when
+    empty)."""
     a = np.asarray(list(x), dtype=float)
     if a.size and not np.all(np.isfinite(a)):
         raise InvalidInputError("describe: the sample contains NaN or inf")
@@ -90,7 +95,8 @@ STRATEGY_LABELS = {"direct_line": "DirectLine", "rrtc": "RRT-C", "hybrid": "Hybr
 """Display names of the strategies, as in the paper."""
 
 
-def table2_rows(records: Iterable[Mapping[str, Any]], strategies: Sequence[str] | None = None) -> list[Table2Row]:
+def table2_rows(records: Iterable[Mapping[str, Any]],
+                strategies: Sequence[str] | None = None) -> list[Table2Row]:
     """Group result records by (scene, strategy) and compute Table II's statistics (see the module docstring).
 
     ``strategies`` fixes the row order within a scene (default: order of first appearance).
@@ -214,10 +220,12 @@ def box_figure(records: Iterable[Mapping[str, Any]], strategies: Sequence[str] |
     labels, times, deltas = [], [], []
     for sc in scenes:
         for s in order:
-            g = [r for r in rows if str(r.get("scene", "?")) == sc and str(r.get("strategy", r.get("unit"))) == s]
+            g = [r for r in rows
+                 if str(r.get("scene", "?")) == sc and str(r.get("strategy", r.get("unit"))) == s]
             if not g:
                 continue
-            labels.append(f"{sc}\n{STRATEGY_LABELS.get(s, s)}" if len(scenes) > 1 else STRATEGY_LABELS.get(s, s))
+            labels.append(f"{sc}\n{STRATEGY_LABELS.get(s, s)}" if len(scenes) > 1
+                          else STRATEGY_LABELS.get(s, s))
             times.append([float(r["seconds"]) for r in g])
             deltas.append([float(r.get("delta_regions", 0)) for r in g])
     fig = Figure(figsize=(max(6.0, 1.3 * len(labels) + 3), 4))
@@ -248,7 +256,8 @@ class SummaryFiles:
 def write_summary(results: str | os.PathLike | SweepFile, out: str | os.PathLike | None = None, *,
                   strategies: Sequence[str] | None = None, figure: bool = True,
                   stem: str = "table2") -> SummaryFiles:
-    """Read a results file and write ``table2.md``, ``table2.csv`` and ``table2.png`` beside it (or in ``out``)."""
+    """Read a results file and write ``table2.md``, ``table2.csv`` and ``table2.png`` beside it (or in
+    ``out``)."""
     sf = results if isinstance(results, SweepFile) else read_results(results)
     out = Path(out) if out is not None else sf.path.parent
     out.mkdir(parents=True, exist_ok=True)
@@ -256,8 +265,9 @@ def write_summary(results: str | os.PathLike | SweepFile, out: str | os.PathLike
     md = out / f"{stem}.md"
     header = sf.header
     cfg = header.get("config", {})
-    prelude = (f"# Table II (measured)\n\nResults file: `{sf.path.name}`, config hash `{header.get('config_hash')}`, "
-               f"gcsbridge {header.get('gcsbridge_version')}, seed {cfg.get('seed')}.\n\n")
+    prelude = (f"# Table II (measured)\n\nResults file: `{sf.path.name}`, config hash "
+               f"`{header.get('config_hash')}`, gcsbridge {header.get('gcsbridge_version')}, seed "
+               f"{cfg.get('seed')}.\n\n")
     if any(r.get("unit") == "initial_map" for r in sf.results):
         body = "## Initial maps (no bridging)\n\n" + initial_maps_markdown(initial_map_rows(sf.records))
     else:
@@ -290,7 +300,8 @@ PAPER_INIT: dict[str, tuple[float, float, float, float]] = {
     "table_under_pick": (12.88, 5.43, 5.86, 1.36), "table_pick": (12.88, 5.43, 5.86, 1.36),
     "dual_iiwa": (21.46, 2.21, 6.00, 0.00), "dual_panda": (10.70, 3.74, 3.52, 0.52),
 }
-"""The paper's ``N_R^init`` (mean, std) and ``N_V^init`` (mean, std) per scene (one value per scene in Table II)."""
+"""The paper's ``N_R^init`` (mean, std) and ``N_V^init`` (mean, std) per scene (one value per scene in Table
+II)."""
 
 PAPER_ROWS: dict[str, dict[str, tuple]] = {
     # scene: strategy: (ΔN_R mean, Q1, Q3), (median, Q1, Q3, P95) of the reconnection time (s)
@@ -324,7 +335,8 @@ VS_PAPER_COLUMNS = (
 def to_markdown_vs_paper(rows: Sequence[Table2Row]) -> str:
     """Each measured row beside the paper's numbers (:data:`PAPER_TABLE_II`, :data:`PAPER_INIT`,
     :data:`PAPER_ROWS`), with the number of trials it rests on; ``–`` where the paper has no such row."""
-    lines = ["| " + " | ".join(VS_PAPER_COLUMNS) + " |", "|" + "|".join("---" for _ in VS_PAPER_COLUMNS) + "|"]
+    lines = ["| " + " | ".join(VS_PAPER_COLUMNS) + " |",
+             "|" + "|".join("---" for _ in VS_PAPER_COLUMNS) + "|"]
     for r in rows:
         pi = PAPER_INIT.get(r.scene)
         ps = PAPER_TABLE_II.get(r.scene, {}).get(r.strategy)
@@ -336,7 +348,8 @@ def to_markdown_vs_paper(rows: Sequence[Table2Row]) -> str:
         dn = f"{_f(r.delta_regions.mean)} [{_f(r.delta_regions.q1)}, {_f(r.delta_regions.q3)}] vs " + (
             f"{pr[0][0]:.2f} [{pr[0][1]:.2f}, {pr[0][2]:.2f}]" if pr else "–")
         pct = f" ({100 * r.success_rate:.0f} %)" if r.trials else ""
-        sc = f"{r.successes}/{r.trials}{pct} vs " + (f"{ps[0]}/{ps[1]} ({100 * ps[0] / ps[1]:.0f} %)" if ps else "–")
+        sc = f"{r.successes}/{r.trials}{pct} vs " + (f"{ps[0]}/{ps[1]} ({100 * ps[0] / ps[1]:.0f} "
+                                                     "%)" if ps else "–")
         tm = f"{_f(r.seconds.median)} [{_f(r.seconds.q1)}, {_f(r.seconds.q3)}] vs " + (
             f"{pr[1][0]:.2f} [{pr[1][1]:.2f}, {pr[1][2]:.2f}]" if pr else "–")
         lines.append("| " + " | ".join([r.scene, STRATEGY_LABELS.get(r.strategy, r.strategy),
@@ -377,7 +390,8 @@ def initial_map_rows(records: Iterable[Mapping[str, Any]]) -> list[InitialMapRow
 
 
 def initial_maps_markdown(rows: Sequence[InitialMapRow]) -> str:
-    """The calibration table: seeds drawn, ``N_R^init`` and ``N_V^init`` (all / disconnected trials) vs the paper."""
+    """The calibration table: seeds drawn, ``N_R^init`` and ``N_V^init`` (all / disconnected trials) vs the
+    paper."""
     cols = ("Scenario", "Trials [disconnected]", "K drawn [mean ± std]", "N_R^init all", "N_V^init all",
             "N_R^init disconnected vs paper", "N_V^init disconnected vs paper", "Failed inflations")
     lines = ["| " + " | ".join(cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
@@ -387,7 +401,8 @@ def initial_maps_markdown(rows: Sequence[InitialMapRow]) -> str:
         lines.append("| " + " | ".join([
             r.scene, f"{r.trials} [{r.disconnected}]", ms(r.num_random_seeds), ms(r.n_regions_all),
             ms(r.n_components_all), ms(r.n_regions) + " vs " + (f"{pi[0]:.2f} ± {pi[1]:.2f}" if pi else "–"),
-            ms(r.n_components) + " vs " + (f"{pi[2]:.2f} ± {pi[3]:.2f}" if pi else "–"), str(r.failed_inflations),
+            ms(r.n_components) + " vs " + (f"{pi[2]:.2f} ± {pi[3]:.2f}" if pi else "–"),
+            str(r.failed_inflations),
         ]) + " |")
     return "\n".join(lines) + "\n"
 
@@ -433,12 +448,14 @@ def summarize_files(paths: Sequence[str | os.PathLike], out: str | os.PathLike, 
         if sp.exists():
             sess = [json.loads(x) for x in sp.read_text(encoding="utf-8").splitlines() if x.strip()]
         init_only.append(bool(cfg.get("initial_maps_only")))
-        prov.append(f"- `{f}`: scene `{cfg.get('scene')}`, fidelity `{cfg.get('fidelity', 'quick' if cfg.get('quick') else 'default')}`, "
-                    f"seeds `{cfg.get('num_random_seeds')}`, config hash `{sf.header.get('config_hash')}`, "
-                    f"created {sf.header.get('created')}, {len(sf.records)} records"
-                    + "".join(f"\n  - session {s.get('started')} – {s.get('ended')}: commit `{s.get('commit')}`, "
-                              f"host `{s.get('machine', {}).get('host')}` ({s.get('machine', {}).get('cpus')} CPUs, "
-                              f"load {s.get('machine', {}).get('loadavg')}), {s.get('trials_run')} trial(s) run; "
+        prov.append(f"- `{f}`: scene `{cfg.get('scene')}`, fidelity "
+                    f"`{cfg.get('fidelity', 'quick' if cfg.get('quick') else 'default')}`, seeds "
+                    f"`{cfg.get('num_random_seeds')}`, config hash `{sf.header.get('config_hash')}`, created "
+                    f"{sf.header.get('created')}, {len(sf.records)} records"
+                    + "".join(f"\n  - session {s.get('started')} – {s.get('ended')}: commit "
+                              f"`{s.get('commit')}`, host `{s.get('machine', {}).get('host')}` "
+                              f"({s.get('machine', {}).get('cpus')} CPUs, load "
+                              f"{s.get('machine', {}).get('loadavg')}), {s.get('trials_run')} trial(s) run; "
                               f"`{s.get('command')}`" for s in sess))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

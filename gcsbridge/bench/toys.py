@@ -1,11 +1,11 @@
 """``gcsbridge bench toys``: configurations checked per second by the exact toy checkers, vs Drake.
 
 For each toy scene (cross, maze, 3-D narrow passage, two rooms, planar arm) the same uniformly sampled
-configurations go through the scene's :class:`~gcsbridge.collision.toys.PointWorld` / ``PlanarArm`` and, for the
-point worlds and when ``pydrake`` imports, through Drake's ``SceneGraphCollisionChecker`` on the same geometry
-(:func:`gcsbridge.iris.drake_adapter.build_drake_checker`, single-threaded). Rates are configurations per second
-of process CPU time (fair on a shared machine); ``agree`` is the fraction of configurations on which Drake gives
-the same answer. The table is printed and written to ``--out/toys.json``.
+configurations go through the scene's :class:`~gcsbridge.collision.toys.PointWorld` / ``PlanarArm`` and, for
+the point worlds and when ``pydrake`` imports, through Drake's ``SceneGraphCollisionChecker`` on the same
+geometry (:func:`gcsbridge.iris.drake_adapter.build_drake_checker`, single-threaded). Rates are configurations
+per second of process CPU time (fair on a shared machine); ``agree`` is the fraction of configurations on
+which Drake gives the same answer. The table is printed and written to ``--out/toys.json``.
 """
 
 from __future__ import annotations
@@ -55,15 +55,18 @@ def run(args: argparse.Namespace) -> int:
         Q = rng.uniform(checker.lower, checker.upper, size=(n, checker.dim))
         ours, free = _rate(lambda: checker.are_free(Q), n)
         row = {"scene": scene.name, "dim": checker.dim, "obstacles": len(checker.obstacles), "n": n,
-               "gcsbridge_per_s": ours, "free_fraction": float(free.mean()), "drake_per_s": None, "agree": None}
+               "gcsbridge_per_s": ours, "free_fraction": float(free.mean()), "drake_per_s": None,
+               "agree": None}
         if drake_ok and type(checker).__name__ == "PointWorld":
             dchecker = build_drake_checker(checker)
             theirs, dfree = _rate(
-                lambda: np.array(dchecker.CheckConfigsCollisionFree(list(Q), parallelize=False), dtype=bool), n
+                lambda: np.array(dchecker.CheckConfigsCollisionFree(list(Q), parallelize=False), dtype=bool),
+                n,
             )
             row.update(drake_per_s=theirs, agree=float(np.mean(dfree == free)))
         rows.append(row)
-    print(f"{'scene':28s} {'dim':>3s} {'obst':>4s} {'gcsbridge/s':>12s} {'drake/s':>10s} {'ratio':>7s} {'agree':>8s}")
+    print(f"{'scene':28s} {'dim':>3s} {'obst':>4s} {'gcsbridge/s':>12s} {'drake/s':>10s} {'ratio':>7s} "
+          f"{'agree':>8s}")
     for r in rows:
         d = r["drake_per_s"]
         drake = "-" if d is None else f"{d:.0f}"

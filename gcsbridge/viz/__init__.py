@@ -1,8 +1,9 @@
 """Plotting and HTML viewers. Imported lazily; algorithm code never imports this package.
 
-- :func:`plot_regions`, :func:`plot_graph`, :func:`plot_bridge`, :func:`plot_trajectory`, :func:`plot_obstacles`
-  (matplotlib, 2-D and 3-D; see :mod:`gcsbridge.viz.plots`); :func:`plot_joint_trajectory` (joint values
-  against time, for arms) and :func:`plot_pair_log` (GCS-Bridging's pair attempts);
+- :func:`plot_regions`, :func:`plot_graph`, :func:`plot_bridge`, :func:`plot_trajectory`,
+  :func:`plot_obstacles` (matplotlib, 2-D and 3-D; see :mod:`gcsbridge.viz.plots`);
+  :func:`plot_joint_trajectory` (joint values against time, for arms) and :func:`plot_pair_log`
+  (GCS-Bridging's pair attempts);
 - :func:`animate_robot`: a self-contained HTML page animating a robot's collision spheres along a trajectory
   (plotly; see :mod:`gcsbridge.viz.animate`).
 

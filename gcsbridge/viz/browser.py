@@ -1,11 +1,12 @@
-"""Load an HTML page in headless Chromium and report console errors and what was rendered (used by the tests and
-by ``gcsbridge demo --check-html``).
+"""Load an HTML page in headless Chromium and report console errors and what was rendered (used by the tests
+and by ``gcsbridge demo --check-html``).
 
-A probe is injected into a temporary copy of the page (the page itself is not changed): at the start of ``<head>``
-it records ``console.error`` calls, uncaught exceptions and unhandled promise rejections; at the end of ``<body>`` it
-renders the first plotly figure to a PNG with ``Plotly.toImage`` and counts its non-background pixels. Chromium runs
-with ``--headless --no-sandbox --disable-gpu`` (software WebGL), no network, a fresh profile folder, and
-``--dump-dom``; the probe's findings are read back from ``data-*`` attributes of the dumped DOM.
+A probe is injected into a temporary copy of the page (the page itself is not changed): at the start of
+``<head>`` it records ``console.error`` calls, uncaught exceptions and unhandled promise rejections; at the
+end of ``<body>`` it renders the first plotly figure to a PNG with ``Plotly.toImage`` and counts its
+non-background pixels. Chromium runs with ``--headless --no-sandbox --disable-gpu`` (software WebGL), no
+network, a fresh profile folder, and ``--dump-dom``; the probe's findings are read back from ``data-*``
+attributes of the dumped DOM.
 """
 
 from __future__ import annotations
@@ -30,7 +31,8 @@ _HEAD_PROBE = """<script>
   console.error = function() { keep('console.error', Array.prototype.join.call(arguments, ' '));
     return orig.apply(console, arguments); };
   window.addEventListener('error', function(ev) {
-    keep('error', ev.message || (ev.target && (ev.target.src || ev.target.href)) || 'resource error'); }, true);
+    keep('error', ev.message || (ev.target && (ev.target.src || ev.target.href))
+         || 'resource error'); }, true);
   window.addEventListener('unhandledrejection', function(ev) { keep('unhandledrejection', ev.reason); });
   document.documentElement.setAttribute('data-probe-errors', '[]');
 })();
@@ -75,10 +77,11 @@ def _attr(dom: str, name: str):
 
 def load_in_chromium(path: str | os.PathLike, *, timeout: float = 90.0, budget_ms: int = 15000,
                      chromium: str | None = None) -> dict:
-    """Open ``path`` in headless Chromium; return ``{"errors", "render", "summary", "console", "returncode"}``.
+    """Open ``path`` in headless Chromium; return ``{"errors", "render", "summary", "console",
+    "returncode"}``.
 
-    ``errors``: page errors recorded by the probe plus any ``Uncaught`` console line; ``render``: the PNG pixel
-    count of the figure; ``summary``: the page's own ``data-gcsbridge`` summary (see :mod:`.animate`).
+    ``errors``: page errors recorded by the probe plus any ``Uncaught`` console line; ``render``: the PNG
+    pixel count of the figure; ``summary``: the page's own ``data-gcsbridge`` summary (see :mod:`.animate`).
     Raises FileNotFoundError when no Chromium is installed.
     """
     exe = chromium or find_chromium()
@@ -104,5 +107,5 @@ def load_in_chromium(path: str | os.PathLike, *, timeout: float = 90.0, budget_m
     errors += [ln for ln in console if "Uncaught" in ln]
     if "data-probe-errors" not in dom:
         errors.append(f"the page did not load (chromium exit code {proc.returncode}): {proc.stderr[-500:]}")
-    return {"errors": errors, "render": _attr(dom, "data-probe-render"), "summary": _attr(dom, "data-gcsbridge"),
-            "console": console, "returncode": proc.returncode}
+    return {"errors": errors, "render": _attr(dom, "data-probe-render"),
+            "summary": _attr(dom, "data-gcsbridge"), "console": console, "returncode": proc.returncode}

@@ -1,13 +1,14 @@
 """Matplotlib figures of the GCS-Bridging pipeline in 2-D and 3-D.
 
 All functions draw into a given ``ax`` (a new figure is made when ``ax`` is None; a 3-D axes for 3-D data) and
-return it. Artists carry a ``gid`` (``"region:<id>"``, ``"edge:<i>-<j>"``, ``"witness:<k>"``, ``"bridge-path"``,
-``"inflation-order:<k>"``, ``"trajectory"``, ``"obstacle:<k>"``) so that tests and scripts can find what was drawn.
-They use :class:`matplotlib.figure.Figure` directly (no ``pyplot`` state), so they work under any backend.
+return it. Artists carry a ``gid`` (``"region:<id>"``, ``"edge:<i>-<j>"``, ``"witness:<k>"``,
+``"bridge-path"``, ``"inflation-order:<k>"``, ``"trajectory"``, ``"obstacle:<k>"``) so that tests and scripts
+can find what was drawn. They use :class:`matplotlib.figure.Figure` directly (no ``pyplot`` state), so they
+work under any backend.
 
-Only the first two (or three) coordinates are drawn: ``dims`` selects them. A region is drawn exactly in 2-D and
-3-D (its vertices are computed by half-space intersection around its Chebyshev centre); for ``dim > 3`` regions are
-drawn as the projection of their bounding boxes, which is labelled as such.
+Only the first two (or three) coordinates are drawn: ``dims`` selects them. A region is drawn exactly in 2-D
+and 3-D (its vertices are computed by half-space intersection around its Chebyshev centre); for ``dim > 3``
+regions are drawn as the projection of their bounding boxes, which is labelled as such.
 """
 
 from __future__ import annotations
@@ -24,9 +25,9 @@ COMPONENT_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purpl
                     "tab:olive", "tab:cyan", "tab:gray")
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # geometry helpers
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def polytope_vertices(P: HPolyhedron, dims: Sequence[int] | None = None) -> np.ndarray:
     """Vertices of a bounded polytope of dimension 2 or 3 (``(k, dim)``; 2-D ones in counter-clockwise order).
 
@@ -36,7 +37,8 @@ def polytope_vertices(P: HPolyhedron, dims: Sequence[int] | None = None) -> np.n
 
     d = P.ambient_dimension
     if d not in (2, 3):
-        raise InvalidInputError(f"polytope_vertices: only 2-D and 3-D polytopes have drawable vertices, got {d}-D")
+        raise InvalidInputError("polytope_vertices: only 2-D and 3-D polytopes have drawable vertices, got "
+                                f"{d}-D")
     try:
         c, r = P.chebyshev_center()
     except Exception:  # empty / unbounded: nothing to draw
@@ -116,9 +118,9 @@ def component_colors(ids: Sequence[int], components: Iterable[Iterable[int]] | N
     return out
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # public plots
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def plot_regions(
     regions: Any,
     ax=None,
@@ -168,7 +170,8 @@ def plot_regions(
             V = polytope_vertices(R)
             if len(V) < 3:
                 continue
-            patch = Polygon(V, closed=True, facecolor=color, edgecolor=color, alpha=alpha, lw=1.0, gid=f"region:{i}")
+            patch = Polygon(V, closed=True, facecolor=color, edgecolor=color, alpha=alpha, lw=1.0,
+                            gid=f"region:{i}")
             ax.add_patch(patch)
             if i in highlight:
                 ax.add_patch(Polygon(V, closed=True, fill=False, edgecolor=ec, lw=lw, gid=f"highlight:{i}"))
@@ -216,11 +219,13 @@ def _autoscale_3d(ax, regs: Sequence[HPolyhedron]) -> None:
 
 
 def plot_graph(graph: Any, ax=None, *, dims: Sequence[int] = (0, 1), regions: bool = True, **kw):
-    """Draw the overlap graph: regions (optional, coloured by component), a node at each region's Chebyshev centre
-    and a line for each edge (an LP-verified non-empty intersection). ``gid = "edge:<i>-<j>"`` per edge."""
+    """Draw the overlap graph: regions (optional, coloured by component), a node at each region's Chebyshev
+    centre and a line for each edge (an LP-verified non-empty intersection). ``gid = "edge:<i>-<j>"`` per
+    edge."""
     ids, regs, g = _as_regions(graph)
     if g is None:
-        raise InvalidInputError("plot_graph needs a RegionGraph (with edges()), got a plain sequence of regions")
+        raise InvalidInputError("plot_graph needs a RegionGraph (with edges()), got a plain sequence of "
+                                "regions")
     d = _dim_of(regs)
     three_d = d == 3 and (ax is None or _is3d(ax))
     ax = _new_axes(three_d, ax)
@@ -254,8 +259,8 @@ def plot_bridge(
     dims: Sequence[int] = (0, 1),
     three_d: bool = False,
 ):
-    """Draw the bridging steps: witness pairs (Algorithm 1, line 8), the bridge path P (Algorithm 2) and the binary
-    inflation order O (Algorithm 3, line 1).
+    """Draw the bridging steps: witness pairs (Algorithm 1, line 8), the bridge path P (Algorithm 2) and the
+    binary inflation order O (Algorithm 3, line 1).
 
     Parameters
     ----------
@@ -265,9 +270,9 @@ def plot_bridge(
     path
         ``(m, dim)`` bridge path (``gid = "bridge-path"``).
     order
-        Path indices in binary-midpoint order; the ``k``-th is annotated with ``k+1`` (``gid =
-        "inflation-order:<k>"``). ``seeds_inflated``, if given, are the indices actually inflated (filled markers);
-        the others are hollow.
+        Path indices in binary-midpoint order; the ``k``-th is annotated with ``k+1``
+        (``gid = "inflation-order:<k>"``). ``seeds_inflated``, if given, are the indices actually inflated
+        (filled markers); the others are hollow.
     """
     ax = _new_axes(three_d, ax)
     for k, (qa, qb) in enumerate(witness_pairs):
@@ -300,8 +305,8 @@ def plot_trajectory(
     label: str = "trajectory",
 ):
     """Draw a trajectory: a :class:`~gcsbridge.gcs.Trajectory`-like object (``value(t)`` or ``sample``, with
-    ``start_time``/``end_time`` or ``duration``) or a ``(k, dim)`` array of waypoints. Start and goal are marked.
-    ``gid = "trajectory"``."""
+    ``start_time``/``end_time`` or ``duration``) or a ``(k, dim)`` array of waypoints. Start and goal are
+    marked. ``gid = "trajectory"``."""
     Q = trajectory_points(trajectory, num_samples)
     if three_d is None:
         three_d = Q.shape[1] == 3 and (ax is None or _is3d(ax))
@@ -344,15 +349,16 @@ def plot_joint_trajectory(
     upper: Sequence[float] | None = None,
     labels: Sequence[str] | None = None,
 ):
-    """Joint-space plot of an arm trajectory: each coordinate ``q_i`` against time (a trajectory object) or against
-    the waypoint index (a ``(k, dim)`` array). Joint limits ``lower``/``upper``, if given, are drawn as dotted lines
-    in the joint's colour. ``gid = "joint:<i>"``. Returns the axes."""
+    """Joint-space plot of an arm trajectory: each coordinate ``q_i`` against time (a trajectory object) or
+    against the waypoint index (a ``(k, dim)`` array). Joint limits ``lower``/``upper``, if given, are drawn
+    as dotted lines in the joint's colour. ``gid = "joint:<i>"``. Returns the axes."""
     Q = trajectory_points(trajectory, num_samples)
     if isinstance(trajectory, (np.ndarray, list, tuple)):
         t, xlabel = np.arange(len(Q), dtype=float), "waypoint"
     else:
         t0 = float(getattr(trajectory, "start_time", 0.0))
-        t1 = float(trajectory.end_time) if hasattr(trajectory, "end_time") else t0 + float(trajectory.duration)
+        t1 = float(trajectory.end_time) if hasattr(trajectory,
+                                                   "end_time") else t0 + float(trajectory.duration)
         t, xlabel = np.linspace(t0, t1, len(Q)), "time (s)"
     ax = _new_axes(False, ax)
     for i in range(Q.shape[1]):
@@ -368,8 +374,9 @@ def plot_joint_trajectory(
 
 
 def plot_pair_log(result: Any, ax=None):
-    """GCS-Bridging's pair log: components after each pair attempt (Algorithm 1's outer iterations), one marker per
-    attempt coloured by outcome (bridged, no path, path rejected, inflation failed). ``gid = "pair:<k>"``."""
+    """GCS-Bridging's pair log: components after each pair attempt (Algorithm 1's outer iterations), one
+    marker per attempt coloured by outcome (bridged, no path, path rejected, inflation failed).
+    ``gid = "pair:<k>"``."""
     ax = _new_axes(False, ax)
     colors = {"bridged": "tab:green", "no_path": "tab:red", "path_rejected": "tab:purple",
               "inflation_failed": "tab:orange"}
