@@ -31,6 +31,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import networkx as nx
 import numpy as np
 
+from ._validation import check_scalar
 from .errors import InvalidInputError
 from .overlap import WitnessPoints, box_distance, box_overlap_matrix, closest_points_qp, decide_pairs
 from .overlap import witness_points as overlap_witness_points
@@ -158,9 +159,7 @@ class RegionGraph:
         qp_solver_options: Mapping[str, Any] | None = None,
         prefilter: bool = False,
     ) -> None:
-        tol = float(tol)
-        if not (np.isfinite(tol) and tol >= 0):
-            raise InvalidInputError(f"RegionGraph: tol must be finite and >= 0, got {tol!r}")
+        tol = check_scalar(tol, "RegionGraph: tol", float, min_val=0.0)
         if not isinstance(solver, str) or not isinstance(qp_solver, str):
             raise InvalidInputError("RegionGraph: solver and qp_solver must be strings")
         self.tol = tol
@@ -501,10 +500,7 @@ class RegionGraph:
         -------
         list of CandidatePair
         """
-        if max_pairs is not None:
-            if int(max_pairs) != max_pairs or max_pairs < 0:
-                raise InvalidInputError(f"rank_cross_component_pairs: max_pairs must be None or >= 0, got {max_pairs!r}")
-            max_pairs = int(max_pairs)
+        max_pairs = check_scalar(max_pairs, "rank_cross_component_pairs: max_pairs", int, min_val=0, optional=True)
         failed = {_pair_key(p) for p in failed_pairs}
         ids, LO, HI = self._stack()
         if len(ids) < 2 or max_pairs == 0:

@@ -34,6 +34,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ._io import atomic_write_text
+from ._validation import check_scalar
 from .errors import FileFormatError, InvalidInputError
 from .sets import HPolyhedron
 
@@ -250,10 +251,8 @@ def load_regions_yaml(path, child_name: str | None = None, *, allow_empty: bool 
     """
     import yaml
 
-    if expected_count is not None and (isinstance(expected_count, bool) or int(expected_count) != expected_count
-                                       or expected_count < 0):
-        raise InvalidInputError(f"load_regions_yaml: expected_count must be a non-negative integer or None, got "
-                                f"{expected_count!r}")
+    expected_count = check_scalar(expected_count, "load_regions_yaml: expected_count", int, min_val=0,
+                                  optional=True)
     path = Path(path)
     text = path.read_text(encoding="utf-8")
     where = str(path)

@@ -923,9 +923,8 @@ class Hyperellipsoid:
     def from_ball(cls, center, radius: float) -> "Hyperellipsoid":
         """The Euclidean ball of ``radius`` around ``center`` (``A = I / radius``; Drake's MakeHypersphere)."""
         center = as_config(center, name="center")
-        if not (np.isfinite(radius) and radius > 0):
-            raise InvalidInputError(f"Hyperellipsoid.from_ball: radius must be positive and finite, got {radius!r}")
-        return cls(np.eye(center.shape[0]) / float(radius), center)
+        radius = check_scalar(radius, "Hyperellipsoid.from_ball: radius", float, min_val=0.0, include_min=False)
+        return cls(np.eye(center.shape[0]) / radius, center)
 
     @property
     def A(self) -> np.ndarray:
