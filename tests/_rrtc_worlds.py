@@ -1,8 +1,9 @@
-"""Tiny exact box worlds for the RRT-Connect / LocalRRTC tests (a point robot among closed axis-aligned boxes).
+"""Tiny exact box worlds for the RRT-Connect / LocalRRTC tests (a point robot among closed axis-aligned
+boxes).
 
-Independent of ``gcsbridge.collision.toys`` so these tests state their own ground truth: a configuration collides
-iff it lies in a closed box, and :meth:`BoxWorld.segment_free_exact` decides exactly (slab method) whether the
-whole continuous segment misses every box.
+Independent of ``gcsbridge.collision.toys`` so these tests state their own ground truth: a configuration
+collides iff it lies in a closed box, and :meth:`BoxWorld.segment_free_exact` decides exactly (slab method)
+whether the whole continuous segment misses every box.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ from gcsbridge.collision.base import BatchCollisionChecker
 
 
 class BoxWorld(BatchCollisionChecker):
-    """Point robot in ``[lower, upper]`` among closed boxes ``boxes[i] = (lo_i, hi_i)`` (shape ``(m, 2, dim)``)."""
+    """Point robot in ``[lower, upper]`` among closed boxes ``boxes[i] = (lo_i, hi_i)`` (shape
+    ``(m, 2, dim)``)."""
 
     def __init__(self, lower, upper, boxes=(), resolution: float = 0.01) -> None:
         super().__init__(lower, upper, resolution)
@@ -29,7 +31,8 @@ class BoxWorld(BatchCollisionChecker):
         return ~inside.any(axis=1)
 
     def segment_free_exact(self, a, b, margin: float = 0.0) -> bool:
-        """Whether the closed segment ``a -> b`` misses every box grown by ``margin`` (exact slab clipping)."""
+        """Whether the closed segment ``a -> b`` misses every box grown by ``margin`` (exact slab
+        clipping)."""
         a = np.asarray(a, float)
         d = np.asarray(b, float) - a
         for lo, hi in zip(self.box_lo - margin, self.box_hi + margin):
@@ -73,7 +76,8 @@ def box_worlds(draw, dims=(2, 3), max_boxes: int = 4):
 
 
 def wall_world(dim: int = 2, gap: bool = False) -> BoxWorld:
-    """``[0, 1]^dim`` split by a wall ``x_0 in [0.45, 0.55]``; with ``gap`` the wall stops at ``x_1 = 0.8``."""
+    """``[0, 1]^dim`` split by a wall ``x_0 in [0.45, 0.55]``; with ``gap`` the wall stops at
+    ``x_1 = 0.8``."""
     lo = np.zeros(dim)
     hi = np.ones(dim)
     wlo = np.full(dim, -0.1)

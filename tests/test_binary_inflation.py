@@ -1,4 +1,5 @@
-"""Tests of Algorithm 3 (BinaryInflation) and of parallel inflation (gcsbridge.bridging.binary_inflation/parallel)."""
+"""Tests of Algorithm 3 (BinaryInflation, gcsbridge.bridging.inflation) and of parallel inflation
+(gcsbridge.bridging.parallel)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from _bridging_worlds import CollidingInflator, FailingInflator, RandomBoxInflator, RefusingInflator, TinyInflator
+from _bridging_worlds import (
+    CollidingInflator,
+    FailingInflator,
+    RandomBoxInflator,
+    RefusingInflator,
+    TinyInflator,
+)
 from gcsbridge.bridging import (
     BinaryInflationOptions,
     BinaryInflationStatus,
@@ -29,10 +36,10 @@ from gcsbridge.overlap import intersection_chebyshev_radius, intersects
 from gcsbridge.sets import HPolyhedron
 
 
-# ------------------------------------------------------------------------------------------ binary midpoint order
+# -------------------------------------------------------------------------------------- binary midpoint order
 def _reference_order(m: int) -> list[int]:
-    """Independent reference: keep the sorted list of emitted indices; the next one is the floor-midpoint of the
-    widest gap between consecutive emitted indices (ties: leftmost)."""
+    """Independent reference: keep the sorted list of emitted indices; the next one is the floor-midpoint of
+    the widest gap between consecutive emitted indices (ties: leftmost)."""
     if m < 3:
         return []
     pts = [0, m - 1]
@@ -84,7 +91,8 @@ def test_consecutive_batches(order, b):
         consecutive_batches(order, 0)
 
 
-@given(st.integers(0, 2**31), st.integers(2, 6), st.integers(1, 3), st.one_of(st.none(), st.floats(0.05, 1.0)),
+@given(st.integers(0, 2**31), st.integers(2, 6), st.integers(1, 3),
+       st.one_of(st.none(), st.floats(0.05, 1.0)),
        st.integers(3, 20))
 def test_resample_path_keeps_vertices_and_spacing(seed, k, dim, max_step, min_points):
     rng = np.random.default_rng(seed)
@@ -121,9 +129,10 @@ def test_options_are_validated():
         BinaryInflationOptions(8)  # keyword-only
 
 
-# ------------------------------------------------------------------------------------------ a worked 2-D example
+# --------------------------------------------------------------------------------------- a worked 2-D example
 def _corridor():
-    """[0,4] x [0,1] with a wall below y = 0.6 at x in [1.8, 2.2]; regions at both ends, a path over the wall."""
+    """[0,4] x [0,1] with a wall below y = 0.6 at x in [1.8, 2.2]; regions at both ends, a path over the
+    wall."""
     world = PointWorld([0.0, 0.0], [4.0, 1.0], [Box.from_bounds([1.8, 0.0], [2.2, 0.6])], resolution=0.01)
     R_a = HPolyhedron.from_box([0.0, 0.0], [0.5, 1.0])
     R_b = HPolyhedron.from_box([3.5, 0.0], [4.0, 1.0])
@@ -142,7 +151,7 @@ def test_binary_inflation_commits_exactly_the_chain_and_leaves_the_graph_unchang
     inflator = ConvexObstacleIris.from_checker(world)
     opts = BinaryInflationOptions(batch_size=4, min_num_points=9)
     res = binary_inflation(path, 0, 1, graph, inflator, domain=DOM, options=opts, executor="serial", rng=0)
-    assert res.status is BinaryInflationStatus.CONNECTED and res.connected
+    assert res.status is BinaryInflationStatus.CONNECTED and res.success
     assert (graph.ids(), graph.edges(), graph.num_components) == before  # input untouched
     G = res.graph
     assert G.connected(0, 1)
@@ -171,9 +180,10 @@ def test_binary_inflation_commits_exactly_the_chain_and_leaves_the_graph_unchang
 
 def test_binary_inflation_failure_commits_nothing():
     world, graph, path = _corridor()
-    res = binary_inflation(path, 0, 1, graph, TinyInflator(), domain=HPolyhedron.from_box(world.lower, world.upper),
+    res = binary_inflation(path, 0, 1, graph, TinyInflator(),
+                           domain=HPolyhedron.from_box(world.lower, world.upper),
                            executor="serial", rng=1)
-    assert res.status is BinaryInflationStatus.PATH_EXHAUSTED and not res.connected
+    assert res.status is BinaryInflationStatus.PATH_EXHAUSTED and not res.success
     assert res.graph is None and res.committed == () and res.chain == ()
     assert res.num_inflations == len(res.order) == res.path.shape[0] - 2
     assert graph.ids() == [0, 1]
@@ -184,7 +194,8 @@ def test_binary_inflation_budget_and_colliding_seeds():
     dom = HPolyhedron.from_box(world.lower, world.upper)
     res = binary_inflation(path, 0, 1, graph, TinyInflator(), domain=dom,
                            options=BinaryInflationOptions(max_inflations=3, batch_size=2), executor="serial")
-    assert res.status is BinaryInflationStatus.BUDGET_EXHAUSTED and res.num_inflations == 3 and res.num_batches == 2
+    assert res.status is BinaryInflationStatus.BUDGET_EXHAUSTED
+    assert res.num_inflations == 3 and res.num_batches == 2
     res = binary_inflation(path, 0, 1, graph, CollidingInflator(), domain=dom, executor="serial")
     assert res.status is BinaryInflationStatus.PATH_EXHAUSTED
     assert res.failed_indices == res.inflated_indices and res.staged == ()
@@ -206,7 +217,7 @@ def test_skip_covered_points():
     res = binary_inflation(P, 0, 1, graph, inflator, domain=DOM,
                            options=BinaryInflationOptions(skip_covered_points=True, max_step_fraction=None),
                            executor="serial")  # the path's own points (no resampling)
-    assert res.connected
+    assert res.success
     for k in res.skipped_indices:
         assert graph.region(0).contains(res.path[k]) or any(
             r.region.contains(res.path[k]) for r in res.staged)
@@ -228,8 +239,9 @@ def test_binary_inflation_bad_input():
     with pytest.raises(InvalidInputError, match="executor"):
         binary_inflation(path, 0, 1, graph, inflator, domain=DOM, executor="threads")
     # an HPolyhedron of the graph is accepted in place of its id
-    res = binary_inflation(path, graph.region(0), graph.region(1), graph, inflator, domain=DOM, executor="serial")
-    assert res.connected
+    res = binary_inflation(path, graph.region(0), graph.region(1), graph, inflator, domain=DOM,
+                           executor="serial")
+    assert res.success
 
 
 def test_already_connected_pair_inflates_nothing():
@@ -259,13 +271,14 @@ def test_same_regions_whatever_the_executor_and_batch_size():
     inflator = RandomBoxInflator()
     opts = BinaryInflationOptions(batch_size=3, min_num_points=17)
     ref = binary_inflation(path, 0, 1, graph, inflator, domain=dom, options=opts, executor="serial", rng=42)
-    assert ref.connected
+    assert ref.success
     with concurrent.futures.ThreadPoolExecutor(2) as ex:
         thr = binary_inflation(path, 0, 1, graph, inflator, domain=dom, options=opts, executor=ex, rng=42)
     assert _signature(thr) == _signature(ref)
     # the stream of a path point does not depend on the batch it is in
     one = binary_inflation(path, 0, 1, graph, inflator, domain=dom,
-                           options=BinaryInflationOptions(batch_size=1, min_num_points=17), executor="serial", rng=42)
+                           options=BinaryInflationOptions(batch_size=1, min_num_points=17),
+                           executor="serial", rng=42)
     n = min(len(one.staged), len(ref.staged))
     assert _signature(one)[0][:n] == _signature(ref)[0][:n]
     other = binary_inflation(path, 0, 1, graph, inflator, domain=dom, options=opts, executor="serial", rng=43)
@@ -338,3 +351,38 @@ def test_max_step_fraction_sets_the_spacing_of_inflation_points():
     for bad in (0.0, -0.1, 2.0, float("nan")):
         with pytest.raises(InvalidInputError, match="max_step_fraction"):
             BinaryInflationOptions(max_step_fraction=bad)
+
+
+# ------------------------------------------------------------------------------------------ deprecations
+def test_connected_is_a_deprecated_alias_of_success():
+    world, graph, path = _corridor()
+    res = binary_inflation(path, 0, 1, graph, ConvexObstacleIris.from_checker(world), domain=DOM,
+                           options=BinaryInflationOptions(batch_size=4), executor="serial", rng=0)
+    assert res.success
+    with pytest.warns(DeprecationWarning, match=r"BinaryInflationResult\.connected is deprecated"):
+        assert res.connected is True
+
+
+def test_old_module_path_is_a_deprecated_shim(monkeypatch):
+    """``gcsbridge.bridging.binary_inflation`` (renamed ``inflation``) warns, re-exports, stays callable."""
+    import importlib
+    import sys
+
+    import gcsbridge.bridging as pkg
+    from gcsbridge.bridging import inflation
+
+    monkeypatch.delitem(sys.modules, "gcsbridge.bridging.binary_inflation", raising=False)
+    monkeypatch.setattr(pkg, "binary_inflation", pkg.binary_inflation)  # put back after the test
+    with pytest.warns(DeprecationWarning,
+                      match=r"binary_inflation was renamed gcsbridge\.bridging\.inflation"):
+        shim = importlib.import_module("gcsbridge.bridging.binary_inflation")
+    for name in inflation.__all__:
+        assert getattr(shim, name) is getattr(inflation, name), name
+    assert pkg.binary_inflation is shim and callable(pkg.binary_inflation)
+    world, graph, path = _corridor()
+    kw = dict(domain=DOM, options=BinaryInflationOptions(batch_size=4), executor="serial", rng=0)
+    via_shim = pkg.binary_inflation(path, 0, 1, graph, ConvexObstacleIris.from_checker(world), **kw)
+    direct = inflation.binary_inflation(path, 0, 1, graph, ConvexObstacleIris.from_checker(world), **kw)
+    assert via_shim.success and via_shim.committed_ids == direct.committed_ids
+    for r, s in zip(via_shim.regions, direct.regions):
+        assert np.array_equal(r.A, s.A) and np.array_equal(r.b, s.b)

@@ -1,4 +1,4 @@
-"""Tests of gcsbridge.bridging.local_rrtc: Algorithm 2 (LocalRRTC), Eq. (6)-(8), DirectLine and the hybrid."""
+"""Tests of gcsbridge.bridging.connect: Algorithm 2 (LocalRRTC), Eq. (6)-(8), DirectLine and the hybrid."""
 
 from __future__ import annotations
 
@@ -33,9 +33,9 @@ OPTS = LocalRRTCOptions(n_maxiter=3, n_restart=2, rrt=RRTConnectOptions(range=0.
 
 
 def _assert_exactly_free(world, P):
-    """Exact oracle (``BoxWorld.segment_free_exact``, slab clipping; not the planner's checks): no segment of the
-    path meets a box shrunk by just over half the world's resolution, which a dense check at that resolution cannot
-    miss. Fails for a planner (or checker) that lets a colliding segment through."""
+    """Exact oracle (``BoxWorld.segment_free_exact``, slab clipping; not the planner's checks): no segment of
+    the path meets a box shrunk by just over half the world's resolution, which a dense check at that
+    resolution cannot miss. Fails for a planner (or checker) that lets a colliding segment through."""
     for a, b in zip(P[:-1], P[1:]):
         assert world.segment_free_exact(a, b, margin=-0.51 * world.resolution), (a, b)
 
@@ -71,7 +71,7 @@ def _draw_limits_points(d, seed):
     return lower, upper, qa, qb
 
 
-# ------------------------------------------------------------------------------------------------ Eq. (7), (8)
+# ----------------------------------------------------------------------------------------------- Eq. (7), (8)
 @given(limits_and_points)
 def test_eq7_initial_local_margin_closed_form(args):
     lower, upper, qa, qb = _draw_limits_points(*args)
@@ -167,7 +167,7 @@ def test_margin_doubling_reaches_the_box_that_contains_a_detour():
     Rb = HPolyhedron.from_box([5.1, 4.9], [5.2, 5.1])
     opts = LocalRRTCOptions(n_maxiter=4, n_restart=2, rrt=RRTConnectOptions(range=0.1, max_iterations=400))
     res = local_rrtc(qa, qb, Ra, Rb, world, seeds=([4.85, 5.0], [5.15, 5.0]), options=opts, rng=0)
-    np.testing.assert_allclose(res.rho, [0.2, 0.2])
+    np.testing.assert_allclose(res.margin, [0.2, 0.2])
     assert res.success and res.stats.margin_level == 2
     assert res.stats.rrt_calls == 2 * 2 + res.stats.restart
     lo, hi = res.box
@@ -250,7 +250,7 @@ def test_witness_repair_retracts_towards_seed(dim, seed):
     lam = 0.004
     opts = LocalRRTCOptions(witness_step=lam, max_witness_repairs=100)
     wv = validate_witness_points(qa, qb, Ra, Rb, sa, None, world, options=opts)
-    assert wv.status is WitnessStatus.REPAIRED and wv.ok
+    assert wv.status is WitnessStatus.REPAIRED and wv.success
     assert wv.repairs_a >= 1 and wv.repairs_b == 0
     np.testing.assert_array_equal(wv.q_b, qb)
     # q* = q + m * lambda * (s - q)/||s - q||, with m the first count that clears the slab
@@ -259,11 +259,13 @@ def test_witness_repair_retracts_towards_seed(dim, seed):
     np.testing.assert_allclose(wv.q_a, qa + m * lam * u, atol=1e-9)
     assert world.is_free(wv.q_a) and Ra.contains(wv.q_a)
     prev = qa + (m - 1) * lam * u
-    assert not world.is_free(prev)  # the one before was still colliding: repairs stop at the first valid point
+    # the one before was still colliding: repairs stop at the first valid point
+    assert not world.is_free(prev)
     # a budget that is too small fails on that point only
     small = LocalRRTCOptions(witness_step=lam, max_witness_repairs=m - 1)
     wv2 = validate_witness_points(qa, qb, Ra, Rb, sa, None, world, options=small)
-    assert wv2.status is WitnessStatus.FAILED_A and wv2.q_a is None and wv2.defect_a is WitnessDefect.IN_COLLISION
+    assert wv2.status is WitnessStatus.FAILED_A and wv2.q_a is None
+    assert wv2.defect_a is WitnessDefect.IN_COLLISION
     np.testing.assert_array_equal(wv2.q_b, qb)
 
 
@@ -273,31 +275,39 @@ def test_witness_statuses_exactly_when_they_apply():
     Rb = HPolyhedron.from_box([0.54, 0.3], [0.7, 0.7])
     opts = LocalRRTCOptions(witness_step=0.005, max_witness_repairs=10)
     # valid as given
-    wv = validate_witness_points([0.44, 0.5], [0.56, 0.5], Ra, Rb, [0.35, 0.5], [0.65, 0.5], world, options=opts)
+    wv = validate_witness_points([0.44, 0.5], [0.56, 0.5], Ra, Rb, [0.35, 0.5], [0.65, 0.5], world,
+                                 options=opts)
     assert wv.status is WitnessStatus.VALID and wv.checks == 2
     # both colliding, both repairable
-    wv = validate_witness_points([0.46, 0.5], [0.54, 0.5], Ra, Rb, [0.35, 0.5], [0.65, 0.5], world, options=opts)
+    wv = validate_witness_points([0.46, 0.5], [0.54, 0.5], Ra, Rb, [0.35, 0.5], [0.65, 0.5], world,
+                                 options=opts)
     assert wv.status is WitnessStatus.REPAIRED
     assert wv.q_a[0] < 0.45 and wv.q_b[0] > 0.55
     # seeds inside the wall: nothing along [q, s] is free -> failed
-    wv = validate_witness_points([0.46, 0.5], [0.54, 0.5], Ra, Rb, [0.455, 0.5], [0.545, 0.5], world, options=opts)
+    wv = validate_witness_points([0.46, 0.5], [0.54, 0.5], Ra, Rb, [0.455, 0.5], [0.545, 0.5], world,
+                                 options=opts)
     assert wv.status is WitnessStatus.FAILED_BOTH and wv.q_a is None and wv.q_b is None
-    wv = validate_witness_points([0.44, 0.5], [0.54, 0.5], Ra, Rb, [0.35, 0.5], [0.545, 0.5], world, options=opts)
+    wv = validate_witness_points([0.44, 0.5], [0.54, 0.5], Ra, Rb, [0.35, 0.5], [0.545, 0.5], world,
+                                 options=opts)
     assert wv.status is WitnessStatus.FAILED_B and wv.defect_b is WitnessDefect.IN_COLLISION
     # outside the original region by more than the tolerance: retracted back into it
-    wv = validate_witness_points([0.30, 0.28], [0.56, 0.5], Ra, Rb, [0.35, 0.5], [0.65, 0.5], world, options=opts)
+    wv = validate_witness_points([0.30, 0.28], [0.56, 0.5], Ra, Rb, [0.35, 0.5], [0.65, 0.5], world,
+                                 options=opts)
     assert wv.status is WitnessStatus.REPAIRED and Ra.contains(wv.q_a)
     # no repairs allowed -> the defect is reported
     none = LocalRRTCOptions(max_witness_repairs=0)
-    wv = validate_witness_points([0.30, 0.28], [0.56, 0.5], Ra, Rb, [0.35, 0.5], [0.65, 0.5], world, options=none)
+    wv = validate_witness_points([0.30, 0.28], [0.56, 0.5], Ra, Rb, [0.35, 0.5], [0.65, 0.5], world,
+                                 options=none)
     assert wv.status is WitnessStatus.FAILED_A and wv.defect_a is WitnessDefect.OUTSIDE_REGION
     # local_rrtc stops at lines 2-3 without planning
-    res = local_rrtc([0.46, 0.5], [0.54, 0.5], Ra, Rb, world, seeds=([0.455, 0.5], [0.545, 0.5]), options=opts)
+    res = local_rrtc([0.46, 0.5], [0.54, 0.5], Ra, Rb, world, seeds=([0.455, 0.5], [0.545, 0.5]),
+                     options=opts)
     assert res.status is BridgeStatus.WITNESS_INVALID and res.path is None and res.stats.rrt_calls == 0
     # repaired endpoints are where the returned path starts and ends
     gap = wall_world(gap=True)
     res = local_rrtc([0.46, 0.5], [0.54, 0.6], Ra, Rb, gap, seeds=([0.35, 0.5], [0.65, 0.5]),
-                     options=dataclasses.replace(opts, n_restart=1, rrt=RRTConnectOptions(range=0.1, max_iterations=300)),
+                     options=dataclasses.replace(opts, n_restart=1,
+                                                 rrt=RRTConnectOptions(range=0.1, max_iterations=300)),
                      rng=0)
     assert res.witness.status is WitnessStatus.REPAIRED
     assert res.success
@@ -343,7 +353,8 @@ def test_bad_input_errors():
     with pytest.raises(InvalidInputError, match="outside the joint limits"):
         local_rrtc([1.2, 0.1], [0.9, 0.1], Ra, Rb, world, seeds=(sa, sb))
     with pytest.raises(InvalidInputError, match="dimension"):
-        local_rrtc([0.1, 0.1], [0.9, 0.1], HPolyhedron.from_box([0, 0, 0], [1, 1, 1]), Rb, world, seeds=(sa, sb))
+        local_rrtc([0.1, 0.1], [0.9, 0.1], HPolyhedron.from_box([0, 0, 0], [1, 1, 1]), Rb, world,
+                   seeds=(sa, sb))
     with pytest.raises(InvalidInputError, match="seeds"):
         local_rrtc([0.1, 0.1], [0.9, 0.1], Ra, Rb, world, seeds=(sa,))
     with pytest.raises(InvalidInputError, match="s_a"):
@@ -371,9 +382,9 @@ def test_bad_input_errors():
 
 @pytest.mark.parametrize(
     "kw",
-    [dict(n_maxiter=0), dict(n_restart=0), dict(n_restart=1.5), dict(witness_step=0.0), dict(witness_step=-1.0),
-     dict(max_witness_repairs=-1), dict(region_tolerance=-1e-3), dict(dense_step=0.0), dict(waypoint_spacing=-1.0),
-     dict(rrt=None)],
+    [dict(n_maxiter=0), dict(n_restart=0), dict(n_restart=1.5), dict(witness_step=0.0),
+     dict(witness_step=-1.0), dict(max_witness_repairs=-1), dict(region_tolerance=-1e-3),
+     dict(dense_step=0.0), dict(waypoint_spacing=-1.0), dict(rrt=None)],
 )
 def test_bad_options(kw):
     with pytest.raises(InvalidInputError):
@@ -410,11 +421,54 @@ def test_witness_status_valid_exactly_when_both_points_pass(data, seed):
     if wv.status is WitnessStatus.VALID:
         np.testing.assert_array_equal(wv.q_a, qa)
         np.testing.assert_array_equal(wv.q_b, qb)
-    for q, R, defect, reps in ((wv.q_a, Ra, wv.defect_a, wv.repairs_a), (wv.q_b, Rb, wv.defect_b, wv.repairs_b)):
+    for q, R, defect, reps in ((wv.q_a, Ra, wv.defect_a, wv.repairs_a),
+                               (wv.q_b, Rb, wv.defect_b, wv.repairs_b)):
         assert reps <= opts.max_witness_repairs
         if q is not None:  # every returned point passes all three tests
             assert defect is WitnessDefect.NONE and in_lim(q) and R.contains(q, tol=opts.region_tolerance)
             assert world.is_free(q)
         else:
             assert defect is not WitnessDefect.NONE
-    assert wv.ok == (wv.q_a is not None and wv.q_b is not None)
+    assert wv.success == (wv.q_a is not None and wv.q_b is not None)
+
+
+# ----------------------------------------------------------------------------------------------- deprecations
+def test_success_flags_and_deprecated_aliases():
+    world = wall_world(gap=True)
+    Ra, Rb, sa, sb = _regions_around([0.1, 0.1], [0.9, 0.1])
+    wv = validate_witness_points([0.1, 0.1], [0.9, 0.1], Ra, Rb, sa, sb, world)
+    assert wv.success and wv.status.success
+    with pytest.warns(DeprecationWarning, match=r"WitnessValidation\.ok is deprecated"):
+        assert wv.ok is True
+    with pytest.warns(DeprecationWarning, match=r"WitnessStatus\.ok is deprecated"):
+        assert WitnessStatus.FAILED_A.ok is False
+    res = local_rrtc([0.1, 0.1], [0.9, 0.1], Ra, Rb, world, seeds=(sa, sb), options=dataclasses.replace(
+        OPTS, n_maxiter=1, n_restart=1, rrt=RRTConnectOptions(max_iterations=5)), rng=0)
+    np.testing.assert_allclose(res.margin, [0.1, 0.1])  # Eq. (7): min(0.1 * 1, max(0.8, 0.4, 0.005))
+    with pytest.warns(DeprecationWarning, match=r"BridgeResult\.rho is deprecated"):
+        assert res.rho is res.margin
+
+
+def test_old_module_path_is_a_deprecated_shim(monkeypatch):
+    """``gcsbridge.bridging.local_rrtc`` (renamed ``connect``) warns, re-exports, and stays callable."""
+    import importlib
+    import sys
+
+    import gcsbridge.bridging as pkg
+    from gcsbridge.bridging import connect
+
+    monkeypatch.delitem(sys.modules, "gcsbridge.bridging.local_rrtc", raising=False)
+    monkeypatch.setattr(pkg, "local_rrtc", pkg.local_rrtc)  # put back after the test
+    with pytest.warns(DeprecationWarning,
+                      match=r"bridging\.local_rrtc was renamed gcsbridge\.bridging\.connect"):
+        shim = importlib.import_module("gcsbridge.bridging.local_rrtc")
+    for name in connect.__all__:
+        assert getattr(shim, name) is getattr(connect, name), name
+    # importing the submodule replaced the function
+    assert pkg.local_rrtc is shim and callable(pkg.local_rrtc)
+    world = wall_world(gap=True)
+    qa, qb = [0.3, 0.85], [0.7, 0.85]  # over the wall's end (y <= 0.8): a path exists in B_0
+    Ra, Rb, sa, sb = _regions_around(qa, qb)
+    via_shim = pkg.local_rrtc(qa, qb, Ra, Rb, world, seeds=(sa, sb), options=OPTS, rng=3)
+    direct = connect.local_rrtc(qa, qb, Ra, Rb, world, seeds=(sa, sb), options=OPTS, rng=3)
+    assert via_shim.success and np.array_equal(via_shim.path, direct.path)

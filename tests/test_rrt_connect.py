@@ -1,4 +1,4 @@
-"""Tests of gcsbridge.rrt_connect: RRT-Connect over a box, on exact 2-D/3-D box worlds."""
+"""Tests of gcsbridge.rrt: RRT-Connect over a box, on exact 2-D/3-D box worlds."""
 
 from __future__ import annotations
 
@@ -24,7 +24,8 @@ from gcsbridge.rrt import (
     subdivide_path,
 )
 
-FAST = RRTConnectOptions(range=0.1, max_iterations=3000, max_seconds=60.0, batch_size=1)  # classic RRT-Connect
+# classic RRT-Connect
+FAST = RRTConnectOptions(range=0.1, max_iterations=3000, max_seconds=60.0, batch_size=1)
 
 
 def _assert_valid_path(res, q_start, q_goal, world, lower, upper, step):
@@ -38,9 +39,10 @@ def _assert_valid_path(res, q_start, q_goal, world, lower, upper, step):
 
 
 def assert_exactly_free(world, path, step):
-    """Exact oracle (``BoxWorld.segment_free_exact``, slab clipping; not the planner's ``edges_free``): no segment
-    of ``path`` meets a box shrunk by just over ``step / 2``. A dense check at ``step`` cannot miss such a crossing,
-    so this holds for every correct planner and fails for one that reports a colliding edge free."""
+    """Exact oracle (``BoxWorld.segment_free_exact``, slab clipping; not the planner's ``edges_free``): no
+    segment of ``path`` meets a box shrunk by just over ``step / 2``. A dense check at ``step`` cannot miss
+    such a crossing, so this holds for every correct planner and fails for one that reports a colliding edge
+    free."""
     for a, b in zip(path[:-1], path[1:]):
         assert world.segment_free_exact(a, b, margin=-0.51 * step), (a, b)
 
@@ -51,7 +53,7 @@ def assert_edges_exactly_free(world, Qa, Qb, step):
         assert world.segment_free_exact(a, b, margin=-0.51 * step), (a, b)
 
 
-# --------------------------------------------------------------------------------------------------- properties
+# ------------------------------------------------------------------------------------------------- properties
 @given(box_worlds(), st.integers(0, 2**31 - 1))
 def test_success_path_properties_and_statuses(data, seed):
     world, qs, qg = data
@@ -153,15 +155,17 @@ def test_kdtree_nearest_equals_brute_force(dim, seed, n):
         assert math.isclose(d_b, d_k, rel_tol=0, abs_tol=1e-12)
 
 
-# ------------------------------------------------------------------------------------------------ worked cases
+# ----------------------------------------------------------------------------------------------- worked cases
 def test_wall_with_gap_is_solved_and_blocked_wall_is_budget_exhausted():
     world = wall_world(gap=True)
-    res = rrt_connect([0.1, 0.1], [0.9, 0.1], world, lower=world.lower, upper=world.upper, options=FAST, rng=0)
+    res = rrt_connect([0.1, 0.1], [0.9, 0.1], world, lower=world.lower, upper=world.upper, options=FAST,
+                      rng=0)
     assert res.status is RRTStatus.SUCCESS
     assert np.max(res.path[:, 1]) > 0.8  # it had to go over the wall
     blocked = wall_world(gap=False)
     opts = dataclasses.replace(FAST, max_iterations=300)
-    res = rrt_connect([0.1, 0.1], [0.9, 0.1], blocked, lower=blocked.lower, upper=blocked.upper, options=opts, rng=0)
+    res = rrt_connect([0.1, 0.1], [0.9, 0.1], blocked, lower=blocked.lower, upper=blocked.upper,
+                      options=opts, rng=0)
     assert res.status is RRTStatus.BUDGET_EXHAUSTED and res.path is None
     assert res.stats.iterations == 300
 
@@ -169,7 +173,8 @@ def test_wall_with_gap_is_solved_and_blocked_wall_is_budget_exhausted():
 def test_kdtree_on_large_trees_still_solves():
     world = wall_world(gap=True, dim=3)
     opts = RRTConnectOptions(range=0.05, kdtree_min_nodes=16, max_iterations=5000)
-    res = rrt_connect([0.1] * 3, [0.9, 0.1, 0.1], world, lower=world.lower, upper=world.upper, options=opts, rng=1)
+    res = rrt_connect([0.1] * 3, [0.9, 0.1, 0.1], world, lower=world.lower, upper=world.upper, options=opts,
+                      rng=1)
     assert res.success
     assert world.edges_free(res.path[:-1], res.path[1:]).all()
     assert_exactly_free(world, res.path, world.resolution)
@@ -178,7 +183,8 @@ def test_kdtree_on_large_trees_still_solves():
 def test_time_budget():
     world = wall_world(gap=False)
     opts = RRTConnectOptions(range=0.01, max_iterations=10**9, max_seconds=0.05, connect_first=False)
-    res = rrt_connect([0.1, 0.1], [0.9, 0.1], world, lower=world.lower, upper=world.upper, options=opts, rng=0)
+    res = rrt_connect([0.1, 0.1], [0.9, 0.1], world, lower=world.lower, upper=world.upper, options=opts,
+                      rng=0)
     assert res.status is RRTStatus.BUDGET_EXHAUSTED
     assert 0.05 <= res.stats.seconds < 2.0
 
@@ -283,8 +289,10 @@ class _CountingCalls(BoxWorld):
 @given(box_worlds(), st.integers(0, 2**31 - 1), st.integers(1, 4))
 def test_fused_extend_connect_grows_the_same_trees_with_fewer_calls(data, seed, chunk):
     world, qs, qg = data
-    w1 = _CountingCalls(world.lower, world.upper, np.stack([world.box_lo, world.box_hi], axis=1), world.resolution)
-    w2 = _CountingCalls(world.lower, world.upper, np.stack([world.box_lo, world.box_hi], axis=1), world.resolution)
+    w1 = _CountingCalls(world.lower, world.upper, np.stack([world.box_lo, world.box_hi], axis=1),
+                        world.resolution)
+    w2 = _CountingCalls(world.lower, world.upper, np.stack([world.box_lo, world.box_hi], axis=1),
+                        world.resolution)
     opts = dataclasses.replace(FAST, max_iterations=300, connect_chunk_steps=chunk, shortcut=False)
     fused = rrt_connect(qs, qg, w1, lower=world.lower, upper=world.upper, options=opts, rng=seed)
     plain = rrt_connect(qs, qg, w2, lower=world.lower, upper=world.upper,
@@ -332,7 +340,8 @@ def test_bench_rrtc_smoke(tmp_path, monkeypatch):
 
     def spy(q0, q1, *a, **kw):  # record the planned path for an independent re-check
         res = real(q0, q1, *a, **kw)
-        paths.append((np.array(q0, float), np.array(q1, float), None if res.path is None else res.path.copy()))
+        path = None if res.path is None else res.path.copy()
+        paths.append((np.array(q0, float), np.array(q1, float), path))
         return res
 
     monkeypatch.setattr(rc, "rrt_connect", spy)
@@ -386,5 +395,40 @@ def test_batched_rounds_give_valid_paths_and_are_deterministic(data, seed, m):
 def test_batched_blocked_wall_exhausts_budget():
     blocked = wall_world(gap=False)
     opts = RRTConnectOptions(range=0.1, batch_size=8, max_iterations=203)
-    res = rrt_connect([0.1, 0.1], [0.9, 0.1], blocked, lower=blocked.lower, upper=blocked.upper, options=opts, rng=0)
+    res = rrt_connect([0.1, 0.1], [0.9, 0.1], blocked, lower=blocked.lower, upper=blocked.upper,
+                      options=opts, rng=0)
     assert res.status is RRTStatus.BUDGET_EXHAUSTED and res.stats.iterations == 203
+
+
+def test_option_errors_name_the_field_and_integral_values_are_ints():
+    with pytest.raises(InvalidInputError,
+                       match=r"^RRTConnectOptions\.max_iterations must be an int >= 1, got 2\.5$"):
+        RRTConnectOptions(max_iterations=2.5)
+    with pytest.raises(InvalidInputError, match=r"^RRTConnectOptions\.batch_size must be an int"):
+        RRTConnectOptions(batch_size=True)  # a bool is not a count
+    o = RRTConnectOptions(max_iterations=30.0, batch_size=2.0, max_seconds=math.inf)
+    assert type(o.max_iterations) is int and o.max_iterations == 30 and type(o.batch_size) is int
+    assert o.max_seconds == math.inf  # no time budget
+
+
+# ------------------------------------------------------------------------------------------------ old path
+def test_old_module_path_is_a_deprecated_shim(monkeypatch):
+    """``gcsbridge.rrt_connect`` (renamed ``gcsbridge.rrt``) warns, re-exports, and stays callable."""
+    import importlib
+    import sys
+
+    import gcsbridge
+    import gcsbridge.rrt as new
+
+    monkeypatch.delitem(sys.modules, "gcsbridge.rrt_connect", raising=False)
+    monkeypatch.setattr(gcsbridge, "rrt_connect", getattr(gcsbridge, "rrt_connect", None), raising=False)
+    with pytest.warns(DeprecationWarning, match=r"gcsbridge\.rrt_connect was renamed gcsbridge\.rrt"):
+        shim = importlib.import_module("gcsbridge.rrt_connect")
+    for name in new.__all__:
+        assert getattr(shim, name) is getattr(new, name), name
+    assert gcsbridge.rrt_connect is shim and callable(gcsbridge.rrt_connect)
+    world = wall_world(gap=True)
+    kw = dict(lower=world.lower, upper=world.upper, options=FAST, rng=4)
+    via_shim = gcsbridge.rrt_connect([0.1, 0.1], [0.9, 0.1], world, **kw)
+    direct = new.rrt_connect([0.1, 0.1], [0.9, 0.1], world, **kw)
+    assert via_shim.success and np.array_equal(via_shim.path, direct.path)
