@@ -1,7 +1,7 @@
 """``gcsbridge bench collision``: configurations checked per second, sphere model vs FCL vs Drake.
 
-For the Panda on one problem of each MotionBenchMaker sample family, and for the dual iiwa on the bimanual shelves
-scene, the same uniformly sampled configurations go through
+For the Panda on one problem of each MotionBenchMaker sample family, and for the dual iiwa on the bimanual
+shelves scene, the same uniformly sampled configurations go through
 
 * :class:`~gcsbridge.collision.SphereRobotChecker` (float32) at batch sizes N = 1 (one ``is_free`` call per
   configuration), 100 and 10 000;
@@ -9,9 +9,9 @@ scene, the same uniformly sampled configurations go through
   collision meshes, on fewer configurations);
 * Drake's ``SceneGraphCollisionChecker`` on the same sphere model, single-threaded, when ``pydrake`` imports.
 
-Rates are configurations per second of wall-clock time and of process CPU time (the CPU rate is the fairer number
-on a shared machine). Agreement is the fraction of configurations on which a checker agrees with the sphere
-checker. Results are printed as a table and written to ``--out/collision.json``.
+Rates are configurations per second of wall-clock time and of process CPU time (the CPU rate is the fairer
+number on a shared machine). Agreement is the fraction of configurations on which a checker agrees with the
+sphere checker. Results are printed as a table and written to ``--out/collision.json``.
 """
 
 from __future__ import annotations
@@ -27,7 +27,8 @@ from ..geometry import Obstacle
 
 __all__ = ["add_arguments", "run", "bimanual_world", "mbm_problem"]
 
-FAMILIES = ("bookshelf_small", "bookshelf_tall", "bookshelf_thin", "box", "cage", "table_pick", "table_under_pick")
+FAMILIES = ("bookshelf_small", "bookshelf_tall", "bookshelf_thin", "box", "cage", "table_pick",
+            "table_under_pick")
 
 
 def _aabb(name: str, lo, hi) -> Obstacle:
@@ -38,9 +39,10 @@ def _aabb(name: str, lo, hi) -> Obstacle:
 def bimanual_world() -> tuple[list[Obstacle], list[tuple[str, str]]]:
     """Obstacles of the bimanual iiwa shelves scene and its robot-obstacle collision filters.
 
-    World-frame boxes from the gcs-science-robotics models (shelves at (0.8, 0.25, 0.4) without the bottom board,
-    bins at (0, -0.6, 0) and (0, 1.1, 0) yawed 90 deg, table_wide with its top at z = 0); filters from
-    :func:`gcsbridge.robots.filters.dual_iiwa_obstacle_filters`. Returns ``(obstacles, ignored_obstacle_links)``.
+    World-frame boxes from the gcs-science-robotics models (shelves at (0.8, 0.25, 0.4) without the bottom
+    board, bins at (0, -0.6, 0) and (0, 1.1, 0) yawed 90 deg, table_wide with its top at z = 0); filters from
+    :func:`gcsbridge.robots.filters.dual_iiwa_obstacle_filters`. Returns
+    ``(obstacles, ignored_obstacle_links)``.
     """
     from ..robots.filters import dual_iiwa_obstacle_filters
 
@@ -53,10 +55,13 @@ def bimanual_world() -> tuple[list[Obstacle], list[tuple[str, str]]]:
     ]
 
     def bin_boxes(prefix: str, y0: float) -> list[Obstacle]:
-        # local frame yawed by 90 deg: local x (front/back at +-0.22) -> world y; local y (sides at +-0.29) -> x
-        out = [_aabb(f"{prefix}_{tag}", [-0.315, y0 + s * 0.22 - 0.025, 0.0], [0.315, y0 + s * 0.22 + 0.025, 0.21])
+        # local frame yawed by 90 deg: local x (front/back at +-0.22) -> world y;
+        # local y (sides at +-0.29) -> world x
+        out = [_aabb(f"{prefix}_{tag}", [-0.315, y0 + s * 0.22 - 0.025, 0.0],
+                     [0.315, y0 + s * 0.22 + 0.025, 0.21])
                for s, tag in ((-1, "front"), (1, "back"))]
-        out += [_aabb(f"{prefix}_{tag}", [s * 0.29 - 0.025, y0 - 0.245, 0.0], [s * 0.29 + 0.025, y0 + 0.245, 0.21])
+        out += [_aabb(f"{prefix}_{tag}", [s * 0.29 - 0.025, y0 - 0.245, 0.0],
+                      [s * 0.29 + 0.025, y0 + 0.245, 0.21])
                 for s, tag in ((-1, "side_a"), (1, "side_b"))]
         out.append(_aabb(f"{prefix}_bottom", [-0.315, y0 - 0.245, 0.0], [0.315, y0 + 0.245, 0.015]))
         return out
@@ -69,18 +74,20 @@ def bimanual_world() -> tuple[list[Obstacle], list[tuple[str, str]]]:
 
 
 def mbm_problem(family: str, index: int = 0) -> tuple[list[Obstacle], str]:
-    """Obstacles of one shipped MBM problem (as the file lists them) and the cylinder model VAMP uses for it."""
+    """Obstacles of one shipped MBM problem (as the file lists them) and the cylinder model VAMP uses for
+    it."""
     from importlib import resources
 
-    d = json.loads(resources.files("gcsbridge.scenes").joinpath("data", "mbm_sample", f"{family}.json").read_text())
+    path = resources.files("gcsbridge.scenes").joinpath("data", "mbm_sample", f"{family}.json")
+    d = json.loads(path.read_text())
     p = d["problems"][index]
     models = {o["vamp_model"] for o in p["obstacles"] if o["type"] == "cylinder"}
     return [Obstacle.from_dict(o) for o in p["obstacles"]], (models.pop() if models else "capsule")
 
 
 def _rate(fn, Q, repeats: int = 3, per_config: bool = False, batch: int | None = None):
-    """Best-of-``repeats`` (wall, cpu) configurations per second of ``fn`` over ``Q``: one call per configuration
-    (``per_config``), one call per ``batch`` rows, or one call for all of ``Q``."""
+    """Best-of-``repeats`` (wall, cpu) configurations per second of ``fn`` over ``Q``: one call per
+    configuration (``per_config``), one call per ``batch`` rows, or one call for all of ``Q``."""
     best_w = best_c = np.inf
     out = None
     for _ in range(repeats):
@@ -88,7 +95,8 @@ def _rate(fn, Q, repeats: int = 3, per_config: bool = False, batch: int | None =
         if per_config:
             out = np.array([fn(q) for q in Q])
         elif batch:
-            out = np.concatenate([np.asarray(fn(Q[i:i + batch]), dtype=bool) for i in range(0, len(Q), batch)])
+            out = np.concatenate([np.asarray(fn(Q[i:i + batch]), dtype=bool)
+                                  for i in range(0, len(Q), batch)])
         else:
             out = fn(Q)
         best_w = min(best_w, time.perf_counter() - w0)
@@ -104,7 +112,8 @@ def _batch_rows(n: int, nmax: int) -> int:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Command-line options of ``gcsbridge bench collision``."""
-    parser.add_argument("--n", type=int, nargs="+", default=[1, 100, 10000], help="batch sizes (default 1 100 10000)")
+    parser.add_argument("--n", type=int, nargs="+", default=[1, 100, 10000],
+                        help="batch sizes (default 1 100 10000)")
     parser.add_argument("--fcl-n", type=int, default=2000, help="configurations through FclChecker (spheres)")
     parser.add_argument("--mesh-n", type=int, default=200, help="configurations through FclChecker (meshes)")
     parser.add_argument("--drake-n", type=int, default=10000, help="configurations through Drake's checker")
@@ -169,7 +178,8 @@ def run(args) -> int:
         row["fcl_spheres"] = {"n": nf, "wall": w, "cpu": c, "agreement": float(np.mean(out == ref[:nf]))}
         if robot.mesh_urdf_path is not None and args.mesh_n > 0:
             nm = min(args.mesh_n, nmax)
-            fm = FclChecker(robot, obs, geometry="meshes", cylinder_model=model, ignored_obstacle_links=ignored)
+            fm = FclChecker(robot, obs, geometry="meshes", cylinder_model=model,
+                            ignored_obstacle_links=ignored)
             w, c, out = _rate(fm.are_free, Q[:nm], 1)
             row["fcl_meshes"] = {"n": nm, "wall": w, "cpu": c, "agreement": float(np.mean(out == ref[:nm]))}
         if have_drake:
@@ -178,7 +188,8 @@ def run(args) -> int:
 
                 from ..iris.drake_adapter import build_drake_checker
 
-                dk = build_drake_checker(ch, edge_step_size=0.05)  # the same sphere model, base pose and filters
+                # the same sphere model, base pose and filters
+                dk = build_drake_checker(ch, edge_step_size=0.05)
                 nd = min(args.drake_n, nmax)
                 cfgs = list(Q[:nd])
                 fn = lambda Qd: np.array(dk.CheckConfigsCollisionFree(list(Qd), Parallelism(False)))  # noqa: E731
@@ -208,15 +219,19 @@ def run(args) -> int:
 def _print_row(row, sizes) -> None:
     big = str(max(n for n in sizes))
     s = row["sphere"]
-    parts = [f"{row['scene']:17s} {row['robot']:11s} obst={row['obstacles']:2d} free={row['free_fraction']:.2f}"]
-    parts.append("spheres[" + " ".join(f"N={n}: {s[str(n)]['wall']:,.0f}/{s[str(n)]['cpu']:,.0f}" for n in sizes)
+    parts = [f"{row['scene']:17s} {row['robot']:11s} obst={row['obstacles']:2d} "
+             f"free={row['free_fraction']:.2f}"]
+    parts.append("spheres[" + " ".join(f"N={n}: {s[str(n)]['wall']:,.0f}/{s[str(n)]['cpu']:,.0f}"
+                                       for n in sizes)
                  + "] (wall/cpu cfg/s)")
     ref = s[big]["cpu"]
     f = row["fcl_spheres"]
-    parts.append(f"fcl-spheres {f['cpu']:,.0f} cpu/s (x{ref / f['cpu']:.0f} slower), agree {100 * f['agreement']:.2f}%")
+    parts.append(f"fcl-spheres {f['cpu']:,.0f} cpu/s (x{ref / f['cpu']:.0f} slower), agree "
+                 f"{100 * f['agreement']:.2f}%")
     if "fcl_meshes" in row:
         m = row["fcl_meshes"]
-        parts.append(f"fcl-meshes {m['cpu']:,.0f} cpu/s (x{ref / m['cpu']:.0f}), agree {100 * m['agreement']:.1f}%")
+        parts.append(f"fcl-meshes {m['cpu']:,.0f} cpu/s (x{ref / m['cpu']:.0f}), agree "
+                     f"{100 * m['agreement']:.1f}%")
     if "drake" in row:
         d = row["drake"]
         if "error" in d:
@@ -227,5 +242,6 @@ def _print_row(row, sizes) -> None:
                          f"N=1 {d['single']['cpu']:,.0f}/s{bs}, agree {100 * d['agreement']:.2f}%")
             parts.append("ours/drake (cpu) " + ", ".join(
                 f"N={n}: x{s[str(n)]['cpu'] / dr:.2f}" for n in sizes
-                for dr in [d['single']['cpu'] if n == 1 else d.get("batches", {}).get(str(n), {}).get("cpu", d['cpu'])]))
+                for dr in [d['single']['cpu'] if n == 1
+                           else d.get("batches", {}).get(str(n), {}).get("cpu", d['cpu'])]))
     print("\n    ".join(parts), flush=True)

@@ -2,10 +2,10 @@
 spheres along a trajectory among obstacles.
 
 The page embeds plotly.js (``include_plotlyjs=True``: about 3.5 MB, no CDN, it opens offline). Obstacles are
-static ``Mesh3d`` traces; the robot is ONE ``Mesh3d`` made of low-polygon spheres whose vertices move from frame to
-frame; a play button and a time slider drive the animation. After the first render a small script stores a summary
-in ``document.body.dataset.gcsbridge`` (number of traces, frames, robot vertices) so a headless browser test can
-check that the scene is not empty.
+static ``Mesh3d`` traces; the robot is ONE ``Mesh3d`` made of low-polygon spheres whose vertices move from
+frame to frame; a play button and a time slider drive the animation. After the first render a small script
+stores a summary in ``document.body.dataset.gcsbridge`` (number of traces, frames, robot vertices) so a
+headless browser test can check that the scene is not empty.
 """
 
 from __future__ import annotations
@@ -21,11 +21,12 @@ import numpy as np
 from ..errors import InvalidInputError
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # meshes
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def _uv_sphere(n_lat: int = 6, n_lon: int = 10) -> tuple[np.ndarray, np.ndarray]:
-    """Unit sphere: vertices ``(v, 3)`` and triangles ``(f, 3)`` (poles + ``n_lat - 1`` rings of ``n_lon``)."""
+    """Unit sphere: vertices ``(v, 3)`` and triangles ``(f, 3)`` (poles + ``n_lat - 1`` rings of
+    ``n_lon``)."""
     V = [[0.0, 0.0, 1.0]]
     for i in range(1, n_lat):
         th = np.pi * i / n_lat
@@ -52,7 +53,8 @@ def _cylinder(n: int = 16) -> tuple[np.ndarray, np.ndarray]:
     """Unit-radius cylinder of length 1 along z (centred): vertices and triangles."""
     ang = 2 * np.pi * np.arange(n) / n
     ring = np.c_[np.cos(ang), np.sin(ang)]
-    V = np.vstack([np.c_[ring, -0.5 * np.ones(n)], np.c_[ring, 0.5 * np.ones(n)], [[0, 0, -0.5], [0, 0, 0.5]]])
+    V = np.vstack([np.c_[ring, -0.5 * np.ones(n)], np.c_[ring, 0.5 * np.ones(n)],
+                   [[0, 0, -0.5], [0, 0, 0.5]]])
     F = []
     for j in range(n):
         k = (j + 1) % n
@@ -98,7 +100,8 @@ def _merge(parts: Sequence[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, 
 
 
 def spheres_mesh(centers: np.ndarray, radii: np.ndarray, template=None) -> tuple[np.ndarray, np.ndarray]:
-    """One mesh of ``S`` spheres: vertices ``(S * v, 3)``, triangles ``(S * f, 3)`` (batched, no loop over S)."""
+    """One mesh of ``S`` spheres: vertices ``(S * v, 3)``, triangles ``(S * f, 3)`` (batched, no loop over
+    S)."""
     Vt, Ft = template if template is not None else _uv_sphere()
     centers = np.asarray(centers, float).reshape(-1, 3)
     radii = np.broadcast_to(np.asarray(radii, float), (len(centers),))
@@ -107,9 +110,9 @@ def spheres_mesh(centers: np.ndarray, radii: np.ndarray, template=None) -> tuple
     return V, F
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # robot spheres
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 SpheresFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 """``spheres(Q) -> (centers (n, S, 3), radii (S,))`` in the world frame for ``n`` configurations."""
 
@@ -140,16 +143,18 @@ def as_spheres_fn(robot: Any) -> SpheresFn:
     )
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the page
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 _POST_SCRIPT = """
 (function() {
   var gd = document.getElementById('{plot_id}');
   function report() {
-    var info = {traces: gd.data.length, frames: (gd._transitionData && gd._transitionData._frames || []).length,
-                robot_vertices: 0, webgl: !!(gd._fullLayout && gd._fullLayout.scene && gd._fullLayout.scene._scene
-                && gd._fullLayout.scene._scene.glplot)};
+    var info = {traces: gd.data.length,
+                frames: (gd._transitionData && gd._transitionData._frames || []).length,
+                robot_vertices: 0,
+                webgl: !!(gd._fullLayout && gd._fullLayout.scene && gd._fullLayout.scene._scene
+                          && gd._fullLayout.scene._scene.glplot)};
     var full = gd._fullData || [];
     for (var i = 0; i < full.length; i++) {
       if (full[i].name === 'robot' && full[i].x) { info.robot_vertices = full[i].x.length; }
@@ -190,7 +195,8 @@ def animate_robot(
     out
         The HTML file to write (its folder is created). None: write nothing, return the figure only.
     trace_point
-        Index of the sphere whose path is drawn as a line (default the last one, near the tool); None for none.
+        Index of the sphere whose path is drawn as a line (default the last one, near the tool); None for
+        none.
 
     Returns
     -------
@@ -212,7 +218,8 @@ def animate_robot(
     centers = np.asarray(centers, float)
     radii = np.asarray(radii, float).ravel()
     if centers.ndim != 3 or centers.shape[0] != len(Q) or centers.shape[2] != 3:
-        raise InvalidInputError(f"robot spheres: expected centers of shape ({len(Q)}, S, 3), got {centers.shape}")
+        raise InvalidInputError(f"robot spheres: expected centers of shape ({len(Q)}, S, 3), got "
+                                f"{centers.shape}")
     if centers.shape[1] == 0:
         raise InvalidInputError("robot spheres: the robot has no collision spheres")
     template = _uv_sphere()
@@ -253,8 +260,9 @@ def animate_robot(
                    zaxis=dict(range=rng[2], title="z (m)"), aspectmode="cube"),
         margin=dict(l=0, r=0, t=40, b=0),
         updatemenus=[dict(type="buttons", showactive=False, x=0.05, y=0.05, buttons=[
-            dict(label="Play", method="animate", args=[None, dict(frame=dict(duration=duration_ms, redraw=True),
-                                                                  fromcurrent=True, transition=dict(duration=0))]),
+            dict(label="Play", method="animate",
+                 args=[None, dict(frame=dict(duration=duration_ms, redraw=True), fromcurrent=True,
+                                  transition=dict(duration=0))]),
             dict(label="Pause", method="animate", args=[[None], dict(mode="immediate", frame=dict(
                 duration=0, redraw=False))]),
         ])],
@@ -276,7 +284,8 @@ def html_summary_script() -> str:
 
 
 def parse_render_summary(dom: str) -> dict | None:
-    """Extract the ``data-gcsbridge`` JSON that the page's script writes into ``<body>`` (from a dumped DOM)."""
+    """Extract the ``data-gcsbridge`` JSON that the page's script writes into ``<body>`` (from a dumped
+    DOM)."""
     import html
     import re
 
