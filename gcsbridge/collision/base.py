@@ -11,10 +11,12 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from .._validation import check_scalar
 from ..errors import InvalidInputError
 from ..typing import as_config, as_configs
 
-__all__ = ["CollisionChecker", "BatchCollisionChecker", "interpolate_edges", "num_checks", "require_edges_free"]
+__all__ = ["CollisionChecker", "BatchCollisionChecker", "interpolate_edges", "num_checks",
+           "require_edges_free"]
 
 
 @runtime_checkable
@@ -52,39 +54,42 @@ class CollisionChecker(Protocol):
         ...
 
 
-
 def num_checks(checker) -> int:
     """``checker.num_checks`` (configurations checked so far), or 0 for a checker without that counter.
 
-    Algorithms report the checks a call made as the difference of two readings, so a third-party checker without
-    a counter reports 0 instead of failing.
+    Algorithms report the checks a call made as the difference of two readings, so a third-party checker
+    without a counter reports 0 instead of failing.
     """
     return int(getattr(checker, "num_checks", 0))
 
 
 def require_edges_free(checker, what: str) -> None:
-    """Raise :class:`~gcsbridge.errors.InvalidInputError` unless ``checker`` has ``edges_free`` and ``are_free``.
+    """Raise :class:`~gcsbridge.errors.InvalidInputError` unless ``checker`` has ``edges_free`` and
+    ``are_free``.
 
     Dense trajectory verification (:func:`gcsbridge.repair.verify_trajectory`) needs both; ``what`` names the
     function the user called.
     """
     if not callable(getattr(checker, "edges_free", None)) or not callable(getattr(checker, "are_free", None)):
         raise InvalidInputError(
-            f"{what}: checker {type(checker).__name__} has no edges_free(Qa, Qb, step) and are_free(Q) methods; "
-            "dense trajectory verification needs both (gcsbridge.collision.BatchCollisionChecker provides them)"
+            f"{what}: checker {type(checker).__name__} has no edges_free(Qa, Qb, step) and are_free(Q) "
+            "methods; dense trajectory verification needs both (gcsbridge.collision.BatchCollisionChecker "
+            "provides them)"
         )
+
 
 def interpolate_edges(Qa: np.ndarray, Qb: np.ndarray, step: float):
     """All interpolation points of the segments ``Qa[i] -> Qb[i]`` at spacing at most ``step``.
 
-    Segment ``i`` gets ``k_i = max(1, ceil(||Qb[i] - Qa[i]|| / step)) + 1`` equally spaced points, both end points
-    included.
+    Segment ``i`` gets ``k_i = max(1, ceil(||Qb[i] - Qa[i]|| / step)) + 1`` equally spaced points, both end
+    points included.
 
     Returns
     -------
     points : numpy.ndarray, shape (sum k_i, dim)
     offsets : numpy.ndarray of int, shape (n,)
-        ``points[offsets[i] : offsets[i] + k_i]`` belong to segment ``i`` (suitable for ``np.logical_and.reduceat``).
+        ``points[offsets[i] : offsets[i] + k_i]`` belong to segment ``i`` (suitable for
+        ``np.logical_and.reduceat``).
     """
     lengths = np.linalg.norm(Qb - Qa, axis=1)
     k = np.maximum(1, np.ceil(lengths / step - 1e-12).astype(np.int64)) + 1
@@ -99,9 +104,10 @@ def interpolate_edges(Qa: np.ndarray, Qb: np.ndarray, step: float):
 class BatchCollisionChecker:
     """Base class implementing :class:`CollisionChecker` on top of one method, ``_are_free(Q) -> bool[n]``.
 
-    Subclasses set ``dim``, ``lower``, ``upper`` (through ``__init__``) and implement ``_are_free`` for a validated
-    ``(n, dim)`` float array. The base class validates input, counts configurations, and implements ``is_free``
-    and dense ``edges_free`` (all interpolation points of all segments checked in one batched call).
+    Subclasses set ``dim``, ``lower``, ``upper`` (through ``__init__``) and implement ``_are_free`` for a
+    validated ``(n, dim)`` float array. The base class validates input, counts configurations, and implements
+    ``is_free`` and dense ``edges_free`` (all interpolation points of all segments checked in one batched
+    call).
 
     Parameters
     ----------
@@ -115,22 +121,22 @@ class BatchCollisionChecker:
         lower = as_config(lower, name="lower")
         upper = as_config(upper, dim=lower.shape[0], name="upper")
         if np.any(lower > upper):
-            raise InvalidInputError(f"joint limits: lower > upper at indices {np.flatnonzero(lower > upper).tolist()}")
-        if not (np.isfinite(resolution) and resolution > 0):
-            raise InvalidInputError(f"resolution must be positive and finite, got {resolution!r}")
+            raise InvalidInputError("joint limits: lower > upper at indices "
+                                    f"{np.flatnonzero(lower > upper).tolist()}")
+        resolution = check_scalar(resolution, "resolution", min_val=0, include_min=False)
         self.dim = int(lower.shape[0])
         lower.setflags(write=False)
         upper.setflags(write=False)
         self.lower = lower
         self.upper = upper
-        self.resolution = float(resolution)
+        self.resolution = resolution
         self.num_checks = 0
 
-    # -- to implement -------------------------------------------------------------------------------------------
+    # -- to implement ---------------------------------------------------------------------------------------
     def _are_free(self, Q: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
-    # -- protocol -----------------------------------------------------------------------------------------------
+    # -- protocol -------------------------------------------------------------------------------------------
     def are_free(self, Q) -> np.ndarray:
         """``bool[n]``: which rows of ``Q`` (shape ``(n, dim)``) are collision-free. Counts ``n`` checks."""
         Q = as_configs(Q, dim=self.dim, name="Q")
@@ -147,8 +153,9 @@ class BatchCollisionChecker:
     def edges_free(self, Qa, Qb, step: float | None = None) -> np.ndarray:
         """Dense check of the segments ``Qa[i] -> Qb[i]``: ``True`` iff every interpolation point is free.
 
-        Interpolation points are spaced at most ``step`` (default ``self.resolution``) apart, end points included
-        (see :func:`interpolate_edges`); all points of all segments go to the checker in one batched call.
+        Interpolation points are spaced at most ``step`` (default ``self.resolution``) apart, end points
+        included (see :func:`interpolate_edges`); all points of all segments go to the checker in one batched
+        call.
         """
         Qa = np.atleast_2d(np.asarray(Qa, dtype=float))
         Qb = np.atleast_2d(np.asarray(Qb, dtype=float))
@@ -156,9 +163,8 @@ class BatchCollisionChecker:
         Qb = as_configs(Qb, dim=self.dim, name="Qb")
         if Qa.shape != Qb.shape:
             raise InvalidInputError(f"edges_free: Qa {Qa.shape} and Qb {Qb.shape} must have the same shape")
-        step = self.resolution if step is None else float(step)
-        if not (np.isfinite(step) and step > 0):
-            raise InvalidInputError(f"edges_free: step must be positive and finite, got {step!r}")
+        step = self.resolution if step is None else check_scalar(step, "edges_free: step", min_val=0,
+                                                                 include_min=False)
         if Qa.shape[0] == 0:
             return np.zeros(0, dtype=bool)
         points, offsets = interpolate_edges(Qa, Qb, step)
