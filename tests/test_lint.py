@@ -20,39 +20,14 @@ LINE_LENGTH = 110
 #: this set as they are fixed (the test warns about entries that pass); a file not listed here must be clean.
 E501_NOT_YET_CLEAN = frozenset(
     """
-    gcsbridge/__init__.py gcsbridge/_compat.py gcsbridge/_io.py gcsbridge/_lp.py gcsbridge/_repr.py
-    gcsbridge/_timing.py gcsbridge/_validation.py gcsbridge/api.py gcsbridge/bench/__init__.py
-    gcsbridge/bench/bridging.py gcsbridge/bench/collision.py gcsbridge/bench/gcs.py gcsbridge/bench/harness.py
-    gcsbridge/bench/iris.py gcsbridge/bench/iris_compat.py gcsbridge/bench/overlap.py gcsbridge/bench/rrtc.py
-    gcsbridge/bench/safety.py gcsbridge/bench/summarize.py gcsbridge/bench/summary.py gcsbridge/bench/toys.py
-    gcsbridge/bridging/__init__.py gcsbridge/bridging/connect.py gcsbridge/bridging/inflation.py
-    gcsbridge/bridging/initial_map.py gcsbridge/bridging/outer_loop.py gcsbridge/bridging/parallel.py
-    gcsbridge/cli.py gcsbridge/collision/__init__.py gcsbridge/collision/base.py
-    gcsbridge/collision/fcl_checker.py gcsbridge/collision/fcl_geometry.py gcsbridge/collision/kernels.py
-    gcsbridge/collision/spheres.py gcsbridge/collision/toys.py gcsbridge/demo.py gcsbridge/demo_bridging.py
-    gcsbridge/errors.py
-    gcsbridge/geometry.py
-    gcsbridge/graph.py gcsbridge/iris/__init__.py gcsbridge/iris/base.py gcsbridge/iris/convex.py
-    gcsbridge/iris/drake_adapter.py gcsbridge/iris/iris_zo.py gcsbridge/iris/registry.py gcsbridge/iris/zo.py
-    gcsbridge/overlap.py gcsbridge/progress.py gcsbridge/regions_io.py gcsbridge/repair.py
-    gcsbridge/robots/_facts.py gcsbridge/robots/_generate.py gcsbridge/robots/filters.py
-    gcsbridge/robots/model.py gcsbridge/rrt.py gcsbridge/scenes/__init__.py gcsbridge/scenes/bimanual.py
-    gcsbridge/scenes/checkers.py gcsbridge/scenes/format.py gcsbridge/scenes/generators.py
-    gcsbridge/scenes/mbm.py gcsbridge/scenes/obstacles.py gcsbridge/scenes/toys.py gcsbridge/sets.py
-    gcsbridge/testing.py gcsbridge/typing.py gcsbridge/viz/__init__.py gcsbridge/viz/animate.py
-    gcsbridge/viz/browser.py gcsbridge/viz/plots.py
-    docs/make_api.py docs/make_figures.py
-    examples/bridging_2d.py examples/gcs_2d.py examples/iris_zo_2d.py examples/local_rrtc_2d.py
-    examples/panda_bridging_mbm.py examples/plan_2d.py
-    tests/_bridging_worlds.py tests/_oracles.py tests/_rrtc_worlds.py tests/strategies.py tests/test_api.py
-    tests/test_bench_bridging.py tests/test_bench_harness.py tests/test_bench_iris_compat.py
-    tests/test_bench_summary.py tests/test_binary_inflation.py tests/test_convex_iris.py tests/test_demo.py
-    tests/test_docs.py tests/test_e2e_panda.py tests/test_gcs_bridging.py
-    tests/test_iris_qp_fallback.py tests/test_iris_registry.py tests/test_iris_zo.py
-    tests/test_local_rrtc.py tests/test_numerics_fuzz.py tests/test_overlap.py
-    tests/test_regions_io.py tests/test_robots.py tests/test_rrt_connect.py tests/test_safety.py
-    tests/test_sampling_uniformity.py tests/test_scenes.py tests/test_sets.py tests/test_spheres.py
-    tests/test_toys.py tests/test_ux.py tests/test_validation.py tests/test_viz.py
+    gcsbridge/_compat.py gcsbridge/_io.py gcsbridge/_lp.py gcsbridge/_timing.py gcsbridge/_validation.py
+    gcsbridge/api.py gcsbridge/bench/gcs.py gcsbridge/bench/iris_compat.py gcsbridge/bridging/__init__.py
+    gcsbridge/bridging/initial_map.py gcsbridge/errors.py gcsbridge/graph.py gcsbridge/overlap.py
+    gcsbridge/progress.py gcsbridge/regions_io.py gcsbridge/repair.py gcsbridge/sets.py
+    gcsbridge/testing.py gcsbridge/typing.py gcsbridge/verification.py tests/_bridging_worlds.py
+    tests/strategies.py tests/test_api.py tests/test_bench_iris_compat.py tests/test_gcs_bridging.py
+    tests/test_numerics_fuzz.py tests/test_overlap.py tests/test_regions_io.py tests/test_safety.py
+    tests/test_sets.py tests/test_ux.py tests/test_validation.py
     """.split()
 )
 
