@@ -13,6 +13,8 @@ import pytest
 from gcsbridge._lp import CONIC_RETRY_SETTINGS
 from gcsbridge.gcs.conic import ConicProgram, ConicSolution
 from gcsbridge.gcs.fixtures import simple_env_2d
+from gcsbridge.gcs.relaxation import RelaxationSolution
+from gcsbridge.gcs.rounding import RestrictionSolution
 from gcsbridge.gcs.trajopt import GcsTrajectoryOptimizer, GcsTrajoptOptions, GcsTrajoptStatus
 
 _RETRY_KEYS = {k for extra in CONIC_RETRY_SETTINGS["CLARABEL"] for k in extra}
@@ -112,7 +114,7 @@ def test_fallback_off_keeps_the_first_status(monkeypatch):
     prog = next(iter(opt._programs.values()))[0].program
     monkeypatch.setattr(ConicProgram, "_solve_clarabel", lambda self, opts, t0: _fail())
     assert prog.solve("CLARABEL", fallback=False).status == "solver_error"
-    assert prog.solve("CLARABEL").ok
+    assert prog.solve("CLARABEL").success
 
 
 class _AlmostSolved:
@@ -151,3 +153,17 @@ def test_almost_solved_kept_only_within_the_acceptance_tolerance(monkeypatch, re
     else:
         assert res.solver == "CLARABEL"
     assert math.isclose(res.cost, reference.cost, rel_tol=1e-6)
+
+
+def test_solution_ok_is_a_deprecated_alias_of_success():
+    """``.ok`` on the GCS solution types warns and agrees with ``.success`` (the name every result uses)."""
+    cases = [ConicSolution("optimal", np.zeros(1), 0.0, 0.0),
+             ConicSolution("infeasible", None, math.nan, 0.0),
+             RelaxationSolution("optimal_inaccurate", 1.0, None, None, None, 0.0),
+             RelaxationSolution("solver_error", math.nan, None, None, None, 0.0),
+             RestrictionSolution((0,), "optimal", 1.0, None),
+             RestrictionSolution((0,), "infeasible", math.nan, None)]
+    assert [c.success for c in cases] == [True, False, True, False, True, False]
+    for c in cases:
+        with pytest.warns(DeprecationWarning, match=rf"{type(c).__name__}\.ok is deprecated"):
+            assert c.ok is c.success

@@ -485,7 +485,7 @@ def test_corridor_fixture_discriminates_the_old_candidate_set():
     for seed in range(20):
         paths = sample_paths(prog.edges, sol.phi, np.random.default_rng(seed), include_max_flow=False)
         rest, _, _ = solve_convex_restrictions(opt.formulation, paths, s, g, solver="CLARABEL")
-        worst = max(worst, min(r.cost for r in rest if r.ok) - stored)
+        worst = max(worst, min(r.cost for r in rest if r.success) - stored)
     assert worst > 1e-2
     # and the largest-flow path, always a candidate now, is optimal
     best, = solve_convex_restrictions(opt.formulation, [max_flow_path(prog.edges, sol.phi)], s, g,

@@ -490,7 +490,7 @@ def compare_waypoint_gcs(regions, edges, waypoints, options, *, solver: str = "C
             same.append(None if p != mine["region_path"] else mine["cost"])
             continue
         sols, _, _ = solve_convex_restrictions(opt.formulation, [tuple(p)], W[k], W[k + 1], solver=solver)
-        same.append(float(sols[0].cost) if sols[0].ok else float("nan"))
+        same.append(float(sols[0].cost) if sols[0].success else float("nan"))
     out["ours_cost_on_drake_paths"] = same
     return out
 
@@ -689,7 +689,7 @@ def run(args) -> int:
             if not same and dr["success"] and -1 not in dr["region_path"] and dr["region_path"]:
                 sols, _, _ = solve_convex_restrictions(opt.formulation, [tuple(dr["region_path"])], s, g,
                                                        solver=args.solver)
-                ours_same = sols[0].cost if sols[0].ok else float("nan")
+                ours_same = sols[0].cost if sols[0].success else float("nan")
             rec["same_path"] = same
             rec["ours_cost_on_drake_path"] = ours_same
             rec["rel_diff_same_path"] = abs(ours_same - ref) / max(abs(ref), 1e-12)

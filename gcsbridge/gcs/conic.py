@@ -40,6 +40,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import time
+import warnings
 from typing import Any, Mapping, NamedTuple, Sequence
 
 import numpy as np
@@ -205,8 +206,16 @@ class ConicSolution:
     attempts: tuple = ()
 
     @property
-    def ok(self) -> bool:
+    def success(self) -> bool:
+        """The solver answered with a solution (status ``optimal`` or ``optimal_inaccurate``)."""
         return self.status in _OK
+
+    @property
+    def ok(self) -> bool:
+        """Deprecated alias of :attr:`success` (goes away in gcsbridge 0.3)."""
+        warnings.warn("ConicSolution.ok is deprecated, use .success (the name every result uses; "
+                      ".ok goes away in gcsbridge 0.3)", DeprecationWarning, stacklevel=2)
+        return self.success
 
 
 class ConicBuilder:

@@ -36,6 +36,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import time
+import warnings
 from typing import Sequence
 
 import numpy as np
@@ -445,8 +446,16 @@ class RelaxationSolution:
     solver: str = ""
 
     @property
-    def ok(self) -> bool:
+    def success(self) -> bool:
+        """The solver answered with a solution (status ``optimal`` or ``optimal_inaccurate``)."""
         return self.status in _OK
+
+    @property
+    def ok(self) -> bool:
+        """Deprecated alias of :attr:`success` (goes away in gcsbridge 0.3)."""
+        warnings.warn("RelaxationSolution.ok is deprecated, use .success (the name every result uses; "
+                      ".ok goes away in gcsbridge 0.3)", DeprecationWarning, stacklevel=2)
+        return self.success
 
 
 class GcsConvexProgram:
@@ -650,7 +659,7 @@ class GcsConvexProgram:
         res = self.program.solve(solver, solver_options, params)
         self.compiled = True
         self.last_compile_seconds = res.setup_seconds
-        if not res.ok:
+        if not res.success:
             return RelaxationSolution(res.status, float("nan"), None, None, None, res.solve_seconds,
                                       res.message, res.solver)
         dx, lay = self.form.dx, self.layout

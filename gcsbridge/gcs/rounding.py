@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import heapq
 import time
+import warnings
 from typing import Any, Mapping, MutableMapping, Sequence
 
 import numpy as np
@@ -241,8 +242,16 @@ class RestrictionSolution:
     solver: str = ""
 
     @property
-    def ok(self) -> bool:
+    def success(self) -> bool:
+        """The solver answered with a solution (status ``optimal`` or ``optimal_inaccurate``)."""
         return self.status in _OK
+
+    @property
+    def ok(self) -> bool:
+        """Deprecated alias of :attr:`success` (goes away in gcsbridge 0.3)."""
+        warnings.warn("RestrictionSolution.ok is deprecated, use .success (the name every result uses; "
+                      ".ok goes away in gcsbridge 0.3)", DeprecationWarning, stacklevel=2)
+        return self.success
 
 
 def _restriction_template(form: Formulation, M: int) -> ConicProgram:
@@ -322,7 +331,7 @@ def solve_convex_restrictions(
         res = prog.solve(solver, solver_options, params)
         build += res.setup_seconds
         solve += res.solve_seconds
-        if not res.ok:
+        if not res.success:
             out.append(RestrictionSolution(p, res.status, float("nan"), None, res.solver))
             continue
         X = res.x[: len(p) * dx].reshape(len(p), dx)

@@ -502,7 +502,7 @@ class GcsTrajectoryOptimizer:
         build = py_build + prog.last_compile_seconds
         solve = sol.solve_seconds
         kw = dict(num_edges=len(prog.edges), num_edges_pruned=n_pruned, preprocessing_seconds=t_pre)
-        if not sol.ok:
+        if not sol.success:
             status = GcsTrajoptStatus.INFEASIBLE if sol.status in ("infeasible", "infeasible_inaccurate") \
                 else GcsTrajoptStatus.SOLVER_FAILED
             return self._fail(status, f"{'MICP' if prog.integer else 'relaxation'}: {self.solver} returned "
@@ -513,7 +513,7 @@ class GcsTrajectoryOptimizer:
                                                  solver_options=self.solver_options, cache=self._restrictions)
         build += rb
         solve += rs
-        good = [r for r in rest if r.ok]
+        good = [r for r in rest if r.success]
         if not good:
             return self._fail(GcsTrajoptStatus.ROUNDING_FAILED,
                               f"none of the {len(paths)} rounded paths had a feasible convex restriction",
