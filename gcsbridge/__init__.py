@@ -1,9 +1,9 @@
 """gcsbridge: a solver-agnostic reference implementation of GCS-Bridging.
 
-GCS-Bridging repairs a disconnected map of collision-free convex regions (``A q <= b``) so that a Graph of Convex
-Sets trajectory optimizer can plan from start to goal: build the overlap graph, rank cross-component region pairs
-by distance, bridge each pair with a local RRT-Connect (or a straight line), and inflate new regions along the
-bridge in binary-midpoint order until the two components connect.
+GCS-Bridging repairs a disconnected map of collision-free convex regions (``A q <= b``) so that a Graph of
+Convex Sets trajectory optimizer can plan from start to goal: build the overlap graph, rank cross-component
+region pairs by distance, bridge each pair with a local RRT-Connect (or a straight line), and inflate new
+regions along the bridge in binary-midpoint order until the two components connect.
 """
 
 from .errors import (

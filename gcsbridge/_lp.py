@@ -1,9 +1,10 @@
 """Small linear and conic programs, solved fast and robustly: :func:`solve_lp` and :func:`solve_cvxpy`.
 
-Region-graph construction solves thousands of tiny LPs (``n <= 8`` variables, tens of rows), where the cost of a
-call is mostly overhead (DESIGN.md §3.13): ``scipy.optimize.linprog`` costs ~1.5 ms per LP, HiGHS through
+Region-graph construction solves thousands of tiny LPs (``n <= 8`` variables, tens of rows), where the cost of
+a call is mostly overhead (DESIGN.md §3.13): ``scipy.optimize.linprog`` costs ~1.5 ms per LP, HiGHS through
 ``highspy`` with a reused solver object and presolve off ~0.3 ms, and a model passed once with only its cost
-changed (bounding boxes, :func:`box_lps`) less again. The back end of :func:`solve_lp` is chosen by ``solver``:
+changed (bounding boxes, :func:`box_lps`) less again. The back end of :func:`solve_lp` is chosen by
+``solver``:
 
 ``"highs"`` (default)
     HiGHS through ``highspy`` directly (a reused, thread-local solver object; presolve off).
@@ -13,9 +14,10 @@ any CVXPY solver name (``"CLARABEL"``, ``"SCIPY"``, ``"ECOS"``, ``"GLPK"``, ...)
     the LP is modelled in CVXPY and solved by that solver.
 
 Fallback chain (``docs/numerics.md``)
-    A *definite* answer is ``optimal`` (with a point that satisfies the rows to ``1e-6`` relative to their norm),
-    ``infeasible`` or ``unbounded``. Anything else (HiGHS ``Unknown``, iteration limits, SciPy status 4, a CVXPY
-    solver error or an ``*_inaccurate`` status) is not an answer, and the next step of a fixed chain is tried:
+    A *definite* answer is ``optimal`` (with a point that satisfies the rows to ``1e-6`` relative to their
+    norm), ``infeasible`` or ``unbounded``. Anything else (HiGHS ``Unknown``, iteration limits, SciPy status
+    4, a CVXPY solver error or an ``*_inaccurate`` status) is not an answer, and the next step of a fixed
+    chain is tried:
 
     1. the requested solver with the requested options;
     2. HiGHS (highspy) on the row-normalised LP (``a_i / ||a_i||``, ``b_i / ||a_i||``) with presolve on;
@@ -24,17 +26,18 @@ Fallback chain (``docs/numerics.md``)
     5. CVXPY with Clarabel, then ECOS when installed (row-normalised).
 
     Steps equal to the first are skipped. The solver that answered is ``LPSolution.solver``; if none answers,
-    :class:`~gcsbridge.errors.SolverFailedError` names the LP's size and conditioning. ``fallback=False`` keeps
-    step 1 only (then a non-answer raises at once). :func:`solve_cvxpy` does the same for a CVXPY problem
-    (conic programs: the MVE log-det program, the closest-point SOCP, the closest-point QPs of ``convex_iris`` and
-    ``iris_zo``): other settings of the same solver, then the other installed conic solvers (Clarabel, ECOS, SCS).
-    The GCS programs (:mod:`gcsbridge.gcs.conic`) call Clarabel directly and, on a non-answer, walk the same
-    settings and solvers (:data:`CONIC_RETRY_SETTINGS`, then :func:`solve_cvxpy`).
+    :class:`~gcsbridge.errors.SolverFailedError` names the LP's size and conditioning. ``fallback=False``
+    keeps step 1 only (then a non-answer raises at once). :func:`solve_cvxpy` does the same for a CVXPY
+    problem (conic programs: the MVE log-det program, the closest-point SOCP, the closest-point QPs of
+    ``convex_iris`` and ``iris_zo``): other settings of the same solver, then the other installed conic
+    solvers (Clarabel, ECOS, SCS). The GCS programs (:mod:`gcsbridge.gcs.conic`) call Clarabel directly and,
+    on a non-answer, walk the same settings and solvers (:data:`CONIC_RETRY_SETTINGS`, then
+    :func:`solve_cvxpy`).
 
 Solver warnings
-    Warnings raised inside a solve (CVXPY's "Solution may be inaccurate", SciPy's ``OptimizeWarning``) are caught
-    and logged at ``DEBUG`` on the logger ``"gcsbridge.solvers"``, together with every fallback step; enable that
-    logger to see them.
+    Warnings raised inside a solve (CVXPY's "Solution may be inaccurate", SciPy's ``OptimizeWarning``) are
+    caught and logged at ``DEBUG`` on the logger ``"gcsbridge.solvers"``, together with every fallback step;
+    enable that logger to see them.
 """
 
 from __future__ import annotations
@@ -57,7 +60,8 @@ SCIPY_METHODS = {"scipy": "highs", "scipy-highs": "highs", "highs-ds": "highs-ds
 LOGGER_NAME = "gcsbridge.solvers"
 _log = logging.getLogger(LOGGER_NAME)
 
-#: relative primal feasibility accepted from an "optimal" LP answer: ``(A x - b)_i <= tol * ||a_i|| (1 + |x|_inf)``
+#: relative primal feasibility accepted from an "optimal" LP answer:
+# ``(A x - b)_i <= tol * ||a_i|| (1 + |x|_inf)``
 #: and the same on the bounds (HiGHS's own tolerance is 1e-7 on the scaled model).
 LP_FEASIBILITY_TOL = 1e-6
 
@@ -104,9 +108,9 @@ def reset_solver_caches() -> None:
     """Forget the current thread's cached solver objects (compiled CVXPY programs, the shared HiGHS instance).
 
     A cached program is re-solved from its previous state, so the last digits of an answer (and with them a
-    tie between two ranked pairs) can depend on what the thread solved before. The benchmark harness calls this
-    at the start of every trial, so that trial ``t`` gives the same records in a fresh process, after other
-    trials, or on another worker. Other threads' caches are not touched.
+    tie between two ranked pairs) can depend on what the thread solved before. The benchmark harness calls
+    this at the start of every trial, so that trial ``t`` gives the same records in a fresh process, after
+    other trials, or on another worker. Other threads' caches are not touched.
     """
     for cache in _THREAD_CACHES:
         cache.__dict__.clear()
@@ -170,7 +174,8 @@ def _dense_rowwise_index(m: int, n: int):
 
 
 def _pass_model(h, c, A_ub, b_ub, lb, ub, row_lower=None) -> None:
-    """Load ``min c^T x, row_lower <= A_ub x <= b_ub, lb <= x <= ub`` (dense, row-wise) into HiGHS in one call.
+    """Load ``min c^T x, row_lower <= A_ub x <= b_ub, lb <= x <= ub`` (dense, row-wise) into HiGHS in one
+    call.
 
     ``row_lower`` defaults to ``-inf`` (inequality rows); equal entries of ``row_lower`` and ``b_ub`` are
     equality rows.
@@ -241,9 +246,10 @@ class _LP:
 def _check_point(lp: _LP, x: np.ndarray, label: str) -> None:
     """Raise :class:`_NotAnAnswer` unless ``x`` satisfies ``lp`` to :data:`LP_FEASIBILITY_TOL` (relative).
 
-    Row ``i`` may be violated by ``tol (||a_i|| (1 + ||x||_inf) + |b_i|)``, a bound by ``tol (1 + ||x||_inf)``.
-    Fast path (few numpy calls; this runs after every LP): no row violated by more than round-off
-    (``1e-12 (1 + ||x||_inf)``, within the tolerance of every row of norm ``>= 1e-6``) and no bound violated.
+    Row ``i`` may be violated by ``tol (||a_i|| (1 + ||x||_inf) + |b_i|)``, a bound by
+    ``tol (1 + ||x||_inf)``. Fast path (few numpy calls; this runs after every LP): no row violated by more
+    than round-off (``1e-12 (1 + ||x||_inf)``, within the tolerance of every row of norm ``>= 1e-6``) and no
+    bound violated.
     """
     if x is None or x.shape != lp.c.shape:
         raise _NotAnAnswer(f"{label}: 'optimal' without a point")
@@ -397,12 +403,12 @@ def solver_warnings():
 
     A thread-safe replacement of ``warnings.catch_warnings(record=True)`` + ``simplefilter("always")``, which
     swap the process-wide filters and ``showwarning`` on entry and put back what they saw on exit: when two
-    threads' solver calls interleave (A enters, B enters, A exits, B exits) B restores A's temporary state and the
-    "always" filter leaks, or A's exit removes B's capture while B still solves. Here the first thread to enter
-    installs one capture (an "always" filter and a ``showwarning`` that hands each warning to the list of the
-    thread that raised it), a counter under a lock tracks the threads inside, and the last one to leave restores
-    the state the first one saw. Warnings of threads outside a solver call during that time are shown as before
-    (through the saved ``showwarning``; the "always" filter can show a repeated one again).
+    threads' solver calls interleave (A enters, B enters, A exits, B exits) B restores A's temporary state and
+    the "always" filter leaks, or A's exit removes B's capture while B still solves. Here the first thread to
+    enter installs one capture (an "always" filter and a ``showwarning`` that hands each warning to the list
+    of the thread that raised it), a counter under a lock tracks the threads inside, and the last one to leave
+    restores the state the first one saw. Warnings of threads outside a solver call during that time are shown
+    as before (through the saved ``showwarning``; the "always" filter can show a repeated one again).
 
     Yields
     ------
@@ -606,7 +612,7 @@ def solve_lp(
     raise _failure(what, (m_all, n), row_norm_ratio(np.vstack([A_ub, A_eq_])), attempts, chebyshev_radius)
 
 
-# ---------------------------------------------------------------------------------------------- conic programs
+# --------------------------------------------------------------------------------------------- conic programs
 @dataclasses.dataclass(frozen=True)
 class ConicSolution:
     """Outcome of :func:`solve_cvxpy` (the variable values are left in the CVXPY problem).
@@ -619,7 +625,8 @@ class ConicSolution:
     value : float
         The problem's optimal value (``nan`` unless optimal).
     solver : str
-        The solver (and settings) that answered, e.g. ``"CLARABEL"`` or ``"CLARABEL(max_step_fraction=0.95)"``.
+        The solver (and settings) that answered, e.g. ``"CLARABEL"`` or
+        ``"CLARABEL(max_step_fraction=0.95)"``.
     attempts : tuple of (str, str)
         Every try before the answer and its outcome.
     """
@@ -668,10 +675,10 @@ def solve_cvxpy(
 
     Chain: ``solver`` with ``solver_options``; the same solver with each of :data:`CONIC_RETRY_SETTINGS`
     (merged over ``solver_options``); then every other installed solver of ``fallback_solvers`` with
-    :data:`CONIC_FALLBACK_SETTINGS`, then its retry settings. ``optimal``, ``infeasible`` and ``unbounded`` are
-    definite answers; a solver error or an ``*_inaccurate`` status moves on. If the chain ends with only
-    ``optimal_inaccurate`` answers, the one with the smallest constraint violation is restored into the problem
-    and returned when that violation is at most ``accept_violation``.
+    :data:`CONIC_FALLBACK_SETTINGS`, then its retry settings. ``optimal``, ``infeasible`` and ``unbounded``
+    are definite answers; a solver error or an ``*_inaccurate`` status moves on. If the chain ends with only
+    ``optimal_inaccurate`` answers, the one with the smallest constraint violation is restored into the
+    problem and returned when that violation is at most ``accept_violation``.
 
     Parameters
     ----------
@@ -890,13 +897,13 @@ def solve_margin_lp(An, bn, w=None, *, r_lower: float = -np.inf, r_upper: float 
                     refine_below: float = 1e-4) -> MarginSolution:
     """``max r  s.t.  â_i^T x + w_i r <= b̂_i,  r_lower <= r <= r_upper`` (unit rows ``â_i``), scale-aware.
 
-    The LP of the Chebyshev centre (``w_i = 1``, ``0`` for an all-zero row, ``r >= 0``) and of the intersection
-    margin (:mod:`gcsbridge.overlap`). Solvers' feasibility tolerances are absolute (HiGHS: ``1e-7``), so for a
-    set of size ``1e-4`` a gap of ``1e-7`` is below what the first solve resolves. When the first optimum has a
-    small margin (``|r| <= refine_below (1 + ||x||_inf)``, below ``r_upper``; ``0`` turns this off) the LP is
-    solved once more in the frame ``y = (x - x1) / s`` around the first optimum ``x1``, with ``s`` the median
-    slack ``b̂_i - â_i^T x1`` (the size of the set there): the answer is then accurate relative to the set's own
-    size. Both solves go through
+    The LP of the Chebyshev centre (``w_i = 1``, ``0`` for an all-zero row, ``r >= 0``) and of the
+    intersection margin (:mod:`gcsbridge.overlap`). Solvers' feasibility tolerances are absolute (HiGHS:
+    ``1e-7``), so for a set of size ``1e-4`` a gap of ``1e-7`` is below what the first solve resolves. When
+    the first optimum has a small margin (``|r| <= refine_below (1 + ||x||_inf)``, below ``r_upper``; ``0``
+    turns this off) the LP is solved once more in the frame ``y = (x - x1) / s`` around the first optimum
+    ``x1``, with ``s`` the median slack ``b̂_i - â_i^T x1`` (the size of the set there): the answer is then
+    accurate relative to the set's own size. Both solves go through
     :func:`solve_lp` and its fallback chain.
     """
     An = np.ascontiguousarray(An, dtype=float)
@@ -937,12 +944,13 @@ def solve_margin_lp(An, bn, w=None, *, r_lower: float = -np.inf, r_upper: float 
 
 
 def margin_lps_batched(blocks, upper: float = 0.0) -> np.ndarray:
-    """Solve independent margin LPs ``max r_k  s.t.  Â_k x_k + r_k 1 <= b̂_k,  r_k <= upper`` in one HiGHS call.
+    """Solve independent margin LPs ``max r_k  s.t.  Â_k x_k + r_k 1 <= b̂_k,  r_k <= upper`` in one HiGHS
+    call.
 
     The LPs share no variable, so the block-diagonal LP ``max sum_k r_k`` decomposes: its optimal ``r_k`` are
     the optima of the individual LPs. One call for a batch of small LPs saves HiGHS's per-call set-up time
-    (~25% for batches of ~10 LPs with 60 rows and 8 columns). ``blocks`` is a sequence of ``(Â_k, b̂_k)`` with a
-    common number of columns ``n``.
+    (~25% for batches of ~10 LPs with 60 rows and 8 columns). ``blocks`` is a sequence of ``(Â_k, b̂_k)`` with
+    a common number of columns ``n``.
 
     Returns
     -------

@@ -1,10 +1,10 @@
 """Short ``repr`` / ``summary()`` text and ``plot()`` helpers shared by the result types.
 
-Every result type (``PlanResult``, ``GcsBridgingResult``, ``GcsTrajoptResult``, ``IrisZoResult``, ``TimeSplit``,
-``RRTConnectResult``, ...) prints on one screen: status, counts, cost and rounded times; arrays are shown as their
-shape (``<array 12x7>``), sequences of objects as their length (``[12 HPolyhedron]``), nested results by their own
-short form. ``summary()`` is a few labelled lines. ``plot()`` imports :mod:`gcsbridge.viz` (matplotlib) only when
-called.
+Every result type (``PlanResult``, ``GcsBridgingResult``, ``GcsTrajoptResult``, ``IrisZoResult``,
+``TimeSplit``, ``RRTConnectResult``, ...) prints on one screen: status, counts, cost and rounded times; arrays
+are shown as their shape (``<array 12x7>``), sequences of objects as their length (``[12 HPolyhedron]``),
+nested results by their own short form. ``summary()`` is a few labelled lines. ``plot()`` imports
+:mod:`gcsbridge.viz` (matplotlib) only when called.
 """
 
 from __future__ import annotations

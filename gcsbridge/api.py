@@ -1,9 +1,10 @@
-"""``plan(...)``: the whole pipeline in one call — regions (or seeds) -> GCS-Bridging if needed -> GCS trajectory.
+"""``plan(...)``: the whole pipeline in one call — regions (or seeds) -> GCS-Bridging if needed -> GCS
+trajectory.
 
 The explicit pipeline it wraps (see ``docs/tutorial.md``)::
 
-    checker -> inflate seeds (RegionInflator) -> RegionGraph -> gcs_bridging (Algorithm 1), only when start and
-    goal lie in different components -> solve_gcs_trajopt (Eq. 5, cost Eq. 11) -> Trajectory
+    checker -> inflate seeds (RegionInflator) -> RegionGraph -> gcs_bridging (Algorithm 1), only when start
+    and goal lie in different components -> solve_gcs_trajopt (Eq. 5, cost Eq. 11) -> Trajectory
     -> verify_trajectory (dense edges_free check) -> repair_trajectory (cut, re-bridge, re-solve; RRT-Connect
     fallback) when it collides (:mod:`gcsbridge.repair`, ``docs/algorithms/repair.md``)
 
@@ -11,8 +12,8 @@ Every part can be swapped by passing an object (or a registry name): the checker
 strategy and its options, the trajectory options, the convex solver and the inflation executor.
 
 Budgets, presets and progress: every stage runs under a time budget (:class:`PlanBudget`, default
-:data:`DEFAULT_BUDGET`: 600 s in total; inflate 300 s, bridge 300 s, trajopt 300 s, repair 120 s); when one runs
-out, or on Ctrl-C, ``plan`` returns the best partial result (regions so far, bridging state) with status
+:data:`DEFAULT_BUDGET`: 600 s in total; inflate 300 s, bridge 300 s, trajopt 300 s, repair 120 s); when one
+runs out, or on Ctrl-C, ``plan`` returns the best partial result (regions so far, bridging state) with status
 ``BUDGET_EXHAUSTED`` or ``INTERRUPTED`` and ``stopped_in`` naming the stage. ``preset="fast"`` / ``"paper"``
 (:func:`plan_preset`) choose IRIS-ZO options, bridging budgets and time budgets for robot-scale problems.
 ``progress=True`` shows a live line on stderr; the stages log on ``gcsbridge.plan``, ``gcsbridge.inflate``,
@@ -60,11 +61,11 @@ class PlanStatus(enum.Enum):
     SUCCESS = "success"
     """The GCS trajectory from start through every goal passed the dense collision check as solved."""
     REPAIRED = "repaired"
-    """The first GCS trajectory collided; after cutting the regions at the collisions (and re-bridging), a re-solved
-    GCS trajectory passed the dense check (see ``repair``)."""
+    """The first GCS trajectory collided; after cutting the regions at the collisions (and re-bridging), a
+    re-solved GCS trajectory passed the dense check (see ``repair``)."""
     SUCCESS_WITH_FALLBACK = "success_with_fallback"
-    """The GCS trajectory collided and repair rounds did not clear it; its colliding stretches were replaced by
-    RRT-Connect paths, and the result passed the dense check (see ``repair.patches``)."""
+    """The GCS trajectory collided and repair rounds did not clear it; its colliding stretches were replaced
+    by RRT-Connect paths, and the result passed the dense check (see ``repair.patches``)."""
     IN_COLLISION = "in_collision"
     """A trajectory was found but it collides (repair off, out of budget or failed; ``message`` says why). The
     trajectory is returned for inspection, not for execution."""
@@ -73,8 +74,8 @@ class PlanStatus(enum.Enum):
     TRAJOPT_FAILED = "trajopt_failed"
     """The map was connected but GCS trajectory optimization failed (see ``trajopt.status``)."""
     BUDGET_EXHAUSTED = "budget_exhausted"
-    """A time budget (:class:`PlanBudget`) ran out; ``stopped_in`` names the stage and the result holds what was
-    computed so far (regions, bridging results, a trajectory if one was found but not yet verified/repaired)."""
+    """A time budget (:class:`PlanBudget`) ran out; ``stopped_in`` names the stage and the result holds what
+    was computed so far (regions, bridging results, a trajectory if one was found but not yet verified/repaired)."""
     INTERRUPTED = "interrupted"
     """Ctrl-C (KeyboardInterrupt) stopped the run; ``stopped_in`` names the stage; the partial result as for
     ``BUDGET_EXHAUSTED``."""
@@ -90,8 +91,8 @@ class PlanBudget:
         checked before each seed of the initial map; seeds not reached are dropped (the run continues when the
         start and goal regions exist, else it stops with ``BUDGET_EXHAUSTED``).
     ``bridge``
-        GCS-Bridging's ``max_time`` (checked before each candidate pair; a pair in progress is finished, itself
-        bounded by the RRT-Connect and inflation options).
+        GCS-Bridging's ``max_time`` (checked before each candidate pair; a pair in progress is finished,
+        itself bounded by the RRT-Connect and inflation options).
     ``trajopt``
         checked before the stage and passed to Clarabel as ``time_limit`` for each conic solve (other solvers:
         checked before the stage only).
@@ -145,8 +146,9 @@ class PlanPreset:
     budget : PlanBudget
         Used when ``budget`` is not passed.
     num_random_seeds : int
-        Uniform collision-free seeds added to the initial map when ``regions`` is not given (the paper's protocol
-        of Section IV: regions at start, goal and random seeds), unless ``num_random_seeds`` is passed.
+        Uniform collision-free seeds added to the initial map when ``regions`` is not given (the paper's
+        protocol of Section IV: regions at start, goal and random seeds), unless ``num_random_seeds`` is
+        passed.
     """
 
     name: str
@@ -166,15 +168,17 @@ def plan_preset(name: str) -> PlanPreset:
 
     ``"fast"``
         IRIS-ZO with one outer iteration, 200 particles, ``epsilon = 0.05``, 8 separating-plane rounds and 20
-        mixing steps (``relax_margin=True``): about 1–2 s per Panda region instead of minutes; bridging stops when
-        start and goal connect, at most 20 pairs and 120 s, RRT-Connect calls of at most 1500 iterations / 4 s.
-        Budget: 300 s in total (inflate 120, bridge 120, trajopt 120, repair 60). Smaller, less certain regions.
+        mixing steps (``relax_margin=True``): regions in seconds instead of minutes; bridging stops when start
+        and goal connect, at most 20 pairs and 120 s, RRT-Connect calls of at most 1500 iterations / 4 s.
+        Budget: 300 s in total (inflate 120, bridge 120, trajopt 120, repair 60). Smaller, less certain
+        regions.
     ``"paper"``
-        Drake's IRIS-ZO defaults (``IrisZoOptions()``: 3 outer iterations, 1000 particles, ``epsilon = 0.01``) and
-        the paper's bridging defaults (batches of 8, no pair limit), stopping when start and goal connect. Budget:
-        3600 s in total (inflate 1800, bridge 1800, trajopt 600, repair 600).
+        Drake's IRIS-ZO defaults (``IrisZoOptions()``: 3 outer iterations, 1000 particles, ``epsilon = 0.01``)
+        and the paper's bridging defaults (batches of 8, no pair limit), stopping when start and goal connect.
+        Budget: 3600 s in total (inflate 1800, bridge 1800, trajopt 600, repair 600).
 
-    ``docs/tutorial.md`` ("Planning for a 7-DoF arm") lists measured times of both on a MotionBenchMaker problem.
+    ``docs/tutorial.md`` ("Planning for a 7-DoF arm") lists measured times of both on a MotionBenchMaker
+    problem.
     """
     if name == "fast":
         return PlanPreset(
@@ -307,9 +311,10 @@ class PlanResult:
     def plot(self, ax=None, *, dims=(0, 1), checker=None):
         """Draw the result (matplotlib, imported lazily from :mod:`gcsbridge.viz`); returns the axes.
 
-        2-D / 3-D: the regions coloured by component, the bridge paths, the trajectory (start and goal marked).
-        Higher dimensions (arms): the joint values of the trajectory against time, with the joint limits of
-        ``checker`` (``lower``/``upper``) if given; without a trajectory, the last bridging leg's pair log.
+        2-D / 3-D: the regions coloured by component, the bridge paths, the trajectory (start and goal
+        marked). Higher dimensions (arms): the joint values of the trajectory against time, with the joint
+        limits of ``checker`` (``lower``/``upper``) if given; without a trajectory, the last bridging leg's
+        pair log.
         """
         from .viz import plots
 
@@ -351,11 +356,11 @@ def inflate_seeds(seeds, checker: CollisionChecker, inflator: RegionInflator, *,
 def _inflate_seeds(seeds, checker, inflator, *, domain=None, rng: RngLike = None, skip_covered: bool = True,
                    deadline: float | None = None, catch_interrupt: bool = False, budget_text: str = "no limit",
                    optional_from: int | None = None):
-    """:func:`inflate_seeds` with a deadline (``time.perf_counter()`` value, checked before each seed) and Ctrl-C
-    handling; logs one INFO heartbeat per region on ``gcsbridge.inflate``. Seeds from index ``optional_from`` on
-    (random seeds) are dropped with a warning when the inflator refuses them (in collision, within IRIS-ZO's
-    margin). Returns ``(regions, seeds_used, stopped)`` with ``stopped`` ``""``, ``"budget"`` or
-    ``"interrupt"``."""
+    """:func:`inflate_seeds` with a deadline (``time.perf_counter()`` value, checked before each seed) and
+    Ctrl-C handling; logs one INFO heartbeat per region on ``gcsbridge.inflate``. Seeds from index
+    ``optional_from`` on (random seeds) are dropped with a warning when the inflator refuses them (in
+    collision, within IRIS-ZO's margin). Returns ``(regions, seeds_used, stopped)`` with ``stopped`` ``""``,
+    ``"budget"`` or ``"interrupt"``."""
     S = np.atleast_2d(np.asarray(seeds, dtype=float))
     if S.ndim != 2 or S.shape[1] != int(checker.dim):
         raise InvalidInputError(f"seeds must have shape (k, {checker.dim}), got {S.shape}")
@@ -409,8 +414,8 @@ def _endpoints_connected(graph: Any, a, b) -> bool:
 def default_trajopt_options(checker: CollisionChecker | None = None):
     """``GcsTrajoptOptions`` used by :func:`plan`: cost ``L + T`` with velocity bounds.
 
-    The bounds are ``checker.robot.velocity_limits`` when the checker carries a robot model with finite positive
-    limits, else 1 per axis.
+    The bounds are ``checker.robot.velocity_limits`` when the checker carries a robot model with finite
+    positive limits, else 1 per axis.
     """
     vel = getattr(getattr(checker, "robot", None), "velocity_limits", None)
     dim = int(getattr(checker, "dim", 0) or 0)
@@ -427,8 +432,8 @@ def _initial_map(checker, q_s, goals, regions, seeds, inflator, rng, *, deadline
                  budget_text="no limit", num_random_seeds=0):
     """Stage 1: the initial map — the given regions (a RegionGraph is copied), or regions inflated at start,
     goals, ``seeds`` and ``num_random_seeds`` uniform collision-free samples (the paper's protocol,
-    :func:`gcsbridge.bridging.initial_map.sample_free_seeds`), under ``deadline``. Returns ``(graph, stopped)``
-    (see :func:`_inflate_seeds`)."""
+    :func:`gcsbridge.bridging.initial_map.sample_free_seeds`), under ``deadline``. Returns
+    ``(graph, stopped)`` (see :func:`_inflate_seeds`)."""
     if regions is None:
         rng_sample, rng_inflate = as_rng(rng).spawn(2)
         S = [q_s, *goals] + ([] if seeds is None else list(np.atleast_2d(np.asarray(seeds, float))))
@@ -447,7 +452,8 @@ def _initial_map(checker, q_s, goals, regions, seeds, inflator, rng, *, deadline
 
 def _bridge_legs(graph, points, checker, inflator, strategy, bridging_options, executor, rng, *, names=None,
                  deadline=None, catch_interrupt=False):
-    """Stage 2: GCS-Bridging leg by leg (q_s -> g_1 -> g_2 ...), only where a leg's end points are disconnected.
+    """Stage 2: GCS-Bridging leg by leg (q_s -> g_1 -> g_2 ...), only where a leg's end points are
+    disconnected.
 
     Each leg's ``max_time`` is capped by what is left before ``deadline``. Returns ``(graph, results, ok)``; a
     leg stopped by the budget or by Ctrl-C ends the stage with ``ok = False`` (its status says which).
@@ -477,8 +483,8 @@ def _bridge_legs(graph, points, checker, inflator, strategy, bridging_options, e
 
 
 def _solve_trajopt(graph, q_s, goals, checker, trajopt_options, solver, solver_options, rng):
-    """Stage 3: GCS trajectory optimization (Eq. 5) through the connected map, verified densely with ``checker``
-    (status ``IN_COLLISION`` when the check finds collisions)."""
+    """Stage 3: GCS trajectory optimization (Eq. 5) through the connected map, verified densely with
+    ``checker`` (status ``IN_COLLISION`` when the check finds collisions)."""
     ids = graph.ids()
     index = {i: k for k, i in enumerate(ids)}
     edges = [(index[i], index[j]) for i, j in graph.edges()]
@@ -560,9 +566,9 @@ def plan(
 
     Stages: :func:`_initial_map` -> :func:`_bridge_legs` (GCS-Bridging, Algorithm 1) -> :func:`_solve_trajopt`
     (GCSTrajOpt, Eq. 5, checked densely by :func:`gcsbridge.repair.verify_trajectory`) -> when it collides,
-    :func:`gcsbridge.repair.repair_trajectory` (cut the regions at the collisions, re-bridge, re-solve, re-verify;
-    then RRT-Connect over what still collides). What a success returns has passed the dense check either way; the
-    status says which way.
+    :func:`gcsbridge.repair.repair_trajectory` (cut the regions at the collisions, re-bridge, re-solve,
+    re-verify; then RRT-Connect over what still collides). What a success returns has passed the dense check
+    either way; the status says which way.
 
     Parameters
     ----------
@@ -574,8 +580,8 @@ def plan(
     start, goal, goals
         ``q_s`` and ``q_g`` (or a sequence of goals visited in order, as in the paper's Table I).
     regions : sequence of HPolyhedron or RegionGraph, optional
-        The initial map (never modified: a RegionGraph is copied). If omitted it is built by inflating ``seeds``
-        (start and goal first).
+        The initial map (never modified: a RegionGraph is copied). If omitted it is built by inflating
+        ``seeds`` (start and goal first).
     seeds : (k, dim) array, optional
         Seeds to inflate when ``regions`` is omitted, and the seeds ``s_i`` of Eq. (6) when regions are given.
     inflator : str or RegionInflator
@@ -585,10 +591,10 @@ def plan(
     bridging_options : GcsBridgingOptions, optional
         Default: stop as soon as the current start and goal connect.
     trajopt_options : GcsTrajoptOptions, optional
-        Default: cost ``L + T`` (Eq. 5 with a = b = 1) under velocity bounds, so that the time term is meaningful:
-        the robot's joint velocity limits when the checker has a robot model (``checker.robot.velocity_limits``),
-        else ``|v_l| <= 1`` per axis (configuration units per second). Without velocity bounds the minimum time
-        collapses to ``h_min``.
+        Default: cost ``L + T`` (Eq. 5 with a = b = 1) under velocity bounds, so that the time term is
+        meaningful: the robot's joint velocity limits when the checker has a robot model
+        (``checker.robot.velocity_limits``), else ``|v_l| <= 1`` per axis (configuration units per second).
+        Without velocity bounds the minimum time collapses to ``h_min``.
     solver, solver_options
         The convex solver of the trajectory optimization (CVXPY name).
     executor
@@ -596,21 +602,22 @@ def plan(
     rng
         One seed for everything; split into independent streams for inflation, bridging, rounding and repair.
     repair : bool or RepairOptions
-        ``True`` (default): repair a colliding trajectory with :class:`~gcsbridge.repair.RepairOptions` defaults;
-        a ``RepairOptions`` sets the budget; ``False`` turns repair off (ablations): a colliding trajectory then
-        gets ``PlanStatus.IN_COLLISION``. Verification runs either way.
+        ``True`` (default): repair a colliding trajectory with :class:`~gcsbridge.repair.RepairOptions`
+        defaults; a ``RepairOptions`` sets the budget; ``False`` turns repair off (ablations): a colliding
+        trajectory then gets ``PlanStatus.IN_COLLISION``. Verification runs either way.
     preset : {"fast", "paper"} or PlanPreset, optional
-        Defaults for robot-scale problems (:func:`plan_preset`): IRIS-ZO options (when ``inflator="iris_zo"`` and
-        no ``inflator_options``), ``bridging_options`` and ``budget``; explicit arguments win. For a 7-DoF arm use
-        ``"fast"`` (minutes; see "Planning for a 7-DoF arm" in ``docs/tutorial.md`` for measured times).
+        Defaults for robot-scale problems (:func:`plan_preset`): IRIS-ZO options (when ``inflator="iris_zo"``
+        and no ``inflator_options``), ``bridging_options`` and ``budget``; explicit arguments win. For a 7-DoF
+        arm use ``"fast"`` (minutes; see "Planning for a 7-DoF arm" in ``docs/tutorial.md`` for measured
+        times).
     budget : PlanBudget or float, optional
         Time budgets (s) in total and per stage; a number sets the total. Default: the preset's, else
         :data:`DEFAULT_BUDGET` (600 s in total; inflate 300 s, bridge 300 s, trajopt 300 s, repair 120 s).
-        ``PlanBudget.unlimited()`` turns them off. On exhaustion the best partial result is returned with status
-        ``BUDGET_EXHAUSTED`` and ``stopped_in`` naming the stage.
+        ``PlanBudget.unlimited()`` turns them off. On exhaustion the best partial result is returned with
+        status ``BUDGET_EXHAUSTED`` and ``stopped_in`` naming the stage.
     progress : bool
-        Show a live progress line on stderr (stage, regions inflated, pairs tried, components, elapsed / budget).
-        The same messages go to the ``gcsbridge.*`` loggers at INFO either way.
+        Show a live progress line on stderr (stage, regions inflated, pairs tried, components, elapsed /
+        budget). The same messages go to the ``gcsbridge.*`` loggers at INFO either way.
     catch_interrupt : bool
         Ctrl-C returns the partial result with status ``INTERRUPTED`` (default) instead of raising
         KeyboardInterrupt.

@@ -1,7 +1,7 @@
 """Exception types of gcsbridge.
 
-Every caller error raises a subclass of :class:`ValueError` whose message says what was expected and what was got;
-solver failures raise :class:`SolverError` (or are returned as a typed status in a result object).
+Every caller error raises a subclass of :class:`ValueError` whose message says what was expected and what was
+got; solver failures raise :class:`SolverError` (or are returned as a typed status in a result object).
 """
 
 from __future__ import annotations

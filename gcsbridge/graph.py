@@ -1,7 +1,8 @@
 """The region overlap graph ``G = (V, E)`` of Eq. (2)–(4), kept up to date incrementally.
 
-:class:`RegionGraph` holds the regions ``R = {R_1, ..., R_nr}`` (Eq. 1) with the seeds they were grown from, and
-the overlap graph whose edges are the intersecting pairs (Eq. 4). It implements the graph steps of the paper:
+:class:`RegionGraph` holds the regions ``R = {R_1, ..., R_nr}`` (Eq. 1) with the seeds they were grown from,
+and the overlap graph whose edges are the intersecting pairs (Eq. 4). It implements the graph steps of the
+paper:
 
 =================================================  =====================================================
 paper                                              here
@@ -13,9 +14,9 @@ Algorithm 1 lines 19–20 (rebuild after a bridge)   :meth:`RegionGraph.add_regi
 Algorithm 3 line 8, shortest overlap chain         :meth:`RegionGraph.shortest_overlap_path`
 =================================================  =====================================================
 
-Where the paper rebuilds the whole graph after every change (Algorithm 1, lines 19–20), adding ``k`` regions to a
-graph of ``N`` tests only the ``k N + k (k - 1) / 2`` new pairs, each first by a bounding-box test (boxes are
-computed once per region and cached) and only then by an LP. Region ids are stable: a new region gets
+Where the paper rebuilds the whole graph after every change (Algorithm 1, lines 19–20), adding ``k`` regions
+to a graph of ``N`` tests only the ``k N + k (k - 1) / 2`` new pairs, each first by a bounding-box test (boxes
+are computed once per region and cached) and only then by an LP. Region ids are stable: a new region gets
 ``max(ids) + 1`` (over all ids ever used), and ids are never reused after :meth:`RegionGraph.remove_regions`.
 """
 
@@ -105,8 +106,8 @@ class RegionGraph:
         Initial regions (bounded, non-empty, one ambient dimension). Objects with ``.region`` and ``.seed``
         attributes (an :class:`~gcsbridge.iris.base.InflationResult`) are accepted too.
     seeds : sequence of array_like or None, optional
-        The seed ``s_i`` each region was grown from (used by Eq. 6 to retract witness points); ``None`` entries
-        allowed.
+        The seed ``s_i`` each region was grown from (used by Eq. 6 to retract witness points); ``None``
+        entries allowed.
     tol : float
         Intersection tolerance of :func:`gcsbridge.overlap.intersects` (default 1e-7, as Drake).
     solver : str
@@ -117,8 +118,8 @@ class RegionGraph:
         Keywords for the QP solver.
     prefilter : bool
         Decide candidate pairs by :func:`gcsbridge.overlap.prefilter_pairs` certificates where possible before
-        solving LPs. Off by default (an LP for every pair whose boxes overlap, as Drake): on random 7-D polytopes
-        the certificates cost more than the LPs they save. The edges are the same either way.
+        solving LPs. Off by default (an LP for every pair whose boxes overlap, as Drake): on random 7-D
+        polytopes the certificates cost more than the LPs they save. The edges are the same either way.
 
     Attributes
     ----------
@@ -209,8 +210,8 @@ class RegionGraph:
     def seed_or_center(self, i: int) -> np.ndarray:
         """The seed of region ``i`` or, when it is unknown, the region's Chebyshev centre (a point inside it).
 
-        The default wherever an algorithm needs a point that region ``i`` surely contains (Eq. 6 retracts witness
-        points toward it; results report one per region).
+        The default wherever an algorithm needs a point that region ``i`` surely contains (Eq. 6 retracts
+        witness points toward it; results report one per region).
         """
         s = self.seed(i)
         return np.asarray(s, dtype=float) if s is not None else self.region(i).chebyshev_center()[0]
@@ -451,7 +452,8 @@ class RegionGraph:
     def witness_points(self, i: int, j: int) -> WitnessPoints:
         """Closest points of regions ``i`` and ``j`` (``p ∈ R_i``, ``q ∈ R_j``), cached per pair.
 
-        Intersecting pairs (edges) give distance 0 via :func:`gcsbridge.overlap.witness_points`; others one QP.
+        Intersecting pairs (edges) give distance 0 via :func:`gcsbridge.overlap.witness_points`; others one
+        QP.
         """
         self._check_id(i)
         self._check_id(j)
@@ -486,8 +488,8 @@ class RegionGraph:
         Pruning: the distance between two regions is at least the distance between their bounding boxes. Pairs
         are visited in ascending box distance; once ``max_pairs`` pairs are known and the next box distance
         exceeds the ``max_pairs``-th best distance, no remaining pair can enter the list and its QP is skipped
-        (counted in ``num_qps_pruned``). With ``max_pairs=None`` every cross pair is needed, so every QP is solved
-        (each pair's result is cached, so a later call with the same regions solves none again).
+        (counted in ``num_qps_pruned``). With ``max_pairs=None`` every cross pair is needed, so every QP is
+        solved (each pair's result is cached, so a later call with the same regions solves none again).
 
         Parameters
         ----------

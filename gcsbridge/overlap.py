@@ -19,8 +19,8 @@ Intersection test (one LP)
 
 Witness points (one QP)
     ``min ||q_a - q_b||^2  s.t.  A_P q_a <= b_P,  A_Q q_b <= b_Q`` in CVXPY (default Clarabel). When the sets
-    intersect (by the LP above) the QP is skipped and ``q_a = q_b`` is the Chebyshev centre of the intersection,
-    distance ``d_ab = 0``.
+    intersect (by the LP above) the QP is skipped and ``q_a = q_b`` is the Chebyshev centre of the
+    intersection, distance ``d_ab = 0``.
 """
 
 from __future__ import annotations
@@ -69,7 +69,8 @@ def _check_tol(tol: float, what: str) -> float:
 
 def _unit_margin(P: HPolyhedron, Q: HPolyhedron, upper: float, solver: str, solver_options, what: str,
                  with_solver: bool = False):
-    """The margin LP ``max r  s.t.  â_i^T x + r <= b̂_i,  r <= upper`` on the stacked unit rows of ``P`` and ``Q``.
+    """The margin LP ``max r  s.t.  â_i^T x + r <= b̂_i,  r <= upper`` on the stacked unit rows of ``P`` and
+    ``Q``.
 
     Solved by :func:`gcsbridge._lp.solve_margin_lp` (fallback chain of :func:`gcsbridge._lp.solve_lp`) on the
     rows cached by :meth:`HPolyhedron.unit_rows <gcsbridge.sets.HPolyhedron.unit_rows>`. Returns ``(r*, x*)``
@@ -153,11 +154,12 @@ def intersection_chebyshev_radius(
     solver: str = "highs",
     solver_options: Mapping[str, Any] | None = None,
 ) -> float:
-    """Chebyshev radius of ``P ∩ Q`` (a diagnostic of how robust an edge is): ``-inf`` if they do not intersect.
+    """Chebyshev radius of ``P ∩ Q`` (a diagnostic of how robust an edge is): ``-inf`` if they do not
+    intersect.
 
-    Returns ``0.0`` for sets that only touch (measure-zero contacts, e.g. all 14 edges of Drake's SimpleEnv2D),
-    the radius of the largest ball inside both otherwise, and ``inf`` when that is unbounded. The emptiness
-    decision is the same as :func:`intersects` with the same ``tol``.
+    Returns ``0.0`` for sets that only touch (measure-zero contacts, e.g. all 14 edges of Drake's
+    SimpleEnv2D), the radius of the largest ball inside both otherwise, and ``inf`` when that is unbounded.
+    The emptiness decision is the same as :func:`intersects` with the same ``tol``.
     """
     _check_pair(P, Q, "intersection_chebyshev_radius")
     tol = _check_tol(tol, "intersection_chebyshev_radius")
@@ -225,19 +227,20 @@ def closest_points_qp(
     solver: str = "CLARABEL",
     solver_options: Mapping[str, Any] | None = None,
 ) -> WitnessPoints:
-    """The closest-pair program ``min ||q_a - q_b||  s.t.  A_P q_a <= b_P,  A_Q q_b <= b_Q`` in CVXPY, always solved.
+    """The closest-pair program ``min ||q_a - q_b||  s.t.  A_P q_a <= b_P,  A_Q q_b <= b_Q`` in CVXPY, always
+    solved.
 
-    The QP ``min ||q_a - q_b||^2`` of the paper, solved in its equivalent second-order-cone form (same minimizers;
-    the distance is then accurate to the solver's tolerance even when it is small).
+    The QP ``min ||q_a - q_b||^2`` of the paper, solved in its equivalent second-order-cone form (same
+    minimizers; the distance is then accurate to the solver's tolerance even when it is small).
 
     Conditioning (:func:`_qp_frame`): the rows are scaled to unit normals, and the problem is written in
     ``y = (x - x0) / s`` with ``x0`` the midpoint of the two Chebyshev centres and ``s`` a length of the pair
-    (the larger Chebyshev radius or half the distance between the centres), so that the data are O(1) for sets of
-    any size and position; the solution is mapped back. The CVXPY problem is parametrized and cached per (padded)
-    shape, so repeated calls skip CVXPY's compilation. It is solved through :func:`gcsbridge._lp.solve_cvxpy`
-    (fallback chain: other Clarabel settings, then ECOS / SCS); an answer whose points leave their sets by more
-    than ``1e-6 s`` is rejected and the chain goes on. Use :func:`witness_points`, which first checks
-    intersection, unless you know the sets are disjoint.
+    (the larger Chebyshev radius or half the distance between the centres), so that the data are O(1) for sets
+    of any size and position; the solution is mapped back. The CVXPY problem is parametrized and cached per
+    (padded) shape, so repeated calls skip CVXPY's compilation. It is solved through
+    :func:`gcsbridge._lp.solve_cvxpy` (fallback chain: other Clarabel settings, then ECOS / SCS); an answer
+    whose points leave their sets by more than ``1e-6 s`` is rejected and the chain goes on. Use
+    :func:`witness_points`, which first checks intersection, unless you know the sets are disjoint.
 
     Returns
     -------
@@ -297,8 +300,8 @@ def _which_empty(P: HPolyhedron, Q: HPolyhedron) -> str:
 def _qp_frame(P: HPolyhedron, Q: HPolyhedron) -> tuple[np.ndarray, float]:
     """Origin ``x0`` and length ``s`` of the scaled closest-pair problem ``y = (x - x0) / s``.
 
-    ``x0`` is the midpoint of the Chebyshev centres and ``s = max(r_P, r_Q, ||c_P - c_Q|| / 2)`` (``1`` if that is
-    0); for unbounded sets (no Chebyshev centre) a feasible point of each set and ``s = 1``.
+    ``x0`` is the midpoint of the Chebyshev centres and ``s = max(r_P, r_Q, ||c_P - c_Q|| / 2)`` (``1`` if
+    that is 0); for unbounded sets (no Chebyshev centre) a feasible point of each set and ``s = 1``.
 
     Raises
     ------
@@ -342,7 +345,8 @@ def _padded(R: HPolyhedron, x0: np.ndarray, s: float, m: int):
 
 
 def _closest_pair_problem(mS: int, mT: int, n: int):
-    """A parametrized (DPP) CVXPY problem ``min ||p - q||  s.t.  A_S p <= b_S, A_T q <= b_T``, cached per shape.
+    """A parametrized (DPP) CVXPY problem ``min ||p - q||  s.t.  A_S p <= b_S, A_T q <= b_T``, cached per
+    shape.
 
     CVXPY compiles a parametrized problem once; later solves only update the parameter values (no
     recompilation). The cache is per thread (parameters are mutable) and holds at most 64 shapes.
@@ -358,9 +362,10 @@ def _closest_pair_problem(mS: int, mT: int, n: int):
         AS, AT = cp.Parameter((mS, n)), cp.Parameter((mT, n))
         bS, bT = cp.Parameter(mS), cp.Parameter(mT)
         p, q = cp.Variable(n), cp.Variable(n)
-        # min ||p - q||_2 has the minimizers of min ||p - q||^2; as a second-order cone program its optimal value
-        # is the distance itself, accurate to the solver tolerance (~1e-8) even when the distance is small, where
-        # the squared objective loses half the digits (an error e in d^2 is an error e / 2d in d).
+        # min ||p - q||_2 has the minimizers of min ||p - q||^2; as a second-order cone program its optimal
+        # value is the distance itself, accurate to the solver tolerance (~1e-8) even when the distance is
+        # small, where the squared objective loses half the digits (an error e in d^2 is an error e / 2d in
+        # d).
         prob = cp.Problem(cp.Minimize(cp.norm(p - q, 2)), [AS @ p <= bS, AT @ q <= bT])
         hit = (prob, (AS, bS, AT, bT), (p, q))
         if len(cache) >= 64:
@@ -421,9 +426,10 @@ def witness_points(
         raise EmptySetError(f"witness_points: {_which_empty(P, Q)} is empty ({exc})") from None
 
 
-# ---------------------------------------------------------------------------------------------- boxes and pairs
+# -------------------------------------------------------------------------------------------- boxes and pairs
 def box_overlap_matrix(lo_a, hi_a, lo_b, hi_b, slack: float = 0.0) -> np.ndarray:
-    """``M[i, j]`` is ``True`` iff box ``i`` of ``a`` and box ``j`` of ``b`` overlap (touching, or a gap ``<= slack``).
+    """``M[i, j]`` is ``True`` iff box ``i`` of ``a`` and box ``j`` of ``b`` overlap (touching, or a gap
+    ``<= slack``).
 
     Vectorized over all pairs: arrays of shape ``(k_a, n)`` and ``(k_b, n)``; returns ``bool (k_a, k_b)``.
     """
@@ -462,8 +468,8 @@ def prefilter_pairs(regions: Sequence[HPolyhedron], I, J, tol: float = 1e-7) -> 
     Returns an ``int8`` array: ``+1`` intersecting, ``-1`` disjoint, ``0`` undecided (needs the LP).
 
     * **Accept** (certificate: a point). Each region carries ``4 n + 1`` of its own points: the ``2 n`` points
-      where its bounding-box LPs attain their optima, their mean, and the midpoints between the mean and each of
-      them (convex combinations, so inside the region). If one of them, ``x``, violates the unit
+      where its bounding-box LPs attain their optima, their mean, and the midpoints between the mean and each
+      of them (convex combinations, so inside the region). If one of them, ``x``, violates the unit
       rows of both regions by at most ``tol`` (``max_i â_i^T x - b̂_i <= tol``), then ``(x, r = -tol)`` is
       feasible in the margin LP of :func:`intersects`, so that LP would answer ``True`` as well.
     * **Reject** (certificate: a face). If some face ``â^T x <= b̂`` of one region has the other region's whole
@@ -606,8 +612,8 @@ def pairwise_intersections_with_stats(
     """:func:`pairwise_intersections` plus a :class:`PairwiseIntersectionStats`.
 
     ``prefilter=True`` first tries :func:`prefilter_pairs` certificates; by default (as Drake) every
-    box-overlapping pair gets an LP, because on random 7-D polytopes the certificates cost more time than the LPs
-    they save (same edges either way; ``gcsbridge bench overlap`` measures both).
+    box-overlapping pair gets an LP, because on random 7-D polytopes the certificates cost more time than the
+    LPs they save (same edges either way; ``gcsbridge bench overlap`` measures both).
     """
     regions = as_region_list(regions, "pairwise_intersections", allow_empty=True)
     tol = _check_tol(tol, "pairwise_intersections")

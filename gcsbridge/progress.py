@@ -1,9 +1,10 @@
-"""Progress display and stage logging: what ``plan(progress=True)`` and the ``gcsbridge`` command show while they run.
+"""Progress display and stage logging: what ``plan(progress=True)`` and the ``gcsbridge`` command show while
+they run.
 
 Logging
 -------
-Every long stage logs through a named logger, so ``logging.basicConfig(level=logging.INFO)`` (or a handler on the
-``"gcsbridge"`` logger) shows what is happening:
+Every long stage logs through a named logger, so ``logging.basicConfig(level=logging.INFO)`` (or a handler on
+the ``"gcsbridge"`` logger) shows what is happening:
 
 =========================  ===================================================================================
 logger                     messages (INFO)
@@ -21,12 +22,10 @@ The module loggers (``gcsbridge.iris.zo``, ``gcsbridge.gcs.trajopt``, ...) remai
 Live display
 ------------
 :class:`Progress` is a small stderr renderer (no dependency): on a terminal one line redrawn in place, ``desc
-[#####-----] k/n  elapsed  eta  note``, refreshed by a ticker thread so the elapsed time moves during long steps; on
-a file or pipe (CI logs, ``2> log``) a plain line every 10 % and every ``interval`` seconds. Its note is the latest
-INFO message of a ``gcsbridge.*`` logger (:class:`ProgressLogHandler`), which is the heartbeat inside long steps.
-We did not add tqdm or rich: the renderer is 100 lines, the heartbeat has to come from the stages' log records
-anyway (tqdm would need its logging redirect, rich its own console), and non-terminal output should be plain
-lines, not carriage-return redraws written to a log file.
+[#####-----] k/n  elapsed  eta note``, refreshed by a ticker thread so the elapsed time moves during long steps; on a file or pipe (CI logs, ``2> log``) a plain line every 10 % and every ``interval`` seconds. Its note is the latest INFO message of a ``gcsbridge.*`` logger (:class:`ProgressLogHandler`), which is the heartbeat inside long
+steps. We did not add tqdm or rich: the renderer is 100 lines, the heartbeat has to come from the stages' log
+records anyway (tqdm would need its logging redirect, rich its own console), and non-terminal output should be
+plain lines, not carriage-return redraws written to a log file.
 """
 
 from __future__ import annotations
@@ -45,9 +44,11 @@ _ACTIVE: list = []  # the displays shown by show_progress, innermost last
 
 
 def heartbeat(message: str) -> None:
-    """Show ``message`` as the note of the active progress display(s), if any (no logging; nearly free otherwise).
+    """Show ``message`` as the note of the active progress display(s), if any (no logging; nearly free
+    otherwise).
 
-    For steps too fine-grained to log (an IRIS-ZO round inside one region inflation): the live line keeps moving.
+    For steps too fine-grained to log (an IRIS-ZO round inside one region inflation): the live line keeps
+    moving.
     """
     if _ACTIVE:
         for bar in list(_ACTIVE):
@@ -77,7 +78,8 @@ class Progress:
     Parameters
     ----------
     total : int or None
-        Number of steps; ``None`` (or 0 with ``indeterminate``) shows no bar, only the elapsed time and the note.
+        Number of steps; ``None`` (or 0 with ``indeterminate``) shows no bar, only the elapsed time and the
+        note.
     desc : str
         Label in front of the bar.
     stream : text stream, optional
@@ -87,10 +89,11 @@ class Progress:
     width : int
         Bar width in characters.
     interval : float
-        Non-terminal streams: at most one line per ``interval`` seconds besides the 10 % steps (and the final line).
+        Non-terminal streams: at most one line per ``interval`` seconds besides the 10 % steps (and the final
+        line).
     tick : float or None
-        Terminal streams: redraw every ``tick`` seconds from a daemon thread so the elapsed time moves during long
-        steps (``None``: redraw only on updates).
+        Terminal streams: redraw every ``tick`` seconds from a daemon thread so the elapsed time moves during
+        long steps (``None``: redraw only on updates).
     """
 
     def __init__(self, total: int | None, desc: str = "", *, stream: TextIO | None = None, enabled: bool = True,

@@ -17,11 +17,11 @@ The format is that of Drake's ``SaveIrisRegionsYamlFile`` / ``LoadIrisRegionsYam
 * an optional ``child_name`` nests everything one level down.
 
 Our writer produces byte-identical files to Drake's for the same regions (tested when ``pydrake`` is
-installed). Our reader accepts Drake's files, block or flow style, integers and ``1e-3``-style numbers, keys in any
-order, and reads region names as written (``true:`` is the name ``"true"``, not a boolean). Where Drake aborts the
-process on malformed content, we raise :class:`~gcsbridge.errors.FileFormatError` naming the file, the region and
-the problem. Files are written to a temporary file in the same folder and renamed, so a failed save never leaves a
-half-written file.
+installed). Our reader accepts Drake's files, block or flow style, integers and ``1e-3``-style numbers, keys
+in any order, and reads region names as written (``true:`` is the name ``"true"``, not a boolean). Where Drake
+aborts the process on malformed content, we raise :class:`~gcsbridge.errors.FileFormatError` naming the file,
+the region and the problem. Files are written to a temporary file in the same folder and renamed, so a failed
+save never leaves a half-written file.
 """
 
 from __future__ import annotations
@@ -230,22 +230,23 @@ def load_regions_yaml(path, child_name: str | None = None, *, allow_empty: bool 
     child_name : str, optional
         Read the regions nested under this key.
     allow_empty : bool
-        Accept a file (or ``child_name`` entry) with no regions — an empty file, ``{}`` or a bare key — and return
-        ``{}``. Default False: a map with no regions is an error (an empty or truncated file is more likely than
-        an intentionally empty map).
+        Accept a file (or ``child_name`` entry) with no regions — an empty file, ``{}`` or a bare key — and
+        return ``{}``. Default False: a map with no regions is an error (an empty or truncated file is more
+        likely than an intentionally empty map).
     expected_count : int, optional
-        The number of regions the caller expects; another count raises. This is the only way to detect a file cut
-        exactly at a line boundary between two regions: the format has no trailer or count, so such a prefix is a
-        valid, shorter file. (A block-style file cut inside a line, i.e. without its final newline, is always
-        reported as truncated: every writer, Drake's and ours, ends the file with a newline.)
+        The number of regions the caller expects; another count raises. This is the only way to detect a file
+        cut exactly at a line boundary between two regions: the format has no trailer or count, so such a
+        prefix is a valid, shorter file. (A block-style file cut inside a line, i.e. without its final
+        newline, is always reported as truncated: every writer, Drake's and ours, ends the file with a
+        newline.)
 
     Raises
     ------
     FileFormatError
-        Not YAML, not a mapping, ``child_name`` missing, no regions (unless ``allow_empty``), a block-style file
-        without its final newline (truncated), a count different from ``expected_count``, or a region with a
-        missing ``ambient_dimension`` / ``A`` / ``b``, rows of the wrong length, ``len(b) != rows``, non-numeric or
-        non-finite entries, or no rows.
+        Not YAML, not a mapping, ``child_name`` missing, no regions (unless ``allow_empty``), a block-style
+        file without its final newline (truncated), a count different from ``expected_count``, or a region
+        with a missing ``ambient_dimension`` / ``A`` / ``b``, rows of the wrong length, ``len(b) != rows``,
+        non-numeric or non-finite entries, or no rows.
     FileNotFoundError
         ``path`` does not exist.
     """

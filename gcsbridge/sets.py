@@ -7,8 +7,8 @@ Conventions follow Drake where the concept is the same, so that regions can be e
 * ``Hyperellipsoid(A, center)`` is ``{x : ||A (x - center)||_2 <= 1}`` (Drake's convention); the maximum-volume
   inscribed ellipsoid of a polytope is ``{C u + d : ||u|| <= 1}``, i.e. ``A = C^{-1}``, ``center = d``.
 
-Both types are immutable: their arrays are read-only copies, and every operation returns a new object. Results of
-linear programs that depend only on the set (Chebyshev centre, bounding box) are cached on the instance.
+Both types are immutable: their arrays are read-only copies, and every operation returns a new object. Results
+of linear programs that depend only on the set (Chebyshev centre, bounding box) are cached on the instance.
 """
 
 from __future__ import annotations
@@ -52,8 +52,8 @@ class HPolyhedron:
     Raises
     ------
     InvalidInputError
-        If ``A`` is not 2-D with at least one column, ``b`` is not 1-D with ``len(b) == A.shape[0]``, or either
-        contains NaN or inf.
+        If ``A`` is not 2-D with at least one column, ``b`` is not 1-D with ``len(b) == A.shape[0]``, or
+        either contains NaN or inf.
 
     Examples
     --------
@@ -214,18 +214,21 @@ class HPolyhedron:
     def chebyshev_center(self, solver: str = "highs", solver_options: Mapping[str, Any] | None = None):
         """Centre and radius of the largest Euclidean ball inside the set (one LP).
 
-        Solves ``max r  s.t.  â_i^T x + r <= b̂_i,  r >= 0`` on the unit-normal rows ``(â_i, b̂_i) = (a_i, b_i) /
+        Solves ``max r  s.t.  â_i^T x + r <= b̂_i,  r >= 0`` on the unit-normal rows
+        ``(â_i, b̂_i) = (a_i, b_i) /
         ||a_i||`` (an all-zero row ``0 <= b_i`` is kept as is), through :func:`gcsbridge._lp.solve_margin_lp`
         (which re-solves a radius below ``1e-2`` in the set's own length scale, so that tiny sets are judged
-        relative to their size) and the fallback chain of :func:`gcsbridge._lp.solve_lp` (``solver``: the first
-        solver tried, ``"highs"`` = highspy, a SciPy ``linprog`` method or a CVXPY solver name). Statuses that are not an answer (HiGHS ``Unknown``, ...) never reach the caller: the
-        chain gives a definite answer or :class:`~gcsbridge.errors.SolverFailedError` (``docs/numerics.md``).
+        relative to their size) and the fallback chain of :func:`gcsbridge._lp.solve_lp` (``solver``: the
+        first solver tried, ``"highs"`` = highspy, a SciPy ``linprog`` method or a CVXPY solver name).
+        Statuses that are not an answer (HiGHS ``Unknown``, ...) never reach the caller: the chain gives a
+        definite answer or :class:`~gcsbridge.errors.SolverFailedError` (``docs/numerics.md``).
 
         Returns
         -------
         center : numpy.ndarray, shape (n,)
         radius : float
-            ``0`` for a non-empty set without interior (e.g. a facet); the ball is ``{x : ||x - center|| <= r}``.
+            ``0`` for a non-empty set without interior (e.g. a facet); the ball is
+            ``{x : ||x - center|| <= r}``.
 
         Raises
         ------
@@ -277,9 +280,9 @@ class HPolyhedron:
         """``True`` iff the recession cone ``{d : A d <= 0}`` is ``{0}``.
 
         Equivalently the rows of ``A`` positively span ``R^n``: ``rank(A) = n`` and some ``y >= 1`` has
-        ``Â^T y = 0`` (one LP on the unit-normal rows ``Â``, a positive rescaling of ``A`` that changes neither
-        answer, through :func:`gcsbridge._lp.solve_lp` and its fallback chain). An empty polyhedron with such rows
-        counts as bounded.
+        ``Â^T y = 0`` (one LP on the unit-normal rows ``Â``, a positive rescaling of ``A`` that changes
+        neither answer, through :func:`gcsbridge._lp.solve_lp` and its fallback chain). An empty polyhedron
+        with such rows counts as bounded.
         """
         if "bounded" in self._cache:
             return self._cache["bounded"]
@@ -304,10 +307,11 @@ class HPolyhedron:
     def reduce_redundant(self, tol: float = 1e-9, *, solver: str = "highs") -> "HPolyhedron":
         """The same set with redundant rows removed (one LP per row, kept rows in their original order).
 
-        Row ``i`` is redundant if ``max a_i^T x  s.t.  (kept rows other than i),  a_i^T x <= b_i + 1`` is at most
-        ``b_i + tol`` (the extra row keeps the LP bounded; the same test as Drake's ``ReduceInequalities``). Rows
-        are tested in order and a redundant row is dropped at once, so of two identical rows the first is
-        dropped and the second kept. All-zero rows ``0 <= b_i`` (with ``b_i >= 0``) are always redundant.
+        Row ``i`` is redundant if ``max a_i^T x  s.t.  (kept rows other than i),  a_i^T x <= b_i + 1`` is at
+        most ``b_i + tol`` (the extra row keeps the LP bounded; the same test as Drake's
+        ``ReduceInequalities``). Rows are tested in order and a redundant row is dropped at once, so of two
+        identical rows the first is dropped and the second kept. All-zero rows ``0 <= b_i`` (with
+        ``b_i >= 0``) are always redundant.
 
         Parameters
         ----------
@@ -348,9 +352,10 @@ class HPolyhedron:
     def volume(self, *, rng: RngLike = None, num_samples: int = 100_000, solver: str = "highs") -> float:
         """Volume (Lebesgue measure) of the set; exact in 1-D to 3-D, a Monte Carlo estimate above.
 
-        The value of :meth:`volume_estimate` (which also gives the standard error). Exact: the interval length in
-        1-D; in 2-D / 3-D the vertices by :class:`scipy.spatial.HalfspaceIntersection` (around the Chebyshev
-        centre) and the volume of their :class:`scipy.spatial.ConvexHull`. A set without interior has volume 0.
+        The value of :meth:`volume_estimate` (which also gives the standard error). Exact: the interval length
+        in 1-D; in 2-D / 3-D the vertices by :class:`scipy.spatial.HalfspaceIntersection` (around the
+        Chebyshev centre) and the volume of their :class:`scipy.spatial.ConvexHull`. A set without interior
+        has volume 0.
 
         Raises
         ------
@@ -362,7 +367,8 @@ class HPolyhedron:
     def volume_estimate(
         self, *, rng: RngLike = None, num_samples: int = 100_000, solver: str = "highs"
     ) -> "VolumeEstimate":
-        """Volume with its standard error: exact (``stderr = 0``, ``exact=True``) up to 3-D, Monte Carlo above.
+        """Volume with its standard error: exact (``stderr = 0``, ``exact=True``) up to 3-D, Monte Carlo
+        above.
 
         Monte Carlo (``dim > 3``): ``num_samples`` uniform points in the bounding box ``B``; the estimate is
         ``vol(B) p̂`` with ``p̂`` the fraction inside, and standard error ``vol(B) sqrt(p̂ (1 - p̂) / N)``.
@@ -446,9 +452,9 @@ class HPolyhedron:
     def unit_rows(self) -> tuple[np.ndarray, np.ndarray]:
         """The rows scaled to unit normals: ``(Â, b̂)`` with ``(â_i, b̂_i) = (a_i, b_i) / ||a_i||``.
 
-        The same set as ``(A, b)``; the intersection and Chebyshev LPs and the closest-pair program are written on
-        these rows (:mod:`gcsbridge.overlap`, ``docs/numerics.md``). An all-zero row ``0 <= b_i`` is kept as is.
-        Computed once per instance; both arrays are read-only.
+        The same set as ``(A, b)``; the intersection and Chebyshev LPs and the closest-pair program are
+        written on these rows (:mod:`gcsbridge.overlap`, ``docs/numerics.md``). An all-zero row ``0 <= b_i``
+        is kept as is. Computed once per instance; both arrays are read-only.
 
         Returns
         -------
@@ -477,21 +483,24 @@ class HPolyhedron:
         rounding="mve",
         chain: str = "independent",
     ) -> np.ndarray:
-        """Approximately uniform samples by hit-and-run (Smith 1984) in rounded coordinates, vectorized over chains.
+        """Approximately uniform samples by hit-and-run (Smith 1984) in rounded coordinates, vectorized over
+        chains.
 
         One step from ``x`` draws a direction ``v``, intersects the line ``x + theta v`` with the polytope
-        (``theta_min = max_{(Av)_i < 0} (b - Ax)_i / (Av)_i``, ``theta_max = min_{(Av)_i > 0} (b - Ax)_i / (Av)_i``)
-        and moves to ``theta ~ U[theta_min, theta_max]`` (the step of Drake's ``UniformSample``).
+        (``theta_min = max_{(Av)_i < 0} (b - Ax)_i / (Av)_i``,
+        ``theta_max = min_{(Av)_i > 0} (b - Ax)_i / (Av)_i``) and moves to ``theta ~ U[theta_min, theta_max]``
+        (the step of Drake's ``UniformSample``).
 
         **Rounding.** With ``rounding`` an ellipsoid ``E = {C u + d : ||u|| <= 1}`` the directions are
-        ``v = C w``, ``w ~ N(0, I)``: this is hit-and-run on the affine image ``{u : A (C u + d) <= b}``, in which
-        ``E`` is the unit ball, mapped back by ``x = C u + d``. The uniform distribution is stationary for *any*
-        invertible ``C`` (an affine map preserves uniformity), so rounding never biases the samples; it decides how
-        fast the chains mix. Hit-and-run mixes in ``O(n^2 (R/r)^2)`` steps, ``R/r`` the ratio of an enclosing
-        and an enclosed ball (Lovász & Vempala 2006); for the maximum-volume inscribed ellipsoid ``P - d`` lies in
-        ``n (E - d)`` (John 1948), so ``R/r <= n`` in the rounded coordinates whatever the aspect ratio of ``P``.
-        Without rounding, chains of a few dozen steps started at the centre of a thin, elongated polytope stay near
-        the centre and never reach its far ends (``tests/test_sampling_uniformity.py`` shows both).
+        ``v = C w``, ``w ~ N(0, I)``: this is hit-and-run on the affine image ``{u : A (C u + d) <= b}``, in
+        which ``E`` is the unit ball, mapped back by ``x = C u + d``. The uniform distribution is stationary
+        for *any* invertible ``C`` (an affine map preserves uniformity), so rounding never biases the samples;
+        it decides how fast the chains mix. Hit-and-run mixes in ``O(n^2 (R/r)^2)`` steps, ``R/r`` the ratio
+        of an enclosing and an enclosed ball (Lovász & Vempala 2006); for the maximum-volume inscribed
+        ellipsoid ``P - d`` lies in ``n (E - d)`` (John 1948), so ``R/r <= n`` in the rounded coordinates
+        whatever the aspect ratio of ``P``. Without rounding, chains of a few dozen steps started at the
+        centre of a thin, elongated polytope stay near the centre and never reach its far ends
+        (``tests/test_sampling_uniformity.py`` shows both).
 
         Parameters
         ----------
@@ -502,22 +511,23 @@ class HPolyhedron:
         mixing_steps : int
             Hit-and-run steps per sample (Drake's default is 50).
         start : array_like, shape (dim,), optional
-            Starting point inside the set (checked with tolerance ``tol``). Default: the centre of the rounding
-            ellipsoid, or the Chebyshev centre when ``rounding=None``.
+            Starting point inside the set (checked with tolerance ``tol``). Default: the centre of the
+            rounding ellipsoid, or the Chebyshev centre when ``rounding=None``.
         tol : float
             Tolerance of the ``start`` check.
         rounding : "mve", Hyperellipsoid or None
-            The frame of the directions. ``"mve"`` (default): the maximum-volume inscribed ellipsoid of the set,
-            computed once per instance (a log-det program, :meth:`max_volume_inscribed_ellipsoid`) and cached; a
-            :class:`Hyperellipsoid` of the same dimension (need not be inside the set: any invertible frame gives
-            the same stationary distribution, one close to the set's shape mixes fast); ``None``: isotropic
-            directions ``N(0, I)`` (gcsbridge 0.1.0's sampler, which does not mix on thin sets).
+            The frame of the directions. ``"mve"`` (default): the maximum-volume inscribed ellipsoid of the
+            set, computed once per instance (a log-det program, :meth:`max_volume_inscribed_ellipsoid`) and
+            cached; a :class:`Hyperellipsoid` of the same dimension (need not be inside the set: any
+            invertible frame gives the same stationary distribution, one close to the set's shape mixes fast);
+            ``None``: isotropic directions ``N(0, I)`` (gcsbridge 0.1.0's sampler, which does not mix on thin
+            sets).
         chain : {"independent", "single"}
-            ``"independent"`` (default): sample ``j`` is the end of its own chain of ``mixing_steps`` steps from
-            ``start``; the ``n`` chains run in lock-step, one numpy operation per step for a whole chunk of
-            chains, and the samples are independent. ``"single"``: Drake's ``UniformSample`` loop, one chain in
-            which sample ``j`` is ``mixing_steps`` steps after sample ``j - 1`` (correlated samples; a Python loop
-            over the ``n * mixing_steps`` steps, so about 100x slower).
+            ``"independent"`` (default): sample ``j`` is the end of its own chain of ``mixing_steps`` steps
+            from ``start``; the ``n`` chains run in lock-step, one numpy operation per step for a whole chunk
+            of chains, and the samples are independent. ``"single"``: Drake's ``UniformSample`` loop, one
+            chain in which sample ``j`` is ``mixing_steps`` steps after sample ``j - 1`` (correlated samples;
+            a Python loop over the ``n * mixing_steps`` steps, so about 100x slower).
 
         Returns
         -------
@@ -531,8 +541,8 @@ class HPolyhedron:
         InvalidInputError
             Bad ``n``, ``mixing_steps``, ``start``, ``rounding`` or ``chain``.
         SolverError, EmptySetError
-            ``rounding="mve"`` and the ellipsoid program fails, or the set has no interior (pass ``rounding=None``
-            or an ellipsoid of your own).
+            ``rounding="mve"`` and the ellipsoid program fails, or the set has no interior (pass
+            ``rounding=None`` or an ellipsoid of your own).
 
         Examples
         --------
@@ -590,14 +600,15 @@ class HPolyhedron:
     def max_volume_inscribed_ellipsoid(
         self, solver: str = "CLARABEL", solver_options: Mapping[str, Any] | None = None
     ) -> "Hyperellipsoid":
-        """Maximum-volume inscribed ellipsoid (Boyd & Vandenberghe 2004, Sec. 8.4.2), a log-det program in CVXPY.
+        """Maximum-volume inscribed ellipsoid (Boyd & Vandenberghe 2004, Sec. 8.4.2), a log-det program in
+        CVXPY.
 
         Solves ``max log det C  s.t.  ||C a_i||_2 + a_i^T d <= b_i,  C PSD`` and returns
         ``{C u + d : ||u|| <= 1}`` as ``Hyperellipsoid(A=C^{-1}, center=d)``, formulated for conditioning
-        (:func:`_mve_scaled_data`): unit-norm rows, translated to the Chebyshev centre ``x0`` and scaled by the
-        Chebyshev radius ``r`` (``x = x0 + r y``), so that the scaled set contains the unit ball and touches it.
-        The log-det objective is CVXPY's ``log_det``; the problem is built once per (padded) row count and
-        dimension with CVXPY Parameters and re-used (:func:`_mve_problem`), and solved through
+        (:func:`_mve_scaled_data`): unit-norm rows, translated to the Chebyshev centre ``x0`` and scaled by
+        the Chebyshev radius ``r`` (``x = x0 + r y``), so that the scaled set contains the unit ball and
+        touches it. The log-det objective is CVXPY's ``log_det``; the problem is built once per (padded) row
+        count and dimension with CVXPY Parameters and re-used (:func:`_mve_problem`), and solved through
         :func:`gcsbridge._lp.solve_cvxpy` and its fallback chain (other Clarabel settings, then SCS / ECOS).
         The solution is checked: the ellipsoid must lie in the set to ``1e-6 r``.
 
@@ -676,9 +687,9 @@ class VolumeEstimate:
 def as_region_list(regions, caller: str, *, allow_empty: bool = False) -> list["HPolyhedron"]:
     """Validate a sequence of regions of one dimension and return it as a list.
 
-    Raises :class:`InvalidInputError` naming ``caller`` when ``regions`` is a single polytope or not iterable, is
-    empty (unless ``allow_empty``), holds something other than an :class:`HPolyhedron`, or mixes dimensions (the
-    message names one region of each dimension).
+    Raises :class:`InvalidInputError` naming ``caller`` when ``regions`` is a single polytope or not iterable,
+    is empty (unless ``allow_empty``), holds something other than an :class:`HPolyhedron`, or mixes dimensions
+    (the message names one region of each dimension).
     """
     if isinstance(regions, HPolyhedron):
         raise InvalidInputError(f"{caller}: regions must be a sequence of HPolyhedron, got a single HPolyhedron")
@@ -702,12 +713,14 @@ def as_region_list(regions, caller: str, *, allow_empty: bool = False) -> list["
 def _hit_and_run_chains(
     A: np.ndarray, b: np.ndarray, x0: np.ndarray, n: int, mixing_steps: int, gen: np.random.Generator
 ) -> np.ndarray:
-    """Kernel of :meth:`HPolyhedron.hit_and_run`: ``n`` independent chains of ``mixing_steps`` steps from ``x0``.
+    """Kernel of :meth:`HPolyhedron.hit_and_run`: ``n`` independent chains of ``mixing_steps`` steps from
+    ``x0``.
 
-    Three things make it fast (it is the hot path of IRIS-ZO): the slack ``S = b - A x`` is updated incrementally
-    (``S -= theta A u``) instead of recomputed; both chord ends come from one division ``W = (A u) / S``
-    (``theta_max = 1 / max W`` over the rows, ``theta_min = 1 / min W``); and chains run in cache-sized chunks.
-    Randomness per chunk and step: ``U ~ N(0, I)`` of shape ``(m, dim)``, then ``m`` uniforms.
+    Three things make it fast (it is the hot path of IRIS-ZO): the slack ``S = b - A x`` is updated
+    incrementally (``S -= theta A u``) instead of recomputed; both chord ends come from one division
+    ``W = (A u) / S`` (``theta_max = 1 / max W`` over the rows, ``theta_min = 1 / min W``); and chains run in
+    cache-sized chunks. Randomness per chunk and step: ``U ~ N(0, I)`` of shape ``(m, dim)``, then ``m``
+    uniforms.
     """
     dim = A.shape[1]
     s0 = b - A @ x0
@@ -739,8 +752,8 @@ def _hit_and_run_chains(
 
 
 def _ellipsoid_frame(E: "Hyperellipsoid") -> tuple[np.ndarray, np.ndarray]:
-    """``(C, d)`` with ``E = {C u + d : ||u|| <= 1}``: ``C = A^{-1}`` (the square root of ``(A^T A)^{-1}`` when ``A``
-    has more rows than columns), ``d`` the centre."""
+    """``(C, d)`` with ``E = {C u + d : ||u|| <= 1}``: ``C = A^{-1}`` (the square root of ``(A^T A)^{-1}``
+    when ``A`` has more rows than columns), ``d`` the centre."""
     A = E.A
     if A.shape[0] == A.shape[1]:
         C = np.linalg.inv(A)
@@ -753,12 +766,13 @@ def _ellipsoid_frame(E: "Hyperellipsoid") -> tuple[np.ndarray, np.ndarray]:
 def _hit_and_run_single_chain(
     A: np.ndarray, b: np.ndarray, x0: np.ndarray, n: int, mixing_steps: int, gen: np.random.Generator
 ) -> np.ndarray:
-    """Drake's ``UniformSample`` loop: ONE chain from ``x0``; sample ``j`` is ``mixing_steps`` steps after ``j - 1``.
+    """Drake's ``UniformSample`` loop: ONE chain from ``x0``; sample ``j`` is ``mixing_steps`` steps after
+    ``j - 1``.
 
-    The steps are inherently sequential (each chord depends on the last point), so this is a Python loop over the
-    ``n * mixing_steps`` steps; directions, ``A v`` and the uniforms are drawn in blocks, and the slack ``b - A x``
-    is updated incrementally as in :func:`_hit_and_run_chains`. Randomness per block of steps: directions of shape
-    ``(k, dim)``, then ``k`` uniforms.
+    The steps are inherently sequential (each chord depends on the last point), so this is a Python loop over
+    the ``n * mixing_steps`` steps; directions, ``A v`` and the uniforms are drawn in blocks, and the slack
+    ``b - A x`` is updated incrementally as in :func:`_hit_and_run_chains`. Randomness per block of steps:
+    directions of shape ``(k, dim)``, then ``k`` uniforms.
     """
     dim = A.shape[1]
     x = np.array(x0, dtype=float)
@@ -790,11 +804,13 @@ def _hit_and_run_single_chain(
 
 
 def _mve_scaled_data(P: "HPolyhedron", x0: np.ndarray, r: float) -> tuple[np.ndarray, np.ndarray]:
-    """Rows of the MVE program in scaled coordinates ``y = (x - x0) / r``: ``â_i^T y <= (b̂_i - â_i^T x0) / r``.
+    """Rows of the MVE program in scaled coordinates ``y = (x - x0) / r``:
+    ``â_i^T y <= (b̂_i - â_i^T x0) / r``.
 
-    ``(â_i, b̂_i)`` are the unit-normal rows (all-zero rows, ``0 <= b_i``, dropped: they constrain nothing on a
-    non-empty set). With ``x0, r`` the Chebyshev centre and radius every right-hand side is ``>= 1`` (the unit
-    ball is inside) and at least one is ``1``: the data are O(1) whatever the scale and offset of the set.
+    ``(â_i, b̂_i)`` are the unit-normal rows (all-zero rows, ``0 <= b_i``, dropped: they constrain nothing on
+    a non-empty set). With ``x0, r`` the Chebyshev centre and radius every right-hand side is ``>= 1`` (the
+    unit ball is inside) and at least one is ``1``: the data are O(1) whatever the scale and offset of the
+    set.
     """
     An, bn = P.unit_rows()
     keep = np.linalg.norm(An, axis=1) > 0
@@ -803,10 +819,11 @@ def _mve_scaled_data(P: "HPolyhedron", x0: np.ndarray, r: float) -> tuple[np.nda
 
 
 def _mve_answer_problem(C, d, A, b, tol: float = 1e-4):
-    """``None`` if ``{C u + d : ||u|| <= 1}`` (``C`` symmetrized) is a usable MVE answer for ``A y <= b``, else why.
+    """``None`` if ``{C u + d : ||u|| <= 1}`` (``C`` symmetrized) is a usable MVE answer for ``A y <= b``,
+    else why.
 
-    Usable: ``C`` positive definite and ``max_i ||C a_i|| + a_i^T d - b_i <= tol`` (scaled units, where the set
-    contains the unit ball), so that :func:`_mve_inside` loses at most a factor ``(1 - tol)^n`` of volume.
+    Usable: ``C`` positive definite and ``max_i ||C a_i|| + a_i^T d - b_i <= tol`` (scaled units, where the
+    set contains the unit ball), so that :func:`_mve_inside` loses at most a factor ``(1 - tol)^n`` of volume.
     """
     if C is None or d is None or not (np.all(np.isfinite(C)) and np.all(np.isfinite(d))):
         return "no finite solution"
@@ -821,7 +838,8 @@ def _mve_answer_problem(C, d, A, b, tol: float = 1e-4):
 
 
 def _mve_inside(C, d, A, b):
-    """Symmetrize ``C`` and shrink it about ``d`` just enough that ``||C a_i|| + a_i^T d <= b_i`` holds exactly.
+    """Symmetrize ``C`` and shrink it about ``d`` just enough that ``||C a_i|| + a_i^T d <= b_i`` holds
+    exactly.
 
     Solvers satisfy the constraints to their tolerance (~1e-8 Clarabel, ~1e-5 SCS); the factor
     ``t = min(1, min_i (b_i - a_i^T d) / ||C a_i||)`` makes the returned ellipsoid a subset of the polytope.
@@ -852,8 +870,8 @@ def _mve_problem(m: int, n: int):
     """The parametrized (DPP) MVE program ``max log det C  s.t.  ||C a_i|| + a_i^T d <= b_i`` for ``m`` rows.
 
     ``A`` and ``b`` are CVXPY Parameters, so CVXPY compiles the problem once per ``(m, n)`` and a later solve
-    only loads the new data (no recompilation). Rows are padded with ``0 y <= 1`` (:func:`_mve_pad`). The cache is per thread (Parameters are
-    mutable) and holds at most 32 shapes.
+    only loads the new data (no recompilation). Rows are padded with ``0 y <= 1`` (:func:`_mve_pad`). The
+    cache is per thread (Parameters are mutable) and holds at most 32 shapes.
     """
     import cvxpy as cp
 

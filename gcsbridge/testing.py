@@ -1,8 +1,8 @@
 """Test kit for third-party components: verify that an object honours gcsbridge's protocols.
 
 :func:`check_collision_checker` exercises any object claiming to implement
-:class:`~gcsbridge.collision.base.CollisionChecker` and raises :class:`AssertionError` with a message naming the
-violated rule. Use it in your own test suite::
+:class:`~gcsbridge.collision.base.CollisionChecker` and raises :class:`AssertionError` with a message naming
+the violated rule. Use it in your own test suite::
 
     from gcsbridge.testing import check_collision_checker
     check_collision_checker(MyChecker(...))
@@ -88,8 +88,8 @@ def check_collision_checker(
        through ``is_free`` give the same answers.
     5. **edges_free** -- a ``bool`` ndarray of shape ``(n,)``; a zero-length edge is free iff its point is free;
        an edge with a colliding end point is never free; ``step=None`` means ``step=resolution``; with
-       ``strict_edges`` (the default) every answer equals the conjunction of ``are_free`` over the interpolation
-       points of :func:`~gcsbridge.collision.base.interpolate_edges` at that step.
+       ``strict_edges`` (the default) every answer equals the conjunction of ``are_free`` over the
+       interpolation points of :func:`~gcsbridge.collision.base.interpolate_edges` at that step.
     6. **errors** (``check_errors``) -- a batch with the wrong number of columns, or containing NaN, raises a
        :class:`ValueError`.
 
@@ -102,8 +102,8 @@ def check_collision_checker(
     num_samples, num_edges : int
         Sizes of the sampled batches.
     strict_edges : bool
-        Require exact agreement of ``edges_free`` with point checks at the interpolation points (turn off for a
-        checker that certifies edges by another method, e.g. continuous collision checking).
+        Require exact agreement of ``edges_free`` with point checks at the interpolation points (turn off for
+        a checker that certifies edges by another method, e.g. continuous collision checking).
     check_errors : bool
         Also check that malformed input raises ``ValueError``.
 
@@ -117,7 +117,7 @@ def check_collision_checker(
         Naming the first violated rule.
     """
     gen = as_rng(rng)
-    # 1. attributes ------------------------------------------------------------------------------------------------
+    # 1. attributes ------------------------------------------------------------------------------------------
     for attr in ("dim", "lower", "upper", "resolution", "num_checks", "are_free", "is_free", "edges_free"):
         if not hasattr(obj, attr):
             _fail(obj, "attributes", f"missing attribute {attr!r}")
@@ -148,7 +148,7 @@ def check_collision_checker(
     if _counter(obj) < 0:
         _fail(obj, "num_checks", f"must be >= 0, got {obj.num_checks}")
 
-    # 2.-3. are_free shape, dtype, counting ---------------------------------------------------------------------
+    # 2.-3. are_free shape, dtype, counting ------------------------------------------------------------------
     n = int(num_samples)
     Q = gen.uniform(lower, upper, size=(n, dim))
     Q_copy = Q.copy()
@@ -166,7 +166,7 @@ def check_collision_checker(
     if c1b != c1:
         _fail(obj, "counting", f"are_free on an empty batch changed num_checks by {c1b - c1}, expected 0")
 
-    # 4. determinism, permutation, is_free ------------------------------------------------------------------------
+    # 4. determinism, permutation, is_free -------------------------------------------------------------------
     again = _as_bool_array(obj, obj.are_free(Q), n, "are_free")
     if not np.array_equal(again, free):
         bad = np.flatnonzero(again != free)
@@ -187,7 +187,7 @@ def check_collision_checker(
         if _counter(obj) != c_before + 1:
             _fail(obj, "counting", f"is_free changed num_checks by {_counter(obj) - c_before}, expected 1")
 
-    # 5. edges_free ---------------------------------------------------------------------------------------------
+    # 5. edges_free ------------------------------------------------------------------------------------------
     m = int(num_edges)
     span = float(np.linalg.norm(upper - lower))
     step = max(res, span / 40.0) if span > 0 else res
@@ -257,7 +257,7 @@ def check_collision_checker(
     if c_end < c1b:
         _fail(obj, "counting", "num_checks decreased")
 
-    # 6. errors -------------------------------------------------------------------------------------------------
+    # 6. errors ----------------------------------------------------------------------------------------------
     if check_errors:
         for what, bad_Q in (
             ("wrong number of columns", np.zeros((2, dim + 1))),

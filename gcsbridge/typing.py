@@ -1,8 +1,8 @@
 """Shared type aliases and small helpers for argument validation and randomness.
 
 Randomness: every function that draws random numbers takes ``rng`` (an int seed, a
-:class:`numpy.random.Generator`, a :class:`numpy.random.SeedSequence` or ``None``) and turns it into a Generator
-with :func:`as_rng`; the same seed gives the same result.
+:class:`numpy.random.Generator`, a :class:`numpy.random.SeedSequence` or ``None``) and turns it into a
+Generator with :func:`as_rng`; the same seed gives the same result.
 """
 
 from __future__ import annotations

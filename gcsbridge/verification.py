@@ -1,4 +1,5 @@
-"""Dense verification of a trajectory against a collision checker (the check behind :func:`gcsbridge.api.plan`).
+"""Dense verification of a trajectory against a collision checker (the check behind
+:func:`gcsbridge.api.plan`).
 
 :func:`verify_trajectory` checks ``checker.edges_free`` between consecutive points of
 :meth:`Trajectory.verification_samples <gcsbridge.gcs.trajectory.Trajectory.verification_samples>` at
@@ -71,15 +72,15 @@ class TrajectoryVerification:
     colliding_edges : numpy.ndarray of int
         Edge ``k`` joins verification points ``k`` and ``k + 1``.
     colliding_points : numpy.ndarray, shape (c, dim)
-        Configurations in collision (``are_free`` False) at the ends of colliding edges; when neither end collides
-        (a checker whose edges_free checks more than the points), the edge's midpoint.
+        Configurations in collision (``are_free`` False) at the ends of colliding edges; when neither end
+        collides (a checker whose edges_free checks more than the points), the edge's midpoint.
     colliding_times : numpy.ndarray, shape (c,)
     colliding_regions : tuple of tuple of int
-        For each colliding configuration, the indices (into ``regions`` as given) of the regions containing it;
-        empty tuples when no regions were given or the configuration lies in none.
+        For each colliding configuration, the indices (into ``regions`` as given) of the regions containing
+        it; empty tuples when no regions were given or the configuration lies in none.
     stretches : tuple of (int, int)
-        Maximal runs of colliding edges as verification point indices ``(a, b)``: points ``a`` and ``b`` are the
-        free configurations around the run (``b = a + number of edges``).
+        Maximal runs of colliding edges as verification point indices ``(a, b)``: points ``a`` and ``b`` are
+        the free configurations around the run (``b = a + number of edges``).
     seconds : float
     """
 

@@ -1,4 +1,5 @@
-"""Oracles for the tests that do not use gcsbridge's own LPs: scipy's HiGHS through ``scipy.optimize.linprog``.
+"""Oracles for the tests that do not use gcsbridge's own LPs: scipy's HiGHS through
+``scipy.optimize.linprog``.
 
 One copy of the Chebyshev-radius LP ``max r  s.t.  a_i^T x + r ||a_i|| <= b_i``, shared by the test files that
 check overlaps, obstacle-freeness and emptiness independently of ``gcsbridge.overlap`` / ``gcsbridge._lp``.
@@ -27,8 +28,8 @@ def lp_chebyshev_radius(A, b) -> float:
 
 
 def lp_signed_margin(A, b) -> float:
-    """The Chebyshev LP with ``r`` free in ``[-1e3, 1e3]``: the radius when the set has interior, negative when it is
-    empty (how far from feasible), ~0 when it only touches."""
+    """The Chebyshev LP with ``r`` free in ``[-1e3, 1e3]``: the radius when the set has interior, negative
+    when it is empty (how far from feasible), ~0 when it only touches."""
     out = _chebyshev_lp(A, b, (-1e3, 1e3))
     assert out.status == 0, out.message
     return float(out.x[-1])

@@ -11,9 +11,9 @@ Strategies
 polytopes(...)                    -> HPolyhedron
 polytopes_with_point(...)         -> (HPolyhedron, c)          c interior, ball(c, min_slack) inside
 translated_pairs(...)             -> (P, P + t, t)
-touching_pairs(...)               -> (P, Q, x)                 Q = mirror image of P across a supporting plane at x
-disjoint_pairs(...)               -> (P, Q, gap)               as touching, Q moved ``gap`` further away: d(P, Q) = gap
-points_inside(P)                  -> (k, d) samples of P (hit-and-run)
+touching_pairs(...)               -> (P, Q, x)                 Q = mirror image of P across a supporting plane
+at x disjoint_pairs(...)               -> (P, Q, gap)               as touching, Q moved ``gap`` further away:
+d(P, Q) = gap points_inside(P)                  -> (k, d) samples of P (hit-and-run)
 dims(lo, hi)                      -> int
 """
 

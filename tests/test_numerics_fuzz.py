@@ -5,21 +5,22 @@ Every check compares gcsbridge against a formulation it does not share code with
 * Chebyshev centre and intersection margin: :func:`scipy.optimize.linprog` written out here (original rows for the
   radius, unit rows for the margin), never :func:`gcsbridge._lp.solve_lp`.
 * Witness points: feasibility of both points, the exact gap of mirrored pairs (``dist = gap`` by construction),
-  and a duality certificate: along ``w = (q - p) / ||q - p||`` the LP gap ``min_Q w^T y - max_P w^T x`` is a lower
-  bound on the distance (weak duality), so ``||p - q||`` is optimal iff it matches that bound.
+  and a duality certificate: along ``w = (q - p) / ||q - p||`` the LP gap ``min_Q w^T y - max_P w^T x`` is a
+  lower bound on the distance (weak duality), so ``||p - q||`` is optimal iff it matches that bound.
 * MVE: containment of the ellipsoid (every row), a volume at least the Chebyshev ball's, and on a subsample the
   volume of Drake's ``MaximumVolumeInscribedEllipsoid`` (when pydrake is installed) or of SCS on the textbook
   formulation without our rescaling.
 
 The seeded sweep draws pairs in 2-7 D of five kinds (overlapping, disjoint at a known gap, touching, nested,
-nearly parallel faces), mapped by a random rotation, anisotropic stretch (up to 10x) and scale ``10^U(-4, 4)``.
+nearly parallel faces), mapped by a random rotation, anisotropic stretch (up to 10x) and scale
+``10^U(-4, 4)``.
 The default suite runs ``GCSBRIDGE_FUZZ_PAIRS`` pairs (default 250); the full sweep is::
 
     GCSBRIDGE_FUZZ_PAIRS=10000 python -m pytest -q tests/test_numerics_fuzz.py -k sweep
     python tests/test_numerics_fuzz.py --pairs 10000          # same sweep, prints a summary line
 
-Ambiguous cases are not judged: a margin within ``band = 1e-6 L`` of 0 (``L`` the length scale of the pair) may be
-decided either way, as the solvers' feasibility tolerances allow.
+Ambiguous cases are not judged: a margin within ``band = 1e-6 L`` of 0 (``L`` the length scale of the pair)
+may be decided either way, as the solvers' feasibility tolerances allow.
 """
 
 from __future__ import annotations
@@ -96,9 +97,9 @@ def oracle_support(P: HPolyhedron, w: np.ndarray) -> float:
 
 
 def oracle_distance(P: HPolyhedron, Q: HPolyhedron) -> float:
-    """``min ||p - q||`` by SCS at 1e-10 on the unit rows (a different solver than gcsbridge's Clarabel; called
-    on sets in the oracle frame, where absolute tolerances are adequate), or by Clarabel at 1e-12 on the same
-    plain formulation where SCS does not converge. OSQP on ``||p - q||^2`` was tried
+    """``min ||p - q||`` by SCS at 1e-10 on the unit rows (a different solver than gcsbridge's Clarabel;
+    called on sets in the oracle frame, where absolute tolerances are adequate), or by Clarabel at 1e-12 on
+    the same plain formulation where SCS does not converge. OSQP on ``||p - q||^2`` was tried
     first and is not accurate enough (errors of 1e-5 relative, checked against Clarabel and SCS)."""
     import cvxpy as cp
 
@@ -144,7 +145,7 @@ def oracle_mve_log_volume(P: HPolyhedron) -> float:
     return unit_ball_log_volume(n) + float(np.linalg.slogdet(B.value)[1])
 
 
-# ---------------------------------------------------------------------------------------------- pair generator
+# --------------------------------------------------------------------------------------------- pair generator
 @dataclasses.dataclass
 class Pair:
     kind: str
@@ -454,7 +455,7 @@ def test_fixture_mve_matches_drake_and_scs():
     assert abs(vol_scs / vol_drake - 1.0) <= 1e-4
 
 
-# ---------------------------------------------------------------------------------------------- the chain itself
+# ------------------------------------------------------------------------------------------- the chain itself
 def test_lp_fallback_when_the_first_solver_gives_no_answer(monkeypatch):
     """A first step that never answers: the next step answers, the solution names it, nothing is printed."""
     def broken(lp, solver_options, **kw):

@@ -167,8 +167,9 @@ def test_no_sampled_pair_is_closer_than_witnesses(pair, seed):
     w = witness_points(P, Q)
     assume(w.distance > 1e-6)  # an intersecting pair (distance 0) would pass trivially
     assert P.contains(w.q_a, tol=1e-6) and Q.contains(w.q_b, tol=1e-6)
-    # no closer pair: the minimum distance by an independent solver (scipy SLSQP on |x - y|^2 with x in P, y in Q,
-    # started from the two Chebyshev centres found by scipy's HiGHS; gcsbridge solves this with CLARABEL)
+    # no closer pair: the minimum distance by an independent solver (scipy SLSQP on |x - y|^2 with x in P, y
+    # in Q, started from the two Chebyshev centres found by scipy's HiGHS; gcsbridge solves this with
+    # CLARABEL)
     d = P.ambient_dimension
     free = [(None, None)] * (d + 1)
 
@@ -234,8 +235,8 @@ def test_pairwise_equals_brute_force(seed, dim, n):
     assert pairwise_intersections(regs, solver="scipy") == brute
 
 
-# max_examples=12, below the profile's count: each example solves up to 190 pair LPs four ways (about 0.8 s per
-# example on a loaded 2-core machine, 33 s at the CI profile's 40)
+# max_examples=12, below the profile's count: each example solves up to 190 pair LPs four ways (about 0.8 s
+# per example on a loaded 2-core machine, 33 s at the CI profile's 40)
 @settings(max_examples=12)
 @given(seeds, st.integers(2, 7), st.integers(5, 20))
 def test_certificates_and_batching_never_change_answers(seed, dim, n):
@@ -278,7 +279,8 @@ def test_witness_points_deprecated_p_q_aliases_warn_and_agree():
 
 def test_solver_warnings_capture_is_thread_safe():
     # two threads' solver calls interleave as A enters, B enters, A leaves, B leaves; warnings.catch_warnings
-    # would leave B's exit restoring A's temporary state (the "always" filter leaks) and drop B's capture early
+    # would leave B's exit restoring A's temporary state (the "always" filter leaks) and drop B's capture
+    # early
     import threading
     import warnings
 

@@ -92,8 +92,8 @@ def test_empty_or_truncated_files_are_errors_unless_allowed(tmp_path):
     with pytest.raises(FileFormatError, match="no regions"):
         load_regions_yaml(p, child_name="kids")
     assert load_regions_yaml(p, child_name="kids", allow_empty=True) == {}
-    # cut at every byte of a two-region file: either an error or the complete prefix of regions, never a region
-    # with fewer rows than written; cut inside the last line (no final newline) is always an error
+    # cut at every byte of a two-region file: either an error or the complete prefix of regions, never a
+    # region with fewer rows than written; cut inside the last line (no final newline) is always an error
     full = {"a": HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0]), "b": HPolyhedron.from_box([0.5, 0.5], [2.0, 2.0])}
     save_regions_yaml(p, full)
     text = p.read_text()

@@ -1,13 +1,14 @@
 """Verified trajectories and automatic repair (gcsbridge.repair, plan's verification and repair stages).
 
-The oracle is independent of the code under test: exact point-in-box and segment-vs-box geometry (slab clipping,
-``tests/_rrtc_worlds.BoxWorld.segment_free_exact``) on the obstacles' own bounds, and a dense sampling of the
-returned trajectory that does not use ``Trajectory.verification_points``.
+The oracle is independent of the code under test: exact point-in-box and segment-vs-box geometry (slab
+clipping, ``tests/_rrtc_worlds.BoxWorld.segment_free_exact``) on the obstacles' own bounds, and a dense
+sampling of the returned trajectory that does not use ``Trajectory.verification_points``.
 
-"Collision-free at the checker's resolution" is made exact this way: the verification step ``h`` bounds the arc
-length between consecutive checked configurations, so a verified curve can only touch an obstacle within ``h`` of
-its boundary; the oracle therefore asserts that no point of the (densely sampled) curve lies in any obstacle shrunk
-by ``h``, and that no straight fallback segment meets an obstacle shrunk by ``h`` (exact slab test).
+"Collision-free at the checker's resolution" is made exact this way: the verification step ``h`` bounds the
+arc length between consecutive checked configurations, so a verified curve can only touch an obstacle within
+``h`` of its boundary; the oracle therefore asserts that no point of the (densely sampled) curve lies in any
+obstacle shrunk by ``h``, and that no straight fallback segment meets an obstacle shrunk by ``h`` (exact slab
+test).
 """
 
 from __future__ import annotations
@@ -34,8 +35,8 @@ FAST_GCS = GcsTrajoptOptions(order=1, velocity_lower=-1.0, velocity_upper=1.0)
 
 # ---------------------------------------------------------------------------------------------- the oracle
 def dense_curve(traj: Trajectory, spacing: float) -> np.ndarray:
-    """Points along ``traj`` at most ``spacing`` apart, by uniform times per segment (control-polygon bound on the
-    speed, computed here from the control points)."""
+    """Points along ``traj`` at most ``spacing`` apart, by uniform times per segment (control-polygon bound on
+    the speed, computed here from the control points)."""
     P, h, t0 = traj.control_points, traj.durations, traj.start_time
     breaks = t0 + np.concatenate([[0.0], np.cumsum(h)])
     out = []
@@ -86,8 +87,8 @@ class PolyBoxWorld(BoxWorld):
 
 
 def poke_world(dim: int = 2):
-    """``[0, 1]^dim`` with a box obstacle in the middle; two hand-made regions that overlap inside the obstacle
-    (left and right halves, both poking into it) and a free detour region above it."""
+    """``[0, 1]^dim`` with a box obstacle in the middle; two hand-made regions that overlap inside the
+    obstacle (left and right halves, both poking into it) and a free detour region above it."""
     olo = np.full(dim, 0.3)
     ohi = np.full(dim, 0.7)
     olo[0], ohi[0] = 0.45, 0.55
@@ -232,8 +233,8 @@ def test_cut_keeps_the_start_and_the_seed_and_cuts_the_collision():
 
 
 def test_cut_from_the_kept_point_when_the_region_holds_the_goal_near_the_obstacle():
-    # the region's centre is in the obstacle and the goal sits just right of it: the tangent plane from the centre
-    # would drop the goal and the seed; the cut starts from a kept point instead
+    # the region's centre is in the obstacle and the goal sits just right of it: the tangent plane from the
+    # centre would drop the goal and the seed; the cut starts from a kept point instead
     world = BoxWorld([0, 0], [1, 1], [[[0.45, 0.3], [0.55, 0.7]]], resolution=0.02)
     R = HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0])
     goal, seed, q = np.array([0.57, 0.5]), np.array([0.8, 0.5]), np.array([0.5, 0.5])
@@ -243,7 +244,8 @@ def test_cut_from_the_kept_point_when_the_region_holds_the_goal_near_the_obstacl
     assert not uncut and len(planes) == 1 and planes[0].origin == "keep_point"
     assert Rn.contains(goal) and Rn.contains(seed) and not Rn.contains(q)
     assert not world.is_free(planes[0].boundary_point)
-    # a collision between two points the region must keep cannot be cut off by one plane: reported, not dropped
+    # a collision between two points the region must keep cannot be cut off by one plane: reported, not
+    # dropped
     G2 = RegionGraph([R], [np.array([0.2, 0.5])])
     planes, uncut = cut_regions(G2, q[None], world, keep_points=[goal])
     assert not planes and len(uncut) == 1 and G2.region(G2.ids()[0]) is R
@@ -318,7 +320,8 @@ def test_avoiding_inflator_regions_exclude_the_collisions():
     assert wrapped.passes_avoid_points  # IRIS-ZO takes avoid_points itself
     out = wrapped.inflate(np.array([0.3, 0.5]), domain, rng=0)
     assert not np.any(out.region.contains(avoid)) and out.region.contains(np.array([0.3, 0.5]))
-    # an inflator without avoid_points: its region is cut at them afterwards (a box region around the obstacle)
+    # an inflator without avoid_points: its region is cut at them afterwards (a box region around the
+    # obstacle)
     class BoxInflator:
         name = "box"
 
@@ -443,8 +446,8 @@ def test_bench_safety_toy_problem_and_resume(tmp_path):
 
 
 def test_repair_reuses_the_callers_verification_and_gives_the_same_result():
-    # plan() passes GCSTrajOpt's dense check: the repair must not check the trajectory again, and the result must
-    # be the one it gets when it checks for itself (a check with another step is not reused)
+    # plan() passes GCSTrajOpt's dense check: the repair must not check the trajectory again, and the result
+    # must be the one it gets when it checks for itself (a check with another step is not reused)
     world, regions, start, goal = poke_world(2)
     tr = solve_gcs_trajopt(regions, start, goal, options=FAST_GCS, checker=world)
     kw = dict(start=start, goals=[goal], trajopt_options=FAST_GCS, trajopt=tr, rng=0)

@@ -90,8 +90,9 @@ def test_monte_carlo_volume_with_stderr():
     P = box([0.0] * 4, [1.0, 2.0, 1.0, 1.0]).add_halfspaces(np.ones((1, 4)), [2.0])
     est = P.volume_estimate(rng=1, num_samples=40_000)
     assert isinstance(est, VolumeEstimate) and not est.exact and est.stderr > 0
-    # closed form: with y = (x1, x3, x4) uniform on [0, 1]^3, vol = int_0^2 F(2 - x2) dx2 = int_0^2 F(s) ds where F
-    # is the Irwin-Hall CDF F(s) = (1/6) sum_k (-1)^k C(3, k) (s - k)_+^3, so vol = (1/24) (2^4 - 3 * 1^4) = 13/24
+    # closed form: with y = (x1, x3, x4) uniform on [0, 1]^3, vol = int_0^2 F(2 - x2) dx2 = int_0^2 F(s) ds
+    # where F is the Irwin-Hall CDF F(s) = (1/6) sum_k (-1)^k C(3, k) (s - k)_+^3, so vol = (1/24) (2^4 - 3 *
+    # 1^4) = 13/24
     exact = 13.0 / 24.0
     assert abs(est.value - exact) < 4 * est.stderr
     # the reported standard error is the binomial one of the rejection estimate (box volume 2, p = exact / 2)

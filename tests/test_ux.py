@@ -40,7 +40,7 @@ def _one_line_error(proc, *needles):
     return err
 
 
-# ------------------------------------------------------------------------------------------------ CLI: arguments
+# --------------------------------------------------------------------------------------------- CLI: arguments
 @pytest.mark.parametrize("args, needles", [
     (["bench", "bridging", "--out", "/proc/forbidden"], ["argument --out", "/proc/forbidden"]),
     (["bench", "bridging", "--out", "README.md"], ["argument --out", "README.md", "existing file"]),
@@ -156,8 +156,7 @@ def test_progress_renderer_ticks_and_heartbeats():
     assert logging.getLogger("gcsbridge").level == level
 
 
-# ------------------------------------------------------------------------------------------------ plan(): budgets,
-# Ctrl-C, progress, logging, presets, messages
+# ---------------------------------------------- plan(): budgets, Ctrl-C, progress, logging, presets, messages
 def _door_world():
     from gcsbridge.collision.toys import Box, PointWorld
 
@@ -212,7 +211,8 @@ def test_plan_returns_the_partial_map_when_the_budget_runs_out(monkeypatch):
     slow = _SlowInflator(make_inflator("convex", world), clock)
     res = plan(checker=world, start=start, goal=goal, seeds=seeds, inflator=slow, bridging_options=_fast_bridging(),
                budget=PlanBudget(total=1.5), rng=0)
-    # start and goal are inflated at t = 0 and 1; the door seed is dropped at t = 2 >= 1.5; no time left to bridge
+    # start and goal are inflated at t = 0 and 1; the door seed is dropped at t = 2 >= 1.5; no time left to
+    # bridge
     assert res.status is PlanStatus.BUDGET_EXHAUSTED and not res.success
     assert res.stopped_in == "bridge" and "bridge budget exhausted" in res.message
     assert slow.calls == 2 and len(res.regions) == 2 and res.num_components_initial == 2
@@ -309,7 +309,7 @@ def test_plan_errors_name_what_the_user_passed():
         plan(checker=world, start=start, goal=np.zeros(3))
 
 
-# ------------------------------------------------------------------------------------------------ short results
+# ---------------------------------------------------------------------------------------------- short results
 def _check_short(obj, *, max_lines=30):
     from gcsbridge._repr import MAX_REPR
 
