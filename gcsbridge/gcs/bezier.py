@@ -18,6 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.special import comb
 
+from .._validation import check_scalar
 from ..errors import InvalidInputError
 
 __all__ = [
@@ -44,9 +45,7 @@ def bernstein_basis(order: int, s) -> np.ndarray:
     numpy.ndarray, shape (m, N + 1)
         ``B[i, k] = C(N, k) s_i^k (1 - s_i)^(N - k)``; each row sums to 1.
     """
-    if int(order) != order or order < 0:
-        raise InvalidInputError(f"bernstein_basis: order must be a non-negative integer, got {order!r}")
-    N = int(order)
+    N = check_scalar(order, "bernstein_basis: order", int, min_val=0)
     s = np.atleast_1d(np.asarray(s, dtype=float))
     k = np.arange(N + 1)
     coeff = comb(N, k)
@@ -87,9 +86,7 @@ def derivative_control_points(control_points, order: int = 1) -> np.ndarray:
     numpy.ndarray, shape (..., max(N + 1 - d, 1), n)
     """
     P = np.asarray(control_points, dtype=float)
-    if int(order) != order or order < 0:
-        raise InvalidInputError(f"derivative_control_points: order must be >= 0, got {order!r}")
-    for _ in range(int(order)):
+    for _ in range(check_scalar(order, "derivative_control_points: order", int, min_val=0)):
         N = P.shape[-2] - 1
         if N == 0:
             return np.zeros_like(P)

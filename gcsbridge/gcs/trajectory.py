@@ -11,6 +11,8 @@ from typing import Sequence
 
 import numpy as np
 
+from .._validation import check_scalar
+from ..collision.base import CollisionChecker
 from ..errors import InvalidInputError
 from .bezier import bernstein_basis, derivative_control_points
 
@@ -172,9 +174,7 @@ class Trajectory:
         Segment ``j`` has control points ``(d^order r_j / ds^order) / h_j^order``. Zero-duration segments get
         zero derivative. ``order = 0`` returns ``self``.
         """
-        if int(order) != order or order < 0:
-            raise InvalidInputError(
-                f"Trajectory.derivative: order must be a non-negative integer, got {order!r}")
+        order = check_scalar(order, "Trajectory.derivative: order", int, min_val=0)
         if order == 0:
             return self
         D = derivative_control_points(self._P, int(order))
@@ -190,8 +190,7 @@ class Trajectory:
         times : numpy.ndarray, shape (m,)
         Q : numpy.ndarray, shape (m, dim)
         """
-        if not (np.isfinite(dt) and dt > 0):
-            raise InvalidInputError(f"Trajectory.sample: dt must be positive and finite, got {dt!r}")
+        check_scalar(dt, "Trajectory.sample: dt", min_val=0.0, include_min=False)
         times = np.arange(self.start_time, self.end_time, float(dt))
         if times.size == 0 or times[-1] < self.end_time:
             times = np.append(times, self.end_time)
@@ -236,8 +235,7 @@ class Trajectory:
             Non-decreasing; a segment boundary time appears twice (end of one segment, start of the next).
         Q : numpy.ndarray, shape (m, dim)
         """
-        if not (np.isfinite(step) and step > 0):
-            raise InvalidInputError(f"Trajectory.verification_points: step must be positive, got {step!r}")
+        check_scalar(step, "Trajectory.verification_points: step", min_val=0.0, include_min=False)
         if self.order == 0:
             return self._breaks[:-1].copy(), self._P[:, 0, :].copy()
         vmax = self.order * np.max(np.linalg.norm(np.diff(self._P, axis=1), axis=2), axis=1)  # (S,)
@@ -250,7 +248,7 @@ class Trajectory:
         times = self._breaks[seg] + s * self._h[seg]
         return times, np.einsum("mk,mkd->md", B, self._P[seg])
 
-    def verify(self, checker, step: float | None = None) -> float:
+    def verify(self, checker: CollisionChecker, step: float | None = None) -> float:
         """Fraction of sampled configurations that are in collision.
 
         IRIS regions are only probabilistically collision-free (the paper, Sec. II), so a trajectory inside
@@ -320,8 +318,7 @@ class Trajectory:
         if Q.ndim != 2 or Q.shape[0] < 2:
             raise InvalidInputError(
                 f"Trajectory.from_polyline: points must have shape (k >= 2, dim), got {Q.shape}")
-        if int(order) != order or order < 1:
-            raise InvalidInputError(f"Trajectory.from_polyline: order must be >= 1, got {order!r}")
+        order = check_scalar(order, "Trajectory.from_polyline: order", int, min_val=1)
         D = np.diff(Q, axis=0)
         if velocity_limits is None:
             h = np.linalg.norm(D, axis=1)
