@@ -6,7 +6,8 @@
   (:mod:`gcsbridge.bridging.connect`).
 * :func:`binary_inflation`, :func:`binary_midpoint_order`, :func:`consecutive_batches` — Algorithm 3
   (:mod:`gcsbridge.bridging.inflation`), with parallel inflation in :mod:`gcsbridge.bridging.parallel`.
-* :func:`build_initial_map` — the paper's initial-map protocol of Section IV (:mod:`gcsbridge.bridging.initial_map`).
+* :func:`build_initial_map` — the paper's initial-map protocol of Section IV
+  (:mod:`gcsbridge.bridging.initial_map`).
 """
 
 from .inflation import (

@@ -1,27 +1,28 @@
 """Parallel region inflation: the ``ParallelInflation`` step of Algorithm 3 (line 4).
 
 The paper inflates a batch of path points at once, "each worker process executes the IRIS inflation algorithm
-using an independent robot context" (Section III.C). Here a batch is a list of :class:`InflationTask` objects and
-:func:`run_inflation_tasks` runs them through one of
+using an independent robot context" (Section III.C). Here a batch is a list of :class:`InflationTask` objects
+and :func:`run_inflation_tasks` runs them through one of
 
 ``"serial"``
     in this process, one after the other (the reference behaviour, no pickling);
 :class:`InflationPool`
-    a process pool whose workers each receive the inflator (and with it the collision checker) **once**, through
-    the pool initializer, not once per task: this is the "independent robot context" of the paper;
+    a process pool whose workers each receive the inflator (and with it the collision checker) **once**,
+    through the pool initializer, not once per task: this is the "independent robot context" of the paper;
 any :class:`concurrent.futures.Executor`
     a user's thread or process pool, or a Dask/Ray executor with the same interface: the inflator is sent with
-    every task (pickled for process pools), which is simple and correct but slower than :class:`InflationPool`.
+    every task (pickled for process pools), which is simple and correct but slower than
+    :class:`InflationPool`.
 
 Determinism: every task carries its own random stream (a spawned :class:`numpy.random.Generator`, keyed by the
 task's position in the binary order, see :func:`gcsbridge.bridging.inflation.binary_inflation`) and the
 outcomes are returned in submission order, so the same seed gives the same regions whatever the executor.
 
-Errors: a seed found in collision by the inflator (:class:`~gcsbridge.errors.InCollisionError`) is not fatal, the
-task yields no region and the outcome says why (so are other input errors of the inflator about a seed when the
-caller passes ``skip_invalid_seeds=True``); any other exception in a worker is re-raised in the caller as
-:class:`ParallelInflationError`, chained to the original, naming the task and the seed. Nothing is committed by
-this module, so an error here leaves every input unchanged.
+Errors: a seed found in collision by the inflator (:class:`~gcsbridge.errors.InCollisionError`) is not fatal,
+the task yields no region and the outcome says why (so are other input errors of the inflator about a seed
+when the caller passes ``skip_invalid_seeds=True``); any other exception in a worker is re-raised in the
+caller as :class:`ParallelInflationError`, chained to the original, naming the task and the seed. Nothing is
+committed by this module, so an error here leaves every input unchanged.
 """
 
 from __future__ import annotations
@@ -32,13 +33,14 @@ import logging
 import multiprocessing
 import os
 import time
-from typing import Any, Sequence, Union
+from typing import Sequence, Union
 
 import numpy as np
 
 from .. import _repr
+from .._validation import check_scalar
 from ..errors import GcsBridgeError, InCollisionError, InvalidInputError, SolverError
-from ..iris.base import InflationResult, as_inflation_result
+from ..iris.base import InflationResult, RegionInflator, as_inflation_result
 from ..sets import HPolyhedron
 
 __all__ = [
@@ -57,6 +59,10 @@ log = logging.getLogger(__name__)
 ExecutorLike = Union[None, str, "InflationPool", concurrent.futures.Executor]
 """What the ``executor=`` arguments accept: ``None`` (a default :class:`InflationPool`, created lazily),
 ``"serial"``, ``"process"`` (same as ``None``), an :class:`InflationPool`, or any
+:class:`concurrent.futures.Executor`."""
+
+Runner = Union[str, "InflationPool", concurrent.futures.Executor]
+"""A resolved executor (what :func:`resolve_executor` returns): ``"serial"``, an :class:`InflationPool` or an
 :class:`concurrent.futures.Executor`."""
 
 
@@ -108,7 +114,8 @@ class InflationOutcome:
         Wall time of the inflation inside the worker (s).
     error : InvalidInputError or None
         The inflator's input error for this seed (``InCollisionError`` or another
-        :class:`~gcsbridge.errors.InvalidInputError`, e.g. IRIS-ZO's "centre within the margin of an obstacle").
+        :class:`~gcsbridge.errors.InvalidInputError`, e.g. IRIS-ZO's "centre within the margin of an
+        obstacle").
     """
 
     index: int
@@ -121,12 +128,12 @@ class InflationOutcome:
     __repr__ = _repr.dataclass_repr
 
 
-def _execute(inflator: Any, task: InflationTask) -> InflationOutcome:
+def _execute(inflator: RegionInflator, task: InflationTask) -> InflationOutcome:
     """Run one task with ``inflator`` (in whichever process this is called)."""
     t0 = time.perf_counter()
     try:
         out = inflator.inflate(task.seed, task.domain, rng=task.rng)
-    except (InvalidInputError, SolverError) as exc:  # refused seed or failed program; the caller decides if fatal
+    except (InvalidInputError, SolverError) as exc:  # refused seed or failed program: the caller decides
         if isinstance(exc, InCollisionError):
             what = "seed in collision"
         elif isinstance(exc, SolverError):
@@ -140,10 +147,10 @@ def _execute(inflator: Any, task: InflationTask) -> InflationOutcome:
 
 
 # --------------------------------------------------------------------------------------------- worker side
-_WORKER_INFLATOR: Any = None
+_WORKER_INFLATOR: RegionInflator | None = None
 
 
-def _init_worker(inflator: Any) -> None:
+def _init_worker(inflator: RegionInflator) -> None:
     """Pool initializer: keep this worker's own copy of the inflator (built once per worker process)."""
     global _WORKER_INFLATOR
     _WORKER_INFLATOR = inflator
@@ -177,11 +184,11 @@ class InflationPool:
     max_workers : int, optional
         Number of worker processes (default :func:`default_num_workers`).
     mp_context : str
-        Start method of :mod:`multiprocessing` (default ``"spawn"``: workers do not inherit the parent's threads
-        or locks, which is safe with BLAS / HiGHS / Clarabel threads; ``"fork"`` starts faster on Linux). With
-        ``"spawn"`` the workers re-import the main module, so scripts need an ``if __name__ == "__main__":``
-        guard, and the inflator's class must be importable (defined in a module, not in ``__main__`` of a
-        notebook).
+        Start method of :mod:`multiprocessing` (default ``"spawn"``: workers do not inherit the parent's
+        threads or locks, which is safe with BLAS / HiGHS / Clarabel threads; ``"fork"`` starts faster on
+        Linux). With ``"spawn"`` the workers re-import the main module, so scripts need an
+        ``if __name__ == "__main__":`` guard, and the inflator's class must be importable (defined in a
+        module, not in ``__main__`` of a notebook).
 
     Examples
     --------
@@ -192,9 +199,9 @@ class InflationPool:
     >>> pool.shutdown()
     """
 
-    def __init__(self, inflator: Any, *, max_workers: int | None = None, mp_context: str = "spawn") -> None:
-        if max_workers is not None and (int(max_workers) != max_workers or max_workers < 1):
-            raise InvalidInputError(f"InflationPool: max_workers must be a positive integer, got {max_workers!r}")
+    def __init__(self, inflator: RegionInflator, *, max_workers: int | None = None,
+                 mp_context: str = "spawn") -> None:
+        max_workers = check_scalar(max_workers, "InflationPool.max_workers", int, min_val=1, optional=True)
         if mp_context not in multiprocessing.get_all_start_methods():
             raise InvalidInputError(
                 f"InflationPool: mp_context must be one of {multiprocessing.get_all_start_methods()}, "
@@ -237,14 +244,15 @@ class InflationPool:
         self.shutdown()
 
     def __repr__(self) -> str:
-        return f"InflationPool(max_workers={self.max_workers}, mp_context={self.mp_context!r}, started={self.started})"
+        return (f"InflationPool(max_workers={self.max_workers}, mp_context={self.mp_context!r}, "
+                f"started={self.started})")
 
 
-def resolve_executor(executor: ExecutorLike, inflator: Any) -> tuple[Any, bool]:
+def resolve_executor(executor: ExecutorLike, inflator: RegionInflator) -> tuple[Runner, bool]:
     """Turn an ``executor=`` argument into ``(runner, owned)``.
 
-    ``owned`` is ``True`` when this call created the runner (a default :class:`InflationPool`), in which case the
-    caller must shut it down when done.
+    ``owned`` is ``True`` when this call created the runner (a default :class:`InflationPool`), in which case
+    the caller must shut it down when done.
 
     Raises
     ------
@@ -293,7 +301,7 @@ def _settle(out: InflationOutcome, task: InflationTask, dim: int, skip_invalid_s
     return _check_outcome(out, task, dim)
 
 
-def run_inflation_tasks(inflator: Any, tasks: Sequence[InflationTask], runner: Any, *,
+def run_inflation_tasks(inflator: RegionInflator, tasks: Sequence[InflationTask], runner: Runner, *,
                         skip_invalid_seeds: bool = False) -> list[InflationOutcome]:
     """``ParallelInflation(M)`` (Algorithm 3, line 4): run ``tasks`` and return their outcomes in task order.
 
@@ -309,8 +317,8 @@ def run_inflation_tasks(inflator: Any, tasks: Sequence[InflationTask], runner: A
         A seed the inflator reports in collision (:class:`~gcsbridge.errors.InCollisionError`) never stops the
         batch: its outcome has no region. With ``True``, any other
         :class:`~gcsbridge.errors.InvalidInputError` of the inflator about a seed, or a
-        :class:`~gcsbridge.errors.SolverError` of its convex programs at that seed, is treated the same way; with
-        ``False`` (the default of this low-level function) it raises :class:`ParallelInflationError`.
+        :class:`~gcsbridge.errors.SolverError` of its convex programs at that seed, is treated the same way;
+        with ``False`` (the default of this low-level function) it raises :class:`ParallelInflationError`.
 
     Returns
     -------
@@ -333,7 +341,8 @@ def run_inflation_tasks(inflator: Any, tasks: Sequence[InflationTask], runner: A
             try:
                 out = _execute(inflator, task)
             except Exception as exc:
-                raise ParallelInflationError(f"{_describe(task)} failed: {type(exc).__name__}: {exc}") from exc
+                raise ParallelInflationError(
+                    f"{_describe(task)} failed: {type(exc).__name__}: {exc}") from exc
             outs.append(_settle(out, task, dim, skip_invalid_seeds, ""))
         return outs
     if isinstance(runner, InflationPool):
@@ -349,9 +358,11 @@ def run_inflation_tasks(inflator: Any, tasks: Sequence[InflationTask], runner: A
                 out = fut.result()
             except Exception as exc:
                 raise ParallelInflationError(
-                    f"{_describe(task)} failed in a worker of {type(runner).__name__}: {type(exc).__name__}: {exc}"
+                    f"{_describe(task)} failed in a worker of {type(runner).__name__}: "
+                    f"{type(exc).__name__}: {exc}"
                 ) from exc
-            outs.append(_settle(out, task, dim, skip_invalid_seeds, f" in a worker of {type(runner).__name__}"))
+            where = f" in a worker of {type(runner).__name__}"
+            outs.append(_settle(out, task, dim, skip_invalid_seeds, where))
     except BaseException:
         for fut in futures:
             fut.cancel()
