@@ -1051,14 +1051,19 @@ def _separating_planes(run: _Run, E: Hyperellipsoid, candidates: np.ndarray) -> 
 
 
 def _rounds_done(
-    run: _Run, kind: str, passed: bool, k: int, num_planes: int, num_avoid_only_rounds: int
+    run: _Run, kind: str, test: _Test, k: int, num_planes: int, num_avoid_only_rounds: int
 ) -> bool:
     """Line 14: stop the rounds when a round added no plane and its test passed (or it was the ``"verify"``
     round). With ``drake_compat_no_retest``, Drake's rule: stop after any passed test or the last round,
     whether planes were added after it or not. A guard: stop (the polytope untested) when rounds that add
     planes for ``avoid_points`` alone outnumber the avoid points (each such round excludes at least one)."""
     o = run.options
+    passed = test.passed
     if o.drake_compat_no_retest:
+        if not passed and k >= o.max_iterations_separating_planes:
+            logger.warning("iris_zo: the test failed in the last separating-plane round (%d collisions of "
+                           "%d, threshold %.3f); this voids the probabilistic guarantee",
+                           test.num_counted, test.num_test, test.threshold)
         return passed or k >= o.max_iterations_separating_planes
     if num_planes == 0 and (kind == "verify" or passed):
         return True
@@ -1092,25 +1097,20 @@ def _separating_plane_rounds(run: _Run, E: Hyperellipsoid, i: int) -> tuple[HPol
     o = run.options
     K = o.max_iterations_separating_planes
     delta_outer = outer_delta(o.delta, i, o.max_iterations)
-    P = run.domain
-    kind, last_test, num_avoid_only_rounds = "search", None, 0
-    for k in itertools.count(1):
-        test = _draw_and_test(run, P, E, inner_delta(delta_outer, k))
-        candidates = _plane_candidates(run, P, test, kind)
-        if o.drake_compat_no_retest and k == K and not test.passed:
-            logger.warning("iris_zo: the test failed in the last separating-plane round (%d collisions of "
-                           "%d, threshold %.3f); this voids the probabilistic guarantee",
-                           test.num_counted, test.num_test, test.threshold)
-        A_new, b_new = _separating_planes(run, E, candidates.points)
-        rnd = _round_record(i, k, kind, test, candidates, A_new.shape[0])
-        run.record(rnd, P.num_faces + A_new.shape[0])
+    P = run.domain                                                                   # line 3
+    kind, num_avoid_only_rounds = "search", 0
+    for k in itertools.count(1):                                                     # line 4
+        test = _draw_and_test(run, P, E, inner_delta(delta_outer, k))                # lines 5-8
+        candidates = _plane_candidates(run, P, test, kind)                           # line 9
+        A_new, b_new = _separating_planes(run, E, candidates.points)                 # lines 10-13
+        last_test = _round_record(i, k, kind, test, candidates, A_new.shape[0])
+        run.record(last_test, P.num_faces + A_new.shape[0])
         if A_new.shape[0] > 0:
-            P = P.add_halfspaces(A_new, b_new)
-        last_test = None if A_new.shape[0] > 0 else rnd
-        num_avoid_only_rounds += int(A_new.shape[0] > 0 and candidates.num_particles == 0)
-        if _rounds_done(run, kind, test.passed, k, A_new.shape[0], num_avoid_only_rounds):
+            P, last_test = P.add_halfspaces(A_new, b_new), None                      # the tested P is gone
+            num_avoid_only_rounds += int(candidates.num_particles == 0)
+        if _rounds_done(run, kind, test, k, A_new.shape[0], num_avoid_only_rounds):  # line 14
             return P, last_test
-        kind = _next_round_kind(kind, test.passed, k, K)
+        kind = _next_round_kind(kind, test.passed, k, K)                             # line 15
 
 
 def _round_record(
