@@ -168,53 +168,67 @@ def sample_paths(
     phi = np.asarray(phi, dtype=float)
     if phi.shape != (len(edges),):
         raise InvalidInputError(f"sample_paths: phi has shape {phi.shape}, expected ({len(edges)},)")
-    paths: list[tuple[int, ...]] = []
-    seen: set[tuple[int, ...]] = set()
     fixed = [max_flow_path(edges, phi)] if include_max_flow else []
     if edge_costs is not None:
         fixed.append(cheapest_relaxed_path(edges, phi, edge_costs, flow_tolerance))
+    paths: list[tuple[int, ...]] = []
+    seen: set[tuple[int, ...]] = set()
     for p in fixed:
         if p and p not in seen:
             paths.append(p)
             seen.add(p)
-    # adjacency restricted to edges with flow above the tolerance; plain Python floats (small graphs, many
-    # steps)
-    out: dict[int, list[tuple[int, float]]] = {}
-    for k, (u, v) in enumerate(edges):
-        if phi[k] > flow_tolerance:
-            out.setdefault(u, []).append((v, float(phi[k])))
+    out = _flow_adjacency(edges, phi, flow_tolerance)
     found = 0
     num_draws = len(out) + 2  # a search pushes every vertex at most once: at most this many draws
     for _ in range(int(max_rounding_trials)):
         if found >= max_rounded_paths:
             break
-        visited = {SOURCE}
-        stack = [SOURCE]
-        draws = iter(rng.random(num_draws).tolist())
-        while stack and stack[-1] != TARGET:
-            cand = [(v, w) for v, w in out.get(stack[-1], ()) if v not in visited]
-            if not cand:
-                stack.pop()  # dead end: the vertex stays visited
-                continue
-            # pick an edge with probability phi_e / sum(phi) (one uniform draw per step, as Drake does)
-            x = next(draws) * sum(w for _, w in cand)
-            acc = 0.0
-            nxt = cand[-1][0]
-            for v, w in cand:
-                acc += w
-                if x < acc:
-                    nxt = v
-                    break
-            visited.add(nxt)
-            stack.append(nxt)
-        if not stack:
+        path = _random_search(out, iter(rng.random(num_draws).tolist()))
+        if path is None:
             break  # no s-t path in the support of phi
-        path = tuple(stack[1:-1])
         if path not in seen:
             seen.add(path)
             paths.append(path)
             found += 1
     return paths
+
+
+def _flow_adjacency(edges: Sequence[tuple[int, int]], phi: np.ndarray,
+                    flow_tolerance: float) -> dict[int, list[tuple[int, float]]]:
+    """Successors ``(head, phi_e)`` of every tail over the edges with ``phi_e > flow_tolerance``, in edge
+    order (plain Python floats: small graphs, many steps)."""
+    out: dict[int, list[tuple[int, float]]] = {}
+    for k, (u, v) in enumerate(edges):
+        if phi[k] > flow_tolerance:
+            out.setdefault(u, []).append((v, float(phi[k])))
+    return out
+
+
+def _random_search(out: Mapping[int, list[tuple[int, float]]], draws) -> tuple[int, ...] | None:
+    """One randomized depth-first search from ``s`` (Sec. 4.2): each step takes an edge to an unvisited vertex
+    with probability ``phi_e / sum(phi)`` (one uniform draw from ``draws`` per step, as Drake does); a dead
+    end is popped and stays visited. Returns the region sequence, or ``None`` when the search exhausts
+    ``s``."""
+    visited = {SOURCE}
+    stack = [SOURCE]
+    while stack and stack[-1] != TARGET:
+        cand = [(v, w) for v, w in out.get(stack[-1], ()) if v not in visited]
+        if not cand:
+            stack.pop()
+            continue
+        x = next(draws) * sum(w for _, w in cand)
+        acc = 0.0
+        nxt = cand[-1][0]
+        for v, w in cand:
+            acc += w
+            if x < acc:
+                nxt = v
+                break
+        visited.add(nxt)
+        stack.append(nxt)
+    if not stack:
+        return None
+    return tuple(stack[1:-1])
 
 
 @dataclasses.dataclass(frozen=True)
