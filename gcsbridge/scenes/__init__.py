@@ -3,8 +3,8 @@
 Toy scenes (:mod:`gcsbridge.scenes.toys`) come with exact checkers; robot scenes (:class:`Scene`) are built by
 the MotionBenchMaker loader (:mod:`gcsbridge.scenes.mbm`), the generators (:mod:`gcsbridge.scenes.generators`)
 and the bimanual scenes (:mod:`gcsbridge.scenes.bimanual`). :func:`make_checker`
-(:mod:`gcsbridge.scenes.checkers`) builds a scene's collision checker; the obstacle primitives re-exported here
-live in :mod:`gcsbridge.geometry`.
+(:mod:`gcsbridge.scenes.checkers`) builds a scene's collision checker; the obstacle primitives re-exported
+here live in :mod:`gcsbridge.geometry`.
 """
 
 from .bimanual import bimanual_configurations, bimanual_obstacles, bimanual_shelves_scene, dual_panda_scene
