@@ -18,7 +18,9 @@ import dataclasses
 import time
 from typing import Sequence
 
+import networkx as nx
 import numpy as np
+import scipy.optimize
 import scipy.sparse as sp
 
 from ..errors import InvalidInputError, SolverError
@@ -51,8 +53,6 @@ class PreprocessingResult:
 def reachable_edges(edges: Sequence[tuple[int, int]]) -> list[tuple[int, int]]:
     """Edges ``(u, v)`` with ``u`` reachable from ``SOURCE`` and ``TARGET`` reachable from ``v``; none into
     ``s``."""
-    import networkx as nx
-
     G = nx.DiGraph()
     G.add_nodes_from([SOURCE, TARGET])
     G.add_edges_from(edges)
@@ -81,23 +81,55 @@ def preprocess_edges(edges: Sequence[tuple[int, int]], *, solver: str = "highs")
     n_reach = len(edges) - len(kept)
     if not kept:
         return PreprocessingResult((), n_reach, 0, 0, time.perf_counter() - t0)
-    nodes = sorted({u for e in kept for u in e} | {SOURCE, TARGET})
-    idx = {v: k for k, v in enumerate(nodes)}
-    nV, E = len(nodes), len(kept)
-    tl = np.array([idx[u] for u, _ in kept])
-    hd = np.array([idx[v] for _, v in kept])
-    e = np.arange(E)
-    In = sp.csr_matrix((np.ones(E), (hd, e)), shape=(nV, E))
-    Inc = In - sp.csr_matrix((np.ones(E), (tl, e)), shape=(nV, E))
-    Z = sp.csr_matrix((nV, E))
-    # rows: [f conservation (nV); g conservation (nV); capacity (nV)], columns [f (E); g (E)]
-    A = sp.vstack([sp.hstack([Inc, Z]), sp.hstack([Z, Inc]), sp.hstack([In, In])], format="csc")
-    lo = np.concatenate([np.zeros(2 * nV), np.full(nV, -np.inf)])
-    hi = np.concatenate([np.zeros(2 * nV), np.ones(nV)])
-    s, t = idx[SOURCE], idx[TARGET]
+    lp = _PiecesLP.of(kept)
+    keep = _run_highspy(lp) if solver.lower() == "highs" else _run_linprog(lp, solver)
+    out = tuple(ed for ed, k in zip(kept, keep) if k)
+    return PreprocessingResult(out, n_reach, int((~keep).sum()), lp.E, time.perf_counter() - t0)
 
-    def bounds_for(u: int, v: int):
-        rlo, rhi = lo.copy(), hi.copy()
+
+@dataclasses.dataclass(frozen=True)
+class _PiecesLP:
+    """The feasibility LP of App. A.2 shared by every edge, in node indices (``s``, ``t`` and the regions).
+
+    Columns ``[f (E); g (E)]`` in ``[0, 1]``; rows ``[f conservation (nV); g conservation (nV); capacity
+    (nV)]`` with bounds ``lo <= A x <= hi``: both flows conserved (0), ``sum_in f_w + sum_in g_w <= 1``.
+    :meth:`bounds` sets the few row bounds of one edge's test.
+    """
+
+    A: sp.csc_matrix
+    lo: np.ndarray
+    hi: np.ndarray
+    nV: int
+    s: int
+    t: int
+    tl: np.ndarray
+    hd: np.ndarray
+
+    @classmethod
+    def of(cls, kept: Sequence[tuple[int, int]]) -> "_PiecesLP":
+        nodes = sorted({u for e in kept for u in e} | {SOURCE, TARGET})
+        idx = {v: k for k, v in enumerate(nodes)}
+        nV, E = len(nodes), len(kept)
+        tl = np.array([idx[u] for u, _ in kept])
+        hd = np.array([idx[v] for _, v in kept])
+        e = np.arange(E)
+        In = sp.csr_matrix((np.ones(E), (hd, e)), shape=(nV, E))
+        Inc = In - sp.csr_matrix((np.ones(E), (tl, e)), shape=(nV, E))
+        Z = sp.csr_matrix((nV, E))
+        A = sp.vstack([sp.hstack([Inc, Z]), sp.hstack([Z, Inc]), sp.hstack([In, In])], format="csc")
+        lo = np.concatenate([np.zeros(2 * nV), np.full(nV, -np.inf)])
+        hi = np.concatenate([np.zeros(2 * nV), np.ones(nV)])
+        return cls(A, lo, hi, nV, idx[SOURCE], idx[TARGET], tl, hd)
+
+    @property
+    def E(self) -> int:
+        return int(self.tl.size)
+
+    def bounds(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Row bounds of the test of edge ``k = (u, v)``: ``f`` carries one unit ``s -> u``, ``g`` one unit
+        ``v -> t``, and ``v`` is entered by neither piece."""
+        u, v, s, t, nV = int(self.tl[k]), int(self.hd[k]), self.s, self.t, self.nV
+        rlo, rhi = self.lo.copy(), self.hi.copy()
         if u != s:
             rlo[s] = rhi[s] = -1.0  # f leaves s ...
             rlo[u] = rhi[u] = 1.0  # ... and ends at u
@@ -107,29 +139,30 @@ def preprocess_edges(edges: Sequence[tuple[int, int]], *, solver: str = "highs")
         rhi[2 * nV + v] = 0.0  # v is entered by neither piece
         return rlo, rhi
 
+
+def _run_linprog(lp: _PiecesLP, solver: str) -> np.ndarray:
+    """Keep-mask of the edges by one :func:`scipy.optimize.linprog` call per edge (method ``solver``)."""
+    E, A = lp.E, lp.A
     keep = np.ones(E, dtype=bool)
-    if solver.lower() == "highs":
-        keep = _run_highspy(A, E, bounds_for, tl, hd)
-    else:
-        import scipy.optimize
-
-        for k in range(E):
-            rlo, rhi = bounds_for(int(tl[k]), int(hd[k]))
-            eq = rlo == rhi
-            ub = ~eq & np.isfinite(rhi)
-            res = scipy.optimize.linprog(
-                np.zeros(2 * E), A_ub=A[ub], b_ub=rhi[ub], A_eq=A[eq], b_eq=rhi[eq], bounds=(0, 1),
-                method=solver,
-            )
-            if res.status == 2:
-                keep[k] = False
-            elif res.status != 0:
-                raise SolverError(f"preprocess_edges: linprog({solver}) status {res.status}: {res.message}")
-    out = tuple(ed for ed, k in zip(kept, keep) if k)
-    return PreprocessingResult(out, n_reach, int((~keep).sum()), E, time.perf_counter() - t0)
+    for k in range(E):
+        rlo, rhi = lp.bounds(k)
+        eq = rlo == rhi
+        ub = ~eq & np.isfinite(rhi)
+        res = scipy.optimize.linprog(
+            np.zeros(2 * E), A_ub=A[ub], b_ub=rhi[ub], A_eq=A[eq], b_eq=rhi[eq], bounds=(0, 1),
+            method=solver,
+        )
+        if res.status == 2:
+            keep[k] = False
+        elif res.status != 0:
+            raise SolverError(f"preprocess_edges: linprog({solver}) status {res.status}: {res.message}")
+    return keep
 
 
-def _run_highspy(A: sp.csc_matrix, E: int, bounds_for, tl, hd) -> np.ndarray:
+def _run_highspy(pieces: _PiecesLP) -> np.ndarray:
+    """Keep-mask of the edges: the model goes to HiGHS once, each edge's test is a warm re-solve with new row
+    bounds."""
+    A, E = pieces.A, pieces.E
     try:
         import highspy
     except ImportError as exc:  # pragma: no cover
@@ -148,7 +181,7 @@ def _run_highspy(A: sp.csc_matrix, E: int, bounds_for, tl, hd) -> np.ndarray:
     lp.col_cost_ = np.zeros(2 * E)
     lp.col_lower_ = np.zeros(2 * E)
     lp.col_upper_ = np.ones(2 * E)
-    rlo0, rhi0 = bounds_for(int(tl[0]), int(hd[0]))
+    rlo0, rhi0 = pieces.bounds(0)
     lp.row_lower_ = np.where(np.isfinite(rlo0), rlo0, -inf)
     lp.row_upper_ = np.where(np.isfinite(rhi0), rhi0, inf)
     lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
@@ -159,7 +192,7 @@ def _run_highspy(A: sp.csc_matrix, E: int, bounds_for, tl, hd) -> np.ndarray:
     keep = np.ones(E, dtype=bool)
     rows = np.arange(A.shape[0], dtype=np.int32)
     for k in range(E):
-        rlo, rhi = bounds_for(int(tl[k]), int(hd[k]))
+        rlo, rhi = pieces.bounds(k)
         h.changeRowsBounds(rows.size, rows, np.where(np.isfinite(rlo), rlo, -inf),
                            np.where(np.isfinite(rhi), rhi, inf))
         h.run()
