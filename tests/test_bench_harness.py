@@ -143,6 +143,18 @@ def test_bad_arguments(tmp_path):
         _run(tmp_path, units=[])
     with pytest.raises(InvalidInputError):
         _run(tmp_path, trials=-1)
+    # the scalar checks of gcsbridge._validation: the message names the argument, bools and fractions are refused
+    for kw, text in [({"trials": -1}, "trials must be an int >= 0, got -1"),
+                     ({"trials": True}, "trials must be an int >= 0, got True"),
+                     ({"trials": 2.5}, "trials must be an int >= 0, got 2.5"),
+                     ({"jobs": 0}, "jobs must be an int >= 1, got 0")]:
+        with pytest.raises(InvalidInputError) as err:
+            _run(tmp_path / "bad", **kw)
+        assert str(err.value) == text
+    assert not (tmp_path / "bad").exists()  # checked before anything is written
+    with pytest.raises(InvalidInputError, match="jobs must be an int >= 1, got 0"):
+        harness.make_executor(None, 0)
+    assert harness.make_executor(None, 1.0)[0] is None  # an integral float is an int (serial: no executor)
 
 
 def test_process_pool_gives_the_same_records(tmp_path):

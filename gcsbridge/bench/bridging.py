@@ -46,6 +46,7 @@ from typing import Any
 
 import numpy as np
 
+from .._validation import check_scalar
 from ..errors import FileFormatError, InvalidInputError
 from . import harness, summary
 
@@ -693,8 +694,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         scenes = parse_scenes(args.scene)
         strategies = parse_strategies(args.strategies)
-        if args.trials < 1:
-            raise InvalidInputError(f"--trials must be >= 1, got {args.trials}")
+        check_scalar(args.trials, "--trials", int, min_val=1)
         bopts = {k: v for k, v in (("max_time", args.max_time), ("max_iterations", args.max_iterations))
                  if v is not None}
         from ..iris.registry import available_inflators

@@ -47,6 +47,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from .._lp import reset_solver_caches
+from .._validation import check_scalar
 from ..errors import FileFormatError, InvalidInputError
 from ..progress import Progress, ProgressLogHandler, hms
 
@@ -347,8 +348,7 @@ def make_executor(address: str | None = None, jobs: int = 1) -> tuple[cf.Executo
             client = Client(address)
             close = client.close
         return client.get_executor(), close
-    if jobs < 1:
-        raise InvalidInputError(f"jobs must be >= 1, got {jobs}")
+    jobs = check_scalar(jobs, "jobs", int, min_val=1)
     if jobs == 1:
         return None, lambda: None
     ex = cf.ProcessPoolExecutor(max_workers=jobs)
@@ -441,8 +441,8 @@ def run_sweep(
     KeyboardInterrupt
         Re-raised after the records finished so far are safely on disk.
     """
-    if trials < 0:
-        raise InvalidInputError(f"trials must be >= 0, got {trials}")
+    trials = check_scalar(trials, "trials", int, min_val=0)
+    jobs = check_scalar(jobs, "jobs", int, min_val=1)
     units = list(dict.fromkeys(units))
     if not units:
         raise InvalidInputError("at least one unit (strategy) is needed")
