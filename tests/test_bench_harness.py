@@ -143,7 +143,8 @@ def test_bad_arguments(tmp_path):
         _run(tmp_path, units=[])
     with pytest.raises(InvalidInputError):
         _run(tmp_path, trials=-1)
-    # the scalar checks of gcsbridge._validation: the message names the argument, bools and fractions are refused
+    # the scalar checks of gcsbridge._validation: the message names the argument; bools and fractions are
+    # refused
     for kw, text in [({"trials": -1}, "trials must be an int >= 0, got -1"),
                      ({"trials": True}, "trials must be an int >= 0, got True"),
                      ({"trials": 2.5}, "trials must be an int >= 0, got 2.5"),
