@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._validation import check_instance, check_scalar
 from ..errors import InCollisionError, InvalidInputError
 from ..sets import HPolyhedron
 from ..typing import RngLike, as_config, as_rng
@@ -307,9 +308,12 @@ class DrakeInflator:
         self.kind = kind
         self.name = "drake_" + kind
         self.checker = checker
-        self.options = options if options is not None else IrisZoOptions()
-        self.parallelism = parallelism
-        self.edge_step_size = edge_step_size
+        options = IrisZoOptions() if options is None else options
+        self.options = check_instance(options, "DrakeInflator: options", IrisZoOptions)
+        self.parallelism = check_scalar(parallelism, "DrakeInflator: parallelism", int, min_val=1,
+                                        optional=True)
+        self.edge_step_size = check_scalar(edge_step_size, "DrakeInflator: edge_step_size", min_val=0.0,
+                                           include_min=False, optional=True)
         self._drake_checker = drake_checker
 
     def __getstate__(self):

@@ -1,5 +1,7 @@
-"""IRIS-ZO: zero-order, probabilistically certified region inflation (Werner, Cohn, Jiang, Seyde, Simchowitz,
-Tedrake and Rus, ISRR 2024).
+"""IRIS-ZO: zero-order, probabilistically certified region inflation (Werner et al. 2024).
+
+Werner, Cohn, Jiang, Seyde, Simchowitz, Tedrake and Rus, "Faster algorithms for growing collision-free convex
+polytopes in robot configuration space" (``werner2024faster`` in the GCS-Bridging paper's references).
 
 A re-implementation of the control flow of Drake's ``IrisZo`` (pydrake 1.51.1), with the quirks of Drake's
 implementation fixed by default and each reproducible behind a ``drake_compat_*`` flag, so side-by-side runs
