@@ -1,4 +1,5 @@
-"""Small file helpers shared by the readers and writers of gcsbridge (regions YAML, scene JSON, HTML pages)."""
+"""Small file helpers shared by the readers and writers of gcsbridge (regions YAML, scene JSON, HTML
+pages)."""
 
 from __future__ import annotations
 

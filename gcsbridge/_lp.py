@@ -53,8 +53,19 @@ import numpy as np
 
 from .errors import EmptySetError, InvalidInputError, SolverError, SolverFailedError, UnboundedSetError
 
-__all__ = ["LPSolution", "ConicSolution", "MarginSolution", "solve_lp", "solve_cvxpy", "solve_margin_lp", "box_lps",
-           "SCIPY_METHODS", "LOGGER_NAME", "installed_cvxpy_solvers", "format_options"]
+__all__ = [
+    "LPSolution",
+    "ConicSolution",
+    "MarginSolution",
+    "solve_lp",
+    "solve_cvxpy",
+    "solve_margin_lp",
+    "box_lps",
+    "SCIPY_METHODS",
+    "LOGGER_NAME",
+    "installed_cvxpy_solvers",
+    "format_options",
+]
 
 SCIPY_METHODS = {"scipy": "highs", "scipy-highs": "highs", "highs-ds": "highs-ds", "highs-ipm": "highs-ipm"}
 LOGGER_NAME = "gcsbridge.solvers"
@@ -231,7 +242,8 @@ class _LP:
     ub: np.ndarray
 
     def row_normalised(self) -> "_LP":
-        """The same LP with every non-zero row divided by its Euclidean norm (same feasible set and optimum)."""
+        """The same LP with every non-zero row divided by its Euclidean norm (same feasible set and
+        optimum)."""
 
         def scale(A, b):
             nr = np.linalg.norm(A, axis=1)
@@ -460,14 +472,17 @@ def installed_cvxpy_solvers() -> list[str]:
 
 
 def row_norm_ratio(A) -> float:
-    """``max ||a_i|| / min ||a_i||`` over the non-zero rows of ``A`` (``1`` for no row; a conditioning measure)."""
+    """``max ||a_i|| / min ||a_i||`` over the non-zero rows of ``A`` (``1`` for no row; a conditioning
+    measure)."""
     A = np.asarray(A, dtype=float)
     nr = np.linalg.norm(A.reshape(A.shape[0], -1), axis=1) if A.size else np.zeros(0)
     nr = nr[nr > 0]
     return float(nr.max() / nr.min()) if nr.size else 1.0
 
 
-def _failure(what: str, shape, ratio: float, attempts, chebyshev_radius=None, extra: str = "") -> SolverFailedError:
+def _failure(
+    what: str, shape, ratio: float, attempts, chebyshev_radius=None, extra: str = ""
+) -> SolverFailedError:
     m, n = shape
     rad = "" if chebyshev_radius is None else f", Chebyshev radius {chebyshev_radius:.3g}"
     tried = "; ".join(f"{lab}: {out}" for lab, out in attempts)
@@ -487,8 +502,13 @@ def _lp_chain(solver: str, solver_options, first_only: bool = False
     if key == "highs":
         steps.append(("highs", lambda lp: _solve_highspy(lp, opts, label="highs"), False))
     elif key in SCIPY_METHODS:
-        steps.append((f"scipy-{SCIPY_METHODS[key]}",
-                      lambda lp: _solve_scipy(lp, SCIPY_METHODS[key], opts, f"scipy-{SCIPY_METHODS[key]}"), False))
+        steps.append(
+            (
+                f"scipy-{SCIPY_METHODS[key]}",
+                lambda lp: _solve_scipy(lp, SCIPY_METHODS[key], opts, f"scipy-{SCIPY_METHODS[key]}"),
+                False,
+            )
+        )
     else:
         steps.append((solver.upper(), lambda lp: _solve_cvxpy_lp(lp, solver, opts, solver.upper()), False))
     if first_only:
@@ -506,7 +526,9 @@ def _lp_chain(solver: str, solver_options, first_only: bool = False
     installed = installed_cvxpy_solvers()
     for name in ("CLARABEL", "ECOS"):
         if name in installed and key != name.lower():
-            steps.append((f"{name}(scaled)", lambda lp, s=name: _solve_cvxpy_lp(lp, s, None, f"{s}(scaled)"), True))
+            steps.append(
+                (f"{name}(scaled)", lambda lp, s=name: _solve_cvxpy_lp(lp, s, None, f"{s}(scaled)"), True)
+            )
     return steps
 
 
@@ -576,8 +598,8 @@ def solve_lp(
     key = solver.lower()
     if key != "highs" and key not in SCIPY_METHODS and solver.upper() not in installed_cvxpy_solvers():
         raise InvalidInputError(
-            f"{what}: unknown LP solver {solver!r}; use 'highs', one of {sorted(SCIPY_METHODS)} or an installed "
-            f"CVXPY solver {installed_cvxpy_solvers()}"
+            f"{what}: unknown LP solver {solver!r}; use 'highs', one of {sorted(SCIPY_METHODS)} or an "
+            f"installed CVXPY solver {installed_cvxpy_solvers()}"
         )
     lp = _LP(c, A_ub, b_ub, A_eq_, b_eq_, lb, ub)
     attempts: list[tuple[str, str]] = []
@@ -653,7 +675,8 @@ CONIC_FALLBACK_ORDER = ("CLARABEL", "ECOS", "SCS")
 
 
 def format_options(opts: Mapping[str, Any]) -> str:
-    """``"key=value, ..."``: how a fallback step's settings are named, e.g. ``CLARABEL(max_step_fraction=0.95)``."""
+    """``"key=value, ..."``: how a fallback step's settings are named, e.g.
+    ``CLARABEL(max_step_fraction=0.95)``."""
     return ", ".join(f"{k}={v}" for k, v in opts.items())
 
 
@@ -892,9 +915,18 @@ class MarginSolution:
     solver: str
 
 
-def solve_margin_lp(An, bn, w=None, *, r_lower: float = -np.inf, r_upper: float = np.inf, solver: str = "highs",
-                    solver_options: Mapping[str, Any] | None = None, what: str = "margin LP",
-                    refine_below: float = 1e-4) -> MarginSolution:
+def solve_margin_lp(
+    An,
+    bn,
+    w=None,
+    *,
+    r_lower: float = -np.inf,
+    r_upper: float = np.inf,
+    solver: str = "highs",
+    solver_options: Mapping[str, Any] | None = None,
+    what: str = "margin LP",
+    refine_below: float = 1e-4,
+) -> MarginSolution:
     """``max r  s.t.  â_i^T x + w_i r <= b̂_i,  r_lower <= r <= r_upper`` (unit rows ``â_i``), scale-aware.
 
     The LP of the Chebyshev centre (``w_i = 1``, ``0`` for an all-zero row, ``r >= 0``) and of the
@@ -983,8 +1015,23 @@ def margin_lps_batched(blocks, upper: float = 0.0) -> np.ndarray:
     ub[n::w] = upper
     h = _shared_highs()
     h.clearModel()
-    status = h.passModel(ncol, rows, rows * w, 2, 1, 0.0, c, np.full(ncol, -np.inf), ub, np.full(rows, -np.inf), b,
-                         start, index, vals.ravel(), np.zeros(ncol, dtype=np.int32))
+    status = h.passModel(
+        ncol,
+        rows,
+        rows * w,
+        2,
+        1,
+        0.0,
+        c,
+        np.full(ncol, -np.inf),
+        ub,
+        np.full(rows, -np.inf),
+        b,
+        start,
+        index,
+        vals.ravel(),
+        np.zeros(ncol, dtype=np.int32),
+    )
     if int(status) < 0:
         raise SolverError(f"HiGHS could not load the batched LP (status {status})")
     h.run()

@@ -75,7 +75,8 @@ class PlanStatus(enum.Enum):
     """The map was connected but GCS trajectory optimization failed (see ``trajopt.status``)."""
     BUDGET_EXHAUSTED = "budget_exhausted"
     """A time budget (:class:`PlanBudget`) ran out; ``stopped_in`` names the stage and the result holds what
-    was computed so far (regions, bridging results, a trajectory if one was found but not yet verified/repaired)."""
+    was computed so far (regions, bridging results, a trajectory if one was found but not yet
+    verified/repaired)."""
     INTERRUPTED = "interrupted"
     """Ctrl-C (KeyboardInterrupt) stopped the run; ``stopped_in`` names the stage; the partial result as for
     ``BUDGET_EXHAUSTED``."""
@@ -184,12 +185,26 @@ def plan_preset(name: str) -> PlanPreset:
         return PlanPreset(
             name="fast",
             description="small IRIS-ZO budgets and bridging budgets: seconds per region, minutes per problem",
-            iris_zo_options={"max_iterations": 1, "num_particles": 200, "epsilon": 0.05,
-                             "max_iterations_separating_planes": 8, "mixing_steps": 20, "relax_margin": True},
+            iris_zo_options={
+                "max_iterations": 1,
+                "num_particles": 200,
+                "epsilon": 0.05,
+                "max_iterations_separating_planes": 8,
+                "mixing_steps": 20,
+                "relax_margin": True,
+            },
             bridging_options=GcsBridgingOptions(
-                stop_when_start_goal_connected=True, max_iterations=20, max_time=120.0,
-                local_rrtc=LocalRRTCOptions(n_maxiter=3, n_restart=2, witness_step=0.02, max_witness_repairs=50,
-                                            rrt=RRTConnectOptions(max_iterations=1500, max_seconds=4.0))),
+                stop_when_start_goal_connected=True,
+                max_iterations=20,
+                max_time=120.0,
+                local_rrtc=LocalRRTCOptions(
+                    n_maxiter=3,
+                    n_restart=2,
+                    witness_step=0.02,
+                    max_witness_repairs=50,
+                    rrt=RRTConnectOptions(max_iterations=1500, max_seconds=4.0),
+                ),
+            ),
             budget=PlanBudget(total=300.0, inflate=120.0, bridge=120.0, trajopt=120.0, repair=60.0),
         )
     if name == "paper":
@@ -281,21 +296,28 @@ class PlanResult:
         comps = self.graph.num_components if self.graph is not None else "?"
         t = ", ".join(f"{k} {_repr.seconds(v)}" for k, v in self.seconds.items() if v or k == "total")
         stop = f", stopped_in={self.stopped_in!r}" if self.stopped_in else ""
-        return (f"PlanResult(status={self.status.name}{stop}, cost={_repr.fmt(self.cost)}, trajectory={traj}, "
-                f"regions={len(self.regions)} ({self.num_regions_initial} initial, +{self.num_added}), "
-                f"components {self.num_components_initial} -> {comps}, bridging legs={len(self.bridging)}, "
-                f"seconds: {t})")
+        return (
+            f"PlanResult(status={self.status.name}{stop}, cost={_repr.fmt(self.cost)}, trajectory={traj}, "
+            f"regions={len(self.regions)} ({self.num_regions_initial} initial, +{self.num_added}), "
+            f"components {self.num_components_initial} -> {comps}, bridging legs={len(self.bridging)}, "
+            f"seconds: {t})"
+        )
 
     def summary(self) -> str:
-        """A few lines: status and message, the map before and after, bridging, the trajectory, stage times."""
+        """A few lines: status and message, the map before and after, bridging, the trajectory, stage
+        times."""
         lines = [f"plan: {self.status.name}" + (f" (stopped in {self.stopped_in})" if self.stopped_in else "")
                  + (f": {self.message}" if self.message else "")]
         comps = self.graph.num_components if self.graph is not None else "?"
-        lines.append(f"  map: {self.num_regions_initial} regions, {self.num_components_initial} components -> "
-                     f"{len(self.regions)} regions (+{self.num_added}), {comps} components")
+        lines.append(
+            f"  map: {self.num_regions_initial} regions, {self.num_components_initial} components -> "
+            f"{len(self.regions)} regions (+{self.num_added}), {comps} components"
+        )
         for k, b in enumerate(self.bridging):
-            lines.append(f"  bridging leg {k}: {b.status.name}, +{b.num_added} regions, {len(b.pair_log)} pairs, "
-                         f"[O, R, I]={b.iterations.as_list()}, {_repr.seconds(b.times.total)}")
+            lines.append(
+                f"  bridging leg {k}: {b.status.name}, +{b.num_added} regions, {len(b.pair_log)} pairs, "
+                f"[O, R, I]={b.iterations.as_list()}, {_repr.seconds(b.times.total)}"
+            )
         if self.trajectory is not None:
             lines.append(f"  trajectory: cost {self.cost:.4g}, duration {self.trajectory.duration:.4g} s, "
                          f"{self.trajectory.num_segments} segments, dim {self.trajectory.dim}")
@@ -328,7 +350,9 @@ class PlanResult:
                         plots.plot_bridge(ax, path=p.path, dims=dims)
             if self.trajectory is not None:
                 plots.plot_trajectory(self.trajectory, ax, dims=dims)
-            ax.set_title(f"plan: {self.status.name}, {len(self.regions)} regions, cost {_repr.fmt(self.cost)}")
+            ax.set_title(
+                f"plan: {self.status.name}, {len(self.regions)} regions, cost {_repr.fmt(self.cost)}"
+            )
             return ax
         if self.trajectory is not None:
             lo = getattr(checker, "lower", None)
@@ -342,20 +366,39 @@ class PlanResult:
         raise ValueError(f"PlanResult.plot: nothing to draw for a {dim}-D result without a trajectory")
 
 
-def inflate_seeds(seeds, checker: CollisionChecker, inflator: RegionInflator, *, domain: HPolyhedron | None = None, rng: RngLike = None,
-                  skip_covered: bool = True) -> tuple[list[HPolyhedron], list[np.ndarray]]:
+def inflate_seeds(
+    seeds,
+    checker: CollisionChecker,
+    inflator: RegionInflator,
+    *,
+    domain: HPolyhedron | None = None,
+    rng: RngLike = None,
+    skip_covered: bool = True,
+) -> tuple[list[HPolyhedron], list[np.ndarray]]:
     """Inflate a region at each seed, in order (one spawned stream per seed).
 
     ``skip_covered``: a seed already inside an earlier region of this call is skipped. Returns ``(regions,
     seeds_used)``.
     """
-    regions, used, _ = _inflate_seeds(seeds, checker, inflator, domain=domain, rng=rng, skip_covered=skip_covered)
+    regions, used, _ = _inflate_seeds(
+        seeds, checker, inflator, domain=domain, rng=rng, skip_covered=skip_covered
+    )
     return regions, used
 
 
-def _inflate_seeds(seeds, checker, inflator, *, domain=None, rng: RngLike = None, skip_covered: bool = True,
-                   deadline: float | None = None, catch_interrupt: bool = False, budget_text: str = "no limit",
-                   optional_from: int | None = None):
+def _inflate_seeds(
+    seeds,
+    checker,
+    inflator,
+    *,
+    domain=None,
+    rng: RngLike = None,
+    skip_covered: bool = True,
+    deadline: float | None = None,
+    catch_interrupt: bool = False,
+    budget_text: str = "no limit",
+    optional_from: int | None = None,
+):
     """:func:`inflate_seeds` with a deadline (``time.perf_counter()`` value, checked before each seed) and
     Ctrl-C handling; logs one INFO heartbeat per region on ``gcsbridge.inflate``. Seeds from index
     ``optional_from`` on (random seeds) are dropped with a warning when the inflator refuses them (in
@@ -373,8 +416,13 @@ def _inflate_seeds(seeds, checker, inflator, *, domain=None, rng: RngLike = None
         if skip_covered and any(R.contains(s) for R in regions):
             continue
         if deadline is not None and time.perf_counter() >= deadline:
-            inflate_log.warning("inflate: budget reached after %d of %d seeds (%d regions, %.0f s)", k, len(S),
-                                len(regions), time.perf_counter() - t0)
+            inflate_log.warning(
+                "inflate: budget reached after %d of %d seeds (%d regions, %.0f s)",
+                k,
+                len(S),
+                len(regions),
+                time.perf_counter() - t0,
+            )
             return regions, used, "budget"
         try:
             res = as_inflation_result(inflator.inflate(s, domain, rng=g), s, getattr(inflator, "name", ""))
@@ -386,7 +434,9 @@ def _inflate_seeds(seeds, checker, inflator, *, domain=None, rng: RngLike = None
         except KeyboardInterrupt:
             if not catch_interrupt:
                 raise
-            inflate_log.warning("inflate: interrupted at seed %d of %d (%d regions)", k + 1, len(S), len(regions))
+            inflate_log.warning(
+                "inflate: interrupted at seed %d of %d (%d regions)", k + 1, len(S), len(regions)
+            )
             return regions, used, "interrupt"
         regions.append(res.region)
         used.append(s)
@@ -395,13 +445,17 @@ def _inflate_seeds(seeds, checker, inflator, *, domain=None, rng: RngLike = None
     return regions, used, ""
 
 
-def _resolve_inflator(inflator: str | RegionInflator, checker: CollisionChecker, inflator_options: Mapping[str, Any] | None):
+def _resolve_inflator(
+    inflator: str | RegionInflator, checker: CollisionChecker, inflator_options: Mapping[str, Any] | None
+):
     if isinstance(inflator, str):
         return make_inflator(inflator, checker, **dict(inflator_options or {}))
     if inflator_options:
         raise InvalidInputError("inflator_options are only for an inflator given by name")
     if not hasattr(inflator, "inflate"):
-        raise InvalidInputError(f"inflator must be a registry name or a RegionInflator, got {type(inflator)!r}")
+        raise InvalidInputError(
+            f"inflator must be a registry name or a RegionInflator, got {type(inflator)!r}"
+        )
     return inflator
 
 
@@ -421,7 +475,12 @@ def default_trajopt_options(checker: CollisionChecker | None = None):
     dim = int(getattr(checker, "dim", 0) or 0)
     if vel is not None:
         vel = np.asarray(vel, dtype=float)
-        if not (vel.ndim == 1 and (dim == 0 or vel.shape[0] == dim) and np.all(np.isfinite(vel)) and np.all(vel > 0)):
+        if not (
+            vel.ndim == 1
+            and (dim == 0 or vel.shape[0] == dim)
+            and np.all(np.isfinite(vel))
+            and np.all(vel > 0)
+        ):
             vel = None
     if vel is None:
         return GcsTrajoptOptions(velocity_lower=-1.0, velocity_upper=1.0)
@@ -441,9 +500,16 @@ def _initial_map(checker, q_s, goals, regions, seeds, inflator, rng, *, deadline
         if num_random_seeds:
             extra = sample_free_seeds(checker, int(num_random_seeds), rng=rng_sample)[0]
             S += list(extra)
-        regs, used, stopped = _inflate_seeds(np.vstack(S), checker, inflator, rng=rng_inflate, deadline=deadline,
-                                             catch_interrupt=catch_interrupt, budget_text=budget_text,
-                                             optional_from=n_fixed)
+        regs, used, stopped = _inflate_seeds(
+            np.vstack(S),
+            checker,
+            inflator,
+            rng=rng_inflate,
+            deadline=deadline,
+            catch_interrupt=catch_interrupt,
+            budget_text=budget_text,
+            optional_from=n_fixed,
+        )
         return RegionGraph(regs, used), stopped
     if isinstance(regions, RegionGraph):
         return regions.copy(), ""
@@ -473,8 +539,18 @@ def _bridge_legs(graph, points, checker, inflator, strategy, bridging_options, e
             left = max(deadline - time.perf_counter(), 1e-3)
             if opts.max_time is None or opts.max_time > left:
                 opts = dataclasses.replace(opts, max_time=left)
-        res = gcs_bridging(graph, checker, inflator, strategy=strategy, options=opts, executor=executor, rng=g,
-                           start=a, goal=b, on_interrupt="return" if catch_interrupt else "raise")
+        res = gcs_bridging(
+            graph,
+            checker,
+            inflator,
+            strategy=strategy,
+            options=opts,
+            executor=executor,
+            rng=g,
+            start=a,
+            goal=b,
+            on_interrupt="return" if catch_interrupt else "raise",
+        )
         results.append(res)
         graph = res.graph
         if not res.success:
@@ -489,9 +565,18 @@ def _solve_trajopt(graph, q_s, goals, checker, trajopt_options, solver, solver_o
     index = {i: k for k, i in enumerate(ids)}
     edges = [(index[i], index[j]) for i, j in graph.edges()]
     kw: dict[str, Any] = {"goals": goals} if len(goals) > 1 else {}
-    return solve_gcs_trajopt([graph.region(i) for i in ids], q_s, None if len(goals) > 1 else goals[0],
-                             options=trajopt_options, edges=edges, solver=solver, solver_options=solver_options,
-                             rng=rng, checker=checker, **kw)
+    return solve_gcs_trajopt(
+        [graph.region(i) for i in ids],
+        q_s,
+        None if len(goals) > 1 else goals[0],
+        options=trajopt_options,
+        edges=edges,
+        solver=solver,
+        solver_options=solver_options,
+        rng=rng,
+        checker=checker,
+        **kw,
+    )
 
 
 def _resolve_preset(preset: Any) -> PlanPreset | None:
@@ -499,7 +584,9 @@ def _resolve_preset(preset: Any) -> PlanPreset | None:
         return preset
     if isinstance(preset, str):
         return plan_preset(preset)
-    raise InvalidInputError(f"plan: preset must be one of {list(PRESETS)}, a PlanPreset or None, got {preset!r}")
+    raise InvalidInputError(
+        f"plan: preset must be one of {list(PRESETS)}, a PlanPreset or None, got {preset!r}"
+    )
 
 
 def _resolve_budget(budget: Any, preset: PlanPreset | None) -> PlanBudget:
@@ -508,7 +595,9 @@ def _resolve_budget(budget: Any, preset: PlanPreset | None) -> PlanBudget:
     if isinstance(budget, PlanBudget):
         return budget
     if isinstance(budget, (int, float)) and not isinstance(budget, bool):
-        total = check_scalar(budget, "plan: budget (seconds)", float, min_val=0.0, include_min=False, finite=False)
+        total = check_scalar(
+            budget, "plan: budget (seconds)", float, min_val=0.0, include_min=False, finite=False
+        )
         base = preset.budget if preset is not None else DEFAULT_BUDGET
         return dataclasses.replace(base, total=total)
     raise InvalidInputError(f"plan: budget must be a PlanBudget, a number of seconds (the total) or None, "
@@ -639,11 +728,29 @@ def plan(
     (True, True, True, True)
     """
     with show_progress("plan", enabled=bool(progress)):
-        return _plan(scene, checker=checker, start=start, goal=goal, goals=goals, regions=regions, seeds=seeds,
-                     inflator=inflator, inflator_options=inflator_options, strategy=strategy,
-                     bridging_options=bridging_options, trajopt_options=trajopt_options, solver=solver,
-                     solver_options=solver_options, executor=executor, rng=rng, repair=repair, preset=preset,
-                     budget=budget, catch_interrupt=catch_interrupt, num_random_seeds=num_random_seeds)
+        return _plan(
+            scene,
+            checker=checker,
+            start=start,
+            goal=goal,
+            goals=goals,
+            regions=regions,
+            seeds=seeds,
+            inflator=inflator,
+            inflator_options=inflator_options,
+            strategy=strategy,
+            bridging_options=bridging_options,
+            trajopt_options=trajopt_options,
+            solver=solver,
+            solver_options=solver_options,
+            executor=executor,
+            rng=rng,
+            repair=repair,
+            preset=preset,
+            budget=budget,
+            catch_interrupt=catch_interrupt,
+            num_random_seeds=num_random_seeds,
+        )
 
 
 @dataclasses.dataclass
@@ -680,9 +787,30 @@ class _PlanInputs:
         return ["start", *self.goal_names]
 
 
-def _plan_inputs(scene, *, checker, start, goal, goals, regions, seeds, inflator, inflator_options, strategy,
-                 bridging_options, trajopt_options, solver, solver_options, executor, rng, repair, preset, budget,
-                 catch_interrupt, num_random_seeds) -> _PlanInputs:
+def _plan_inputs(
+    scene,
+    *,
+    checker,
+    start,
+    goal,
+    goals,
+    regions,
+    seeds,
+    inflator,
+    inflator_options,
+    strategy,
+    bridging_options,
+    trajopt_options,
+    solver,
+    solver_options,
+    executor,
+    rng,
+    repair,
+    preset,
+    budget,
+    catch_interrupt,
+    num_random_seeds,
+) -> _PlanInputs:
     """Stage 0 of :func:`plan`: scene defaults, argument checks, preset and budget (raises on bad input)."""
     if scene is not None:
         checker = checker if checker is not None else getattr(scene, "checker", None)
@@ -728,9 +856,27 @@ def _plan_inputs(scene, *, checker, start, goal, goals, regions, seeds, inflator
     inflator = _resolve_inflator(inflator, checker, inflator_options)
     if trajopt_options is None:
         trajopt_options = default_trajopt_options(checker)
-    return _PlanInputs(checker, q_s, goal_list, goal_names, regions, seeds, inflator, strategy, bridging_options,
-                       trajopt_options, solver, solver_options, executor, repair_options, preset, bud,
-                       catch_interrupt, num_random_seeds, rngs)
+    return _PlanInputs(
+        checker,
+        q_s,
+        goal_list,
+        goal_names,
+        regions,
+        seeds,
+        inflator,
+        strategy,
+        bridging_options,
+        trajopt_options,
+        solver,
+        solver_options,
+        executor,
+        repair_options,
+        preset,
+        bud,
+        catch_interrupt,
+        num_random_seeds,
+        rngs,
+    )
 
 
 class _PlanStopped(Exception):
@@ -742,7 +888,8 @@ class _PlanStopped(Exception):
 
 
 class _PlanRun:
-    """Bookkeeping of one :func:`plan` call: stage times, deadlines, and the :class:`PlanResult` it ends with."""
+    """Bookkeeping of one :func:`plan` call: stage times, deadlines, and the :class:`PlanResult` it ends
+    with."""
 
     def __init__(self, inputs: _PlanInputs, t_begin: float) -> None:
         self.inputs = inputs
@@ -756,8 +903,14 @@ class _PlanRun:
 
     def deadline(self, stage_budget: float | None) -> float | None:
         """The stage's deadline: its own budget from now, capped by the total."""
-        ds = [d for d in (self.total_deadline,
-                          None if stage_budget is None else time.perf_counter() + stage_budget) if d is not None]
+        ds = [
+            d
+            for d in (
+                self.total_deadline,
+                None if stage_budget is None else time.perf_counter() + stage_budget,
+            )
+            if d is not None
+        ]
         return min(ds) if ds else None
 
     def budget_text(self, stage_budget: float | None) -> str:
@@ -774,8 +927,9 @@ class _PlanRun:
         seconds = self.seconds
         seconds["total"] = time.perf_counter() - self.t_begin
         if status in (PlanStatus.BUDGET_EXHAUSTED, PlanStatus.INTERRUPTED):
-            plan_log.warning("plan: %s in stage %s after %.0f s: %s", status.value, stopped_in, seconds["total"],
-                             message)
+            plan_log.warning(
+                "plan: %s in stage %s after %.0f s: %s", status.value, stopped_in, seconds["total"], message
+            )
         else:
             plan_log.info("plan: %s, %d regions, cost %s, %.1f s", status.value, len(graph), _repr.fmt(cost),
                           seconds["total"])
@@ -790,11 +944,23 @@ class _PlanRun:
     def stopped(self, why: str, stage: str, graph, detail: str, **kw) -> _PlanStopped:
         """End the run as ``INTERRUPTED`` (``why == "interrupt"``) or ``BUDGET_EXHAUSTED`` in ``stage``."""
         if why == "interrupt":
-            return self.stop(PlanStatus.INTERRUPTED, graph, message=f"interrupted (Ctrl-C) in {stage}: {detail}",
-                             stopped_in=stage, **kw)
-        hint = "" if self.inputs.preset is not None else "; for a robot arm try preset='fast' (docs/tutorial.md)"
-        return self.stop(PlanStatus.BUDGET_EXHAUSTED, graph, message=f"{stage} budget exhausted: {detail}{hint}",
-                         stopped_in=stage, **kw)
+            return self.stop(
+                PlanStatus.INTERRUPTED,
+                graph,
+                message=f"interrupted (Ctrl-C) in {stage}: {detail}",
+                stopped_in=stage,
+                **kw,
+            )
+        hint = (
+            "" if self.inputs.preset is not None else "; for a robot arm try preset='fast' (docs/tutorial.md)"
+        )
+        return self.stop(
+            PlanStatus.BUDGET_EXHAUSTED,
+            graph,
+            message=f"{stage} budget exhausted: {detail}{hint}",
+            stopped_in=stage,
+            **kw,
+        )
 
 
 def _inflate_stage(run: _PlanRun):
@@ -803,13 +969,27 @@ def _inflate_stage(run: _PlanRun):
     bud = inp.budget
     t0 = time.perf_counter()
     d_inf = run.deadline(bud.inflate)
-    inflate_log.info("inflate: initial map (%s)", "given regions" if inp.regions is not None else
-                     f"{1 + len(inp.goals) + (0 if inp.seeds is None else len(np.atleast_2d(inp.seeds)))} seeds + "
-                     f"{inp.num_random_seeds} random, {run.budget_text(bud.inflate)}")
+    inflate_log.info(
+        "inflate: initial map (%s)",
+        "given regions"
+        if inp.regions is not None
+        else f"{1 + len(inp.goals) + (0 if inp.seeds is None else len(np.atleast_2d(inp.seeds)))} seeds + "
+        f"{inp.num_random_seeds} random, {run.budget_text(bud.inflate)}",
+    )
     try:
-        graph, why = _initial_map(inp.checker, inp.q_s, inp.goals, inp.regions, inp.seeds, inp.inflator,
-                                  inp.rngs[0], deadline=d_inf, catch_interrupt=inp.catch_interrupt,
-                                  budget_text=run.budget_text(bud.inflate), num_random_seeds=inp.num_random_seeds)
+        graph, why = _initial_map(
+            inp.checker,
+            inp.q_s,
+            inp.goals,
+            inp.regions,
+            inp.seeds,
+            inp.inflator,
+            inp.rngs[0],
+            deadline=d_inf,
+            catch_interrupt=inp.catch_interrupt,
+            budget_text=run.budget_text(bud.inflate),
+            num_random_seeds=inp.num_random_seeds,
+        )
     except KeyboardInterrupt:
         if not inp.catch_interrupt:
             raise
@@ -877,11 +1057,17 @@ def _trajopt_stage(run: _PlanRun, graph):
         run.seconds["trajopt"] = time.perf_counter() - t0
         raise run.stopped("interrupt", "trajopt", graph, "the map is connected; no trajectory yet") from None
     run.seconds["trajopt"] = time.perf_counter() - t0
-    trajopt_log.info("trajopt: %s, cost %s, %.1f s", tr.status.value, _repr.fmt(tr.cost), run.seconds["trajopt"])
+    trajopt_log.info(
+        "trajopt: %s, cost %s, %.1f s", tr.status.value, _repr.fmt(tr.cost), run.seconds["trajopt"]
+    )
     if tr.trajectory is None:
         if run.out_of_time(d_gcs):
-            raise run.stopped("budget", "trajopt", graph, f"{tr.status.value} {tr.message}".strip(), trajopt=tr)
-        raise run.stop(PlanStatus.TRAJOPT_FAILED, graph, trajopt=tr, message=f"GCS: {tr.status.value} {tr.message}")
+            raise run.stopped(
+                "budget", "trajopt", graph, f"{tr.status.value} {tr.message}".strip(), trajopt=tr
+            )
+        raise run.stop(
+            PlanStatus.TRAJOPT_FAILED, graph, trajopt=tr, message=f"GCS: {tr.status.value} {tr.message}"
+        )
     run.seconds["verify"] = tr.verification.seconds
     run.seconds["trajopt"] -= tr.verification.seconds
     return tr
@@ -903,11 +1089,24 @@ def _repair_stage(run: _PlanRun, graph, tr) -> PlanResult:
         if repair_options.max_seconds > left:
             repair_options = dataclasses.replace(repair_options, max_seconds=left)
     try:
-        rep = repair_trajectory(graph, inp.checker, tr.trajectory, start=inp.q_s, goals=inp.goals,
-                                inflator=inp.inflator, strategy=inp.strategy, bridging_options=inp.bridging_options,
-                                trajopt_options=inp.trajopt_options, solver=inp.solver,
-                                solver_options=inp.solver_options, executor=inp.executor, rng=inp.rngs[3],
-                                options=repair_options, trajopt=tr, verification=ver)
+        rep = repair_trajectory(
+            graph,
+            inp.checker,
+            tr.trajectory,
+            start=inp.q_s,
+            goals=inp.goals,
+            inflator=inp.inflator,
+            strategy=inp.strategy,
+            bridging_options=inp.bridging_options,
+            trajopt_options=inp.trajopt_options,
+            solver=inp.solver,
+            solver_options=inp.solver_options,
+            executor=inp.executor,
+            rng=inp.rngs[3],
+            options=repair_options,
+            trajopt=tr,
+            verification=ver,
+        )
     except KeyboardInterrupt:
         if not inp.catch_interrupt:
             raise
@@ -923,7 +1122,9 @@ def _repair_stage(run: _PlanRun, graph, tr) -> PlanResult:
         cost = _trajectory_cost(rep.trajectory, inp.trajopt_options)
     else:
         cost = float(final_tr.cost)
-    return run.done(status, rep.graph, rep.trajectory, cost, final_tr, rep.verification, ver, rep, rep.message)
+    return run.done(
+        status, rep.graph, rep.trajectory, cost, final_tr, rep.verification, ver, rep, rep.message
+    )
 
 
 def _plan(scene, **arguments) -> PlanResult:
@@ -945,8 +1146,16 @@ def _plan(scene, **arguments) -> PlanResult:
             return run.done(PlanStatus.SUCCESS, graph, tr.trajectory, float(tr.cost), tr, tr.verification,
                             tr.verification)
         if inp.repair_options is None:
-            return run.done(PlanStatus.IN_COLLISION, graph, tr.trajectory, float(tr.cost), tr, tr.verification,
-                            tr.verification, message=f"repair off; {tr.verification.summary()}")
+            return run.done(
+                PlanStatus.IN_COLLISION,
+                graph,
+                tr.trajectory,
+                float(tr.cost),
+                tr,
+                tr.verification,
+                tr.verification,
+                message=f"repair off; {tr.verification.summary()}",
+            )
         return _repair_stage(run, graph, tr)  # 4. repair
     except _PlanStopped as stop:
         return stop.result
@@ -954,4 +1163,6 @@ def _plan(scene, **arguments) -> PlanResult:
 
 def _trajectory_cost(traj, options) -> float:
     """``a L + b T`` (Eq. 11 with the options' weights; ``L`` the control-polygon length, as GCS's cost)."""
-    return float(options.path_length_weight * traj.control_polygon_length() + options.time_weight * traj.duration)
+    return float(
+        options.path_length_weight * traj.control_polygon_length() + options.time_weight * traj.duration
+    )

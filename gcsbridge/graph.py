@@ -77,7 +77,8 @@ class CandidatePair:
         return self.q_b
 
     def __repr__(self) -> str:
-        return f"CandidatePair(i={self.i}, j={self.j}, distance={self.distance:.6g}, dim={np.shape(self.q_a)[0]})"
+        return (f"CandidatePair(i={self.i}, j={self.j}, distance={self.distance:.6g}, "
+                f"dim={np.shape(self.q_a)[0]})")
 
 
 def _warn_renamed(old: str, new: str) -> None:
@@ -92,7 +93,9 @@ def _pair_key(pair) -> tuple[int, int]:
         try:
             a, b = pair
         except (TypeError, ValueError) as exc:
-            raise InvalidInputError(f"failed_pairs: expected (i, j) pairs of region ids, got {pair!r}") from exc
+            raise InvalidInputError(
+                f"failed_pairs: expected (i, j) pairs of region ids, got {pair!r}"
+            ) from exc
     a, b = int(a), int(b)
     return (a, b) if a <= b else (b, a)
 
@@ -266,7 +269,8 @@ class RegionGraph:
             self._component_index = {v: k for k, c in enumerate(comps) for v in c}
 
     def components(self) -> list[frozenset[int]]:
-        """Connected components ``V = {v_1, ..., v_nc}`` (Eq. 3; Algorithm 1 line 4), sorted by smallest id."""
+        """Connected components ``V = {v_1, ..., v_nc}`` (Eq. 3; Algorithm 1 line 4), sorted by smallest
+        id."""
         self._ensure_components()
         return list(self._components)  # type: ignore[arg-type]
 
@@ -333,12 +337,15 @@ class RegionGraph:
             if not isinstance(R, HPolyhedron) and isinstance(getattr(R, "region", None), HPolyhedron):
                 R = R.region
             if not isinstance(R, HPolyhedron):
-                raise InvalidInputError(f"RegionGraph: region {k} is a {type(R).__name__}, not an HPolyhedron")
+                raise InvalidInputError(
+                    f"RegionGraph: region {k} is a {type(R).__name__}, not an HPolyhedron"
+                )
             if dim is None:
                 dim = R.ambient_dimension
             elif R.ambient_dimension != dim:
                 raise InvalidInputError(
-                    f"RegionGraph: region {k} has dimension {R.ambient_dimension}, the graph has dimension {dim}"
+                    f"RegionGraph: region {k} has dimension {R.ambient_dimension}, the graph has dimension "
+                    f"{dim}"
                 )
             out_r.append(R)
             out_s.append(None if s is None else as_config(s, dim=dim, name=f"seeds[{k}]").copy())
@@ -385,7 +392,9 @@ class RegionGraph:
         new_HI = np.array([bx[1] for bx in boxes])
         pairs: list[tuple[int, int]] = []
         if len(old_ids):
-            M = box_overlap_matrix(old_LO, old_HI, new_LO, new_HI, 2.0 * self.tol)  # as intersects(): gaps <= 2 tol
+            M = box_overlap_matrix(
+                old_LO, old_HI, new_LO, new_HI, 2.0 * self.tol
+            )  # as intersects(): gaps <= 2 tol
             I, J = np.nonzero(M)
             pairs += [(int(old_ids[a]), new_ids[c]) for a, c in zip(I.tolist(), J.tolist())]
         if len(new_ids) > 1:
@@ -502,7 +511,9 @@ class RegionGraph:
         -------
         list of CandidatePair
         """
-        max_pairs = check_scalar(max_pairs, "rank_cross_component_pairs: max_pairs", int, min_val=0, optional=True)
+        max_pairs = check_scalar(
+            max_pairs, "rank_cross_component_pairs: max_pairs", int, min_val=0, optional=True
+        )
         failed = {_pair_key(p) for p in failed_pairs}
         ids, LO, HI = self._stack()
         if len(ids) < 2 or max_pairs == 0:

@@ -56,7 +56,9 @@ __all__ = [
 
 def _check_pair(P, Q, what: str) -> None:
     if not isinstance(P, HPolyhedron) or not isinstance(Q, HPolyhedron):
-        raise InvalidInputError(f"{what}: expected two HPolyhedron, got {type(P).__name__} and {type(Q).__name__}")
+        raise InvalidInputError(
+            f"{what}: expected two HPolyhedron, got {type(P).__name__} and {type(Q).__name__}"
+        )
     if P.ambient_dimension != Q.ambient_dimension:
         raise InvalidInputError(
             f"{what}: dimensions differ ({P.ambient_dimension} vs {Q.ambient_dimension})"
@@ -288,7 +290,8 @@ def closest_points_qp(
 
 
 def _which_empty(P: HPolyhedron, Q: HPolyhedron) -> str:
-    """``"P (the first set)"``, ``"Q (the second set)"`` or ``"P and Q"``: which of two sets is empty (an LP each)."""
+    """``"P (the first set)"``, ``"Q (the second set)"`` or ``"P and Q"``: which of two sets is empty (an LP
+    each)."""
     empty = []
     for name, R in (("P (the first set)", P), ("Q (the second set)", Q)):
         sol = solve_lp(np.zeros(R.ambient_dimension), R.A, R.b, solver="highs", what="emptiness check")
@@ -335,7 +338,8 @@ def _pad(m: int) -> int:
 
 
 def _padded(R: HPolyhedron, x0: np.ndarray, s: float, m: int):
-    """Unit rows of ``R`` in the frame ``y = (x - x0) / s``: ``â_i^T y <= (b̂_i - â_i^T x0) / s``, padded to ``m``."""
+    """Unit rows of ``R`` in the frame ``y = (x - x0) / s``: ``â_i^T y <= (b̂_i - â_i^T x0) / s``, padded to
+    ``m``."""
     An, bn = R.unit_rows()
     A = np.zeros((m, R.ambient_dimension))
     b = np.ones(m)
@@ -409,7 +413,8 @@ def witness_points(
     Examples
     --------
     >>> from gcsbridge.sets import HPolyhedron
-    >>> w = witness_points(HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0]), HPolyhedron.from_box([3.0, 0.0], [4.0, 1.0]))
+    >>> box_a = HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0])
+    >>> w = witness_points(box_a, HPolyhedron.from_box([3.0, 0.0], [4.0, 1.0]))
     >>> round(w.distance, 6)
     2.0
     """
@@ -445,7 +450,9 @@ def box_distance(lo_a, hi_a, lo_b, hi_b) -> np.ndarray:
     A lower bound on the distance between any sets inside the boxes, used to prune witness QPs
     (:meth:`gcsbridge.graph.RegionGraph.rank_cross_component_pairs`).
     """
-    gap = np.maximum(0.0, np.maximum(np.asarray(lo_b) - np.asarray(hi_a), np.asarray(lo_a) - np.asarray(hi_b)))
+    gap = np.maximum(
+        0.0, np.maximum(np.asarray(lo_b) - np.asarray(hi_a), np.asarray(lo_a) - np.asarray(hi_b))
+    )
     return np.linalg.norm(gap, axis=-1)
 
 
@@ -508,10 +515,16 @@ def prefilter_pairs(regions: Sequence[HPolyhedron], I, J, tol: float = 1e-7) -> 
         # (einsum, not BLAS: these products are small, and threaded BLAS is slow for them on a loaded machine)
         g_ij = (np.einsum("mn,jn->mj", Ap[i], LO[Js]) + np.einsum("mn,jn->mj", An_[i], HI[Js])
                 - b[i][:, None]).max(axis=0)
-        g_ji = (np.einsum("jmn,n->jm", Ap[Js], LO[i]) + np.einsum("jmn,n->jm", An_[Js], HI[i]) - b[Js]).max(axis=1)
+        g_ji = (np.einsum("jmn,n->jm", Ap[Js], LO[i]) + np.einsum("jmn,n->jm", An_[Js], HI[i]) - b[Js]).max(
+            axis=1
+        )
         reject = (g_ij > 2 * tol) | (g_ji > 2 * tol)
         # accept: a point of i inside every j (up to tol), or a point of some j inside i
-        V = (np.einsum("kn,rn->kr", X[i], A[Js].reshape(nj * m, n)) - b[Js].reshape(-1)).reshape(k, nj, m).max(axis=2)
+        V = (
+            (np.einsum("kn,rn->kr", X[i], A[Js].reshape(nj * m, n)) - b[Js].reshape(-1))
+            .reshape(k, nj, m)
+            .max(axis=2)
+        )
         acc_ij = np.maximum(V, self_viol[i][:, None]).min(axis=0) <= tol
         W = (np.einsum("pn,mn->pm", X[Js].reshape(nj * k, n), A[i]) - b[i]).max(axis=1).reshape(nj, k)
         acc_ji = np.maximum(W, self_viol[Js]).min(axis=1) <= tol
@@ -670,5 +683,7 @@ def pairwise_intersections(
 
     As Drake's ``ComputePairwiseIntersections``, but the edge list is undirected (``i < j``).
     """
-    edges, _ = pairwise_intersections_with_stats(regions, tol=tol, solver=solver, solver_options=solver_options)
+    edges, _ = pairwise_intersections_with_stats(
+        regions, tol=tol, solver=solver, solver_options=solver_options
+    )
     return edges

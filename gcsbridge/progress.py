@@ -22,10 +22,12 @@ The module loggers (``gcsbridge.iris.zo``, ``gcsbridge.gcs.trajopt``, ...) remai
 Live display
 ------------
 :class:`Progress` is a small stderr renderer (no dependency): on a terminal one line redrawn in place, ``desc
-[#####-----] k/n  elapsed  eta note``, refreshed by a ticker thread so the elapsed time moves during long steps; on a file or pipe (CI logs, ``2> log``) a plain line every 10 % and every ``interval`` seconds. Its note is the latest INFO message of a ``gcsbridge.*`` logger (:class:`ProgressLogHandler`), which is the heartbeat inside long
-steps. We did not add tqdm or rich: the renderer is 100 lines, the heartbeat has to come from the stages' log
-records anyway (tqdm would need its logging redirect, rich its own console), and non-terminal output should be
-plain lines, not carriage-return redraws written to a log file.
+[#####-----] k/n elapsed eta note``, refreshed by a ticker thread so the elapsed time moves during long steps;
+on a file or pipe (CI logs, ``2> log``) a plain line every 10 % and every ``interval`` seconds. Its note is
+the latest INFO message of a ``gcsbridge.*`` logger (:class:`ProgressLogHandler`), which is the heartbeat
+inside long steps. We did not add tqdm or rich: the renderer is 100 lines, the heartbeat has to come from the
+stages' log records anyway (tqdm would need its logging redirect, rich its own console), and non-terminal
+output should be plain lines, not carriage-return redraws written to a log file.
 """
 
 from __future__ import annotations
@@ -38,7 +40,15 @@ import time
 from collections.abc import Iterator
 from typing import TextIO
 
-__all__ = ["Progress", "ProgressLogHandler", "show_progress", "heartbeat", "STAGE_LOGGERS", "stage_logger", "hms"]
+__all__ = [
+    "Progress",
+    "ProgressLogHandler",
+    "show_progress",
+    "heartbeat",
+    "STAGE_LOGGERS",
+    "stage_logger",
+    "hms",
+]
 
 _ACTIVE: list = []  # the displays shown by show_progress, innermost last
 
@@ -62,7 +72,9 @@ def stage_logger(stage: str) -> logging.Logger:
     """The logger of a pipeline stage: ``"plan"``, ``"inflate"``, ``"bridge"`` or ``"trajopt"``."""
     name = f"gcsbridge.{stage}"
     if name not in STAGE_LOGGERS:
-        raise ValueError(f"stage_logger: unknown stage {stage!r}; expected one of {[s[10:] for s in STAGE_LOGGERS]}")
+        raise ValueError(
+            f"stage_logger: unknown stage {stage!r}; expected one of {[s[10:] for s in STAGE_LOGGERS]}"
+        )
     return logging.getLogger(name)
 
 
@@ -96,8 +108,17 @@ class Progress:
         long steps (``None``: redraw only on updates).
     """
 
-    def __init__(self, total: int | None, desc: str = "", *, stream: TextIO | None = None, enabled: bool = True,
-                 width: int = 24, interval: float = 30.0, tick: float | None = 1.0) -> None:
+    def __init__(
+        self,
+        total: int | None,
+        desc: str = "",
+        *,
+        stream: TextIO | None = None,
+        enabled: bool = True,
+        width: int = 24,
+        interval: float = 30.0,
+        tick: float | None = 1.0,
+    ) -> None:
         self.total = None if total is None else max(int(total), 0)
         self.desc = desc
         self.stream = sys.stderr if stream is None else stream
@@ -129,7 +150,9 @@ class Progress:
                 return f"{self.desc} {hms(el)}{note}"
         frac = 1.0 if self.total == 0 else self.n / self.total
         fill = int(round(min(frac, 1.0) * self.width))
-        eta = "" if self.n == 0 or self.n >= self.total else f" eta {hms(el / self.n * (self.total - self.n))}"
+        eta = (
+            "" if self.n == 0 or self.n >= self.total else f" eta {hms(el / self.n * (self.total - self.n))}"
+        )
         bar = "#" * fill + "-" * (self.width - fill)
         return f"{self.desc} [{bar}] {self.n}/{self.total} {hms(el)}{eta}{note}"
 
@@ -143,7 +166,8 @@ class Progress:
             self._draw()
 
     def heartbeat(self, note: str) -> None:
-        """Replace the note without advancing (drawn at most every 0.2 s on a terminal, every ``interval`` s else)."""
+        """Replace the note without advancing (drawn at most every 0.2 s on a terminal, every ``interval`` s
+        else)."""
         with self._lock:
             self.note = note
             self._draw()
@@ -178,7 +202,8 @@ class Progress:
             self._last, self._last_frac, self._dirty = now, frac, False
 
     def clear_line(self) -> None:
-        """Terminal: erase the bar's line, so that other output can be written there (redrawn at the next tick)."""
+        """Terminal: erase the bar's line, so that other output can be written there (redrawn at the next
+        tick)."""
         with self._lock:
             if self.enabled and self._tty and not self._closed:
                 self.stream.write("\r\x1b[K")
@@ -186,7 +211,8 @@ class Progress:
                 self._last = -1e9
 
     def close(self) -> None:
-        """Stop the ticker; end the line (terminal), or write the last state if it is not written yet (others)."""
+        """Stop the ticker; end the line (terminal), or write the last state if it is not written yet
+        (others)."""
         with self._lock:
             if self._closed:
                 return

@@ -95,13 +95,17 @@ def _format_key(name: str) -> str:
 
 def _check_regions(regions: Mapping[str, HPolyhedron]) -> list[tuple[str, HPolyhedron]]:
     if not isinstance(regions, Mapping):
-        raise InvalidInputError(f"save_regions_yaml: regions must be a mapping name -> HPolyhedron, got {type(regions)!r}")
+        raise InvalidInputError(
+            f"save_regions_yaml: regions must be a mapping name -> HPolyhedron, got {type(regions)!r}"
+        )
     items = []
     for name, R in regions.items():
         if not isinstance(name, str):
             raise InvalidInputError(f"save_regions_yaml: region names must be strings, got {name!r}")
         if not isinstance(R, HPolyhedron):
-            raise InvalidInputError(f"save_regions_yaml: region {name!r} is a {type(R).__name__}, not an HPolyhedron")
+            raise InvalidInputError(
+                f"save_regions_yaml: region {name!r} is a {type(R).__name__}, not an HPolyhedron"
+            )
         if R.num_faces == 0:
             raise InvalidInputError(
                 f"save_regions_yaml: region {name!r} has no rows; Drake cannot load a 0-row HPolyhedron"
@@ -163,7 +167,9 @@ def _loader():
             raise yaml.constructor.ConstructorError(None, None, "expected a mapping", node.start_mark)
         out = {}
         for key_node, value_node in node.value:
-            key = key_node.value if isinstance(key_node, yaml.ScalarNode) else loader.construct_object(key_node)
+            key = (
+                key_node.value if isinstance(key_node, yaml.ScalarNode) else loader.construct_object(key_node)
+            )
             out[key] = loader.construct_object(value_node, deep=True)
         return out
 
@@ -191,7 +197,9 @@ def _number(v: Any, where: str) -> float:
 def _parse_region(name: str, data: Any, where: str) -> HPolyhedron:
     w = f"{where}: region {name!r}"
     if not isinstance(data, Mapping):
-        raise FileFormatError(f"{w}: expected a mapping with ambient_dimension, A and b, got {type(data).__name__}")
+        raise FileFormatError(
+            f"{w}: expected a mapping with ambient_dimension, A and b, got {type(data).__name__}"
+        )
     for key in ("ambient_dimension", "A", "b"):
         if key not in data:
             raise FileFormatError(f"{w}: missing entry {key!r}")
@@ -215,7 +223,9 @@ def _parse_region(name: str, data: Any, where: str) -> HPolyhedron:
             raise FileFormatError(f"{w}: row {k} of A has {len(row)} entries, ambient_dimension is {dim}")
     if len(b) != len(A):
         raise FileFormatError(f"{w}: b has {len(b)} entries but A has {len(A)} rows")
-    A_arr = np.array([[_number(v, f"{w}: A[{k}][{c}]") for c, v in enumerate(row)] for k, row in enumerate(A)])
+    A_arr = np.array(
+        [[_number(v, f"{w}: A[{k}][{c}]") for c, v in enumerate(row)] for k, row in enumerate(A)]
+    )
     b_arr = np.array([_number(v, f"{w}: b[{k}]") for k, v in enumerate(b)])
     return HPolyhedron(A_arr, b_arr)
 
@@ -260,8 +270,10 @@ def load_regions_yaml(path, child_name: str | None = None, *, allow_empty: bool 
     if text and not text.endswith("\n"):
         last = text.rsplit("\n", 1)[-1]
         if last[:1].isspace() or last.lstrip().startswith("-"):  # inside a block-style region: cut mid-line
-            raise FileFormatError(f"{where}: the file ends inside a region without its final newline; it looks "
-                                  f"truncated (last line {last.strip()[:40]!r}). Add the newline if it is complete")
+            raise FileFormatError(
+                f"{where}: the file ends inside a region without its final newline; it looks "
+                f"truncated (last line {last.strip()[:40]!r}). Add the newline if it is complete"
+            )
     try:
         data = yaml.load(text, Loader=_loader())  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
@@ -274,12 +286,16 @@ def load_regions_yaml(path, child_name: str | None = None, *, allow_empty: bool 
     if data is None:
         data = {}
     if not isinstance(data, Mapping):
-        raise FileFormatError(f"{where}: expected a mapping of region names to regions, got {type(data).__name__}")
+        raise FileFormatError(
+            f"{where}: expected a mapping of region names to regions, got {type(data).__name__}"
+        )
     if not data and not allow_empty:
         what = "is empty" if not text.strip() else "holds no regions"
         raise FileFormatError(f"{where}: the file {what}; pass allow_empty=True to accept an empty map")
     out = {str(name): _parse_region(str(name), value, where) for name, value in data.items()}
     if expected_count is not None and len(out) != expected_count:
-        raise FileFormatError(f"{where}: {len(out)} regions, expected {expected_count} (expected_count); the file "
-                              "may be truncated")
+        raise FileFormatError(
+            f"{where}: {len(out)} regions, expected {expected_count} (expected_count); the file "
+            "may be truncated"
+        )
     return out

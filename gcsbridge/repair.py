@@ -20,9 +20,9 @@ verified either way (see ``docs/algorithms/repair.md``):
    found so far as ``avoid_points``, see :class:`AvoidingInflator`) -> re-solve GCS (:func:`_resolve_stage`)
    -> re-verify, within :class:`RepairOptions`' budget (rounds and seconds), then the fallback
    (:func:`_fallback_stage`);
-4. :func:`fallback_stretches` — the guaranteed end: every still-colliding stretch is replaced by an RRT-Connect
-   path between the free configurations around it (shortcut, every edge checked at the verification step), and
-   the whole trajectory is verified again.
+4. :func:`fallback_stretches` — the guaranteed end: every still-colliding stretch is replaced by an
+   RRT-Connect path between the free configurations around it (shortcut, every edge checked at the
+   verification step), and the whole trajectory is verified again.
 
 Nothing here modifies the caller's regions or graph: :class:`~gcsbridge.graph.RegionGraph` is copied first.
 """
@@ -114,7 +114,9 @@ class CutPlane:
 def _bisect(origin: np.ndarray, target: np.ndarray, checker: CollisionChecker, steps: int) -> np.ndarray:
     """In-collision point within ``||target - origin|| / 2^steps`` of the collision boundary on the segment
     ``origin (free) -> target (in collision)``."""
-    return bisect_toward_center(origin, target[None, :], lambda Q: np.asarray(checker.are_free(Q), bool), steps)[0]
+    return bisect_toward_center(
+        origin, target[None, :], lambda Q: np.asarray(checker.are_free(Q), bool), steps
+    )[0]
 
 
 def _plane_for(p: np.ndarray, q: np.ndarray, origin: np.ndarray, center: np.ndarray, metric: np.ndarray,
@@ -235,8 +237,11 @@ def cut_regions(
         new_ids = graph.add_regions([Rn for _, Rn, _, _ in replaced], [s for _, _, s, _ in replaced])
         for (i, _, _, made), nid in zip(replaced, new_ids):
             for (a, b), q, p, name in made:
-                planes.append(CutPlane(i, int(nid), np.asarray(a), float(b), np.asarray(q), np.asarray(p), name,
-                                       round_index))
+                planes.append(
+                    CutPlane(
+                        i, int(nid), np.asarray(a), float(b), np.asarray(q), np.asarray(p), name, round_index
+                    )
+                )
     return planes, uncut
 
 
@@ -269,7 +274,11 @@ class AvoidingInflator:
         if self.passes_avoid_points and len(self.avoid_points):
             kw["avoid_points"] = self.avoid_points
         res = as_inflation_result(self.inflator.inflate(seed, domain, **kw), seed, self.name)
-        inside = np.atleast_1d(res.region.contains(self.avoid_points)) if len(self.avoid_points) else np.zeros(0, bool)
+        inside = (
+            np.atleast_1d(res.region.contains(self.avoid_points))
+            if len(self.avoid_points)
+            else np.zeros(0, bool)
+        )
         if not np.any(inside):
             return res
         graph = RegionGraph([res.region], [res.seed])
@@ -325,7 +334,8 @@ class FallbackPatch:
 
 
 def _split_at_waypoints(stretches, times, waypoint_times) -> list[tuple[int, int]]:
-    """Split stretches ``(a, b)`` at verification points whose time is a waypoint time (goals must be visited)."""
+    """Split stretches ``(a, b)`` at verification points whose time is a waypoint time (goals must be
+    visited)."""
     out = []
     wt = np.asarray(sorted(waypoint_times), dtype=float)
     for a, b in stretches:
@@ -591,8 +601,12 @@ class RepairResult:
     @property
     def ok(self) -> bool:
         """Deprecated alias of :attr:`success` (goes away in gcsbridge 0.3)."""
-        warnings.warn("RepairResult.ok is deprecated, use .success (the name every result uses; .ok goes away in "
-                      "gcsbridge 0.3)", DeprecationWarning, stacklevel=2)
+        warnings.warn(
+            "RepairResult.ok is deprecated, use .success (the name every result uses; .ok goes away in "
+            "gcsbridge 0.3)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
         return self.success
 
     @property
@@ -600,18 +614,23 @@ class RepairResult:
         return len(self.rounds)
 
     def __repr__(self) -> str:
-        return (f"RepairResult(status={self.status.name}, rounds={len(self.rounds)}, planes={len(self.planes)}, "
-                f"patches={len(self.patches)}, bridging={len(self.bridging)}, verified={bool(self.verification.success)}, "
-                f"{_repr.seconds(self.seconds)})")
+        return (
+            f"RepairResult(status={self.status.name}, rounds={len(self.rounds)}, planes={len(self.planes)}, "
+            f"patches={len(self.patches)}, bridging={len(self.bridging)}, "
+            f"verified={bool(self.verification.success)}, "
+            f"{_repr.seconds(self.seconds)})"
+        )
 
     def summary(self) -> str:
         """A few lines: status and message, rounds, cuts, fallback patches, the final check."""
-        lines = [f"repair: {self.status.name}" + (f": {self.message}" if self.message else ""),
-                 f"  rounds: {len(self.rounds)}; planes cut: {len(self.planes)}; re-bridging runs: "
-                 f"{len(self.bridging)}; fallback patches: {len(self.patches)}",
-                 f"  final check: {self.verification.summary()}",
-                 f"  time: {_repr.seconds(self.seconds)} (rounds {_repr.seconds(self.seconds_rounds)}, fallback "
-                 f"{_repr.seconds(self.seconds_fallback)})"]
+        lines = [
+            f"repair: {self.status.name}" + (f": {self.message}" if self.message else ""),
+            f"  rounds: {len(self.rounds)}; planes cut: {len(self.planes)}; re-bridging runs: "
+            f"{len(self.bridging)}; fallback patches: {len(self.patches)}",
+            f"  final check: {self.verification.summary()}",
+            f"  time: {_repr.seconds(self.seconds)} (rounds {_repr.seconds(self.seconds_rounds)}, fallback "
+            f"{_repr.seconds(self.seconds_fallback)})",
+        ]
         return "\n".join(lines)
 
 
@@ -625,7 +644,9 @@ def _disconnected_legs(graph: Any, points: Sequence[np.ndarray]) -> list[int]:
     return out
 
 
-def _undo_disconnecting_cuts(graph: Any, planes: list[CutPlane], snapshot: Mapping[int, tuple], points) -> tuple:
+def _undo_disconnecting_cuts(
+    graph: Any, planes: list[CutPlane], snapshot: Mapping[int, tuple], points
+) -> tuple:
     """Restore cut regions (the most recently cut first) until every leg of ``points`` is connected again.
 
     Returns the planes that stay and the number of regions restored. ``graph`` is modified in place (a copy).
@@ -653,7 +674,8 @@ def _waypoint_times(trajopt: Any) -> list[float]:
 
 @dataclasses.dataclass
 class _RepairRun:
-    """The inputs of one :func:`repair_trajectory` call and what its stages have found so far (bookkeeping)."""
+    """The inputs of one :func:`repair_trajectory` call and what its stages have found so far
+    (bookkeeping)."""
 
     graph: Any  # the copy being repaired (replaced by re-bridging)
     checker: CollisionChecker
@@ -687,7 +709,8 @@ class _RepairRun:
 
 
 def _repair_inputs(graph, checker, start, goals, options, trajopt_options, velocity_limits):
-    """Check the inputs of :func:`repair_trajectory`: ``(graph copy, points, options, step, velocity_limits)``."""
+    """Check the inputs of :func:`repair_trajectory`:
+    ``(graph copy, points, options, step, velocity_limits)``."""
     require_edges_free(checker, "repair_trajectory")
     options = RepairOptions() if options is None else check_instance(options, "repair_trajectory: options",
                                                                      RepairOptions)
@@ -702,7 +725,9 @@ def _repair_inputs(graph, checker, start, goals, options, trajopt_options, veloc
     if not free[0]:
         raise InvalidInputError(f"repair_trajectory: start {q_s.tolist()} is in collision")
     if not np.all(free[1:]):
-        raise InvalidInputError(f"repair_trajectory: goal {int(np.flatnonzero(~free[1:])[0])} is in collision")
+        raise InvalidInputError(
+            f"repair_trajectory: goal {int(np.flatnonzero(~free[1:])[0])} is in collision"
+        )
     step = verification_step(checker, options.step)
     if velocity_limits is None and trajopt_options is not None and trajopt_options.velocity_upper is not None:
         lo, hi = trajopt_options.velocity_bounds(dim)
@@ -775,7 +800,8 @@ def _resolve_stage(run: _RepairRun, rng: np.random.Generator):
 
 
 def _repair_round(run: _RepairRun, k: int, rng: np.random.Generator) -> str:
-    """Round ``k``: cut -> (re-bridge) -> re-solve -> re-verify. Returns why the rounds must stop, or ``""``."""
+    """Round ``k``: cut -> (re-bridge) -> re-solve -> re-verify. Returns why the rounds must stop, or
+    ``""``."""
     t_round = time.perf_counter()
     n_before = run.verification.num_colliding
 
@@ -787,9 +813,11 @@ def _repair_round(run: _RepairRun, k: int, rng: np.random.Generator) -> str:
     g_bridge, g_gcs = rng.spawn(2)
     if not new_planes:
         record(0, len(uncut), False, "not_run", n_before, n_undone)
-        return (f"round {k}: no cut kept ({len(uncut)} colliding configurations lie in no region or cannot be "
-                f"separated from the start, goals or seeds; {n_undone} cut regions undone because they "
-                "disconnected start and goal)")
+        return (
+            f"round {k}: no cut kept ({len(uncut)} colliding configurations lie in no region or cannot be "
+            f"separated from the start, goals or seeds; {n_undone} cut regions undone because they "
+            "disconnected start and goal)"
+        )
     rebridged, failed = _rebridge_stage(run, g_bridge)
     if failed:
         record(len(new_planes), len(uncut), rebridged, "not_run", n_before, n_undone)
@@ -900,8 +928,21 @@ def repair_trajectory(
     graph_copy, points, options, step, velocity_limits = _repair_inputs(graph, checker, start, goals, options,
                                                                trajopt_options, velocity_limits)
     g_rounds, g_fallback = as_rng(rng).spawn(2)
-    run = _RepairRun(graph_copy, checker, points, options, step, t_begin + options.max_seconds, inflator, strategy,
-                     bridging_options, executor, trajopt_options, solver, solver_options)
+    run = _RepairRun(
+        graph_copy,
+        checker,
+        points,
+        options,
+        step,
+        t_begin + options.max_seconds,
+        inflator,
+        strategy,
+        bridging_options,
+        executor,
+        trajopt_options,
+        solver,
+        solver_options,
+    )
 
     def result(status, trajectory, ver, message, patches=(), seconds_rounds=0.0, seconds_fallback=0.0):
         return RepairResult(status, trajectory, ver, ver0, run.graph, run.trajopt, tuple(run.rounds),
@@ -943,11 +984,21 @@ def repair_trajectory(
         patched, ver_b, patches = _fallback_stage(run, velocity_limits, g_fallback)
     seconds_fb = clock.seconds("fallback")
     if ver_b.success:
-        return result(RepairStatus.FALLBACK, patched, ver_b, message + f"; {len(patches)} stretch(es) replaced "
-                      "by RRT-Connect paths", patches, t_rounds, seconds_fb)
+        return result(
+            RepairStatus.FALLBACK,
+            patched,
+            ver_b,
+            message + f"; {len(patches)} stretch(es) replaced by RRT-Connect paths",
+            patches,
+            t_rounds,
+            seconds_fb,
+        )
     bad = [p for p in patches if p.path is None]
-    why = f"RRT-Connect failed on {len(bad)} stretch(es) ({', '.join(sorted({p.status for p in bad}))})" if bad \
+    why = (
+        f"RRT-Connect failed on {len(bad)} stretch(es) ({', '.join(sorted({p.status for p in bad}))})"
+        if bad
         else "the patched trajectory still collides"
+    )
     traj_b = run.best[0]
     return result(RepairStatus.FAILED, traj_b, run.verify(traj_b, with_regions=False),
                   f"{message}; fallback: {why}", patches, t_rounds, seconds_fb)

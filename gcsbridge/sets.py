@@ -2,10 +2,11 @@
 
 Conventions follow Drake where the concept is the same, so that regions can be exchanged with Drake users:
 
-* ``HPolyhedron(A, b)`` is the set ``{q : A q <= b}``; rows are kept in the order given (IRIS puts the domain rows
-  first and appends separating planes in the order they were found).
-* ``Hyperellipsoid(A, center)`` is ``{x : ||A (x - center)||_2 <= 1}`` (Drake's convention); the maximum-volume
-  inscribed ellipsoid of a polytope is ``{C u + d : ||u|| <= 1}``, i.e. ``A = C^{-1}``, ``center = d``.
+* ``HPolyhedron(A, b)`` is the set ``{q : A q <= b}``; rows are kept in the order given (IRIS puts the domain
+  rows first and appends separating planes in the order they were found).
+* ``Hyperellipsoid(A, center)`` is ``{x : ||A (x - center)||_2 <= 1}`` (Drake's convention); the
+  maximum-volume inscribed ellipsoid of a polytope is ``{C u + d : ||u|| <= 1}``, i.e. ``A = C^{-1}``,
+  ``center = d``.
 
 Both types are immutable: their arrays are read-only copies, and every operation returns a new object. Results
 of linear programs that depend only on the set (Chebyshev centre, bounding box) are cached on the instance.
@@ -29,7 +30,8 @@ __all__ = ["HPolyhedron", "Hyperellipsoid", "VolumeEstimate", "unit_ball_log_vol
 
 
 def unit_ball_log_volume(dim: int) -> float:
-    """Natural log of the volume of the unit Euclidean ball in ``dim`` dimensions: pi^(n/2) / Gamma(n/2 + 1)."""
+    """Natural log of the volume of the unit Euclidean ball in ``dim`` dimensions: pi^(n/2) / Gamma(n/2 +
+    1)."""
     return 0.5 * dim * math.log(math.pi) - float(gammaln(0.5 * dim + 1.0))
 
 
@@ -72,7 +74,9 @@ class HPolyhedron:
         if A.ndim != 2:
             raise InvalidInputError(f"HPolyhedron: A must be a 2-D array (m, n), got shape {A.shape}")
         if A.shape[1] < 1:
-            raise InvalidInputError(f"HPolyhedron: A must have at least one column (the dimension), got {A.shape}")
+            raise InvalidInputError(
+                f"HPolyhedron: A must have at least one column (the dimension), got {A.shape}"
+            )
         if b.ndim != 1:
             raise InvalidInputError(f"HPolyhedron: b must be a 1-D array (m,), got shape {b.shape}")
         if b.shape[0] != A.shape[0]:
@@ -90,7 +94,8 @@ class HPolyhedron:
     # ------------------------------------------------------------------ constructors
     @classmethod
     def from_box(cls, lower, upper) -> "HPolyhedron":
-        """The axis-aligned box ``lower <= q <= upper`` as ``A = [I; -I]``, ``b = [upper; -lower]`` (Drake's MakeBox)."""
+        """The axis-aligned box ``lower <= q <= upper`` as ``A = [I; -I]``, ``b = [upper; -lower]`` (Drake's
+        MakeBox)."""
         lower = as_config(lower, name="lower")
         upper = as_config(upper, dim=lower.shape[0], name="upper")
         if np.any(lower > upper):
@@ -122,7 +127,9 @@ class HPolyhedron:
         try:
             hull = ConvexHull(V)
         except QhullError as exc:
-            raise InvalidInputError(f"from_vertices: the points do not span a full-dimensional hull ({exc})") from exc
+            raise InvalidInputError(
+                f"from_vertices: the points do not span a full-dimensional hull ({exc})"
+            ) from exc
         eq = hull.equations  # rows [normal, offset] with normal . x + offset <= 0 inside
         return cls(eq[:, :-1], -eq[:, -1])
 
@@ -245,7 +252,9 @@ class HPolyhedron:
             return c.copy(), r
         m = self.num_faces
         if m == 0:
-            raise UnboundedSetError("chebyshev_center: a polyhedron without rows is the whole space (unbounded)")
+            raise UnboundedSetError(
+                "chebyshev_center: a polyhedron without rows is the whole space (unbounded)"
+            )
         An, bn = self.unit_rows()
         sol = solve_margin_lp(An, bn, np.linalg.norm(An, axis=1),  # w_i = 1, or 0 for an all-zero row
                               r_lower=0.0, refine_below=1e-2, solver=solver, solver_options=solver_options,
@@ -253,7 +262,9 @@ class HPolyhedron:
         if sol.status == "infeasible":
             raise EmptySetError("chebyshev_center: the polyhedron is empty (infeasible LP)")
         if sol.status == "unbounded":
-            raise UnboundedSetError("chebyshev_center: the polyhedron contains arbitrarily large balls (unbounded)")
+            raise UnboundedSetError(
+                "chebyshev_center: the polyhedron contains arbitrarily large balls (unbounded)"
+            )
         center = np.asarray(sol.x, dtype=float)
         radius = max(sol.r, 0.0)
         if solver_options is None:
@@ -261,7 +272,8 @@ class HPolyhedron:
         return center, radius
 
     def is_empty(self, solver: str = "highs") -> bool:
-        """``True`` iff no point satisfies ``A q <= b`` (one feasibility LP, cached; a 0-row set is ``R^n``)."""
+        """``True`` iff no point satisfies ``A q <= b`` (one feasibility LP, cached; a 0-row set is
+        ``R^n``)."""
         if "empty" in self._cache:
             return self._cache["empty"]
         n = self.ambient_dimension
@@ -578,7 +590,8 @@ class HPolyhedron:
         return U @ C.T + d
 
     def _rounding_ellipsoid(self, rounding) -> "Hyperellipsoid | None":
-        """Resolve the ``rounding`` argument of :meth:`hit_and_run` (``"mve"`` is computed once and cached)."""
+        """Resolve the ``rounding`` argument of :meth:`hit_and_run` (``"mve"`` is computed once and
+        cached)."""
         if rounding is None:
             return None
         if isinstance(rounding, Hyperellipsoid):
@@ -591,10 +604,14 @@ class HPolyhedron:
         if isinstance(rounding, str) and rounding == "mve":
             if "rounding_mve" not in self._cache:
                 if self.num_faces == 0:
-                    raise UnboundedSetError("hit_and_run: a polyhedron without rows is the whole space (unbounded)")
+                    raise UnboundedSetError(
+                        "hit_and_run: a polyhedron without rows is the whole space (unbounded)"
+                    )
                 self._cache["rounding_mve"] = self.max_volume_inscribed_ellipsoid()
             return self._cache["rounding_mve"]
-        raise InvalidInputError(f"hit_and_run: rounding must be 'mve', a Hyperellipsoid or None, got {rounding!r}")
+        raise InvalidInputError(
+            f"hit_and_run: rounding must be 'mve', a Hyperellipsoid or None, got {rounding!r}"
+        )
 
     # ------------------------------------------------------------------ ellipsoids
     def max_volume_inscribed_ellipsoid(
@@ -652,9 +669,14 @@ class HPolyhedron:
                           shape=(self.num_faces, n), row_norm_ratio=ratio, chebyshev_radius=r)
         if sol.status not in ("optimal", "optimal_inaccurate"):
             raise SolverFailedError(  # pragma: no cover - the set has interior and is bounded
-                f"{what}: {sol.solver} reported the program {sol.status} on a bounded {self.num_faces}x{n} set with "
-                f"interior (row-norm ratio {ratio:.3g}, Chebyshev radius {r:.3g})",
-                what=what, shape=(self.num_faces, n), row_norm_ratio=ratio, chebyshev_radius=r)
+                f"{what}: {sol.solver} reported the program {sol.status} on a bounded "
+                f"{self.num_faces}x{n} set with interior (row-norm ratio {ratio:.3g}, Chebyshev radius "
+                f"{r:.3g})",
+                what=what,
+                shape=(self.num_faces, n),
+                row_norm_ratio=ratio,
+                chebyshev_radius=r,
+            )
         Cy, dy = _mve_inside(C.value, d.value, An, bs)
         w, V = np.linalg.eigh(Cy)
         # back to x = x0 + r y: shape r Cy, centre x0 + r dy; A_ell = (r Cy)^{-1}
@@ -692,11 +714,15 @@ def as_region_list(regions, caller: str, *, allow_empty: bool = False) -> list["
     (the message names one region of each dimension).
     """
     if isinstance(regions, HPolyhedron):
-        raise InvalidInputError(f"{caller}: regions must be a sequence of HPolyhedron, got a single HPolyhedron")
+        raise InvalidInputError(
+            f"{caller}: regions must be a sequence of HPolyhedron, got a single HPolyhedron"
+        )
     try:
         regions = list(regions)
     except TypeError as exc:
-        raise InvalidInputError(f"{caller}: regions must be a sequence of HPolyhedron, got {type(regions)!r}") from exc
+        raise InvalidInputError(
+            f"{caller}: regions must be a sequence of HPolyhedron, got {type(regions)!r}"
+        ) from exc
     if not regions and not allow_empty:
         raise InvalidInputError(f"{caller}: regions is empty (need at least one region)")
     for k, R in enumerate(regions):
@@ -741,7 +767,9 @@ def _hit_and_run_chains(
             w_max = W.max(axis=1)
             w_min = W.min(axis=1)
             if not (np.all(w_max > 0) and np.all(w_min < 0)):
-                raise UnboundedSetError("hit_and_run: the polyhedron is unbounded (a chord has infinite length)")
+                raise UnboundedSetError(
+                    "hit_and_run: the polyhedron is unbounded (a chord has infinite length)"
+                )
             t_min = 1.0 / w_min
             theta = t_min + (1.0 / w_max - t_min) * gen.random(m)
             X += theta[:, None] * U
@@ -792,7 +820,8 @@ def _hit_and_run_single_chain(
             w_max = w.max()
             w_min = w.min()
             if not (w_max > 0 and w_min < 0):
-                raise UnboundedSetError("hit_and_run: the polyhedron is unbounded (a chord has infinite length)")
+                raise UnboundedSetError(
+                    "hit_and_run: the polyhedron is unbounded (a chord has infinite length)")
             t_min = 1.0 / w_min
             theta = t_min + (1.0 / w_max - t_min) * R[j]
             x += theta * V[j]
@@ -926,22 +955,27 @@ class Hyperellipsoid:
             raise InvalidInputError(f"Hyperellipsoid: A must be 2-D, got shape {A.shape}")
         if center.ndim != 1 or center.shape[0] != A.shape[1]:
             raise InvalidInputError(
-                f"Hyperellipsoid: center must have shape ({A.shape[1]},) to match A {A.shape}, got {center.shape}"
+                f"Hyperellipsoid: center must have shape ({A.shape[1]},) to match A {A.shape}, "
+                f"got {center.shape}"
             )
         if not (np.all(np.isfinite(A)) and np.all(np.isfinite(center))):
             raise InvalidInputError("Hyperellipsoid: A or center contains NaN or inf")
         if A.shape[0] < A.shape[1] or np.linalg.matrix_rank(A) < A.shape[1]:
             raise UnboundedSetError(
-                f"Hyperellipsoid: A {A.shape} must have full column rank {A.shape[1]} (else the set is unbounded)"
+                f"Hyperellipsoid: A {A.shape} must have full column rank {A.shape[1]} (else the set is "
+                "unbounded)"
             )
         self._A = _readonly(A)
         self._center = _readonly(center)
 
     @classmethod
     def from_ball(cls, center, radius: float) -> "Hyperellipsoid":
-        """The Euclidean ball of ``radius`` around ``center`` (``A = I / radius``; Drake's MakeHypersphere)."""
+        """The Euclidean ball of ``radius`` around ``center`` (``A = I / radius``; Drake's
+        MakeHypersphere)."""
         center = as_config(center, name="center")
-        radius = check_scalar(radius, "Hyperellipsoid.from_ball: radius", float, min_val=0.0, include_min=False)
+        radius = check_scalar(
+            radius, "Hyperellipsoid.from_ball: radius", float, min_val=0.0, include_min=False
+        )
         return cls(np.eye(center.shape[0]) / radius, center)
 
     @property

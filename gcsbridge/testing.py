@@ -77,17 +77,17 @@ def check_collision_checker(
 
     Rules checked, in order (the first violation raises):
 
-    1. **attributes** -- ``dim`` a positive int; ``lower``, ``upper`` finite float arrays of shape ``(dim,)`` with
-       ``lower <= upper``; ``resolution`` a positive finite number; ``num_checks`` a non-negative int; methods
-       ``are_free``, ``is_free``, ``edges_free`` callable.
+    1. **attributes** -- ``dim`` a positive int; ``lower``, ``upper`` finite float arrays of shape ``(dim,)``
+       with ``lower <= upper``; ``resolution`` a positive finite number; ``num_checks`` a non-negative int;
+       methods ``are_free``, ``is_free``, ``edges_free`` callable.
     2. **are_free** -- on ``num_samples`` configurations drawn uniformly in the limits: a ``bool`` ndarray of
        shape ``(n,)``; an empty batch gives shape ``(0,)``; the input array is not modified.
     3. **counting** -- ``num_checks`` grows by exactly ``n`` per ``are_free`` call of ``n`` rows and by 1 per
        ``is_free``; never decreases (also across ``edges_free``).
     4. **determinism and batch independence** -- the same batch twice, a permutation of it, and every row
        through ``is_free`` give the same answers.
-    5. **edges_free** -- a ``bool`` ndarray of shape ``(n,)``; a zero-length edge is free iff its point is free;
-       an edge with a colliding end point is never free; ``step=None`` means ``step=resolution``; with
+    5. **edges_free** -- a ``bool`` ndarray of shape ``(n,)``; a zero-length edge is free iff its point is
+       free; an edge with a colliding end point is never free; ``step=None`` means ``step=resolution``; with
        ``strict_edges`` (the default) every answer equals the conjunction of ``are_free`` over the
        interpolation points of :func:`~gcsbridge.collision.base.interpolate_edges` at that step.
     6. **errors** (``check_errors``) -- a batch with the wrong number of columns, or containing NaN, raises a
@@ -157,7 +157,9 @@ def check_collision_checker(
     free = free.copy()
     c1 = _counter(obj)
     if c1 != c0 + n:
-        _fail(obj, "counting", f"are_free on {n} configurations changed num_checks by {c1 - c0}, expected {n}")
+        _fail(
+            obj, "counting", f"are_free on {n} configurations changed num_checks by {c1 - c0}, expected {n}"
+        )
     if not np.array_equal(Q, Q_copy):
         _fail(obj, "are_free", "modified its input array")
     empty = obj.are_free(np.zeros((0, dim)))
@@ -170,7 +172,11 @@ def check_collision_checker(
     again = _as_bool_array(obj, obj.are_free(Q), n, "are_free")
     if not np.array_equal(again, free):
         bad = np.flatnonzero(again != free)
-        _fail(obj, "determinism", f"are_free gave different answers for the same batch at rows {bad[:10].tolist()}")
+        _fail(
+            obj,
+            "determinism",
+            f"are_free gave different answers for the same batch at rows {bad[:10].tolist()}",
+        )
     perm = gen.permutation(n)
     permuted = _as_bool_array(obj, obj.are_free(Q[perm]), n, "are_free")
     if not np.array_equal(permuted, free[perm]):
@@ -183,7 +189,11 @@ def check_collision_checker(
         if not isinstance(single, (bool, np.bool_)):
             _fail(obj, "is_free return type", f"must return a bool, got {type(single).__name__}")
         if bool(single) != bool(free[i]):
-            _fail(obj, "is_free == are_free", f"is_free(Q[{i}]) = {bool(single)} but are_free(Q)[{i}] = {free[i]}")
+            _fail(
+                obj,
+                "is_free == are_free",
+                f"is_free(Q[{i}]) = {bool(single)} but are_free(Q)[{i}] = {free[i]}",
+            )
         if _counter(obj) != c_before + 1:
             _fail(obj, "counting", f"is_free changed num_checks by {_counter(obj) - c_before}, expected 1")
 
@@ -219,11 +229,19 @@ def check_collision_checker(
     )
     bad = np.flatnonzero(ef & ~end_free)
     if bad.size:
-        _fail(obj, "edges_free vs end points", f"edges {bad[:10].tolist()} reported free but an end point collides")
+        _fail(
+            obj,
+            "edges_free vs end points",
+            f"edges {bad[:10].tolist()} reported free but an end point collides",
+        )
     zero = _as_bool_array(obj, obj.edges_free(Q, Q, step), n, "edges_free (zero-length)")
     if not np.array_equal(zero, free):
         bad = np.flatnonzero(zero != free)
-        _fail(obj, "edges_free zero-length", f"edges q -> q disagree with are_free(q) at rows {bad[:10].tolist()}")
+        _fail(
+            obj,
+            "edges_free zero-length",
+            f"edges q -> q disagree with are_free(q) at rows {bad[:10].tolist()}",
+        )
     if strict_edges:
         points, offsets = interpolate_edges(Qa, Qb, step)
         expected = np.logical_and.reduceat(np.asarray(obj.are_free(points), dtype=bool), offsets)
@@ -268,9 +286,14 @@ def check_collision_checker(
             except ValueError:
                 pass
             except Exception as exc:  # noqa: BLE001 - reported as a violation
-                _fail(obj, "errors", f"are_free with {what} raised {type(exc).__name__}, expected a ValueError")
+                _fail(
+                    obj, "errors", f"are_free with {what} raised {type(exc).__name__}, expected a ValueError"
+                )
             else:
                 _fail(obj, "errors", f"are_free with {what} did not raise (expected a ValueError)")
     return CheckerReport(
-        num_samples=n, free_fraction=float(free.mean()) if n else 0.0, num_edges=m, num_edges_free=int(ef.sum())
+        num_samples=n,
+        free_fraction=float(free.mean()) if n else 0.0,
+        num_edges=m,
+        num_edges_free=int(ef.sum()),
     )

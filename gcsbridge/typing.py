@@ -23,11 +23,14 @@ RngLike = Union[int, np.random.Generator, np.random.SeedSequence, None]
 
 
 def as_rng(rng: RngLike) -> np.random.Generator:
-    """Return ``np.random.default_rng(rng)``; a Generator is passed through unchanged (see the module docstring)."""
+    """Return ``np.random.default_rng(rng)``; a Generator is passed through unchanged (see the module
+    docstring)."""
     if isinstance(rng, np.random.Generator):
         return rng
     if rng is not None and not isinstance(rng, (int, np.integer, np.random.SeedSequence)):
-        raise InvalidInputError(f"rng must be an int, a numpy Generator, a SeedSequence or None, got {type(rng)!r}")
+        raise InvalidInputError(
+            f"rng must be an int, a numpy Generator, a SeedSequence or None, got {type(rng)!r}"
+        )
     return np.random.default_rng(rng)
 
 

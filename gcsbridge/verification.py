@@ -101,8 +101,12 @@ class TrajectoryVerification:
     @property
     def ok(self) -> bool:
         """Deprecated alias of :attr:`success` (goes away in gcsbridge 0.3)."""
-        warnings.warn("TrajectoryVerification.ok is deprecated, use .success (the name every result uses; .ok goes "
-                      "away in gcsbridge 0.3)", DeprecationWarning, stacklevel=2)
+        warnings.warn(
+            "TrajectoryVerification.ok is deprecated, use .success (the name every result uses; .ok goes "
+            "away in gcsbridge 0.3)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
         return self.success
 
     @property
@@ -116,13 +120,17 @@ class TrajectoryVerification:
         return float(self.colliding_edges.size) / max(self.num_edges, 1)
 
     def __repr__(self) -> str:
-        return (f"TrajectoryVerification(success={self.success}, step={self.step:.4g}, edges={self.num_edges}, colliding edges="
-                f"{int(np.size(self.colliding_edges))}, colliding configurations={self.num_colliding}, stretches="
-                f"{len(self.stretches)}, {self.method}, {self.checker}, {_repr.seconds(self.seconds)})")
+        return (
+            f"TrajectoryVerification(success={self.success}, step={self.step:.4g}, edges={self.num_edges}, "
+            f"colliding edges={int(np.size(self.colliding_edges))}, colliding configurations="
+            f"{self.num_colliding}, stretches={len(self.stretches)}, {self.method}, {self.checker}, "
+            f"{_repr.seconds(self.seconds)})"
+        )
 
     def summary(self) -> str:
         if self.success:
-            return f"verified: {self.num_edges} edges free at step {self.step:.4g} ({self.method}, {self.checker})"
+            return (f"verified: {self.num_edges} edges free at step {self.step:.4g} ({self.method}, "
+                    f"{self.checker})")
         return (f"in collision: {self.colliding_edges.size}/{self.num_edges} edges, {self.num_colliding} "
                 f"configurations, {len(self.stretches)} stretches at step {self.step:.4g} ({self.method}, "
                 f"{self.checker})")
@@ -161,14 +169,17 @@ def verify_trajectory(trajectory: Any, checker: CollisionChecker, *, step: float
     ...         return ~((Q[:, 0] >= 0.4) & (Q[:, 0] <= 0.6))
     >>> traj = Trajectory.from_polyline([[0.0, 0.0], [1.0, 0.0]], order=1)
     >>> v = verify_trajectory(traj, Wall([0, 0], [1, 1], resolution=0.05))
-    >>> v.success, v.step, len(v.stretches), bool(np.all(np.abs(v.colliding_points[:, 0] - 0.5) <= 0.1 + 1e-9))
+    >>> near_wall = bool(np.all(np.abs(v.colliding_points[:, 0] - 0.5) <= 0.1 + 1e-9))
+    >>> v.success, v.step, len(v.stretches), near_wall
     (False, 0.015625, 1, True)
     """
     require_edges_free(checker, "verify_trajectory")
     t0 = time.perf_counter()
     step = verification_step(checker, step)
     if int(getattr(checker, "dim", trajectory.dim)) != trajectory.dim:
-        raise InvalidInputError(f"verify_trajectory: trajectory is {trajectory.dim}-D, checker is {checker.dim}-D")
+        raise InvalidInputError(
+            f"verify_trajectory: trajectory is {trajectory.dim}-D, checker is {checker.dim}-D"
+        )
     times, Q = trajectory.verification_samples(step)
     if Q.shape[0] == 1:
         times, Q = np.repeat(times, 2), np.repeat(Q, 2, axis=0)
@@ -208,7 +219,17 @@ def verify_trajectory(trajectory: Any, checker: CollisionChecker, *, step: float
         else:
             stretches.append((k, k + 1))
     return TrajectoryVerification(
-        success=bad.size == 0, step=step, method="edges_free", checker=type(checker).__name__, num_points=int(Q.shape[0]),
-        num_edges=int(Q.shape[0] - 1), times=times, colliding_edges=bad, colliding_points=P, colliding_times=T,
-        colliding_regions=containing, stretches=tuple(stretches), seconds=time.perf_counter() - t0,
+        success=bad.size == 0,
+        step=step,
+        method="edges_free",
+        checker=type(checker).__name__,
+        num_points=int(Q.shape[0]),
+        num_edges=int(Q.shape[0] - 1),
+        times=times,
+        colliding_edges=bad,
+        colliding_points=P,
+        colliding_times=T,
+        colliding_regions=containing,
+        stretches=tuple(stretches),
+        seconds=time.perf_counter() - t0,
     )

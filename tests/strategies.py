@@ -128,7 +128,8 @@ def _unit(rng: np.random.Generator, d: int) -> np.ndarray:
 
 @st.composite
 def touching_pairs(draw, *, min_dim: int = 1, max_dim: int = 7):
-    """``(P, Q, x)``: ``P ⊆ {u^T x <= h}``, ``Q`` its mirror image, touching exactly at the face through ``x``."""
+    """``(P, Q, x)``: ``P ⊆ {u^T x <= h}``, ``Q`` its mirror image, touching exactly at the face through
+    ``x``."""
     P, _ = draw(polytopes_with_point(min_dim=min_dim, max_dim=max_dim))
     rng = np.random.default_rng(draw(seeds))
     u = _unit(rng, P.ambient_dimension)

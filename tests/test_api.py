@@ -14,7 +14,9 @@ from gcsbridge.sets import HPolyhedron
 WORLD = PointWorld([0, 0], [4, 2], [Box.from_bounds([1.7, 0.0], [2.3, 0.85]),
                                     Box.from_bounds([1.7, 1.15], [2.3, 2.0])])
 START, GOAL = np.array([0.4, 0.4]), np.array([3.6, 1.6])
-FAST = GcsBridgingOptions(stop_when_start_goal_connected=True, binary_inflation=BinaryInflationOptions(batch_size=2))
+FAST = GcsBridgingOptions(
+    stop_when_start_goal_connected=True, binary_inflation=BinaryInflationOptions(batch_size=2)
+)
 
 
 def test_plan_bridges_then_plans_a_free_trajectory():
@@ -33,12 +35,16 @@ def test_plan_bridges_then_plans_a_free_trajectory():
 def test_plan_with_given_regions_needs_no_bridging_when_connected():
     regions = [HPolyhedron.from_box([0, 0], [1.7, 2]), HPolyhedron.from_box([1.6, 0.86], [2.4, 1.14]),
                HPolyhedron.from_box([2.3, 0], [4, 2])]
-    res = plan(checker=WORLD, start=START, goals=[[2.0, 1.0], GOAL], regions=regions, inflator="convex", rng=0)
+    res = plan(
+        checker=WORLD, start=START, goals=[[2.0, 1.0], GOAL], regions=regions, inflator="convex", rng=0
+    )
     assert res.success and res.bridging == () and res.num_added == 0
 
 
 def test_inflate_seeds_skips_covered():
-    inflator = __import__("gcsbridge.iris.registry", fromlist=["make_inflator"]).make_inflator("convex", WORLD)
+    inflator = __import__("gcsbridge.iris.registry", fromlist=["make_inflator"]).make_inflator(
+        "convex", WORLD
+    )
     regs, used = inflate_seeds([START, START + 0.01, GOAL], WORLD, inflator, rng=0)
     assert len(regs) == 2 and np.allclose(used[1], GOAL)
 

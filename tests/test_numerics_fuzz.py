@@ -2,14 +2,15 @@
 
 Every check compares gcsbridge against a formulation it does not share code with:
 
-* Chebyshev centre and intersection margin: :func:`scipy.optimize.linprog` written out here (original rows for the
-  radius, unit rows for the margin), never :func:`gcsbridge._lp.solve_lp`.
-* Witness points: feasibility of both points, the exact gap of mirrored pairs (``dist = gap`` by construction),
-  and a duality certificate: along ``w = (q - p) / ||q - p||`` the LP gap ``min_Q w^T y - max_P w^T x`` is a
-  lower bound on the distance (weak duality), so ``||p - q||`` is optimal iff it matches that bound.
-* MVE: containment of the ellipsoid (every row), a volume at least the Chebyshev ball's, and on a subsample the
-  volume of Drake's ``MaximumVolumeInscribedEllipsoid`` (when pydrake is installed) or of SCS on the textbook
-  formulation without our rescaling.
+* Chebyshev centre and intersection margin: :func:`scipy.optimize.linprog` written out here (original rows for
+  the radius, unit rows for the margin), never :func:`gcsbridge._lp.solve_lp`.
+* Witness points: feasibility of both points, the exact gap of mirrored pairs (``dist = gap`` by
+  construction), and a duality certificate: along ``w = (q - p) / ||q - p||`` the LP gap
+  ``min_Q w^T y - max_P w^T x`` is a lower bound on the distance (weak duality), so ``||p - q||`` is optimal
+  iff it matches that bound.
+* MVE: containment of the ellipsoid (every row), a volume at least the Chebyshev ball's, and on a subsample
+  the volume of Drake's ``MaximumVolumeInscribedEllipsoid`` (when pydrake is installed) or of SCS on the
+  textbook formulation without our rescaling.
 
 The seeded sweep draws pairs in 2-7 D of five kinds (overlapping, disjoint at a known gap, touching, nested,
 nearly parallel faces), mapped by a random rotation, anisotropic stretch (up to 10x) and scale
@@ -79,12 +80,15 @@ def oracle_chebyshev_radius(P: HPolyhedron) -> float | None:
 
 
 def oracle_margin(P: HPolyhedron, Q: HPolyhedron) -> float:
-    """``max r  s.t.  â_i^T x + r <= b̂_i`` over the unit rows of both (r free; bounded since P is bounded)."""
+    """``max r  s.t.  â_i^T x + r <= b̂_i`` over the unit rows of both (r free; bounded since P is
+    bounded)."""
     A = np.vstack([P.A, Q.A])
     b = np.concatenate([P.b, Q.b])
     nr = np.linalg.norm(A, axis=1)
     n = A.shape[1]
-    res = _linprog(np.r_[np.zeros(n), -1.0], np.hstack([A / nr[:, None], np.ones((len(b), 1))]), b / nr, n + 1)
+    res = _linprog(
+        np.r_[np.zeros(n), -1.0], np.hstack([A / nr[:, None], np.ones((len(b), 1))]), b / nr, n + 1
+    )
     assert res.status == 0, res.message
     return float(res.x[-1])
 
@@ -159,7 +163,8 @@ class Pair:
     s: float
 
     def oracle_frame(self, R: HPolyhedron) -> HPolyhedron:
-        """``{y : c0 + s y in R}``: the set at scale ~1, where the oracles' absolute tolerances are adequate."""
+        """``{y : c0 + s y in R}``: the set at scale ~1, where the oracles' absolute tolerances are
+        adequate."""
         return HPolyhedron(R.A * self.s, R.b - R.A @ self.c0)
 
 
@@ -223,13 +228,19 @@ def make_pair(seed: int, index: int) -> Pair:
         Q = Qb.add_halfspaces(-u2[None, :], [-(h + g)])  # u2^T x >= h + g
         # and P itself gets a second, nearly parallel copy of its face u (a near-duplicate row)
         P = P.add_halfspaces(u2[None, :] * 3.0, [3.0 * (h + abs(g))])
-        if oracle_chebyshev_radius(Q) is None:  # the extra face emptied Q: the face alone, in a box around the
-            Q = HPolyhedron.from_box(xs - 4.0, xs + 4.0).add_halfspaces(-u2[None, :], [-(h + g)])  # support point
+        if (
+            oracle_chebyshev_radius(Q) is None
+        ):  # the extra face emptied Q: the face alone, in a box around the
+            Q = HPolyhedron.from_box(xs - 4.0, xs + 4.0).add_halfspaces(
+                -u2[None, :], [-(h + g)]
+            )  # support point
     # disjoint pairs: a similarity map (rotation and scale), so that the exact gap is known after the map
     M, c0, L, s = _frame(rng, dim, isotropic=(kind == "disjoint"))
     gap = gap * s if gap is not None else None
     P, Q = _mapped(P, M, c0), _mapped(Q, M, c0)
-    return Pair(kind, dim, P, Q, L, gap, f"seed={seed} index={index} kind={kind} dim={dim} scale={L:.3g}", c0, s)
+    return Pair(
+        kind, dim, P, Q, L, gap, f"seed={seed} index={index} kind={kind} dim={dim} scale={L:.3g}", c0, s
+    )
 
 
 # ---------------------------------------------------------------------------------------------- checks
@@ -255,7 +266,8 @@ def _inside(P: HPolyhedron, x, tol) -> bool:
 
 
 def check_pair(pair: Pair, report: Report, *, mve_oracle: bool) -> None:
-    """Run chebyshev_center, intersects, witness_points and MVE on ``pair`` and judge them against the oracles."""
+    """Run chebyshev_center, intersects, witness_points and MVE on ``pair`` and judge them against the
+    oracles."""
     P, Q, L, lab = pair.P, pair.Q, pair.L, pair.label
     band = 1e-6 * L + 1e-9
     report.pairs += 1
@@ -282,7 +294,9 @@ def check_pair(pair: Pair, report: Report, *, mve_oracle: bool) -> None:
                     report.fail(lab, f"chebyshev_center(P∩Q) says empty, margin LP {marg:.3g}")
             else:
                 if marg < -band:
-                    report.fail(lab, f"chebyshev_center(P∩Q) radius {rI:.3g}, but margin LP {marg:.3g} (empty)")
+                    report.fail(
+                        lab, f"chebyshev_center(P∩Q) radius {rI:.3g}, but margin LP {marg:.3g} (empty)"
+                    )
                 elif abs(rI - max(marg, 0.0)) > band or not _inside(PQ, cI, band):
                     report.fail(lab, f"chebyshev_center(P∩Q) radius {rI:.3g} vs margin LP {marg:.3g}")
             # intersects
@@ -336,7 +350,9 @@ def check_pair(pair: Pair, report: Report, *, mve_oracle: bool) -> None:
         if mve_oracle:
             report.mve_oracle += 1
             ref = oracle_mve_log_volume(Po) + pair.dim * math.log(sc)
-            if E.log_volume() < ref - 1e-4:  # (a larger volume is fine: the ellipsoid was checked to be inside)
+            if (
+                E.log_volume() < ref - 1e-4
+            ):  # (a larger volume is fine: the ellipsoid was checked to be inside)
                 report.fail(lab, f"MVE log-volume {E.log_volume():.8g} vs oracle {ref:.8g}")
 
 
@@ -487,7 +503,8 @@ def test_lp_chain_exhausted_raises_typed_error_naming_size_and_conditioning(monk
 
 
 def test_conic_fallback_reports_the_solver_and_hides_warnings(monkeypatch, caplog):
-    """Clarabel made to fail: the MVE comes from the next step, which is named; warnings go to the DEBUG log."""
+    """Clarabel made to fail: the MVE comes from the next step, which is named; warnings go to the DEBUG
+    log."""
     import logging
 
     monkeypatch.setitem(_lp.CONIC_RETRY_SETTINGS, "CLARABEL", [{"max_iter": 1}])
@@ -517,7 +534,9 @@ def main(argv=None) -> int:  # pragma: no cover - command-line entry of the full
     ap = argparse.ArgumentParser(description="Seeded numerics fuzz sweep (issue 13).")
     ap.add_argument("--pairs", type=int, default=10_000)
     ap.add_argument("--seed", type=int, default=20261218)
-    ap.add_argument("--mve-every", type=int, default=10, help="compare the MVE with the oracle every k-th pair")
+    ap.add_argument(
+        "--mve-every", type=int, default=10, help="compare the MVE with the oracle every k-th pair"
+    )
     args = ap.parse_args(argv)
     t0, c0 = time.perf_counter(), time.process_time()
     report = Report()
@@ -528,10 +547,13 @@ def main(argv=None) -> int:  # pragma: no cover - command-line entry of the full
         check_pair(pair, report, mve_oracle=(i % args.mve_every == 0))
     for f in report.failures:
         print("FAIL", f)
-    print(f"{report.solver_errors} solver errors, {report.wrong} wrong answers, {report.warnings} warnings on "
-          f"{report.pairs} pairs ({kinds}); MVE oracle ({'Drake' if _DrakeHPolyhedron else 'SCS'}) on "
-          f"{report.mve_oracle} (Drake failed on {ORACLE_FAILURES['drake']}, SCS used there); witness answers from a fallback step: {report.fallback_answers}; "
-          f"{time.perf_counter() - t0:.0f} s wall, {time.process_time() - c0:.0f} s CPU")
+    print(
+        f"{report.solver_errors} solver errors, {report.wrong} wrong answers, {report.warnings} warnings on "
+        f"{report.pairs} pairs ({kinds}); MVE oracle ({'Drake' if _DrakeHPolyhedron else 'SCS'}) on "
+        f"{report.mve_oracle} (Drake failed on {ORACLE_FAILURES['drake']}, SCS used there); witness answers "
+        f"from a fallback step: {report.fallback_answers}; "
+        f"{time.perf_counter() - t0:.0f} s wall, {time.process_time() - c0:.0f} s CPU"
+    )
     return 0 if report.wrong == 0 and report.solver_errors == 0 else 1
 
 

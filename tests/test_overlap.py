@@ -75,7 +75,9 @@ def test_pairwise_known_chain():
 
 
 def test_box_distance():
-    d = box_distance(np.array([[0.0, 0.0]]), np.array([[1.0, 1.0]]), np.array([[4.0, 5.0]]), np.array([[6.0, 6.0]]))
+    d = box_distance(
+        np.array([[0.0, 0.0]]), np.array([[1.0, 1.0]]), np.array([[4.0, 5.0]]), np.array([[6.0, 6.0]])
+    )
     assert d[0] == pytest.approx(5.0)
 
 
@@ -175,15 +177,21 @@ def test_no_sampled_pair_is_closer_than_witnesses(pair, seed):
 
     def centre(R):
         nr = np.linalg.norm(R.A, axis=1)[:, None]
-        out = scipy.optimize.linprog(np.r_[np.zeros(d), -1.0], A_ub=np.hstack([R.A, nr]), b_ub=R.b, bounds=free,
-                                     method="highs")
+        out = scipy.optimize.linprog(
+            np.r_[np.zeros(d), -1.0], A_ub=np.hstack([R.A, nr]), b_ub=R.b, bounds=free, method="highs"
+        )
         return out.x[:d]
 
     cons = [{"type": "ineq", "fun": lambda z: P.b - P.A @ z[:d], "jac": lambda z: np.hstack([-P.A, 0 * P.A])},
             {"type": "ineq", "fun": lambda z: Q.b - Q.A @ z[d:], "jac": lambda z: np.hstack([0 * Q.A, -Q.A])}]
-    opt = scipy.optimize.minimize(lambda z: np.sum((z[:d] - z[d:]) ** 2), np.r_[centre(P), centre(Q)],
-                                  jac=lambda z: np.r_[2 * (z[:d] - z[d:]), -2 * (z[:d] - z[d:])], method="SLSQP",
-                                  constraints=cons, options={"ftol": 1e-12, "maxiter": 500})
+    opt = scipy.optimize.minimize(
+        lambda z: np.sum((z[:d] - z[d:]) ** 2),
+        np.r_[centre(P), centre(Q)],
+        jac=lambda z: np.r_[2 * (z[:d] - z[d:]), -2 * (z[:d] - z[d:])],
+        method="SLSQP",
+        constraints=cons,
+        options={"ftol": 1e-12, "maxiter": 500},
+    )
     # status 8 (line search stalls at round-off near the optimum) is accepted once the point is feasible
     assert opt.success or opt.status == 8, opt.message
     assert np.all(P.A @ opt.x[:d] <= P.b + 1e-7) and np.all(Q.A @ opt.x[d:] <= Q.b + 1e-7)
@@ -262,7 +270,9 @@ def test_certificates_and_batching_never_change_answers(seed, dim, n):
 def test_witness_points_of_an_empty_set_is_an_empty_set_error():
     from gcsbridge.errors import EmptySetError
 
-    empty = HPolyhedron(np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]), np.array([-1.0, -1.0, 1.0, 1.0]))
+    empty = HPolyhedron(
+        np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]), np.array([-1.0, -1.0, 1.0, 1.0])
+    )
     with pytest.raises(EmptySetError):
         witness_points(empty, HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0]))
 

@@ -81,7 +81,8 @@ def test_reader_coerces_numbers_and_accepts_flow_style(tmp_path):
 
 
 def test_empty_or_truncated_files_are_errors_unless_allowed(tmp_path):
-    """Issue 15: an empty file, ``{}``, or a file cut inside a region raise; ``allow_empty`` accepts an empty map."""
+    """Issue 15: an empty file, ``{}``, or a file cut inside a region raise; ``allow_empty`` accepts an empty
+    map."""
     p = tmp_path / "e.yaml"
     for body in ("", "\n\n", "{}\n", "# nothing\n"):
         p.write_text(body)
@@ -94,7 +95,10 @@ def test_empty_or_truncated_files_are_errors_unless_allowed(tmp_path):
     assert load_regions_yaml(p, child_name="kids", allow_empty=True) == {}
     # cut at every byte of a two-region file: either an error or the complete prefix of regions, never a
     # region with fewer rows than written; cut inside the last line (no final newline) is always an error
-    full = {"a": HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0]), "b": HPolyhedron.from_box([0.5, 0.5], [2.0, 2.0])}
+    full = {
+        "a": HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0]),
+        "b": HPolyhedron.from_box([0.5, 0.5], [2.0, 2.0]),
+    }
     save_regions_yaml(p, full)
     text = p.read_text()
     q = tmp_path / "cut.yaml"
@@ -148,7 +152,9 @@ def test_failed_save_writes_nothing(tmp_path):
     save_regions_yaml(p, {"a": HPolyhedron.from_box([0.0], [1.0])})
     before = p.read_text()
     with pytest.raises(InvalidInputError, match="no rows"):
-        save_regions_yaml(p, {"a": HPolyhedron.from_box([0.0], [1.0]), "z": HPolyhedron(np.zeros((0, 1)), [])})
+        save_regions_yaml(
+            p, {"a": HPolyhedron.from_box([0.0], [1.0]), "z": HPolyhedron(np.zeros((0, 1)), [])}
+        )
     with pytest.raises(InvalidInputError, match="HPolyhedron"):
         save_regions_yaml(p, {"a": np.eye(2)})
     with pytest.raises(InvalidInputError, match="strings"):
@@ -157,7 +163,9 @@ def test_failed_save_writes_nothing(tmp_path):
     assert sorted(x.name for x in tmp_path.iterdir()) == ["keep.yaml"]  # no temporary left behind
 
 
-names = st.text(alphabet=st.characters(codec="utf-8", exclude_categories=("Cs", "Cc")), min_size=1, max_size=12)
+names = st.text(
+    alphabet=st.characters(codec="utf-8", exclude_categories=("Cs", "Cc")), min_size=1, max_size=12
+)
 
 
 @settings(suppress_health_check=[HealthCheck.function_scoped_fixture])

@@ -181,7 +181,9 @@ def test_plan_repairs_regions_that_poke_into_an_obstacle(dim):
     G = RegionGraph(regions)
     before = graph_fingerprint(G)
     h_regions = region_hash(regions)
-    res = plan(checker=world, start=start, goal=goal, regions=G, inflator="convex", trajopt_options=FAST_GCS, rng=0)
+    res = plan(
+        checker=world, start=start, goal=goal, regions=G, inflator="convex", trajopt_options=FAST_GCS, rng=0
+    )
     assert res.initial_verification is not None and not res.initial_verification.success  # it did collide
     assert res.collided_before_repair
     assert res.status in (PlanStatus.REPAIRED, PlanStatus.SUCCESS_WITH_FALLBACK) and res.success
@@ -192,7 +194,9 @@ def test_plan_repairs_regions_that_poke_into_an_obstacle(dim):
     assert np.allclose(res.trajectory.value(res.trajectory.end_time), goal)
     assert res.status is PlanStatus.REPAIRED  # the detour region makes a GCS re-solve enough
     assert len(res.repair.planes) >= 2 and res.repair.num_rounds >= 1 and res.seconds["repair"] > 0
-    for p in res.repair.planes:  # every plane cuts its collision off and keeps start and goal where it applies
+    for (
+        p
+    ) in res.repair.planes:  # every plane cuts its collision off and keeps start and goal where it applies
         assert p.a @ p.collision > p.b
         R_cut = res.graph.region(p.new_region_id) if p.new_region_id in res.graph else None
         if R_cut is not None and regions[p.region_id].contains(start):
@@ -205,15 +209,22 @@ def test_plan_repairs_regions_that_poke_into_an_obstacle(dim):
 def test_cuts_that_disconnect_are_undone_or_rebridged():
     world, regions, start, goal = poke_world(2)
     halves = regions[:2]  # no detour: cutting both halves at the obstacle disconnects start and goal
-    res = plan(checker=world, start=start, goal=goal, regions=halves, inflator="convex", trajopt_options=FAST_GCS,
-               rng=0)
+    res = plan(
+        checker=world,
+        start=start,
+        goal=goal,
+        regions=halves,
+        inflator="convex",
+        trajopt_options=FAST_GCS,
+        rng=0,
+    )
     assert res.success and res.verification.success and res.status is PlanStatus.SUCCESS_WITH_FALLBACK
     assert res.repair.rounds[0].num_undone >= 1 and not res.repair.bridging
     assert res.graph.num_components == 1
     assert oracle_free(world, res.trajectory, res.verification.step, res.repair.patches)[0]
     # re-bridging instead: the exact convex inflator adds free regions around the obstacle, GCS takes them
-    res = plan(checker=world, start=start, goal=goal, regions=halves, inflator="convex", trajopt_options=FAST_GCS,
-               repair=RepairOptions(rebridge=True), rng=0)
+    res = plan(checker=world, start=start, goal=goal, regions=halves, inflator="convex",
+               trajopt_options=FAST_GCS, repair=RepairOptions(rebridge=True), rng=0)
     assert res.success and res.verification.success and res.repair.bridging and res.repair.rounds[0].rebridged
     assert res.status is PlanStatus.REPAIRED
     assert oracle_free(world, res.trajectory, res.verification.step, res.repair.patches)[0]
@@ -229,7 +240,9 @@ def test_cut_keeps_the_start_and_the_seed_and_cuts_the_collision():
         R = G.region(i)
         assert not R.contains(q)
         assert R.contains(G.seed(i))
-    assert any(G.region(i).contains(start) for i in G.ids()) and any(G.region(i).contains(goal) for i in G.ids())
+    assert any(G.region(i).contains(start) for i in G.ids()) and any(
+        G.region(i).contains(goal) for i in G.ids()
+    )
 
 
 def test_cut_from_the_kept_point_when_the_region_holds_the_goal_near_the_obstacle():
@@ -253,8 +266,16 @@ def test_cut_from_the_kept_point_when_the_region_holds_the_goal_near_the_obstacl
 
 def test_fallback_when_no_rounds_are_allowed():
     world, regions, start, goal = poke_world(2)
-    res = plan(checker=world, start=start, goal=goal, regions=regions, inflator="convex", trajopt_options=FAST_GCS,
-               repair=RepairOptions(max_rounds=0), rng=1)
+    res = plan(
+        checker=world,
+        start=start,
+        goal=goal,
+        regions=regions,
+        inflator="convex",
+        trajopt_options=FAST_GCS,
+        repair=RepairOptions(max_rounds=0),
+        rng=1,
+    )
     assert res.status is PlanStatus.SUCCESS_WITH_FALLBACK and res.success and res.verification.success
     assert "budget is zero" in res.message and res.repair.patches
     ok, why = oracle_free(world, res.trajectory, res.verification.step, res.repair.patches)
@@ -267,8 +288,16 @@ def test_fallback_keeps_every_goal_of_a_sequence():
     # trajectory must still pass through it (and end at the last goal)
     world, regions, start, _ = poke_world(2)
     goals = [np.array([0.556, 0.5]), np.array([0.1, 0.45])]
-    res = plan(checker=world, start=start, goals=goals, regions=regions, inflator="convex", trajopt_options=FAST_GCS,
-               repair=RepairOptions(max_rounds=0), rng=2)
+    res = plan(
+        checker=world,
+        start=start,
+        goals=goals,
+        regions=regions,
+        inflator="convex",
+        trajopt_options=FAST_GCS,
+        repair=RepairOptions(max_rounds=0),
+        rng=2,
+    )
     assert res.status is PlanStatus.SUCCESS_WITH_FALLBACK and res.verification.success
     assert oracle_free(world, res.trajectory, res.verification.step, res.repair.patches)[0]
     Q = dense_curve(res.trajectory, 1e-3)
@@ -278,8 +307,8 @@ def test_fallback_keeps_every_goal_of_a_sequence():
 
 def test_repair_off_gives_a_non_success_status():
     world, regions, start, goal = poke_world(2)
-    res = plan(checker=world, start=start, goal=goal, regions=regions, inflator="convex", trajopt_options=FAST_GCS,
-               repair=False, rng=0)
+    res = plan(checker=world, start=start, goal=goal, regions=regions, inflator="convex",
+               trajopt_options=FAST_GCS, repair=False, rng=0)
     assert res.status is PlanStatus.IN_COLLISION and not res.success and res.trajectory is not None
     assert not res.verification.success and "repair off" in res.message and res.repair is None
 
@@ -295,7 +324,9 @@ def test_large_epsilon_iris_zo_regions_are_repaired():
                                                  max_iterations_separating_planes=3, relax_margin=True))
     start, goal = np.array([0.1, 0.2]), np.array([0.9, 0.8])
     seeds = np.array([[0.5, 0.5], [0.2, 0.8], [0.8, 0.2]])
-    res = plan(checker=pw, start=start, goal=goal, seeds=seeds, inflator=inflator, trajopt_options=FAST_GCS, rng=3)
+    res = plan(
+        checker=pw, start=start, goal=goal, seeds=seeds, inflator=inflator, trajopt_options=FAST_GCS, rng=3
+    )
     if res.trajectory is None:
         pytest.skip(f"no trajectory to verify ({res.status.value}: {res.message})")
     if res.success:
@@ -412,9 +443,11 @@ def test_bad_input_trajectory_outside_every_region_and_zero_budget():
     assert graph_fingerprint(elsewhere) == before
     rep = repair_trajectory(RegionGraph(regions), world, traj, start=start, goals=[goal],
                             options=RepairOptions(max_rounds=0, fallback=False))
-    assert rep.status is RepairStatus.FAILED and "budget is zero" in rep.message and not rep.verification.success
-    res = plan(checker=world, start=start, goal=goal, regions=regions, inflator="convex", trajopt_options=FAST_GCS,
-               repair=RepairOptions(max_seconds=0, fallback=False))
+    assert (
+        rep.status is RepairStatus.FAILED and "budget is zero" in rep.message and not rep.verification.success
+    )
+    res = plan(checker=world, start=start, goal=goal, regions=regions, inflator="convex",
+               trajopt_options=FAST_GCS, repair=RepairOptions(max_seconds=0, fallback=False))
     assert res.status is PlanStatus.IN_COLLISION and "budget is zero" in res.message
     with pytest.raises(InvalidInputError, match="max_rounds"):
         RepairOptions(max_rounds=-1)
@@ -436,7 +469,9 @@ def test_bench_safety_toy_problem_and_resume(tmp_path):
     assert len(problem_ids(["mbm"])) == 35
     s = run_safety_sweep(pids[1:2], out=tmp_path, progress=False)
     assert s["problems"] == 1 and s["success_colliding_sphere"] == []
-    recs = [r for r in harness.read_results(tmp_path / harness.RESULTS_NAME).records if r.get("kind") == "result"]
+    recs = [
+        r for r in harness.read_results(tmp_path / harness.RESULTS_NAME).records if r.get("kind") == "result"
+    ]
     (r,) = recs
     if r["success"]:
         assert r["sphere_after"]["colliding"] == 0 and r["final_verified"]

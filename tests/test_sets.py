@@ -82,7 +82,9 @@ def test_exact_volumes():
     simplex = HPolyhedron.from_vertices(np.vstack([np.zeros(3), np.eye(3)]))
     est = simplex.volume_estimate()
     assert est.exact and est.stderr == 0.0 and est.value == pytest.approx(1.0 / 6.0)
-    flat = HPolyhedron(np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]), np.array([1.0, 0.0, 0.0, 0.0]))
+    flat = HPolyhedron(
+        np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]), np.array([1.0, 0.0, 0.0, 0.0])
+    )
     assert flat.volume() == pytest.approx(0.0, abs=1e-12)  # a segment: no interior
 
 
@@ -216,8 +218,12 @@ def test_as_region_list_names_caller_and_problem():
     A = HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0])
     assert as_region_list((A, A), "f") == [A, A]
     assert as_region_list([], "f", allow_empty=True) == []
-    for bad, msg in (([], "f: regions is empty"), (A, "single HPolyhedron"), (3, "sequence"),
-                     ([A, "x"], r"regions\[1\] is a str"),
-                     ([A, HPolyhedron.from_box([0.0], [1.0])], "mixed dimension: dim 1 \\(e.g. regions\\[1\\]\\)")):
+    for bad, msg in (
+        ([], "f: regions is empty"),
+        (A, "single HPolyhedron"),
+        (3, "sequence"),
+        ([A, "x"], r"regions\[1\] is a str"),
+        ([A, HPolyhedron.from_box([0.0], [1.0])], "mixed dimension: dim 1 \\(e.g. regions\\[1\\]\\)"),
+    ):
         with pytest.raises(InvalidInputError, match=msg):
             as_region_list(bad, "f")

@@ -209,8 +209,16 @@ def test_plan_returns_the_partial_map_when_the_budget_runs_out(monkeypatch):
     world, start, goal = _door_world()
     seeds = np.array([[2.0, 1.0], [1.0, 1.0]])  # in the door, and in the start's room
     slow = _SlowInflator(make_inflator("convex", world), clock)
-    res = plan(checker=world, start=start, goal=goal, seeds=seeds, inflator=slow, bridging_options=_fast_bridging(),
-               budget=PlanBudget(total=1.5), rng=0)
+    res = plan(
+        checker=world,
+        start=start,
+        goal=goal,
+        seeds=seeds,
+        inflator=slow,
+        bridging_options=_fast_bridging(),
+        budget=PlanBudget(total=1.5),
+        rng=0,
+    )
     # start and goal are inflated at t = 0 and 1; the door seed is dropped at t = 2 >= 1.5; no time left to
     # bridge
     assert res.status is PlanStatus.BUDGET_EXHAUSTED and not res.success
@@ -220,8 +228,14 @@ def test_plan_returns_the_partial_map_when_the_budget_runs_out(monkeypatch):
     assert res.trajectory is None and res.bridging == ()
     assert "BUDGET_EXHAUSTED" in repr(res) and "stopped_in='bridge'" in repr(res)
     # no region yet for the goal: stopped in the inflate stage, saying so
-    res = plan(checker=world, start=start, goal=goal, inflator=_SlowInflator(make_inflator("convex", world), clock),
-               budget=PlanBudget(inflate=0.5), rng=0)
+    res = plan(
+        checker=world,
+        start=start,
+        goal=goal,
+        inflator=_SlowInflator(make_inflator("convex", world), clock),
+        budget=PlanBudget(inflate=0.5),
+        rng=0,
+    )
     assert res.status is PlanStatus.BUDGET_EXHAUSTED and res.stopped_in == "inflate"
     assert "no region yet contains the goal" in res.message and len(res.regions) == 1
 
@@ -253,8 +267,15 @@ def test_plan_logs_every_stage_and_shows_progress(caplog, capsys):
 
     world, start, goal = _door_world()
     with caplog.at_level(logging.INFO, logger="gcsbridge"):
-        res = plan(checker=world, start=start, goal=goal, inflator="convex", bridging_options=_fast_bridging(),
-                   rng=0, progress=True)
+        res = plan(
+            checker=world,
+            start=start,
+            goal=goal,
+            inflator="convex",
+            bridging_options=_fast_bridging(),
+            rng=0,
+            progress=True,
+        )
     assert res.success
     names = {r.name for r in caplog.records}
     assert {"gcsbridge.plan", "gcsbridge.inflate", "gcsbridge.bridge", "gcsbridge.trajopt"} <= names
@@ -326,11 +347,21 @@ def test_every_result_of_a_plan_prints_on_one_screen():
     from gcsbridge.api import plan
 
     world, start, goal = _door_world()
-    res = plan(checker=world, start=start, goal=goal, inflator="convex", bridging_options=_fast_bridging(), rng=0)
+    res = plan(
+        checker=world, start=start, goal=goal, inflator="convex", bridging_options=_fast_bridging(), rng=0
+    )
     r = _check_short(res)
     assert r.startswith("PlanResult(status=SUCCESS") and "regions=3 (2 initial, +1)" in r
     b = res.bridging[0]
-    for obj in (b, b.times, b.iterations, b.pair_log[0], b.pair_log[0].inflation, res.trajopt, res.verification):
+    for obj in (
+        b,
+        b.times,
+        b.iterations,
+        b.pair_log[0],
+        b.pair_log[0].inflation,
+        res.trajopt,
+        res.verification,
+    ):
         _check_short(obj)
     assert repr(b.times).count(" s") == 4 and "e-0" not in repr(b.times)  # rounded seconds, no raw floats
     assert "GcsBridgingResult(status=START_GOAL_CONNECTED" in repr(b) or "status=CONNECTED" in repr(b)
@@ -342,7 +373,8 @@ def test_plots_of_results(tmp_path):
     from gcsbridge.viz.plots import artists_with_gid
 
     world, start, goal = _door_world()
-    res = plan(checker=world, start=start, goal=goal, inflator="convex", bridging_options=_fast_bridging(), rng=0)
+    res = plan(checker=world, start=start, goal=goal, inflator="convex", bridging_options=_fast_bridging(),
+               rng=0)
     ax = res.plot()
     assert artists_with_gid(ax, "trajectory") and artists_with_gid(ax, "region:")
     ax = res.bridging[0].plot()
@@ -476,11 +508,15 @@ def test_plan_result_plot_of_an_arm_is_a_joint_space_plot():
     from gcsbridge.viz.plots import artists_with_gid
 
     world, start, goal = _door_world()
-    res = plan(checker=world, start=start, goal=goal, inflator="convex", bridging_options=_fast_bridging(), rng=0)
+    res = plan(checker=world, start=start, goal=goal, inflator="convex", bridging_options=_fast_bridging(),
+               rng=0)
     box = HPolyhedron.from_box(-np.ones(7), np.ones(7))
-    arm = dataclasses.replace(res, graph=RegionGraph([box]), regions=(box,),
-                              trajectory=Trajectory.from_polyline(np.linspace(-0.5 * np.ones(7), 0.5 * np.ones(7), 4),
-                                                                  order=1))
+    arm = dataclasses.replace(
+        res,
+        graph=RegionGraph([box]),
+        regions=(box,),
+        trajectory=Trajectory.from_polyline(np.linspace(-0.5 * np.ones(7), 0.5 * np.ones(7), 4), order=1),
+    )
 
     class Limits:
         lower, upper = -np.ones(7), np.ones(7)
@@ -514,7 +550,11 @@ def test_repair_results_print_on_one_screen():
                HPolyhedron.from_box([0.3, 0.75], [0.7, 1])]
     res = plan(checker=world, start=[0.1, 0.5], goal=[0.9, 0.5], regions=regions, inflator="convex", rng=0,
                trajopt_options=GcsTrajoptOptions(order=1, velocity_lower=-1.0, velocity_upper=1.0))
-    assert res.repair is not None and res.initial_verification is not None and not res.initial_verification.success
+    assert (
+        res.repair is not None
+        and res.initial_verification is not None
+        and not res.initial_verification.success
+    )
     r = _check_short(res.repair)
     assert r.startswith("RepairResult(status=")
     _check_short(res.initial_verification)
