@@ -1,12 +1,14 @@
-"""Toy worlds, initial maps and test inflators for the bridging tests (importable by spawned worker processes).
+"""Toy worlds, initial maps and test inflators for the bridging tests (importable by spawned worker
+processes).
 
-* :func:`random_box_world` -- a point robot in ``[0, 1]^dim`` among random axis-aligned boxes, and collision-free
-  seeds (the free set is known exactly).
-* :func:`small_free_boxes` -- an initial map: one small box around each seed, inscribed in the seed's clearance
-  ball, so every initial region is exactly collision-free.
-* :class:`TinyInflator` (never bridges anything), :class:`FailingInflator` (raises), :class:`CollidingInflator`
-  (reports every seed in collision), :class:`NamedBoxInflator` (a deterministic rng-dependent box, to test that
-  streams are keyed by task position).
+* :func:`random_box_world` -- a point robot in ``[0, 1]^dim`` among random axis-aligned boxes, and
+  collision-free seeds (the free set is known exactly).
+* :func:`small_free_boxes` -- an initial map: one small box around each seed, inscribed in the seed's
+  clearance ball, so every initial region is exactly collision-free.
+* :class:`TinyInflator` (never bridges anything), :class:`FailingInflator` (raises),
+  :class:`CollidingInflator` (reports every seed in collision), :class:`RandomBoxInflator` (a box whose size
+  comes from the task's stream, to test determinism and bookkeeping), :class:`RefusingInflator` (refuses
+  every seed with an input error, like IRIS-ZO's margin check).
 """
 
 from __future__ import annotations
@@ -21,7 +23,8 @@ from gcsbridge.sets import HPolyhedron
 
 def random_box_world(rng: np.random.Generator, dim: int, num_boxes: int, num_seeds: int, *,
                      max_half: float = 0.15, resolution: float = 0.01):
-    """``PointWorld`` in ``[0, 1]^dim`` with ``num_boxes`` random boxes, plus ``num_seeds`` free seeds (clearance >= 0.03)."""
+    """``PointWorld`` in ``[0, 1]^dim`` with ``num_boxes`` random boxes, plus ``num_seeds`` free seeds
+    (clearance >= 0.03)."""
     boxes = []
     for _ in range(num_boxes):
         c = rng.uniform(0.15, 0.85, dim)
@@ -39,7 +42,8 @@ def random_box_world(rng: np.random.Generator, dim: int, num_boxes: int, num_see
 
 
 def small_free_boxes(world: PointWorld, seeds: np.ndarray, *, max_half: float = 0.06) -> list[HPolyhedron]:
-    """A cube around each seed inscribed in its clearance ball (so it is exactly free), clipped to the world box."""
+    """A cube around each seed inscribed in its clearance ball (so it is exactly free), clipped to the world
+    box."""
     d = world.distance_to_obstacles(seeds)
     n = seeds.shape[1]
     out = []
@@ -61,7 +65,8 @@ class TinyInflator:
 
     def inflate(self, seed, domain, *, rng=None):
         s = np.asarray(seed, float)
-        return InflationResult(HPolyhedron.from_box(s - self.h, s + self.h), s, certificate="tiny", generator=self.name)
+        return InflationResult(HPolyhedron.from_box(s - self.h, s + self.h), s, certificate="tiny",
+                               generator=self.name)
 
 
 class FailingInflator:

@@ -1,5 +1,5 @@
-"""Tests of Algorithm 1 (gcs_bridging): invariants on random toy worlds, safety by construction, stopping rules,
-determinism across executors, bad input, and inputs left unchanged by a failing worker."""
+"""Tests of Algorithm 1 (gcs_bridging): invariants on random toy worlds, safety by construction, stopping
+rules, determinism across executors, bad input, and inputs left unchanged by a failing worker."""
 
 from __future__ import annotations
 
@@ -29,22 +29,24 @@ from gcsbridge.iris.convex import ConvexIrisOptions, ConvexObstacleIris
 from gcsbridge.rrt import RRTConnectOptions
 from gcsbridge.sets import HPolyhedron
 
-FAST_RRT = LocalRRTCOptions(n_maxiter=2, n_restart=2, rrt=RRTConnectOptions(max_iterations=400, max_seconds=5.0))
+FAST_RRT = LocalRRTCOptions(n_maxiter=2, n_restart=2,
+                            rrt=RRTConnectOptions(max_iterations=400, max_seconds=5.0))
 FAST = GcsBridgingOptions(local_rrtc=FAST_RRT, binary_inflation=BinaryInflationOptions(batch_size=2))
 FINE = dataclasses.replace(FAST, binary_inflation=BinaryInflationOptions(batch_size=4, max_step=0.15))
-IRIS2 = ConvexIrisOptions(max_iterations=2)  # two plane/ellipsoid rounds: exact regions, fast enough for tests
+IRIS2 = ConvexIrisOptions(max_iterations=2)  # two plane/ellipsoid rounds: exact regions, fast for tests
 
 
 _lp_chebyshev_radius = lp_chebyshev_radius  # scipy oracle (tests/_oracles.py)
 
 
 def _segment_hits_box(a, b, box, shrink=0.0):
-    """Exact: whether the closed segment ``a -> b`` meets the (rotated) box with half extents reduced by ``shrink``
-    (slab clipping in the box frame)."""
+    """Exact: whether the closed segment ``a -> b`` meets the (rotated) box with half extents reduced by
+    ``shrink`` (slab clipping in the box frame)."""
     h = np.asarray(box.half_extents, float) - shrink
     if np.any(h < 0):
         return False
-    ua, ub = (np.asarray(a, float) - box.center) @ box.rotation, (np.asarray(b, float) - box.center) @ box.rotation
+    ua = (np.asarray(a, float) - box.center) @ box.rotation
+    ub = (np.asarray(b, float) - box.center) @ box.rotation
     d = ub - ua
     t0, t1 = 0.0, 1.0
     for l in range(len(h)):
@@ -60,14 +62,15 @@ def _segment_hits_box(a, b, box, shrink=0.0):
 
 
 def _area_2d(A, b):
-    """Exact area of the 2-D polytope ``{x : A x <= b}`` (scipy halfspace intersection + convex hull); 0 if thin."""
+    """Exact area of the 2-D polytope ``{x : A x <= b}`` (scipy halfspace intersection + convex hull); 0 if
+    thin."""
     from scipy.optimize import linprog
     from scipy.spatial import ConvexHull, HalfspaceIntersection
 
     A, b = np.asarray(A, float), np.asarray(b, float)
     norms = np.linalg.norm(A, axis=1)
-    out = linprog([0, 0, -1], A_ub=np.hstack([A, norms[:, None]]), b_ub=b, bounds=[(None, None)] * 2 + [(None, 1e3)],
-                  method="highs")
+    out = linprog([0, 0, -1], A_ub=np.hstack([A, norms[:, None]]), b_ub=b,
+                  bounds=[(None, None)] * 2 + [(None, 1e3)], method="highs")
     if out.status == 2 or out.x[-1] <= 1e-9:
         return 0.0
     hs = HalfspaceIntersection(np.hstack([A, -b[:, None]]), out.x[:2])
@@ -88,7 +91,8 @@ def _collision_fraction_2d(R, world):
     return inside / total
 
 
-def _check_invariants(res, regions_in, world, inflator_name, *, exact_obstacles=None, max_collision_fraction=None):
+def _check_invariants(res, regions_in, world, inflator_name, *, exact_obstacles=None,
+                      max_collision_fraction=None):
 
     """The safety and consistency properties of the end of Section III, checked independently of the code."""
     n0 = len(regions_in)
@@ -96,7 +100,8 @@ def _check_invariants(res, regions_in, world, inflator_name, *, exact_obstacles=
     assert res.regions[:n0] == tuple(regions_in)
     assert len(res.regions) == n0 + res.num_added
     # components never increase along the run
-    counts = [res.num_components_before] + [p.num_components for p in res.pair_log] + [res.num_components_after]
+    counts = ([res.num_components_before] + [p.num_components for p in res.pair_log]
+              + [res.num_components_after])
     assert all(b <= a for a, b in zip(counts[:-1], counts[1:]))
     assert res.num_components_after == res.graph.num_components
     # [O, R, I] and R + I + C are the sums of the per-pair log
@@ -124,12 +129,13 @@ def _check_invariants(res, regions_in, world, inflator_name, *, exact_obstacles=
                 assert _lp_chebyshev_radius(np.vstack([Ri.A, Rj.A]), np.concatenate([Ri.b, Rj.b])) >= -1e-9
             assert set(p.added_ids) <= set(chain) and len(p.added_ids) >= 1
             added_by_pairs.extend(p.added_ids)
-            # the bridge path is collision-free, decided exactly: no segment meets an obstacle shrunk by just over
-            # half the checking resolution (a dense check at that step cannot miss such a crossing)
+            # the bridge path is collision-free, decided exactly: no segment meets an obstacle shrunk by just
+            # over half the checking resolution (a dense check at that step cannot miss such a crossing)
             P = p.path
             assert all(isinstance(O, Box) for O in world.obstacles)
             for a, b in zip(P[:-1], P[1:]):
-                assert not any(_segment_hits_box(a, b, O, shrink=0.51 * world.resolution) for O in world.obstacles)
+                assert not any(_segment_hits_box(a, b, O, shrink=0.51 * world.resolution)
+                               for O in world.obstacles)
         else:
             assert p.added_ids == ()
     assert tuple(added_by_pairs) == res.added_ids
@@ -144,15 +150,16 @@ def _check_invariants(res, regions_in, world, inflator_name, *, exact_obstacles=
         for R in res.added_regions:
             assert _collision_fraction_2d(R, world) <= max_collision_fraction
     # success means connected, checked on a graph rebuilt from scratch
-    if res.status in (BridgingStatus.CONNECTED, BridgingStatus.ALREADY_CONNECTED) and res.start_goal_connected is None:
+    connected = res.status in (BridgingStatus.CONNECTED, BridgingStatus.ALREADY_CONNECTED)
+    if connected and res.start_goal_connected is None:
         assert RegionGraph(res.regions).num_components == 1
 
 
-# max_examples=12, below the profile's count: each example is a full GCS-Bridging run with convex IRIS plus the
-# exact re-checks (about 1.2 s per example on a loaded 2-core machine, 48 s at the CI profile's 40)
+# max_examples=12, below the profile's count: each example is a full GCS-Bridging run with convex IRIS plus
+# the exact re-checks (about 1.2 s per example on a loaded 2-core machine, 48 s at the CI profile's 40)
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(seed=st.integers(0, 2**31), dim=st.sampled_from([2, 3]), strategy=st.sampled_from(["rrtc", "direct_line",
-                                                                                           "hybrid"]))
+@given(seed=st.integers(0, 2**31), dim=st.sampled_from([2, 3]),
+       strategy=st.sampled_from(["rrtc", "direct_line", "hybrid"]))
 def test_random_toy_worlds_invariants(seed, dim, strategy):
     rng = np.random.default_rng(seed)
     world, seeds = random_box_world(rng, dim, num_boxes=3 if dim == 2 else 2, num_seeds=4)
@@ -160,10 +167,11 @@ def test_random_toy_worlds_invariants(seed, dim, strategy):
     inflator = ConvexObstacleIris.from_checker(world, IRIS2)
     start, goal = seeds[0], seeds[1]
     regions_copy = [HPolyhedron(R.A.copy(), R.b.copy()) for R in regions]
-    res = gcs_bridging(regions, world, inflator, seeds=seeds, strategy=strategy, options=FAST, executor="serial",
-                       rng=seed, start=start, goal=goal)
+    res = gcs_bridging(regions, world, inflator, seeds=seeds, strategy=strategy, options=FAST,
+                       executor="serial", rng=seed, start=start, goal=goal)
     assert [R == S for R, S in zip(regions, regions_copy)] == [True] * len(regions)  # inputs untouched
-    _check_invariants(res, regions, world, "convex", exact_obstacles=[_box_polytope(O) for O in world.obstacles])
+    _check_invariants(res, regions, world, "convex",
+                      exact_obstacles=[_box_polytope(O) for O in world.obstacles])
     if res.success:
         G = RegionGraph(res.regions)
         si = G.regions_containing(start, tol=1e-6)
@@ -185,7 +193,8 @@ def _three_islands():
 def test_worked_example_connects_everything():
     world, regions, seeds = _three_islands()
     inflator = ConvexObstacleIris([], None)
-    res = gcs_bridging(regions, world, inflator, seeds=seeds, strategy="direct_line", executor="serial", rng=0)
+    res = gcs_bridging(regions, world, inflator, seeds=seeds, strategy="direct_line", executor="serial",
+                       rng=0)
     assert res.status is BridgingStatus.CONNECTED and res.success
     assert res.num_components_before == 3 and res.num_components_after == 1
     # obstacle-free: one inflation gives the whole domain, which overlaps all regions; two pairs bridged
@@ -203,13 +212,14 @@ def test_stop_when_start_goal_connected():
     from _bridging_worlds import RandomBoxInflator
 
     inflator = RandomBoxInflator(0.17, 0.22)
-    res = gcs_bridging(regions, world, inflator, seeds=seeds, strategy="rrtc", options=opts, executor="serial",
-                       rng=0, start=[0.1, 0.5], goal=[1.3, 0.5], domain=HPolyhedron.from_box(world.lower, world.upper))
+    dom = HPolyhedron.from_box(world.lower, world.upper)
+    res = gcs_bridging(regions, world, inflator, seeds=seeds, strategy="rrtc", options=opts,
+                       executor="serial", rng=0, start=[0.1, 0.5], goal=[1.3, 0.5], domain=dom)
     assert res.status is BridgingStatus.START_GOAL_CONNECTED and res.start_goal_connected and res.success
     assert res.num_components_after == 2 and res.iterations.outer == 1
     # without the option the run goes on to one component
-    res2 = gcs_bridging(regions, world, inflator, seeds=seeds, strategy="rrtc", options=FINE, executor="serial",
-                        rng=0, start=[0.1, 0.5], goal=[1.3, 0.5], domain=HPolyhedron.from_box(world.lower, world.upper))
+    res2 = gcs_bridging(regions, world, inflator, seeds=seeds, strategy="rrtc", options=FINE,
+                        executor="serial", rng=0, start=[0.1, 0.5], goal=[1.3, 0.5], domain=dom)
     assert res2.status is BridgingStatus.CONNECTED and res2.num_components_after == 1
 
 
@@ -218,7 +228,8 @@ def test_already_connected_and_budget_and_no_untried_pairs():
     one = gcs_bridging(regions[:1], world, TinyInflator(), executor="serial")
     assert one.status is BridgingStatus.ALREADY_CONNECTED and one.iterations.as_list() == [0, 0, 0]
     # budget: one outer iteration only
-    res = gcs_bridging(regions, world, TinyInflator(), seeds=seeds, options=dataclasses.replace(FAST, max_iterations=1),
+    res = gcs_bridging(regions, world, TinyInflator(), seeds=seeds,
+                       options=dataclasses.replace(FAST, max_iterations=1),
                        executor="serial", rng=0, domain=HPolyhedron.from_box(world.lower, world.upper))
     assert res.status is BridgingStatus.BUDGET_EXHAUSTED and res.iterations.outer == 1 and res.num_added == 0
     # tiny regions never chain: every pair fails, nothing is added
@@ -229,13 +240,64 @@ def test_already_connected_and_budget_and_no_untried_pairs():
     assert all(p.outcome is PairOutcome.INFLATION_FAILED for p in res.pair_log)
 
 
+def test_one_loop_over_ranked_pairs_and_the_order_of_the_stop_rules():
+    """The loop over L (Algorithm 1, lines 8-9 and 25): with tiny regions every pair fails, so the pairs are
+    tried by distance, which the three boxes give exactly (A-B 0.6, B-C 4.2, A-C 5.2), whether L holds all
+    of them or is ranked again one pair at a time (max_ranked_pairs=1); a budget spent by the last pair
+    stops the run before L is ranked again."""
+    world, regions, seeds = _three_islands()
+    dom = HPolyhedron.from_box(world.lower, world.upper)
+    runs = {}
+    for limit in (None, 1):
+        events = []
+        runs[limit] = gcs_bridging(regions, world, TinyInflator(), seeds=seeds, strategy="direct_line",
+                                   options=dataclasses.replace(FAST, max_ranked_pairs=limit),
+                                   executor="serial", rng=0, domain=dom, callback=events.append)
+        res = runs[limit]
+        assert [p.pair for p in res.pair_log] == [(0, 1), (1, 2), (0, 2)]
+        assert [p.distance for p in res.pair_log] == pytest.approx([0.6, 4.2, 5.2])
+        assert res.status is BridgingStatus.NO_UNTRIED_PAIRS and res.iterations.outer == 3
+        ranked = [e.data for e in events if e.kind == "ranked"]
+        assert ranked[-1] == []  # L came back empty: the loop ends
+        assert [len(r) for r in ranked] == ([3, 0] if limit is None else [1, 1, 1, 0])
+    assert runs[1].regions == runs[None].regions and runs[1].failed_pairs == runs[None].failed_pairs
+    # the budget is spent by the third (last) pair: BUDGET_EXHAUSTED, although no untried pair is left either
+    res = gcs_bridging(regions, world, TinyInflator(), seeds=seeds, strategy="direct_line",
+                       options=dataclasses.replace(FAST, max_iterations=3), executor="serial", rng=0,
+                       domain=dom)
+    assert res.status is BridgingStatus.BUDGET_EXHAUSTED and len(res.failed_pairs) == 3
+
+
+def test_interrupt_returns_the_map_committed_so_far():
+    world, regions, seeds = _three_islands()
+    from _bridging_worlds import RandomBoxInflator
+
+    def stop_at_second_pair(event):
+        if event.kind == "pair_start" and event.iteration == 2:
+            raise KeyboardInterrupt
+
+    args = (regions, world, RandomBoxInflator(0.17, 0.22))
+    kw = dict(seeds=seeds, options=FINE, executor="serial", rng=7,
+              domain=HPolyhedron.from_box(world.lower, world.upper))
+    full = gcs_bridging(*args, **kw)
+    assert full.pair_log[0].outcome is PairOutcome.BRIDGED and len(full.pair_log) >= 2
+    with pytest.raises(KeyboardInterrupt):
+        gcs_bridging(*args, callback=stop_at_second_pair, **kw)
+    res = gcs_bridging(*args, callback=stop_at_second_pair, on_interrupt="return", **kw)
+    assert res.status is BridgingStatus.INTERRUPTED
+    assert len(res.pair_log) == 1 and res.added_ids == full.pair_log[0].added_ids  # first commit kept
+    assert res.regions == full.regions[:len(regions) + len(res.added_ids)]
+    with pytest.raises(InvalidInputError, match="on_interrupt"):
+        gcs_bridging(*args, on_interrupt="ignore", **kw)
+
+
 def test_walled_off_regions_fail_without_adding_regions():
     # a wall across the whole strip: no bridge exists
     world = PointWorld([0.0, 0.0], [2.0, 1.0], [Box.from_bounds([0.9, 0.0], [1.1, 1.0])], resolution=0.01)
     regions = [HPolyhedron.from_box([0.2, 0.3], [0.5, 0.7]), HPolyhedron.from_box([1.5, 0.3], [1.8, 0.7])]
     for strategy in ("direct_line", "hybrid"):
-        res = gcs_bridging(regions, world, ConvexObstacleIris.from_checker(world, IRIS2), strategy=strategy, options=FAST,
-                           executor="serial", rng=0)
+        res = gcs_bridging(regions, world, ConvexObstacleIris.from_checker(world, IRIS2), strategy=strategy,
+                           options=FAST, executor="serial", rng=0)
         assert res.status is BridgingStatus.NO_UNTRIED_PAIRS and not res.success
         assert res.pair_log[0].outcome is PairOutcome.NO_PATH and res.num_added == 0
 
@@ -252,9 +314,11 @@ def test_callback_events_and_determinism():
     kinds = [e.kind for e in events]
     assert kinds[0] == "start" and kinds[-1] == "finish" and "ranked" in kinds and "inflation_batch" in kinds
     assert kinds.count("pair_done") == res.iterations.outer
-    again = gcs_bridging(regions, world, inflator, seeds=seeds, options=FINE, executor="serial", rng=7, domain=dom)
+    again = gcs_bridging(regions, world, inflator, seeds=seeds, options=FINE, executor="serial", rng=7,
+                         domain=dom)
     assert again.regions == res.regions and again.added_ids == res.added_ids
-    other = gcs_bridging(regions, world, inflator, seeds=seeds, options=FINE, executor="serial", rng=8, domain=dom)
+    other = gcs_bridging(regions, world, inflator, seeds=seeds, options=FINE, executor="serial", rng=8,
+                         domain=dom)
     assert other.regions != res.regions
 
 
@@ -264,10 +328,12 @@ def test_serial_and_process_executors_give_the_same_result():
 
     inflator = RandomBoxInflator(0.17, 0.22)
     dom = HPolyhedron.from_box(world.lower, world.upper)
-    ref = gcs_bridging(regions, world, inflator, seeds=seeds, options=FINE, executor="serial", rng=3, domain=dom)
+    ref = gcs_bridging(regions, world, inflator, seeds=seeds, options=FINE, executor="serial", rng=3,
+                       domain=dom)
     assert ref.success and ref.num_added >= 2
     with InflationPool(inflator, max_workers=2, mp_context="fork") as pool:  # fork: fast start in tests
-        par = gcs_bridging(regions, world, inflator, seeds=seeds, options=FINE, executor=pool, rng=3, domain=dom)
+        par = gcs_bridging(regions, world, inflator, seeds=seeds, options=FINE, executor=pool, rng=3,
+                           domain=dom)
     assert par.regions == ref.regions and par.added_ids == ref.added_ids and par.status is ref.status
     assert par.iterations == ref.iterations
 
@@ -285,8 +351,10 @@ def test_iris_zo_regions_are_free_to_epsilon_by_exact_area():
                        start=[0.2, 0.5], goal=[1.8, 0.5])
     assert res.success and res.num_added >= 1
     _check_invariants(res, regions, world, "iris_zo", max_collision_fraction=eps)
-    # the oracle separates: the world box is 6 % in collision (it would pass a 2-epsilon Monte Carlo threshold)
-    assert _collision_fraction_2d(HPolyhedron.from_box(world.lower, world.upper), world) == pytest.approx(0.06)
+    # the oracle separates: the world box is 6 % in collision (it would pass a 2-epsilon Monte Carlo
+    # threshold)
+    world_box = HPolyhedron.from_box(world.lower, world.upper)
+    assert _collision_fraction_2d(world_box, world) == pytest.approx(0.06)
 
 
 # ------------------------------------------------------------------------------------------ bad input
@@ -338,7 +406,7 @@ def test_exception_in_worker_leaves_inputs_unchanged(executor):
     assert [R == S for R, S in zip(regions, copies)] == [True] * 3
 
 
-# ------------------------------------------------------------------------------------------ initial map protocol
+# -------------------------------------------------------------------------------------- initial map protocol
 def test_build_initial_map_protocol():
     from gcsbridge.bridging import build_initial_map
     from gcsbridge.errors import InCollisionError
@@ -388,13 +456,14 @@ def test_example_bridging_2d(tmp_path):
     assert len(figures) == 5 and all(p.exists() and p.stat().st_size > 0 for p in figures)
     world, seeds, regions, res, events = out
     assert res.status is BridgingStatus.CONNECTED and res.num_components_before == 5
-    _check_invariants(res, regions, world, "convex", exact_obstacles=[_box_polytope(O) for O in world.obstacles])
+    _check_invariants(res, regions, world, "convex",
+                      exact_obstacles=[_box_polytope(O) for O in world.obstacles])
 
 
 # ------------------------------------------------------------------------------------------ renamed module
 def test_old_module_path_is_a_deprecated_callable_alias(monkeypatch):
-    """``gcsbridge.bridging.gcs_bridging`` (the module) became ``outer_loop``: the old path warns, re-exports the
-    names, and the package attribute ``gcsbridge.bridging.gcs_bridging`` still runs Algorithm 1."""
+    """``gcsbridge.bridging.gcs_bridging`` (the module) became ``outer_loop``: the old path warns, re-exports
+    the names, and the package attribute ``gcsbridge.bridging.gcs_bridging`` still runs Algorithm 1."""
     import importlib
     import sys
 
@@ -402,10 +471,11 @@ def test_old_module_path_is_a_deprecated_callable_alias(monkeypatch):
     from gcsbridge.bridging import outer_loop
 
     monkeypatch.delitem(sys.modules, "gcsbridge.bridging.gcs_bridging", raising=False)
-    monkeypatch.setattr(pkg, "gcs_bridging", pkg.gcs_bridging)  # restored after the test (the import rebinds it)
+    monkeypatch.setattr(pkg, "gcs_bridging", pkg.gcs_bridging)  # restored after the test (import rebinds it)
     with pytest.warns(DeprecationWarning, match="outer_loop"):
         old = importlib.import_module("gcsbridge.bridging.gcs_bridging")
-    assert old.gcs_bridging is outer_loop.gcs_bridging and old.GcsBridgingResult is outer_loop.GcsBridgingResult
+    assert old.gcs_bridging is outer_loop.gcs_bridging
+    assert old.GcsBridgingResult is outer_loop.GcsBridgingResult
     assert set(old.__all__) == set(outer_loop.__all__)
     assert all(getattr(old, n) is getattr(outer_loop, n) for n in outer_loop.__all__)
     assert pkg.gcs_bridging is old and callable(pkg.gcs_bridging)  # Python bound the submodule on the package
