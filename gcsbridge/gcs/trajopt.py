@@ -36,6 +36,7 @@ from .._lp import installed_cvxpy_solvers
 from .._validation import check_instance, check_options_fields
 from ..collision.base import CollisionChecker, require_edges_free
 from ..errors import InvalidInputError, UnboundedSetError
+from ..overlap import pairwise_intersections
 from ..sets import HPolyhedron, as_region_list
 from ..typing import RngLike, as_config, as_rng
 from ..verification import TrajectoryVerification, verify_trajectory
@@ -347,8 +348,6 @@ class GcsTrajoptResult:
 
 def region_edges(regions: Sequence[HPolyhedron], tol: float = 1e-7) -> list[tuple[int, int]]:
     """Unordered intersecting pairs ``(i, j)``, ``i < j`` (``gcsbridge.overlap.pairwise_intersections``)."""
-    from ..overlap import pairwise_intersections
-
     return [(int(i), int(j)) for i, j in pairwise_intersections(list(regions), tol=tol)]
 
 
@@ -422,6 +421,18 @@ class GcsTrajectoryOptimizer:
         InvalidInputError
             Start or a goal outside every region (the message names which), wrong shapes or NaN.
         """
+        points = self._waypoints(q_start, q_goal, goals)
+        gen = as_rng(DEFAULT_ROUNDING_SEED if rng is None else rng)
+        num_legs = len(points) - 1
+        leg_rngs = gen.spawn(num_legs) if num_legs > 1 else [gen]
+        legs = [self._solve_leg(points[k], points[k + 1], leg_rngs[k]) for k in range(num_legs)]
+        if num_legs == 1:
+            return legs[0]
+        return self._combine(legs)
+
+    def _waypoints(self, q_start, q_goal, goals) -> list[tuple[np.ndarray, list[int]]]:
+        """``q_start`` and every goal as ``(point, regions containing it)``; raises naming a point outside
+        every region."""
         if (q_goal is None) == (goals is None):
             raise InvalidInputError("solve_gcs_trajopt: give exactly one of q_goal or goals")
         if goals is None:
@@ -441,12 +452,7 @@ class GcsTrajectoryOptimizer:
                 f"solve_gcs_trajopt: {' and '.join(outside)} {'is' if len(outside) == 1 else 'are'} outside "
                 f"every region (containment tolerance {self.options.containment_tolerance:g})"
             )
-        gen = as_rng(DEFAULT_ROUNDING_SEED if rng is None else rng)
-        leg_rngs = gen.spawn(len(goal_list)) if len(goal_list) > 1 else [gen]
-        legs = [self._solve_leg(points[k], points[k + 1], leg_rngs[k]) for k in range(len(goal_list))]
-        if len(legs) == 1:
-            return legs[0]
-        return self._combine(legs)
+        return points
 
     def _combine(self, legs: list[GcsTrajoptResult]) -> GcsTrajoptResult:
         failed = next((r for r in legs if not r.success), None)
@@ -491,13 +497,13 @@ class GcsTrajectoryOptimizer:
         Eq. (5) of the paper via Marcucci et al. 2023 (convex relaxation, rounding as in their Sec. 4.2,
         preprocessing as in their App. A.2).
         """
-        (q_s, S), (q_g, T) = start, goal
-        Sc, Tc = self._components_of(S), self._components_of(T)
+        (q_s, start_regions), (q_g, goal_regions) = start, goal
+        Sc, Tc = self._components_of(start_regions), self._components_of(goal_regions)
         if not set(Sc) & set(Tc):  # the paper's Sec. II: no component holds a start and a goal region
-            msg = (f"start regions {sorted(S)} (components {[sorted(c) for c in Sc]}) and goal regions "
-                   f"{sorted(T)} (components {[sorted(c) for c in Tc]}) are not connected")
+            msg = (f"start regions {sorted(start_regions)} (components {[sorted(c) for c in Sc]}) and goal "
+                   f"regions {sorted(goal_regions)} (components {[sorted(c) for c in Tc]}) are not connected")
             return self._fail(GcsTrajoptStatus.DISCONNECTED, msg, Sc, Tc)
-        prog, n_pruned, t_pre, py_build = self._program_for(S, T)
+        prog, n_pruned, t_pre, py_build = self._program_for(start_regions, goal_regions)
         sol = prog.solve(q_s, q_g, solver=self.solver, solver_options=self.solver_options)
         build = py_build + prog.last_compile_seconds
         solve = sol.solve_seconds
