@@ -244,7 +244,8 @@ def test_fixed_seed_margin_retry_relaxes_only_fixed_configurations():
     for r in (region, region_ref):
         R = getattr(r, "region", r)
         assert R.contains(near) and not R.contains(np.array([0.75, 0.0]))
-        X = np.random.default_rng(1).uniform(-2, 2, size=(20000, 2))  # rejection sampling, not IRIS-ZO's sampler
+        # rejection sampling, not IRIS-ZO's sampler
+        X = np.random.default_rng(1).uniform(-2, 2, size=(20000, 2))
         inside = X[R.contains(X)]
         assert len(inside) > 100 and (~checker.are_free(inside)).mean() < 0.05
     with pytest.raises(InvalidInputError, match="configuration_space_margin"):  # not a fixed configuration

@@ -415,15 +415,16 @@ def build_sequence_initial_map(checker: Any, milestones: Sequence[np.ndarray], i
 
 
 class FixedSeedMarginRetry:
-    """The trial's inflator for the initial map, retrying a *fixed* configuration (start, goal, milestone) whose
-    inflation fails because it lies within ``configuration_space_margin`` of a collision, with
-    ``relax_margin=True``.
+    """The trial's inflator for the initial map, retrying a *fixed* configuration (start, goal,
+    milestone) whose inflation fails because it lies within ``configuration_space_margin`` of a
+    collision, with ``relax_margin=True``.
 
-    With Drake's default IRIS-ZO options (``relax_margin=False``, margin 0.01) a goal that grasps an object a few
-    millirad from the table (MotionBenchMaker's table scenes) has no region, so the trial could not exist. The
-    retry builds its region with the tangent plane moved half-way to the ellipsoid centre (IRIS-ZO's own
-    ``relax_margin``); random seeds are not retried (a refused random seed is counted, as before) and the
-    bridging inflations use the inflator unchanged. ``num_relaxed`` counts the retries.
+    With Drake's default IRIS-ZO options (``relax_margin=False``, margin 0.01) a goal that grasps an
+    object a few millirad from the table (MotionBenchMaker's table scenes) has no region, so the
+    trial could not exist. The retry builds its region with the tangent plane moved half-way to the
+    ellipsoid centre (IRIS-ZO's own ``relax_margin``); random seeds are not retried (a refused random
+    seed is counted, as before) and the bridging inflations use the inflator unchanged.
+    ``num_relaxed`` counts the retries.
     """
 
     def __init__(self, inflator, fixed: Sequence[np.ndarray]) -> None:
@@ -450,7 +451,8 @@ class FixedSeedMarginRetry:
             relaxed = copy.copy(self.inflator)
             relaxed.options = dataclasses.replace(opts, relax_margin=True)
             self.num_relaxed += 1
-            logger.info("fixed configuration within the margin of a collision: inflated with relax_margin=True")
+            logger.info("fixed configuration within the margin of a collision: "
+                        "inflated with relax_margin=True")
             return relaxed.inflate(seed, domain, **kw)
 
 
