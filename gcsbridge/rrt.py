@@ -525,9 +525,7 @@ def subdivide_path(path: np.ndarray, max_spacing: float) -> np.ndarray:
     numpy.ndarray, shape (k', dim), ``k' >= k``; the same polyline.
     """
     path = np.asarray(path, dtype=float)
-    if not (math.isfinite(max_spacing) and max_spacing > 0):
-        raise InvalidInputError(f"subdivide_path: max_spacing must be positive and finite, "
-                                f"got {max_spacing!r}")
+    check_scalar(max_spacing, "subdivide_path: max_spacing", min_val=0, include_min=False)
     if path.ndim != 2 or path.shape[0] < 2:
         return path.copy()
     seg = np.diff(path, axis=0)
