@@ -920,36 +920,45 @@ def _check_inputs(seed, domain, checker, options, starting_ellipsoid, containmen
         )
     if not domain.contains(seed, tol=1e-9):
         raise InvalidInputError(f"iris_zo: the seed {seed.tolist()} is outside the domain")
-    if starting_ellipsoid is None:
-        E0 = Hyperellipsoid.from_ball(seed, options.starting_ellipsoid_radius)
-    else:
-        if not isinstance(starting_ellipsoid, Hyperellipsoid):
-            raise InvalidInputError(
-                f"iris_zo: starting_ellipsoid must be a Hyperellipsoid, got {type(starting_ellipsoid)!r}"
-            )
-        if starting_ellipsoid.ambient_dimension != n:
-            raise InvalidInputError(
-                f"iris_zo: starting_ellipsoid has dimension {starting_ellipsoid.ambient_dimension}, "
-                f"expected {n}"
-            )
-        if not np.allclose(starting_ellipsoid.center, seed, rtol=0.0, atol=1e-9):
-            raise InvalidInputError("iris_zo: the starting_ellipsoid must be centred at the seed")
-        E0 = starting_ellipsoid
-    points = None
-    if containment_points is not None:
-        points = as_configs(np.atleast_2d(np.asarray(containment_points, dtype=float)),
-                            name="containment_points")
-        if points.shape[1] != n:
-            raise InvalidInputError(
-                f"iris_zo: containment_points must have shape (m, {n}) (one point per row), "
-                f"got {points.shape}"
-            )
-        outside = ~domain.contains(points, tol=1e-9)
-        if np.any(outside):
-            raise InvalidInputError(
-                f"iris_zo: containment points {np.flatnonzero(outside).tolist()} lie outside the domain"
-            )
+    E0 = _check_starting_ellipsoid(starting_ellipsoid, seed, options.starting_ellipsoid_radius)
+    points = _check_containment_points(containment_points, domain)
     return seed, E0, points
+
+
+def _check_starting_ellipsoid(starting_ellipsoid, seed: np.ndarray, radius: float) -> Hyperellipsoid:
+    """The caller's starting ellipsoid (centred at the seed), or the ball of ``radius`` at the seed."""
+    if starting_ellipsoid is None:
+        return Hyperellipsoid.from_ball(seed, radius)
+    n = seed.shape[0]
+    if not isinstance(starting_ellipsoid, Hyperellipsoid):
+        raise InvalidInputError(
+            f"iris_zo: starting_ellipsoid must be a Hyperellipsoid, got {type(starting_ellipsoid)!r}"
+        )
+    if starting_ellipsoid.ambient_dimension != n:
+        raise InvalidInputError(
+            f"iris_zo: starting_ellipsoid has dimension {starting_ellipsoid.ambient_dimension}, expected {n}"
+        )
+    if not np.allclose(starting_ellipsoid.center, seed, rtol=0.0, atol=1e-9):
+        raise InvalidInputError("iris_zo: the starting_ellipsoid must be centred at the seed")
+    return starting_ellipsoid
+
+
+def _check_containment_points(containment_points, domain: HPolyhedron) -> np.ndarray | None:
+    """``containment_points`` as an ``(m, dim)`` array inside the domain, or None."""
+    if containment_points is None:
+        return None
+    n = domain.ambient_dimension
+    points = as_configs(np.atleast_2d(np.asarray(containment_points, dtype=float)), name="containment_points")
+    if points.shape[1] != n:
+        raise InvalidInputError(
+            f"iris_zo: containment_points must have shape (m, {n}) (one point per row), got {points.shape}"
+        )
+    outside = ~domain.contains(points, tol=1e-9)
+    if np.any(outside):
+        raise InvalidInputError(
+            f"iris_zo: containment points {np.flatnonzero(outside).tolist()} lie outside the domain"
+        )
+    return points
 
 
 def _start(seed, domain, checker, options, starting_ellipsoid, containment_points, avoid_points, rng,
