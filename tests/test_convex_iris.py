@@ -206,3 +206,14 @@ def test_is_separated_matches_scipy_linprog_and_goes_through_solve_lp():
     with pytest.raises(InvalidInputError, match="convex_iris: separation LP"):
         unit_box = HPolyhedron.from_box([0.0, 0.0], [1.0, 1.0])
         is_separated(unit_box, np.array([1.0, 0.0]), 0.5, solver="no-such")
+
+
+@pytest.mark.parametrize("field, value", [
+    ("max_iterations", 0), ("max_iterations", 1.5), ("max_iterations", True), ("termination_threshold", -1.0),
+    ("termination_threshold", float("nan")), ("configuration_space_margin", float("inf")),
+    ("starting_ellipsoid_radius", 0.0), ("solver", 3), ("lp_solver", None), ("solver_options", [("a", 1)]),
+])
+def test_options_validation_names_the_field(field, value):
+    with pytest.raises(InvalidInputError, match=rf"^ConvexIrisOptions\.{field} must be .*, got "):
+        ConvexIrisOptions(**{field: value})
+    assert ConvexIrisOptions(max_iterations=3.0).max_iterations == 3  # an integral float is an int

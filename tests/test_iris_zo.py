@@ -527,6 +527,16 @@ def test_options_validation(kw):
         IrisZoOptions(**kw)
 
 
+@pytest.mark.parametrize("field, value", [
+    ("num_particles", 0), ("num_particles", True), ("tau", 1.0), ("delta", float("nan")), ("epsilon", 0.0),
+    ("mixing_steps", 2.5), ("bisection_steps", -1), ("configuration_space_margin", -0.1),
+    ("starting_ellipsoid_radius", 0.0), ("qp_solver", None), ("qp_solver_options", 3),
+])
+def test_options_validation_names_the_field(field, value):
+    with pytest.raises(InvalidInputError, match=rf"^IrisZoOptions\.{field} must be .*, got "):
+        IrisZoOptions(**{field: value})
+
+
 def test_options_are_frozen_keyword_only():
     o = IrisZoOptions()
     with pytest.raises(Exception):
