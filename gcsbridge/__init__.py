@@ -6,16 +6,8 @@ region pairs by distance, bridge each pair with a local RRT-Connect (or a straig
 regions along the bridge in binary-midpoint order until the two components connect.
 """
 
-from .errors import (
-    EmptySetError,
-    FileFormatError,
-    GcsBridgeError,
-    InCollisionError,
-    InvalidInputError,
-    SolverError,
-    SolverFailedError,
-    UnboundedSetError,
-)
+from .errors import (EmptySetError, FileFormatError, GcsBridgeError, InCollisionError, InvalidInputError,
+                     SolverError, SolverFailedError, UnboundedSetError)
 from .sets import HPolyhedron, Hyperellipsoid
 from .overlap import WitnessPoints, intersects, pairwise_intersections, witness_points
 from .graph import CandidatePair, RegionGraph

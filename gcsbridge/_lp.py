@@ -503,11 +503,8 @@ def _lp_chain(solver: str, solver_options, first_only: bool = False
         steps.append(("highs", lambda lp: _solve_highspy(lp, opts, label="highs"), False))
     elif key in SCIPY_METHODS:
         steps.append(
-            (
-                f"scipy-{SCIPY_METHODS[key]}",
-                lambda lp: _solve_scipy(lp, SCIPY_METHODS[key], opts, f"scipy-{SCIPY_METHODS[key]}"),
-                False,
-            )
+            (f"scipy-{SCIPY_METHODS[key]}",
+             lambda lp: _solve_scipy(lp, SCIPY_METHODS[key], opts, f"scipy-{SCIPY_METHODS[key]}"), False)
         )
     else:
         steps.append((solver.upper(), lambda lp: _solve_cvxpy_lp(lp, solver, opts, solver.upper()), False))
@@ -532,21 +529,9 @@ def _lp_chain(solver: str, solver_options, first_only: bool = False
     return steps
 
 
-def solve_lp(
-    c,
-    A_ub,
-    b_ub,
-    lb=None,
-    ub=None,
-    *,
-    A_eq=None,
-    b_eq=None,
-    solver: str = "highs",
-    solver_options: Mapping[str, Any] | None = None,
-    what: str = "LP",
-    fallback: bool = True,
-    chebyshev_radius: float | None = None,
-) -> LPSolution:
+def solve_lp(c, A_ub, b_ub, lb=None, ub=None, *, A_eq=None, b_eq=None, solver: str = "highs",
+             solver_options: Mapping[str, Any] | None = None, what: str = "LP", fallback: bool = True,
+             chebyshev_radius: float | None = None) -> LPSolution:
     """Solve ``min c^T x  s.t.  A_ub x <= b_ub,  A_eq x = b_eq,  lb <= x <= ub``, with the fallback chain.
 
     Parameters
@@ -680,20 +665,11 @@ def format_options(opts: Mapping[str, Any]) -> str:
     return ", ".join(f"{k}={v}" for k, v in opts.items())
 
 
-def solve_cvxpy(
-    prob,
-    *,
-    solver: str = "CLARABEL",
-    solver_options: Mapping[str, Any] | None = None,
-    what: str = "conic program",
-    fallback: bool = True,
-    shape: tuple[int, int] | None = None,
-    row_norm_ratio: float = float("nan"),
-    chebyshev_radius: float | None = None,
-    accept_violation: float = 1e-6,
-    fallback_solvers: Sequence[str] = CONIC_FALLBACK_ORDER,
-    check: Callable[[], str | None] | None = None,
-) -> ConicSolution:
+def solve_cvxpy(prob, *, solver: str = "CLARABEL", solver_options: Mapping[str, Any] | None = None,
+                what: str = "conic program", fallback: bool = True, shape: tuple[int, int] | None = None,
+                row_norm_ratio: float = float("nan"), chebyshev_radius: float | None = None,
+                accept_violation: float = 1e-6, fallback_solvers: Sequence[str] = CONIC_FALLBACK_ORDER,
+                check: Callable[[], str | None] | None = None) -> ConicSolution:
     """Solve a CVXPY problem with the fallback chain; warnings are logged, not shown (module docstring).
 
     Chain: ``solver`` with ``solver_options``; the same solver with each of :data:`CONIC_RETRY_SETTINGS`
@@ -915,18 +891,9 @@ class MarginSolution:
     solver: str
 
 
-def solve_margin_lp(
-    An,
-    bn,
-    w=None,
-    *,
-    r_lower: float = -np.inf,
-    r_upper: float = np.inf,
-    solver: str = "highs",
-    solver_options: Mapping[str, Any] | None = None,
-    what: str = "margin LP",
-    refine_below: float = 1e-4,
-) -> MarginSolution:
+def solve_margin_lp(An, bn, w=None, *, r_lower: float = -np.inf, r_upper: float = np.inf,
+                    solver: str = "highs", solver_options: Mapping[str, Any] | None = None,
+                    what: str = "margin LP", refine_below: float = 1e-4) -> MarginSolution:
     """``max r  s.t.  â_i^T x + w_i r <= b̂_i,  r_lower <= r <= r_upper`` (unit rows ``â_i``), scale-aware.
 
     The LP of the Chebyshev centre (``w_i = 1``, ``0`` for an all-zero row, ``r >= 0``) and of the
@@ -1015,23 +982,9 @@ def margin_lps_batched(blocks, upper: float = 0.0) -> np.ndarray:
     ub[n::w] = upper
     h = _shared_highs()
     h.clearModel()
-    status = h.passModel(
-        ncol,
-        rows,
-        rows * w,
-        2,
-        1,
-        0.0,
-        c,
-        np.full(ncol, -np.inf),
-        ub,
-        np.full(rows, -np.inf),
-        b,
-        start,
-        index,
-        vals.ravel(),
-        np.zeros(ncol, dtype=np.int32),
-    )
+    status = h.passModel(ncol, rows, rows * w, 2, 1, 0.0, c, np.full(ncol, -np.inf), ub,
+                         np.full(rows, -np.inf), b, start, index, vals.ravel(),
+                         np.zeros(ncol, dtype=np.int32))
     if int(status) < 0:
         raise SolverError(f"HiGHS could not load the batched LP (status {status})")
     h.run()

@@ -197,13 +197,9 @@ def plan_preset(name: str) -> PlanPreset:
                 stop_when_start_goal_connected=True,
                 max_iterations=20,
                 max_time=120.0,
-                local_rrtc=LocalRRTCOptions(
-                    n_maxiter=3,
-                    n_restart=2,
-                    witness_step=0.02,
-                    max_witness_repairs=50,
-                    rrt=RRTConnectOptions(max_iterations=1500, max_seconds=4.0),
-                ),
+                local_rrtc=LocalRRTCOptions(n_maxiter=3, n_restart=2, witness_step=0.02,
+                                            max_witness_repairs=50,
+                                            rrt=RRTConnectOptions(max_iterations=1500, max_seconds=4.0)),
             ),
             budget=PlanBudget(total=300.0, inflate=120.0, bridge=120.0, trajopt=120.0, repair=60.0),
         )
@@ -366,15 +362,9 @@ class PlanResult:
         raise ValueError(f"PlanResult.plot: nothing to draw for a {dim}-D result without a trajectory")
 
 
-def inflate_seeds(
-    seeds,
-    checker: CollisionChecker,
-    inflator: RegionInflator,
-    *,
-    domain: HPolyhedron | None = None,
-    rng: RngLike = None,
-    skip_covered: bool = True,
-) -> tuple[list[HPolyhedron], list[np.ndarray]]:
+def inflate_seeds(seeds, checker: CollisionChecker, inflator: RegionInflator, *,
+                  domain: HPolyhedron | None = None, rng: RngLike = None,
+                  skip_covered: bool = True) -> tuple[list[HPolyhedron], list[np.ndarray]]:
     """Inflate a region at each seed, in order (one spawned stream per seed).
 
     ``skip_covered``: a seed already inside an earlier region of this call is skipped. Returns ``(regions,
@@ -386,19 +376,9 @@ def inflate_seeds(
     return regions, used
 
 
-def _inflate_seeds(
-    seeds,
-    checker,
-    inflator,
-    *,
-    domain=None,
-    rng: RngLike = None,
-    skip_covered: bool = True,
-    deadline: float | None = None,
-    catch_interrupt: bool = False,
-    budget_text: str = "no limit",
-    optional_from: int | None = None,
-):
+def _inflate_seeds(seeds, checker, inflator, *, domain=None, rng: RngLike = None, skip_covered: bool = True,
+                   deadline: float | None = None, catch_interrupt: bool = False,
+                   budget_text: str = "no limit", optional_from: int | None = None):
     """:func:`inflate_seeds` with a deadline (``time.perf_counter()`` value, checked before each seed) and
     Ctrl-C handling; logs one INFO heartbeat per region on ``gcsbridge.inflate``. Seeds from index
     ``optional_from`` on (random seeds) are dropped with a warning when the inflator refuses them (in
@@ -416,13 +396,8 @@ def _inflate_seeds(
         if skip_covered and any(R.contains(s) for R in regions):
             continue
         if deadline is not None and time.perf_counter() >= deadline:
-            inflate_log.warning(
-                "inflate: budget reached after %d of %d seeds (%d regions, %.0f s)",
-                k,
-                len(S),
-                len(regions),
-                time.perf_counter() - t0,
-            )
+            inflate_log.warning("inflate: budget reached after %d of %d seeds (%d regions, %.0f s)", k,
+                                len(S), len(regions), time.perf_counter() - t0)
             return regions, used, "budget"
         try:
             res = as_inflation_result(inflator.inflate(s, domain, rng=g), s, getattr(inflator, "name", ""))
@@ -500,16 +475,9 @@ def _initial_map(checker, q_s, goals, regions, seeds, inflator, rng, *, deadline
         if num_random_seeds:
             extra = sample_free_seeds(checker, int(num_random_seeds), rng=rng_sample)[0]
             S += list(extra)
-        regs, used, stopped = _inflate_seeds(
-            np.vstack(S),
-            checker,
-            inflator,
-            rng=rng_inflate,
-            deadline=deadline,
-            catch_interrupt=catch_interrupt,
-            budget_text=budget_text,
-            optional_from=n_fixed,
-        )
+        regs, used, stopped = _inflate_seeds(np.vstack(S), checker, inflator, rng=rng_inflate,
+                                             deadline=deadline, catch_interrupt=catch_interrupt,
+                                             budget_text=budget_text, optional_from=n_fixed)
         return RegionGraph(regs, used), stopped
     if isinstance(regions, RegionGraph):
         return regions.copy(), ""
@@ -539,18 +507,8 @@ def _bridge_legs(graph, points, checker, inflator, strategy, bridging_options, e
             left = max(deadline - time.perf_counter(), 1e-3)
             if opts.max_time is None or opts.max_time > left:
                 opts = dataclasses.replace(opts, max_time=left)
-        res = gcs_bridging(
-            graph,
-            checker,
-            inflator,
-            strategy=strategy,
-            options=opts,
-            executor=executor,
-            rng=g,
-            start=a,
-            goal=b,
-            on_interrupt="return" if catch_interrupt else "raise",
-        )
+        res = gcs_bridging(graph, checker, inflator, strategy=strategy, options=opts, executor=executor,
+                           rng=g, start=a, goal=b, on_interrupt="return" if catch_interrupt else "raise")
         results.append(res)
         graph = res.graph
         if not res.success:
@@ -565,18 +523,9 @@ def _solve_trajopt(graph, q_s, goals, checker, trajopt_options, solver, solver_o
     index = {i: k for k, i in enumerate(ids)}
     edges = [(index[i], index[j]) for i, j in graph.edges()]
     kw: dict[str, Any] = {"goals": goals} if len(goals) > 1 else {}
-    return solve_gcs_trajopt(
-        [graph.region(i) for i in ids],
-        q_s,
-        None if len(goals) > 1 else goals[0],
-        options=trajopt_options,
-        edges=edges,
-        solver=solver,
-        solver_options=solver_options,
-        rng=rng,
-        checker=checker,
-        **kw,
-    )
+    return solve_gcs_trajopt([graph.region(i) for i in ids], q_s, None if len(goals) > 1 else goals[0],
+                             options=trajopt_options, edges=edges, solver=solver,
+                             solver_options=solver_options, rng=rng, checker=checker, **kw)
 
 
 def _resolve_preset(preset: Any) -> PlanPreset | None:
@@ -625,31 +574,14 @@ def _resolve_repair(repair: Any):
     raise InvalidInputError(f"plan: repair must be True, False or a RepairOptions, got {repair!r}")
 
 
-def plan(
-    scene: Any = None,
-    *,
-    checker: CollisionChecker | None = None,
-    start=None,
-    goal=None,
-    goals: Sequence[Any] | None = None,
-    regions: Any = None,
-    seeds=None,
-    inflator: str | RegionInflator = "iris_zo",
-    inflator_options: Mapping[str, Any] | None = None,
-    strategy: str = "hybrid",
-    bridging_options: Any = None,
-    trajopt_options: Any = None,
-    solver: str = "CLARABEL",
-    solver_options: Mapping[str, Any] | None = None,
-    executor: Any = "serial",
-    rng: RngLike = None,
-    repair: Any = True,
-    preset: Any = None,
-    budget: Any = None,
-    progress: bool = False,
-    catch_interrupt: bool = True,
-    num_random_seeds: int | None = None,
-) -> PlanResult:
+def plan(scene: Any = None, *, checker: CollisionChecker | None = None, start=None, goal=None,
+         goals: Sequence[Any] | None = None, regions: Any = None, seeds=None,
+         inflator: str | RegionInflator = "iris_zo", inflator_options: Mapping[str, Any] | None = None,
+         strategy: str = "hybrid", bridging_options: Any = None, trajopt_options: Any = None,
+         solver: str = "CLARABEL", solver_options: Mapping[str, Any] | None = None, executor: Any = "serial",
+         rng: RngLike = None, repair: Any = True, preset: Any = None, budget: Any = None,
+         progress: bool = False, catch_interrupt: bool = True,
+         num_random_seeds: int | None = None) -> PlanResult:
     """Plan a verified trajectory from ``start`` through ``goal`` (or ``goals``), repairing the map when it is
     disconnected and the trajectory when it collides.
 
@@ -728,29 +660,11 @@ def plan(
     (True, True, True, True)
     """
     with show_progress("plan", enabled=bool(progress)):
-        return _plan(
-            scene,
-            checker=checker,
-            start=start,
-            goal=goal,
-            goals=goals,
-            regions=regions,
-            seeds=seeds,
-            inflator=inflator,
-            inflator_options=inflator_options,
-            strategy=strategy,
-            bridging_options=bridging_options,
-            trajopt_options=trajopt_options,
-            solver=solver,
-            solver_options=solver_options,
-            executor=executor,
-            rng=rng,
-            repair=repair,
-            preset=preset,
-            budget=budget,
-            catch_interrupt=catch_interrupt,
-            num_random_seeds=num_random_seeds,
-        )
+        return _plan(scene, checker=checker, start=start, goal=goal, goals=goals, regions=regions,
+                     seeds=seeds, inflator=inflator, inflator_options=inflator_options, strategy=strategy,
+                     bridging_options=bridging_options, trajopt_options=trajopt_options, solver=solver,
+                     solver_options=solver_options, executor=executor, rng=rng, repair=repair, preset=preset,
+                     budget=budget, catch_interrupt=catch_interrupt, num_random_seeds=num_random_seeds)
 
 
 @dataclasses.dataclass
@@ -787,30 +701,9 @@ class _PlanInputs:
         return ["start", *self.goal_names]
 
 
-def _plan_inputs(
-    scene,
-    *,
-    checker,
-    start,
-    goal,
-    goals,
-    regions,
-    seeds,
-    inflator,
-    inflator_options,
-    strategy,
-    bridging_options,
-    trajopt_options,
-    solver,
-    solver_options,
-    executor,
-    rng,
-    repair,
-    preset,
-    budget,
-    catch_interrupt,
-    num_random_seeds,
-) -> _PlanInputs:
+def _plan_inputs(scene, *, checker, start, goal, goals, regions, seeds, inflator, inflator_options, strategy,
+                 bridging_options, trajopt_options, solver, solver_options, executor, rng, repair, preset,
+                 budget, catch_interrupt, num_random_seeds) -> _PlanInputs:
     """Stage 0 of :func:`plan`: scene defaults, argument checks, preset and budget (raises on bad input)."""
     if scene is not None:
         checker = checker if checker is not None else getattr(scene, "checker", None)
@@ -856,27 +749,9 @@ def _plan_inputs(
     inflator = _resolve_inflator(inflator, checker, inflator_options)
     if trajopt_options is None:
         trajopt_options = default_trajopt_options(checker)
-    return _PlanInputs(
-        checker,
-        q_s,
-        goal_list,
-        goal_names,
-        regions,
-        seeds,
-        inflator,
-        strategy,
-        bridging_options,
-        trajopt_options,
-        solver,
-        solver_options,
-        executor,
-        repair_options,
-        preset,
-        bud,
-        catch_interrupt,
-        num_random_seeds,
-        rngs,
-    )
+    return _PlanInputs(checker, q_s, goal_list, goal_names, regions, seeds, inflator, strategy,
+                       bridging_options, trajopt_options, solver, solver_options, executor, repair_options,
+                       preset, bud, catch_interrupt, num_random_seeds, rngs)
 
 
 class _PlanStopped(Exception):
@@ -905,10 +780,8 @@ class _PlanRun:
         """The stage's deadline: its own budget from now, capped by the total."""
         ds = [
             d
-            for d in (
-                self.total_deadline,
-                None if stage_budget is None else time.perf_counter() + stage_budget,
-            )
+            for d in (self.total_deadline,
+                      None if stage_budget is None else time.perf_counter() + stage_budget)
             if d is not None
         ]
         return min(ds) if ds else None
@@ -944,23 +817,13 @@ class _PlanRun:
     def stopped(self, why: str, stage: str, graph, detail: str, **kw) -> _PlanStopped:
         """End the run as ``INTERRUPTED`` (``why == "interrupt"``) or ``BUDGET_EXHAUSTED`` in ``stage``."""
         if why == "interrupt":
-            return self.stop(
-                PlanStatus.INTERRUPTED,
-                graph,
-                message=f"interrupted (Ctrl-C) in {stage}: {detail}",
-                stopped_in=stage,
-                **kw,
-            )
+            return self.stop(PlanStatus.INTERRUPTED, graph,
+                             message=f"interrupted (Ctrl-C) in {stage}: {detail}", stopped_in=stage, **kw)
         hint = (
             "" if self.inputs.preset is not None else "; for a robot arm try preset='fast' (docs/tutorial.md)"
         )
-        return self.stop(
-            PlanStatus.BUDGET_EXHAUSTED,
-            graph,
-            message=f"{stage} budget exhausted: {detail}{hint}",
-            stopped_in=stage,
-            **kw,
-        )
+        return self.stop(PlanStatus.BUDGET_EXHAUSTED, graph,
+                         message=f"{stage} budget exhausted: {detail}{hint}", stopped_in=stage, **kw)
 
 
 def _inflate_stage(run: _PlanRun):
@@ -977,19 +840,10 @@ def _inflate_stage(run: _PlanRun):
         f"{inp.num_random_seeds} random, {run.budget_text(bud.inflate)}",
     )
     try:
-        graph, why = _initial_map(
-            inp.checker,
-            inp.q_s,
-            inp.goals,
-            inp.regions,
-            inp.seeds,
-            inp.inflator,
-            inp.rngs[0],
-            deadline=d_inf,
-            catch_interrupt=inp.catch_interrupt,
-            budget_text=run.budget_text(bud.inflate),
-            num_random_seeds=inp.num_random_seeds,
-        )
+        graph, why = _initial_map(inp.checker, inp.q_s, inp.goals, inp.regions, inp.seeds, inp.inflator,
+                                  inp.rngs[0], deadline=d_inf, catch_interrupt=inp.catch_interrupt,
+                                  budget_text=run.budget_text(bud.inflate),
+                                  num_random_seeds=inp.num_random_seeds)
     except KeyboardInterrupt:
         if not inp.catch_interrupt:
             raise
@@ -1089,24 +943,11 @@ def _repair_stage(run: _PlanRun, graph, tr) -> PlanResult:
         if repair_options.max_seconds > left:
             repair_options = dataclasses.replace(repair_options, max_seconds=left)
     try:
-        rep = repair_trajectory(
-            graph,
-            inp.checker,
-            tr.trajectory,
-            start=inp.q_s,
-            goals=inp.goals,
-            inflator=inp.inflator,
-            strategy=inp.strategy,
-            bridging_options=inp.bridging_options,
-            trajopt_options=inp.trajopt_options,
-            solver=inp.solver,
-            solver_options=inp.solver_options,
-            executor=inp.executor,
-            rng=inp.rngs[3],
-            options=repair_options,
-            trajopt=tr,
-            verification=ver,
-        )
+        rep = repair_trajectory(graph, inp.checker, tr.trajectory, start=inp.q_s, goals=inp.goals,
+                                inflator=inp.inflator, strategy=inp.strategy,
+                                bridging_options=inp.bridging_options, trajopt_options=inp.trajopt_options,
+                                solver=inp.solver, solver_options=inp.solver_options, executor=inp.executor,
+                                rng=inp.rngs[3], options=repair_options, trajopt=tr, verification=ver)
     except KeyboardInterrupt:
         if not inp.catch_interrupt:
             raise
@@ -1146,16 +987,9 @@ def _plan(scene, **arguments) -> PlanResult:
             return run.done(PlanStatus.SUCCESS, graph, tr.trajectory, float(tr.cost), tr, tr.verification,
                             tr.verification)
         if inp.repair_options is None:
-            return run.done(
-                PlanStatus.IN_COLLISION,
-                graph,
-                tr.trajectory,
-                float(tr.cost),
-                tr,
-                tr.verification,
-                tr.verification,
-                message=f"repair off; {tr.verification.summary()}",
-            )
+            return run.done(PlanStatus.IN_COLLISION, graph, tr.trajectory, float(tr.cost), tr,
+                            tr.verification, tr.verification,
+                            message=f"repair off; {tr.verification.summary()}")
         return _repair_stage(run, graph, tr)  # 4. repair
     except _PlanStopped as stop:
         return stop.result

@@ -56,16 +56,9 @@ class SolverFailedError(SolverError):
         ``(solver and settings, outcome)`` of every try, in order.
     """
 
-    def __init__(
-        self,
-        message: str,
-        *,
-        what: str = "",
-        shape: tuple = (),
-        row_norm_ratio: float = float("nan"),
-        chebyshev_radius: float | None = None,
-        attempts: tuple = (),
-    ) -> None:
+    def __init__(self, message: str, *, what: str = "", shape: tuple = (),
+                 row_norm_ratio: float = float("nan"), chebyshev_radius: float | None = None,
+                 attempts: tuple = ()) -> None:
         super().__init__(message)
         self.what = what
         self.shape = tuple(shape)

@@ -152,17 +152,9 @@ class RegionGraph:
     (1, 2, 2.0)
     """
 
-    def __init__(
-        self,
-        regions: Iterable[HPolyhedron] = (),
-        seeds: Sequence[Any] | None = None,
-        *,
-        tol: float = 1e-7,
-        solver: str = "highs",
-        qp_solver: str = "CLARABEL",
-        qp_solver_options: Mapping[str, Any] | None = None,
-        prefilter: bool = False,
-    ) -> None:
+    def __init__(self, regions: Iterable[HPolyhedron] = (), seeds: Sequence[Any] | None = None, *,
+                 tol: float = 1e-7, solver: str = "highs", qp_solver: str = "CLARABEL",
+                 qp_solver_options: Mapping[str, Any] | None = None, prefilter: bool = False) -> None:
         tol = check_scalar(tol, "RegionGraph: tol", float, min_val=0.0)
         if not isinstance(solver, str) or not isinstance(qp_solver, str):
             raise InvalidInputError("RegionGraph: solver and qp_solver must be strings")

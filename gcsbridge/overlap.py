@@ -60,9 +60,7 @@ def _check_pair(P, Q, what: str) -> None:
             f"{what}: expected two HPolyhedron, got {type(P).__name__} and {type(Q).__name__}"
         )
     if P.ambient_dimension != Q.ambient_dimension:
-        raise InvalidInputError(
-            f"{what}: dimensions differ ({P.ambient_dimension} vs {Q.ambient_dimension})"
-        )
+        raise InvalidInputError(f"{what}: dimensions differ ({P.ambient_dimension} vs {Q.ambient_dimension})")
 
 
 def _check_tol(tol: float, what: str) -> float:
@@ -104,14 +102,8 @@ def intersection_margin(
     return _unit_margin(P, Q, np.inf, solver, solver_options, "intersection_margin")[0]
 
 
-def intersects(
-    P: HPolyhedron,
-    Q: HPolyhedron,
-    tol: float = 1e-7,
-    *,
-    solver: str = "highs",
-    solver_options: Mapping[str, Any] | None = None,
-) -> bool:
+def intersects(P: HPolyhedron, Q: HPolyhedron, tol: float = 1e-7, *, solver: str = "highs",
+               solver_options: Mapping[str, Any] | None = None) -> bool:
     """``True`` iff ``P ∩ Q ≠ ∅`` up to ``tol`` — the edge test of Eq. (4), Algorithm 1 line 3.
 
     One LP (module docstring): ``max r  s.t.  â_i^T x + r <= b̂_i,  r <= 0`` over the rows of both sets;
@@ -148,14 +140,8 @@ def intersects(
     return bool(_unit_margin(P, Q, 0.0, solver, solver_options, "intersects")[0] >= -tol)
 
 
-def intersection_chebyshev_radius(
-    P: HPolyhedron,
-    Q: HPolyhedron,
-    *,
-    tol: float = 1e-7,
-    solver: str = "highs",
-    solver_options: Mapping[str, Any] | None = None,
-) -> float:
+def intersection_chebyshev_radius(P: HPolyhedron, Q: HPolyhedron, *, tol: float = 1e-7, solver: str = "highs",
+                                  solver_options: Mapping[str, Any] | None = None) -> float:
     """Chebyshev radius of ``P ∩ Q`` (a diagnostic of how robust an edge is): ``-inf`` if they do not
     intersect.
 
@@ -222,13 +208,8 @@ def _ro(x) -> np.ndarray:
     return x
 
 
-def closest_points_qp(
-    P: HPolyhedron,
-    Q: HPolyhedron,
-    *,
-    solver: str = "CLARABEL",
-    solver_options: Mapping[str, Any] | None = None,
-) -> WitnessPoints:
+def closest_points_qp(P: HPolyhedron, Q: HPolyhedron, *, solver: str = "CLARABEL",
+                      solver_options: Mapping[str, Any] | None = None) -> WitnessPoints:
     """The closest-pair program ``min ||q_a - q_b||  s.t.  A_P q_a <= b_P,  A_Q q_b <= b_Q`` in CVXPY, always
     solved.
 
@@ -378,15 +359,9 @@ def _closest_pair_problem(mS: int, mT: int, n: int):
     return hit
 
 
-def witness_points(
-    P: HPolyhedron,
-    Q: HPolyhedron,
-    *,
-    solver: str = "CLARABEL",
-    solver_options: Mapping[str, Any] | None = None,
-    tol: float = 1e-7,
-    lp_solver: str = "highs",
-) -> WitnessPoints:
+def witness_points(P: HPolyhedron, Q: HPolyhedron, *, solver: str = "CLARABEL",
+                   solver_options: Mapping[str, Any] | None = None, tol: float = 1e-7,
+                   lp_solver: str = "highs") -> WitnessPoints:
     """Closest witness pair ``(q_a, q_b)`` and distance ``d_ab`` of two regions (Algorithm 1, line 8).
 
     First the intersection LP of :func:`intersects` (with ``r`` free, so its optimum is the Chebyshev centre
@@ -536,17 +511,9 @@ def prefilter_pairs(regions: Sequence[HPolyhedron], I, J, tol: float = 1e-7) -> 
     return out
 
 
-def decide_pairs(
-    regions: Sequence[HPolyhedron],
-    I,
-    J,
-    tol: float = 1e-7,
-    *,
-    solver: str = "highs",
-    solver_options: Mapping[str, Any] | None = None,
-    prefilter: bool = False,
-    batch_size: int = 12,
-):
+def decide_pairs(regions: Sequence[HPolyhedron], I, J, tol: float = 1e-7, *, solver: str = "highs",
+                 solver_options: Mapping[str, Any] | None = None, prefilter: bool = False,
+                 batch_size: int = 12):
     """``intersects(regions[I[k]], regions[J[k]])`` for candidate pairs: :func:`prefilter_pairs`, then LPs.
 
     With ``solver="highs"`` the remaining LPs are solved ``batch_size`` at a time as one block-diagonal LP
@@ -613,15 +580,9 @@ def _box(R: HPolyhedron, solver: str):
     return lo, hi, n_lps
 
 
-def pairwise_intersections_with_stats(
-    regions: Sequence[HPolyhedron],
-    *,
-    tol: float = 1e-7,
-    solver: str = "highs",
-    solver_options: Mapping[str, Any] | None = None,
-    box_slack: float | None = None,
-    prefilter: bool = False,
-):
+def pairwise_intersections_with_stats(regions: Sequence[HPolyhedron], *, tol: float = 1e-7,
+                                      solver: str = "highs", solver_options: Mapping[str, Any] | None = None,
+                                      box_slack: float | None = None, prefilter: bool = False):
     """:func:`pairwise_intersections` plus a :class:`PairwiseIntersectionStats`.
 
     ``prefilter=True`` first tries :func:`prefilter_pairs` certificates; by default (as Drake) every
@@ -653,26 +614,14 @@ def pairwise_intersections_with_stats(
         edges = [(int(i), int(j)) for i, j in zip(I[hits], J[hits])]
     t2 = time.perf_counter()
     num_pairs = N * (N - 1) // 2
-    stats = PairwiseIntersectionStats(
-        num_regions=N,
-        num_pairs=num_pairs,
-        num_candidates=n_cand,
-        num_pairs_pruned=num_pairs - n_lps,
-        num_lps=n_lps,
-        num_box_lps=n_box,
-        seconds_boxes=t1 - t0,
-        seconds_lps=t2 - t1,
-    )
+    stats = PairwiseIntersectionStats(num_regions=N, num_pairs=num_pairs, num_candidates=n_cand,
+                                      num_pairs_pruned=num_pairs - n_lps, num_lps=n_lps, num_box_lps=n_box,
+                                      seconds_boxes=t1 - t0, seconds_lps=t2 - t1)
     return edges, stats
 
 
-def pairwise_intersections(
-    regions: Sequence[HPolyhedron],
-    *,
-    tol: float = 1e-7,
-    solver: str = "highs",
-    solver_options: Mapping[str, Any] | None = None,
-) -> list[tuple[int, int]]:
+def pairwise_intersections(regions: Sequence[HPolyhedron], *, tol: float = 1e-7, solver: str = "highs",
+                           solver_options: Mapping[str, Any] | None = None) -> list[tuple[int, int]]:
     """All intersecting pairs ``(i, j)``, ``i < j`` (sorted) — ``BuildConnectivityGraph``, Algorithm 1 line 3.
 
     1. Bounding box of every region (``2 n`` LPs each, one HiGHS model per region, cached on the region).

@@ -108,17 +108,9 @@ class Progress:
         long steps (``None``: redraw only on updates).
     """
 
-    def __init__(
-        self,
-        total: int | None,
-        desc: str = "",
-        *,
-        stream: TextIO | None = None,
-        enabled: bool = True,
-        width: int = 24,
-        interval: float = 30.0,
-        tick: float | None = 1.0,
-    ) -> None:
+    def __init__(self, total: int | None, desc: str = "", *, stream: TextIO | None = None,
+                 enabled: bool = True, width: int = 24, interval: float = 30.0,
+                 tick: float | None = 1.0) -> None:
         self.total = None if total is None else max(int(total), 0)
         self.desc = desc
         self.stream = sys.stderr if stream is None else stream

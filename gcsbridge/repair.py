@@ -142,19 +142,10 @@ def _plane_for(p: np.ndarray, q: np.ndarray, origin: np.ndarray, center: np.ndar
     return None
 
 
-def cut_regions(
-    graph: Any,
-    collisions: np.ndarray,
-    checker: CollisionChecker,
-    *,
-    keep_points: Sequence[np.ndarray] = (),
-    bisection_steps: int = 10,
-    margin: float = 1e-3,
-    round_index: int = 0,
-    ellipsoids: dict | None = None,
-    solver: str = "CLARABEL",
-    solver_options: Mapping[str, Any] | None = None,
-) -> tuple[list[CutPlane], list[np.ndarray]]:
+def cut_regions(graph: Any, collisions: np.ndarray, checker: CollisionChecker, *,
+                keep_points: Sequence[np.ndarray] = (), bisection_steps: int = 10, margin: float = 1e-3,
+                round_index: int = 0, ellipsoids: dict | None = None, solver: str = "CLARABEL",
+                solver_options: Mapping[str, Any] | None = None) -> tuple[list[CutPlane], list[np.ndarray]]:
     """Cut every region of ``graph`` that contains a colliding configuration, IN PLACE on ``graph`` (a copy).
 
     For region ``R`` (MVE ``E = {x : (x - c)^T M (x - c) <= 1}``) and the colliding configurations ``q`` it
@@ -345,17 +336,9 @@ def _split_at_waypoints(stretches, times, waypoint_times) -> list[tuple[int, int
     return out
 
 
-def fallback_stretches(
-    trajectory: Any,
-    verification: TrajectoryVerification,
-    checker: CollisionChecker,
-    *,
-    velocity_limits=None,
-    waypoint_times: Sequence[float] = (),
-    rrt_options: Any = None,
-    rng=None,
-    widen: int = 32,
-) -> tuple[Any, list[FallbackPatch]]:
+def fallback_stretches(trajectory: Any, verification: TrajectoryVerification, checker: CollisionChecker, *,
+                       velocity_limits=None, waypoint_times: Sequence[float] = (), rrt_options: Any = None,
+                       rng=None, widen: int = 32) -> tuple[Any, list[FallbackPatch]]:
     """Replace every colliding stretch of ``trajectory`` by a verified RRT-Connect path (the guaranteed
     fallback).
 
@@ -855,26 +838,12 @@ def _fallback_stage(run: _RepairRun, velocity_limits, rng: np.random.Generator):
     return patched, ver_b, patches
 
 
-def repair_trajectory(
-    graph: Any,
-    checker: CollisionChecker,
-    trajectory: Any,
-    *,
-    start,
-    goals: Sequence[Any],
-    inflator: RegionInflator | None = None,
-    strategy: str = "hybrid",
-    bridging_options: Any = None,
-    trajopt_options: Any = None,
-    solver: str = "CLARABEL",
-    solver_options: Mapping[str, Any] | None = None,
-    executor: Any = "serial",
-    rng=None,
-    options: RepairOptions | None = None,
-    trajopt: Any = None,
-    velocity_limits=None,
-    verification: TrajectoryVerification | None = None,
-) -> RepairResult:
+def repair_trajectory(graph: Any, checker: CollisionChecker, trajectory: Any, *, start, goals: Sequence[Any],
+                      inflator: RegionInflator | None = None, strategy: str = "hybrid",
+                      bridging_options: Any = None, trajopt_options: Any = None, solver: str = "CLARABEL",
+                      solver_options: Mapping[str, Any] | None = None, executor: Any = "serial", rng=None,
+                      options: RepairOptions | None = None, trajopt: Any = None, velocity_limits=None,
+                      verification: TrajectoryVerification | None = None) -> RepairResult:
     """Automatic repair of a GCS trajectory (the step after GCSTrajOpt; see ``docs/algorithms/repair.md``).
 
     The stages, in order: **verify** (:func:`verify_trajectory`; skipped when ``verification`` is given) ->
@@ -928,21 +897,8 @@ def repair_trajectory(
     graph_copy, points, options, step, velocity_limits = _repair_inputs(graph, checker, start, goals, options,
                                                                trajopt_options, velocity_limits)
     g_rounds, g_fallback = as_rng(rng).spawn(2)
-    run = _RepairRun(
-        graph_copy,
-        checker,
-        points,
-        options,
-        step,
-        t_begin + options.max_seconds,
-        inflator,
-        strategy,
-        bridging_options,
-        executor,
-        trajopt_options,
-        solver,
-        solver_options,
-    )
+    run = _RepairRun(graph_copy, checker, points, options, step, t_begin + options.max_seconds, inflator,
+                     strategy, bridging_options, executor, trajopt_options, solver, solver_options)
 
     def result(status, trajectory, ver, message, patches=(), seconds_rounds=0.0, seconds_fallback=0.0):
         return RepairResult(status, trajectory, ver, ver0, run.graph, run.trajopt, tuple(run.rounds),
@@ -984,15 +940,9 @@ def repair_trajectory(
         patched, ver_b, patches = _fallback_stage(run, velocity_limits, g_fallback)
     seconds_fb = clock.seconds("fallback")
     if ver_b.success:
-        return result(
-            RepairStatus.FALLBACK,
-            patched,
-            ver_b,
-            message + f"; {len(patches)} stretch(es) replaced by RRT-Connect paths",
-            patches,
-            t_rounds,
-            seconds_fb,
-        )
+        return result(RepairStatus.FALLBACK, patched, ver_b,
+                      message + f"; {len(patches)} stretch(es) replaced by RRT-Connect paths", patches,
+                      t_rounds, seconds_fb)
     bad = [p for p in patches if p.path is None]
     why = (
         f"RRT-Connect failed on {len(bad)} stretch(es) ({', '.join(sorted({p.status for p in bad}))})"

@@ -484,17 +484,8 @@ class HPolyhedron:
         return "bbox" in self._cache
 
     # ------------------------------------------------------------------ sampling
-    def hit_and_run(
-        self,
-        n: int,
-        *,
-        rng: RngLike = None,
-        mixing_steps: int = 50,
-        start=None,
-        tol: float = 1e-9,
-        rounding="mve",
-        chain: str = "independent",
-    ) -> np.ndarray:
+    def hit_and_run(self, n: int, *, rng: RngLike = None, mixing_steps: int = 50, start=None,
+                    tol: float = 1e-9, rounding="mve", chain: str = "independent") -> np.ndarray:
         """Approximately uniform samples by hit-and-run (Smith 1984) in rounded coordinates, vectorized over
         chains.
 

@@ -64,15 +64,8 @@ def _as_bool_array(obj, out, n: int, what: str) -> np.ndarray:
     return out
 
 
-def check_collision_checker(
-    obj,
-    *,
-    rng: RngLike = 0,
-    num_samples: int = 64,
-    num_edges: int = 24,
-    strict_edges: bool = True,
-    check_errors: bool = True,
-) -> CheckerReport:
+def check_collision_checker(obj, *, rng: RngLike = 0, num_samples: int = 64, num_edges: int = 24,
+                            strict_edges: bool = True, check_errors: bool = True) -> CheckerReport:
     """Verify that ``obj`` implements the :class:`~gcsbridge.collision.base.CollisionChecker` protocol.
 
     Rules checked, in order (the first violation raises):
@@ -172,11 +165,8 @@ def check_collision_checker(
     again = _as_bool_array(obj, obj.are_free(Q), n, "are_free")
     if not np.array_equal(again, free):
         bad = np.flatnonzero(again != free)
-        _fail(
-            obj,
-            "determinism",
-            f"are_free gave different answers for the same batch at rows {bad[:10].tolist()}",
-        )
+        _fail(obj, "determinism",
+              f"are_free gave different answers for the same batch at rows {bad[:10].tolist()}")
     perm = gen.permutation(n)
     permuted = _as_bool_array(obj, obj.are_free(Q[perm]), n, "are_free")
     if not np.array_equal(permuted, free[perm]):
@@ -189,11 +179,8 @@ def check_collision_checker(
         if not isinstance(single, (bool, np.bool_)):
             _fail(obj, "is_free return type", f"must return a bool, got {type(single).__name__}")
         if bool(single) != bool(free[i]):
-            _fail(
-                obj,
-                "is_free == are_free",
-                f"is_free(Q[{i}]) = {bool(single)} but are_free(Q)[{i}] = {free[i]}",
-            )
+            _fail(obj, "is_free == are_free",
+                  f"is_free(Q[{i}]) = {bool(single)} but are_free(Q)[{i}] = {free[i]}")
         if _counter(obj) != c_before + 1:
             _fail(obj, "counting", f"is_free changed num_checks by {_counter(obj) - c_before}, expected 1")
 
@@ -229,19 +216,13 @@ def check_collision_checker(
     )
     bad = np.flatnonzero(ef & ~end_free)
     if bad.size:
-        _fail(
-            obj,
-            "edges_free vs end points",
-            f"edges {bad[:10].tolist()} reported free but an end point collides",
-        )
+        _fail(obj, "edges_free vs end points",
+              f"edges {bad[:10].tolist()} reported free but an end point collides")
     zero = _as_bool_array(obj, obj.edges_free(Q, Q, step), n, "edges_free (zero-length)")
     if not np.array_equal(zero, free):
         bad = np.flatnonzero(zero != free)
-        _fail(
-            obj,
-            "edges_free zero-length",
-            f"edges q -> q disagree with are_free(q) at rows {bad[:10].tolist()}",
-        )
+        _fail(obj, "edges_free zero-length",
+              f"edges q -> q disagree with are_free(q) at rows {bad[:10].tolist()}")
     if strict_edges:
         points, offsets = interpolate_edges(Qa, Qb, step)
         expected = np.logical_and.reduceat(np.asarray(obj.are_free(points), dtype=bool), offsets)
@@ -277,10 +258,8 @@ def check_collision_checker(
 
     # 6. errors ----------------------------------------------------------------------------------------------
     if check_errors:
-        for what, bad_Q in (
-            ("wrong number of columns", np.zeros((2, dim + 1))),
-            ("NaN", np.full((2, dim), np.nan)),
-        ):
+        for what, bad_Q in (("wrong number of columns", np.zeros((2, dim + 1))),
+                            ("NaN", np.full((2, dim), np.nan))):
             try:
                 obj.are_free(bad_Q)
             except ValueError:
@@ -291,9 +270,5 @@ def check_collision_checker(
                 )
             else:
                 _fail(obj, "errors", f"are_free with {what} did not raise (expected a ValueError)")
-    return CheckerReport(
-        num_samples=n,
-        free_fraction=float(free.mean()) if n else 0.0,
-        num_edges=m,
-        num_edges_free=int(ef.sum()),
-    )
+    return CheckerReport(num_samples=n, free_fraction=float(free.mean()) if n else 0.0, num_edges=m,
+                         num_edges_free=int(ef.sum()))

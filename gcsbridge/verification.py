@@ -218,18 +218,8 @@ def verify_trajectory(trajectory: Any, checker: CollisionChecker, *, step: float
             stretches[-1] = (stretches[-1][0], k + 1)
         else:
             stretches.append((k, k + 1))
-    return TrajectoryVerification(
-        success=bad.size == 0,
-        step=step,
-        method="edges_free",
-        checker=type(checker).__name__,
-        num_points=int(Q.shape[0]),
-        num_edges=int(Q.shape[0] - 1),
-        times=times,
-        colliding_edges=bad,
-        colliding_points=P,
-        colliding_times=T,
-        colliding_regions=containing,
-        stretches=tuple(stretches),
-        seconds=time.perf_counter() - t0,
-    )
+    return TrajectoryVerification(success=bad.size == 0, step=step, method="edges_free",
+                                  checker=type(checker).__name__, num_points=int(Q.shape[0]),
+                                  num_edges=int(Q.shape[0] - 1), times=times, colliding_edges=bad,
+                                  colliding_points=P, colliding_times=T, colliding_regions=containing,
+                                  stretches=tuple(stretches), seconds=time.perf_counter() - t0)

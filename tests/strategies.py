@@ -51,16 +51,9 @@ def _rotation(rng: np.random.Generator, d: int) -> np.ndarray:
     return Qm * np.sign(np.diag(R))
 
 
-def random_polytope(
-    rng: np.random.Generator,
-    dim: int,
-    *,
-    center=None,
-    extra_faces: int = 4,
-    min_slack: float = 0.1,
-    max_slack: float = 2.0,
-    scale_rows: bool = True,
-) -> tuple[HPolyhedron, np.ndarray]:
+def random_polytope(rng: np.random.Generator, dim: int, *, center=None, extra_faces: int = 4,
+                    min_slack: float = 0.1, max_slack: float = 2.0,
+                    scale_rows: bool = True) -> tuple[HPolyhedron, np.ndarray]:
     """A bounded polytope around ``center`` (default: uniform in ``[-2, 2]^dim``) and that centre."""
     c = rng.uniform(-2.0, 2.0, dim) if center is None else np.asarray(center, dtype=float)
     if dim == 1:

@@ -9,15 +9,8 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from gcsbridge.errors import InvalidInputError
-from gcsbridge.overlap import (
-    box_distance,
-    intersection_chebyshev_radius,
-    intersection_margin,
-    intersects,
-    pairwise_intersections,
-    pairwise_intersections_with_stats,
-    witness_points,
-)
+from gcsbridge.overlap import (box_distance, intersection_chebyshev_radius, intersection_margin, intersects,
+                               pairwise_intersections, pairwise_intersections_with_stats, witness_points)
 from gcsbridge.sets import HPolyhedron
 
 from strategies import disjoint_pairs, polytopes, random_polytope, seeds, touching_pairs, translated_pairs
@@ -184,14 +177,9 @@ def test_no_sampled_pair_is_closer_than_witnesses(pair, seed):
 
     cons = [{"type": "ineq", "fun": lambda z: P.b - P.A @ z[:d], "jac": lambda z: np.hstack([-P.A, 0 * P.A])},
             {"type": "ineq", "fun": lambda z: Q.b - Q.A @ z[d:], "jac": lambda z: np.hstack([0 * Q.A, -Q.A])}]
-    opt = scipy.optimize.minimize(
-        lambda z: np.sum((z[:d] - z[d:]) ** 2),
-        np.r_[centre(P), centre(Q)],
-        jac=lambda z: np.r_[2 * (z[:d] - z[d:]), -2 * (z[:d] - z[d:])],
-        method="SLSQP",
-        constraints=cons,
-        options={"ftol": 1e-12, "maxiter": 500},
-    )
+    opt = scipy.optimize.minimize(lambda z: np.sum((z[:d] - z[d:]) ** 2), np.r_[centre(P), centre(Q)],
+                                  jac=lambda z: np.r_[2 * (z[:d] - z[d:]), -2 * (z[:d] - z[d:])],
+                                  method="SLSQP", constraints=cons, options={"ftol": 1e-12, "maxiter": 500})
     # status 8 (line search stalls at round-off near the optimum) is accepted once the point is feasible
     assert opt.success or opt.status == 8, opt.message
     assert np.all(P.A @ opt.x[:d] <= P.b + 1e-7) and np.all(Q.A @ opt.x[d:] <= Q.b + 1e-7)

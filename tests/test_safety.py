@@ -209,15 +209,8 @@ def test_plan_repairs_regions_that_poke_into_an_obstacle(dim):
 def test_cuts_that_disconnect_are_undone_or_rebridged():
     world, regions, start, goal = poke_world(2)
     halves = regions[:2]  # no detour: cutting both halves at the obstacle disconnects start and goal
-    res = plan(
-        checker=world,
-        start=start,
-        goal=goal,
-        regions=halves,
-        inflator="convex",
-        trajopt_options=FAST_GCS,
-        rng=0,
-    )
+    res = plan(checker=world, start=start, goal=goal, regions=halves, inflator="convex",
+               trajopt_options=FAST_GCS, rng=0)
     assert res.success and res.verification.success and res.status is PlanStatus.SUCCESS_WITH_FALLBACK
     assert res.repair.rounds[0].num_undone >= 1 and not res.repair.bridging
     assert res.graph.num_components == 1
@@ -266,16 +259,8 @@ def test_cut_from_the_kept_point_when_the_region_holds_the_goal_near_the_obstacl
 
 def test_fallback_when_no_rounds_are_allowed():
     world, regions, start, goal = poke_world(2)
-    res = plan(
-        checker=world,
-        start=start,
-        goal=goal,
-        regions=regions,
-        inflator="convex",
-        trajopt_options=FAST_GCS,
-        repair=RepairOptions(max_rounds=0),
-        rng=1,
-    )
+    res = plan(checker=world, start=start, goal=goal, regions=regions, inflator="convex",
+               trajopt_options=FAST_GCS, repair=RepairOptions(max_rounds=0), rng=1)
     assert res.status is PlanStatus.SUCCESS_WITH_FALLBACK and res.success and res.verification.success
     assert "budget is zero" in res.message and res.repair.patches
     ok, why = oracle_free(world, res.trajectory, res.verification.step, res.repair.patches)
@@ -288,16 +273,8 @@ def test_fallback_keeps_every_goal_of_a_sequence():
     # trajectory must still pass through it (and end at the last goal)
     world, regions, start, _ = poke_world(2)
     goals = [np.array([0.556, 0.5]), np.array([0.1, 0.45])]
-    res = plan(
-        checker=world,
-        start=start,
-        goals=goals,
-        regions=regions,
-        inflator="convex",
-        trajopt_options=FAST_GCS,
-        repair=RepairOptions(max_rounds=0),
-        rng=2,
-    )
+    res = plan(checker=world, start=start, goals=goals, regions=regions, inflator="convex",
+               trajopt_options=FAST_GCS, repair=RepairOptions(max_rounds=0), rng=2)
     assert res.status is PlanStatus.SUCCESS_WITH_FALLBACK and res.verification.success
     assert oracle_free(world, res.trajectory, res.verification.step, res.repair.patches)[0]
     Q = dense_curve(res.trajectory, 1e-3)

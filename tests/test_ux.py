@@ -209,16 +209,8 @@ def test_plan_returns_the_partial_map_when_the_budget_runs_out(monkeypatch):
     world, start, goal = _door_world()
     seeds = np.array([[2.0, 1.0], [1.0, 1.0]])  # in the door, and in the start's room
     slow = _SlowInflator(make_inflator("convex", world), clock)
-    res = plan(
-        checker=world,
-        start=start,
-        goal=goal,
-        seeds=seeds,
-        inflator=slow,
-        bridging_options=_fast_bridging(),
-        budget=PlanBudget(total=1.5),
-        rng=0,
-    )
+    res = plan(checker=world, start=start, goal=goal, seeds=seeds, inflator=slow,
+               bridging_options=_fast_bridging(), budget=PlanBudget(total=1.5), rng=0)
     # start and goal are inflated at t = 0 and 1; the door seed is dropped at t = 2 >= 1.5; no time left to
     # bridge
     assert res.status is PlanStatus.BUDGET_EXHAUSTED and not res.success
@@ -228,14 +220,9 @@ def test_plan_returns_the_partial_map_when_the_budget_runs_out(monkeypatch):
     assert res.trajectory is None and res.bridging == ()
     assert "BUDGET_EXHAUSTED" in repr(res) and "stopped_in='bridge'" in repr(res)
     # no region yet for the goal: stopped in the inflate stage, saying so
-    res = plan(
-        checker=world,
-        start=start,
-        goal=goal,
-        inflator=_SlowInflator(make_inflator("convex", world), clock),
-        budget=PlanBudget(inflate=0.5),
-        rng=0,
-    )
+    res = plan(checker=world, start=start, goal=goal,
+               inflator=_SlowInflator(make_inflator("convex", world), clock), budget=PlanBudget(inflate=0.5),
+               rng=0)
     assert res.status is PlanStatus.BUDGET_EXHAUSTED and res.stopped_in == "inflate"
     assert "no region yet contains the goal" in res.message and len(res.regions) == 1
 
@@ -267,15 +254,8 @@ def test_plan_logs_every_stage_and_shows_progress(caplog, capsys):
 
     world, start, goal = _door_world()
     with caplog.at_level(logging.INFO, logger="gcsbridge"):
-        res = plan(
-            checker=world,
-            start=start,
-            goal=goal,
-            inflator="convex",
-            bridging_options=_fast_bridging(),
-            rng=0,
-            progress=True,
-        )
+        res = plan(checker=world, start=start, goal=goal, inflator="convex",
+                   bridging_options=_fast_bridging(), rng=0, progress=True)
     assert res.success
     names = {r.name for r in caplog.records}
     assert {"gcsbridge.plan", "gcsbridge.inflate", "gcsbridge.bridge", "gcsbridge.trajopt"} <= names
@@ -353,15 +333,8 @@ def test_every_result_of_a_plan_prints_on_one_screen():
     r = _check_short(res)
     assert r.startswith("PlanResult(status=SUCCESS") and "regions=3 (2 initial, +1)" in r
     b = res.bridging[0]
-    for obj in (
-        b,
-        b.times,
-        b.iterations,
-        b.pair_log[0],
-        b.pair_log[0].inflation,
-        res.trajopt,
-        res.verification,
-    ):
+    for obj in (b, b.times, b.iterations, b.pair_log[0], b.pair_log[0].inflation, res.trajopt,
+                res.verification):
         _check_short(obj)
     assert repr(b.times).count(" s") == 4 and "e-0" not in repr(b.times)  # rounded seconds, no raw floats
     assert "GcsBridgingResult(status=START_GOAL_CONNECTED" in repr(b) or "status=CONNECTED" in repr(b)
