@@ -188,7 +188,7 @@ def test_not_found_when_no_path_exists():
     assert res.stats.rrt_calls == 4 and res.stats.rrt_iterations == 200
     assert res.stats.margin_level == 1 and res.stats.restart == 2
     h = hybrid(qa, qb, Ra, Rb, world, seeds=(sa, sb), options=opts, rng=0)
-    assert h.status is BridgeStatus.NOT_FOUND and h.method == "local_rrtc"
+    assert h.status is BridgeStatus.NOT_FOUND and h.method == "rrtc"
 
 
 def test_dense_check_rejects_a_path_that_clips_a_thin_obstacle():
@@ -232,7 +232,7 @@ def test_hybrid_uses_direct_line_first():
     Ra, Rb, sa, sb = _regions_around(qa, qb)
     opts = LocalRRTCOptions(n_maxiter=3, n_restart=1, rrt=RRTConnectOptions(range=0.1, max_iterations=300))
     h = hybrid(qa, qb, Ra, Rb, world, seeds=(sa, sb), options=opts, rng=0)
-    assert h.success and h.method == "local_rrtc" and h.stats.rrt_calls >= 1
+    assert h.success and h.method == "rrtc" and h.stats.rrt_calls >= 1
 
 
 # ------------------------------------------------------------------------------------------------ Eq. (6)
@@ -399,7 +399,7 @@ def test_on_pointworld():
     qa, qb = np.array([0.2, 0.5]), np.array([0.8, 0.5])
     Ra, Rb, sa, sb = _regions_around(qa, qb)
     res = hybrid(qa, qb, Ra, Rb, world, seeds=(sa, sb), options=OPTS, rng=0)
-    assert res.success and res.method == "local_rrtc"
+    assert res.success and res.method == "rrtc"
     assert np.all(world.distance_to_obstacles(res.path) > 0)
     assert dense_collision_check(res.path, world, 0.001)
 

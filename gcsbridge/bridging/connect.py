@@ -283,8 +283,9 @@ class BridgeResult:
         ``k >= 2``; from the validated ``q_a`` to the validated ``q_b`` (equal to the inputs unless a witness
         point was retracted), every segment densely collision-free; ``None`` unless ``status`` is ``SUCCESS``.
     method : str
-        ``"direct_line"`` or ``"local_rrtc"``: the method that produced the result (for :func:`hybrid`, the
-        one that succeeded or, on failure, ``"local_rrtc"``, the last tried).
+        ``"direct_line"`` or ``"rrtc"`` (LocalRRTC): the method that produced the result, named as the
+        strategies of :func:`~gcsbridge.bridging.gcs_bridging` (for :func:`hybrid`, the one that succeeded or,
+        on failure, ``"rrtc"``, the last tried).
     stats : BridgeStats
     witness : WitnessValidation or None
         Witness validation (``None`` for a bare :func:`direct_line`).
@@ -661,7 +662,7 @@ class _Record:
         if rrt.success and not accepted:
             self.dense_rejections += 1
 
-    def result(self, status: BridgeStatus, path: np.ndarray | None = None, method: str = "local_rrtc",
+    def result(self, status: BridgeStatus, path: np.ndarray | None = None, method: str = "rrtc",
                waypoint_spacing: float | None = None) -> BridgeResult:
         w = self.witness
         stats = BridgeStats(
@@ -826,7 +827,7 @@ def local_rrtc(
     -------
     BridgeResult
         ``SUCCESS`` (path from the validated ``q_a`` to the validated ``q_b``, inside ``B_k``),
-        ``WITNESS_INVALID`` or ``NOT_FOUND``; ``method="local_rrtc"``.
+        ``WITNESS_INVALID`` or ``NOT_FOUND``; ``method="rrtc"``.
 
     Raises
     ------
