@@ -61,6 +61,7 @@ from ..sets import HPolyhedron, as_region_list
 from ..typing import RngLike, as_config, as_rng
 from .connect import LocalRRTCOptions, direct_line, hybrid, local_rrtc, validate_witness_points
 from .inflation import (
+    BatchEvent,
     BinaryInflationOptions,
     BinaryInflationResult,
     BinaryInflationStatus,
@@ -266,7 +267,7 @@ class PairAttempt:
     q_a, q_b : numpy.ndarray
         The witness points.
     method : str
-        How the bridge was found: ``"local_rrtc"`` or ``"direct_line"`` (for the hybrid strategy whichever of
+        How the bridge was found: ``"rrtc"`` or ``"direct_line"`` (for the hybrid strategy whichever of
         the two produced the result).
     outcome : PairOutcome
     seconds : float
@@ -922,7 +923,7 @@ class _Recorder:
         if self.callback is not None:
             self.callback(BridgingEvent(kind, self.num_outer, data))
 
-    def inflation_batch(self, event: Any) -> None:
+    def inflation_batch(self, event: BatchEvent) -> None:
         """BinaryInflation's per-batch callback."""
         self.emit("inflation_batch", event)
 
