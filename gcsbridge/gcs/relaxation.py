@@ -14,16 +14,23 @@ Convex relaxation (Marcucci et al. 2023; Drake's ``SolveShortestPath`` with ``co
 edge ``e = (u, v)`` a flow ``phi_e in [0, 1]`` and perspective copies ``y_e`` (of ``x_u``) and ``z_e`` (of
 ``x_v``):
 
-* perspective sets:        ``H_u y_e <= phi_e g_u``,  ``H_v^set z_e <= phi_e g_v^set`` (the velocity rows of
-  the head copy are implied for the flow through ``v`` by its outgoing copies)
-* edge constraints:        ``last(y_e) = first(z_e)`` (position, and path derivatives up to
-  ``continuity_order``), ``first(z_e) = phi_e q_s`` on source edges, ``last(y_e) = phi_e q_g`` on target edges
-* flow conservation:       ``sum_out phi - sum_in phi = [v = s] - [v = t]``; degree ``sum_in phi_v <= 1``
-* spatial conservation:    ``sum_in z_e = sum_out y_e`` at every region vertex
-* two-cycle cuts (u <-> w): ``sum_out phi_u - phi_uw - phi_wu >= 0`` and
+* perspective sets (:meth:`GcsConvexProgram._add_perspective_sets`): ``H_u y_e <= phi_e g_u``,
+  ``H_v^set z_e <= phi_e g_v^set`` (control points in the region, ``h`` bounds, velocity limits; the velocity
+  rows of the head copy are implied for the flow through ``v`` by its outgoing copies)
+* edge continuity (:meth:`~GcsConvexProgram._add_edge_continuity`): ``last(y_e) = first(z_e)`` (position, and
+  path derivatives up to ``continuity_order``)
+* start and goal (:meth:`~GcsConvexProgram._add_endpoints`): ``first(z_e) = phi_e q_s`` on source edges,
+  ``last(y_e) = phi_e q_g`` on target edges
+* flow conservation (:meth:`~GcsConvexProgram._add_flow_conservation`):
+  ``sum_out phi - sum_in phi = [v = s] - [v = t]``; degree ``sum_in phi_v <= 1``
+* spatial conservation (:meth:`~GcsConvexProgram._add_spatial_conservation`): ``sum_in z_e = sum_out y_e``
+  at every region vertex
+* two-cycle cuts, ``u <-> w`` (:meth:`~GcsConvexProgram._add_two_cycle_cuts`):
+  ``sum_out phi_u - phi_uw - phi_wu >= 0`` and
   ``H_u^set (sum_out y_u - y_uw - z_wu) <= (sum_out phi_u - phi_uw - phi_wu) g_u^set``
-* objective:               ``sum_e c~(y_e, phi_e)`` with the perspective of the vertex cost of ``u``:
-  ``a sum_k ||Δy_k|| + b y_h`` (+ energy ``w sum_k ||Δy_k||^2 / phi_e`` as a rotated cone).
+* objective (:func:`add_vertex_costs`): ``sum_e c~(y_e, phi_e)`` with the perspective of the vertex cost of
+  ``u``: length ``a sum_k ||Δy_k||`` + time ``b y_h`` (+ energy ``w sum_k ||Δy_k||^2 / phi_e`` as a rotated
+  cone).
 
 With ``phi`` boolean the same program is the exact mixed-integer formulation. Every group of constraints above
 is one block of sparse rows of the conic standard form (:mod:`gcsbridge.gcs.conic`, no modelling layer, no
