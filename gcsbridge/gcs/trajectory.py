@@ -314,22 +314,22 @@ class Trajectory:
         positive), else ``||Δq||`` (unit speed); at least ``min_duration``. Its velocity is constant, so it
         meets the same velocity bounds.
         """
-        Q = np.asarray(points, dtype=float)
-        if Q.ndim != 2 or Q.shape[0] < 2:
+        path = np.asarray(points, dtype=float)
+        if path.ndim != 2 or path.shape[0] < 2:
             raise InvalidInputError(
-                f"Trajectory.from_polyline: points must have shape (k >= 2, dim), got {Q.shape}")
+                f"Trajectory.from_polyline: points must have shape (k >= 2, dim), got {path.shape}")
         order = check_scalar(order, "Trajectory.from_polyline: order", int, min_val=1)
-        D = np.diff(Q, axis=0)
+        D = np.diff(path, axis=0)
         if velocity_limits is None:
             h = np.linalg.norm(D, axis=1)
         else:
-            v = np.broadcast_to(np.asarray(velocity_limits, dtype=float), (Q.shape[1],))
+            v = np.broadcast_to(np.asarray(velocity_limits, dtype=float), (path.shape[1],))
             if not np.all(v > 0):
                 raise InvalidInputError("Trajectory.from_polyline: velocity_limits must be positive")
             h = np.max(np.abs(D) / v, axis=1)
         h = np.maximum(h, float(min_duration))
         w = np.arange(int(order) + 1) / int(order)
-        P = Q[:-1, None, :] + w[None, :, None] * D[:, None, :]
+        P = path[:-1, None, :] + w[None, :, None] * D[:, None, :]
         return Trajectory(P, h, start_time)
 
     @staticmethod
