@@ -804,7 +804,7 @@ def _hit_and_run_single_chain(
         k = min(block, total - t)
         V = gen.standard_normal((k, dim))
         AV = V @ A.T
-        R = gen.random(k)
+        u = gen.random(k)  # the uniforms of the k steps
         for j in range(k):
             av = AV[j]
             w = av / np.maximum(s, 1e-300)
@@ -814,7 +814,7 @@ def _hit_and_run_single_chain(
                 raise UnboundedSetError(
                     "hit_and_run: the polyhedron is unbounded (a chord has infinite length)")
             t_min = 1.0 / w_min
-            theta = t_min + (1.0 / w_max - t_min) * R[j]
+            theta = t_min + (1.0 / w_max - t_min) * u[j]
             x += theta * V[j]
             s -= theta * av
             if (t + j + 1) % mixing_steps == 0:

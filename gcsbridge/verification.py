@@ -203,15 +203,15 @@ def verify_trajectory(trajectory: Any, checker: CollisionChecker, *, step: float
             if not found:
                 pts.append(0.5 * (Q[k] + Q[k + 1]))
                 tms.append(0.5 * float(times[k] + times[k + 1]))
-    P = np.array(pts).reshape(-1, trajectory.dim)
-    T = np.array(tms, dtype=float)
-    order = np.argsort(T, kind="stable")
-    P, T = P[order], T[order]
-    if regions is not None and len(P):
+    Q_col = np.array(pts).reshape(-1, trajectory.dim)
+    t_col = np.array(tms, dtype=float)
+    order = np.argsort(t_col, kind="stable")
+    Q_col, t_col = Q_col[order], t_col[order]
+    if regions is not None and len(Q_col):
         regs = list(regions)
-        containing = tuple(tuple(k for k, R in enumerate(regs) if R.contains(p, tol=1e-9)) for p in P)
+        containing = tuple(tuple(k for k, R in enumerate(regs) if R.contains(q, tol=1e-9)) for q in Q_col)
     else:
-        containing = tuple(() for _ in range(len(P)))
+        containing = tuple(() for _ in range(len(Q_col)))
     stretches: list[tuple[int, int]] = []
     for k in bad.tolist():
         if stretches and stretches[-1][1] == k:
@@ -221,5 +221,5 @@ def verify_trajectory(trajectory: Any, checker: CollisionChecker, *, step: float
     return TrajectoryVerification(success=bad.size == 0, step=step, method="edges_free",
                                   checker=type(checker).__name__, num_points=int(Q.shape[0]),
                                   num_edges=int(Q.shape[0] - 1), times=times, colliding_edges=bad,
-                                  colliding_points=P, colliding_times=T, colliding_regions=containing,
+                                  colliding_points=Q_col, colliding_times=t_col, colliding_regions=containing,
                                   stretches=tuple(stretches), seconds=time.perf_counter() - t0)
