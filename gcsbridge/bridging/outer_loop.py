@@ -14,8 +14,8 @@ count; the second half of line 10 is not numbered).
 =================================================  ==========================================================
 Algorithm 1                                        here
 =================================================  ==========================================================
-line 1  input ``R``, ``Q_min``, ``Q_max``          :func:`_check_inputs` (``Q_min, Q_max`` are
-                                                   ``checker.lower`` / ``checker.upper``)
+line 1  input ``R``, ``Q_min``, ``Q_max``          :func:`_check_arguments`, :func:`_check_inputs`
+                                                   (``Q_min, Q_max`` are ``checker.lower`` / ``upper``)
 line 2  ``FailedPairs <- {}``                      ``failed_pairs`` in :func:`gcs_bridging`
 line 3  ``G <- BuildConnectivityGraph(R)``         :func:`_build_connectivity_graph` (a
                                                    :class:`~gcsbridge.graph.RegionGraph`, one LP per pair)
