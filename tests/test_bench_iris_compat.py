@@ -132,7 +132,13 @@ def test_bench_gcs_map_against_drake(tmp_path, capsys):
         assert mine["cost"] == pytest.approx(theirs["cost"], rel=1e-5, abs=1e-6)
         assert mine["relaxation_cost"] == pytest.approx(theirs["relaxation_cost"], rel=1e-4, abs=1e-5)
     assert rec["ratio_cpu"] == pytest.approx(o["cpu_s"] / d["cpu_s"])
-    assert d["rounding_cpu_s"] == pytest.approx(d["cpu_s"] - d["relaxation_cpu_s"])
+    # Drake's step-by-step run (relaxation, SamplePaths, restrictions) finds SolvePath's answer
+    for leg in d["legs"]:
+        steps = leg["relaxation_run"]
+        assert steps["rounding_paths"] >= 1 and steps["rounding_cpu_s"] >= 0
+        assert min(steps["restriction_costs"]) == pytest.approx(leg["cost"], rel=1e-6)
+    assert d["rounding_cpu_s"] == pytest.approx(sum(leg["relaxation_run"]["rounding_cpu_s"] for leg in d["legs"]))
+    assert all(c["iterations"] > 0 for c in o["clarabel"])
     path = bench_gcs.save_gcs_map(tmp_path / "m.npz", regions, edges, WAYPOINTS, velocity_lower=[-1, -1],
                                   velocity_upper=[1, 1], meta={"order": 3})
     assert cli(["bench", "gcs", "--map", str(path), "--out", str(tmp_path / "out")]) == 0

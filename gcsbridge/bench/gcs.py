@@ -259,6 +259,11 @@ def _drake(regions, directed, s, g, opts, repeats):
     return best
 
 
+def _passed(outcome) -> bool:
+    """``outcome.success`` (the result objects' name for it), or ``outcome.ok`` where only that exists."""
+    return bool(outcome.success if hasattr(type(outcome), "success") else outcome.ok)
+
+
 class _StageTimes:
     """CPU (``time.process_time``, all threads of this process) and wall time spent inside named functions.
 
@@ -311,6 +316,48 @@ class _StageTimes:
         return {k: {"cpu_s": self.cpu[k], "wall_s": self.wall[k], "calls": self.calls[k]} for k in self.cpu}
 
 
+class _ClarabelLog:
+    """Records size, iterations and in-solver time of every ``clarabel.DefaultSolver`` solve while installed
+    (a proxy in place of ``clarabel.DefaultSolver``; the solver itself is untouched)."""
+
+    def __init__(self) -> None:
+        self.solves: list[dict] = []
+        self._real = None
+
+    def install(self) -> None:
+        try:
+            import clarabel
+        except ImportError:  # pragma: no cover - clarabel is a core dependency
+            return
+        real = clarabel.DefaultSolver
+        log = self.solves
+
+        class _Proxy:
+            def __init__(self, P, q, A, b, cones, settings):
+                self._s = real(P, q, A, b, cones, settings)
+                self._size = (int(A.shape[1]), int(A.shape[0]), int(A.nnz))
+
+            def solve(self):
+                sol = self._s.solve()
+                log.append(dict(vars=self._size[0], rows=self._size[1], nnz=self._size[2],
+                                iterations=int(sol.iterations), solve_time_s=float(sol.solve_time),
+                                status=str(sol.status)))
+                return sol
+
+            def __getattr__(self, name):
+                return getattr(self._s, name)
+
+        self._real = real
+        clarabel.DefaultSolver = _Proxy
+
+    def restore(self) -> None:
+        if self._real is not None:
+            import clarabel
+
+            clarabel.DefaultSolver = self._real
+            self._real = None
+
+
 def _ours_waypoints(regions, edges, W, opts, solver, rng, checker):
     """Our GCS through the waypoints as ``bench iris-compat`` runs it (one optimizer, ``solve(goals=...)``), with
     CPU and wall time of: setup, preprocessing, relaxation (program build + solve), rounding (path sampling), the
@@ -327,7 +374,9 @@ def _ours_waypoints(regions, edges, W, opts, solver, rng, checker):
     st.wrap(_trajopt, "max_flow_path", "rounding_sample")
     st.wrap(_trajopt, "relaxed_edge_costs", "rounding_sample")
     st.wrap(_trajopt, "solve_convex_restrictions", "restrictions")
+    clog = _ClarabelLog()
     try:
+        clog.install()
         c0, w0 = time.process_time(), time.perf_counter()
         opt = GcsTrajectoryOptimizer(regions, edges=edges, options=opts, solver=solver)
         c1, w1 = time.process_time(), time.perf_counter()
@@ -335,6 +384,7 @@ def _ours_waypoints(regions, edges, W, opts, solver, rng, checker):
         c2, w2 = time.process_time(), time.perf_counter()
     finally:
         st.restore()
+        clog.restore()
     stages = st.record()
     stages["setup"] = {"cpu_s": c1 - c0, "wall_s": w1 - w0, "calls": 1}
     legs = res.legs if res.legs else (res,)
@@ -343,13 +393,13 @@ def _ours_waypoints(regions, edges, W, opts, solver, rng, checker):
                legs=[dict(status=r.status.name, cost=float(r.cost), relaxation_cost=float(r.relaxation_cost),
                           region_path=list(r.region_path), paths_tried=r.num_paths_tried, edges=r.num_edges,
                           pruned=r.num_edges_pruned, solver=r.solver) for r in legs],
-               verified=None)
+               verified=None, clarabel=clog.solves)
     if checker is not None and res.trajectory is not None:
         from ..repair import verify_trajectory
 
         c3 = time.process_time()
         ver = verify_trajectory(res.trajectory, checker, regions=opt.regions)
-        rec["verified"] = bool(ver.success)
+        rec["verified"] = _passed(ver)
         rec["verify_cpu_s"] = time.process_time() - c3
         rec["verify_points"] = int(ver.num_points)
     return rec, opt, res
@@ -375,8 +425,14 @@ def _drake_trajectory(traj):
 
 
 def _drake_leg(regions, directed, s, g, opts, *, relaxation_only: bool):
-    """Drake's ``GcsTrajectoryOptimization.SolvePath`` for one leg (fresh program: build, then solve), Clarabel.
-    ``relaxation_only``: ``max_rounded_paths = 0`` (preprocessing + relaxation, trajectory read off the flows)."""
+    """Drake's ``GcsTrajectoryOptimization`` for one leg (fresh program: build, then solve), Clarabel.
+
+    ``relaxation_only=False``: ``SolvePath`` as a user calls it (relaxation, rounding, restrictions in parallel).
+    ``relaxation_only=True``: the same steps one by one, timed apart: ``SolvePath`` with ``max_rounded_paths = 0``
+    (preprocessing and relaxation), then ``GraphOfConvexSets.SamplePaths`` on its flows and
+    ``SolveConvexRestriction`` on each sampled path (what ``SolvePath`` does after the relaxation; the restrictions
+    run one after another here).
+    """
     from pydrake.geometry.optimization import GraphOfConvexSetsOptions
     from pydrake.geometry.optimization import HPolyhedron as DH
     from pydrake.geometry.optimization import Point
@@ -409,16 +465,37 @@ def _drake_leg(regions, directed, s, g, opts, *, relaxation_only: bool):
     c1, w1 = time.process_time(), time.perf_counter()
     traj, result = gcs.SolvePath(src, tgt, o)
     c2, w2 = time.process_time(), time.perf_counter()
-    path = []
-    if result.is_success() and not relaxation_only:  # fractional flows after the relaxation alone: no path
-        ids = {v.id(): k for k, v in enumerate(regs.Vertices())}
-        G = gcs.graph_of_convex_sets()
-        for e in G.GetSolutionPath(src.Vertices()[0], tgt.Vertices()[0], result, 0.5):
+    rec = dict(success=bool(result.is_success()), cost=float(result.get_optimal_cost()), region_path=[],
+               build_cpu_s=c1 - c0, build_wall_s=w1 - w0, solve_cpu_s=c2 - c1, solve_wall_s=w2 - w1,
+               cpu_s=c2 - c0, wall_s=w2 - w0)
+    ids = {v.id(): k for k, v in enumerate(regs.Vertices())}
+    G = gcs.graph_of_convex_sets()
+    sv, tv = src.Vertices()[0], tgt.Vertices()[0]
+    if relaxation_only:
+        try:
+            det = result.get_solver_details()
+            rec["clarabel_iterations"] = int(det.iterations)
+            rec["clarabel_solve_time_s"] = float(det.solve_time)
+        except (AttributeError, RuntimeError, TypeError):  # another solver answered
+            pass
+        if result.is_success():
+            o.max_rounded_paths = opts.max_rounded_paths
+            paths = G.SamplePaths(sv, tv, result, o)
+            c3, w3 = time.process_time(), time.perf_counter()
+            costs = []
+            for p in paths:
+                r = G.SolveConvexRestriction(p, o)
+                costs.append(float(r.get_optimal_cost()) if r.is_success() else float("nan"))
+            c4, w4 = time.process_time(), time.perf_counter()
+            rec.update(rounding_paths=len(paths), sample_cpu_s=c3 - c2, sample_wall_s=w3 - w2,
+                       restrictions_cpu_s=c4 - c3, restrictions_wall_s=w4 - w3, rounding_cpu_s=c4 - c2,
+                       rounding_wall_s=w4 - w2, restriction_costs=costs)
+        return rec, traj
+    if result.is_success():
+        for e in G.GetSolutionPath(sv, tv, result, 0.5):
             if e.v().id() in ids:
-                path.append(ids[e.v().id()])
-    return dict(success=bool(result.is_success()), cost=float(result.get_optimal_cost()), region_path=path,
-                build_cpu_s=c1 - c0, build_wall_s=w1 - w0, solve_cpu_s=c2 - c1, solve_wall_s=w2 - w1,
-                cpu_s=c2 - c0, wall_s=w2 - w0), traj
+                rec["region_path"].append(ids[e.v().id()])
+    return rec, traj
 
 
 def compare_waypoint_gcs(regions, edges, waypoints, options, *, solver: str = "CLARABEL", checker=None,
@@ -428,8 +505,11 @@ def compare_waypoint_gcs(regions, edges, waypoints, options, *, solver: str = "C
     Ours runs exactly as ``bench iris-compat``'s GCS stage (one :class:`~gcsbridge.gcs.GcsTrajectoryOptimizer`,
     ``solve(q_0, goals=[q_1, ...])``, leg by leg). Drake runs each leg ``q_k -> q_{k+1}`` as one
     ``SolvePath`` on a fresh program with the same regions, directed edges, order, ``h`` bounds, costs, velocity
-    bounds and rounding options, with Clarabel; it runs each leg twice: once with ``max_rounded_paths = 0``
-    (preprocessing and relaxation only) and once in full, so ``rounding = full - relaxation-only``.
+    bounds and rounding options, with Clarabel; it runs each leg twice: once as ``SolvePath`` (the headline time,
+    cost and path) and once step by step (``SolvePath`` with ``max_rounded_paths = 0`` for preprocessing and
+    relaxation, then ``SamplePaths`` and ``SolveConvexRestriction``), which gives Drake's relaxation and rounding
+    times apart. Clarabel's iteration counts and in-solver times of the relaxations are recorded on both sides
+    (``clarabel``), so a difference can be told apart into iterations and time per iteration.
 
     CPU times are ``time.process_time`` (every thread of this process: Drake's parallel preprocessing and
     restrictions included), wall times ``time.perf_counter``. When ``checker`` is given both trajectories are
@@ -471,13 +551,14 @@ def compare_waypoint_gcs(regions, edges, waypoints, options, *, solver: str = "C
               relaxation_cost=float(sum(r["relaxation_cost"] for r in legs)),
               cpu_s=sum(r["cpu_s"] for r in legs), wall_s=sum(r["wall_s"] for r in legs),
               relaxation_cpu_s=sum(r["relaxation_run"]["cpu_s"] for r in legs),
-              relaxation_wall_s=sum(r["relaxation_run"]["wall_s"] for r in legs), legs=legs, verified=None)
-    dr["rounding_cpu_s"] = dr["cpu_s"] - dr["relaxation_cpu_s"]
-    dr["rounding_wall_s"] = dr["wall_s"] - dr["relaxation_wall_s"]
+              relaxation_wall_s=sum(r["relaxation_run"]["wall_s"] for r in legs),
+              rounding_cpu_s=sum(r["relaxation_run"].get("rounding_cpu_s", float("nan")) for r in legs),
+              rounding_wall_s=sum(r["relaxation_run"].get("rounding_wall_s", float("nan")) for r in legs),
+              legs=legs, verified=None)
     if checker is not None and ok:
         from ..repair import verify_trajectory
 
-        dr["verified"] = bool(all(verify_trajectory(_drake_trajectory(t), checker).success for t in trajs))
+        dr["verified"] = all(_passed(verify_trajectory(_drake_trajectory(t), checker)) for t in trajs)
     out["drake"] = dr
     out["ratio_cpu"] = ours["cpu_s"] / dr["cpu_s"]
     out["ratio_wall"] = ours["wall_s"] / dr["wall_s"]
@@ -490,7 +571,7 @@ def compare_waypoint_gcs(regions, edges, waypoints, options, *, solver: str = "C
             same.append(None if p != mine["region_path"] else mine["cost"])
             continue
         sols, _, _ = solve_convex_restrictions(opt.formulation, [tuple(p)], W[k], W[k + 1], solver=solver)
-        same.append(float(sols[0].cost) if sols[0].success else float("nan"))
+        same.append(float(sols[0].cost) if _passed(sols[0]) else float("nan"))
     out["ours_cost_on_drake_paths"] = same
     return out
 
@@ -578,6 +659,18 @@ def format_map_comparison(rec: dict) -> str:
     lines.append("")
     lines.append("our stages (CPU / wall s, calls): " + "; ".join(
         f"{k} {v['cpu_s']:.2f} / {v['wall_s']:.2f} ({v['calls']})" for k, v in st.items()))
+    big = [c for c in o.get("clarabel", []) if c["rows"] == max(x["rows"] for x in o["clarabel"])] \
+        if o.get("clarabel") else []
+    if big:
+        times = ", ".join(f"{c['solve_time_s']:.2f}" for c in big)
+        line = (f"Clarabel, largest program of ours ({big[0]['vars']} variables, {big[0]['rows']} rows, "
+                f"{big[0]['nnz']} nonzeros): iterations {[c['iterations'] for c in big]}, in-solver {times} s")
+        if d:
+            its = [leg["relaxation_run"].get("clarabel_iterations") for leg in d["legs"]]
+            tms = [leg["relaxation_run"].get("clarabel_solve_time_s") for leg in d["legs"]]
+            line += f"; Drake's relaxations: iterations {its}, in-solver " + ", ".join(
+                "–" if t is None else f"{t:.2f}" for t in tms) + " s"
+        lines.append(line)
     for k, leg in enumerate(o["legs"]):
         tail = ""
         if d:
@@ -689,7 +782,7 @@ def run(args) -> int:
             if not same and dr["success"] and -1 not in dr["region_path"] and dr["region_path"]:
                 sols, _, _ = solve_convex_restrictions(opt.formulation, [tuple(dr["region_path"])], s, g,
                                                        solver=args.solver)
-                ours_same = sols[0].cost if sols[0].success else float("nan")
+                ours_same = sols[0].cost if _passed(sols[0]) else float("nan")
             rec["same_path"] = same
             rec["ours_cost_on_drake_path"] = ours_same
             rec["rel_diff_same_path"] = abs(ours_same - ref) / max(abs(ref), 1e-12)

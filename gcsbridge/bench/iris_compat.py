@@ -270,6 +270,12 @@ def run(args: argparse.Namespace) -> int:
         tmp.replace(path)
     rows = [done[n] for n in names if n in done]
     table = format_table1(rows)
+    for r in rows:  # --drake-gcs: the GCS stage beside Drake's on the same map
+        if r.get("gcs_compare"):
+            from .gcs import format_map_comparison
+
+            table += (f"\nGCS stage of {r['label']}: ours beside Drake's GcsTrajectoryOptimization on the same map "
+                      f"(same process)\n\n" + format_map_comparison(r["gcs_compare"]) + "\n")
     (args.out / "table1.md").write_text("# Table I (measured)\n\n" + table, encoding="utf-8")
     print(table)
     return 0
