@@ -1,4 +1,4 @@
-"""Regenerate ``docs/module_graph.md``, the module dependency picture, from the code.
+"""Regenerate the module dependency picture (``docs/module_graph.md``, ``docs/design.md``) from the code.
 
 Run ``python docs/make_module_graph.py``.
 
@@ -9,12 +9,13 @@ modules of ``gcsbridge`` (imports of other packages are dropped) and sorted into
 * ``function``: inside a ``def`` (executed when the function runs: lazy imports);
 * ``typing``: inside ``if TYPE_CHECKING:`` (never executed; left out of the picture and of the cycle check).
 
-``docs/module_graph.md`` holds a Mermaid picture of the layers (subpackages and top-level modules; a solid
-arrow for a module-level import, a dotted one where every import between the two is function-level) and, below
-it, the full module-to-module table. ``tests/test_architecture.py`` regenerates the file and fails when the
-committed one is stale, and checks the rules of ``docs/design.md`` (no import cycles, no private names
-imported across modules, no module named like a public function of its package) with the functions of this
-file.
+``docs/module_graph.md`` holds a Mermaid picture of the layers (subpackages and top-level modules grouped by
+the layers of ``docs/design.md``; a solid arrow for a module-level import, a dotted one where every import
+between the two is function-level) and, below it, the full module-to-module table; the same picture is written
+between the ``module-graph`` markers of ``docs/design.md``. ``tests/test_architecture.py`` regenerates both
+and fails when the committed ones are stale, and checks the rules of ``docs/design.md`` (layers, no import
+cycles, no private names imported across modules, no module named like a public function of its package) with
+the functions of this file.
 """
 
 from __future__ import annotations
@@ -27,6 +28,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = "gcsbridge"
 OUTPUT = ROOT / "docs" / "module_graph.md"
+DESIGN = ROOT / "docs" / "design.md"
+BEGIN, END = "<!-- module-graph:begin -->", "<!-- module-graph:end -->"
 
 #: Optional third-party packages: a gcsbridge module that imports one of them at module level is an adapter of
 #: an optional dependency, and function-level imports *of* such a module are lazy on purpose (not a hidden
@@ -259,8 +262,15 @@ def package_exports(name: str, modules: dict[str, Path]) -> set[str]:
 
 
 def is_shim(name: str, modules: dict[str, Path]) -> bool:
-    """A deprecated alias module (it calls ``gcsbridge._compat.retire_module``)."""
-    return "retire_module(__name__" in modules[name].read_text(encoding="utf-8")
+    """A deprecated alias module: its body calls ``retire_module(__name__, ...)`` (``gcsbridge._compat``)."""
+    tree = ast.parse(modules[name].read_text(encoding="utf-8"))
+    for node in tree.body:
+        call = node.value if isinstance(node, ast.Expr) else None
+        if isinstance(call, ast.Call) and getattr(call.func, "id", getattr(call.func, "attr", None)) == (
+            "retire_module"
+        ) and call.args and isinstance(call.args[0], ast.Name) and call.args[0].id == "__name__":
+            return True
+    return False
 
 
 def shadowing_modules(modules: dict[str, Path]) -> list[tuple[str, str]]:
@@ -298,9 +308,28 @@ GROUPS = {
     ),
     **dict.fromkeys(["sets", "_lp", "overlap", "graph", "geometry", "regions_io"], _GEOMETRY),
     **dict.fromkeys(["robots", "collision", "scenes"], _WORLDS),
-    **dict.fromkeys(["iris", "rrt", "rrt_connect", "bridging", "gcs", "repair"], _ALGORITHMS),
+    **dict.fromkeys(["iris", "rrt", "rrt_connect", "bridging", "gcs", "verification", "repair"], _ALGORITHMS),
     **dict.fromkeys(["api", "cli", "demo", "demo_bridging", "bench", "viz", "testing"], _FRONT),
 }
+
+
+def group_of(name: str) -> str:
+    """The layer (a title of :data:`GROUP_ORDER`) of a module, or ``"other"``."""
+    return GROUPS.get(_short(layer_of(name)), "other")
+
+
+def layer_violations(modules: dict[str, Path], imports: list[Import]) -> list[tuple[str, str, str]]:
+    """``(source, target, kind)`` for every import of a module of a higher layer (:data:`GROUP_ORDER`, lowest
+    first) by a module of a lower one, and ``(module, "", "no layer")`` for a module in no layer."""
+    rank = {title: k for k, title in enumerate(GROUP_ORDER)}
+    out = {(m, "", "no layer") for m in modules if m != PACKAGE and group_of(m) == "other"}
+    for imp in imports:
+        if imp.kind == "typing" or PACKAGE in (imp.source, imp.target):
+            continue
+        a, b = group_of(imp.source), group_of(imp.target)
+        if a in rank and b in rank and rank[b] > rank[a]:
+            out.add((imp.source, imp.target, imp.kind))
+    return sorted(out)
 
 
 def layer_of(name: str) -> str:
@@ -317,12 +346,18 @@ def _short(name: str) -> str:
     return name[len(PACKAGE) + 1 :] if name.startswith(PACKAGE + ".") else name
 
 
-def render(root: Path = ROOT) -> str:
-    """The text of ``docs/module_graph.md``."""
-    modules, imports, external = collect(root)
+def _drawn(root: Path):
+    """Modules and imports of the picture: the shims at renamed modules' old paths are left out."""
+    modules, imports, _ = collect(root)
     shims = {m for m in modules if is_shim(m, modules)}
     modules = {m: p for m, p in modules.items() if m not in shims}
     imports = [i for i in imports if i.source not in shims and i.target not in shims]
+    return modules, imports
+
+
+def mermaid(root: Path = ROOT) -> list[str]:
+    """The Mermaid picture of the layers (a fenced block, as lines)."""
+    modules, imports = _drawn(root)
     layer_kind: dict[tuple[str, str], str] = {}
     for imp in imports:
         if imp.kind == "typing":
@@ -334,16 +369,6 @@ def render(root: Path = ROOT) -> str:
             layer_kind[(a, b)] = imp.kind
     layers = sorted({layer_of(m) for m in modules} - {PACKAGE})
     lines = [
-        "# Module dependencies of gcsbridge",
-        "",
-        "Generated by `python docs/make_module_graph.py` from the imports in the code (do not edit by",
-        "hand; `tests/test_architecture.py` fails when this file is stale). One node per subpackage or",
-        "top-level module; an arrow `a --> b` means some module of `a` imports some module of `b` when it is",
-        "imported, a dotted arrow `a -.-> b` that every such import is inside a function (lazy). Imports",
-        "under `if TYPE_CHECKING:` are left out. The top-level package `gcsbridge` re-exports the public API",
-        "and is not drawn, nor are the deprecated shims at renamed modules' old paths. The boxes group the",
-        "nodes by the layers of `docs/design.md`.",
-        "",
         "```mermaid",
         "flowchart BT",
     ]
@@ -361,10 +386,30 @@ def render(root: Path = ROOT) -> str:
     for (a, b), kind in sorted(layer_kind.items()):
         arrow = "-->" if kind == "module" else "-.->"
         lines.append(f"  {_node_id(a)} {arrow} {_node_id(b)}")
-    lines += ["```", "", "## Module to module", ""]
+    lines.append("```")
+    return lines
+
+
+def render(root: Path = ROOT) -> str:
+    """The text of ``docs/module_graph.md``."""
+    modules, imports = _drawn(root)
+    lines = [
+        "# Module dependencies of gcsbridge",
+        "",
+        "Generated by `python docs/make_module_graph.py` from the imports in the code (do not edit by",
+        "hand; `tests/test_architecture.py` fails when this file is stale). One node per subpackage or",
+        "top-level module; an arrow `a --> b` means some module of `a` imports some module of `b` when it is",
+        "imported, a dotted arrow `a -.-> b` that every such import is inside a function (lazy). Imports",
+        "under `if TYPE_CHECKING:` are left out. The top-level package `gcsbridge` re-exports the public API",
+        "and is not drawn, nor are the deprecated shims at renamed modules' old paths. The boxes group the",
+        "nodes by the layers of `docs/design.md`.",
+        "",
+    ]
+    lines += mermaid(root)
+    lines += ["", "## Module to module", ""]
     lines += [
-        "Each module of `gcsbridge` with the modules of `gcsbridge` it imports at module level, and (in",
-        "parentheses) those it imports only inside functions. `TYPE_CHECKING` imports are not listed.",
+        "Each module of `gcsbridge` with the modules of `gcsbridge` it imports at module level and, in the",
+        "last column, those it imports only inside functions. `TYPE_CHECKING` imports are not listed.",
         "",
         "| module | imports | lazy imports (inside functions) |",
         "|---|---|---|",
@@ -380,9 +425,16 @@ def render(root: Path = ROOT) -> str:
     return "\n".join(lines) + "\n"
 
 
+def render_design(text: str, root: Path = ROOT) -> str:
+    """``text`` (of ``docs/design.md``) with the picture between its ``module-graph`` markers replaced."""
+    i, j = text.index(BEGIN) + len(BEGIN), text.index(END)
+    return text[:i] + "\n" + "\n".join(mermaid(root)) + "\n" + text[j:]
+
+
 def main(argv: list[str] | None = None) -> int:
     OUTPUT.write_text(render(), encoding="utf-8")
-    print(f"wrote {OUTPUT.relative_to(ROOT)}")
+    DESIGN.write_text(render_design(DESIGN.read_text(encoding="utf-8")), encoding="utf-8")
+    print(f"wrote {OUTPUT.relative_to(ROOT)} and the picture in {DESIGN.relative_to(ROOT)}")
     return 0
 
 

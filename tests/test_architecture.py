@@ -1,13 +1,16 @@
 """Architecture rules of docs/design.md, checked on the code (read with ``ast``, nothing imported).
 
-* ``docs/module_graph.md`` (the module dependency picture) is what ``docs/make_module_graph.py`` writes today;
+* ``docs/module_graph.md`` and the picture in ``docs/design.md`` are what ``docs/make_module_graph.py`` writes
+  today;
+* a layer of ``docs/design.md`` imports only itself and lower layers (``plot()`` methods may import
+  ``gcsbridge.viz`` inside the function), and every module belongs to a layer;
 * no import cycles among the modules of gcsbridge, counting function-level (lazy) imports;
 * no private name imported from another module (``from .x import _y``);
 * no module named like a public name its package re-exports (``import pkg.mod as m`` must give the module);
   the deprecated shims at the old paths (they call ``gcsbridge._compat.retire_module``) are exempt.
 
-The allow-lists below hold the violations that existed when these rules were introduced (issue 17), each with
-the reason; the tests fail on anything new, and warn when an entry no longer exists (shrink the list then).
+The allow-lists below may hold known violations, each with its reason; the tests fail on anything not listed,
+and warn when an entry no longer occurs (remove it then).
 """
 
 from __future__ import annotations
@@ -32,43 +35,19 @@ def _load_graph_module():
 
 mg = _load_graph_module()
 
-#: Imports (source module, target module) left out of the cycle check: each closes an import cycle today.
-ALLOWED_CYCLE_IMPORTS: dict[tuple[str, str], str] = {
-    ("gcsbridge.collision.spheres", "gcsbridge.scenes.obstacles"): (
-        "the collision layer takes Obstacle from scenes, whose __init__ imports scenes.toys -> collision"
-    ),
-    ("gcsbridge.collision.fcl_checker", "gcsbridge.scenes.obstacles"): (
-        "the collision layer takes Obstacle from scenes (same cycle as collision.spheres)"
-    ),
-    ("gcsbridge.robots.model", "gcsbridge.scenes.obstacles"): (
-        "robots takes quat_wxyz_to_rotation from scenes inside a function (scenes -> robots otherwise)"
-    ),
-    ("gcsbridge.scenes.format", "gcsbridge.scenes.generators"): (
-        "the file-format module reaches into the collision layer (make_checker) inside a function"
-    ),
-    ("gcsbridge.collision.spheres", "gcsbridge.collision.fcl_checker"): (
-        "spheres imports fcl_checker inside a function; fcl_checker imports spheres at module level"
-    ),
-}
+# The allow-lists held the violations that existed when these rules came in (issue 17): six imports closing
+# cycles through collision <-> scenes <-> robots and gcs.trajopt <-> repair, twelve private names imported
+# across modules, five modules named like their package's function. All were fixed in the same pass; an entry
+# here must name one import with its reason.
 
-#: Private names imported across modules: (importing module, module imported from, name).
-ALLOWED_PRIVATE_IMPORTS: dict[tuple[str, str, str], str] = {
-    ("gcsbridge.api", "gcsbridge.repair", "_require_edges_free"): "edge-check helper shared with plan()",
-    ("gcsbridge.bridging.connect", "gcsbridge.rrt", "_check_inside"): "box checks shared with RRT",
-    ("gcsbridge.bridging.connect", "gcsbridge.rrt", "_validate_box"): "box checks shared with RRT",
-    ("gcsbridge.collision.spheres", "gcsbridge.robots.model", "_axis_frame"): "cylinder frame from the model",
-    ("gcsbridge.scenes.generators", "gcsbridge.scenes.format", "_rotation_to_quat"): "pose conversion",
-}
+#: Imports (source module, target module) left out of the cycle check, each with the reason.
+ALLOWED_CYCLE_IMPORTS: dict[tuple[str, str], str] = {}
 
-#: Modules named like a public name of their package, not yet renamed (the renames keep a shim at the old
-#: path).
-ALLOWED_SHADOWING: dict[tuple[str, str], str] = {
-    ("gcsbridge.bridging.binary_inflation", "gcsbridge.bridging"): "rename to bridging/inflation.py",
-    ("gcsbridge.bridging.gcs_bridging", "gcsbridge.bridging"): "rename to bridging/outer_loop.py",
-    ("gcsbridge.bridging.local_rrtc", "gcsbridge.bridging"): "rename to bridging/connect.py",
-    ("gcsbridge.iris.convex_iris", "gcsbridge.iris"): "rename to iris/convex.py",
-    ("gcsbridge.iris.iris_zo", "gcsbridge.iris"): "rename to iris/zo.py",
-}
+#: Private names imported across modules: (importing module, module imported from, name) -> reason.
+ALLOWED_PRIVATE_IMPORTS: dict[tuple[str, str, str], str] = {}
+
+#: Modules named like a public name their package re-exports: (module, package) -> reason.
+ALLOWED_SHADOWING: dict[tuple[str, str], str] = {}
 
 
 @pytest.fixture(scope="module")
@@ -86,6 +65,24 @@ def test_module_graph_is_up_to_date():
     committed = (ROOT / "docs" / "module_graph.md").read_text(encoding="utf-8")
     stale = "docs/module_graph.md is stale: run `python docs/make_module_graph.py`"
     assert mg.render(ROOT) == committed, stale
+    design = (ROOT / "docs" / "design.md").read_text(encoding="utf-8")
+    stale = "the picture in docs/design.md is stale: run `python docs/make_module_graph.py`"
+    assert mg.render_design(design, ROOT) == design, stale
+
+
+def test_layers(code):
+    """A layer of docs/design.md imports only itself and the layers below it; every module is in a layer."""
+    modules, imports, _ = code
+    found = mg.layer_violations(modules, imports)
+    new = [v for v in found if not _allowed_upward(v)]
+    assert not new, f"imports of a higher layer, or modules in no layer (source, target, kind): {new}"
+
+
+def _allowed_upward(violation: tuple[str, str, str]) -> bool:
+    source, target, kind = violation
+    # the plot() methods of result types draw with gcsbridge.viz, imported when called (matplotlib is
+    # optional)
+    return kind == "function" and (target == "gcsbridge.viz" or target.startswith("gcsbridge.viz."))
 
 
 def test_no_import_cycles(code):
