@@ -470,7 +470,9 @@ def test_old_module_path_is_a_deprecated_callable_alias(monkeypatch):
     import gcsbridge.bridging as pkg
     from gcsbridge.bridging import outer_loop
 
-    monkeypatch.delitem(sys.modules, "gcsbridge.bridging.gcs_bridging", raising=False)
+    # import the shim afresh; afterwards sys.modules is as before (setitem remembers the old state for undo)
+    monkeypatch.setitem(sys.modules, "gcsbridge.bridging.gcs_bridging", None)
+    monkeypatch.delitem(sys.modules, "gcsbridge.bridging.gcs_bridging")
     monkeypatch.setattr(pkg, "gcs_bridging", pkg.gcs_bridging)  # restored after the test (import rebinds it)
     with pytest.warns(DeprecationWarning, match="outer_loop"):
         old = importlib.import_module("gcsbridge.bridging.gcs_bridging")
