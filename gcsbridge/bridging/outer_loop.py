@@ -263,7 +263,7 @@ class PairAttempt:
     pair : tuple of int
         Region ids ``(a, b)``, ``a < b``, in the graph at that time.
     distance : float
-        Distance between the two regions (length of the witness segment).
+        ``d_ab = ||q_a - q_b||``, the distance between the two regions (length of the witness segment).
     q_a, q_b : numpy.ndarray
         The witness points.
     method : str
