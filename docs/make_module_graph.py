@@ -110,6 +110,33 @@ def _resolve_from(source: str, source_is_package: bool, node: ast.ImportFrom) ->
     return ".".join(base + ([node.module] if node.module else []))
 
 
+def bound_names(name: str, modules: dict[str, Path]) -> frozenset[str]:
+    """Names a package's ``__init__`` binds at top level (imports, assignments, defs); empty for a module."""
+    if name not in modules or not is_package(name, modules):
+        return frozenset()
+    key = (name, str(modules[name]))
+    if key not in _BOUND:
+        tree = ast.parse(modules[name].read_text(encoding="utf-8"))
+        names = set()
+        for node in tree.body:
+            if isinstance(node, ast.ImportFrom) and node.level == 1 and node.module is None:
+                # ``from . import sub``: the attribute is the submodule itself
+                names |= {a.asname or a.name for a in node.names
+                          if f"{name}.{a.name}" not in modules or (a.asname and a.asname != a.name)}
+            elif isinstance(node, (ast.Import, ast.ImportFrom)):
+                names |= {(a.asname or a.name).split(".")[0] for a in node.names}
+            elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                names.add(node.name)
+            elif isinstance(node, (ast.Assign, ast.AnnAssign)):
+                for t in node.targets if isinstance(node, ast.Assign) else [node.target]:
+                    names |= {n.id for n in ast.walk(t) if isinstance(n, ast.Name)}
+        _BOUND[key] = frozenset(names)
+    return _BOUND[key]
+
+
+_BOUND: dict[tuple[str, str], frozenset[str]] = {}
+
+
 def module_imports(name: str, modules: dict[str, Path]) -> tuple[list[Import], set[str]]:
     """The imports of module ``name`` that land in the package, and the top-level names of the external
     packages it imports at module level."""
@@ -135,7 +162,9 @@ def module_imports(name: str, modules: dict[str, Path]) -> tuple[list[Import], s
         plain = []
         for alias in node.names:
             sub = f"{target}.{alias.name}"
-            if sub in modules:  # ``from package import submodule``
+            # ``from package import submodule``, unless the package's __init__ binds that name itself (then
+            # Python takes the attribute, e.g. a function re-exported under the name of a shim module)
+            if sub in modules and alias.name not in bound_names(target, modules):
                 out.append(Import(name, sub, kind, node.lineno))
             else:
                 plain.append(alias.name)
@@ -286,6 +315,12 @@ def shadowing_modules(modules: dict[str, Path]) -> list[tuple[str, str]]:
                 if not is_shim(mod, modules):
                     out.append((mod, pkg))
     return sorted(out)
+
+
+def shim_imports(modules: dict[str, Path], imports: list[Import]) -> list[tuple[str, str]]:
+    """``(source, shim)`` for every import of a deprecated shim by a module that is not itself a shim."""
+    shims = {m for m in modules if is_shim(m, modules)}
+    return sorted({(i.source, i.target) for i in imports if i.target in shims and i.source not in shims})
 
 
 # ------------------------------------------------------------------------------------------------------------

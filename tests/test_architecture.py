@@ -102,6 +102,12 @@ def test_no_private_imports_across_modules(code):
     _warn_stale("private imports", set(ALLOWED_PRIVATE_IMPORTS) - found)
 
 
+def test_nothing_imports_a_deprecated_shim(code):
+    modules, imports, _ = code
+    found = mg.shim_imports(modules, imports)
+    assert not found, f"modules importing a deprecated shim instead of the renamed module: {found}"
+
+
 def test_no_module_shadowed_by_a_public_name(code):
     modules, _, _ = code
     found = set(mg.shadowing_modules(modules))
@@ -145,13 +151,20 @@ def test_checker_finds_private_imports_and_shadowing(tmp_path):
         "gcsbridge/__init__.py": "from . import _util\n",
         "gcsbridge/_util.py": "_x = 1\n",
         "gcsbridge/p/__init__.py": (
-            "from .solve import solve\nfrom .old import old\n__all__ = ['solve', 'old']\n"
+            "from .solve import solve\nfrom .new import old\n__all__ = ['solve', 'old']\n"
         ),
         "gcsbridge/p/solve.py": "from .._util import _x\nfrom .. import _util\ndef solve():\n    return _x\n",
+        "gcsbridge/p/new.py": "def old(): pass\n",
         "gcsbridge/p/old.py": (
             "from .._compat import retire_module\nretire_module(__name__, None)\ndef old(): pass\n"
         ),
+        # the package binds ``old`` (the function), so this takes the function, not the shim module
+        "gcsbridge/q.py": "from .p import old\n",
+        "gcsbridge/r.py": "from .p.old import old\n",
     })
     modules, imports, _ = mg.collect(root)
     assert mg.private_imports(imports) == [("gcsbridge.p.solve", "gcsbridge._util", "_x")]
     assert mg.shadowing_modules(modules) == [("gcsbridge.p.solve", "gcsbridge.p")]
+    assert mg.is_shim("gcsbridge.p.old", modules) and not mg.is_shim("gcsbridge.p.solve", modules)
+    assert [(i.target, i.names) for i in imports if i.source == "gcsbridge.q"] == [("gcsbridge.p", ("old",))]
+    assert mg.shim_imports(modules, imports) == [("gcsbridge.r", "gcsbridge.p.old")]
