@@ -5,12 +5,12 @@ These are the geometric primitives behind Algorithm 1, lines 3–4 (``BuildConne
 distance between two regions and its closest witness pair ``(q_a, q_b)``). See ``docs/algorithms/overlap.md``.
 
 Intersection test (one LP)
-    With the rows of ``P = {A_P x <= b_P}`` and ``Q = {A_Q x <= b_Q}`` stacked and each row scaled to a unit
-    normal, ``(â_i, b̂_i) = (a_i, b_i) / ||a_i||``, solve
+    With the rows of ``R_a = {A_a x <= b_a}`` and ``R_b = {A_b x <= b_b}`` stacked and each row scaled to a
+    unit normal, ``(â_i, b̂_i) = (a_i, b_i) / ||a_i||``, solve
 
-        r* = max r   s.t.   â_i^T x + r <= b̂_i   for every row i of P and Q.
+        r* = max r   s.t.   â_i^T x + r <= b̂_i   for every row i of R_a and R_b.
 
-    ``r* >= 0`` is the Chebyshev radius of ``P ∩ Q``; ``r* < 0`` means that no point violates every row by
+    ``r* >= 0`` is the Chebyshev radius of ``R_a ∩ R_b``; ``r* < 0`` means that no point violates every row by
     less than ``-r*`` (a signed-distance-like *margin*). ``intersects`` is ``r* >= -tol`` (solved with
     ``r <= 0`` so that the solver stops at the first feasible point). Touching sets (a common face, edge or
     vertex, ``r* = 0``) intersect, as in Drake's ``IntersectsWith``; two parallel faces with a gap ``g`` give
@@ -18,7 +18,7 @@ Intersection test (one LP)
     tolerance) is gaps <= 1e-7 intersect, gaps >= 1e-6 do not; the default ``tol = 1e-7`` agrees with it.
 
 Witness points (one QP)
-    ``min ||q_a - q_b||^2  s.t.  A_P q_a <= b_P,  A_Q q_b <= b_Q`` in CVXPY (default Clarabel). When the sets
+    ``min ||q_a - q_b||^2  s.t.  A_a q_a <= b_a,  A_b q_b <= b_b`` in CVXPY (default Clarabel). When the sets
     intersect (by the LP above) the QP is skipped and ``q_a = q_b`` is the Chebyshev centre of the
     intersection, distance ``d_ab = 0``.
 """
@@ -26,6 +26,7 @@ Witness points (one QP)
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 import warnings
 from typing import Any, Mapping, Sequence
@@ -54,33 +55,51 @@ __all__ = [
 ]
 
 
-def _check_pair(P, Q, what: str) -> None:
-    if not isinstance(P, HPolyhedron) or not isinstance(Q, HPolyhedron):
+def _pair_keywords(fn):
+    """Accept the keywords ``P`` and ``Q`` (the names before gcsbridge 0.2; deprecated, they warn) for
+    ``region_a`` and ``region_b``."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        for old, new in (("P", "region_a"), ("Q", "region_b")):
+            if old in kwargs:
+                warnings.warn(f"{fn.__name__}: the keyword {old}= is deprecated, use {new}= (it goes away in "
+                              "gcsbridge 0.3)", DeprecationWarning, stacklevel=2)
+                kwargs[new] = kwargs.pop(old)
+        return fn(*args, **kwargs)
+
+    return wrapper
+
+
+def _check_pair(region_a, region_b, what: str) -> None:
+    if not isinstance(region_a, HPolyhedron) or not isinstance(region_b, HPolyhedron):
         raise InvalidInputError(
-            f"{what}: expected two HPolyhedron, got {type(P).__name__} and {type(Q).__name__}"
+            f"{what}: expected two HPolyhedron, got {type(region_a).__name__} and {type(region_b).__name__}"
         )
-    if P.ambient_dimension != Q.ambient_dimension:
-        raise InvalidInputError(f"{what}: dimensions differ ({P.ambient_dimension} vs {Q.ambient_dimension})")
+    if region_a.ambient_dimension != region_b.ambient_dimension:
+        raise InvalidInputError(
+            f"{what}: dimensions differ ({region_a.ambient_dimension} vs {region_b.ambient_dimension})"
+        )
 
 
 def _check_tol(tol: float, what: str) -> float:
     return check_scalar(tol, f"{what}: tol", float, min_val=0.0)
 
 
-def _unit_margin(P: HPolyhedron, Q: HPolyhedron, upper: float, solver: str, solver_options, what: str,
-                 with_solver: bool = False):
-    """The margin LP ``max r  s.t.  â_i^T x + r <= b̂_i,  r <= upper`` on the stacked unit rows of ``P`` and
-    ``Q``.
+def _unit_margin(region_a: HPolyhedron, region_b: HPolyhedron, upper: float, solver: str, solver_options,
+                 what: str, with_solver: bool = False):
+    """The margin LP ``max r  s.t.  â_i^T x + r <= b̂_i,  r <= upper`` on the stacked unit rows of
+    ``region_a`` and ``region_b``.
 
     Solved by :func:`gcsbridge._lp.solve_margin_lp` (fallback chain of :func:`gcsbridge._lp.solve_lp`) on the
     rows cached by :meth:`HPolyhedron.unit_rows <gcsbridge.sets.HPolyhedron.unit_rows>`. Returns ``(r*, x*)``
     (``(inf, None)`` when unbounded); ``with_solver``: ``(r*, x*, solver that answered)``.
     """
-    AP, bP = P.unit_rows()
-    AQ, bQ = Q.unit_rows()
-    mP, mQ, n = AP.shape[0], AQ.shape[0], AP.shape[1]
-    sol = solve_margin_lp(np.vstack([AP, AQ]), np.concatenate([bP, bQ]), r_upper=upper, solver=solver,
-                          solver_options=solver_options, what=f"{what} ({mP}x{n} and {mQ}x{n} sets)")
+    A_a, b_a = region_a.unit_rows()
+    A_b, b_b = region_b.unit_rows()
+    m_a, m_b, n = A_a.shape[0], A_b.shape[0], A_a.shape[1]
+    sol = solve_margin_lp(np.vstack([A_a, A_b]), np.concatenate([b_a, b_b]), r_upper=upper, solver=solver,
+                          solver_options=solver_options, what=f"{what} ({m_a}x{n} and {m_b}x{n} sets)")
     if sol.status == "unbounded":
         return (np.inf, None, sol.solver) if with_solver else (np.inf, None)
     if sol.status != "optimal":  # cannot be infeasible: r -> -inf is always feasible
@@ -89,30 +108,31 @@ def _unit_margin(P: HPolyhedron, Q: HPolyhedron, upper: float, solver: str, solv
     return (*out, sol.solver) if with_solver else out
 
 
-def intersection_margin(
-    P: HPolyhedron, Q: HPolyhedron, *, solver: str = "highs", solver_options: Mapping[str, Any] | None = None
-) -> float:
+@_pair_keywords
+def intersection_margin(region_a: HPolyhedron, region_b: HPolyhedron, *, solver: str = "highs",
+                        solver_options: Mapping[str, Any] | None = None) -> float:
     """The margin ``r*`` of the stacked, row-normalized system (see the module docstring).
 
     ``r* > 0``: the intersection has interior (``r*`` is its Chebyshev radius); ``r* = 0``: the sets touch;
     ``r* < 0``: they are disjoint (for two parallel faces at gap ``g``, ``r* = -g/2``). ``inf`` when the
     intersection contains arbitrarily large balls.
     """
-    _check_pair(P, Q, "intersection_margin")
-    return _unit_margin(P, Q, np.inf, solver, solver_options, "intersection_margin")[0]
+    _check_pair(region_a, region_b, "intersection_margin")
+    return _unit_margin(region_a, region_b, np.inf, solver, solver_options, "intersection_margin")[0]
 
 
-def intersects(P: HPolyhedron, Q: HPolyhedron, tol: float = 1e-7, *, solver: str = "highs",
+@_pair_keywords
+def intersects(region_a: HPolyhedron, region_b: HPolyhedron, tol: float = 1e-7, *, solver: str = "highs",
                solver_options: Mapping[str, Any] | None = None) -> bool:
-    """``True`` iff ``P ∩ Q ≠ ∅`` up to ``tol`` — the edge test of Eq. (4), Algorithm 1 line 3.
+    """``True`` iff ``R_a ∩ R_b ≠ ∅`` up to ``tol`` — the edge test of Eq. (4), Algorithm 1 line 3.
 
     One LP (module docstring): ``max r  s.t.  â_i^T x + r <= b̂_i,  r <= 0`` over the rows of both sets;
     intersecting iff ``r* >= -tol``. Touching sets intersect (as in Drake).
 
     Parameters
     ----------
-    P, Q : HPolyhedron
-        Sets of the same ambient dimension.
+    region_a, region_b : HPolyhedron
+        The sets ``R_a``, ``R_b``, of the same ambient dimension.
     tol : float
         Allowed common violation of the unit-normal rows (configuration-space units, e.g. rad); gaps between
         parallel faces up to ``2 tol`` count as touching. Default 1e-7 (Drake's effective tolerance).
@@ -135,23 +155,25 @@ def intersects(P: HPolyhedron, Q: HPolyhedron, tol: float = 1e-7, *, solver: str
     >>> intersects(A, HPolyhedron.from_box([1.1, 0.0], [2.0, 1.0]))
     False
     """
-    _check_pair(P, Q, "intersects")
+    _check_pair(region_a, region_b, "intersects")
     tol = _check_tol(tol, "intersects")
-    return bool(_unit_margin(P, Q, 0.0, solver, solver_options, "intersects")[0] >= -tol)
+    return bool(_unit_margin(region_a, region_b, 0.0, solver, solver_options, "intersects")[0] >= -tol)
 
 
-def intersection_chebyshev_radius(P: HPolyhedron, Q: HPolyhedron, *, tol: float = 1e-7, solver: str = "highs",
+@_pair_keywords
+def intersection_chebyshev_radius(region_a: HPolyhedron, region_b: HPolyhedron, *, tol: float = 1e-7,
+                                  solver: str = "highs",
                                   solver_options: Mapping[str, Any] | None = None) -> float:
-    """Chebyshev radius of ``P ∩ Q`` (a diagnostic of how robust an edge is): ``-inf`` if they do not
+    """Chebyshev radius of ``R_a ∩ R_b`` (a diagnostic of how robust an edge is): ``-inf`` if they do not
     intersect.
 
     Returns ``0.0`` for sets that only touch (measure-zero contacts, e.g. all 14 edges of Drake's
     SimpleEnv2D), the radius of the largest ball inside both otherwise, and ``inf`` when that is unbounded.
     The emptiness decision is the same as :func:`intersects` with the same ``tol``.
     """
-    _check_pair(P, Q, "intersection_chebyshev_radius")
+    _check_pair(region_a, region_b, "intersection_chebyshev_radius")
     tol = _check_tol(tol, "intersection_chebyshev_radius")
-    r = intersection_margin(P, Q, solver=solver, solver_options=solver_options)
+    r = intersection_margin(region_a, region_b, solver=solver, solver_options=solver_options)
     if r < -tol:
         return -np.inf
     return max(r, 0.0)
@@ -208,9 +230,10 @@ def _ro(x) -> np.ndarray:
     return x
 
 
-def closest_points_qp(P: HPolyhedron, Q: HPolyhedron, *, solver: str = "CLARABEL",
+@_pair_keywords
+def closest_points_qp(region_a: HPolyhedron, region_b: HPolyhedron, *, solver: str = "CLARABEL",
                       solver_options: Mapping[str, Any] | None = None) -> WitnessPoints:
-    """The closest-pair program ``min ||q_a - q_b||  s.t.  A_P q_a <= b_P,  A_Q q_b <= b_Q`` in CVXPY, always
+    """The closest-pair program ``min ||q_a - q_b||  s.t.  A_a q_a <= b_a,  A_b q_b <= b_b`` in CVXPY, always
     solved.
 
     The QP ``min ||q_a - q_b||^2`` of the paper, solved in its equivalent second-order-cone form (same
@@ -237,11 +260,11 @@ def closest_points_qp(P: HPolyhedron, Q: HPolyhedron, *, solver: str = "CLARABEL
     SolverFailedError
         If no solver of the chain answers (names the sizes and conditioning of the two sets).
     """
-    _check_pair(P, Q, "closest_points_qp")
-    n = P.ambient_dimension
-    x0, s = _qp_frame(P, Q)
-    swap = P.num_faces > Q.num_faces  # canonical order: fewer cached problem shapes
-    S, T = (Q, P) if swap else (P, Q)
+    _check_pair(region_a, region_b, "closest_points_qp")
+    n = region_a.ambient_dimension
+    x0, s = _qp_frame(region_a, region_b)
+    swap = region_a.num_faces > region_b.num_faces  # canonical order: fewer cached problem shapes
+    S, T = (region_b, region_a) if swap else (region_a, region_b)
     prob, (AS, bS, AT, bT), (p, q) = _closest_pair_problem(_pad(S.num_faces), _pad(T.num_faces), n)
     AS.value, bS.value = _padded(S, x0, s, AS.shape[0])
     AT.value, bT.value = _padded(T, x0, s, AT.shape[0])
@@ -255,14 +278,14 @@ def closest_points_qp(P: HPolyhedron, Q: HPolyhedron, *, solver: str = "CLARABEL
             return f"witness points leave their sets by {max(vs, vt) * s:.3g}"
         return None
 
-    what = f"witness_points ({P.num_faces}x{n} and {Q.num_faces}x{n} sets)"
-    ratio = max(row_norm_ratio(P.A), row_norm_ratio(Q.A))
+    what = f"witness_points ({region_a.num_faces}x{n} and {region_b.num_faces}x{n} sets)"
+    ratio = max(row_norm_ratio(region_a.A), row_norm_ratio(region_b.A))
     sol = solve_cvxpy(prob, solver=solver, solver_options=solver_options, what=what, check=check,
-                      shape=(P.num_faces + Q.num_faces, 2 * n), row_norm_ratio=ratio)
+                      shape=(region_a.num_faces + region_b.num_faces, 2 * n), row_norm_ratio=ratio)
     if sol.status not in ("optimal", "optimal_inaccurate"):
         raise SolverFailedError(  # pragma: no cover - non-empty sets always have a closest pair
             f"{what}: {sol.solver} reported the closest-pair program {sol.status}", what=what,
-            shape=(P.num_faces + Q.num_faces, 2 * n), row_norm_ratio=ratio)
+            shape=(region_a.num_faces + region_b.num_faces, 2 * n), row_norm_ratio=ratio)
     pv = x0 + s * np.asarray(p.value, dtype=float)
     qv = x0 + s * np.asarray(q.value, dtype=float)
     if swap:
@@ -270,21 +293,21 @@ def closest_points_qp(P: HPolyhedron, Q: HPolyhedron, *, solver: str = "CLARABEL
     return WitnessPoints(q_a=_ro(pv), q_b=_ro(qv), distance=float(np.linalg.norm(pv - qv)), solver=sol.solver)
 
 
-def _which_empty(P: HPolyhedron, Q: HPolyhedron) -> str:
-    """``"P (the first set)"``, ``"Q (the second set)"`` or ``"P and Q"``: which of two sets is empty (an LP
-    each)."""
+def _which_empty(region_a: HPolyhedron, region_b: HPolyhedron) -> str:
+    """``"region_a (the first set)"``, ``"region_b (the second set)"`` or ``"region_a and region_b"``: which
+    of two sets is empty (an LP each)."""
     empty = []
-    for name, R in (("P (the first set)", P), ("Q (the second set)", Q)):
+    for name, R in (("region_a (the first set)", region_a), ("region_b (the second set)", region_b)):
         sol = solve_lp(np.zeros(R.ambient_dimension), R.A, R.b, solver="highs", what="emptiness check")
         if sol.status == "infeasible":
             empty.append(name)
     return " and ".join(empty) if empty else "a set"
 
 
-def _qp_frame(P: HPolyhedron, Q: HPolyhedron) -> tuple[np.ndarray, float]:
+def _qp_frame(region_a: HPolyhedron, region_b: HPolyhedron) -> tuple[np.ndarray, float]:
     """Origin ``x0`` and length ``s`` of the scaled closest-pair problem ``y = (x - x0) / s``.
 
-    ``x0`` is the midpoint of the Chebyshev centres and ``s = max(r_P, r_Q, ||c_P - c_Q|| / 2)`` (``1`` if
+    ``x0`` is the midpoint of the Chebyshev centres and ``s = max(r_a, r_b, ||c_a - c_b|| / 2)`` (``1`` if
     that is 0); for unbounded sets (no Chebyshev centre) a feasible point of each set and ``s = 1``.
 
     Raises
@@ -292,22 +315,22 @@ def _qp_frame(P: HPolyhedron, Q: HPolyhedron) -> tuple[np.ndarray, float]:
     EmptySetError
         If either set is empty.
     """
-    n = P.ambient_dimension
+    n = region_a.ambient_dimension
     try:
-        cP, rP = P.chebyshev_center()
-        cQ, rQ = Q.chebyshev_center()
+        c_a, r_a = region_a.chebyshev_center()
+        c_b, r_b = region_b.chebyshev_center()
     except UnboundedSetError:
         pts = []
-        for R in (P, Q):
+        for R in (region_a, region_b):
             sol = solve_lp(np.zeros(n), R.A, R.b, solver="highs", what="witness_points (feasible point)")
             if sol.status != "optimal":
                 raise EmptySetError("witness_points: a set is empty")
             pts.append(sol.x)
         return 0.5 * (pts[0] + pts[1]), 1.0
-    s = max(rP, rQ, 0.5 * float(np.linalg.norm(cP - cQ)))
+    s = max(r_a, r_b, 0.5 * float(np.linalg.norm(c_a - c_b)))
     if not (np.isfinite(s) and s > 0):
         s = 1.0
-    return 0.5 * (cP + cQ), float(s)
+    return 0.5 * (c_a + c_b), float(s)
 
 
 _qp_cache = thread_cache()
@@ -359,18 +382,20 @@ def _closest_pair_problem(mS: int, mT: int, n: int):
     return hit
 
 
-def witness_points(P: HPolyhedron, Q: HPolyhedron, *, solver: str = "CLARABEL",
+@_pair_keywords
+def witness_points(region_a: HPolyhedron, region_b: HPolyhedron, *, solver: str = "CLARABEL",
                    solver_options: Mapping[str, Any] | None = None, tol: float = 1e-7,
                    lp_solver: str = "highs") -> WitnessPoints:
     """Closest witness pair ``(q_a, q_b)`` and distance ``d_ab`` of two regions (Algorithm 1, line 8).
 
     First the intersection LP of :func:`intersects` (with ``r`` free, so its optimum is the Chebyshev centre
-    of ``P ∩ Q``): if the sets intersect up to ``tol``, ``q_a = q_b =`` that centre and ``d_ab`` is exactly 0.
-    Otherwise the QP ``min ||q_a - q_b||^2  s.t.  q_a ∈ P, q_b ∈ Q`` (see :func:`closest_points_qp`).
+    of ``R_a ∩ R_b``): if the sets intersect up to ``tol``, ``q_a = q_b =`` that centre and ``d_ab`` is
+    exactly 0. Otherwise the QP ``min ||q_a - q_b||^2  s.t.  q_a ∈ R_a, q_b ∈ R_b`` (see
+    :func:`closest_points_qp`).
 
     Parameters
     ----------
-    P, Q : HPolyhedron
+    region_a, region_b : HPolyhedron
     solver : str
         CVXPY solver for the QP (default ``"CLARABEL"``; never chosen implicitly).
     solver_options : mapping, optional
@@ -383,7 +408,7 @@ def witness_points(P: HPolyhedron, Q: HPolyhedron, *, solver: str = "CLARABEL",
     Returns
     -------
     WitnessPoints
-        ``q_a ∈ P``, ``q_b ∈ Q`` (to solver accuracy, ~1e-8), ``distance = d_ab = ||q_a - q_b||``.
+        ``q_a ∈ R_a``, ``q_b ∈ R_b`` (to solver accuracy, ~1e-8), ``distance = d_ab = ||q_a - q_b||``.
 
     Examples
     --------
@@ -393,17 +418,19 @@ def witness_points(P: HPolyhedron, Q: HPolyhedron, *, solver: str = "CLARABEL",
     >>> round(w.distance, 6)
     2.0
     """
-    _check_pair(P, Q, "witness_points")
+    _check_pair(region_a, region_b, "witness_points")
     tol = _check_tol(tol, "witness_points")
-    r, x, used = _unit_margin(P, Q, np.inf, lp_solver, None, "witness_points", with_solver=True)
+    r, x, used = _unit_margin(region_a, region_b, np.inf, lp_solver, None, "witness_points", with_solver=True)
     if r == np.inf:  # unbounded intersection: any feasible point
-        r, x, used = _unit_margin(P, Q, 0.0, lp_solver, None, "witness_points", with_solver=True)
+        r, x, used = _unit_margin(
+            region_a, region_b, 0.0, lp_solver, None, "witness_points", with_solver=True
+        )
     if r >= -tol:
         return WitnessPoints(q_a=_ro(x), q_b=_ro(x), distance=0.0, solver=used)
     try:
-        return closest_points_qp(P, Q, solver=solver, solver_options=solver_options)
+        return closest_points_qp(region_a, region_b, solver=solver, solver_options=solver_options)
     except EmptySetError as exc:  # name the function the user called and which argument is empty
-        raise EmptySetError(f"witness_points: {_which_empty(P, Q)} is empty ({exc})") from None
+        raise EmptySetError(f"witness_points: {_which_empty(region_a, region_b)} is empty ({exc})") from None
 
 
 # -------------------------------------------------------------------------------------------- boxes and pairs
@@ -540,9 +567,9 @@ def decide_pairs(regions: Sequence[HPolyhedron], I, J, tol: float = 1e-7, *, sol
             ks = todo[s0 : s0 + batch_size]
             blocks = []
             for k in ks.tolist():
-                AP, bP = regions[I[k]].unit_rows()
-                AQ, bQ = regions[J[k]].unit_rows()
-                blocks.append((np.concatenate([AP, AQ]), np.concatenate([bP, bQ])))
+                A_a, b_a = regions[I[k]].unit_rows()
+                A_b, b_b = regions[J[k]].unit_rows()
+                blocks.append((np.concatenate([A_a, A_b]), np.concatenate([b_a, b_b])))
             try:
                 r = margin_lps_batched(blocks, 0.0)
             except SolverError:  # pragma: no cover - fall back to one LP per pair

@@ -311,3 +311,15 @@ def test_solver_warnings_capture_is_thread_safe():
         t.join(10)
     assert got == {"A": ["from A"], "B": ["from B"]}
     assert warnings.filters == filters0 and warnings.showwarning is show0
+
+
+def test_old_keywords_P_Q_still_work_and_warn():
+    A, B = box([0.0, 0.0], [1.0, 1.0]), box([3.0, 0.0], [4.0, 1.0])
+    with pytest.warns(DeprecationWarning) as caught:
+        assert intersects(P=A, Q=B) is intersects(A, B) is False
+    assert sorted(str(w.message).split("=")[0] for w in caught) == ["intersects: the keyword P",
+                                                                    "intersects: the keyword Q"]
+    with pytest.warns(DeprecationWarning, match="region_b"):
+        w = witness_points(A, Q=B)
+    assert w.distance == pytest.approx(2.0, abs=1e-6)
+    assert intersection_margin(region_a=A, region_b=B) == pytest.approx(intersection_margin(A, B))

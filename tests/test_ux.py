@@ -424,9 +424,9 @@ def test_witness_points_names_itself_and_the_empty_argument():
 
     empty = HPolyhedron(np.array([[1.0, 0.0], [-1.0, 0.0]]), np.array([-1.0, -1.0]))
     box = HPolyhedron.from_box([0, 0], [1, 1])
-    with pytest.raises(EmptySetError, match="^witness_points: P \\(the first set\\) is empty"):
+    with pytest.raises(EmptySetError, match="^witness_points: region_a \\(the first set\\) is empty"):
         witness_points(empty, box)
-    with pytest.raises(EmptySetError, match="^witness_points: Q \\(the second set\\) is empty"):
+    with pytest.raises(EmptySetError, match="^witness_points: region_b \\(the second set\\) is empty"):
         witness_points(box, empty)
 
 
