@@ -20,14 +20,8 @@ LINE_LENGTH = 110
 #: this set as they are fixed (the test warns about entries that pass); a file not listed here must be clean.
 E501_NOT_YET_CLEAN = frozenset(
     """
-    gcsbridge/_compat.py gcsbridge/_io.py gcsbridge/_lp.py gcsbridge/_timing.py gcsbridge/_validation.py
-    gcsbridge/api.py gcsbridge/bench/gcs.py gcsbridge/bench/iris_compat.py gcsbridge/bridging/__init__.py
-    gcsbridge/bridging/initial_map.py gcsbridge/errors.py gcsbridge/graph.py gcsbridge/overlap.py
-    gcsbridge/progress.py gcsbridge/regions_io.py gcsbridge/repair.py gcsbridge/sets.py
-    gcsbridge/testing.py gcsbridge/typing.py gcsbridge/verification.py tests/_bridging_worlds.py
-    tests/strategies.py tests/test_api.py tests/test_bench_iris_compat.py tests/test_gcs_bridging.py
-    tests/test_numerics_fuzz.py tests/test_overlap.py tests/test_regions_io.py tests/test_safety.py
-    tests/test_sets.py tests/test_ux.py tests/test_validation.py
+    gcsbridge/_compat.py gcsbridge/_timing.py gcsbridge/_validation.py gcsbridge/bench/gcs.py
+    gcsbridge/bench/iris_compat.py tests/test_bench_iris_compat.py tests/test_validation.py
     """.split()
 )
 
