@@ -109,8 +109,7 @@ def summarize(records: list[dict], strategies) -> str:
 
 def main(out_dir: str | Path = ".", *, full: bool = False, scenes=None, trials: int = 1,
          num_random_seeds: int = 8, strategies=None, rng: int = 0, executor="serial") -> Path:
-    """Run the protocol and write the JSON records, a Markdown summary and a bar chart; returns the JSON
-    path."""
+    """Run the protocol; write the JSON records, a Markdown summary and a bar chart; return the JSON path."""
     import matplotlib
 
     matplotlib.use("Agg")

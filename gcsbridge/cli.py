@@ -83,8 +83,7 @@ class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
 
 
 class _Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line, ``prog: argument --x: ... (see --help)``, exit status
-    2."""
+    """An ArgumentParser whose errors are one line ``prog: argument --x: ... (see --help)``, exit status 2."""
 
     def error(self, message: str):  # type: ignore[override]
         print(f"{self.prog}: {message} (see {self.prog} --help)", file=sys.stderr)

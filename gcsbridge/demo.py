@@ -195,8 +195,7 @@ def draw_foundation(stage: FoundationStage, path: Path) -> Path | None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """``gcsbridge demo``: run the chosen demo with a live progress line on stderr (unless
-    ``--no-progress``)."""
+    """``gcsbridge demo``: run the chosen demo, a live progress line on stderr (unless ``--no-progress``)."""
     from .progress import show_progress
 
     with show_progress("gcsbridge demo", enabled=not getattr(args, "no_progress", False)):

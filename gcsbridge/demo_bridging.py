@@ -60,8 +60,7 @@ def demo_world_2d() -> DemoWorld:
 
 @dataclasses.dataclass(frozen=True)
 class Demo2DResult:
-    """Everything the 2-D demo computed, and the figures it drew (``figures[name]`` is a matplotlib
-    Figure)."""
+    """Everything the 2-D demo computed, and its figures (``figures[name]`` is a matplotlib Figure)."""
 
     world: DemoWorld
     initial_graph: Any

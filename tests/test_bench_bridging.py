@@ -182,8 +182,7 @@ def test_dual_arm_problems():
 
 
 def test_sequence_initial_map_and_legs_on_a_toy(tmp_path):
-    """A three-milestone sequence on the 2-D narrow passage: every milestone in a region; legs bridged in
-    turn."""
+    """Three milestones on the 2-D narrow passage: every milestone in a region; legs bridged in turn."""
     import numpy as np
 
     from gcsbridge.iris.registry import make_inflator

@@ -1,2 +1,1 @@
-"""Benchmarks and the experiment harness (``gcsbridge bench NAME``); run as commands, never inside the test
-suite."""
+"""Benchmarks and the experiment harness (``gcsbridge bench NAME``): commands, never run by the test suite."""

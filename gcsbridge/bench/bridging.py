@@ -61,8 +61,7 @@ logger = logging.getLogger(__name__)
 
 NAME = "bridging"
 PROTOCOL_VERSION = 2
-"""2: the paper-calibrated seed count (``num_random_seeds="paper"``), dual-arm scenes, fidelity in the
-config."""
+"""2: paper-calibrated seed count (``num_random_seeds="paper"``), dual-arm scenes, fidelity in the config."""
 
 MBM_FAMILIES = ("cage", "box", "table_pick", "table_under_pick", "bookshelf_small", "bookshelf_tall",
                 "bookshelf_thin")

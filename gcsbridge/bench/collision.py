@@ -74,8 +74,7 @@ def bimanual_world() -> tuple[list[Obstacle], list[tuple[str, str]]]:
 
 
 def mbm_problem(family: str, index: int = 0) -> tuple[list[Obstacle], str]:
-    """Obstacles of one shipped MBM problem (as the file lists them) and the cylinder model VAMP uses for
-    it."""
+    """Obstacles of one shipped MBM problem (as the file lists them) and the cylinder model VAMP uses."""
     from importlib import resources
 
     path = resources.files("gcsbridge.scenes").joinpath("data", "mbm_sample", f"{family}.json")

@@ -136,8 +136,7 @@ class SweepFile:
     records: list[dict]
 
     def done(self) -> dict[int, set[str] | None]:
-        """Finished work: ``trial -> set of finished units``, or ``None`` for a skipped trial (all units
-        done)."""
+        """Finished work: ``trial -> set of finished units`` (``None``: a skipped trial, all units done)."""
         out: dict[int, set[str] | None] = {}
         for r in self.records:
             t = int(r["trial"])
@@ -271,8 +270,7 @@ class ResultsWriter:
 
 
 def open_results(path: Path, name: str, config: Mapping[str, Any], trial_fn: str) -> SweepFile:
-    """Create the results file with its header, or open an existing one after checking its configuration
-    hash."""
+    """Create the results file with its header, or open an existing one after checking its config hash."""
     h = config_hash(config)
     if path.exists() and path.stat().st_size > 0:
         sf = read_results(path)

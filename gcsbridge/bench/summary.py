@@ -41,8 +41,7 @@ __all__ = ["Describe", "describe", "Table2Row", "table2_rows", "TABLE2_COLUMNS",
 
 @dataclasses.dataclass(frozen=True)
 class Describe:
-    """Summary statistics of a sample: ``n``, ``mean``, ``std`` (ddof 1), ``q1``, ``median``, ``q3``,
-    ``p95``."""
+    """Statistics of a sample: ``n``, ``mean``, ``std`` (ddof 1), ``q1``, ``median``, ``q3``, ``p95``."""
 
     n: int
     mean: float
@@ -56,8 +55,7 @@ class Describe:
 
 
 def describe(x: Iterable[float]) -> Describe:
-    """Mean, sample standard deviation and the type-7 quantiles Q1, median, Q3, P95 of ``x`` (NaN when
-    empty)."""
+    """Mean, sample standard deviation, type-7 quantiles Q1, median, Q3, P95 of ``x`` (NaN when empty)."""
     a = np.asarray(list(x), dtype=float)
     if a.size and not np.all(np.isfinite(a)):
         raise InvalidInputError("describe: the sample contains NaN or inf")
@@ -256,8 +254,7 @@ class SummaryFiles:
 def write_summary(results: str | os.PathLike | SweepFile, out: str | os.PathLike | None = None, *,
                   strategies: Sequence[str] | None = None, figure: bool = True,
                   stem: str = "table2") -> SummaryFiles:
-    """Read a results file and write ``table2.md``, ``table2.csv`` and ``table2.png`` beside it (or in
-    ``out``)."""
+    """Read a results file; write ``table2.md``, ``table2.csv``, ``table2.png`` beside it (or in ``out``)."""
     sf = results if isinstance(results, SweepFile) else read_results(results)
     out = Path(out) if out is not None else sf.path.parent
     out.mkdir(parents=True, exist_ok=True)
@@ -300,8 +297,7 @@ PAPER_INIT: dict[str, tuple[float, float, float, float]] = {
     "table_under_pick": (12.88, 5.43, 5.86, 1.36), "table_pick": (12.88, 5.43, 5.86, 1.36),
     "dual_iiwa": (21.46, 2.21, 6.00, 0.00), "dual_panda": (10.70, 3.74, 3.52, 0.52),
 }
-"""The paper's ``N_R^init`` (mean, std) and ``N_V^init`` (mean, std) per scene (one value per scene in Table
-II)."""
+"""The paper's ``N_R^init`` (mean, std) and ``N_V^init`` (mean, std) per scene (Table II, one per scene)."""
 
 PAPER_ROWS: dict[str, dict[str, tuple]] = {
     # scene: strategy: (ΔN_R mean, Q1, Q3), (median, Q1, Q3, P95) of the reconnection time (s)
@@ -390,8 +386,7 @@ def initial_map_rows(records: Iterable[Mapping[str, Any]]) -> list[InitialMapRow
 
 
 def initial_maps_markdown(rows: Sequence[InitialMapRow]) -> str:
-    """The calibration table: seeds drawn, ``N_R^init`` and ``N_V^init`` (all / disconnected trials) vs the
-    paper."""
+    """Calibration table: seeds drawn, ``N_R^init``, ``N_V^init`` (all / disconnected trials) vs the paper."""
     cols = ("Scenario", "Trials [disconnected]", "K drawn [mean ± std]", "N_R^init all", "N_V^init all",
             "N_R^init disconnected vs paper", "N_V^init disconnected vs paper", "Failed inflations")
     lines = ["| " + " | ".join(cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]

@@ -25,8 +25,7 @@ from ..errors import InvalidInputError
 # meshes
 # ------------------------------------------------------------------------------------------------------------
 def _uv_sphere(n_lat: int = 6, n_lon: int = 10) -> tuple[np.ndarray, np.ndarray]:
-    """Unit sphere: vertices ``(v, 3)`` and triangles ``(f, 3)`` (poles + ``n_lat - 1`` rings of
-    ``n_lon``)."""
+    """Unit sphere: vertices ``(v, 3)``, triangles ``(f, 3)`` (poles + ``n_lat - 1`` rings of ``n_lon``)."""
     V = [[0.0, 0.0, 1.0]]
     for i in range(1, n_lat):
         th = np.pi * i / n_lat
@@ -100,8 +99,7 @@ def _merge(parts: Sequence[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, 
 
 
 def spheres_mesh(centers: np.ndarray, radii: np.ndarray, template=None) -> tuple[np.ndarray, np.ndarray]:
-    """One mesh of ``S`` spheres: vertices ``(S * v, 3)``, triangles ``(S * f, 3)`` (batched, no loop over
-    S)."""
+    """One mesh of ``S`` spheres: vertices ``(S * v, 3)``, triangles ``(S * f, 3)`` (batched, no loop)."""
     Vt, Ft = template if template is not None else _uv_sphere()
     centers = np.asarray(centers, float).reshape(-1, 3)
     radii = np.broadcast_to(np.asarray(radii, float), (len(centers),))
@@ -284,8 +282,7 @@ def html_summary_script() -> str:
 
 
 def parse_render_summary(dom: str) -> dict | None:
-    """Extract the ``data-gcsbridge`` JSON that the page's script writes into ``<body>`` (from a dumped
-    DOM)."""
+    """The ``data-gcsbridge`` JSON that the page's script writes into ``<body>`` (from a dumped DOM)."""
     import html
     import re
 
