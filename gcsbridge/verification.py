@@ -31,7 +31,7 @@ DEFAULT_MAX_STEP = 1.0 / 64.0
 """Coarsest verification step (configuration units, rad on the Panda): the issue's 1/64 rad."""
 
 
-def verification_step(checker: Any, step: float | None = None) -> float:
+def verification_step(checker: CollisionChecker | None, step: float | None = None) -> float:
     """The verification step: ``step`` if given, else ``min(checker.resolution, DEFAULT_MAX_STEP)``.
 
     Raises
