@@ -373,66 +373,92 @@ def fallback_stretches(trajectory: Any, verification: TrajectoryVerification, ch
         max_iterations=20_000, max_seconds=30.0, shortcut_iterations=200, batch_size=8)
     opts = dataclasses.replace(opts, resolution=step)
     gens = iter(as_rng(rng).spawn(3 * max(len(stretches), 1)))
-    lower, upper = np.asarray(checker.lower, float), np.asarray(checker.upper, float)
-
-    def inside_stretch(k: int):
-        return next(((a, b) for a, b in stretches if a < k < b), None)
-
-    def within_limits(q) -> bool:
-        return bool(np.all(q >= lower - 1e-9) and np.all(q <= upper + 1e-9))
-
     patches: list[FallbackPatch] = []
     ok = True
     prev_end = 0
-    n = 0
-    while n < len(stretches):
-        a, b = stretches[n]
+    for a, b in stretches:
         if a < prev_end:  # swallowed by the previous (widened) patch
-            n += 1
             continue
         t1 = time.perf_counter()
-        leg_lo = max([x for x in leg_marks if x <= a] + [prev_end])
-        leg_hi = min(x for x in leg_marks if x >= b)
-        tries = [(a, b), (max(leg_lo, a - widen), min(leg_hi, b + widen)), (leg_lo, leg_hi)]
         path, status, used = None, "not_run", (a, b)
-        seen: set[tuple[int, int]] = set()
-        for aa, bb in tries:
-            s_in, e_in = inside_stretch(aa), inside_stretch(bb)
-            aa = s_in[0] if s_in is not None else aa
-            bb = e_in[1] if e_in is not None else bb
-            aa = max(aa, prev_end)
-            if (aa, bb) in seen:
-                continue
-            seen.add((aa, bb))
-            qa, qb = Q[aa], Q[bb]
-            if not (within_limits(qa) and within_limits(qb)):
-                status = "endpoint_outside_joint_limits"
-                continue
-            res = rrt_connect(np.clip(qa, lower, upper), np.clip(qb, lower, upper), checker, lower=lower,
-                              upper=upper, options=opts, rng=next(gens))
-            status = res.status.value
-            if res.success:
-                cand = np.array(res.path)
-                cand[0], cand[-1] = qa, qb
-                if bool(np.all(checker.edges_free(cand[:-1], cand[1:], step))):  # the dense re-check
-                    path, used = cand, (aa, bb)
-                    break
-                status = "dense_recheck_failed"
+        for aa, bb in _fallback_ends(a, b, prev_end, leg_marks, stretches, widen):
+            path, status = _verified_rrt_path(Q[aa], Q[bb], checker, opts, step, gens)
+            if path is not None:
+                used = (aa, bb)
+                break
         aa, bb = used
         if path is None:
             ok = False
             patches.append(FallbackPatch(float(times[a]), float(times[b]), Q[a], Q[b], None, 0.0, status,
                                          time.perf_counter() - t1))
             prev_end = b
-            n += 1
             continue
         seg = Trajectory.from_polyline(path, max(trajectory.order, 1), velocity_limits)
         patches.append(FallbackPatch(float(times[aa]), float(times[bb]), Q[aa], Q[bb], path, seg.duration,
                                      "success", time.perf_counter() - t1))
         prev_end = bb
-        n += 1
     if not ok or not patches or trajectory.order < 1:
         return trajectory, patches
+    return _splice_patches(trajectory, patches, velocity_limits), patches
+
+
+def _fallback_ends(a: int, b: int, prev_end: int, leg_marks: Sequence[int], stretches, widen: int):
+    """The end points (verification point indices) the fallback tries for stretch ``(a, b)``, in order.
+
+    The stretch itself, then widened by ``widen`` points on each side, then the whole leg (between the goals
+    around it); an end inside another colliding stretch moves out of it, no end lies before ``prev_end`` (the
+    end of the previous patch), and repeated pairs are dropped.
+    """
+    leg_lo = max([x for x in leg_marks if x <= a] + [prev_end])
+    leg_hi = min(x for x in leg_marks if x >= b)
+    tries = [(a, b), (max(leg_lo, a - widen), min(leg_hi, b + widen)), (leg_lo, leg_hi)]
+
+    def inside_stretch(k: int):
+        return next(((s, e) for s, e in stretches if s < k < e), None)
+
+    out: list[tuple[int, int]] = []
+    for aa, bb in tries:
+        s_in, e_in = inside_stretch(aa), inside_stretch(bb)
+        aa = s_in[0] if s_in is not None else aa
+        bb = e_in[1] if e_in is not None else bb
+        aa = max(aa, prev_end)
+        if (aa, bb) not in out:
+            out.append((aa, bb))
+    return out
+
+
+def _verified_rrt_path(qa: np.ndarray, qb: np.ndarray, checker: CollisionChecker, opts, step: float,
+                       gens) -> tuple[np.ndarray | None, str]:
+    """RRT-Connect from ``qa`` to ``qb`` in the checker's box (shortcut), then every edge re-checked densely.
+
+    Returns ``(path, status)``: the path with its ends exactly ``qa``, ``qb``, or ``None`` and why
+    (``"endpoint_outside_joint_limits"``, RRT-Connect's status, ``"dense_recheck_failed"``). Draws the next
+    stream of ``gens`` only when RRT-Connect runs.
+    """
+    lower, upper = np.asarray(checker.lower, float), np.asarray(checker.upper, float)
+
+    def within_limits(q) -> bool:
+        return bool(np.all(q >= lower - 1e-9) and np.all(q <= upper + 1e-9))
+
+    if not (within_limits(qa) and within_limits(qb)):
+        return None, "endpoint_outside_joint_limits"
+    res = rrt_connect(np.clip(qa, lower, upper), np.clip(qb, lower, upper), checker, lower=lower, upper=upper,
+                      options=opts, rng=next(gens))
+    if not res.success:
+        return None, res.status.value
+    cand = np.array(res.path)
+    cand[0], cand[-1] = qa, qb
+    if bool(np.all(checker.edges_free(cand[:-1], cand[1:], step))):  # the dense re-check
+        return cand, res.status.value
+    return None, "dense_recheck_failed"
+
+
+def _splice_patches(trajectory: Any, patches: Sequence[FallbackPatch], velocity_limits) -> Any:
+    """The trajectory with each patch's polyline (straight Bézier segments) in place of its time interval.
+
+    The unchanged parts come from :meth:`Trajectory.restrict`; region indices are dropped (the patches lie in
+    no region).
+    """
     pieces = []
     t_prev = trajectory.start_time
     for p in patches:
@@ -442,8 +468,8 @@ def fallback_stretches(trajectory: Any, verification: TrajectoryVerification, ch
         t_prev = p.t_end
     if t_prev < trajectory.end_time:
         pieces.append(trajectory.restrict(t_prev, trajectory.end_time))
-    pieces = [Trajectory(x.control_points, x.durations) for x in pieces]  # the patches lie in no region
-    return Trajectory.concatenate(pieces), patches
+    pieces = [Trajectory(x.control_points, x.durations) for x in pieces]
+    return Trajectory.concatenate(pieces)
 
 
 # ------------------------------------------------------------------------------------------------------------
