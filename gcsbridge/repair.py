@@ -167,7 +167,7 @@ def cut_regions(graph: Any, collisions: np.ndarray, checker: CollisionChecker, *
     collisions = np.atleast_2d(np.asarray(collisions, dtype=float))
     keep_all = [np.asarray(k, dtype=float) for k in keep_points]
     ellipsoids = {} if ellipsoids is None else ellipsoids
-    by_region: dict[int, list[int]] = {}
+    by_region: dict[int, list[int]] = {}  # region id -> the colliding configurations it contains
     uncut: list[np.ndarray] = []
     for k, q in enumerate(collisions):
         ids = graph.regions_containing(q)
@@ -175,65 +175,81 @@ def cut_regions(graph: Any, collisions: np.ndarray, checker: CollisionChecker, *
             uncut.append(q)
         for i in ids:
             by_region.setdefault(int(i), []).append(k)
-    planes: list[CutPlane] = []
     replaced: list[tuple[int, HPolyhedron, Any, list[tuple]]] = []
     for i, ks in sorted(by_region.items()):
-        R = graph.region(i)
-        seed = graph.seed(i)
+        R, seed = graph.region(i), graph.seed(i)
         keep = [x for x in keep_all + ([seed] if seed is not None else []) if R.contains(x, tol=1e-9)]
-        K = np.array(keep).reshape(-1, R.ambient_dimension)
-        E = ellipsoids.get(id(R))
-        if E is None:
-            try:
-                E = R.max_volume_inscribed_ellipsoid(solver=solver, solver_options=solver_options)
-            except (SolverError, EmptySetError, UnboundedSetError):
-                E = None
-            ellipsoids[id(R)] = E
-        if E is not None:
-            c, M = E.center, E.metric
-        else:  # no MVE: Chebyshev centre, Euclidean metric
-            c, M = R.chebyshev_center()[0], np.eye(R.ambient_dimension)
-        origins = [("mve_center", c)] + [("keep_point", x) for x in keep]
-        free_o = np.asarray(checker.are_free(np.array([o for _, o in origins])), dtype=bool)
-        Qk = collisions[ks]
-        D = Qk - c
-        order = np.argsort(np.einsum("ij,jk,ik->i", D, M, D), kind="stable")
-        rows, offs, made = [], [], []
-        for j in order.tolist():
-            q = Qk[j]
-            if rows and np.any(np.array(rows) @ q > np.array(offs)):
-                continue  # already cut off
-            plane = None
-            for (name, o), ok in zip(origins, free_o):
-                if not ok:
-                    continue
-                p = _bisect(o, q, checker, bisection_steps)
-                plane = _plane_for(p, q, o, c, M, K, margin)
-                if plane is not None:
-                    made.append((plane, q, p, name))
-                    break
-            if plane is None:  # no free origin separates q: plane at q itself (if the kept points allow)
-                plane = _plane_for(q, q, c, c, M, K, 0.0)
-                if plane is None:
-                    uncut.append(q)
-                    continue
-                made.append((plane, q, q, "none"))
-            rows.append(plane[0])
-            offs.append(plane[1])
+        c, M = _region_metric(R, ellipsoids, solver, solver_options)
+        rows, offs, made = _greedy_planes(collisions[ks], c, M, keep, checker, bisection_steps, margin, uncut)
         if rows:
-            R_new = R.add_halfspaces(np.array(rows), np.array(offs))
-            replaced.append((i, R_new, seed, made))
-    if replaced:
+            replaced.append((i, R.add_halfspaces(np.array(rows), np.array(offs)), seed, made))
+    planes: list[CutPlane] = []
+    if replaced:  # the incremental graph update: only the cut regions' edges are recomputed
         graph.remove_regions([i for i, *_ in replaced])
         new_ids = graph.add_regions([Rn for _, Rn, _, _ in replaced], [s for _, _, s, _ in replaced])
         for (i, _, _, made), nid in zip(replaced, new_ids):
             for (a, b), q, p, name in made:
-                planes.append(
-                    CutPlane(
-                        i, int(nid), np.asarray(a), float(b), np.asarray(q), np.asarray(p), name, round_index
-                    )
-                )
+                planes.append(CutPlane(i, int(nid), np.asarray(a), float(b), np.asarray(q), np.asarray(p),
+                                       name, round_index))
     return planes, uncut
+
+
+def _region_metric(R: HPolyhedron, ellipsoids: dict, solver: str,
+                   solver_options) -> tuple[np.ndarray, np.ndarray]:
+    """Centre ``c`` and metric ``M`` of the region's MVE ``{x : (x - c)^T M (x - c) <= 1}`` (cached in
+    ``ellipsoids`` by region); the Chebyshev centre and the Euclidean metric when the MVE program
+    fails."""
+    E = ellipsoids.get(id(R))
+    if E is None:
+        try:
+            E = R.max_volume_inscribed_ellipsoid(solver=solver, solver_options=solver_options)
+        except (SolverError, EmptySetError, UnboundedSetError):
+            E = None
+        ellipsoids[id(R)] = E
+    if E is not None:
+        return E.center, E.metric
+    return R.chebyshev_center()[0], np.eye(R.ambient_dimension)
+
+
+def _greedy_planes(Q: np.ndarray, c: np.ndarray, M: np.ndarray, keep: list[np.ndarray],
+                   checker: CollisionChecker, bisection_steps: int, margin: float, uncut: list[np.ndarray]):
+    """IRIS-ZO's greedy inner loop on the colliding configurations ``Q`` of one region, nearest first in
+    ``M``.
+
+    A configuration already cut off by an earlier plane is skipped; otherwise bisection from the first free
+    origin (the MVE centre ``c``, then the points the region keeps) gives the boundary point of
+    :func:`_plane_for`'s plane, or, with no usable origin, a plane at the configuration itself. Configurations
+    no plane separates from ``keep`` are appended to ``uncut``. Returns the planes' normals, offsets and, per
+    plane, ``((a, b), collision, boundary point, origin name)``.
+    """
+    K = np.array(keep).reshape(-1, c.shape[0])
+    origins = [("mve_center", c)] + [("keep_point", x) for x in keep]
+    free_o = np.asarray(checker.are_free(np.array([o for _, o in origins])), dtype=bool)
+    D = Q - c
+    order = np.argsort(np.einsum("ij,jk,ik->i", D, M, D), kind="stable")
+    rows, offs, made = [], [], []
+    for j in order.tolist():
+        q = Q[j]
+        if rows and np.any(np.array(rows) @ q > np.array(offs)):
+            continue  # already cut off
+        plane = None
+        for (name, o), ok in zip(origins, free_o):
+            if not ok:
+                continue
+            p = _bisect(o, q, checker, bisection_steps)
+            plane = _plane_for(p, q, o, c, M, K, margin)
+            if plane is not None:
+                made.append((plane, q, p, name))
+                break
+        if plane is None:  # no free origin separates q: plane at q itself (if the kept points allow)
+            plane = _plane_for(q, q, c, c, M, K, 0.0)
+            if plane is None:
+                uncut.append(q)
+                continue
+            made.append((plane, q, q, "none"))
+        rows.append(plane[0])
+        offs.append(plane[1])
+    return rows, offs, made
 
 
 class AvoidingInflator:
