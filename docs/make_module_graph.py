@@ -67,6 +67,18 @@ def module_files(root: Path = ROOT) -> dict[str, Path]:
     return out
 
 
+_TREES: dict[tuple[str, int, int], ast.Module] = {}
+
+
+def parse(path: Path) -> ast.Module:
+    """The syntax tree of a file, parsed once per version of the file (path, size, modification time)."""
+    st = path.stat()
+    key = (str(path), st.st_size, st.st_mtime_ns)
+    if key not in _TREES:
+        _TREES[key] = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    return _TREES[key]
+
+
 def is_package(name: str, modules: dict[str, Path]) -> bool:
     return modules[name].name == "__init__.py"
 
@@ -114,9 +126,9 @@ def bound_names(name: str, modules: dict[str, Path]) -> frozenset[str]:
     """Names a package's ``__init__`` binds at top level (imports, assignments, defs); empty for a module."""
     if name not in modules or not is_package(name, modules):
         return frozenset()
-    key = (name, str(modules[name]))
+    tree = parse(modules[name])
+    key = (name, id(tree))
     if key not in _BOUND:
-        tree = ast.parse(modules[name].read_text(encoding="utf-8"))
         names = set()
         for node in tree.body:
             if isinstance(node, ast.ImportFrom) and node.level == 1 and node.module is None:
@@ -134,13 +146,13 @@ def bound_names(name: str, modules: dict[str, Path]) -> frozenset[str]:
     return _BOUND[key]
 
 
-_BOUND: dict[tuple[str, str], frozenset[str]] = {}
+_BOUND: dict[tuple[str, int], frozenset[str]] = {}  # keyed by the cached tree, so a changed file is re-read
 
 
 def module_imports(name: str, modules: dict[str, Path]) -> tuple[list[Import], set[str]]:
     """The imports of module ``name`` that land in the package, and the top-level names of the external
     packages it imports at module level."""
-    tree = ast.parse(modules[name].read_text(encoding="utf-8"), filename=str(modules[name]))
+    tree = parse(modules[name])
     out: list[Import] = []
     external: set[str] = set()
     for node, kind in _walk_imports(tree):
@@ -275,7 +287,7 @@ def private_imports(imports: list[Import]) -> list[tuple[str, str, str]]:
 def package_exports(name: str, modules: dict[str, Path]) -> set[str]:
     """The public names a package re-exports: its ``__all__`` if it has one, else the public names it
     imports."""
-    tree = ast.parse(modules[name].read_text(encoding="utf-8"))
+    tree = parse(modules[name])
     for node in tree.body:
         targets = node.targets if isinstance(node, ast.Assign) else []
         if any(isinstance(t, ast.Name) and t.id == "__all__" for t in targets):
@@ -292,7 +304,7 @@ def package_exports(name: str, modules: dict[str, Path]) -> set[str]:
 
 def is_shim(name: str, modules: dict[str, Path]) -> bool:
     """A deprecated alias module: its body calls ``retire_module(__name__, ...)`` (``gcsbridge._compat``)."""
-    tree = ast.parse(modules[name].read_text(encoding="utf-8"))
+    tree = parse(modules[name])
     for node in tree.body:
         call = node.value if isinstance(node, ast.Expr) else None
         if isinstance(call, ast.Call) and getattr(call.func, "id", getattr(call.func, "attr", None)) == (
