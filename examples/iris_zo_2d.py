@@ -1,5 +1,4 @@
-"""IRIS-ZO on Drake's 2-D "cross" C-space: draw the region, its separating planes and the last round's
-particles.
+"""IRIS-ZO on Drake's 2-D "cross" C-space: the region, its separating planes and the last round's particles.
 
 Run ``python examples/iris_zo_2d.py [OUT_DIR]``; writes ``OUT_DIR/iris_zo_2d.png`` (default ``examples_out``).
 """

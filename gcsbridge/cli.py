@@ -98,8 +98,7 @@ def _option_name(parser: argparse.ArgumentParser, dest: str) -> str:
 
 
 def check_output_folder(path: Any) -> Path:
-    """Check that ``path`` is (or can be created as) a writable folder; create it. Raises
-    :class:`ArgumentCheckError`.
+    """Make sure ``path`` is (or can be made) a writable folder, and create it; :class:`ArgumentCheckError`.
 
     A file (``README.md``), a path under a file, or a folder where nothing can be written (``/proc/x``) is
     refused. The check creates the folder (as the command would) and writes and removes one probe file in it.

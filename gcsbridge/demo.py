@@ -47,8 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def prepare_args(args: argparse.Namespace) -> None:
-    """Check the demo's arguments before anything runs (called by ``gcsbridge demo``; raises
-    InvalidInputError).
+    """Check the demo's arguments before anything runs (``gcsbridge demo`` calls it; InvalidInputError).
 
     ``--scene`` must name a MotionBenchMaker family when ``--robot`` is given; ``--out`` is checked for
     writing (by :func:`gcsbridge.cli.validate_args`) unless nothing is written (``--no-figures`` without

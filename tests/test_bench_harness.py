@@ -1,5 +1,4 @@
-"""The sweep runner: resumable JSON lines, config hash, corrupt files, executors (serial, process pool,
-Dask)."""
+"""The sweep runner: resumable JSON lines, config hash, corrupt files, executors (serial, pool, Dask)."""
 
 from __future__ import annotations
 

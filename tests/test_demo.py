@@ -1,5 +1,4 @@
-"""The main 2-D demo: its figures show what their captions say (the plotted artists are checked, not only
-files)."""
+"""The main 2-D demo: its figures show what their captions say (plotted artists checked, not only files)."""
 
 from __future__ import annotations
 

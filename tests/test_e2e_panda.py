@@ -1,5 +1,4 @@
-"""End to end on the 7-DoF Panda: ``plan`` on a shipped MotionBenchMaker problem, the trajectory re-checked
-densely.
+"""End to end on the 7-DoF Panda: ``plan`` on a shipped MotionBenchMaker problem, re-checked densely.
 
 The planner checks collisions with :class:`~gcsbridge.collision.spheres.SphereRobotChecker`. The re-check here
 is independent of it:
@@ -157,8 +156,7 @@ def raw_obstacles(family: str, index: int):
 
 
 def independent_collisions(model: UrdfSpheres, obstacles, Q) -> np.ndarray:
-    """bool (N,): configuration collides (robot sphere inside an obstacle, or an enabled self pair
-    overlaps)."""
+    """bool (N,): configuration collides (a sphere inside an obstacle, or an enabled self pair overlaps)."""
     X = model.spheres(Q)
     r = model.radii
     hit = np.zeros(X.shape[0], dtype=bool)
@@ -178,8 +176,7 @@ def independent_collisions(model: UrdfSpheres, obstacles, Q) -> np.ndarray:
 
 
 def dense_samples(traj, step: float) -> np.ndarray:
-    """Configurations along ``traj`` from a uniform time grid, refined until consecutive ones are <= step
-    apart."""
+    """Configurations along ``traj`` on a uniform time grid, refined until neighbours are <= step apart."""
     n = 64
     while True:
         t = np.linspace(traj.start_time, traj.end_time, n)
@@ -198,8 +195,7 @@ def urdf_spheres():
 
 
 def test_independent_fk_matches_yourdfpy_and_finds_collisions(urdf_spheres):
-    """The re-check itself can fail: its FK agrees with yourdfpy's scene graph, and it flags known
-    collisions."""
+    """The re-check can fail: its FK agrees with yourdfpy's scene graph, and it flags known collisions."""
     robot = load_robot("panda")
     rng = np.random.default_rng(0)
     Q = rng.uniform(robot.lower, robot.upper, size=(5, 7))

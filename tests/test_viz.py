@@ -1,5 +1,4 @@
-"""gcsbridge.viz: the plotted artists (not only that files exist), and the HTML viewer in headless
-Chromium."""
+"""gcsbridge.viz: the plotted artists (not only that files exist) and the HTML viewer in headless Chromium."""
 
 from __future__ import annotations
 
@@ -168,8 +167,7 @@ def test_chromium_probe_catches_errors_and_empty_pages(tmp_path):
 
 
 def test_animate_a_real_panda_among_mbm_obstacles(tmp_path):
-    """The sphere model of the Panda (SphereRobotChecker.sphere_centers) animated in a MotionBenchMaker
-    scene."""
+    """The Panda's sphere model (SphereRobotChecker.sphere_centers) animated in a MotionBenchMaker scene."""
     from gcsbridge.scenes import load_mbm_problem, make_checker
 
     scene = load_mbm_problem("cage", 0)

@@ -1,5 +1,4 @@
-"""``gcsbridge bench bridging``: the paper's Table II (Section IV.C) — reconnection strategies on randomized
-scenes.
+"""``gcsbridge bench bridging``: the paper's Table II (Section IV.C): reconnection strategies, random scenes.
 
 For each trial ``t`` (seeded by ``(seed, t)`` only, see :func:`gcsbridge.bench.harness.trial_seed`):
 
@@ -346,8 +345,7 @@ def build_initial(config: Mapping[str, Any], problem: TrialProblem, inflator, rn
 
 @dataclasses.dataclass(frozen=True)
 class SequenceInitialMap:
-    """The initial map of a milestone sequence (fields as
-    :class:`~gcsbridge.bridging.initial_map.InitialMap`)."""
+    """Initial map of a milestone sequence (fields as :class:`~gcsbridge.bridging.initial_map.InitialMap`)."""
 
     graph: Any
     milestones: tuple

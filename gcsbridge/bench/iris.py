@@ -1,5 +1,4 @@
-"""``gcsbridge bench iris``: IRIS-ZO regions on the MotionBenchMaker Panda problems, judged by an independent
-sampler.
+"""``gcsbridge bench iris``: IRIS-ZO regions on the MotionBenchMaker Panda problems, judged independently.
 
 For every selected problem (Panda, 59-sphere model through :class:`~gcsbridge.collision.SphereRobotChecker`) a
 region is grown inside the joint-limit box at the start, at the first goal and at ``--random-seeds`` random
@@ -89,8 +88,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def collision_fraction(region, checker, *, num_samples: int, rng, max_draws: int = 4_000_000,
                        mixing_steps: int = 100) -> dict:
-    """The fraction of ``region``'s volume in collision, from points that are uniform independently of
-    IRIS-ZO.
+    """The fraction of ``region``'s volume in collision, from uniform points drawn independently of IRIS-ZO.
 
     Rejection sampling from the bounding box (exactly uniform) in chunks of 200,000 draws until
     ``num_samples`` points are accepted or ``max_draws`` draws are spent. If fewer were accepted, the

@@ -77,8 +77,7 @@ def _attr(dom: str, name: str):
 
 def load_in_chromium(path: str | os.PathLike, *, timeout: float = 90.0, budget_ms: int = 15000,
                      chromium: str | None = None) -> dict:
-    """Open ``path`` in headless Chromium; return ``{"errors", "render", "summary", "console",
-    "returncode"}``.
+    """Open ``path`` in headless Chromium: ``{"errors", "render", "summary", "console", "returncode"}``.
 
     ``errors``: page errors recorded by the probe plus any ``Uncaught`` console line; ``render``: the PNG
     pixel count of the figure; ``summary``: the page's own ``data-gcsbridge`` summary (see :mod:`.animate`).
