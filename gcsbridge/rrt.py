@@ -44,6 +44,7 @@ import numpy as np
 from . import _repr
 from ._timing import StageClock
 from ._validation import check_instance, check_options_fields, check_scalar
+from .collision.base import num_checks
 from .errors import InvalidInputError
 from .typing import RngLike, as_config, as_rng
 
@@ -603,10 +604,6 @@ def check_inside(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, name: str,
         )
 
 
-def _num_checks(checker: "CollisionChecker") -> int:
-    return int(getattr(checker, "num_checks", 0))
-
-
 def _planning_inputs(q_start, q_goal, checker: "CollisionChecker", lower, upper, options):
     """Checked options, endpoints (clipped into the box after the inside test) and box of
     :func:`rrt_connect`."""
@@ -637,7 +634,7 @@ class _Record:
     def __init__(self, checker: "CollisionChecker", trees: tuple[_ArrayTree, _ArrayTree],
                  options: RRTConnectOptions, clock: StageClock) -> None:
         self.checker, self.trees, self.options, self.clock = checker, trees, options, clock
-        self.checks0 = _num_checks(checker)
+        self.checks0 = num_checks(checker)
 
     def result(self, status: RRTStatus, path=None, iterations: int = 0,
                shortcut_checks: int = 0) -> RRTConnectResult:
@@ -645,7 +642,7 @@ class _Record:
             path.setflags(write=False)
         ta, tb = self.trees
         stats = RRTConnectStats(iterations=iterations, nodes=(ta.n, tb.n),
-                                checks=_num_checks(self.checker) - self.checks0, seconds=self.clock.elapsed(),
+                                checks=num_checks(self.checker) - self.checks0, seconds=self.clock.elapsed(),
                                 shortcut_checks=shortcut_checks)
         return RRTConnectResult(status, path, stats, (ta.freeze(), tb.freeze()), self.options)
 
@@ -855,10 +852,10 @@ def _shortcut_stage(path: np.ndarray, checker: "CollisionChecker", options: RRTC
     cost."""
     if not (options.shortcut and options.shortcut_iterations > 0 and path.shape[0] > 2):
         return path, 0
-    c0 = _num_checks(checker)
+    c0 = num_checks(checker)
     path = shortcut_path(path, checker, iterations=options.shortcut_iterations, resolution=resolution,
                          rng=rng)
-    return path, _num_checks(checker) - c0
+    return path, num_checks(checker) - c0
 
 
 # ------------------------------------------------------------------------------------------------------------

@@ -43,6 +43,7 @@ import numpy as np
 from .. import _repr
 from .._timing import StageClock
 from .._validation import check_instance, check_options_fields, check_scalar
+from ..collision.base import num_checks
 from ..errors import InvalidInputError
 from ..rrt import (
     RRTConnectOptions,
@@ -347,10 +348,6 @@ class BridgeResult:
 # ------------------------------------------------------------------------------------------------------------
 # helpers
 # ------------------------------------------------------------------------------------------------------------
-def _num_checks(checker: "CollisionChecker") -> int:
-    return int(getattr(checker, "num_checks", 0))
-
-
 def _checker_dim(checker: "CollisionChecker") -> int:
     try:
         return int(checker.dim)
@@ -513,7 +510,7 @@ def validate_witness_points(
     lower, upper = _joint_limits(checker, lower, upper, dim)
     s_a = _seed_of(region_a, s_a, dim, "s_a")
     s_b = _seed_of(region_b, s_b, dim, "s_b")
-    c0 = _num_checks(checker)
+    c0 = num_checks(checker)
     q_a, defect_a, repairs_a = _validate_one(q_a, region_a, s_a, checker, lower, upper, options)
     q_b, defect_b, repairs_b = _validate_one(q_b, region_b, s_b, checker, lower, upper, options)
     for q in (q_a, q_b):
@@ -521,7 +518,7 @@ def validate_witness_points(
             q.setflags(write=False)
     status = _witness_status(q_a, q_b, repairs_a, repairs_b)
     return WitnessValidation(status, q_a, q_b, defect_a, defect_b, repairs_a, repairs_b,
-                             _num_checks(checker) - c0)
+                             num_checks(checker) - c0)
 
 
 # ------------------------------------------------------------------------------------------------------------
@@ -641,7 +638,7 @@ class _Record:
     def __init__(self, checker: "CollisionChecker") -> None:
         self.clock = StageClock()
         self.checker = checker
-        self.checks0 = _num_checks(checker)
+        self.checks0 = num_checks(checker)
         self.rrt_iterations = self.num_rrt_calls = self.dense_rejections = 0
         self.k, self.restart = -1, 0
         self.witness: WitnessValidation | None = None
@@ -651,7 +648,7 @@ class _Record:
 
     def start_checks(self) -> None:
         """Count checks from here (after the inputs are validated)."""
-        self.checks0 = _num_checks(self.checker)
+        self.checks0 = num_checks(self.checker)
 
     def rrt_run(self, rrt: RRTConnectResult, k: int, restart: int, accepted: bool) -> None:
         """One RRT-Connect run in ``B_k`` (Algorithm 2, lines 9-10) and whether its path was accepted."""
@@ -667,7 +664,7 @@ class _Record:
         w = self.witness
         stats = BridgeStats(
             rrt_iterations=self.rrt_iterations, rrt_calls=self.num_rrt_calls,
-            checks=_num_checks(self.checker) - self.checks0, seconds=self.clock.elapsed(),
+            checks=num_checks(self.checker) - self.checks0, seconds=self.clock.elapsed(),
             margin_level=self.k,
             restart=self.restart, dense_rejections=self.dense_rejections,
             witness_repairs=(0, 0) if w is None else (w.repairs_a, w.repairs_b),
