@@ -139,6 +139,8 @@ def test_bench_gcs_map_against_drake(tmp_path, capsys):
         assert min(steps["restriction_costs"]) == pytest.approx(leg["cost"], rel=1e-6)
     assert d["rounding_cpu_s"] == pytest.approx(sum(leg["relaxation_run"]["rounding_cpu_s"] for leg in d["legs"]))
     assert all(c["iterations"] > 0 for c in o["clarabel"])
+    assert sum(c["stage"] == "relaxation_solve" for c in o["clarabel"]) == 2  # one relaxation per leg
+    assert {c["stage"] for c in o["clarabel"]} == {"relaxation_solve", "restrictions"}
     path = bench_gcs.save_gcs_map(tmp_path / "m.npz", regions, edges, WAYPOINTS, velocity_lower=[-1, -1],
                                   velocity_upper=[1, 1], meta={"order": 3})
     assert cli(["bench", "gcs", "--map", str(path), "--out", str(tmp_path / "out")]) == 0

@@ -279,6 +279,7 @@ class _StageTimes:
         self.calls: dict[str, int] = {}
         self._saved: list[tuple[object, str, object]] = []
         self._depth: dict[str, int] = {}
+        self.active: str | None = None  # the outermost stage running now (read by _ClarabelLog)
 
     def wrap(self, owner, attr: str, stage: str) -> None:
         import functools
@@ -295,6 +296,8 @@ class _StageTimes:
             if self._depth.get(stage, 0):
                 return fn(*a, **kw)
             self._depth[stage] = 1
+            outer = self.active
+            self.active = stage if outer is None else outer
             c0, w0 = time.process_time(), time.perf_counter()
             try:
                 return fn(*a, **kw)
@@ -303,6 +306,7 @@ class _StageTimes:
                 self.wall[stage] += time.perf_counter() - w0
                 self.calls[stage] += 1
                 self._depth[stage] = 0
+                self.active = outer
 
         self._saved.append((owner, attr, owner.__dict__[attr] if isinstance(owner, type) else fn))
         setattr(owner, attr, timed)
@@ -320,9 +324,10 @@ class _ClarabelLog:
     """Records size, iterations and in-solver time of every ``clarabel.DefaultSolver`` solve while installed
     (a proxy in place of ``clarabel.DefaultSolver``; the solver itself is untouched)."""
 
-    def __init__(self) -> None:
+    def __init__(self, stages: "_StageTimes | None" = None) -> None:
         self.solves: list[dict] = []
         self._real = None
+        self._stages = stages
 
     def install(self) -> None:
         try:
@@ -331,6 +336,7 @@ class _ClarabelLog:
             return
         real = clarabel.DefaultSolver
         log = self.solves
+        stages = self._stages
 
         class _Proxy:
             def __init__(self, P, q, A, b, cones, settings):
@@ -341,7 +347,7 @@ class _ClarabelLog:
                 sol = self._s.solve()
                 log.append(dict(vars=self._size[0], rows=self._size[1], nnz=self._size[2],
                                 iterations=int(sol.iterations), solve_time_s=float(sol.solve_time),
-                                status=str(sol.status)))
+                                status=str(sol.status), stage=None if stages is None else stages.active))
                 return sol
 
             def __getattr__(self, name):
@@ -374,7 +380,7 @@ def _ours_waypoints(regions, edges, W, opts, solver, rng, checker):
     st.wrap(_trajopt, "max_flow_path", "rounding_sample")
     st.wrap(_trajopt, "relaxed_edge_costs", "rounding_sample")
     st.wrap(_trajopt, "solve_convex_restrictions", "restrictions")
-    clog = _ClarabelLog()
+    clog = _ClarabelLog(st)
     try:
         clog.install()
         c0, w0 = time.process_time(), time.perf_counter()
@@ -395,7 +401,7 @@ def _ours_waypoints(regions, edges, W, opts, solver, rng, checker):
                           pruned=r.num_edges_pruned, solver=r.solver) for r in legs],
                verified=None, clarabel=clog.solves)
     if checker is not None and res.trajectory is not None:
-        from ..repair import verify_trajectory
+        from ..verification import verify_trajectory
 
         c3 = time.process_time()
         ver = verify_trajectory(res.trajectory, checker, regions=opt.regions)
@@ -556,7 +562,7 @@ def compare_waypoint_gcs(regions, edges, waypoints, options, *, solver: str = "C
               rounding_wall_s=sum(r["relaxation_run"].get("rounding_wall_s", float("nan")) for r in legs),
               legs=legs, verified=None)
     if checker is not None and ok:
-        from ..repair import verify_trajectory
+        from ..verification import verify_trajectory
 
         dr["verified"] = all(_passed(verify_trajectory(_drake_trajectory(t), checker)) for t in trajs)
     out["drake"] = dr
@@ -659,18 +665,16 @@ def format_map_comparison(rec: dict) -> str:
     lines.append("")
     lines.append("our stages (CPU / wall s, calls): " + "; ".join(
         f"{k} {v['cpu_s']:.2f} / {v['wall_s']:.2f} ({v['calls']})" for k, v in st.items()))
-    big = [c for c in o.get("clarabel", []) if c["rows"] == max(x["rows"] for x in o["clarabel"])] \
-        if o.get("clarabel") else []
-    if big:
-        times = ", ".join(f"{c['solve_time_s']:.2f}" for c in big)
-        line = (f"Clarabel, largest program of ours ({big[0]['vars']} variables, {big[0]['rows']} rows, "
-                f"{big[0]['nnz']} nonzeros): iterations {[c['iterations'] for c in big]}, in-solver {times} s")
+    relax = [c for c in o.get("clarabel", []) if c.get("stage") == "relaxation_solve"]
+    if relax:
+        line = ("Clarabel on the relaxations, ours: " + ", ".join(
+            f"{c['iterations']} iterations {c['solve_time_s']:.2f} s ({c['vars']} variables, {c['rows']} rows)"
+            for c in relax))
         if d:
-            its = [leg["relaxation_run"].get("clarabel_iterations") for leg in d["legs"]]
-            tms = [leg["relaxation_run"].get("clarabel_solve_time_s") for leg in d["legs"]]
-            line += f"; Drake's relaxations: iterations {its}, in-solver " + ", ".join(
-                "–" if t is None else f"{t:.2f}" for t in tms) + " s"
-        lines.append(line)
+            line += "; Drake: " + ", ".join(
+                f"{r.get('clarabel_iterations', '?')} iterations {r.get('clarabel_solve_time_s', float('nan')):.2f} s"
+                for r in (leg["relaxation_run"] for leg in d["legs"]))
+        lines.append(line + " (in-solver wall times)")
     for k, leg in enumerate(o["legs"]):
         tail = ""
         if d:
