@@ -733,11 +733,14 @@ def _hit_and_run_chains(
     """Kernel of :meth:`HPolyhedron.hit_and_run`: ``n`` independent chains of ``mixing_steps`` steps from
     ``x0``.
 
-    Three things make it fast (it is the hot path of IRIS-ZO): the slack ``S = b - A x`` is updated
-    incrementally (``S -= theta A u``) instead of recomputed; both chord ends come from one division
-    ``W = (A u) / S`` (``theta_max = 1 / max W`` over the rows, ``theta_min = 1 / min W``); and chains run in
-    cache-sized chunks. Randomness per chunk and step: ``U ~ N(0, I)`` of shape ``(m, dim)``, then ``m``
-    uniforms.
+    Four things make it fast (it is the hot path of IRIS-ZO, about three quarters of a default-fidelity
+    region's CPU time; ``docs/reproduction.md``): the slack ``S = b - A x`` is updated incrementally
+    (``S -= theta A u``) instead of recomputed; both chord ends come from one division ``W = (A u) / S``
+    (``theta_max = 1 / max W`` over the rows, ``theta_min = 1 / min W``); chains run in cache-sized chunks;
+    and a chunk's random numbers are drawn before its steps run (they do not depend on the chains), so the
+    step loop makes no generator calls. Randomness per chunk and step, in this order: ``U ~ N(0, I)`` of
+    shape ``(m, dim)``, then ``m`` uniforms (the order of the step-by-step draws of earlier versions, so the
+    samples are bit-identical to theirs; after an UnboundedSetError the generator has advanced further).
     """
     dim = A.shape[1]
     s0 = b - A @ x0
@@ -746,25 +749,29 @@ def _hit_and_run_chains(
     out = np.empty((n, dim))
     for i0 in range(0, n, chunk):
         m = min(chunk, n - i0)
+        U_all = np.empty((mixing_steps, m, dim))
+        u_all = np.empty((mixing_steps, m))
+        for t in range(mixing_steps):  # the chunk's randomness, in the step-by-step order
+            gen.standard_normal(out=U_all[t])
+            gen.random(out=u_all[t])
         X = np.repeat(x0[None, :], m, axis=0)
         S = np.repeat(s0[None, :], m, axis=0)
         AU = np.empty_like(S)
         W = np.empty_like(S)
-        for _ in range(mixing_steps):
-            U = gen.standard_normal((m, dim))
+        for U, u in zip(U_all, u_all):
             np.matmul(U, At, out=AU)
             np.maximum(S, 1e-300, out=S)
             np.divide(AU, S, out=W)
             w_max = W.max(axis=1)
             w_min = W.min(axis=1)
-            if not (np.all(w_max > 0) and np.all(w_min < 0)):
+            if not (w_max.min() > 0 and w_min.max() < 0):  # also False on NaN
                 raise UnboundedSetError(
                     "hit_and_run: the polyhedron is unbounded (a chord has infinite length)"
                 )
             t_min = 1.0 / w_min
-            theta = t_min + (1.0 / w_max - t_min) * gen.random(m)
-            X += theta[:, None] * U
-            np.multiply(AU, theta[:, None], out=AU)
+            theta = (t_min + (1.0 / w_max - t_min) * u)[:, None]
+            X += theta * U
+            np.multiply(AU, theta, out=AU)
             S -= AU
         out[i0 : i0 + m] = X
     return out
