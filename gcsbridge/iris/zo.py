@@ -797,10 +797,17 @@ class _Checks:
         return bool(self.are_free(q[None, :])[0])
 
 
+_DOMAIN_MVES: dict[tuple, Hyperellipsoid] = {}
+"""Maximum-volume inscribed ellipsoids of domains, across :func:`iris_zo` calls (every call of a map
+inflates in the same joint-limit box): key ``(A bytes, b bytes, solver, solver_options)``, at most 8 entries.
+The program is deterministic, so a memoized answer is the one a new solve would give (bit-identical)."""
+
+
 class _MveCache:
     """Maximum-volume inscribed ellipsoids already solved: the domain's (the first round of every outer
-    iteration samples in it) and the last polytope's (the rounding MVE of the last tested ``P`` is also the
-    ellipsoid update of line 16 when that round added no planes)."""
+    iteration samples in it; also kept across calls, :data:`_DOMAIN_MVES`) and the last polytope's (the
+    rounding MVE of the last tested ``P`` is also the ellipsoid update of line 16 when that round added no
+    planes)."""
 
     def __init__(self, domain: HPolyhedron, solver: str, solver_options: Mapping[str, Any] | None) -> None:
         self.domain = domain
@@ -808,11 +815,22 @@ class _MveCache:
         self.solver_options = solver_options
         self._memo: list[tuple[HPolyhedron, Hyperellipsoid]] = []
 
+    def _domain_key(self) -> tuple:
+        opts = repr(sorted(dict(self.solver_options or {}).items()))
+        return (self.domain.A.tobytes(), self.domain.b.tobytes(), self.domain.A.shape, self.solver, opts)
+
     def __call__(self, P: HPolyhedron) -> Hyperellipsoid:
         for Pm, Em in self._memo:
             if Pm is P:
                 return Em
-        out = P.max_volume_inscribed_ellipsoid(solver=self.solver, solver_options=self.solver_options)
+        key = self._domain_key() if P is self.domain else None
+        out = _DOMAIN_MVES.get(key) if key is not None else None
+        if out is None:
+            out = P.max_volume_inscribed_ellipsoid(solver=self.solver, solver_options=self.solver_options)
+            if key is not None:
+                if len(_DOMAIN_MVES) >= 8:
+                    _DOMAIN_MVES.pop(next(iter(_DOMAIN_MVES)))
+                _DOMAIN_MVES[key] = out
         self._memo[:] = [m for m in self._memo if m[0] is self.domain][:1] + [(P, out)]
         return out
 
