@@ -260,8 +260,8 @@ def _drake(regions, directed, s, g, opts, repeats):
 
 
 def _passed(outcome) -> bool:
-    """``outcome.success`` (the result objects' name for it), or ``outcome.ok`` where only that exists."""
-    return bool(outcome.success if hasattr(type(outcome), "success") else outcome.ok)
+    """``outcome.success`` (every result object's name for it; ``.ok`` is a deprecated alias)."""
+    return bool(outcome.success)
 
 
 class _StageTimes:
