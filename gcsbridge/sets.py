@@ -760,7 +760,8 @@ def _hit_and_run_chains(
         W = np.empty_like(S)
         for U, u in zip(U_all, u_all):
             np.matmul(U, At, out=AU)
-            np.maximum(S, 1e-300, out=S)
+            if S.min() < 1e-300:  # rarely true; the clamp then changes S exactly as an unconditional one
+                np.maximum(S, 1e-300, out=S)
             np.divide(AU, S, out=W)
             w_max = W.max(axis=1)
             w_min = W.min(axis=1)
