@@ -83,6 +83,7 @@ class Table2Row:
     n_components_init: Describe
     delta_regions: Describe
     seconds: Describe
+    cpu_seconds: Describe | None = None  # CPU time of the trial's thread (records that have it; NaN if none)
 
     @property
     def success_rate(self) -> float:
@@ -135,6 +136,7 @@ def table2_rows(records: Iterable[Mapping[str, Any]],
                 n_components_init=describe(r["n_components_init"] for r in g),
                 delta_regions=describe(r.get("delta_regions", 0) for r in g),
                 seconds=describe(r["seconds"] for r in g),
+                cpu_seconds=describe(r["cpu_seconds"] for r in g if r.get("cpu_seconds") is not None),
             ))
     return rows
 
@@ -325,6 +327,7 @@ PAPER_ROWS: dict[str, dict[str, tuple]] = {
 VS_PAPER_COLUMNS = (
     "Scenario", "Method", "Trials [evaluated + skipped]", "N_R^init ours vs paper", "N_V^init ours vs paper",
     "ΔN_R ours vs paper", "Success ours vs paper", "Time (s) median [Q1, Q3] ours vs paper",
+    "CPU time (s) median [Q1, Q3], ours",
 )
 
 
@@ -348,8 +351,10 @@ def to_markdown_vs_paper(rows: Sequence[Table2Row]) -> str:
                                                      "%)" if ps else "–")
         tm = f"{_f(r.seconds.median)} [{_f(r.seconds.q1)}, {_f(r.seconds.q3)}] vs " + (
             f"{pr[1][0]:.2f} [{pr[1][1]:.2f}, {pr[1][2]:.2f}]" if pr else "–")
+        c = r.cpu_seconds
+        cpu = f"{_f(c.median)} [{_f(c.q1)}, {_f(c.q3)}]" if c is not None and c.n else "–"
         lines.append("| " + " | ".join([r.scene, STRATEGY_LABELS.get(r.strategy, r.strategy),
-                                        f"{r.trials} + {r.skipped}", nr, nv, dn, sc, tm]) + " |")
+                                        f"{r.trials} + {r.skipped}", nr, nv, dn, sc, tm, cpu]) + " |")
     return "\n".join(lines) + "\n"
 
 
