@@ -127,6 +127,12 @@ def test_vs_paper_table_and_summarize_files(tmp_path):
     assert f"{PAPER_INIT['cage'][0]:.2f} ± {PAPER_INIT['cage'][1]:.2f}" in md
     assert "9/9 (100 %) vs 97/97 (100 %)" in md
     assert "6/9 (67 %) vs 77/97 (79 %)" in md
+    assert md.splitlines()[2].endswith("| – |")  # no cpu_seconds in these records: no CPU column value
+    # with cpu_seconds = t / 2 on rrtc: median of 0, 0.5, ..., 4 is 2, quartiles (type 7) 1 and 3
+    recs = [dict(r, cpu_seconds=r["trial"] / 2) if r.get("strategy") == "rrtc" else r
+            for r in harness.read_results(tmp_path / "a" / "results.jsonl").records]
+    cpu_md = to_markdown_vs_paper(table2_rows(recs, ["rrtc", "direct_line"]))
+    assert "| 2.00 [1.00, 3.00] |" in cpu_md.splitlines()[2] and cpu_md.splitlines()[3].endswith("| – |")
     # re-summarize from the folder, without rerunning: same rows, provenance listed
     files = summarize_files([tmp_path], tmp_path / "out", figure=False, strategies=["rrtc", "direct_line"])
     assert [(r.scene, r.strategy, r.trials, r.successes, r.skipped) for r in files.rows] == \
