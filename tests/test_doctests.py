@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import doctest
 import importlib
+import importlib.util
 import pkgutil
+from pathlib import Path
 
 import pytest
 
@@ -13,10 +15,21 @@ import gcsbridge
 OPTIONAL = ("pydrake", "ompl", "dask", "distributed")
 
 
+def _is_shim(name: str) -> bool:
+    """A deprecated alias of a renamed module (``gcsbridge._compat.retire_module``): it has no examples of its
+    own, and importing it would replace the package's function of the same name for the rest of the session
+    (its own tests import it with ``sys.modules`` restored)."""
+    spec = importlib.util.find_spec(name)
+    origin = getattr(spec, "origin", None)
+    return bool(origin) and origin.endswith(".py") and "retire_module(" in Path(origin).read_text() \
+        and not name.endswith("_compat")
+
+
 def _modules():
     names = []
     for info in pkgutil.walk_packages(gcsbridge.__path__, prefix="gcsbridge."):
-        names.append(info.name)
+        if not _is_shim(info.name):
+            names.append(info.name)
     return sorted(names)
 
 
