@@ -3,13 +3,13 @@
 Some modules used to carry the name of the public function they define (``gcsbridge/bridging/gcs_bridging.py``
 defines ``gcs_bridging``). The package re-exported the function under the same name, so the function shadowed
 the module: ``import gcsbridge.bridging.gcs_bridging as m`` gave the function and ``help()`` never showed the
-module's line-to-function table. Those modules now have their own names; the old module paths are kept, for one
-release, as small shim files that call :func:`retire_module`.
+module's line-to-function table. Those modules now have their own names; the old module paths are kept, for
+one release, as small shim files that call :func:`retire_module`.
 
-A shim must stay *callable*: importing a submodule makes Python set it as an attribute of its package (after the
-shim's body has run), which replaces the re-exported function of the same name. ``retire_module`` therefore gives
-the shim a module type whose ``__call__`` forwards to the function, so ``gcsbridge.bridging.gcs_bridging(...)``
-keeps working whether or not someone imported the old path.
+A shim must stay *callable*: importing a submodule makes Python set it as an attribute of its package (after
+the shim's body has run), which replaces the re-exported function of the same name. ``retire_module``
+therefore gives the shim a module type whose ``__call__`` forwards to the function, so
+``gcsbridge.bridging.gcs_bridging(...)`` keeps working whether or not someone imported the old path.
 """
 
 from __future__ import annotations
@@ -39,9 +39,8 @@ def retire_module(old_name: str, new_module: types.ModuleType, function: Callabl
     """Turn the module ``old_name`` (the caller, a shim file) into a deprecated alias of ``new_module``.
 
     Warns with :class:`DeprecationWarning`, copies the public names of ``new_module`` into the shim and, when
-    ``function`` is given (the public function the old module was named after), makes the shim callable as that
-    function. Call it from the shim's body::
-
+    ``function`` is given (the public function the old module was named after), makes the shim callable as
+    that function. Call it from the shim's body::
         from .._compat import retire_module
         from . import outer_loop as _new
 

@@ -7,8 +7,8 @@ An algorithm's driver reads like its pseudocode when the bookkeeping lives elsew
         path = connect(...)
     clock.seconds("rrt"), clock.count("rrt"), clock.elapsed()
 
-A stage may be entered many times (the seconds add up) and stages may nest (each accumulates its own wall time).
-The clock measures wall time with :func:`time.perf_counter`.
+A stage may be entered many times (the seconds add up) and stages may nest (each accumulates its own wall
+time). The clock measures wall time with :func:`time.perf_counter`.
 """
 
 from __future__ import annotations

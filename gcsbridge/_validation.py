@@ -5,11 +5,11 @@ Every options class and public function checks its scalars with :func:`check_sca
 
     InvalidInputError: LocalRRTCOptions.n_maxiter must be an int >= 1, got 0
 
-The model is scikit-learn's ``check_scalar(x, name, target_type, min_val, max_val)``; the differences are ours:
-``bool`` is never accepted where a number is asked for (``True`` is an ``int`` in Python, and ``n_restart=True``
-is a bug), an integral float such as ``3.0`` is accepted for an ``int`` field and returned as ``int``, NaN and
-±inf are refused unless ``finite=False`` (an infinite bound is then allowed, NaN never), and ``None`` is allowed
-only where ``optional=True``.
+The model is scikit-learn's ``check_scalar(x, name, target_type, min_val, max_val)``; the differences are
+ours: ``bool`` is never accepted where a number is asked for (``True`` is an ``int`` in Python, and
+``n_restart=True`` is a bug), an integral float such as ``3.0`` is accepted for an ``int`` field and returned
+as ``int``, NaN and ±inf are refused unless ``finite=False`` (an infinite bound is then allowed, NaN never),
+and ``None`` is allowed only where ``optional=True``.
 """
 
 from __future__ import annotations
@@ -73,7 +73,8 @@ def check_scalar(
         if optional:
             return None
     kind_text = "an int" if kind is int else ("a finite number" if finite else "a number")
-    what = _bound_text(kind_text, min_val, max_val, include_min, include_max) + (" (or None)" if optional else "")
+    what = _bound_text(kind_text, min_val, max_val, include_min, include_max)
+    what += " (or None)" if optional else ""
     bad = InvalidInputError(f"{name} must be {what}, got {value!r}")
     if value is None or isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise bad
@@ -99,16 +100,18 @@ def check_instance(value: Any, name: str, types: type | tuple[type, ...], *, opt
         return None
     if not isinstance(value, types):
         names = " or ".join(t.__name__ for t in (types if isinstance(types, tuple) else (types,)))
-        raise InvalidInputError(f"{name} must be of type {names}{' (or None)' if optional else ''}, got {value!r}")
+        none = " (or None)" if optional else ""
+        raise InvalidInputError(f"{name} must be of type {names}{none}, got {value!r}")
     return value
 
 
 def check_options_fields(options: Any, **rules: dict[str, Any]) -> None:
     """Check several fields of a (frozen or not) dataclass with :func:`check_scalar`, in place.
 
-    ``rules`` maps a field name to the keyword arguments of :func:`check_scalar` (``kind``, bounds, ...). The
-    error names the field as ``ClassName.field``. A checked value is written back converted (``3.0 -> 3``), with
-    ``object.__setattr__`` so that frozen dataclasses work too. Meant for ``__post_init__``::
+    ``rules`` maps a field name to the keyword arguments of :func:`check_scalar` (``kind``, bounds, ...).
+    The error names the field as ``ClassName.field``. A checked value is written back converted
+    (``3.0 -> 3``), with ``object.__setattr__`` so that frozen dataclasses work too. Meant for
+    ``__post_init__``::
 
         def __post_init__(self):
             check_options_fields(self, n_maxiter=dict(kind=int, min_val=1),

@@ -1,4 +1,5 @@
-"""``gcsbridge._validation`` (one scalar check for every option) and ``gcsbridge._compat`` (retired modules)."""
+"""``gcsbridge._validation`` (one scalar check for every option), ``gcsbridge._compat`` (retired modules)
+and ``gcsbridge._timing``."""
 
 from __future__ import annotations
 
@@ -87,8 +88,8 @@ def test_retired_module_warns_reexports_and_stays_callable(monkeypatch):
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")
         retire_module(old.__name__, new, new.f)
-    assert any(issubclass(x.category, DeprecationWarning) and "renamed _gcsb_fake_pkg.newname" in str(x.message)
-               for x in w)
+    assert any(issubclass(x.category, DeprecationWarning)
+               and "renamed _gcsb_fake_pkg.newname" in str(x.message) for x in w)
     assert old.K is new.K and old(1) == 2 and old.__all__ == ["f", "K"]
 
 
