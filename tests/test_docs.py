@@ -59,3 +59,16 @@ def test_docs_exist():
         assert (DOCS / name).exists(), f"docs/{name} is missing"
     assert (DOCS / "img" / "overview.png").exists()
     assert os.path.getsize(DOCS / "img" / "overview.png") > 10_000
+
+
+def test_api_reference_is_up_to_date():
+    """docs/api.md is generated from the docstrings (``python docs/make_api.py``): regenerate it and
+    compare, so a renamed module or an edited summary line cannot leave the reference stale."""
+    import importlib.util
+
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    spec = importlib.util.spec_from_file_location("_make_api", docs / "make_api.py")
+    make_api = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(make_api)
+    assert make_api.render() == (docs / "api.md").read_text(encoding="utf-8"), \
+        "docs/api.md is stale: run python docs/make_api.py and commit docs/api.md"
