@@ -16,10 +16,11 @@ ROW = {"generator": "iris_zo", "label": "IRIS-ZO (gcsbridge)", "quick": True, "N
 def test_table1_columns_and_paper_rows():
     md = iris_compat.format_table1([ROW])
     head = md.splitlines()[0]
-    for col in ("N_R init → final", "N_V init → final", "T_inflate (min)", "[O, R, I]", "T_bridge (min) [R + I + C]",
-                "GCS cost L + T"):
+    for col in ("N_R init → final", "N_V init → final", "T_inflate (min)", "[O, R, I]",
+                "T_bridge (min) [R + I + C]", "GCS cost L + T"):
         assert col in head
-    assert "| IRIS-ZO (gcsbridge) (quick) | 25 → 40 | 17 → 1 | 2.00 | 16, 102, 28 | 1.00 + 0.50 + 0.10 | 34.29" in md
+    assert ("| IRIS-ZO (gcsbridge) (quick) | 25 → 40 | 17 → 1 | 2.00 | 16, 102, 28 | 1.00 + 0.50 + 0.10 | "
+            "34.29") in md
     assert "| paper: IRIS-NP2 | 24 → 28 | 6 → 1 | 180.35 | 4, 7, 4 | 0.73 + 106.40 + 0.20 | 19.26 |" in md
     assert set(iris_compat.available()) <= set(iris_compat.INFLATORS) and "iris_zo" in iris_compat.available()
 
@@ -27,7 +28,8 @@ def test_table1_columns_and_paper_rows():
 def test_bad_input(tmp_path, capsys):
     assert main(["bench", "iris-compat", "--inflators", "iris_np", "--out", str(tmp_path)]) == 2
     assert "unknown region generator ['iris_np']" in capsys.readouterr().err
-    (tmp_path / "table1.json").write_text(json.dumps({"config_hash": "other", "config": {"seed": 9}, "rows": []}))
+    (tmp_path / "table1.json").write_text(
+        json.dumps({"config_hash": "other", "config": {"seed": 9}, "rows": []}))
     before = (tmp_path / "table1.json").read_bytes()
     assert main(["bench", "iris-compat", "--inflators", "iris_zo", "--out", str(tmp_path)]) == 2
     assert "another configuration" in capsys.readouterr().err
@@ -37,7 +39,7 @@ def test_bad_input(tmp_path, capsys):
     assert "corrupt" in capsys.readouterr().err
 
 
-# --- the GCS stage on a saved map: ours beside Drake's GcsTrajectoryOptimization (bench gcs --map) -------------
+# --- the GCS stage on a saved map: ours beside Drake's GcsTrajectoryOptimization (bench gcs --map) --------
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
@@ -48,8 +50,8 @@ from gcsbridge.errors import FileFormatError, InvalidInputError  # noqa: E402
 from gcsbridge.gcs import GcsTrajoptOptions  # noqa: E402
 from gcsbridge.sets import HPolyhedron  # noqa: E402
 
-# An L-shaped 2-D map: A (bottom), B (right column), C (top); q0 in A, q1 in B only, q2 in C. Every path from A to
-# C climbs through B (x in [1.5, 2.5]).
+# An L-shaped 2-D map: A (bottom), B (right column), C (top); q0 in A, q1 in B only, q2 in C. Every path from
+# A to C climbs through B (x in [1.5, 2.5]).
 BOXES = [([0.0, 0.0], [2.0, 1.0]), ([1.5, 0.0], [2.5, 3.0]), ([0.0, 2.5], [2.5, 3.0])]
 WAYPOINTS = np.array([[0.2, 0.5], [2.0, 2.0], [0.2, 2.8]])
 
@@ -102,13 +104,15 @@ def test_compare_waypoint_gcs_ours_only_restores_and_verifies():
     before = (relaxation.GcsConvexProgram.__init__, relaxation.GcsConvexProgram.solve)
     free = _Boxes([([0.0, 1.1], [1.4, 2.4])])  # in no region
     rec = bench_gcs.compare_waypoint_gcs(regions, edges, WAYPOINTS, _opts(), checker=free, drake=False)
-    assert (relaxation.GcsConvexProgram.__init__, relaxation.GcsConvexProgram.solve) == before  # wrappers removed
+    # wrappers removed
+    assert (relaxation.GcsConvexProgram.__init__, relaxation.GcsConvexProgram.solve) == before
     o = rec["ours"]
     assert o["status"] == "SUCCESS" and o["verified"] is True and rec["num_legs"] == 2 and "drake" not in rec
     paths = [leg["region_path"] for leg in o["legs"]]
     assert paths == [[0, 1], [1, 2]]  # the only region paths
     assert o["relaxation_cost"] <= o["cost"] + 1e-6
-    # the cost is at least the straight-line L + T lower bound of each leg (|v| <= 1 per axis: T >= max |dq_i|)
+    # the cost is at least the straight-line L + T lower bound of each leg
+    # (|v| <= 1 per axis: T >= max |dq_i|)
     lb = sum(np.linalg.norm(b - a) + np.max(np.abs(b - a)) for a, b in zip(WAYPOINTS[:-1], WAYPOINTS[1:]))
     assert o["cost"] >= lb - 1e-6
     for k in ("relaxation_solve", "restrictions", "setup"):
@@ -137,7 +141,8 @@ def test_bench_gcs_map_against_drake(tmp_path, capsys):
         steps = leg["relaxation_run"]
         assert steps["rounding_paths"] >= 1 and steps["rounding_cpu_s"] >= 0
         assert min(steps["restriction_costs"]) == pytest.approx(leg["cost"], rel=1e-6)
-    assert d["rounding_cpu_s"] == pytest.approx(sum(leg["relaxation_run"]["rounding_cpu_s"] for leg in d["legs"]))
+    assert d["rounding_cpu_s"] == pytest.approx(
+        sum(leg["relaxation_run"]["rounding_cpu_s"] for leg in d["legs"]))
     assert all(c["iterations"] > 0 for c in o["clarabel"])
     assert sum(c["stage"] == "relaxation_solve" for c in o["clarabel"]) == 2  # one relaxation per leg
     assert {c["stage"] for c in o["clarabel"]} == {"relaxation_solve", "restrictions"}

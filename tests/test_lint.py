@@ -20,9 +20,7 @@ LINE_LENGTH = 110
 #: this set as they are fixed (the test warns about entries that pass); a file not listed here must be clean.
 E501_NOT_YET_CLEAN = frozenset(
     """
-    docs/results/table1-gcs-2026-12-18/bridge_milestones.py gcsbridge/_compat.py gcsbridge/_timing.py
-    gcsbridge/_validation.py gcsbridge/bench/gcs.py gcsbridge/bench/iris_compat.py
-    tests/test_bench_iris_compat.py tests/test_validation.py
+    gcsbridge/_compat.py gcsbridge/_timing.py gcsbridge/_validation.py tests/test_validation.py
     """.split()
 )
 

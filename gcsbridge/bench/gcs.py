@@ -4,18 +4,19 @@ Cases (each with the paper's cost ``L + T`` of Eq. (11) unless stated):
 
 * ``simple2d-o1``: Drake's SimpleEnv2D, order 1, path length only, ``h_min = 1`` (Drake's BasicShortestPath);
 * ``simple2d-o3``: SimpleEnv2D, order 3, ``L + T``, ``|v| <= 1`` per axis;
-* ``corridor3d-8``: the issue-13 corridor of 8 overlapping 3-D boxes (:func:`gcsbridge.gcs.fixtures.corridor_3d_boxes`),
-  order 3, ``L + T``, ``|v| <= 1``;
+* ``corridor3d-8``: the issue-13 corridor of 8 overlapping 3-D boxes
+  (:func:`gcsbridge.gcs.fixtures.corridor_3d_boxes`), order 3, ``L + T``, ``|v| <= 1``;
 * ``chain7d-N``: a synthetic 7-D branching chain of ``N`` overlapping polytopes
-  (:func:`gcsbridge.gcs.fixtures.synthetic_region_chain`), order 3, ``L + T``, ``|v| <= 1`` (stand-in for a Panda
-  map).
+  (:func:`gcsbridge.gcs.fixtures.synthetic_region_chain`), order 3, ``L + T``, ``|v| <= 1`` (stand-in for a
+  Panda map).
 
-For each case gcsbridge is timed on a first query (vertex sets, preprocessing, program build, CVXPY compilation,
-relaxation solve, rounding, restrictions) and on a second query with other endpoints in the same regions (the
-compiled program is reused). When ``pydrake`` is importable, Drake's ``GcsTrajectoryOptimization.SolvePath`` runs on
-the same regions, the same edges, costs and bounds, with Clarabel, in the same process; its region path is read off
-its trajectory and, when it differs from ours, our convex restriction on Drake's path gives the same-path cost
-comparison. Results are printed and, with ``--out``, written to ``<out>/gcs_bench.json``.
+For each case gcsbridge is timed on a first query (vertex sets, preprocessing, program build, CVXPY
+compilation, relaxation solve, rounding, restrictions) and on a second query with other endpoints in the same
+regions (the compiled program is reused). When ``pydrake`` is importable, Drake's
+``GcsTrajectoryOptimization.SolvePath`` runs on the same regions, the same edges, costs and bounds, with
+Clarabel, in the same process; its region path is read off its trajectory and, when it differs from ours, our
+convex restriction on Drake's path gives the same-path cost comparison. Results are printed and, with
+``--out``, written to ``<out>/gcs_bench.json``.
 """
 
 from __future__ import annotations
@@ -61,13 +62,15 @@ class GcsMap:
 
 def save_gcs_map(path, regions, edges, waypoints, *, velocity_lower=None, velocity_upper=None,
                  meta: dict | None = None) -> Path:
-    """Write a GCS map file (``.npz``, compressed): ``A_k``, ``b_k`` of every region, the edges, the waypoints,
-    the velocity bounds and ``meta`` (JSON). Read it back with :func:`load_gcs_map` (exact float64 round trip).
+    """Write a GCS map file (``.npz``, compressed): ``A_k``, ``b_k`` of every region, the edges, the
+    waypoints, the velocity bounds and ``meta`` (JSON). Read it back with :func:`load_gcs_map` (exact float64
+    round trip).
 
     Raises
     ------
     InvalidInputError
-        No regions, regions of different dimensions, waypoints not of shape ``(k >= 2, n)``, an edge out of range.
+        No regions, regions of different dimensions, waypoints not of shape ``(k >= 2, n)``, an edge out of
+        range.
     """
     from ..errors import InvalidInputError
 
@@ -82,7 +85,8 @@ def save_gcs_map(path, regions, edges, waypoints, *, velocity_lower=None, veloci
         raise InvalidInputError(f"save_gcs_map: waypoints must have shape (k >= 2, {n}), got {W.shape}")
     E = np.asarray(list(edges), dtype=np.int64).reshape(-1, 2)
     if E.size and (E.min() < 0 or E.max() >= len(regions) or np.any(E[:, 0] == E[:, 1])):
-        raise InvalidInputError(f"save_gcs_map: edges must join two different regions in 0..{len(regions) - 1}")
+        raise InvalidInputError(
+            f"save_gcs_map: edges must join two different regions in 0..{len(regions) - 1}")
     arrays = {f"A_{k}": np.asarray(R.A, float) for k, R in enumerate(regions)}
     arrays.update({f"b_{k}": np.asarray(R.b, float) for k, R in enumerate(regions)})
     for name, v in (("velocity_lower", velocity_lower), ("velocity_upper", velocity_upper)):
@@ -130,22 +134,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true", help="SimpleEnv2D and a 20-region 7-D chain only")
     parser.add_argument("--regions", type=int, nargs="+", default=[20, 40], help="sizes of the 7-D chains")
     parser.add_argument("--dim", type=int, default=7, help="dimension of the synthetic chains")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the synthetic chains and of the rounding")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the synthetic chains and of the rounding")
     parser.add_argument("--solver", default="CLARABEL", help="CVXPY solver for gcsbridge (default CLARABEL)")
     parser.add_argument("--repeats", type=int, default=1,
-                        help="repeat each timing and keep the fastest (at least 3 for cases under 20 regions)")
+                        help="repeat each timing and keep the fastest "
+                             "(at least 3 for cases under 20 regions)")
     parser.add_argument("--no-drake", action="store_true", help="skip Drake even when pydrake is importable")
     parser.add_argument("--corridors", type=int, default=0,
                         help="instead of the map cases: this many random 3-D box corridors "
                              "(gcs.fixtures.random_box_corridor, seeds 0..N-1), rounded cost vs Drake's")
     parser.add_argument("--calls", type=int, default=2, help="calls of ours per corridor (all must agree)")
     parser.add_argument("--map", type=Path, default=None,
-                        help="instead of the cases: a map file (bench iris-compat --save-map) planned through its "
-                             "waypoints, ours vs Drake in this process (gcs_map.json)")
-    parser.add_argument("--order", type=int, default=None, help="Bézier order for --map (default: the file's, else 3)")
+                        help="instead of the cases: a map file (bench iris-compat --save-map) planned "
+                             "through its waypoints, ours vs Drake in this process (gcs_map.json)")
+    parser.add_argument("--order", type=int, default=None,
+                        help="Bézier order for --map (default: the file's, else 3)")
     parser.add_argument("--verify", action="store_true",
                         help="with --map: check both trajectories densely against the map's scene")
-    parser.add_argument("--profile", type=Path, default=None, help="with --map: write a cProfile listing here")
+    parser.add_argument("--profile", type=Path, default=None,
+                        help="with --map: write a cProfile listing here")
     parser.add_argument("--out", type=Path, default=None, help="folder for gcs_bench.json")
 
 
@@ -154,7 +162,8 @@ def _cases(args):
     from ..gcs.fixtures import corridor_3d_boxes, synthetic_region_chain
 
     regions, s, g = simple_env_2d()
-    yield ("simple2d-o1", regions, s, g, GcsTrajoptOptions(order=1, h_min=1.0, time_weight=0.0, max_rounded_paths=3))
+    yield ("simple2d-o1", regions, s, g,
+           GcsTrajoptOptions(order=1, h_min=1.0, time_weight=0.0, max_rounded_paths=3))
     yield ("simple2d-o3", regions, s, g, GcsTrajoptOptions(order=3, h_min=1e-6, velocity_lower=-1.0,
                                                             velocity_upper=1.0))
     regions, s, g = corridor_3d_boxes()
@@ -197,9 +206,10 @@ def _ours(regions, pairs, s, g, opts, solver, seed, repeats):
         wall2 = time.perf_counter() - t1
         rec = dict(
             status=res.status.name, cost=res.cost, relaxation_cost=res.relaxation_cost, gap=res.gap,
-            region_path=list(res.region_path), wall_s=wall, setup_s=opt.setup_seconds, build_s=res.build_seconds,
-            solve_s=res.solve_seconds, preprocessing_s=res.preprocessing_seconds, paths=res.num_paths_tried,
-            edges=res.num_edges, pruned=res.num_edges_pruned, second_wall_s=wall2, second_build_s=res2.build_seconds,
+            region_path=list(res.region_path), wall_s=wall, setup_s=opt.setup_seconds,
+            build_s=res.build_seconds, solve_s=res.solve_seconds, preprocessing_s=res.preprocessing_seconds,
+            paths=res.num_paths_tried, edges=res.num_edges, pruned=res.num_edges_pruned, second_wall_s=wall2,
+            second_build_s=res2.build_seconds,
             second_solve_s=res2.solve_seconds, second_status=res2.status.name,
         )
         if best is None or rec["wall_s"] < best["wall_s"]:
@@ -268,9 +278,9 @@ class _StageTimes:
     """CPU (``time.process_time``, all threads of this process) and wall time spent inside named functions.
 
     :meth:`wrap` replaces ``owner.attr`` (a module function or a class method) by a timing wrapper until
-    :meth:`restore`; a missing attribute is skipped (its stage is then absent from :meth:`record`). Nested calls of
-    the same stage are counted once. Used to split our GCS time into relaxation and rounding without editing
-    :mod:`gcsbridge.gcs`.
+    :meth:`restore`; a missing attribute is skipped (its stage is then absent from :meth:`record`). Nested
+    calls of the same stage are counted once. Used to split our GCS time into relaxation and rounding without
+    editing :mod:`gcsbridge.gcs`.
     """
 
     def __init__(self) -> None:
@@ -365,9 +375,10 @@ class _ClarabelLog:
 
 
 def _ours_waypoints(regions, edges, W, opts, solver, rng, checker):
-    """Our GCS through the waypoints as ``bench iris-compat`` runs it (one optimizer, ``solve(goals=...)``), with
-    CPU and wall time of: setup, preprocessing, relaxation (program build + solve), rounding (path sampling), the
-    convex restrictions; and the dense collision check of the trajectory when ``checker`` is given."""
+    """Our GCS through the waypoints as ``bench iris-compat`` runs it (one optimizer, ``solve(goals=...)``),
+    with CPU and wall time of: setup, preprocessing, relaxation (program build + solve), rounding (path
+    sampling), the convex restrictions; and the dense collision check of the trajectory when ``checker`` is
+    given."""
     from ..gcs import GcsTrajectoryOptimizer
     from ..gcs import relaxation as _relax
     from ..gcs import trajopt as _trajopt
@@ -433,11 +444,12 @@ def _drake_trajectory(traj):
 def _drake_leg(regions, directed, s, g, opts, *, relaxation_only: bool):
     """Drake's ``GcsTrajectoryOptimization`` for one leg (fresh program: build, then solve), Clarabel.
 
-    ``relaxation_only=False``: ``SolvePath`` as a user calls it (relaxation, rounding, restrictions in parallel).
-    ``relaxation_only=True``: the same steps one by one, timed apart: ``SolvePath`` with ``max_rounded_paths = 0``
-    (preprocessing and relaxation), then ``GraphOfConvexSets.SamplePaths`` on its flows and
-    ``SolveConvexRestriction`` on each sampled path (what ``SolvePath`` does after the relaxation; the restrictions
-    run one after another here).
+    ``relaxation_only=False``: ``SolvePath`` as a user calls it (relaxation, rounding, restrictions in
+    parallel).
+    ``relaxation_only=True``: the same steps one by one, timed apart: ``SolvePath`` with
+    ``max_rounded_paths = 0`` (preprocessing and relaxation), then ``GraphOfConvexSets.SamplePaths`` on its
+    flows and ``SolveConvexRestriction`` on each sampled path (what ``SolvePath`` does after the relaxation;
+    the restrictions run one after another here).
     """
     from pydrake.geometry.optimization import GraphOfConvexSetsOptions
     from pydrake.geometry.optimization import HPolyhedron as DH
@@ -460,7 +472,8 @@ def _drake_leg(regions, directed, s, g, opts, *, relaxation_only: bool):
         gcs.AddPathLengthCost(opts.path_length_weight)
     lb, ub = opts.velocity_bounds(n)
     if lb is not None or ub is not None:
-        gcs.AddVelocityBounds(np.full(n, -np.inf) if lb is None else lb, np.full(n, np.inf) if ub is None else ub)
+        gcs.AddVelocityBounds(np.full(n, -np.inf) if lb is None else lb,
+                              np.full(n, np.inf) if ub is None else ub)
     o = GraphOfConvexSetsOptions()
     o.solver = ClarabelSolver()
     o.convex_relaxation = True
@@ -506,16 +519,18 @@ def _drake_leg(regions, directed, s, g, opts, *, relaxation_only: bool):
 
 def compare_waypoint_gcs(regions, edges, waypoints, options, *, solver: str = "CLARABEL", checker=None,
                          drake: bool = True, rng=None) -> dict:
-    """Our GCS and Drake's ``GcsTrajectoryOptimization`` through the same waypoints on the same map, in this process.
+    """Our GCS and Drake's ``GcsTrajectoryOptimization`` through the same waypoints on the same map, in this
+    process.
 
-    Ours runs exactly as ``bench iris-compat``'s GCS stage (one :class:`~gcsbridge.gcs.GcsTrajectoryOptimizer`,
-    ``solve(q_0, goals=[q_1, ...])``, leg by leg). Drake runs each leg ``q_k -> q_{k+1}`` as one
-    ``SolvePath`` on a fresh program with the same regions, directed edges, order, ``h`` bounds, costs, velocity
-    bounds and rounding options, with Clarabel; it runs each leg twice: once as ``SolvePath`` (the headline time,
-    cost and path) and once step by step (``SolvePath`` with ``max_rounded_paths = 0`` for preprocessing and
-    relaxation, then ``SamplePaths`` and ``SolveConvexRestriction``), which gives Drake's relaxation and rounding
-    times apart. Clarabel's iteration counts and in-solver times of the relaxations are recorded on both sides
-    (``clarabel``), so a difference can be told apart into iterations and time per iteration.
+    Ours runs exactly as ``bench iris-compat``'s GCS stage (one
+    :class:`~gcsbridge.gcs.GcsTrajectoryOptimizer`, ``solve(q_0, goals=[q_1, ...])``, leg by leg). Drake runs
+    each leg ``q_k -> q_{k+1}`` as one ``SolvePath`` on a fresh program with the same regions, directed edges,
+    order, ``h`` bounds, costs, velocity bounds and rounding options, with Clarabel; it runs each leg twice:
+    once as ``SolvePath`` (the headline time, cost and path) and once step by step (``SolvePath`` with
+    ``max_rounded_paths = 0`` for preprocessing and relaxation, then ``SamplePaths`` and
+    ``SolveConvexRestriction``), which gives Drake's relaxation and rounding times apart. Clarabel's iteration
+    counts and in-solver times of the relaxations are recorded on both sides (``clarabel``), so a difference
+    can be told apart into iterations and time per iteration.
 
     CPU times are ``time.process_time`` (every thread of this process: Drake's parallel preprocessing and
     restrictions included), wall times ``time.perf_counter``. When ``checker`` is given both trajectories are
@@ -524,10 +539,10 @@ def compare_waypoint_gcs(regions, edges, waypoints, options, *, solver: str = "C
     Returns
     -------
     dict
-        ``ours`` (cost, relaxation cost, per-stage CPU/wall, per-leg records, ``verified``), ``drake`` (the same
-        per leg, ``relaxation_cpu_s``, ``rounding_cpu_s``), and the ratios ours/Drake (``ratio_cpu``,
-        ``ratio_wall``, ``ratio_relaxation_cpu``, ``ratio_rounding_cpu``), plus our cost on each of Drake's region
-        paths (``ours_cost_on_drake_paths``) when the paths differ.
+        ``ours`` (cost, relaxation cost, per-stage CPU/wall, per-leg records, ``verified``), ``drake`` (the
+        same per leg, ``relaxation_cpu_s``, ``rounding_cpu_s``), and the ratios ours/Drake (``ratio_cpu``,
+        ``ratio_wall``, ``ratio_relaxation_cpu``, ``ratio_rounding_cpu``), plus our cost on each of Drake's
+        region paths (``ours_cost_on_drake_paths``) when the paths differ.
     """
     from ..gcs import solve_convex_restrictions
 
@@ -583,7 +598,8 @@ def compare_waypoint_gcs(regions, edges, waypoints, options, *, solver: str = "C
 
 
 def run_map(args, have_drake: bool) -> int:
-    """``bench gcs --map FILE``: our GCS vs Drake's through the file's waypoints (see :func:`compare_waypoint_gcs`)."""
+    """``bench gcs --map FILE``: our GCS vs Drake's through the file's waypoints (see
+    :func:`compare_waypoint_gcs`)."""
     from ..errors import FileFormatError
     from ..gcs import GcsTrajoptOptions
 
@@ -606,7 +622,8 @@ def run_map(args, have_drake: bool) -> int:
         from ..scenes import bimanual_shelves_scene, make_checker
 
         checker = make_checker(bimanual_shelves_scene())
-    print(f"gcsbridge bench gcs --map {args.map}: {len(m.regions)} regions, {m.regions[0].ambient_dimension}-D, "
+    print(f"gcsbridge bench gcs --map {args.map}: {len(m.regions)} regions, "
+          f"{m.regions[0].ambient_dimension}-D, "
           f"{len(m.edges)} pairs, {len(m.waypoints) - 1} legs, order {order}, cost L + T, drake="
           f"{'yes' if have_drake else 'no'}", flush=True)
     prof = None
@@ -651,14 +668,16 @@ def format_map_comparison(rec: dict) -> str:
     relax_w = sum(st[k]["wall_s"] for k in ("setup", "preprocessing", "relaxation_build", "relaxation_solve")
                   if k in st)
     round_w = sum(st[k]["wall_s"] for k in ("rounding_sample", "restrictions") if k in st)
-    lines.append(f"| gcsbridge | {o['cost']:.4f} ({o['status']}) | {o['relaxation_cost']:.4f} | {o['verified']} | "
+    lines.append(f"| gcsbridge | {o['cost']:.4f} ({o['status']}) | {o['relaxation_cost']:.4f} | "
+                 f"{o['verified']} | "
                  f"{o['cpu_s']:.2f} / {o['wall_s']:.2f} | {o['relaxation_cpu_s']:.2f} / {relax_w:.2f} | "
                  f"{o['rounding_cpu_s']:.2f} / {round_w:.2f} |")
     d = rec.get("drake")
     if d:
         lines.append(f"| Drake | {d['cost']:.4f} ({'success' if d['success'] else 'failed'}) | "
                      f"{d['relaxation_cost']:.4f} | {d['verified']} | {d['cpu_s']:.2f} / {d['wall_s']:.2f} | "
-                     f"{d['relaxation_cpu_s']:.2f} / {d['relaxation_wall_s']:.2f} | {d['rounding_cpu_s']:.2f} / "
+                     f"{d['relaxation_cpu_s']:.2f} / {d['relaxation_wall_s']:.2f} | "
+                     f"{d['rounding_cpu_s']:.2f} / "
                      f"{d['rounding_wall_s']:.2f} |")
         lines.append(f"| ours / Drake | | | | {rec['ratio_cpu']:.2f} / {rec['ratio_wall']:.2f} | "
                      f"{rec['ratio_relaxation_cpu']:.2f} (CPU) | {rec['ratio_rounding_cpu']:.2f} (CPU) |")
@@ -668,11 +687,13 @@ def format_map_comparison(rec: dict) -> str:
     relax = [c for c in o.get("clarabel", []) if c.get("stage") == "relaxation_solve"]
     if relax:
         line = ("Clarabel on the relaxations, ours: " + ", ".join(
-            f"{c['iterations']} iterations {c['solve_time_s']:.2f} s ({c['vars']} variables, {c['rows']} rows)"
+            f"{c['iterations']} iterations {c['solve_time_s']:.2f} s "
+            f"({c['vars']} variables, {c['rows']} rows)"
             for c in relax))
         if d:
             line += "; Drake: " + ", ".join(
-                f"{r.get('clarabel_iterations', '?')} iterations {r.get('clarabel_solve_time_s', float('nan')):.2f} s"
+                f"{r.get('clarabel_iterations', '?')} iterations "
+                f"{r.get('clarabel_solve_time_s', float('nan')):.2f} s"
                 for r in (leg["relaxation_run"] for leg in d["legs"]))
         lines.append(line + " (in-solver wall times)")
     for k, leg in enumerate(o["legs"]):
@@ -685,13 +706,15 @@ def format_map_comparison(rec: dict) -> str:
             if dl["region_path"] != leg["region_path"] and oc is not None:
                 tail += f" (ours on Drake's path: {oc:.4f})"
         lines.append(f"leg {k}: ours cost {leg['cost']:.4f}, relaxation {leg['relaxation_cost']:.4f}, path "
-                     f"{leg['region_path']}, {leg['paths_tried']} paths, {leg['edges']} edges ({leg['pruned']} "
+                     f"{leg['region_path']}, {leg['paths_tried']} paths, {leg['edges']} edges "
+                     f"({leg['pruned']} "
                      f"pruned){tail}")
     return "\n".join(lines)
 
 
 def corridor_case(seed: int):
-    """Regions, start, goal and options of random corridor ``seed`` (order 3, ``h_min = 1e-6``, ``|v| <= 1``, L+T)."""
+    """Regions, start, goal and options of random corridor ``seed`` (order 3, ``h_min = 1e-6``, ``|v| <= 1``,
+    L+T)."""
     from ..gcs import GcsTrajoptOptions
     from ..gcs.fixtures import random_box_corridor
     from ..sets import HPolyhedron
@@ -728,7 +751,8 @@ def run_corridors(args, have_drake: bool) -> int:
             rec["diff"] = max(costs) - dr["cost"]
             tail = f"{dr['cost']:11.6f} {dr['wall_s']:7.3f} {rec['diff']:+11.2e}"
         rows.append(rec)
-        print(f"{seed:4d} {costs[0]:11.6f} {res.relaxation_cost:10.6f} {'yes' if rec['agree'] else 'NO':>11s} "
+        print(f"{seed:4d} {costs[0]:11.6f} {res.relaxation_cost:10.6f} "
+              f"{'yes' if rec['agree'] else 'NO':>11s} "
               f"{rec['ours_wall_s']:7.3f} | {tail}")
     n = len(rows)
     agree = sum(r["agree"] for r in rows)
@@ -765,7 +789,8 @@ def run(args) -> int:
         return run_corridors(args, have_drake)
     rows = []
     print(f"gcsbridge bench gcs: solver={args.solver}, drake={'yes' if have_drake else 'no'}")
-    hdr = (f"{'case':14s} {'edges':>5s} {'ours cost':>11s} {'relax':>9s} {'wall s':>7s} {'build':>6s} {'solve':>6s}"
+    hdr = (f"{'case':14s} {'edges':>5s} {'ours cost':>11s} {'relax':>9s} {'wall s':>7s} {'build':>6s} "
+           f"{'solve':>6s}"
            f" {'2nd s':>6s} | {'drake cost':>11s} {'wall s':>7s} {'same':>4s} {'rel.diff':>9s} {'ratio':>6s}")
     print(hdr)
     for name, regions, s, g, opts in _cases(args):
@@ -775,8 +800,8 @@ def run(args) -> int:
         reps = max(args.repeats, 3) if len(regions) < 20 else args.repeats
         ours = _ours(regions, pairs, s, g, opts, args.solver, args.seed, reps)
         opt = ours.pop("_opt")
-        rec = dict(case=name, num_regions=len(regions), dim=regions[0].ambient_dimension, num_pairs=len(pairs),
-                   ours=ours)
+        rec = dict(case=name, num_regions=len(regions), dim=regions[0].ambient_dimension,
+                   num_pairs=len(pairs), ours=ours)
         if have_drake:
             dr = _drake(regions, probe.directed_edges, s, g, opts, reps)
             rec["drake"] = dr
@@ -797,9 +822,11 @@ def run(args) -> int:
             tail = "(drake not installed)"
         rows.append(rec)
         print(f"{name:14s} {ours['edges']:5d} {ours['cost']:11.6f} {ours['relaxation_cost']:9.4f} "
-              f"{ours['wall_s']:7.3f} {ours['build_s'] + ours['preprocessing_s']:6.3f} {ours['solve_s']:6.3f} "
+              f"{ours['wall_s']:7.3f} {ours['build_s'] + ours['preprocessing_s']:6.3f} "
+              f"{ours['solve_s']:6.3f} "
               f"{ours['second_wall_s']:6.3f} | {tail}")
-    print("wall = first query end to end; build = vertex sets + preprocessing + program assembly (+ CVXPY compile"
+    print("wall = first query end to end; build = vertex sets + preprocessing + program assembly "
+          "(+ CVXPY compile"
           " for solvers other than Clarabel);"
           " 2nd = second query on the same map (compiled program reused); ratio = ours/drake wall time;"
           " rel.diff = cost difference on the same region path")

@@ -1,12 +1,12 @@
-"""``gcsbridge bench iris-compat``: the paper's Table I (Section IV.B) — GCS-Bridging with different region generators
-on the bimanual KUKA iiwa shelves scene (14 DoF; Marcucci et al. 2023).
+"""``gcsbridge bench iris-compat``: the paper's Table I (Section IV.B) — GCS-Bridging with different region
+generators on the bimanual KUKA iiwa shelves scene (14 DoF; Marcucci et al. 2023).
 
 For each region generator (IRIS-ZO, ours; Drake's ``IrisZo`` and ``IrisNp2`` when pydrake is installed):
 
 1. inflate a region at each of the same seeds — the 4 milestones and the 22 seeds of
    :func:`gcsbridge.scenes.bimanual_shelves_scene` (26, as in the paper) — and time it (``T_inflate``);
-2. run GCS-Bridging (Algorithm 1, RRT-C strategy, inflation batches of 8 as in the paper) until the map has one
-   component, or until the budget (``--max-time`` s per generator) is spent;
+2. run GCS-Bridging (Algorithm 1, RRT-C strategy, inflation batches of 8 as in the paper) until the map has
+   one component, or until the budget (``--max-time`` s per generator) is spent;
 3. plan through the 4 milestones (q0 -> q1 -> q2 -> q3) with GCS trajectory optimization, cost ``L + T``
    (Eq. 11), velocity limits 0.6 x the iiwa limits (as in Marcucci et al.).
 
@@ -33,19 +33,20 @@ import numpy as np
 from ..errors import FileFormatError, InvalidInputError
 from .harness import Progress, config_hash, to_jsonable
 
-__all__ = ["INFLATORS", "available", "inflator_options", "run_generator", "format_table1", "add_arguments", "run",
-           "PAPER_TABLE_I"]
+__all__ = ["INFLATORS", "available", "inflator_options", "run_generator", "format_table1", "add_arguments",
+           "run", "PAPER_TABLE_I"]
 
 logger = logging.getLogger(__name__)
 
 INFLATORS = ("iris_zo", "drake_iris_zo", "drake_iris_np2")
-LABELS = {"iris_zo": "IRIS-ZO (gcsbridge)", "drake_iris_zo": "IRIS-ZO (Drake)", "drake_iris_np2": "IRIS-NP2 (Drake)"}
+LABELS = {"iris_zo": "IRIS-ZO (gcsbridge)", "drake_iris_zo": "IRIS-ZO (Drake)",
+          "drake_iris_np2": "IRIS-NP2 (Drake)"}
 
 PAPER_TABLE_I = {
-    "IRIS-NP": {"N_R": (24, 30), "N_V": (8, 1), "T_inflate": 507.70, "ORI": (5, 14, 5), "T_bridge": (3.13, 159.85, 0.92),
-                "cost": 23.94},
-    "IRIS-NP2": {"N_R": (24, 28), "N_V": (6, 1), "T_inflate": 180.35, "ORI": (4, 7, 4), "T_bridge": (0.73, 106.40, 0.20),
-                 "cost": 19.26},
+    "IRIS-NP": {"N_R": (24, 30), "N_V": (8, 1), "T_inflate": 507.70, "ORI": (5, 14, 5),
+                "T_bridge": (3.13, 159.85, 0.92), "cost": 23.94},
+    "IRIS-NP2": {"N_R": (24, 28), "N_V": (6, 1), "T_inflate": 180.35, "ORI": (4, 7, 4),
+                 "T_bridge": (0.73, 106.40, 0.20), "cost": 19.26},
     "IRIS-ZO": {"N_R": (25, 87), "N_V": (17, 1), "T_inflate": 20.82, "ORI": (16, 102, 28),
                 "T_bridge": (35.65, 110.19, 83.53), "cost": 34.29},
     "IRIS-ZO-CUDA": {"N_R": (25, 90), "N_V": (18, 1), "T_inflate": 2.28, "ORI": (17, 57, 28),
@@ -77,9 +78,10 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
     """One row of Table I for the region generator ``name``; returns a JSON-ready dict.
 
     ``save_map``: write the bridged map, the 4 milestones and the velocity bounds of the GCS stage to this
-    ``.npz`` file (:func:`gcsbridge.bench.gcs.save_gcs_map`; replay it with ``gcsbridge bench gcs --map FILE``).
-    ``drake_gcs``: also time Drake's ``GcsTrajectoryOptimization`` on the same map and legs, in this process
-    (:func:`gcsbridge.bench.gcs.compare_waypoint_gcs`; the row gets a ``gcs_compare`` record).
+    ``.npz`` file (:func:`gcsbridge.bench.gcs.save_gcs_map`; replay it with
+    ``gcsbridge bench gcs --map FILE``). ``drake_gcs``: also time Drake's ``GcsTrajectoryOptimization`` on the
+    same map and legs, in this process (:func:`gcsbridge.bench.gcs.compare_waypoint_gcs`; the row gets a
+    ``gcs_compare`` record).
     """
     from ..bridging import BinaryInflationOptions, GcsBridgingOptions, gcs_bridging
     from ..gcs import GcsTrajoptOptions, solve_gcs_trajopt
@@ -152,7 +154,8 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
         save_gcs_map(save_map, [g.region(i) for i in ids], [(index[i], index[j]) for i, j in g.edges()],
                      np.vstack(milestones), velocity_lower=-vmax, velocity_upper=vmax,
                      meta={"scene": scene.name, "generator": name, "quick": quick, "seed": seed,
-                           "max_time": max_time, "batch_size": batch_size, "bridging_status": res.status.value,
+                           "max_time": max_time, "batch_size": batch_size,
+                           "bridging_status": res.status.value,
                            "N_R": row["N_R"], "N_V": row["N_V"], "order": 3,
                            "velocity": "0.6 x iiwa velocity limits", "command": " ".join(sys.argv)})
         row["map_file"] = str(save_map)
@@ -160,8 +163,9 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
         topts = GcsTrajoptOptions(order=3, velocity_lower=tuple(-vmax), velocity_upper=tuple(vmax))
         t0 = time.perf_counter()
         try:
-            tr = solve_gcs_trajopt([g.region(i) for i in ids], milestones[0], goals=milestones[1:], options=topts,
-                                   edges=[(index[i], index[j]) for i, j in g.edges()], rng=streams[-1])
+            tr = solve_gcs_trajopt([g.region(i) for i in ids], milestones[0], goals=milestones[1:],
+                                   options=topts, edges=[(index[i], index[j]) for i, j in g.edges()],
+                                   rng=streams[-1])
             row["gcs_status"] = tr.status.value
             row["cost"] = float(tr.cost) if tr.trajectory is not None else None
         except InvalidInputError as exc:  # a milestone outside every region
@@ -190,7 +194,8 @@ def format_table1(rows: list[dict]) -> str:
     for r in rows:
         tb = r["T_bridge_s"]
         cost = "–" if r.get("cost") is None else f"{r['cost']:.2f}"
-        lines.append(f"| {r['label']}{' (quick)' if r.get('quick') else ''} | {r['N_R'][0]} → {r['N_R'][1]} | "
+        lines.append(f"| {r['label']}{' (quick)' if r.get('quick') else ''} | "
+                     f"{r['N_R'][0]} → {r['N_R'][1]} | "
                      f"{r['N_V'][0]} → {r['N_V'][1]} | {_min(r['T_inflate_s'])} | "
                      f"{', '.join(map(str, r['ORI']))} | {_min(tb[0])} + {_min(tb[1])} + {_min(tb[2])} | "
                      f"{cost} ({r['gcs_status']}) |")
@@ -208,7 +213,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="random seed")
     parser.add_argument("--quick", action="store_true", help="small IRIS budgets, 10-minute bridging budget")
     parser.add_argument("--max-time", type=float, default=None, help="bridging budget per generator (s)")
-    parser.add_argument("--batch-size", type=int, default=8, help="inflations per BinaryInflation batch (paper: 8)")
+    parser.add_argument("--batch-size", type=int, default=8,
+                        help="inflations per BinaryInflation batch (paper: 8)")
     parser.add_argument("--executor", default="serial", choices=["serial", "process"],
                         help="how inflation batches run")
     parser.add_argument("--no-gcs", action="store_true", help="skip the GCS trajectory")
@@ -216,12 +222,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="write each bridged map with the milestones to --out/map-<generator>.npz "
                              "(replay: gcsbridge bench gcs --map FILE)")
     parser.add_argument("--drake-gcs", action="store_true",
-                        help="also time Drake's GcsTrajectoryOptimization on the same map and legs (needs pydrake)")
+                        help="also time Drake's GcsTrajectoryOptimization on the same map and legs "
+                             "(needs pydrake)")
     parser.add_argument("--no-progress", action="store_true")
 
 
 def run(args: argparse.Namespace) -> int:
-    names = available() if args.inflators is None else [s.strip() for s in args.inflators.split(",") if s.strip()]
+    names = (available() if args.inflators is None
+             else [s.strip() for s in args.inflators.split(",") if s.strip()])
     bad = [n for n in names if n not in INFLATORS]
     if bad or not names:
         print(f"gcsbridge bench iris-compat: unknown region generator {bad or names}; choose from "
@@ -229,10 +237,11 @@ def run(args: argparse.Namespace) -> int:
         return 2
     missing = [n for n in names if n not in available()]
     if missing:
-        print(f"gcsbridge bench iris-compat: not available here (pydrake missing?): {missing}", file=sys.stderr)
+        print(f"gcsbridge bench iris-compat: not available here (pydrake missing?): {missing}",
+              file=sys.stderr)
         return 2
-    config = {"seed": args.seed, "quick": args.quick, "max_time": args.max_time, "batch_size": args.batch_size,
-              "gcs": not args.no_gcs}
+    config = {"seed": args.seed, "quick": args.quick, "max_time": args.max_time,
+              "batch_size": args.batch_size, "gcs": not args.no_gcs}
     if args.drake_gcs:  # only when set, so results files of earlier runs keep their configuration hash
         config["drake_gcs"] = True
     h = config_hash(config)
@@ -256,17 +265,17 @@ def run(args: argparse.Namespace) -> int:
             continue
         print(f"{name}: inflating {26} seeds, bridging, GCS ...", flush=True)
         try:
-            done[name] = run_generator(name, quick=args.quick, max_time=args.max_time, batch_size=args.batch_size,
-                                       seed=args.seed, executor=args.executor, gcs=not args.no_gcs,
-                                       progress=not args.no_progress,
+            done[name] = run_generator(name, quick=args.quick, max_time=args.max_time,
+                                       batch_size=args.batch_size, seed=args.seed, executor=args.executor,
+                                       gcs=not args.no_gcs, progress=not args.no_progress,
                                        save_map=args.out / f"map-{name}.npz" if args.save_map else None,
                                        drake_gcs=args.drake_gcs)
         except (InvalidInputError, FileFormatError) as exc:
             print(f"gcsbridge bench iris-compat: {name}: {exc}", file=sys.stderr)
             return 2
         tmp = path.with_suffix(".json.part")
-        tmp.write_text(json.dumps(to_jsonable({"config": config, "config_hash": h, "rows": list(done.values())}),
-                                  indent=1))
+        tmp.write_text(json.dumps(
+            to_jsonable({"config": config, "config_hash": h, "rows": list(done.values())}), indent=1))
         tmp.replace(path)
     rows = [done[n] for n in names if n in done]
     table = format_table1(rows)
@@ -274,8 +283,8 @@ def run(args: argparse.Namespace) -> int:
         if r.get("gcs_compare"):
             from .gcs import format_map_comparison
 
-            table += (f"\nGCS stage of {r['label']}: ours beside Drake's GcsTrajectoryOptimization on the same map "
-                      f"(same process)\n\n" + format_map_comparison(r["gcs_compare"]) + "\n")
+            table += (f"\nGCS stage of {r['label']}: ours beside Drake's GcsTrajectoryOptimization on the "
+                      f"same map (same process)\n\n" + format_map_comparison(r["gcs_compare"]) + "\n")
     (args.out / "table1.md").write_text("# Table I (measured)\n\n" + table, encoding="utf-8")
     print(table)
     return 0

@@ -25,7 +25,8 @@ for k in (1, 2):
         steps.append(f"q0-q{k}: already connected")
         continue
     t0 = time.perf_counter(); c0 = time.process_time()
-    res = gcs_bridging(graph, checker, inflator, strategy="rrtc", rng=rng, executor="serial", start=W[0], goal=W[k],
+    res = gcs_bridging(graph, checker, inflator, strategy="rrtc", rng=rng, executor="serial", start=W[0],
+                       goal=W[k],
                        options=GcsBridgingOptions(binary_inflation=BinaryInflationOptions(batch_size=8),
                                                   max_time=budget, stop_when_start_goal_connected=True))
     graph = res.graph
