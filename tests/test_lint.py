@@ -18,11 +18,7 @@ LINE_LENGTH = 110
 
 #: Files still over 110 columns when E501 was enabled (issue 17): their owners are re-wrapping them. Shrink
 #: this set as they are fixed (the test warns about entries that pass); a file not listed here must be clean.
-E501_NOT_YET_CLEAN = frozenset(
-    """
-    gcsbridge/_compat.py gcsbridge/_timing.py gcsbridge/_validation.py tests/test_validation.py
-    """.split()
-)
+E501_NOT_YET_CLEAN: frozenset[str] = frozenset()  # empty since issue 17: every file is within the limit
 
 
 def _ruff(*args: str) -> subprocess.CompletedProcess:
