@@ -218,7 +218,10 @@ def _ours(regions, pairs, s, g, opts, solver, seed, repeats):
     return best
 
 
-def _drake(regions, directed, s, g, opts, repeats):
+def _drake_program(regions, directed, s, g, opts):
+    """Drake's ``GcsTrajectoryOptimization`` for one query ``s -> g`` on ``regions`` with our options' order,
+    ``h`` bounds, costs and velocity bounds, and the ``GraphOfConvexSetsOptions`` matching ours (Clarabel,
+    convex relaxation). Returns ``(gcs, regs, src, tgt, gcs_options)``."""
     from pydrake.geometry.optimization import GraphOfConvexSetsOptions
     from pydrake.geometry.optimization import HPolyhedron as DH
     from pydrake.geometry.optimization import Point
@@ -226,32 +229,36 @@ def _drake(regions, directed, s, g, opts, repeats):
     from pydrake.solvers import ClarabelSolver
 
     n = regions[0].ambient_dimension
+    gcs = GcsTrajectoryOptimization(n)
+    regs = gcs.AddRegions([DH(R.A, R.b) for R in regions], directed, order=opts.order, h_min=opts.h_min,
+                          h_max=opts.h_max)
+    src = gcs.AddRegions([Point(s)], order=0, h_min=0.0)
+    tgt = gcs.AddRegions([Point(g)], order=0, h_min=0.0)
+    gcs.AddEdges(src, regs)
+    gcs.AddEdges(regs, tgt)
+    if opts.time_weight:
+        gcs.AddTimeCost(opts.time_weight)
+    if opts.path_length_weight:
+        gcs.AddPathLengthCost(opts.path_length_weight)
+    lb, ub = opts.velocity_bounds(n)
+    if lb is not None or ub is not None:
+        gcs.AddVelocityBounds(np.full(n, -np.inf) if lb is None else lb,
+                              np.full(n, np.inf) if ub is None else ub)
+    o = GraphOfConvexSetsOptions()
+    o.solver = ClarabelSolver()
+    o.convex_relaxation = True
+    o.preprocessing = opts.preprocessing
+    o.max_rounded_paths = opts.max_rounded_paths
+    o.max_rounding_trials = opts.max_rounding_trials
+    o.flow_tolerance = opts.flow_tolerance
+    return gcs, regs, src, tgt, o
+
+
+def _drake(regions, directed, s, g, opts, repeats):
     best = None
     for _ in range(max(1, repeats)):
         t0 = time.perf_counter()
-        gcs = GcsTrajectoryOptimization(n)
-        regs = gcs.AddRegions([DH(R.A, R.b) for R in regions], directed, order=opts.order, h_min=opts.h_min,
-                              h_max=opts.h_max)
-        src = gcs.AddRegions([Point(s)], order=0, h_min=0.0)
-        tgt = gcs.AddRegions([Point(g)], order=0, h_min=0.0)
-        gcs.AddEdges(src, regs)
-        gcs.AddEdges(regs, tgt)
-        if opts.time_weight:
-            gcs.AddTimeCost(opts.time_weight)
-        if opts.path_length_weight:
-            gcs.AddPathLengthCost(opts.path_length_weight)
-        lb, ub = opts.velocity_bounds(n)
-        if lb is not None or ub is not None:
-            lb = np.full(n, -np.inf) if lb is None else lb
-            ub = np.full(n, np.inf) if ub is None else ub
-            gcs.AddVelocityBounds(lb, ub)
-        o = GraphOfConvexSetsOptions()
-        o.solver = ClarabelSolver()
-        o.convex_relaxation = True
-        o.preprocessing = opts.preprocessing
-        o.max_rounded_paths = opts.max_rounded_paths
-        o.max_rounding_trials = opts.max_rounding_trials
-        o.flow_tolerance = opts.flow_tolerance
+        gcs, regs, src, tgt, o = _drake_program(regions, directed, s, g, opts)
         t1 = time.perf_counter()
         traj, result = gcs.SolvePath(src, tgt, o)
         t2 = time.perf_counter()
@@ -451,36 +458,10 @@ def _drake_leg(regions, directed, s, g, opts, *, relaxation_only: bool):
     flows and ``SolveConvexRestriction`` on each sampled path (what ``SolvePath`` does after the relaxation;
     the restrictions run one after another here).
     """
-    from pydrake.geometry.optimization import GraphOfConvexSetsOptions
-    from pydrake.geometry.optimization import HPolyhedron as DH
-    from pydrake.geometry.optimization import Point
-    from pydrake.planning import GcsTrajectoryOptimization
-    from pydrake.solvers import ClarabelSolver
-
-    n = regions[0].ambient_dimension
     c0, w0 = time.process_time(), time.perf_counter()
-    gcs = GcsTrajectoryOptimization(n)
-    regs = gcs.AddRegions([DH(R.A, R.b) for R in regions], directed, order=opts.order, h_min=opts.h_min,
-                          h_max=opts.h_max)
-    src = gcs.AddRegions([Point(s)], order=0, h_min=0.0)
-    tgt = gcs.AddRegions([Point(g)], order=0, h_min=0.0)
-    gcs.AddEdges(src, regs)
-    gcs.AddEdges(regs, tgt)
-    if opts.time_weight:
-        gcs.AddTimeCost(opts.time_weight)
-    if opts.path_length_weight:
-        gcs.AddPathLengthCost(opts.path_length_weight)
-    lb, ub = opts.velocity_bounds(n)
-    if lb is not None or ub is not None:
-        gcs.AddVelocityBounds(np.full(n, -np.inf) if lb is None else lb,
-                              np.full(n, np.inf) if ub is None else ub)
-    o = GraphOfConvexSetsOptions()
-    o.solver = ClarabelSolver()
-    o.convex_relaxation = True
-    o.preprocessing = opts.preprocessing
-    o.max_rounded_paths = 0 if relaxation_only else opts.max_rounded_paths
-    o.max_rounding_trials = opts.max_rounding_trials
-    o.flow_tolerance = opts.flow_tolerance
+    gcs, regs, src, tgt, o = _drake_program(regions, directed, s, g, opts)
+    if relaxation_only:
+        o.max_rounded_paths = 0
     c1, w1 = time.process_time(), time.perf_counter()
     traj, result = gcs.SolvePath(src, tgt, o)
     c2, w2 = time.process_time(), time.perf_counter()
