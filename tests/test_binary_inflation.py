@@ -196,6 +196,13 @@ def test_binary_inflation_budget_and_colliding_seeds():
                            options=BinaryInflationOptions(max_inflations=3, batch_size=2), executor="serial")
     assert res.status is BinaryInflationStatus.BUDGET_EXHAUSTED
     assert res.num_inflations == 3 and res.num_batches == 2
+    # a time budget: checked after each batch, so max_seconds=0 inflates exactly one batch, commits nothing
+    res = binary_inflation(path, 0, 1, graph, TinyInflator(), domain=dom,
+                           options=BinaryInflationOptions(max_seconds=0.0, batch_size=2), executor="serial")
+    assert res.status is BinaryInflationStatus.BUDGET_EXHAUSTED and not res.success
+    assert res.num_batches == 1 and res.num_inflations == 2 and res.committed == ()
+    with pytest.raises(InvalidInputError, match="max_seconds"):
+        BinaryInflationOptions(max_seconds=-1.0)
     res = binary_inflation(path, 0, 1, graph, CollidingInflator(), domain=dom, executor="serial")
     assert res.status is BinaryInflationStatus.PATH_EXHAUSTED
     assert res.failed_indices == res.inflated_indices and res.staged == ()

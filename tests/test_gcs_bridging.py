@@ -240,6 +240,30 @@ def test_already_connected_and_budget_and_no_untried_pairs():
     assert all(p.outcome is PairOutcome.INFLATION_FAILED for p in res.pair_log)
 
 
+def test_max_time_bounds_each_binary_inflation(monkeypatch):
+    """BinaryInflation gets what is left of max_time as its max_seconds (it was checked only between pairs,
+    so one pair's inflation could run far past the budget); without max_time it gets the options as given."""
+    from gcsbridge.bridging import outer_loop
+
+    seen = []
+    real = outer_loop.binary_inflation
+
+    def spy(*a, **kw):
+        seen.append(kw["options"].max_seconds)
+        return real(*a, **kw)
+
+    monkeypatch.setattr(outer_loop, "binary_inflation", spy)
+    world, regions, seeds = _three_islands()
+    dom = HPolyhedron.from_box(world.lower, world.upper)
+    gcs_bridging(regions, world, TinyInflator(), seeds=seeds, strategy="direct_line", executor="serial",
+                 rng=0, options=dataclasses.replace(FAST, max_time=1000.0), domain=dom)
+    assert seen and all(0 < m <= 1000.0 for m in seen) and seen == sorted(seen, reverse=True)
+    seen.clear()
+    gcs_bridging(regions, world, TinyInflator(), seeds=seeds, strategy="direct_line", executor="serial",
+                 rng=0, options=dataclasses.replace(FAST, max_time=None), domain=dom)
+    assert seen and all(m is None for m in seen)
+
+
 def test_one_loop_over_ranked_pairs_and_the_order_of_the_stop_rules():
     """The loop over L (Algorithm 1, lines 8-9 and 25): with tiny regions every pair fails, so the pairs are
     tried by distance, which the three boxes give exactly (A-B 0.6, B-C 4.2, A-C 5.2), whether L holds all

@@ -101,6 +101,10 @@ class BinaryInflationOptions:
         reproduce that region). Default ``False``: the paper inflates every point in binary order.
     max_inflations : int or None
         Budget: at most this many inflations in this call (``None``: the whole order).
+    max_seconds : float or None
+        Budget: no new batch once this many wall-clock seconds have passed since the call began (checked
+        after each batch, so at least one batch runs; ``None``: no limit). :func:`gcs_bridging` sets it to
+        what is left of its ``max_time``, so one pair's inflation cannot outlast the bridging budget.
     skip_invalid_seeds : bool
         If ``True`` (default), a path point at which the inflator raises an input error (other than a seed in
         collision, which is always skipped) or a solver error is skipped too and recorded in
@@ -121,6 +125,7 @@ class BinaryInflationOptions:
     max_inflations: int | None = None
     skip_invalid_seeds: bool = True
     endpoint_tolerance: float = 1e-6
+    max_seconds: float | None = None
 
     def __post_init__(self) -> None:
         check_options_fields(
@@ -131,6 +136,7 @@ class BinaryInflationOptions:
             min_num_points=dict(kind=int, min_val=3),
             max_inflations=dict(kind=int, min_val=1, optional=True),
             endpoint_tolerance=dict(min_val=0),
+            max_seconds=dict(min_val=0, optional=True, finite=False),
         )
 
 
@@ -144,7 +150,7 @@ class BinaryInflationStatus(enum.Enum):
     PATH_EXHAUSTED = "path_exhausted"
     """Every interior path point was tried without connecting; nothing was committed."""
     BUDGET_EXHAUSTED = "budget_exhausted"
-    """``max_inflations`` was reached without connecting; nothing was committed."""
+    """``max_inflations`` or ``max_seconds`` was reached without connecting; nothing was committed."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -663,6 +669,8 @@ def binary_inflation(
                     chain, keep = _commit_chain(graph_tmp, a, b, staged)  # lines 8-9
                 return record.result(BinaryInflationStatus.CONNECTED, committed=[staged[i] for i in keep],
                                      committed_ids=keep, chain=chain, graph=graph_tmp)
+            if options.max_seconds is not None and clock.elapsed() >= options.max_seconds:
+                return record.result(BinaryInflationStatus.BUDGET_EXHAUSTED)  # time budget, not the paper's
     budget = _budget(order, options)
     exhausted = len(record.inflated) >= budget and budget < len(order)
     return record.result(BinaryInflationStatus.BUDGET_EXHAUSTED if exhausted

@@ -659,7 +659,7 @@ def gcs_bridging(
                 failed_pairs.add(pair.key)  # lines 12-13
                 continue
             inflation = binary_inflation(bridge.path, pair.a, pair.b, graph, inflator, domain=problem.domain,
-                                         options=options.binary_inflation, executor=runner,
+                                         options=_inflation_options(options, record), executor=runner,
                                          rng=pair.inflation_rng, callback=record.inflation_batch)  # line 15
             if inflation.status is BinaryInflationStatus.CONNECTED:  # line 16
                 graph, ranked = inflation.graph, None  # lines 17, 19-21: R ∪ R_P, new G and V; re-rank L
@@ -740,6 +740,18 @@ def _check_inputs(regions, checker: CollisionChecker, seeds, options: GcsBridgin
     q_g = as_config(goal, dim=dim, name="goal") if goal is not None else None
     tol = options.binary_inflation.endpoint_tolerance
     return _Problem(region_list, seed_list, dim, domain, q_s, q_g, tol, as_rng(rng))
+
+
+def _inflation_options(options: GcsBridgingOptions, record) -> BinaryInflationOptions:
+    """``options.binary_inflation`` with ``max_seconds`` lowered to what is left of ``max_time``, so that one
+    pair's BinaryInflation (checked between its batches) cannot run far past the bridging budget."""
+    inner = options.binary_inflation
+    if options.max_time is None:
+        return inner
+    left = max(0.0, options.max_time - record.clock.elapsed())
+    if inner.max_seconds is not None and inner.max_seconds <= left:
+        return inner
+    return dataclasses.replace(inner, max_seconds=left)
 
 
 def _region_seeds(regions: list[HPolyhedron], seeds: Any, dim: int) -> list[np.ndarray]:
