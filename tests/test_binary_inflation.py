@@ -34,6 +34,7 @@ from gcsbridge.graph import RegionGraph
 from gcsbridge.iris.convex import ConvexObstacleIris
 from gcsbridge.overlap import intersection_chebyshev_radius, intersects
 from gcsbridge.sets import HPolyhedron
+from _shims import import_shim
 
 
 # -------------------------------------------------------------------------------------- binary midpoint order
@@ -372,19 +373,10 @@ def test_connected_is_a_deprecated_alias_of_success():
 
 def test_old_module_path_is_a_deprecated_shim(monkeypatch):
     """``gcsbridge.bridging.binary_inflation`` (renamed ``inflation``) warns, re-exports, stays callable."""
-    import importlib
-    import sys
-
     import gcsbridge.bridging as pkg
     from gcsbridge.bridging import inflation
 
-    monkeypatch.delitem(sys.modules, "gcsbridge.bridging.binary_inflation", raising=False)
-    monkeypatch.setattr(pkg, "binary_inflation", pkg.binary_inflation)  # put back after the test
-    with pytest.warns(DeprecationWarning,
-                      match=r"binary_inflation was renamed gcsbridge\.bridging\.inflation"):
-        shim = importlib.import_module("gcsbridge.bridging.binary_inflation")
-    for name in inflation.__all__:
-        assert getattr(shim, name) is getattr(inflation, name), name
+    shim = import_shim(monkeypatch, "gcsbridge.bridging.binary_inflation", inflation)
     assert pkg.binary_inflation is shim and callable(pkg.binary_inflation)
     world, graph, path = _corridor()
     kw = dict(domain=DOM, options=BinaryInflationOptions(batch_size=4), executor="serial", rng=0)

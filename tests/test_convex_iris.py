@@ -14,6 +14,7 @@ from gcsbridge.errors import InCollisionError, InvalidInputError, UnboundedSetEr
 from gcsbridge.iris import ConvexIrisOptions, ConvexIrisStatus, ConvexObstacleIris, convex_iris
 from gcsbridge.iris.base import InflationResult, RegionInflator
 from gcsbridge.sets import HPolyhedron
+from _shims import import_shim
 
 
 def _overlap_radius(P: HPolyhedron, Q: HPolyhedron) -> float:
@@ -157,27 +158,17 @@ def test_inflator_protocol_and_pickle():
 def test_deprecated_module_path_convex_iris(monkeypatch):
     """``gcsbridge.iris.convex_iris`` (the module's old path) is a shim: it warns, re-exports
     :mod:`gcsbridge.iris.convex`, and the package attribute it replaces on import stays callable."""
-    import importlib
-    import sys
-
     import gcsbridge.iris
     from gcsbridge.iris import convex as new
 
-    name = "gcsbridge.iris.convex_iris"
-    monkeypatch.setattr(gcsbridge.iris, "convex_iris", gcsbridge.iris.convex_iris)  # restored afterwards
-    sys.modules.pop(name, None)
-    try:
-        with pytest.warns(DeprecationWarning, match="gcsbridge.iris.convex"):
-            old = importlib.import_module(name)
-        assert set(new.__all__) <= set(old.__all__)
-        assert old.convex_iris is new.convex_iris and old.ConvexObstacleIris is new.ConvexObstacleIris
-        assert gcsbridge.iris.convex_iris is old  # the import replaced the function by the module ...
-        dom = HPolyhedron.from_box([-1.0, -1.0], [1.0, 1.0])
-        box = HPolyhedron.from_box([0.5, -0.5], [1.0, 0.5])
-        via_shim = gcsbridge.iris.convex_iris([0.0, 0.0], dom, [box])  # ... which still runs convex_iris
-        np.testing.assert_array_equal(via_shim.region.b, new.convex_iris([0.0, 0.0], dom, [box]).region.b)
-    finally:
-        sys.modules.pop(name, None)
+    old = import_shim(monkeypatch, "gcsbridge.iris.convex_iris", new)
+    assert set(new.__all__) <= set(old.__all__)
+    assert old.convex_iris is new.convex_iris and old.ConvexObstacleIris is new.ConvexObstacleIris
+    assert gcsbridge.iris.convex_iris is old  # the import replaced the function by the module ...
+    dom = HPolyhedron.from_box([-1.0, -1.0], [1.0, 1.0])
+    box = HPolyhedron.from_box([0.5, -0.5], [1.0, 0.5])
+    via_shim = gcsbridge.iris.convex_iris([0.0, 0.0], dom, [box])  # ... which still runs convex_iris
+    np.testing.assert_array_equal(via_shim.region.b, new.convex_iris([0.0, 0.0], dom, [box]).region.b)
 
 
 def test_is_separated_matches_scipy_linprog_and_goes_through_solve_lp():

@@ -28,6 +28,7 @@ from gcsbridge.graph import RegionGraph
 from gcsbridge.iris.convex import ConvexIrisOptions, ConvexObstacleIris
 from gcsbridge.rrt import RRTConnectOptions
 from gcsbridge.sets import HPolyhedron
+from _shims import import_shim
 
 FAST_RRT = LocalRRTCOptions(n_maxiter=2, n_restart=2,
                             rrt=RRTConnectOptions(max_iterations=400, max_seconds=5.0))
@@ -488,18 +489,10 @@ def test_example_bridging_2d(tmp_path):
 def test_old_module_path_is_a_deprecated_callable_alias(monkeypatch):
     """``gcsbridge.bridging.gcs_bridging`` (the module) became ``outer_loop``: the old path warns, re-exports
     the names, and the package attribute ``gcsbridge.bridging.gcs_bridging`` still runs Algorithm 1."""
-    import importlib
-    import sys
-
     import gcsbridge.bridging as pkg
     from gcsbridge.bridging import outer_loop
 
-    # import the shim afresh; afterwards sys.modules is as before (setitem remembers the old state for undo)
-    monkeypatch.setitem(sys.modules, "gcsbridge.bridging.gcs_bridging", None)
-    monkeypatch.delitem(sys.modules, "gcsbridge.bridging.gcs_bridging")
-    monkeypatch.setattr(pkg, "gcs_bridging", pkg.gcs_bridging)  # restored after the test (import rebinds it)
-    with pytest.warns(DeprecationWarning, match="outer_loop"):
-        old = importlib.import_module("gcsbridge.bridging.gcs_bridging")
+    old = import_shim(monkeypatch, "gcsbridge.bridging.gcs_bridging", outer_loop)
     assert old.gcs_bridging is outer_loop.gcs_bridging
     assert old.GcsBridgingResult is outer_loop.GcsBridgingResult
     assert set(old.__all__) == set(outer_loop.__all__)

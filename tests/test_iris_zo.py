@@ -41,6 +41,7 @@ from gcsbridge.iris.zo import (
     unadaptive_test,
 )
 from gcsbridge.sets import HPolyhedron, Hyperellipsoid
+from _shims import import_shim
 
 
 # --------------------------------------------------------------------------------------------------- fixtures
@@ -585,30 +586,20 @@ def test_deprecated_module_path_iris_zo(monkeypatch):
     """``gcsbridge.iris.iris_zo`` (the module's old path) is a shim: it warns, re-exports
     :mod:`gcsbridge.iris.zo`, and the package attribute it replaces on import stays callable as
     :func:`iris_zo`."""
-    import importlib
-    import sys
-
     import gcsbridge.iris
     from gcsbridge.iris import zo as new
 
-    name = "gcsbridge.iris.iris_zo"
-    monkeypatch.setattr(gcsbridge.iris, "iris_zo", gcsbridge.iris.iris_zo)  # restored afterwards
-    sys.modules.pop(name, None)
-    try:
-        with pytest.warns(DeprecationWarning, match="gcsbridge.iris.zo"):
-            old = importlib.import_module(name)
-        assert set(new.__all__) <= set(old.__all__)
-        assert old.iris_zo is new.iris_zo and old.IrisZoOptions is new.IrisZoOptions
-        assert old.IrisZoInflator is new.IrisZoInflator and old.sample_count is new.sample_count
-        assert gcsbridge.iris.iris_zo is old  # the import replaced the function by the module ...
-        o = IrisZoOptions(max_iterations=1, num_particles=100, epsilon=0.1)
-        # ... still iris_zo
-        via_shim = gcsbridge.iris.iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=o, rng=0)
-        direct = new.iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=o, rng=0)
-        np.testing.assert_array_equal(via_shim.region.A, direct.region.A)
-        np.testing.assert_array_equal(via_shim.region.b, direct.region.b)
-    finally:
-        sys.modules.pop(name, None)
+    old = import_shim(monkeypatch, "gcsbridge.iris.iris_zo", new)
+    assert set(new.__all__) <= set(old.__all__)
+    assert old.iris_zo is new.iris_zo and old.IrisZoOptions is new.IrisZoOptions
+    assert old.IrisZoInflator is new.IrisZoInflator and old.sample_count is new.sample_count
+    assert gcsbridge.iris.iris_zo is old  # the import replaced the function by the module ...
+    o = IrisZoOptions(max_iterations=1, num_particles=100, epsilon=0.1)
+    # ... still iris_zo
+    via_shim = gcsbridge.iris.iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=o, rng=0)
+    direct = new.iris_zo([0.0, 0.0], CROSS_DOMAIN, CROSS, options=o, rng=0)
+    np.testing.assert_array_equal(via_shim.region.A, direct.region.A)
+    np.testing.assert_array_equal(via_shim.region.b, direct.region.b)
 
 
 # ---------------------------------------------------------------------------------------------------- example

@@ -28,6 +28,7 @@ from gcsbridge.bridging.connect import (
 from gcsbridge.errors import InvalidInputError
 from gcsbridge.rrt import RRTConnectOptions
 from gcsbridge.sets import HPolyhedron
+from _shims import import_shim
 
 OPTS = LocalRRTCOptions(n_maxiter=3, n_restart=2, rrt=RRTConnectOptions(range=0.1, max_iterations=1500))
 
@@ -451,19 +452,10 @@ def test_success_flags_and_deprecated_aliases():
 
 def test_old_module_path_is_a_deprecated_shim(monkeypatch):
     """``gcsbridge.bridging.local_rrtc`` (renamed ``connect``) warns, re-exports, and stays callable."""
-    import importlib
-    import sys
-
     import gcsbridge.bridging as pkg
     from gcsbridge.bridging import connect
 
-    monkeypatch.delitem(sys.modules, "gcsbridge.bridging.local_rrtc", raising=False)
-    monkeypatch.setattr(pkg, "local_rrtc", pkg.local_rrtc)  # put back after the test
-    with pytest.warns(DeprecationWarning,
-                      match=r"bridging\.local_rrtc was renamed gcsbridge\.bridging\.connect"):
-        shim = importlib.import_module("gcsbridge.bridging.local_rrtc")
-    for name in connect.__all__:
-        assert getattr(shim, name) is getattr(connect, name), name
+    shim = import_shim(monkeypatch, "gcsbridge.bridging.local_rrtc", connect)
     # importing the submodule replaced the function
     assert pkg.local_rrtc is shim and callable(pkg.local_rrtc)
     world = wall_world(gap=True)

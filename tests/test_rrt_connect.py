@@ -23,6 +23,7 @@ from gcsbridge.rrt import (
     shortcut_path,
     subdivide_path,
 )
+from _shims import import_shim
 
 # classic RRT-Connect
 FAST = RRTConnectOptions(range=0.1, max_iterations=3000, max_seconds=60.0, batch_size=1)
@@ -414,18 +415,10 @@ def test_option_errors_name_the_field_and_integral_values_are_ints():
 # ------------------------------------------------------------------------------------------------ old path
 def test_old_module_path_is_a_deprecated_shim(monkeypatch):
     """``gcsbridge.rrt_connect`` (renamed ``gcsbridge.rrt``) warns, re-exports, and stays callable."""
-    import importlib
-    import sys
-
     import gcsbridge
     import gcsbridge.rrt as new
 
-    monkeypatch.delitem(sys.modules, "gcsbridge.rrt_connect", raising=False)
-    monkeypatch.setattr(gcsbridge, "rrt_connect", getattr(gcsbridge, "rrt_connect", None), raising=False)
-    with pytest.warns(DeprecationWarning, match=r"gcsbridge\.rrt_connect was renamed gcsbridge\.rrt"):
-        shim = importlib.import_module("gcsbridge.rrt_connect")
-    for name in new.__all__:
-        assert getattr(shim, name) is getattr(new, name), name
+    shim = import_shim(monkeypatch, "gcsbridge.rrt_connect", new)
     assert gcsbridge.rrt_connect is shim and callable(gcsbridge.rrt_connect)
     world = wall_world(gap=True)
     kw = dict(lower=world.lower, upper=world.upper, options=FAST, rng=4)

@@ -24,6 +24,7 @@ from gcsbridge.scenes import (
     read_scene,
     write_scene,
 )
+from _shims import import_shim
 
 finite = st.floats(-10, 10, allow_nan=False, allow_infinity=False)
 
@@ -419,27 +420,17 @@ def test_dual_panda_scene():
     assert z[0, 0] < 0.6 < z[0, 1] and z[1, 0] > 0.6 > z[1, 1]  # lower/upper and swapped
 
 
-def test_scenes_obstacles_is_a_deprecated_alias_of_geometry():
+def test_scenes_obstacles_is_a_deprecated_alias_of_geometry(monkeypatch):
     """The obstacle primitives moved to gcsbridge.geometry; the old module path warns and re-exports them."""
-    import importlib
-    import sys
-
     import gcsbridge.geometry as geometry
     import gcsbridge.scenes as scenes
 
-    saved = sys.modules.pop("gcsbridge.scenes.obstacles", None)
-    try:
-        with pytest.warns(DeprecationWarning,
-                          match=r"gcsbridge\.scenes\.obstacles was renamed gcsbridge\.geometry"):
-            old = importlib.import_module("gcsbridge.scenes.obstacles")
-        for name in ("Obstacle", "OBSTACLE_TYPES", "quat_wxyz_to_rotation"):
-            assert getattr(old, name) is getattr(geometry, name)
-            assert name in old.__all__
-        assert scenes.Obstacle is geometry.Obstacle
-        assert scenes.quat_wxyz_to_rotation is geometry.quat_wxyz_to_rotation
-    finally:
-        if saved is not None:
-            sys.modules["gcsbridge.scenes.obstacles"] = saved
+    old = import_shim(monkeypatch, "gcsbridge.scenes.obstacles", geometry, function=False)
+    for name in ("Obstacle", "OBSTACLE_TYPES", "quat_wxyz_to_rotation"):
+        assert getattr(old, name) is getattr(geometry, name)
+        assert name in old.__all__
+    assert scenes.Obstacle is geometry.Obstacle
+    assert scenes.quat_wxyz_to_rotation is geometry.quat_wxyz_to_rotation
 
 
 def test_rotation_quaternion_round_trip():
