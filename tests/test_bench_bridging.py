@@ -213,3 +213,37 @@ def test_initial_maps_only_and_sessions(tmp_path):
     (line,) = [json.loads(x) for x in (tmp_path / "sessions.jsonl").read_text().splitlines()]
     assert line["command"] == "test" and line["trials_run"] == 2 and line["machine"]["cpus"] >= 1
     assert line["commit"] is None or len(line["commit"]) >= 7
+
+
+def test_fixed_seed_margin_retry_relaxes_only_fixed_configurations():
+    """A fixed configuration closer than the margin to a collision gets its region with relax_margin=True (the
+    outcome checked against IRIS-ZO's own relaxed call); a random seed there still fails."""
+    import numpy as np
+
+    from gcsbridge.iris import IrisZoInflator, IrisZoOptions
+    from gcsbridge.collision.toys import Box, PointWorld
+    from gcsbridge.sets import HPolyhedron
+
+    checker = PointWorld([-2, -2], [2, 2], [Box([0.75, 0.0], [0.25, 1.0])])  # a wall at 0.5 <= x <= 1
+    domain = HPolyhedron.from_box([-2, -2], [2, 2])
+    opts = IrisZoOptions(num_particles=200, max_iterations=1, configuration_space_margin=0.05)
+    inner = IrisZoInflator(checker, opts)
+    near = np.array([0.48, 0.0])  # 0.02 from the wall, inside the 0.05 margin
+    with pytest.raises(InvalidInputError, match="configuration_space_margin"):
+        inner.inflate(near, domain, rng=np.random.default_rng(0))
+    wrapped = bench.FixedSeedMarginRetry(inner, [np.array([-1.0, 0.0]), near])
+    region = wrapped.inflate(near, domain, rng=np.random.default_rng(0))
+    relaxed = IrisZoInflator(checker, IrisZoOptions(num_particles=200, max_iterations=1,
+                                                    configuration_space_margin=0.05, relax_margin=True))
+    assert wrapped.num_relaxed == 1 and wrapped.name == getattr(inner, "name", type(inner).__name__)
+    region_ref = relaxed.inflate(near, domain, rng=np.random.default_rng(0))
+    for r in (region, region_ref):
+        R = getattr(r, "region", r)
+        assert R.contains(near) and not R.contains(np.array([0.75, 0.0]))
+        # rejection sampling, not IRIS-ZO's sampler
+        X = np.random.default_rng(1).uniform(-2, 2, size=(20000, 2))
+        inside = X[R.contains(X)]
+        assert len(inside) > 100 and (~checker.are_free(inside)).mean() < 0.05
+    with pytest.raises(InvalidInputError, match="configuration_space_margin"):  # not a fixed configuration
+        wrapped.inflate(near + [0.001, 0.0], domain, rng=np.random.default_rng(0))
+    assert wrapped.num_relaxed == 1

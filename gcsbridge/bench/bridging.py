@@ -32,6 +32,7 @@ Example (a few minutes on 2 cores)::
 from __future__ import annotations
 
 import argparse
+import copy
 import dataclasses
 import logging
 import sys
@@ -392,12 +393,56 @@ def build_sequence_initial_map(checker: Any, milestones: Sequence[np.ndarray], i
     return SequenceInitialMap(graph, tuple(ms), sum(1 for o in outs if o.result is None), time.perf_counter() - t0)
 
 
+class FixedSeedMarginRetry:
+    """The trial's inflator for the initial map, retrying a *fixed* configuration (start, goal,
+    milestone) whose inflation fails because it lies within ``configuration_space_margin`` of a
+    collision, with ``relax_margin=True``.
+
+    With Drake's default IRIS-ZO options (``relax_margin=False``, margin 0.01) a goal that grasps an
+    object a few millirad from the table (MotionBenchMaker's table scenes) has no region, so the
+    trial could not exist. The retry builds its region with the tangent plane moved half-way to the
+    ellipsoid centre (IRIS-ZO's own ``relax_margin``); random seeds are not retried (a refused random
+    seed is counted, as before) and the bridging inflations use the inflator unchanged.
+    ``num_relaxed`` counts the retries.
+    """
+
+    def __init__(self, inflator, fixed: Sequence[np.ndarray]) -> None:
+        self.inflator = inflator
+        self.fixed = [np.asarray(q, float) for q in fixed]
+        self.num_relaxed = 0
+
+    @property
+    def name(self) -> str:
+        return getattr(self.inflator, "name", type(self.inflator).__name__)
+
+    def _is_fixed(self, seed) -> bool:
+        q = np.asarray(seed, float)
+        return any(q.shape == f.shape and np.array_equal(q, f) for f in self.fixed)
+
+    def inflate(self, seed, domain, **kw):
+        try:
+            return self.inflator.inflate(seed, domain, **kw)
+        except InvalidInputError as exc:
+            opts = getattr(self.inflator, "options", None)
+            if ("configuration_space_margin" not in str(exc) or not self._is_fixed(seed)
+                    or getattr(opts, "relax_margin", True)):
+                raise
+            relaxed = copy.copy(self.inflator)
+            relaxed.options = dataclasses.replace(opts, relax_margin=True)
+            self.num_relaxed += 1
+            logger.info("fixed configuration within the margin of a collision: "
+                        "inflated with relax_margin=True")
+            return relaxed.inflate(seed, domain, **kw)
+
+
 def _trial_setup(config: Mapping[str, Any], trial: int):
     seed = int(config["seed"])
     problem = make_problem(config["scene"], np.random.default_rng(harness.trial_seed(seed, trial, 0)))
     inflator = make_trial_inflator(config, problem)
     k = _num_random_seeds(config, trial)
-    init = build_initial(config, problem, inflator, np.random.default_rng(harness.trial_seed(seed, trial, 1)), k)
+    init_inflator = FixedSeedMarginRetry(inflator, problem.sequence)
+    init = build_initial(config, problem, init_inflator,
+                         np.random.default_rng(harness.trial_seed(seed, trial, 1)), k)
     graph = init.graph
     base = {
         "scene": config["scene"],
@@ -407,6 +452,7 @@ def _trial_setup(config: Mapping[str, Any], trial: int):
         "n_components_init": graph.num_components,
         "seconds_initial_map": init.seconds,
         "num_failed_inflations_init": init.num_failed_inflations,
+        "num_relaxed_fixed_seeds": init_inflator.num_relaxed,
     }
     return problem, inflator, init, base
 
