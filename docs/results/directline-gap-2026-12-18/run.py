@@ -2,7 +2,8 @@
 
 Issue 16: our DirectLine connects start and goal far less often than the paper's Table II (46 % with
 ``--quick`` regions, 2/9 at default fidelity, against 87 % single-arm). This script measures, on the same
-scenes and region options as ``gcsbridge bench bridging --quick`` (protocol 2: the paper-calibrated seed count,
+scenes and region options as ``gcsbridge bench bridging --quick`` (protocol 2: the paper-calibrated seed
+count,
 seed 0, so trial ``t`` has the scene, seed count and start/goal regions of that command's trial ``t``):
 
 1. **Collision-check resolution.** Every witness segment that DirectLine rejected (captured as DirectLine is
@@ -15,13 +16,15 @@ seed 0, so trial ``t`` has the scene, seed count and start/goal regions of that 
    seeds uniform in the joint limits) and ``near_path`` (same scene, same start and goal regions, same number
    ``K`` of seeds; seeds ``q = q_s + u (q_g - q_s) + sigma * z`` with ``u ~ U(0, 1)``,
    ``z ~ N(0, I)``, ``sigma_l = --sigma * (Q_max,l - Q_min,l)``, draws outside the joint limits, in collision
-   or inside the start/goal regions rejected). DirectLine and RRT-C (reference) run on both maps, each with the
+   or inside the start/goal regions rejected). DirectLine and RRT-C (reference) run on both maps, each with
+   the
    bench's random stream.
 3. **Map fragmentation.** Every record carries ``N_R^init``, ``N_V^init`` and the mean region volume proxy
    (log of the inscribed-ball radius), so success can be related to fragmentation per trial.
 
 One JSON line per (scene, trial, arm, strategy), and one per rejected segment, in ``--out``; resumable (done
-``(scene, trial)`` are skipped). Single process, serial inflation. Run with ``OPENBLAS_NUM_THREADS=1 nice -n 5``.
+``(scene, trial)`` are skipped). Single process, serial inflation. Run with
+``OPENBLAS_NUM_THREADS=1 nice -n 5``.
 
     python docs/results/directline-gap-2026-12-18/run.py --scenes table_pick,table_under_pick,box,cage \
         --trials 5 --out docs/results/directline-gap-2026-12-18
@@ -83,8 +86,10 @@ def near_path_map(problem, inflator, init, num: int, sigma: float, seed: int, tr
                                np.random.default_rng(harness.trial_seed(seed, trial, 11)),
                                [r.region for r in base])
     dom = HPolyhedron.from_box(problem.checker.lower, problem.checker.upper)
-    streams = np.random.default_rng(harness.trial_seed(seed, trial, 12)).spawn(len(seeds)) if len(seeds) else []
-    tasks = [InflationTask(index=k, path_index=k, seed=q, domain=dom, rng=streams[k]) for k, q in enumerate(seeds)]
+    gen = np.random.default_rng(harness.trial_seed(seed, trial, 12))
+    streams = gen.spawn(len(seeds)) if len(seeds) else []
+    tasks = [InflationTask(index=k, path_index=k, seed=q, domain=dom, rng=streams[k])
+             for k, q in enumerate(seeds)]
     outs = run_inflation_tasks(inflator, tasks, "serial", skip_invalid_seeds=True)
     made = base + [o.result for o in outs if o.result is not None]
     return RegionGraph([r.region for r in made], [np.asarray(r.seed, float) for r in made])
@@ -172,7 +177,8 @@ def run_arm(arm, graph, problem, inflator, config, trial, strategies, fcl_checke
         return
     for strategy in strategies:
         rng = np.random.default_rng(harness.trial_seed(seed, trial, 2))
-        # "direct_line_nocap": DirectLine without --quick's cap of 20 pairs (max_iterations), same 120 s budget
+        # "direct_line_nocap": DirectLine without --quick's cap of 20 pairs (max_iterations), same 120 s
+        # budget
         opts = dataclasses.replace(options, max_iterations=None) if strategy.endswith("_nocap") else options
         algo = strategy.removesuffix("_nocap")
         t0, c0 = time.perf_counter(), time.thread_time()
@@ -186,7 +192,8 @@ def run_arm(arm, graph, problem, inflator, config, trial, strategies, fcl_checke
             if p.outcome.value == "no_path":
                 key = p.detail.split(" (")[0]
                 details[key] = details.get(key, 0) + 1
-        write({"kind": "result", "strategy": strategy, "status": res.status.value, "success": bool(res.success),
+        write({"kind": "result", "strategy": strategy, "status": res.status.value,
+               "success": bool(res.success),
                "delta_regions": res.num_added, "seconds": time.perf_counter() - t0,
                "cpu_seconds": time.thread_time() - c0, "pair_outcomes": outcomes, "no_path_details": details,
                "n_segments_checked": len(seg.calls), "n_segments_free": sum(c[3] for c in seg.calls),
