@@ -10,6 +10,8 @@ semantics needs, independent of any robot:
   parameters broadcast against ``X[0]``;
 * box--box intersection by the separating-axis theorem: :func:`obb_overlap` (batched over the last axis) and
   :func:`sat_overlap` (the same 15 axes, batched over the leading axes);
+* :func:`sat_overlap_one`: the same test for one pair of boxes in plain Python floats (no numpy call: the
+  one-configuration path tests the few pairs its prefilters flag with it);
 * :class:`ObstacleSet`: a scene's obstacles grouped by kernel (:func:`kernel_kind`: how ``cylinder_model``
   maps a cylinder to a box, capsule or cylinder kernel) as arrays of the checker's dtype.
 """
@@ -25,6 +27,7 @@ __all__ = [
     "kernel_kind",
     "obb_overlap",
     "sat_overlap",
+    "sat_overlap_one",
     "sq_box",
     "sq_box_local",
     "sq_capsule",
@@ -153,6 +156,32 @@ def sat_overlap(ca, Ra, ha, cb, Rb, hb, eps=1e-9):
            + hb[..., None, _I1] * AR[..., :, _I2] + hb[..., None, _I2] * AR[..., :, _I1])
     sep |= (lhs > rhs).any(axis=(-1, -2))
     return ~sep
+
+
+def sat_overlap_one(ca, Ra, ha, cb, Rb, hb, eps=1e-9) -> bool:
+    """:func:`sat_overlap` of one pair of boxes, in plain Python floats: centres ``ca``, ``cb`` (3 floats),
+    axes ``Ra``, ``Rb`` (3x3 nested lists, columns = box axes in the world), half extents ``ha``, ``hb`` (3
+    floats). The same 15 axes, ``eps`` and comparisons (touching counts as intersecting); faster than
+    numpy for one pair."""
+    d0, d1, d2 = cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]
+    R = [[Ra[0][i] * Rb[0][j] + Ra[1][i] * Rb[1][j] + Ra[2][i] * Rb[2][j] for j in range(3)] for i in range(3)]
+    t = [Ra[0][i] * d0 + Ra[1][i] * d1 + Ra[2][i] * d2 for i in range(3)]
+    AR = [[abs(R[i][j]) + eps for j in range(3)] for i in range(3)]
+    for i in range(3):  # the axes of box a
+        if abs(t[i]) > ha[i] + (hb[0] * AR[i][0] + hb[1] * AR[i][1] + hb[2] * AR[i][2]):
+            return False
+    for j in range(3):  # the axes of box b
+        proj = t[0] * R[0][j] + t[1] * R[1][j] + t[2] * R[2][j]
+        if abs(proj) > (ha[0] * AR[0][j] + ha[1] * AR[1][j] + ha[2] * AR[2][j]) + hb[j]:
+            return False
+    for i in range(3):  # cross products a_i x b_j
+        i1, i2 = (i + 1) % 3, (i + 2) % 3
+        for j in range(3):
+            j1, j2 = (j + 1) % 3, (j + 2) % 3
+            if abs(t[i2] * R[i1][j] - t[i1] * R[i2][j]) > (ha[i1] * AR[i2][j] + ha[i2] * AR[i1][j]
+                                                         + hb[j1] * AR[i][j2] + hb[j2] * AR[i][j1]):
+                return False
+    return True
 
 
 class ObstacleSet:

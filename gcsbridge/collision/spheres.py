@@ -28,6 +28,8 @@ the flagged instances.
 
 from __future__ import annotations
 
+import math
+import threading
 from typing import Sequence
 
 import numpy as np
@@ -42,6 +44,7 @@ from .kernels import (
     ObstacleSet,
     obb_overlap,
     sat_overlap,
+    sat_overlap_one,
     sq_box_local,
     sq_capsule,
     sq_cylinder_local,
@@ -144,6 +147,7 @@ class SphereRobotChecker(BatchCollisionChecker):
         self._precheck_static()
         self._lo_tol = self.lower - 1e-5
         self._hi_tol = self.upper + 1e-5
+        self._lo_list, self._hi_list = self._lo_tol.tolist(), self._hi_tol.tolist()
         self._build_dense()
         if self._dense is not None and self._dense["extras"] is not None:
             self.dense_max = 1024  # the chunked path is slower for non-sphere primitives (measured crossover)
@@ -643,6 +647,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         if self._always_colliding:
             return np.zeros(N, dtype=bool)
         if N <= self.dense_max and self._dense is not None:
+            if N == 1 and self._single is not None:
+                return np.array([self._single_free(Q[0])])
             return self._dense_free(Q)
         out = np.empty(N, dtype=bool)
         for s in range(0, N, self.chunk_size):
@@ -665,10 +671,20 @@ class SphereRobotChecker(BatchCollisionChecker):
     def is_free(self, q) -> bool:
         """Whether the single configuration ``q`` (shape ``(dim,)``) is collision-free."""
         if (self.check_limits and type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (self.dim,)
-                and ((q >= self._lo_tol) & (q <= self._hi_tol)).all()):
+                and self._within(q)):
             self.num_checks += 1
+            if self._single is not None and self.dense_max >= 1:
+                return self._single_free(q)
             return bool(self._free_valid(q[None, :])[0])
         return super().is_free(q)
+
+    def _within(self, q: np.ndarray) -> bool:
+        """``lower - 1e-5 <= q <= upper + 1e-5`` for a float64 ``(dim,)`` array (False for NaN), in plain
+        Python: cheaper than three numpy calls for one configuration."""
+        for x, lo, hi in zip(q.tolist(), self._lo_list, self._hi_list):
+            if not lo <= x <= hi:
+                return False
+        return True
 
     dense_max = 128
     """Batches of at most this many configurations (1024 for robots with non-sphere primitives) take the
@@ -679,7 +695,7 @@ class SphereRobotChecker(BatchCollisionChecker):
     def _build_dense(self) -> None:
         """Precomputed float64 tables of :meth:`_dense_free` (``self._dense``; None if some non-sphere
         primitive needs the fcl fallback against obstacles, then every batch takes the chunked path)."""
-        self._dense = None
+        self._dense = self._single = None
         ex = self._build_dense_extras()
         if ex is False:
             return
@@ -736,10 +752,11 @@ class SphereRobotChecker(BatchCollisionChecker):
         kind_of = np.repeat(np.arange(4), [nb, ns, nc, len(o.cyl_c)])[used]
         sl = {k: np.flatnonzero(kind_of == j) for j, k in enumerate(("box", "sphere", "capsule", "cylinder"))}
         cols3 = (3 * used[:, None] + np.arange(3)).ravel()
-        half = np.concatenate([o.box_h, np.zeros((ns, 3)),
-                               np.stack([np.zeros(nc), np.zeros(nc), o.cap_L / 2], axis=1).reshape(-1, 3),
-                               np.stack([o.cyl_r, np.zeros(len(o.cyl_c)), o.cyl_hl],
-                                        axis=1).reshape(-1, 3)])[used]
+        half_all = np.concatenate([o.box_h, np.zeros((ns, 3)),
+                                   np.stack([np.zeros(nc), np.zeros(nc), o.cap_L / 2], axis=1).reshape(-1, 3),
+                                   np.stack([o.cyl_r, np.zeros(len(o.cyl_c)), o.cyl_hl],
+                                            axis=1).reshape(-1, 3)])
+        half = half_all[used]
         self._dense = dict(
             plan=plan, sph_slot=_rows(plan, [slot[li] for li in root]), Ch=Ch, mv=mv,
             W=W[:, cols3], nO=len(used), thr=thr_all[:, used].ravel(),
@@ -747,6 +764,7 @@ class SphereRobotChecker(BatchCollisionChecker):
             ia=ia, ib=ib, thr_self=(r[ia] + r[ib] + pad) ** 2, r_all=r,
             extras=None if ex is None else self._small_extras_tables(ex, slot),
         )
+        self._build_single(W, half_all, thr_all, np.repeat(np.arange(4), [nb, ns, nc, len(o.cyl_c)]), nb)
 
     def _dense_free(self, Q: np.ndarray) -> np.ndarray:
         """Small batches: every moving sphere against every obstacle it may hit and every enabled sphere pair,
@@ -809,6 +827,280 @@ class SphereRobotChecker(BatchCollisionChecker):
             if D["extras"] is not None and len(live):
                 hit[live] = self._dense_extras_hit(D["extras"], Ts, Xh)
         return ~hit
+
+    # --------------------------------------------------------------------------------------------------------
+    def _build_single(self, W_all: np.ndarray, half_all: np.ndarray, thr_all: np.ndarray, kind_all: np.ndarray,
+                      n_box: int) -> None:
+        """Tables of :meth:`_single_free`, the one-configuration path (``self._single``; None where the
+        small-batch path is not used).
+
+        Built from the tables of :meth:`_build_dense`: every obstacle as an affine map (columns of ``W_all``),
+        its half extents ``half_all``, the squared thresholds ``thr_all`` (sphere, obstacle; -1: not
+        checked), the kernel ``kind_all`` of each obstacle (0 box, 1 sphere, 2 capsule, 3 cylinder) and the
+        number ``n_box`` of obstacle boxes (the sphere obstacles follow them). The tables hold:
+
+        * ``K`` ``(2 J + 1, 16 J)``: the forward kinematics of the ``J`` rows of the plan
+          (:meth:`RobotModel._fk_plan`) as one vector-matrix product ``[cos θ, sin θ, 1] @ K`` that gives
+          the *transposed* local transform of every row, written into one buffer laid out as [locals of the
+          non-world rows, world rows, world poses of the non-world rows], so that the world rows need no
+          copy and the poses ``T_k^T`` end up contiguous; ``steps``: one 4x4 product per tree level;
+        * ``C`` ``(rows, 4 J)``: every sphere centre, and every non-sphere primitive's centre, as a
+          homogeneous point in its plan row's frame, so that ``X = C @ [T_0^T; ...; T_{J-1}^T]`` is every
+          world centre in one product (no gather of poses); the rows that meet some obstacle come first;
+        * ``W``: the obstacles that some row may meet, as one affine map (``[x, 1] @ W`` is ``x`` in every
+          obstacle's frame), with the half extents ``half`` of the box kernel of :meth:`_dense_free`; exact
+          finite cylinders (``cylinder_model="cylinder"``) keep their own kernel (``cyl``);
+        * ``thr_env`` / ``thr_self``: the squared thresholds of :meth:`_dense_free` for the sphere rows and
+          sphere pairs, followed by those of the centre-distance prefilters of :meth:`_dense_extras_hit`
+          for the primitives (``env_desc`` / ``self_desc`` say which exact test each prefilter entry
+          guards; :meth:`_single_extras_hit` runs those tests, unchanged).
+        """
+        self._single = None
+        self._tls = threading.local()  # per-thread buffers of _single_free (dropped when pickled)
+        D = self._dense
+        if D is None or self._always_colliding:
+            return
+        plan = D["plan"]
+        K = plan["K"][:, 0]  # (J, 3, 16): local transform = K0 + c K1 + s K2 (row-major 4x4)
+        J, w = K.shape[0], int(plan["n_world"])
+        # plan row k's local transform (transposed) is buffer row pos[k]; its pose (transposed) J - w + k
+        pos = np.array([J - w + k if k < w else k - w for k in range(J)])
+        Kb = np.zeros((2 * J + 1, 16 * J))
+        for k in range(J):
+            blk = slice(16 * pos[k], 16 * pos[k] + 16)
+            Kb[k, blk] = K[k, 1].reshape(4, 4).T.ravel()
+            Kb[J + k, blk] = K[k, 2].reshape(4, 4).T.ravel()
+            Kb[2 * J, blk] = K[k, 0].reshape(4, 4).T.ravel()
+        steps = []
+        for c0, c1, p0, p1 in plan["steps"]:  # T_c = T_p L_c, transposed: T_c^T = L_c^T T_p^T
+            if c1 - c0 == 1:
+                steps.append((np.dot, c0 - w, J - w + p0, J - w + c0))
+            else:
+                steps.append((np.matmul, slice(c0 - w, c1 - w), slice(J - w + p0, J - w + p1),
+                              slice(J - w + c0, J - w + c1)))
+        S = len(D["r_all"])
+        ex = D["extras"]
+        E = 0 if ex is None else len(ex["prims"])
+        row_slot = np.concatenate([D["sph_slot"], [] if ex is None else ex["slots"]]).astype(np.int64)
+        local = np.concatenate([D["Ch"][:, :, 0]] + ([] if ex is None else [ex["P"][:, :, 3]]))  # (S + E, 4)
+        # the primitives' prefilters: (extra, obstacle) -> squared threshold and exact test; (row a, row b)
+        # pairs (rows: spheres 0..S-1, primitives S..S+E-1) with their squared thresholds and exact tests
+        nO_all = thr_all.shape[1]
+        pre_env = np.full((E, nO_all), -1.0)
+        env_test: dict = {}
+        pre_self: list = []
+        if ex is not None:
+            sat = ex["sat"]
+            if sat is not None:
+                for i, e in enumerate(sat["eb"]):
+                    for j, ob in enumerate(sat["ob"]):
+                        if sat["thr_env"][i, j] >= 0:
+                            pre_env[e, ob] = sat["thr_env"][i, j]
+                            env_test[(int(e), int(ob))] = ("sat_env", int(e), sat["ha_eb"][i].tolist(),
+                                                           sat["cb_env"][j].tolist(), sat["Rb_env"][j].tolist(),
+                                                           sat["hb_env"][j].tolist())
+                for k in range(len(sat["ra"])):
+                    pre_self.append((S + sat["ra"][k], S + sat["rb"][k], sat["thr_rob"][k],
+                                     ("sat_rob", int(sat["ra"][k]), int(sat["rb"][k]), sat["ha_ra"][k].tolist(),
+                                      sat["hb_rb"][k].tolist())))
+            for p, ps in enumerate(ex["point_sets"]):
+                for k in range(len(ps["e"])):
+                    e, j = int(ps["e"][k]), int(ps["j"][k])
+                    # (primitive, obstacle sphere centre or robot sphere j, is a box, half extents, radius,
+                    # half length, squared threshold)
+                    test = ("point", e, None if ps["centres"] is None else ps["centres"][k].tolist(), j,
+                            bool(ps["isbox"][k]), ps["h"][k].tolist(), float(ps["rc"][k]), float(ps["hl"][k]),
+                            float(ps["thr"][k]))
+                    if ps["centres"] is not None:  # obstacle sphere j (kind-local index)
+                        pre_env[e, n_box + j] = ps["pre"][k]
+                        env_test[(e, n_box + j)] = test
+                    else:  # robot sphere j
+                        pre_self.append((S + e, j, ps["pre"][k], test))
+            fb = ex["fallback"]
+            if fb is not None:
+                for k in range(len(fb["ka"])):
+                    pre_self.append((S + fb["ka"][k], S + fb["kb"][k], fb["pre"][k],
+                                     ("fcl", int(fb["ka"][k]), int(fb["kb"][k]), bool(fb["isbox"][k]),
+                                      fb["h"][k].tolist(), float(fb["rq2"][k]))))
+        cols = np.flatnonzero((thr_all >= 0).any(axis=0) | (pre_env >= 0).any(axis=0))
+        nO = len(cols)
+        env_sph = np.flatnonzero((thr_all[:, cols] >= 0).any(axis=1))
+        env_ext = np.flatnonzero((pre_env[:, cols] >= 0).any(axis=1))
+        rest = np.setdiff1d(np.arange(S + E), np.concatenate([env_sph, S + env_ext]))
+        order = np.concatenate([env_sph, S + env_ext, rest]).astype(np.int64)  # row k of C is item order[k]
+        row_of = np.empty(S + E, np.int64)
+        row_of[order] = np.arange(S + E)
+        C = np.zeros((S + E, 4 * J))
+        for k, it in enumerate(order):
+            C[k, 4 * row_slot[it]:4 * row_slot[it] + 4] = local[it]
+        n_env = len(env_sph) + len(env_ext)
+        thr_env = np.concatenate([thr_all[env_sph][:, cols], pre_env[env_ext][:, cols]]).reshape(-1)
+        env_desc = {}
+        for r, e in enumerate(env_ext):
+            for j, col in enumerate(cols):
+                if (int(e), int(col)) in env_test:
+                    env_desc[r * nO + j] = env_test[(int(e), int(col))]
+        Wc = W_all[:, (3 * cols[:, None] + np.arange(3)).ravel()]
+        cyl = np.flatnonzero(kind_all[cols] == 3)
+        self._single = dict(
+            cols=plan["cols"], trivial=plan["trivial"], mult=plan["mult"], off=plan["off"],
+            all_rev=plan["all_rev"], is_rev=plan["is_rev"], n_cs=2 * J + 1, cs=(slice(0, J), slice(J, 2 * J)),
+            K=Kb, buf=(2 * J - w, 4, 4), loc=slice(0, J), tt=slice(J - w, 2 * J - w), steps=tuple(steps),
+            C=C, n_env=n_env, W=Wc, half=half_all[cols].reshape(-1), thr_env=thr_env,
+            n_env_sph=len(env_sph) * nO, nO=nO, cyl=cyl if len(cyl) else None,
+            cyl_cols=(3 * cyl[:, None] + np.arange(3)).ravel(), cyl_r=half_all[cols][cyl, 0],
+            cyl_hl=half_all[cols][cyl, 2],
+            ia=np.concatenate([row_of[D["ia"]], row_of[[a for a, _, _, _ in pre_self]],
+                               row_of[D["ib"]], row_of[[b for _, b, _, _ in pre_self]]]).astype(np.int64),
+            thr_self=np.concatenate([D["thr_self"], np.array([t for _, _, t, _ in pre_self], float)]),
+            n_self_sph=len(D["ia"]), extras=ex is not None, env_desc=env_desc,
+            self_desc=[d for _, _, _, d in pre_self], sph_rows=row_of[:S], ext_rows=row_of[S:],
+            ext_slot=np.asarray(row_slot[S:], np.int64))
+
+    def _single_workspace(self) -> dict:
+        """This thread's buffers of :meth:`_single_free` (made on a thread's first call): the arrays every
+        product and kernel writes into and their views (the steps' operands included), so that the hot path
+        allocates nothing and slices nothing. One per thread (``threading.local``): concurrent calls from
+        several threads never share a buffer."""
+        T = self._single
+        J, nE, nO, nP = len(T["cols"]), T["n_env"], T["nO"], len(T["ia"]) // 2
+        ws = dict(th=np.empty(J), cs=np.empty(T["n_cs"]), buf=np.empty(T["buf"]),
+                  X=np.empty((T["C"].shape[0], 4)), L=np.empty((nE, 3 * nO)), s2=np.empty(nE * nO),
+                  fe=np.empty(nE * nO, dtype=bool), dd=np.empty((2 * nP, 4)), ss=np.empty(nP),
+                  fs=np.empty(nP, dtype=bool))
+        c_, s_ = T["cs"]
+        ws["cs"][-1] = 1.0
+        buf = ws["buf"]
+        ws.update(cos=ws["cs"][c_], sin=ws["cs"][s_], locals=buf[T["loc"]].reshape(-1),
+                  steps=tuple((f, buf[a], buf[b], buf[c]) for f, a, b, c in T["steps"]),
+                  TT=buf[T["tt"]].reshape(-1, 4), Xe=ws["X"][:nE], L3=ws["L"].reshape(-1, 3),
+                  da=ws["dd"][:nP], db=ws["dd"][nP:])
+        return ws
+
+    def _single_free(self, q: np.ndarray) -> bool:
+        """Whether one configuration (a validated float64 ``(dim,)`` array inside the limits) is free, on
+        the tables of :meth:`_build_single`: the tests of :meth:`_dense_free` in about 25 numpy calls into
+        this thread's buffers (:meth:`_single_workspace`), stopping at the first test that finds a
+        collision."""
+        T = self._single
+        try:
+            ws = self._tls.ws
+        except AttributeError:
+            ws = self._tls.ws = self._single_workspace()
+        th = q.take(T["cols"], out=ws["th"])
+        if not T["trivial"]:
+            th = th * T["mult"] + T["off"]
+        if T["all_rev"]:
+            np.cos(th, out=ws["cos"])
+            np.sin(th, out=ws["sin"])
+        else:  # prismatic joints: (d, 0) in place of (cos θ, sin θ)
+            r = T["is_rev"]
+            ws["cos"][:] = np.where(r, np.cos(th), th)
+            ws["sin"][:] = np.where(r, np.sin(th), 0.0)
+        np.dot(ws["cs"], T["K"], out=ws["locals"])  # the transposed local transforms of all plan rows
+        for f, a, b, c in ws["steps"]:  # one product per tree level
+            f(a, b, out=c)
+        TT = ws["TT"]  # (4 J, 4): the transposed world poses of the plan rows
+        X = np.dot(T["C"], TT, out=ws["X"])  # (rows, 4): homogeneous world centres
+        env_idx = self_idx = None
+        n_env = T["n_env"]
+        if n_env:
+            Xe = ws["Xe"]
+            L = np.dot(Xe, T["W"], out=ws["L"])  # (rows, 3 O): every centre in every obstacle frame
+            if T["cyl"] is not None:  # exact finite cylinders: their own kernel, before |.|
+                Lc = L[:, T["cyl_cols"]].reshape(n_env, -1, 3)
+                dr = np.maximum(np.hypot(Lc[..., 0], Lc[..., 1]) - T["cyl_r"], 0.0)
+                dz = np.maximum(np.abs(Lc[..., 2]) - T["cyl_hl"], 0.0)
+            np.abs(L, out=L)
+            np.subtract(L, T["half"], out=L)
+            np.maximum(L, 0.0, out=L)
+            np.square(L, out=L)
+            # squared distances to boxes; spheres and capsules are boxes of half extents 0 and (0, 0, L/2)
+            s2 = np.dot(ws["L3"], _ONES3, out=ws["s2"])
+            if T["cyl"] is not None:
+                s2.reshape(n_env, -1)[:, T["cyl"]] = dr * dr + dz * dz
+            flag = np.less(s2, T["thr_env"], out=ws["fe"])
+            if np.count_nonzero(flag):
+                if not T["extras"]:
+                    return False
+                n = T["n_env_sph"]
+                if np.count_nonzero(flag[:n]):
+                    return False
+                env_idx = np.flatnonzero(flag[n:]).tolist()
+        if len(T["ia"]):
+            X.take(T["ia"], 0, out=ws["dd"])  # both ends of every pair
+            d = np.subtract(ws["da"], ws["db"], out=ws["da"])  # homogeneous: the 4th coordinate is 0
+            np.square(d, out=d)
+            flag = np.less(np.dot(d, _ONES4, out=ws["ss"]), T["thr_self"], out=ws["fs"])
+            if np.count_nonzero(flag):
+                if not T["extras"]:
+                    return False
+                n = T["n_self_sph"]
+                if np.count_nonzero(flag[:n]):
+                    return False
+                self_idx = np.flatnonzero(flag[n:]).tolist()
+        if env_idx or self_idx:
+            return not self._single_extras_hit(X, TT, env_idx or (), self_idx or ())
+        return True
+
+    def _single_extras_hit(self, X: np.ndarray, TT: np.ndarray, env_idx, self_idx) -> bool:
+        """Whether a non-sphere primitive collides, for one configuration whose primitives' prefilters fired
+        at entries ``env_idx`` / ``self_idx`` of :meth:`_build_single`'s tables: the exact tests of
+        :meth:`_dense_extras_hit` (separating axes, point-box and point-cylinder distances, fcl) on those
+        pairs only (every other pair is rejected by the same prefilter there), in plain Python floats."""
+        T = self._single
+        P = self._dense["extras"]["P"]
+        poses: dict = {}
+
+        def pose(e):  # world centre (3 floats) and axes (3x3 nested list, columns = axes) of primitive e
+            if e not in poses:
+                s = int(T["ext_slot"][e])
+                poses[e] = (X[T["ext_rows"][e], :3].tolist(),
+                            np.dot(TT[4 * s:4 * s + 3, :3].T, P[e, :3, :3]).tolist())
+            return poses[e]
+
+        fcl_tests = []
+        for test in [T["env_desc"][i] for i in env_idx] + [T["self_desc"][k] for k in self_idx]:
+            kind = test[0]
+            if kind == "sat_env":
+                c, A = pose(test[1])
+                if sat_overlap_one(c, A, test[2], test[3], test[4], test[5]):
+                    return True
+            elif kind == "sat_rob":
+                (ca, Aa), (cb, Ab) = pose(test[1]), pose(test[2])
+                if sat_overlap_one(ca, Aa, test[3], cb, Ab, test[4]):
+                    return True
+            elif kind == "point":
+                _, e, x, j, isbox, h, rc, hl, thr = test
+                c, A = pose(e)
+                if x is None:
+                    x = X[T["sph_rows"][j], :3].tolist()
+                d0, d1, d2 = x[0] - c[0], x[1] - c[1], x[2] - c[2]
+                loc = [d0 * A[0][i] + d1 * A[1][i] + d2 * A[2][i] for i in range(3)]  # A^T (x - c)
+                if isbox:
+                    s2 = sum(max(abs(loc[i]) - h[i], 0.0) ** 2 for i in range(3))
+                else:
+                    dr = max(math.hypot(loc[0], loc[1]) - rc, 0.0)
+                    dz = max(abs(loc[2]) - hl, 0.0)
+                    s2 = dr * dr + dz * dz
+                if s2 < thr:
+                    return True
+            else:
+                fcl_tests.append(test)
+        prims = self._dense["extras"]["prims"]
+        for _, a, b, isbox, h, rq2 in fcl_tests:  # (box, other) / (other, other): exact prefilter, then fcl
+            (ca, Aa), (cb, Ab) = pose(a), pose(b)
+            d = [cb[i] - ca[i] for i in range(3)]
+            loc = [d[0] * Aa[0][i] + d[1] * Aa[1][i] + d[2] * Aa[2][i] for i in range(3)]
+            if isbox:
+                s2 = sum(max(abs(loc[i]) - h[i], 0.0) ** 2 for i in range(3))
+            else:
+                s2 = loc[0] * loc[0] + loc[1] * loc[1] + loc[2] * loc[2]
+            if s2 < rq2 and self._fcl_pairs(prims[a], np.array(ca)[:, None], np.array(Aa)[:, :, None],
+                                            [("prim", prims[b])],
+                                            (np.array(cb)[:, None], np.array(Ab)[:, :, None]))[0]:
+                return True
+        return False
 
     def _build_dense_extras(self):
         """Tables of the non-sphere primitives for the dense path: None if there are none, False if some pair
@@ -1126,6 +1418,15 @@ class SphereRobotChecker(BatchCollisionChecker):
             Xs.append(X)
             rs.append(b["radii"])
         return np.concatenate(Xs, axis=1).transpose(2, 1, 0), np.concatenate(rs)
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state.pop("_tls", None)  # per-thread buffers: neither picklable nor to be shared by copies
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._tls = threading.local()
 
     def __repr__(self) -> str:
         return (f"SphereRobotChecker({self.robot.name!r}, {len(self.obstacles)} obstacles, "
