@@ -164,7 +164,8 @@ def sat_overlap_one(ca, Ra, ha, cb, Rb, hb, eps=1e-9) -> bool:
     floats). The same 15 axes, ``eps`` and comparisons (touching counts as intersecting); faster than
     numpy for one pair."""
     d0, d1, d2 = cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]
-    R = [[Ra[0][i] * Rb[0][j] + Ra[1][i] * Rb[1][j] + Ra[2][i] * Rb[2][j] for j in range(3)] for i in range(3)]
+    R = [[Ra[0][i] * Rb[0][j] + Ra[1][i] * Rb[1][j] + Ra[2][i] * Rb[2][j] for j in range(3)]
+         for i in range(3)]
     t = [Ra[0][i] * d0 + Ra[1][i] * d1 + Ra[2][i] * d2 for i in range(3)]
     AR = [[abs(R[i][j]) + eps for j in range(3)] for i in range(3)]
     for i in range(3):  # the axes of box a

@@ -829,8 +829,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         return ~hit
 
     # --------------------------------------------------------------------------------------------------------
-    def _build_single(self, W_all: np.ndarray, half_all: np.ndarray, thr_all: np.ndarray, kind_all: np.ndarray,
-                      n_box: int) -> None:
+    def _build_single(self, W_all: np.ndarray, half_all: np.ndarray, thr_all: np.ndarray,
+                      kind_all: np.ndarray, n_box: int) -> None:
         """Tables of :meth:`_single_free`, the one-configuration path (``self._single``; None where the
         small-batch path is not used).
 
@@ -896,13 +896,13 @@ class SphereRobotChecker(BatchCollisionChecker):
                     for j, ob in enumerate(sat["ob"]):
                         if sat["thr_env"][i, j] >= 0:
                             pre_env[e, ob] = sat["thr_env"][i, j]
-                            env_test[(int(e), int(ob))] = ("sat_env", int(e), sat["ha_eb"][i].tolist(),
-                                                           sat["cb_env"][j].tolist(), sat["Rb_env"][j].tolist(),
-                                                           sat["hb_env"][j].tolist())
+                            env_test[(int(e), int(ob))] = (
+                                "sat_env", int(e), sat["ha_eb"][i].tolist(), sat["cb_env"][j].tolist(),
+                                sat["Rb_env"][j].tolist(), sat["hb_env"][j].tolist())
                 for k in range(len(sat["ra"])):
                     pre_self.append((S + sat["ra"][k], S + sat["rb"][k], sat["thr_rob"][k],
-                                     ("sat_rob", int(sat["ra"][k]), int(sat["rb"][k]), sat["ha_ra"][k].tolist(),
-                                      sat["hb_rb"][k].tolist())))
+                                     ("sat_rob", int(sat["ra"][k]), int(sat["rb"][k]),
+                                      sat["ha_ra"][k].tolist(), sat["hb_rb"][k].tolist())))
             for p, ps in enumerate(ex["point_sets"]):
                 for k in range(len(ps["e"])):
                     e, j = int(ps["e"][k]), int(ps["j"][k])
