@@ -946,7 +946,8 @@ class SphereRobotChecker(BatchCollisionChecker):
             cols=plan["cols"], trivial=plan["trivial"], mult=plan["mult"], off=plan["off"],
             all_rev=plan["all_rev"], is_rev=plan["is_rev"], n_cs=2 * J + 1, cs=(slice(0, J), slice(J, 2 * J)),
             K=Kb, buf=(2 * J - w, 4, 4), loc=slice(0, J), tt=slice(J - w, 2 * J - w), steps=tuple(steps),
-            C=C, n_env=n_env, W=Wc, half=half_all[cols].reshape(-1), thr_env=thr_env,
+            C=C, n_env=n_env, W=Wc, half=np.tile(half_all[cols].reshape(-1), (n_env, 1)),
+            zeros=np.zeros((n_env, 3 * nO)), thr_env=thr_env,
             n_env_sph=len(env_sph) * nO, nO=nO, cyl=cyl if len(cyl) else None,
             cyl_cols=(3 * cyl[:, None] + np.arange(3)).ravel(), cyl_r=half_all[cols][cyl, 0],
             cyl_hl=half_all[cols][cyl, 2],
@@ -1012,8 +1013,8 @@ class SphereRobotChecker(BatchCollisionChecker):
                 dr = np.maximum(np.hypot(Lc[..., 0], Lc[..., 1]) - T["cyl_r"], 0.0)
                 dz = np.maximum(np.abs(Lc[..., 2]) - T["cyl_hl"], 0.0)
             np.abs(L, out=L)
-            np.subtract(L, T["half"], out=L)
-            np.maximum(L, 0.0, out=L)
+            np.subtract(L, T["half"], out=L)  # (full-size operands: broadcasting costs more than the work)
+            np.maximum(L, T["zeros"], out=L)
             np.square(L, out=L)
             # squared distances to boxes; spheres and capsules are boxes of half extents 0 and (0, 0, L/2)
             s2 = np.dot(ws["L3"], _ONES3, out=ws["s2"])
