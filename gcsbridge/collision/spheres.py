@@ -829,6 +829,63 @@ class SphereRobotChecker(BatchCollisionChecker):
         return ~hit
 
     # --------------------------------------------------------------------------------------------------------
+    @staticmethod
+    def _single_fk_tables(plan: dict) -> dict:
+        """The forward kinematics of :meth:`_single_free` for a plan of :meth:`RobotModel._fk_plan` (``J``
+        rows; row ``k``'s local transform is ``K0 + cos θ K1 + sin θ K2``, its pose that of its parent row
+        times it), on one flat float64 buffer.
+
+        One vector-matrix product ``[cos θ, sin θ, 1] @ K`` writes the *transposed* local transform of every
+        row (``loc``: the flat slice it writes), then one product per tree level (``steps``: ``(function,
+        operand, operand, output)``, each an ``(offset, shape)`` view of the buffer) writes the transposed
+        poses, ``T_c^T = L_c^T T_p^T``. The world rows' locals are their poses, written in place, so that
+        all poses end up contiguous: ``tt``, the ``(4 J, 4)`` view whose rows ``4k..4k+3`` are ``T_k^T``.
+        Where the tree is ``m >= 2`` parallel chains of equal depth (the dual arms), the ``m`` local
+        transforms of a level are stored as one block-diagonal ``4m x 4m`` matrix, so that a level is one
+        ``(4m x 4m) @ (4m x 4)`` product of the level above's stacked poses (cheaper than a stacked product of
+        ``m`` 4x4 matrices). Rows rigidly attached to the world (``K1 = K2 = 0``, no parent) are returned as
+        ``const`` poses (else None).
+        """
+        K = plan["K"][:, 0]  # (J, 3, 16) row-major 4x4
+        J, w = K.shape[0], int(plan["n_world"])
+        steps = plan["steps"]
+        const = [K[k, 0].reshape(4, 4).copy() if k < w and not K[k, 1:].any() else None for k in range(J)]
+        m = steps[0][1] - steps[0][0] if steps else 0
+        chained = (m >= 2 and steps[0][2:] == (0, m) and J == w + m * len(steps)
+                   and all(c1 - c0 == m for c0, c1, _, _ in steps)
+                   and all(s[2:] == t[:2] for t, s in zip(steps[:-1], steps[1:])))
+        T_of = lambda k: (n_loc + 16 * k, (4, 4))  # noqa: E731  (transposed pose of row k)
+        if chained:
+            B = 4 * m
+            n_loc = len(steps) * B * B  # [block-diagonal locals of levels 1..D] [poses of rows 0..J-1]
+            Kb = np.zeros((2 * J + 1, n_loc + 16 * w))
+            st = []
+            for k in range(w):
+                for row, src in ((k, 1), (J + k, 2), (2 * J, 0)):
+                    Kb[row, n_loc + 16 * k:n_loc + 16 * k + 16] = K[k, src].reshape(4, 4).T.ravel()
+            for l, (c0, c1, p0, _) in enumerate(steps):
+                for a in range(m):
+                    idx = (l * B * B + (4 * a + np.arange(4))[:, None] * B + 4 * a + np.arange(4)).ravel()
+                    for row, src in ((c0 + a, 1), (J + c0 + a, 2), (2 * J, 0)):
+                        Kb[row, idx] = K[c0 + a, src].reshape(4, 4).T.ravel()
+                st.append((np.dot, (l * B * B, (B, B)), (n_loc + 16 * p0, (B, 4)), (n_loc + 16 * c0, (B, 4))))
+            return dict(K=Kb, buf=n_loc + 16 * J, loc=slice(0, n_loc + 16 * w), steps=tuple(st),
+                        tt=(n_loc, (4 * J, 4)), const=const)
+        # locals of the non-world rows, then the poses of all rows (the world rows': their locals)
+        n_loc = 16 * (J - w)
+        Kb = np.zeros((2 * J + 1, 16 * J))
+        for k in range(J):
+            o = n_loc + 16 * k if k < w else 16 * (k - w)
+            for row, src in ((k, 1), (J + k, 2), (2 * J, 0)):
+                Kb[row, o:o + 16] = K[k, src].reshape(4, 4).T.ravel()
+        st = []
+        for c0, c1, p0, p1 in steps:
+            f = np.dot if c1 - c0 == 1 else np.matmul
+            shp = (4, 4) if c1 - c0 == 1 else (c1 - c0, 4, 4)
+            st.append((f, (16 * (c0 - w), shp), (n_loc + 16 * p0, shp), (n_loc + 16 * c0, shp)))
+        return dict(K=Kb, buf=n_loc + 16 * J, loc=slice(0, 16 * J), steps=tuple(st), tt=(n_loc, (4 * J, 4)),
+                    const=const)
+
     def _build_single(self, W_all: np.ndarray, half_all: np.ndarray, thr_all: np.ndarray,
                       kind_all: np.ndarray, n_box: int) -> None:
         """Tables of :meth:`_single_free`, the one-configuration path (``self._single``; None where the
@@ -861,23 +918,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         if D is None or self._always_colliding:
             return
         plan = D["plan"]
-        K = plan["K"][:, 0]  # (J, 3, 16): local transform = K0 + c K1 + s K2 (row-major 4x4)
-        J, w = K.shape[0], int(plan["n_world"])
-        # plan row k's local transform (transposed) is buffer row pos[k]; its pose (transposed) J - w + k
-        pos = np.array([J - w + k if k < w else k - w for k in range(J)])
-        Kb = np.zeros((2 * J + 1, 16 * J))
-        for k in range(J):
-            blk = slice(16 * pos[k], 16 * pos[k] + 16)
-            Kb[k, blk] = K[k, 1].reshape(4, 4).T.ravel()
-            Kb[J + k, blk] = K[k, 2].reshape(4, 4).T.ravel()
-            Kb[2 * J, blk] = K[k, 0].reshape(4, 4).T.ravel()
-        steps = []
-        for c0, c1, p0, p1 in plan["steps"]:  # T_c = T_p L_c, transposed: T_c^T = L_c^T T_p^T
-            if c1 - c0 == 1:
-                steps.append((np.dot, c0 - w, J - w + p0, J - w + c0))
-            else:
-                steps.append((np.matmul, slice(c0 - w, c1 - w), slice(J - w + p0, J - w + p1),
-                              slice(J - w + c0, J - w + c1)))
+        fk = self._single_fk_tables(plan)
+        J = len(plan["cols"])
         S = len(D["r_all"])
         ex = D["extras"]
         E = 0 if ex is None else len(ex["prims"])
@@ -927,12 +969,20 @@ class SphereRobotChecker(BatchCollisionChecker):
         env_sph = np.flatnonzero((thr_all[:, cols] >= 0).any(axis=1))
         env_ext = np.flatnonzero((pre_env[:, cols] >= 0).any(axis=1))
         rest = np.setdiff1d(np.arange(S + E), np.concatenate([env_sph, S + env_ext]))
-        order = np.concatenate([env_sph, S + env_ext, rest]).astype(np.int64)  # row k of C is item order[k]
+        is_const = np.array([fk["const"][k] is not None for k in row_slot], dtype=bool)
+        # rows of X: those that meet obstacles, the other moving ones, then the constant ones (precomputed)
+        order = np.concatenate([env_sph, S + env_ext, rest[~is_const[rest]], rest[is_const[rest]]])
+        order = order.astype(np.int64)  # row k of X is item order[k]
+        n_var = len(order) - int(is_const[rest].sum())
         row_of = np.empty(S + E, np.int64)
         row_of[order] = np.arange(S + E)
-        C = np.zeros((S + E, 4 * J))
+        C = np.zeros((n_var, 4 * J))
+        X_const = np.zeros((S + E - n_var, 4))
         for k, it in enumerate(order):
-            C[k, 4 * row_slot[it]:4 * row_slot[it] + 4] = local[it]
+            if k < n_var:
+                C[k, 4 * row_slot[it]:4 * row_slot[it] + 4] = local[it]
+            else:
+                X_const[k - n_var] = fk["const"][row_slot[it]] @ local[it]
         n_env = len(env_sph) + len(env_ext)
         thr_env = np.concatenate([thr_all[env_sph][:, cols], pre_env[env_ext][:, cols]]).reshape(-1)
         env_desc = {}
@@ -944,9 +994,10 @@ class SphereRobotChecker(BatchCollisionChecker):
         cyl = np.flatnonzero(kind_all[cols] == 3)
         self._single = dict(
             cols=plan["cols"], trivial=plan["trivial"], mult=plan["mult"], off=plan["off"],
-            all_rev=plan["all_rev"], is_rev=plan["is_rev"], n_cs=2 * J + 1, cs=(slice(0, J), slice(J, 2 * J)),
-            K=Kb, buf=(2 * J - w, 4, 4), loc=slice(0, J), tt=slice(J - w, 2 * J - w), steps=tuple(steps),
-            C=C, n_env=n_env, W=Wc, half=np.tile(half_all[cols].reshape(-1), (n_env, 1)),
+            all_rev=plan["all_rev"], is_rev=plan["is_rev"], n_cs=2 * J + 1,
+            cs=(slice(0, J), slice(J, 2 * J)),
+            K=fk["K"], buf=fk["buf"], loc=fk["loc"], tt=fk["tt"], steps=fk["steps"], const=fk["const"],
+            C=C, n_var=n_var, X_const=X_const, n_env=n_env, W=Wc, half=np.tile(half_all[cols].reshape(-1), (n_env, 1)),
             zeros=np.zeros((n_env, 3 * nO)), thr_env=thr_env,
             n_env_sph=len(env_sph) * nO, nO=nO, cyl=cyl if len(cyl) else None,
             cyl_cols=(3 * cyl[:, None] + np.arange(3)).ravel(), cyl_r=half_all[cols][cyl, 0],
@@ -965,16 +1016,19 @@ class SphereRobotChecker(BatchCollisionChecker):
         several threads never share a buffer."""
         T = self._single
         J, nE, nO, nP = len(T["cols"]), T["n_env"], T["nO"], len(T["ia"]) // 2
-        ws = dict(th=np.empty(J), cs=np.empty(T["n_cs"]), buf=np.empty(T["buf"]),
-                  X=np.empty((T["C"].shape[0], 4)), L=np.empty((nE, 3 * nO)), s2=np.empty(nE * nO),
+        nv = T["n_var"]
+        ws = dict(th=np.empty(J), cs=np.empty(T["n_cs"]), buf=np.zeros(T["buf"]),
+                  X=np.concatenate([np.empty((nv, 4)), T["X_const"]]),
+                  L=np.empty((nE, 3 * nO)), s2=np.empty(nE * nO),
                   fe=np.empty(nE * nO, dtype=bool), dd=np.empty((2 * nP, 4)), ss=np.empty(nP),
                   fs=np.empty(nP, dtype=bool))
         c_, s_ = T["cs"]
         ws["cs"][-1] = 1.0
         buf = ws["buf"]
-        ws.update(cos=ws["cs"][c_], sin=ws["cs"][s_], locals=buf[T["loc"]].reshape(-1),
-                  steps=tuple((f, buf[a], buf[b], buf[c]) for f, a, b, c in T["steps"]),
-                  TT=buf[T["tt"]].reshape(-1, 4), Xe=ws["X"][:nE], L3=ws["L"].reshape(-1, 3),
+        view = lambda spec: buf[spec[0]:spec[0] + int(np.prod(spec[1]))].reshape(spec[1])  # noqa: E731
+        ws.update(cos=ws["cs"][c_], sin=ws["cs"][s_], locals=buf[T["loc"]],
+                  steps=tuple((f, view(a), view(b), view(c)) for f, a, b, c in T["steps"]),
+                  TT=view(T["tt"]), Xv=ws["X"][:nv], Xe=ws["X"][:nE], L3=ws["L"].reshape(-1, 3),
                   da=ws["dd"][:nP], db=ws["dd"][nP:])
         return ws
 
@@ -1002,7 +1056,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         for f, a, b, c in ws["steps"]:  # one product per tree level
             f(a, b, out=c)
         TT = ws["TT"]  # (4 J, 4): the transposed world poses of the plan rows
-        X = np.dot(T["C"], TT, out=ws["X"])  # (rows, 4): homogeneous world centres
+        X = ws["X"]  # (rows, 4): homogeneous world centres (the constant ones filled in once)
+        np.dot(T["C"], TT, out=ws["Xv"])
         env_idx = self_idx = None
         n_env = T["n_env"]
         if n_env:
@@ -1055,9 +1110,9 @@ class SphereRobotChecker(BatchCollisionChecker):
 
         def pose(e):  # world centre (3 floats) and axes (3x3 nested list, columns = axes) of primitive e
             if e not in poses:
-                s = int(T["ext_slot"][e])
-                poses[e] = (X[T["ext_rows"][e], :3].tolist(),
-                            np.dot(TT[4 * s:4 * s + 3, :3].T, P[e, :3, :3]).tolist())
+                k = int(T["ext_slot"][e])
+                R = TT[4 * k:4 * k + 3, :3].T
+                poses[e] = (X[T["ext_rows"][e], :3].tolist(), np.dot(R, P[e, :3, :3]).tolist())
             return poses[e]
 
         fcl_tests = []
