@@ -5,11 +5,13 @@ Usage (from the repository root; single-threaded BLAS as the sweep runs)::
     OPENBLAS_NUM_THREADS=1 python docs/results/trial-profile-2026-12-18/profile_trial.py SCENE TRIAL \
         [--skip-covered] [--out DIR]
 
-Runs ``gcsbridge.bench.bridging.bridging_trial`` (protocol 2, Drake's default IRIS-ZO options, 900 s budget per
-strategy, as ``bench bridging --max-time 900`` runs it) under cProfile, writes the records
+Runs ``gcsbridge.bench.bridging.bridging_trial`` (protocol 2, Drake's default IRIS-ZO options, 900 s budget
+per strategy, as ``bench bridging --max-time 900`` runs it) under cProfile, writes the records
 (``records-<tag>.jsonl``), the raw profile (``<tag>.pstats``) and a table of the CPU time by stage
-(``<tag>.md``): each function's own time (cProfile's tottime) is given to the first stage whose pattern matches
-its file and name (table ``STAGES``), so the stages add up to the profiled total. ``--skip-covered`` runs the
+(``<tag>.md``): each function's own time (cProfile's tottime; that of numpy, CVXPY and other code outside
+gcsbridge handed up to its gcsbridge caller, :func:`attributed_times`) is given to the first stage whose
+pattern matches its file and name (table ``STAGES``), so the stages add up to the profiled total. The committed
+profiles are gzipped (``--tabulate FILE.pstats.gz`` re-tabulates one). ``--skip-covered`` runs the
 same trial with ``BinaryInflationOptions.skip_covered_points=True`` (an ablation; not the paper's protocol).
 """
 from __future__ import annotations
@@ -104,7 +106,14 @@ def main() -> None:
     ap.add_argument("--tabulate", metavar="PSTATS", help="only print the stage table of a saved profile")
     a = ap.parse_args()
     if a.tabulate:
-        rows = stage_table(pstats.Stats(a.tabulate))
+        path = a.tabulate
+        if path.endswith(".gz"):  # the committed profiles are gzipped
+            import gzip
+            import tempfile
+            with gzip.open(path, "rb") as f, tempfile.NamedTemporaryFile(suffix=".pstats", delete=False) as g:
+                g.write(f.read())
+            path = g.name
+        rows = stage_table(pstats.Stats(path))
         total = sum(v for _, v in rows)
         for k, v in rows:
             print(f"| {k} | {v:.1f} | {100 * v / total:.1f} % |")
@@ -128,11 +137,13 @@ def main() -> None:
     st = pstats.Stats(str(out / f"{tag}.pstats"))
     rows = stage_table(st)
     total = sum(v for _, v in rows)
-    lines = [f"# {tag}: CPU time by stage (cProfile tottime, process CPU clock)", "",
+    lines = [f"# {tag}: CPU time by stage (cProfile, process CPU clock; time outside gcsbridge handed up to "
+             "its caller)", "",
              f"wall {wall:.1f} s, CPU {cpu:.1f} s (profiled total {total:.1f} s, with cProfile's overhead)", "",
              "| stage | CPU s | share |", "|---|---|---|"]
     lines += [f"| {k} | {v:.1f} | {100 * v / total:.1f} % |" for k, v in rows]
-    lines += ["", "| record | status | success | delta_regions | num_inflations | cpu_seconds |", "|---|---|---|---|---|---|"]
+    lines += ["", "| record | status | success | delta_regions | num_inflations | cpu_seconds |",
+              "|---|---|---|---|---|---|"]
     for r in recs:
         lines.append(f"| {r.get('strategy', r.get('kind'))} | {r.get('status')} | {r.get('success')} | "
                      f"{r.get('delta_regions')} | {r.get('num_inflations')} | {r.get('cpu_seconds', 0):.1f} |")
