@@ -10,8 +10,8 @@ per strategy, as ``bench bridging --max-time 900`` runs it) under cProfile, writ
 (``records-<tag>.jsonl``), the raw profile (``<tag>.pstats``) and a table of the CPU time by stage
 (``<tag>.md``): each function's own time (cProfile's tottime; that of numpy, CVXPY and other code outside
 gcsbridge handed up to its gcsbridge caller, :func:`attributed_times`) is given to the first stage whose
-pattern matches its file and name (table ``STAGES``), so the stages add up to the profiled total. The committed
-profiles are gzipped (``--tabulate FILE.pstats.gz`` re-tabulates one). ``--skip-covered`` runs the
+pattern matches its file and name (table ``STAGES``), so the stages add up to the profiled total. The
+committed profiles are gzipped (``--tabulate FILE.pstats.gz`` re-tabulates one). ``--skip-covered`` runs the
 same trial with ``BinaryInflationOptions.skip_covered_points=True`` (an ablation; not the paper's protocol).
 """
 from __future__ import annotations
@@ -139,14 +139,16 @@ def main() -> None:
     total = sum(v for _, v in rows)
     lines = [f"# {tag}: CPU time by stage (cProfile, process CPU clock; time outside gcsbridge handed up to "
              "its caller)", "",
-             f"wall {wall:.1f} s, CPU {cpu:.1f} s (profiled total {total:.1f} s, with cProfile's overhead)", "",
+             f"wall {wall:.1f} s, CPU {cpu:.1f} s (profiled total {total:.1f} s, with cProfile's "
+             "overhead)", "",
              "| stage | CPU s | share |", "|---|---|---|"]
     lines += [f"| {k} | {v:.1f} | {100 * v / total:.1f} % |" for k, v in rows]
     lines += ["", "| record | status | success | delta_regions | num_inflations | cpu_seconds |",
               "|---|---|---|---|---|---|"]
     for r in recs:
         lines.append(f"| {r.get('strategy', r.get('kind'))} | {r.get('status')} | {r.get('success')} | "
-                     f"{r.get('delta_regions')} | {r.get('num_inflations')} | {r.get('cpu_seconds', 0):.1f} |")
+                     f"{r.get('delta_regions')} | {r.get('num_inflations')} | "
+                     f"{r.get('cpu_seconds', 0):.1f} |")
     (out / f"{tag}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
