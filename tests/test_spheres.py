@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 from importlib import resources
 
@@ -350,5 +351,234 @@ def test_vectorized_separating_axis_test_equals_fcl():
     ref = np.array([fcl.collide(fcl.CollisionObject(fcl.Box(*(2 * ha[k])), fcl.Transform(Ra[k], ca[k])),
                                 fcl.CollisionObject(fcl.Box(*(2 * hb[k])), fcl.Transform(Rb[k], cb[k])),
                                 fcl.CollisionRequest(), fcl.CollisionResult()) > 0 for k in range(K)])
+    assert 0.1 < ref.mean() < 0.9
+    assert np.array_equal(got, ref)
+
+
+# ------------------------------------------------------------------------------------------------------------
+# the one-configuration path (_single_free: is_free and N = 1 batches) equals the reference, the small-batch
+# and chunked paths, python-fcl and Drake, also on both sides of contact
+# ------------------------------------------------------------------------------------------------------------
+def _bisect_contact(free_fn, qa, qb, tol=1e-10):
+    """Points ``(q_free, q_hit)`` within ``tol`` (segment parameter) of the boundary between ``qa`` (free by
+    ``free_fn``) and ``qb`` (not free)."""
+    lo, hi = 0.0, 1.0
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if free_fn(qa + mid * (qb - qa)):
+            lo = mid
+        else:
+            hi = mid
+    return qa + lo * (qb - qa), qa + hi * (qb - qa)
+
+
+def _contact_pairs(robot, ref, seed, n=40, k=6):
+    """Up to ``k`` (free, colliding) pairs of nearby random configurations (by the oracle ``ref``)."""
+    rng = np.random.default_rng(seed)
+    Qa = robot.sample_uniform(n, rng=rng)
+    Qb = np.clip(Qa + rng.normal(0, 0.4, Qa.shape), robot.lower, robot.upper)
+    fa, fb = ref(Qa), ref(Qb)
+    idx = np.flatnonzero(fa != fb)[:k]
+    return [(Qa[i], Qb[i]) if fa[i] else (Qb[i], Qa[i]) for i in idx]
+
+
+@settings(deadline=None)
+@given(obs=obstacle_lists(), seed=st.integers(0, 2**16),
+       model=st.sampled_from(["capsule", "box", "cylinder"]),
+       padding=st.sampled_from([0.0, 0.02]))
+def test_single_path_equals_reference_and_batches(obs, seed, model, padding):
+    """Every obstacle kernel, cylinder model and padding: is_free (the one-configuration path) = the
+    brute-force reference = the small-batch path = the chunked path, on random configurations and on both
+    sides
+    of contact points found by bisection with the reference."""
+    ch = SphereRobotChecker(PANDA, obs, cylinder_model=model, padding=padding, dtype=np.float64)
+    assert (ch._single is not None) != ch._always_colliding  # (an obstacle on the static base: all collide)
+    ref = lambda Q: reference_free(PANDA, obs, np.atleast_2d(Q), model, padding)  # noqa: E731
+    Q = PANDA.sample_uniform(60, rng=seed)
+    pts = [Q]
+    for qf, qh in _contact_pairs(PANDA, ref, seed, k=3):
+        qf, qh = _bisect_contact(lambda q: bool(ref(q)[0]), qf, qh)
+        pts.append(np.stack([qf, qh]))
+    Q = np.concatenate(pts)
+    expect = ref(Q)
+    single = np.array([ch.is_free(q) for q in Q])
+    ones = np.concatenate([ch.are_free(q[None]) for q in Q])  # N = 1 batches take the same path
+    assert np.array_equal(single, expect)
+    assert np.array_equal(ones, expect)
+    assert np.array_equal(ch.are_free(Q), expect)  # small-batch path
+    ch.dense_max = 0
+    assert np.array_equal(ch.are_free(Q), expect)  # chunked path
+    assert np.array_equal([ch.is_free(q) for q in Q], expect)  # dense_max = 0: is_free takes it too
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_single_path_equals_reference_in_every_scene_family(family):
+    p, obs, model = mbm_problems(family)[3]
+    Q = PANDA.sample_uniform(300, rng=17)
+    ref = reference_free(PANDA, obs, Q, model)
+    assert 0.05 < ref.mean() < 0.99
+    ch = SphereRobotChecker(PANDA, obs, cylinder_model=model)
+    assert np.array_equal([ch.is_free(q) for q in Q], ref)
+
+
+@functools.lru_cache(maxsize=None)
+def _dual_checkers():
+    """(dual iiwa, its checker in the bimanual scene, its chunked float64 twin, dual Panda, its checker)."""
+    from gcsbridge.bench.collision import bimanual_world
+
+    r = load_robot("dual_iiwa14")
+    obs, filters = bimanual_world()
+    chunk = SphereRobotChecker(r, obs, ignored_obstacle_links=filters, dtype=np.float64)
+    chunk.dense_max = 0
+    rp = load_robot("dual_panda")
+    ch = SphereRobotChecker(r, obs, ignored_obstacle_links=filters)
+    return r, ch, chunk, rp, SphereRobotChecker(rp, [])
+
+
+@settings(deadline=None)
+@given(seed=st.integers(0, 2**16))
+def test_single_path_dual_arms_near_contact(seed):
+    """Dual iiwa with the WSG gripper boxes and base cylinders (the primitives' prefilters and exact tests of
+    the one-configuration path): equal to the small-batch path on random configurations and within 1e-10
+    (segment parameter) of its contacts, and to the chunked float64 path on the random ones (the chunked path
+    is no oracle this close to contact: it can place a self-contact ~1e-5 away from where this path and fcl
+    do); dual Panda (spheres only) against the brute-force reference, at contact too."""
+    r, ch, chunk, rp, chp = _dual_checkers()
+    assert ch._single is not None and ch._single["extras"]
+    small = lambda Q: ch._dense_free(np.atleast_2d(Q))  # noqa: E731  (the path of batches of 2..1024)
+    Q = [r.sample_uniform(60, rng=seed)]
+    for qf, qh in _contact_pairs(r, small, seed, n=40, k=3):
+        Q.append(np.stack(_bisect_contact(lambda q: bool(small(q)[0]), qf, qh)))
+    Q = np.concatenate(Q)
+    expect = small(Q)
+    assert np.array_equal(expect[60:], np.tile([True, False], (len(Q) - 60) // 2))
+    assert np.array_equal([ch.is_free(q) for q in Q], expect)
+    assert np.array_equal(ch.are_free(Q), expect)
+    assert np.array_equal(chunk.are_free(Q[:60]), expect[:60])
+    ref = lambda Q: reference_free(rp, [], np.atleast_2d(Q))  # noqa: E731
+    Qp = [rp.sample_uniform(40, rng=seed)]
+    for qf, qh in _contact_pairs(rp, ref, seed, k=2):
+        Qp.append(np.stack(_bisect_contact(lambda q: bool(ref(q)[0]), qf, qh)))
+    Qp = np.concatenate(Qp)
+    assert np.array_equal([chp.is_free(q) for q in Qp], ref(Qp))
+
+
+def test_single_path_dual_arms_equal_fcl_and_exercise_every_exact_test():
+    """python-fcl (an independent geometry library) on random dual-iiwa configurations; the exact tests behind
+    the primitives' prefilters all run (separating axes against obstacle and robot boxes, point-primitive
+    distances, the fcl fallback)."""
+    from gcsbridge.bench.collision import bimanual_world
+    from gcsbridge.collision.fcl_checker import FclChecker
+
+    r = load_robot("dual_iiwa14")
+    obs, filters = bimanual_world()
+    ch = SphereRobotChecker(r, obs, ignored_obstacle_links=filters)
+    kinds = set()
+    orig = ch._single_extras_hit
+
+    def spy(X, TT, env_idx, self_idx):
+        T = ch._single
+        kinds.update(T["env_desc"][i][0] for i in env_idx)
+        kinds.update(T["self_desc"][k][0] for k in self_idx)
+        return orig(X, TT, env_idx, self_idx)
+
+    ch._single_extras_hit = spy
+    Q = r.sample_uniform(1500, rng=12)
+    single = np.array([ch.is_free(q) for q in Q])
+    assert kinds == {"sat_env", "sat_rob", "point", "fcl"}
+    assert 0.1 < single.mean() < 0.9
+    chunk = SphereRobotChecker(r, obs, ignored_obstacle_links=filters, dtype=np.float64)
+    chunk.dense_max = 0
+    assert np.array_equal(single, chunk.are_free(Q))
+    # fcl's own tolerances: the existing batch test allows one disagreement in 300 as well
+    fcl = FclChecker(r, obs, ignored_obstacle_links=filters).are_free(Q[:300])
+    assert (fcl != single[:300]).sum() <= 1
+
+
+@pytest.mark.parametrize("scene", ["cage", "bimanual"])
+def test_single_path_equals_drake(scene):
+    """Drake's SceneGraphCollisionChecker on the same sphere model (skipped without pydrake)."""
+    pytest.importorskip("pydrake")
+    from gcsbridge.bench.collision import bimanual_world, mbm_problem
+    from gcsbridge.iris.drake_adapter import build_drake_checker
+
+    if scene == "bimanual":
+        r = load_robot("dual_iiwa14")
+        obs, filters = bimanual_world()
+        ch = SphereRobotChecker(r, obs, ignored_obstacle_links=filters)
+    else:
+        r = PANDA
+        obs, model = mbm_problem(scene)
+        ch = SphereRobotChecker(r, obs, cylinder_model=model)
+    dk = build_drake_checker(ch, edge_step_size=0.05)
+    Q = r.sample_uniform(400, rng=6)
+    ours = np.array([ch.is_free(q) for q in Q])
+    drake = np.array([dk.CheckConfigCollisionFree(q) for q in Q])
+    assert 0.1 < ours.mean() < 0.95
+    assert np.array_equal(ours, drake)
+
+
+def test_single_path_threads_pickle_and_copies():
+    """Per-thread buffers: concurrent is_free calls from several threads give the sequential answers; a
+    pickled or copied checker gets its own buffers."""
+    import copy
+    import pickle
+    from concurrent.futures import ThreadPoolExecutor
+
+    p, obs, model = mbm_problems("table_pick")[1]
+    ch = SphereRobotChecker(PANDA, obs, cylinder_model=model)
+    Q = PANDA.sample_uniform(400, rng=3)
+    seq = [ch.is_free(q) for q in Q]
+    with ThreadPoolExecutor(4) as ex:
+        parts = list(ex.map(lambda k: [ch.is_free(q) for q in Q[k::4]], range(4)))
+    par = np.empty(len(Q), dtype=bool)
+    for k in range(4):
+        par[k::4] = parts[k]
+    assert np.array_equal(par, seq)
+    assert 0.05 < np.mean(seq) < 0.99
+    for other in (pickle.loads(pickle.dumps(ch)), copy.copy(ch), copy.deepcopy(ch)):
+        assert other._tls is not ch._tls
+        assert [other.is_free(q) for q in Q[:100]] == seq[:100]
+
+
+@pytest.mark.parametrize("name", ["panda", "dual_iiwa14", "dual_panda"])
+def test_single_path_kinematics_equal_fk(name):
+    """The one-product kinematics of the one-configuration path (both buffer layouts) = RobotModel.fk."""
+    from gcsbridge.robots.model import as_pose
+
+    r = load_robot(name)
+    quat = np.array([0.9, 0.1, -0.3, 0.2])
+    base = as_pose(([0.1, -0.2, 0.3], quat / np.linalg.norm(quat)))
+    ch = SphereRobotChecker(r, [], base_pose=base)
+    plan = ch._dense["plan"]
+    for blocked in (True, False):
+        fk = SphereRobotChecker._single_fk_tables(plan, blocked=blocked)
+        for q in r.sample_uniform(5, rng=1):
+            J = len(plan["cols"])
+            th = q[plan["cols"]]
+            buf = np.zeros(fk["buf"])
+            buf[fk["loc"]] = np.concatenate([np.cos(th), np.sin(th), [1.0]]) @ fk["K"]
+            view = lambda s: buf[s[0]:s[0] + int(np.prod(s[1]))].reshape(s[1])  # noqa: E731
+            for f, a, b, c in fk["steps"]:
+                view(c)[...] = f(view(a), view(b))
+            T = view(fk["tt"]).reshape(J, 4, 4).transpose(0, 2, 1)  # pose of plan row k
+            rows = np.arange(J) if plan["rows"] is None else plan["rows"]
+            ref = r.fk(q[None], base_pose=base)[0][ch._fk_links]
+            assert np.allclose(T[rows], ref, atol=1e-12), (name, blocked)
+
+
+def test_sat_overlap_one_equals_sat_overlap():
+    from scipy.spatial.transform import Rotation
+
+    from gcsbridge.collision.kernels import sat_overlap, sat_overlap_one
+
+    rng = np.random.default_rng(8)
+    K = 3000
+    Ra, Rb = Rotation.random(K, random_state=5).as_matrix(), Rotation.random(K, random_state=6).as_matrix()
+    ca, cb = rng.normal(size=(K, 3)) * 0.4, rng.normal(size=(K, 3)) * 0.4
+    ha, hb = rng.uniform(0.05, 0.4, (K, 3)), rng.uniform(0.05, 0.4, (K, 3))
+    ref = sat_overlap(ca, Ra, ha, cb, Rb, hb)
+    got = [sat_overlap_one(ca[k].tolist(), Ra[k].tolist(), ha[k].tolist(), cb[k].tolist(), Rb[k].tolist(),
+                           hb[k].tolist()) for k in range(K)]
     assert 0.1 < ref.mean() < 0.9
     assert np.array_equal(got, ref)

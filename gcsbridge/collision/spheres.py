@@ -830,7 +830,7 @@ class SphereRobotChecker(BatchCollisionChecker):
 
     # --------------------------------------------------------------------------------------------------------
     @staticmethod
-    def _single_fk_tables(plan: dict) -> dict:
+    def _single_fk_tables(plan: dict, blocked: bool = True) -> dict:
         """The forward kinematics of :meth:`_single_free` for a plan of :meth:`RobotModel._fk_plan` (``J``
         rows; row ``k``'s local transform is ``K0 + cos θ K1 + sin θ K2``, its pose that of its parent row
         times it), on one flat float64 buffer.
@@ -843,15 +843,15 @@ class SphereRobotChecker(BatchCollisionChecker):
         Where the tree is ``m >= 2`` parallel chains of equal depth (the dual arms), the ``m`` local
         transforms of a level are stored as one block-diagonal ``4m x 4m`` matrix, so that a level is one
         ``(4m x 4m) @ (4m x 4)`` product of the level above's stacked poses (cheaper than a stacked product of
-        ``m`` 4x4 matrices). Rows rigidly attached to the world (``K1 = K2 = 0``, no parent) are returned as
-        ``const`` poses (else None).
+        ``m`` 4x4 matrices; ``blocked=False`` turns this off). Rows rigidly attached to the world (``K1 = K2
+        = 0``, no parent) are returned as ``const`` poses (else None).
         """
         K = plan["K"][:, 0]  # (J, 3, 16) row-major 4x4
         J, w = K.shape[0], int(plan["n_world"])
         steps = plan["steps"]
         const = [K[k, 0].reshape(4, 4).copy() if k < w and not K[k, 1:].any() else None for k in range(J)]
         m = steps[0][1] - steps[0][0] if steps else 0
-        chained = (m >= 2 and steps[0][2:] == (0, m) and J == w + m * len(steps)
+        chained = (blocked and m >= 2 and steps[0][2:] == (0, m) and J == w + m * len(steps)
                    and all(c1 - c0 == m for c0, c1, _, _ in steps)
                    and all(s[2:] == t[:2] for t, s in zip(steps[:-1], steps[1:])))
         T_of = lambda k: (n_loc + 16 * k, (4, 4))  # noqa: E731  (transposed pose of row k)
@@ -918,6 +918,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         if D is None or self._always_colliding:
             return
         plan = D["plan"]
+        if not (plan["all_rev"] and plan["trivial"]):  # prismatic joints or joint multipliers: _dense_free
+            return
         fk = self._single_fk_tables(plan)
         J = len(plan["cols"])
         S = len(D["r_all"])
@@ -993,9 +995,7 @@ class SphereRobotChecker(BatchCollisionChecker):
         Wc = W_all[:, (3 * cols[:, None] + np.arange(3)).ravel()]
         cyl = np.flatnonzero(kind_all[cols] == 3)
         self._single = dict(
-            cols=plan["cols"], trivial=plan["trivial"], mult=plan["mult"], off=plan["off"],
-            all_rev=plan["all_rev"], is_rev=plan["is_rev"], n_cs=2 * J + 1,
-            cs=(slice(0, J), slice(J, 2 * J)),
+            cols=plan["cols"], n_cs=2 * J + 1, cs=(slice(0, J), slice(J, 2 * J)),
             K=fk["K"], buf=fk["buf"], loc=fk["loc"], tt=fk["tt"], steps=fk["steps"], const=fk["const"],
             C=C, n_var=n_var, X_const=X_const, n_env=n_env, W=Wc,
             half=np.tile(half_all[cols].reshape(-1), (n_env, 1)),
@@ -1043,16 +1043,9 @@ class SphereRobotChecker(BatchCollisionChecker):
             ws = self._tls.ws
         except AttributeError:
             ws = self._tls.ws = self._single_workspace()
-        th = q.take(T["cols"], out=ws["th"])
-        if not T["trivial"]:
-            th = th * T["mult"] + T["off"]
-        if T["all_rev"]:
-            np.cos(th, out=ws["cos"])
-            np.sin(th, out=ws["sin"])
-        else:  # prismatic joints: (d, 0) in place of (cos θ, sin θ)
-            r = T["is_rev"]
-            ws["cos"][:] = np.where(r, np.cos(th), th)
-            ws["sin"][:] = np.where(r, np.sin(th), 0.0)
+        th = q.take(T["cols"], out=ws["th"])  # revolute joints, multiplier 1, offset 0 (_build_single)
+        np.cos(th, out=ws["cos"])
+        np.sin(th, out=ws["sin"])
         np.dot(ws["cs"], T["K"], out=ws["locals"])  # the transposed local transforms of all plan rows
         for f, a, b, c in ws["steps"]:  # one product per tree level
             f(a, b, out=c)
