@@ -162,7 +162,7 @@ def sat_overlap_one(ca, Ra, ha, cb, Rb, hb, eps=1e-9) -> bool:
     """:func:`sat_overlap` of one pair of boxes, in plain Python floats: centres ``ca``, ``cb`` (3 floats),
     axes ``Ra``, ``Rb`` (3x3 nested lists, columns = box axes in the world), half extents ``ha``, ``hb`` (3
     floats). The same 15 axes, ``eps`` and comparisons, unrolled (touching counts as intersecting); one
-    overlapping pair takes ~10 us, against ~0.2 ms in :func:`sat_overlap` (measured, loaded 2-core machine)."""
+    overlapping pair takes ~10 us, against ~0.2 ms in :func:`sat_overlap` (measured; loaded 2 cores)."""
     (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = Ra
     (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = Rb
     d0, d1, d2 = cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]
