@@ -552,12 +552,11 @@ def test_single_path_kinematics_equal_fk(name):
     ch = SphereRobotChecker(r, [], base_pose=base)
     plan = ch._dense["plan"]
     for blocked in (True, False):
-        fk = SphereRobotChecker._single_fk_tables(plan, blocked=blocked)
+        fk = SphereRobotChecker._single_fk_tables(plan, r.dim, blocked=blocked)
         for q in r.sample_uniform(5, rng=1):
             J = len(plan["cols"])
-            th = q[plan["cols"]]
             buf = np.zeros(fk["buf"])
-            buf[fk["loc"]] = np.concatenate([np.cos(th), np.sin(th), [1.0]]) @ fk["K"]
+            buf[fk["loc"]] = np.concatenate([np.cos(q), np.sin(q), [1.0]]) @ fk["K"]
             view = lambda s: buf[s[0]:s[0] + int(np.prod(s[1]))].reshape(s[1])  # noqa: E731
             for f, a, b, c in fk["steps"]:
                 view(c)[...] = f(view(a), view(b))

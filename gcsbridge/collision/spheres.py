@@ -830,13 +830,14 @@ class SphereRobotChecker(BatchCollisionChecker):
 
     # --------------------------------------------------------------------------------------------------------
     @staticmethod
-    def _single_fk_tables(plan: dict, blocked: bool = True) -> dict:
+    def _single_fk_tables(plan: dict, dim: int, blocked: bool = True) -> dict:
         """The forward kinematics of :meth:`_single_free` for a plan of :meth:`RobotModel._fk_plan` (``J``
         rows; row ``k``'s local transform is ``K0 + cos θ K1 + sin θ K2``, its pose that of its parent row
         times it), on one flat float64 buffer.
 
-        One vector-matrix product ``[cos θ, sin θ, 1] @ K`` writes the *transposed* local transform of every
-        row (``loc``: the flat slice it writes), then one product per tree level (``steps``: ``(function,
+        One vector-matrix product ``[cos q, sin q, 1] @ K`` (``q`` the ``dim`` joint values; the plan must be
+        all revolute with multipliers 1 and offsets 0) writes the *transposed* local transform of every row
+        (``loc``: the flat slice it writes), then one product per tree level (``steps``: ``(function,
         operand, operand, output)``, each an ``(offset, shape)`` view of the buffer) writes the transposed
         poses, ``T_c^T = L_c^T T_p^T``. The world rows' locals are their poses, written in place, so that
         all poses end up contiguous: ``tt``, the ``(4 J, 4)`` view whose rows ``4k..4k+3`` are ``T_k^T``.
@@ -849,6 +850,8 @@ class SphereRobotChecker(BatchCollisionChecker):
         K = plan["K"][:, 0]  # (J, 3, 16) row-major 4x4
         J, w = K.shape[0], int(plan["n_world"])
         steps = plan["steps"]
+        # coefficient rows of plan row k: cos and sin of its joint, and the constant 1
+        coef = [(int(d), dim + int(d), 2 * dim) for d in plan["cols"]]
         const = [K[k, 0].reshape(4, 4).copy() if k < w and not K[k, 1:].any() else None for k in range(J)]
         m = steps[0][1] - steps[0][0] if steps else 0
         chained = (blocked and m >= 2 and steps[0][2:] == (0, m) and J == w + m * len(steps)
@@ -858,26 +861,26 @@ class SphereRobotChecker(BatchCollisionChecker):
         if chained:
             B = 4 * m
             n_loc = len(steps) * B * B  # [block-diagonal locals of levels 1..D] [poses of rows 0..J-1]
-            Kb = np.zeros((2 * J + 1, n_loc + 16 * w))
+            Kb = np.zeros((2 * dim + 1, n_loc + 16 * w))
             st = []
             for k in range(w):
-                for row, src in ((k, 1), (J + k, 2), (2 * J, 0)):
-                    Kb[row, n_loc + 16 * k:n_loc + 16 * k + 16] = K[k, src].reshape(4, 4).T.ravel()
+                for row, src in zip(coef[k], (1, 2, 0)):
+                    Kb[row, n_loc + 16 * k:n_loc + 16 * k + 16] += K[k, src].reshape(4, 4).T.ravel()
             for l, (c0, c1, p0, _) in enumerate(steps):
                 for a in range(m):
                     idx = (l * B * B + (4 * a + np.arange(4))[:, None] * B + 4 * a + np.arange(4)).ravel()
-                    for row, src in ((c0 + a, 1), (J + c0 + a, 2), (2 * J, 0)):
-                        Kb[row, idx] = K[c0 + a, src].reshape(4, 4).T.ravel()
+                    for row, src in zip(coef[c0 + a], (1, 2, 0)):
+                        Kb[row, idx] += K[c0 + a, src].reshape(4, 4).T.ravel()
                 st.append((np.dot, (l * B * B, (B, B)), (n_loc + 16 * p0, (B, 4)), (n_loc + 16 * c0, (B, 4))))
             return dict(K=Kb, buf=n_loc + 16 * J, loc=slice(0, n_loc + 16 * w), steps=tuple(st),
                         tt=(n_loc, (4 * J, 4)), const=const)
         # locals of the non-world rows, then the poses of all rows (the world rows': their locals)
         n_loc = 16 * (J - w)
-        Kb = np.zeros((2 * J + 1, 16 * J))
+        Kb = np.zeros((2 * dim + 1, 16 * J))
         for k in range(J):
             o = n_loc + 16 * k if k < w else 16 * (k - w)
-            for row, src in ((k, 1), (J + k, 2), (2 * J, 0)):
-                Kb[row, o:o + 16] = K[k, src].reshape(4, 4).T.ravel()
+            for row, src in zip(coef[k], (1, 2, 0)):
+                Kb[row, o:o + 16] += K[k, src].reshape(4, 4).T.ravel()
         st = []
         for c0, c1, p0, p1 in steps:
             f = np.dot if c1 - c0 == 1 else np.matmul
@@ -920,7 +923,7 @@ class SphereRobotChecker(BatchCollisionChecker):
         plan = D["plan"]
         if not (plan["all_rev"] and plan["trivial"]):  # prismatic joints or joint multipliers: _dense_free
             return
-        fk = self._single_fk_tables(plan)
+        fk = self._single_fk_tables(plan, self.dim)
         J = len(plan["cols"])
         S = len(D["r_all"])
         ex = D["extras"]
@@ -995,7 +998,7 @@ class SphereRobotChecker(BatchCollisionChecker):
         Wc = W_all[:, (3 * cols[:, None] + np.arange(3)).ravel()]
         cyl = np.flatnonzero(kind_all[cols] == 3)
         self._single = dict(
-            cols=plan["cols"], n_cs=2 * J + 1, cs=(slice(0, J), slice(J, 2 * J)),
+            n_cs=2 * self.dim + 1, cs=(slice(0, self.dim), slice(self.dim, 2 * self.dim)),
             K=fk["K"], buf=fk["buf"], loc=fk["loc"], tt=fk["tt"], steps=fk["steps"], const=fk["const"],
             C=C, n_var=n_var, X_const=X_const, n_env=n_env, W=Wc,
             half=np.tile(half_all[cols].reshape(-1), (n_env, 1)),
@@ -1016,9 +1019,9 @@ class SphereRobotChecker(BatchCollisionChecker):
         allocates nothing and slices nothing. One per thread (``threading.local``): concurrent calls from
         several threads never share a buffer."""
         T = self._single
-        J, nE, nO, nP = len(T["cols"]), T["n_env"], T["nO"], len(T["ia"]) // 2
+        nE, nO, nP = T["n_env"], T["nO"], len(T["ia"]) // 2
         nv = T["n_var"]
-        ws = dict(th=np.empty(J), cs=np.empty(T["n_cs"]), buf=np.zeros(T["buf"]),
+        ws = dict(cs=np.empty(T["n_cs"]), buf=np.zeros(T["buf"]),
                   X=np.concatenate([np.empty((nv, 4)), T["X_const"]]),
                   L=np.empty((nE, 3 * nO)), s2=np.empty(nE * nO),
                   fe=np.empty(nE * nO, dtype=bool), dd=np.empty((2 * nP, 4)), ss=np.empty(nP),
@@ -1043,9 +1046,8 @@ class SphereRobotChecker(BatchCollisionChecker):
             ws = self._tls.ws
         except AttributeError:
             ws = self._tls.ws = self._single_workspace()
-        th = q.take(T["cols"], out=ws["th"])  # revolute joints, multiplier 1, offset 0 (_build_single)
-        np.cos(th, out=ws["cos"])
-        np.sin(th, out=ws["sin"])
+        np.cos(q, out=ws["cos"])  # revolute joints, multipliers 1, offsets 0 (_build_single)
+        np.sin(q, out=ws["sin"])
         np.dot(ws["cs"], T["K"], out=ws["locals"])  # the transposed local transforms of all plan rows
         for f, a, b, c in ws["steps"]:  # one product per tree level
             f(a, b, out=c)
