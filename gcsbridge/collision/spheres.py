@@ -857,7 +857,6 @@ class SphereRobotChecker(BatchCollisionChecker):
         chained = (blocked and m >= 2 and steps[0][2:] == (0, m) and J == w + m * len(steps)
                    and all(c1 - c0 == m for c0, c1, _, _ in steps)
                    and all(s[2:] == t[:2] for t, s in zip(steps[:-1], steps[1:])))
-        T_of = lambda k: (n_loc + 16 * k, (4, 4))  # noqa: E731  (transposed pose of row k)
         if chained:
             B = 4 * m
             n_loc = len(steps) * B * B  # [block-diagonal locals of levels 1..D] [poses of rows 0..J-1]
