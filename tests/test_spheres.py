@@ -440,9 +440,11 @@ def _dual_checkers():
 def test_single_path_dual_arms_near_contact(seed):
     """Dual iiwa with the WSG gripper boxes and base cylinders (the primitives' prefilters and exact tests of
     the one-configuration path): equal to the small-batch path on random configurations and within 1e-10
-    (segment parameter) of its contacts, and to the chunked float64 path on the random ones (the chunked path
-    is no oracle this close to contact: it can place a self-contact ~1e-5 away from where this path and fcl
-    do); dual Panda (spheres only) against the brute-force reference, at contact too."""
+    (segment parameter) of its contacts, and to the chunked float64 path on the random ones. (The chunked path
+    is no oracle this close to contact: its gripper-box vs base-cylinder pairs go to python-fcl as (cylinder,
+    box), and fcl's box-cylinder answer depends on the argument order up to ~1e-5 m of penetration (measured);
+    the small-batch and one-configuration paths call it as (box, cylinder).) Dual Panda (spheres only)
+    against the brute-force reference, at contact too."""
     r, ch, chunk, rp, chp = _dual_checkers()
     assert ch._single is not None and ch._single["extras"]
     small = lambda Q: ch._dense_free(np.atleast_2d(Q))  # noqa: E731  (the path of batches of 2..1024)
