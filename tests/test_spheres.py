@@ -36,6 +36,9 @@ def mbm_problems(family):
 # ------------------------------------------------------------------------------------------------------------
 # an independent, slow reference: every sphere vs every obstacle and every enabled sphere pair, float64
 # ------------------------------------------------------------------------------------------------------------
+_REF_PAIRS: dict = {}
+
+
 def reference_free(robot, obstacles, Q, cylinder_model="capsule", padding=0.0, self_collision=True):
     li, C, r = robot.spheres
     T = robot.fk(Q)[:, li]
@@ -58,7 +61,9 @@ def reference_free(robot, obstacles, Q, cylinder_model="capsule", padding=0.0, s
             s, thr = dr**2 + dz**2, r + padding
         coll |= np.any(s < thr**2, axis=1)
     if self_collision:
-        P = robot.self_collision_sphere_pairs()
+        if robot.name not in _REF_PAIRS:  # (the pair list is a pure function of the robot's files)
+            _REF_PAIRS[robot.name] = robot.self_collision_sphere_pairs()
+        P = _REF_PAIRS[robot.name]
         d = X[:, P[:, 0]] - X[:, P[:, 1]]
         coll |= np.any((d**2).sum(-1) < (r[P[:, 0]] + r[P[:, 1]] + padding) ** 2, axis=1)
     return ~coll
