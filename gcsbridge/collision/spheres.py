@@ -24,6 +24,12 @@ once, at construction. Non-sphere robot primitives (boxes and cylinders, e.g. th
 gripper boxes) are checked exactly: sphere-box and sphere-cylinder in closed form, box-box by the
 separating-axis theorem, and the remaining rare pairs (box or cylinder vs capsule/cylinder) by python-fcl on
 the flagged instances.
+
+Small batches (``dense_max``) take a float64 path with a fixed number of numpy calls (``_dense_free``), and
+one configuration (``is_free``, ``are_free`` of one row) a path of about 25 numpy calls into per-thread
+buffers (``_single_free``: kinematics as one ``[cos q, sin q, 1] @ K`` product plus one product per tree
+level, all centres in one product, the small-batch kernels; the primitives' exact tests only where their
+prefilters fire). All paths give the same answers (tests/test_spheres.py).
 """
 
 from __future__ import annotations
@@ -689,8 +695,9 @@ class SphereRobotChecker(BatchCollisionChecker):
     dense_max = 128
     """Batches of at most this many configurations (1024 for robots with non-sphere primitives) take the
     small-batch path (:meth:`_dense_free`: every moving sphere against every obstacle it may hit and every
-    enabled sphere pair, in float64, with a fixed number of numpy calls); larger ones the chunked
-    coarse-to-fine path. Both give the same answers (tests/test_spheres.py)."""
+    enabled sphere pair, in float64, with a fixed number of numpy calls; one configuration its own path,
+    :meth:`_single_free`); larger ones the chunked coarse-to-fine path (``dense_max = 0``: every call). All
+    give the same answers (tests/test_spheres.py)."""
 
     def _build_dense(self) -> None:
         """Precomputed float64 tables of :meth:`_dense_free` (``self._dense``; None if some non-sphere
