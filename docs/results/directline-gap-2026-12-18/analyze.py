@@ -194,27 +194,21 @@ def main() -> int:
         out.append("")
 
     # ---------------------------------------------------------------- fragmentation
-    out += ["## DirectLine success by N_V^init (this run, both arms; bench DirectLine)", "",
-            "| N_V^init | runs | success |", "|---|---|---|"]
-    nv = defaultdict(lambda: [0, 0])
-    for r in capped:
-        key = min(r["n_components_init"], 6)
-        nv[key][0] += r["success"]
-        nv[key][1] += 1
-    for key in sorted(nv):
-        out.append(f"| {key if key < 6 else '>= 6'} | {nv[key][1]} | {fmt(*nv[key])} |")
-    out.append("")
-    if nocap:
-        out += ["Same, DirectLine without the pair cap:", "", "| N_V^init | runs | success |",
-                "|---|---|---|"]
-        nv2 = defaultdict(lambda: [0, 0])
-        for r in nocap:
+    def by_components(runs) -> list[str]:
+        nv = defaultdict(lambda: [0, 0])
+        for r in runs:
             key = min(r["n_components_init"], 6)
-            nv2[key][0] += r["success"]
-            nv2[key][1] += 1
-        for key in sorted(nv2):
-            out.append(f"| {key if key < 6 else '>= 6'} | {nv2[key][1]} | {fmt(*nv2[key])} |")
-        out.append("")
+            nv[key][0] += r["success"]
+            nv[key][1] += 1
+        rows = ["| N_V^init | runs | success |", "|---|---|---|"]
+        rows += [f"| {key if key < 6 else '>= 6'} | {nv[key][1]} | {fmt(*nv[key])} |" for key in sorted(nv)]
+        return rows + [""]
+
+    out += ["## DirectLine success by N_V^init (this run, both arms; bench DirectLine)", ""]
+    out += by_components(capped)
+    if nocap:
+        out += ["Same, DirectLine without the pair cap:", ""]
+        out += by_components(nocap)
 
     # ---------------------------------------------------------------- default-fidelity sweep (read only)
     drecs = []
