@@ -250,3 +250,30 @@ def test_fixed_seed_margin_retry_relaxes_only_fixed_configurations():
     with pytest.raises(InvalidInputError, match="configuration_space_margin"):  # not a fixed configuration
         wrapped.inflate(near + [0.001, 0.0], domain, rng=np.random.default_rng(0))
     assert wrapped.num_relaxed == 1
+
+
+def test_skip_covered_points_flag_reaches_binary_inflation_and_the_config(tmp_path, monkeypatch):
+    import gcsbridge.bridging.outer_loop as outer_loop
+
+    seen = []
+    real = outer_loop.binary_inflation
+
+    def spy(*args, options, **kw):
+        seen.append(options.skip_covered_points)
+        return real(*args, options=options, **kw)
+
+    monkeypatch.setattr(outer_loop, "binary_inflation", spy)
+    assert main([*ARGS, "--trials", "1", "--strategies", "rrtc", "--max-iterations", "3",
+                 "--skip-covered-points", "--out", str(tmp_path / "skip")]) == 0
+    header = harness.read_results(tmp_path / "skip" / harness.RESULTS_NAME).header
+    assert header["config"]["bridging_options"]["binary_inflation"] == {"skip_covered_points": True}
+    assert seen and all(seen)
+    seen.clear()
+    assert main([*ARGS, "--trials", "1", "--strategies", "rrtc", "--max-iterations", "3",
+                 "--out", str(tmp_path / "plain")]) == 0
+    plain = harness.read_results(tmp_path / "plain" / harness.RESULTS_NAME).header
+    # without the flag the config (and so its hash) is what it always was
+    assert "binary_inflation" not in plain["config"]["bridging_options"]
+    assert plain["config"] == bench.make_config("narrow_passage_2d", inflator="convex", num_random_seeds=2,
+                                                bridging_options={"max_iterations": 3})
+    assert seen and not any(seen)

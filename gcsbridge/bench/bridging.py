@@ -691,6 +691,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-iterations", type=int, default=None,
                         help="bridging budget: outer iterations O, >= 1 (None: unlimited, or 20 with "
                              "--quick)")
+    parser.add_argument("--skip-covered-points", action="store_true",
+                        help="BinaryInflation skips path points already inside a region "
+                             "(BinaryInflationOptions.skip_covered_points; an ablation, not the paper's "
+                             "Algorithm 3; recorded in the config)")
     parser.add_argument("--quick", action="store_true",
                         help="small IRIS-ZO and bridging budgets (QUICK_IRIS_ZO, QUICK_BRIDGING): fast, less "
                              "faithful")
@@ -721,6 +725,18 @@ def prepare_args(args: argparse.Namespace) -> None:
                                 f"available: {', '.join(available_inflators())}")
 
 
+def bridging_overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """The :class:`~gcsbridge.bridging.GcsBridgingOptions` overrides of the command line, as stored in the
+    config (and so in its hash): ``max_time`` and ``max_iterations`` when given, and
+    ``{"binary_inflation": {"skip_covered_points": True}}`` with ``--skip-covered-points``. Without these
+    options it is empty, so the config of a plain run is unchanged."""
+    out: dict[str, Any] = {k: v for k, v in (("max_time", args.max_time),
+                                             ("max_iterations", args.max_iterations)) if v is not None}
+    if getattr(args, "skip_covered_points", False):
+        out["binary_inflation"] = {"skip_covered_points": True}
+    return out
+
+
 def _unfinished_trials(path: Path, trials: int, strategies: Sequence[str]) -> list[int]:
     """Trials ``< trials`` of a results file without a record for every strategy (and not skipped)."""
     done = harness.read_results(path).done()
@@ -737,8 +753,7 @@ def run(args: argparse.Namespace) -> int:
         scenes = parse_scenes(args.scene)
         strategies = parse_strategies(args.strategies)
         check_scalar(args.trials, "--trials", int, min_val=1)
-        bopts = {k: v for k, v in (("max_time", args.max_time), ("max_iterations", args.max_iterations))
-                 if v is not None}
+        bopts = bridging_overrides(args)
         from ..iris.registry import available_inflators
 
         if args.inflator not in available_inflators():
