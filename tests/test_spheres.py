@@ -341,17 +341,26 @@ def test_fast_fk_equals_fk(name):
         assert np.allclose(r._fk_fast(Q[:1], plan), ref[:1], atol=1e-12)
 
 
+def _random_box_pairs(K, seed, rot_a, rot_b):
+    """``K`` random oriented box pairs ``(ca, Ra, ha, cb, Rb, hb)`` (centres, rotations, half extents), about
+    half of them overlapping."""
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(seed)
+    Ra = Rotation.random(K, random_state=rot_a).as_matrix()
+    Rb = Rotation.random(K, random_state=rot_b).as_matrix()
+    ca, cb = rng.normal(size=(K, 3)) * 0.4, rng.normal(size=(K, 3)) * 0.4
+    ha, hb = rng.uniform(0.05, 0.4, (K, 3)), rng.uniform(0.05, 0.4, (K, 3))
+    return ca, Ra, ha, cb, Rb, hb
+
+
 def test_vectorized_separating_axis_test_equals_fcl():
     import fcl
-    from scipy.spatial.transform import Rotation
 
     from gcsbridge.collision.kernels import sat_overlap
 
-    rng = np.random.default_rng(2)
     K = 400
-    Ra, Rb = Rotation.random(K, random_state=3).as_matrix(), Rotation.random(K, random_state=4).as_matrix()
-    ca, cb = rng.normal(size=(K, 3)) * 0.4, rng.normal(size=(K, 3)) * 0.4
-    ha, hb = rng.uniform(0.05, 0.4, (K, 3)), rng.uniform(0.05, 0.4, (K, 3))
+    ca, Ra, ha, cb, Rb, hb = _random_box_pairs(K, 2, 3, 4)
     got = sat_overlap(ca, Ra, ha, cb, Rb, hb)
     ref = np.array([fcl.collide(fcl.CollisionObject(fcl.Box(*(2 * ha[k])), fcl.Transform(Ra[k], ca[k])),
                                 fcl.CollisionObject(fcl.Box(*(2 * hb[k])), fcl.Transform(Rb[k], cb[k])),
@@ -574,15 +583,10 @@ def test_single_path_kinematics_equal_fk(name):
 
 
 def test_sat_overlap_one_equals_sat_overlap():
-    from scipy.spatial.transform import Rotation
-
     from gcsbridge.collision.kernels import sat_overlap, sat_overlap_one
 
-    rng = np.random.default_rng(8)
     K = 3000
-    Ra, Rb = Rotation.random(K, random_state=5).as_matrix(), Rotation.random(K, random_state=6).as_matrix()
-    ca, cb = rng.normal(size=(K, 3)) * 0.4, rng.normal(size=(K, 3)) * 0.4
-    ha, hb = rng.uniform(0.05, 0.4, (K, 3)), rng.uniform(0.05, 0.4, (K, 3))
+    ca, Ra, ha, cb, Rb, hb = _random_box_pairs(K, 8, 5, 6)
     ref = sat_overlap(ca, Ra, ha, cb, Rb, hb)
     got = [sat_overlap_one(ca[k].tolist(), Ra[k].tolist(), ha[k].tolist(), cb[k].tolist(), Rb[k].tolist(),
                            hb[k].tolist()) for k in range(K)]
