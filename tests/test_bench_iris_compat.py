@@ -156,3 +156,128 @@ def test_bench_gcs_map_against_drake(tmp_path, capsys):
     np.savez(tmp_path / "bad.npz", a=np.zeros(1))
     assert cli(["bench", "gcs", "--map", str(tmp_path / "bad.npz")]) == 2
     assert "not a gcsbridge-gcs-map-1 file" in capsys.readouterr().err
+
+
+# --- Table I over several sittings (checkpoint, resume), on a 2-D toy so it runs in seconds -----------------
+
+from gcsbridge.collision.toys import Box, PointWorld  # noqa: E402
+
+
+def _toy_problem() -> iris_compat.Table1Problem:
+    """Three rooms of ``[0, 1]^2`` (walls at x = 1/3 open at the top, x = 2/3 open at the bottom), seeds in
+    each: three components, two pairs to bridge at least."""
+    walls = [Box([0.33, 0.42], [0.03, 0.42]), Box([0.66, 0.58], [0.03, 0.42])]
+    world = PointWorld([0.0, 0.0], [1.0, 1.0], walls, resolution=0.01)
+    seeds = np.array([[0.15, 0.2], [0.5, 0.5], [0.85, 0.8], [0.15, 0.6], [0.85, 0.3]])
+    return iris_compat.Table1Problem("toy-wall", world, tuple(seeds[:4]), seeds, np.array([1.0, 1.0]))
+
+
+def _same_regions(Rs, Ss) -> bool:
+    return len(Rs) == len(Ss) and all(np.array_equal(R.A, S.A) and np.array_equal(R.b, S.b)
+                                      for R, S in zip(Rs, Ss))
+
+
+def test_checkpoint_round_trip_and_bad_files(tmp_path):
+    regions = [HPolyhedron.from_box([0, 0], [1, 1]), HPolyhedron.from_box([0.5, 0], [2, 1])]
+    seeds = [np.array([0.5, 0.5]), np.array([1.0 / 3.0, 0.1])]
+    meta = {"phase": "bridging", "failed_pairs": [[0, 1]], "x": 0.1}
+    path = iris_compat.save_checkpoint(tmp_path / "c.npz", regions, seeds, meta)
+    ck = iris_compat.load_checkpoint(path)
+    assert _same_regions(regions, ck.regions) and ck.meta == meta
+    assert all(np.array_equal(a, b) for a, b in zip(seeds, ck.seeds))
+    with pytest.raises(InvalidInputError, match="2 regions but 1 seeds"):
+        iris_compat.save_checkpoint(tmp_path / "d.npz", regions, seeds[:1], meta)
+    assert not (tmp_path / "d.npz").exists()
+    np.savez(tmp_path / "other.npz", a=np.zeros(2))
+    with pytest.raises(FileFormatError, match="not a gcsbridge-table1-checkpoint/1 file"):
+        iris_compat.load_checkpoint(tmp_path / "other.npz")
+    (tmp_path / "torn.npz").write_bytes(path.read_bytes()[:200])
+    with pytest.raises(FileFormatError, match="unreadable"):
+        iris_compat.load_checkpoint(tmp_path / "torn.npz")
+
+
+def test_initial_inflations_resume_exactly_after_an_interrupt(tmp_path, monkeypatch):
+    """A stop during the initial inflations loses only the seed in progress; the resumed map is, bit for bit,
+    the one of an uninterrupted run (each seed has its own stream)."""
+    prob = _toy_problem()
+    whole = iris_compat.run_generator("iris_zo", quick=True, gcs=False, progress=False, problem=prob,
+                                      checkpoint=tmp_path / "whole.npz", sitting_pairs=1)
+    first = iris_compat.load_checkpoint(tmp_path / "whole.npz").regions[:whole["N_R"][0]]
+
+    from gcsbridge.iris.zo import IrisZoInflator
+
+    real = IrisZoInflator.inflate
+    calls = []
+
+    def stop_at_third(self, *a, **k):
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(IrisZoInflator, "inflate", stop_at_third)
+    ck = tmp_path / "cut.npz"
+    with pytest.raises(KeyboardInterrupt):
+        iris_compat.run_generator("iris_zo", quick=True, gcs=False, progress=False, problem=prob,
+                                  checkpoint=ck)
+    saved = iris_compat.load_checkpoint(ck)
+    assert saved.meta["phase"] == "initial" and [r["index"] for r in saved.meta["initial"]] == [0, 1]
+    monkeypatch.setattr(IrisZoInflator, "inflate", real)
+    iris_compat.run_generator("iris_zo", quick=True, gcs=False, progress=False, problem=prob, checkpoint=ck,
+                              sitting_pairs=1)
+    resumed = iris_compat.load_checkpoint(ck)
+    assert [r["index"] for r in resumed.meta["initial"]] == list(range(len(prob.seeds)))
+    assert _same_regions(first, resumed.regions[:len(first)])
+
+
+def test_bridging_over_sittings_never_retries_a_failed_pair(tmp_path):
+    prob = _toy_problem()
+    ck = tmp_path / "ck.npz"
+    rows = []
+    for _ in range(30):
+        rows.append(iris_compat.run_generator("iris_zo", quick=True, progress=False, problem=prob,
+                                              checkpoint=ck, sitting_pairs=1))
+        if rows[-1]["complete"]:
+            break
+    row = rows[-1]
+    assert row["complete"] and all(not r["complete"] for r in rows[:-1])
+    assert row["N_V"][0] >= 2, "the toy must start disconnected"
+    sit = row["sittings"]
+    assert len(sit) == len(rows) and all(s["pairs"] <= 1 for s in sit)
+    assert row["ORI"][0] == sum(s["pairs"] for s in sit)
+    failed_before: set[tuple[int, int]] = set()
+    for s in sit:  # a pair that failed in an earlier sitting is never tried again
+        for i, j, outcome in s["pairs_tried"]:
+            assert (min(i, j), max(i, j)) not in failed_before
+            if outcome != "bridged":
+                failed_before.add((min(i, j), max(i, j)))
+    assert row["bridging_status"] in ("connected", "no_untried_pairs")
+    final = iris_compat.load_checkpoint(ck)
+    assert final.meta["phase"] == "done" and len(final.regions) == row["N_R"][1]
+    if row["bridging_status"] == "connected":
+        assert row["N_V"][1] == 1 and row["gcs_status"] == "success" and row["cost"] > 0
+    # the finished row is returned again without new work
+    again = iris_compat.run_generator("iris_zo", quick=True, progress=False, problem=prob, checkpoint=ck,
+                                      sitting_pairs=1)
+    assert again["sittings"] == sit and again["N_R"] == row["N_R"]
+    # a checkpoint of another run is refused, and left as it was
+    before = ck.read_bytes()
+    with pytest.raises(InvalidInputError, match="checkpoint of another run"):
+        iris_compat.run_generator("iris_zo", quick=True, seed=1, progress=False, problem=prob, checkpoint=ck)
+    assert ck.read_bytes() == before
+
+
+def test_cli_pauses_with_code_3_and_resumes(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(iris_compat, "bimanual_problem", _toy_problem)
+    argv = ["bench", "iris-compat", "--inflators", "iris_zo", "--quick", "--sitting-pairs", "1", "--no-gcs",
+            "--no-progress", "--out", str(tmp_path)]
+    codes = [main(argv)]
+    assert codes[0] == 3 and "in progress, 1 sitting |" in (tmp_path / "table1.md").read_text()
+    assert "run the same command to resume" in capsys.readouterr().out
+    while codes[-1] == 3 and len(codes) < 30:
+        codes.append(main(argv))
+    assert codes[-1] == 0 and set(codes[:-1]) == {3}
+    data = json.loads((tmp_path / "table1.json").read_text())
+    (row,) = data["rows"]
+    assert row["complete"] and len(row["sittings"]) == len(codes)
+    assert main(argv) == 0 and "already in" in capsys.readouterr().out

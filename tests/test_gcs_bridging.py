@@ -241,6 +241,36 @@ def test_already_connected_and_budget_and_no_untried_pairs():
     assert all(p.outcome is PairOutcome.INFLATION_FAILED for p in res.pair_log)
 
 
+def test_skip_pairs_resume_a_stopped_run():
+    """``skip_pairs`` (a resumed run's failed pairs) start in FailedPairs: never ranked, never tried; a run
+    stopped after each pair and resumed with its failed pairs tries the pairs of one uninterrupted run."""
+    world, regions, seeds = _three_islands()
+    dom = HPolyhedron.from_box(world.lower, world.upper)
+    kw = dict(strategy="direct_line", executor="serial", rng=0, domain=dom)
+    whole = gcs_bridging(regions, world, TinyInflator(), seeds=seeds, options=FAST, **kw)
+    assert whole.status is BridgingStatus.NO_UNTRIED_PAIRS
+    # every cross pair skipped: nothing to try
+    none = gcs_bridging(regions, world, TinyInflator(), seeds=seeds, options=FAST,
+                        skip_pairs=[(1, 0), (0, 2), (2, 1)], **kw)
+    assert none.status is BridgingStatus.NO_UNTRIED_PAIRS and none.iterations.outer == 0
+    assert set(none.failed_pairs) == {(0, 1), (0, 2), (1, 2)}
+    # one pair per call, resumed with the pairs that failed so far
+    failed, tried = [], []
+    for _ in range(5):
+        part = gcs_bridging(regions, world, TinyInflator(), seeds=seeds,
+                            options=dataclasses.replace(FAST, max_iterations=1), skip_pairs=failed, **kw)
+        tried += [p.pair for p in part.pair_log]
+        failed = list(part.failed_pairs)
+        if part.status is not BridgingStatus.BUDGET_EXHAUSTED:
+            break
+    assert part.status is BridgingStatus.NO_UNTRIED_PAIRS and len(tried) == len(set(tried)) == 3
+    assert sorted(tried) == sorted(p.pair for p in whole.pair_log)
+    for bad, match in (([(0, 0)], "two different"), ([(0, 7)], "two different"), ([(0,)], "pairs of region"),
+                       (["ab"], "pairs of region")):
+        with pytest.raises(InvalidInputError, match=match):
+            gcs_bridging(regions, world, TinyInflator(), seeds=seeds, options=FAST, skip_pairs=bad, **kw)
+
+
 def test_max_time_bounds_each_binary_inflation(monkeypatch):
     """BinaryInflation gets what is left of max_time as its max_seconds (it was checked only between pairs,
     so one pair's inflation could run far past the budget); without max_time it gets the options as given."""

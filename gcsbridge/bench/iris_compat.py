@@ -21,10 +21,15 @@ cores); ``--quick`` uses small IRIS budgets and a 10-minute bridging budget.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import dataclasses
 import json
 import logging
+import signal
 import sys
+import threading
 import time
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -33,8 +38,9 @@ import numpy as np
 from ..errors import FileFormatError, InvalidInputError
 from .harness import Progress, config_hash, to_jsonable
 
-__all__ = ["INFLATORS", "available", "inflator_options", "run_generator", "format_table1", "add_arguments",
-           "run", "PAPER_TABLE_I"]
+__all__ = ["INFLATORS", "available", "inflator_options", "Table1Problem", "bimanual_problem", "run_generator",
+           "Checkpoint", "save_checkpoint", "load_checkpoint", "format_table1", "add_arguments", "run",
+           "PAPER_TABLE_I"]
 
 logger = logging.getLogger(__name__)
 
@@ -55,6 +61,66 @@ PAPER_TABLE_I = {
 """The paper's Table I (times in minutes)."""
 
 
+CHECKPOINT_FORMAT = "gcsbridge-table1-checkpoint/1"
+
+
+@dataclasses.dataclass(frozen=True)
+class Checkpoint:
+    """A saved Table I row in progress (:func:`save_checkpoint`): the regions so far (the initial ones, then
+    the map as committed, in region-id order), their seeds, and ``meta`` (JSON: phase, per-seed records,
+    failed pairs as positions in ``regions``, counters and times summed over the sittings)."""
+
+    regions: tuple
+    seeds: tuple
+    meta: dict
+
+
+def save_checkpoint(path, regions, seeds, meta: dict) -> Path:
+    """Write a :class:`Checkpoint` (``.npz``, compressed; ``A_k``, ``b_k``, ``seed_k`` per region, ``meta`` as
+    JSON) through a temporary file, so a stop while writing leaves the previous checkpoint intact."""
+    regions, seeds = list(regions), list(seeds)
+    if len(regions) != len(seeds):
+        raise InvalidInputError(f"save_checkpoint: {len(regions)} regions but {len(seeds)} seeds")
+    arrays = {}
+    for k, (R, q) in enumerate(zip(regions, seeds)):
+        arrays[f"A_{k}"], arrays[f"b_{k}"] = np.asarray(R.A, float), np.asarray(R.b, float)
+        arrays[f"seed_{k}"] = np.asarray(q, float)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".part.npz")
+    np.savez_compressed(tmp, format=np.array(CHECKPOINT_FORMAT), num_regions=np.array(len(regions)),
+                        meta=np.array(json.dumps(to_jsonable(meta))), **arrays)
+    tmp.replace(path)
+    return path
+
+
+def load_checkpoint(path) -> Checkpoint:
+    """Read a :func:`save_checkpoint` file (exact float64 round trip).
+
+    Raises
+    ------
+    FileFormatError
+        Not such a file, or one that is truncated or inconsistent.
+    """
+    from ..sets import HPolyhedron
+
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if "format" not in z.files or str(z["format"]) != CHECKPOINT_FORMAT:
+                raise FileFormatError(f"{path}: not a {CHECKPOINT_FORMAT} file")
+            n = int(z["num_regions"])
+            regions = tuple(HPolyhedron(z[f"A_{k}"], z[f"b_{k}"]) for k in range(n))
+            seeds = tuple(np.array(z[f"seed_{k}"], float) for k in range(n))
+            meta = json.loads(str(z["meta"]))
+    except FileFormatError:
+        raise
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as exc:
+        raise FileFormatError(f"{path}: unreadable Table I checkpoint ({type(exc).__name__}: {exc})") from exc
+    if not isinstance(meta, dict) or meta.get("phase") not in ("initial", "bridging", "done"):
+        raise FileFormatError(f"{path}: checkpoint without a valid phase")
+    return Checkpoint(regions, seeds, meta)
+
+
 def available() -> list[str]:
     """The generators of Table I that can run here (the Drake ones need pydrake)."""
     from ..iris.registry import available_inflators
@@ -72,9 +138,36 @@ def inflator_options(quick: bool) -> dict:
     return {}
 
 
+@dataclasses.dataclass(frozen=True)
+class Table1Problem:
+    """What one Table I row runs on: the checker, the milestones (``q0`` first), the other seeds and the
+    velocity bounds of the GCS stage. :func:`bimanual_problem` is the paper's; tests pass a small one."""
+
+    name: str
+    checker: Any
+    milestones: tuple[np.ndarray, ...]
+    seeds: np.ndarray  # (26, n) for the paper's: the 4 milestones, then the 22 other seeds
+    vmax: np.ndarray
+
+
+def bimanual_problem() -> Table1Problem:
+    """The paper's Table I problem: the bimanual iiwa shelves scene (14 DoF), its 4 milestones and 26 seeds
+    (:func:`gcsbridge.scenes.bimanual_shelves_scene`), velocity limits 0.6 x the iiwa limits."""
+    from ..robots import load_robot
+    from ..scenes import bimanual_shelves_scene, make_checker
+
+    scene = bimanual_shelves_scene()
+    milestones = tuple([np.asarray(scene.start, float)] + [np.asarray(g, float) for g in scene.goals])
+    seeds = np.vstack(list(milestones) + list(np.asarray(scene.seeds, float)))
+    vmax = 0.6 * np.asarray(load_robot(scene.robot).velocity_limits, float)
+    return Table1Problem(scene.name, make_checker(scene), milestones, seeds, vmax)
+
+
 def run_generator(name: str, *, quick: bool = False, max_time: float | None = None, batch_size: int = 8,
                   seed: int = 0, executor: Any = "serial", gcs: bool = True, progress: bool = True,
-                  save_map: Path | None = None, drake_gcs: bool = False) -> dict:
+                  save_map: Path | None = None, drake_gcs: bool = False, checkpoint: Path | None = None,
+                  sitting_time: float | None = None, sitting_pairs: int | None = None,
+                  problem: Table1Problem | None = None) -> dict:
     """One row of Table I for the region generator ``name``; returns a JSON-ready dict.
 
     ``save_map``: write the bridged map, the 4 milestones and the velocity bounds of the GCS stage to this
@@ -82,18 +175,27 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
     ``gcsbridge bench gcs --map FILE``). ``drake_gcs``: also time Drake's ``GcsTrajectoryOptimization`` on the
     same map and legs, in this process (:func:`gcsbridge.bench.gcs.compare_waypoint_gcs`; the row gets a
     ``gcs_compare`` record).
+
+    **Sittings.** With ``checkpoint`` (a ``.npz`` path), the row can be computed over several calls, on
+    several machines (:func:`save_checkpoint`):
+
+    * the initial inflations are saved after every seed; a later call inflates only the seeds not yet done,
+      each from its own random stream, so the initial map is the one an uninterrupted run makes;
+    * GCS-Bridging runs for at most ``sitting_time`` seconds and ``sitting_pairs`` pair attempts per call
+      (and never past ``max_time``, the total bridging budget summed over the calls). A call that stops on the
+      sitting budget, or on Ctrl-C / SIGTERM, saves the map as committed so far with the pairs that failed
+      (they are never tried again) and returns a row with ``complete = False``; the next call resumes from
+      it. The bridging of sitting ``k >= 1`` draws from its own stream, so a run over several sittings is
+      not the one an uninterrupted run makes (``row["sittings"]`` records each sitting);
+    * the GCS stage runs once, in the call that finishes the bridging.
+
+    ``problem``: what to run on (default :func:`bimanual_problem`, the paper's).
     """
-    from ..bridging import BinaryInflationOptions, GcsBridgingOptions, gcs_bridging
-    from ..gcs import GcsTrajoptOptions, solve_gcs_trajopt
-    from ..graph import RegionGraph
-    from ..iris.base import as_inflation_result
     from ..iris.registry import make_inflator
-    from ..robots import load_robot
-    from ..scenes import bimanual_shelves_scene, make_checker
     from ..sets import HPolyhedron
 
-    scene = bimanual_shelves_scene()
-    checker = make_checker(scene)
+    problem = bimanual_problem() if problem is None else problem
+    checker = problem.checker
     opts = inflator_options(quick)
     if name.startswith("drake_"):
         from ..iris.zo import IrisZoOptions
@@ -101,85 +203,192 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
         inflator = make_inflator(name, checker, options=IrisZoOptions(**opts))
     else:
         inflator = make_inflator(name, checker, **opts)
-    milestones = [np.asarray(scene.start, float)] + [np.asarray(g, float) for g in scene.goals]
-    seeds = np.vstack(milestones + list(np.asarray(scene.seeds, float)))
+    milestones = [np.asarray(q, float) for q in problem.milestones]
+    seeds = np.asarray(problem.seeds, float)
     domain = HPolyhedron.from_box(checker.lower, checker.upper)
     streams = np.random.default_rng(seed).spawn(len(seeds) + 2)
-
-    # 1. initial inflations (T_inflate)
-    t0 = time.perf_counter()
-    regions, used, failed = [], [], 0
-    bar = Progress(len(seeds), f"{name} inflate", enabled=progress)
-    for s, g in zip(seeds, streams):
-        try:
-            r = as_inflation_result(inflator.inflate(s, domain, rng=g), s, name)
-        except InvalidInputError as exc:  # a seed in collision for this checker
-            logger.warning("%s: seed not inflated: %s", name, exc)
-            failed += 1
-        else:
-            regions.append(r.region)
-            used.append(s)
-        bar.update()
-    bar.close()
-    t_inflate = time.perf_counter() - t0
-    graph = RegionGraph(regions, used)
-    n_r0, n_v0 = len(graph), graph.num_components
-
-    # 2. GCS-Bridging until one component (or the budget)
     if max_time is None and quick:
         max_time = 600.0
-    options = GcsBridgingOptions(binary_inflation=BinaryInflationOptions(batch_size=batch_size),
-                                 max_time=max_time)
-    res = gcs_bridging(graph, checker, inflator, strategy="rrtc", options=options, executor=executor,
-                       rng=streams[-2])
+    key = {"generator": name, "quick": quick, "seed": seed, "max_time": max_time, "batch_size": batch_size,
+           "problem": problem.name, "num_seeds": int(len(seeds))}
+    state = _resume_state(checkpoint, key)
+
+    # 1. initial inflations (T_inflate), one checkpoint per seed
+    if state["phase"] == "initial":
+        _initial_inflations(state, inflator, name, seeds, domain, streams, checkpoint, progress)
+    regions = list(state["regions"])
+    graph = _graph_of(regions, state["seeds"])
+
+    # 2. GCS-Bridging until one component (or the budget), one sitting per call
+    if state["phase"] == "bridging":
+        graph = _bridging_sitting(state, graph, checker, inflator, max_time, batch_size, executor, seed,
+                                  len(seeds), streams, checkpoint, sitting_time, sitting_pairs)
+    meta = state["meta"]
     row: dict[str, Any] = {
         "generator": name, "label": LABELS.get(name, name), "quick": quick, "seeds": len(seeds),
-        "failed_seeds": failed, "N_R": [n_r0, res.num_regions_after], "N_V": [n_v0, res.num_components_after],
-        "T_inflate_s": t_inflate, "ORI": [res.iterations.outer, res.iterations.rrt, res.iterations.inflation],
-        "T_bridge_s": [res.times.rrt, res.times.inflation, res.times.connectivity], "bridging_status":
-            res.status.value,
+        "failed_seeds": sum(not r["ok"] for r in meta["initial"]),
+        "certified_initial": [sum(r.get("certified") is True for r in meta["initial"]),
+                              sum(r["ok"] for r in meta["initial"])],
+        "N_R": [meta["N_R0"], len(graph)], "N_V": [meta["N_V0"], graph.num_components],
+        "T_inflate_s": sum(r["wall_s"] for r in meta["initial"]),
+        "T_inflate_cpu_s": sum(r["cpu_s"] for r in meta["initial"]),
+        "ORI": list(meta["ORI"]), "T_bridge_s": list(meta["T_bridge"]),
+        "bridging_status": meta.get("status", "in progress"), "sittings": list(meta["sittings"]),
+        "complete": state["phase"] == "done",
     }
-
-    # 3. GCS through the 4 milestones
     row["cost"] = None
     row["gcs_status"] = "not run"
-    g = res.graph
-    ids = g.ids()
+    if state["phase"] != "done":
+        return row
+
+    # 3. GCS through the 4 milestones
+    ids = graph.ids()
     index = {i: k for k, i in enumerate(ids)}
-    robot = load_robot(scene.robot)
-    vmax = 0.6 * np.asarray(robot.velocity_limits, float)
+    edges = [(index[i], index[j]) for i, j in graph.edges()]
+    vmax = np.asarray(problem.vmax, float)
     if save_map is not None:
         from .gcs import save_gcs_map
 
-        save_gcs_map(save_map, [g.region(i) for i in ids], [(index[i], index[j]) for i, j in g.edges()],
-                     np.vstack(milestones), velocity_lower=-vmax, velocity_upper=vmax,
-                     meta={"scene": scene.name, "generator": name, "quick": quick, "seed": seed,
+        save_gcs_map(save_map, [graph.region(i) for i in ids], edges, np.vstack(milestones),
+                     velocity_lower=-vmax, velocity_upper=vmax,
+                     meta={"scene": problem.name, "generator": name, "quick": quick, "seed": seed,
                            "max_time": max_time, "batch_size": batch_size,
-                           "bridging_status": res.status.value,
-                           "N_R": row["N_R"], "N_V": row["N_V"], "order": 3,
-                           "velocity": "0.6 x iiwa velocity limits", "command": " ".join(sys.argv)})
+                           "bridging_status": row["bridging_status"], "N_R": row["N_R"], "N_V": row["N_V"],
+                           "order": 3, "velocity": "0.6 x iiwa velocity limits",
+                           "command": " ".join(sys.argv)})
         row["map_file"] = str(save_map)
     if gcs:
+        from ..gcs import GcsTrajoptOptions, solve_gcs_trajopt
+
         topts = GcsTrajoptOptions(order=3, velocity_lower=tuple(-vmax), velocity_upper=tuple(vmax))
         t0 = time.perf_counter()
         try:
-            tr = solve_gcs_trajopt([g.region(i) for i in ids], milestones[0], goals=milestones[1:],
-                                   options=topts, edges=[(index[i], index[j]) for i, j in g.edges()],
-                                   rng=streams[-1])
+            tr = solve_gcs_trajopt([graph.region(i) for i in ids], milestones[0], goals=milestones[1:],
+                                   options=topts, edges=edges, rng=streams[-1])
             row["gcs_status"] = tr.status.value
             row["cost"] = float(tr.cost) if tr.trajectory is not None else None
         except InvalidInputError as exc:  # a milestone outside every region
             row["gcs_status"] = f"error: {exc}"
         row["T_gcs_s"] = time.perf_counter() - t0
     if drake_gcs:
+        from ..gcs import GcsTrajoptOptions
         from .gcs import compare_waypoint_gcs
 
-        row["gcs_compare"] = compare_waypoint_gcs([g.region(i) for i in ids],
-                                                  [(index[i], index[j]) for i, j in g.edges()],
-                                                  np.vstack(milestones), GcsTrajoptOptions(
-                                                      order=3, velocity_lower=tuple(-vmax),
-                                                      velocity_upper=tuple(vmax)), checker=checker)
+        row["gcs_compare"] = compare_waypoint_gcs(
+            [graph.region(i) for i in ids], edges, np.vstack(milestones),
+            GcsTrajoptOptions(order=3, velocity_lower=tuple(-vmax), velocity_upper=tuple(vmax)),
+            checker=checker)
     return row
+
+
+def _graph_of(regions, seeds):
+    from ..graph import RegionGraph
+
+    return RegionGraph(regions, seeds)
+
+
+def _resume_state(checkpoint: Path | None, key: dict) -> dict:
+    """The state of a row: a fresh one (phase ``"initial"``), or the one saved in ``checkpoint``, whose
+    ``key`` (generator, budgets, seed, problem) must equal this call's."""
+    fresh = {"phase": "initial", "regions": [], "seeds": [],
+             "meta": {"key": key, "initial": [], "sittings": [], "failed_pairs": [], "ORI": [0, 0, 0],
+                      "T_bridge": [0.0, 0.0, 0.0], "bridge_wall_s": 0.0}}
+    if checkpoint is None or not Path(checkpoint).exists():
+        return fresh
+    ck = load_checkpoint(checkpoint)
+    saved = ck.meta.get("key")
+    if saved != json.loads(json.dumps(key)):
+        raise InvalidInputError(f"iris-compat: {checkpoint} is a checkpoint of another run ({saved}); "
+                                f"choose another --out or delete it")
+    return {"phase": ck.meta["phase"], "regions": list(ck.regions), "seeds": list(ck.seeds), "meta": ck.meta}
+
+
+def _save_state(checkpoint: Path | None, state: dict, regions, seeds) -> None:
+    if checkpoint is not None:
+        state["meta"]["phase"] = state["phase"]
+        save_checkpoint(checkpoint, regions, seeds, state["meta"])
+
+
+def _initial_inflations(state: dict, inflator, name: str, seeds: np.ndarray, domain, streams,
+                        checkpoint: Path | None, progress: bool) -> None:
+    """Step 1 of the row: a region at every seed not inflated yet, each from its own stream ``streams[k]``;
+    the checkpoint is rewritten after each, so a stopped run loses at most the seed in progress."""
+    from ..graph import RegionGraph
+    from ..iris.base import as_inflation_result
+
+    meta = state["meta"]
+    done = {r["index"] for r in meta["initial"]}
+    bar = Progress(len(seeds), f"{name} inflate", enabled=progress)
+    bar.update(len(done))
+    for k, (s, g) in enumerate(zip(seeds, streams)):
+        if k in done:
+            continue
+        rec: dict[str, Any] = {"index": k}
+        t0, c0 = time.perf_counter(), time.process_time()
+        try:
+            r = as_inflation_result(inflator.inflate(s, domain, rng=g), s, name)
+        except InvalidInputError as exc:  # a seed in collision for this checker
+            logger.warning("%s: seed not inflated: %s", name, exc)
+            rec.update(ok=False, error=str(exc))
+        else:
+            state["regions"].append(r.region)
+            state["seeds"].append(np.asarray(s, float))
+            cert = getattr(r.certificate, "certified", None)
+            rec.update(ok=True, faces=int(r.region.A.shape[0]),
+                       certified=None if cert is None else bool(cert))
+        rec.update(wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0)
+        meta["initial"].append(rec)
+        _save_state(checkpoint, state, state["regions"], state["seeds"])
+        bar.update()
+    bar.close()
+    graph = RegionGraph(state["regions"], state["seeds"])
+    meta["N_R0"], meta["N_V0"] = len(graph), graph.num_components
+    state["phase"] = "bridging"
+    _save_state(checkpoint, state, state["regions"], state["seeds"])
+
+
+def _bridging_sitting(state: dict, graph, checker, inflator, max_time, batch_size, executor, seed: int,
+                      num_seeds: int, streams, checkpoint: Path | None, sitting_time, sitting_pairs):
+    """Step 2 of the row, one sitting: GCS-Bridging (RRT-C strategy) on the saved map with the saved failed
+    pairs skipped, for at most ``sitting_time`` s / ``sitting_pairs`` pairs and what is left of ``max_time``;
+    saves the committed map and returns its graph."""
+    from ..bridging import BinaryInflationOptions, BridgingStatus, GcsBridgingOptions, gcs_bridging
+
+    meta = state["meta"]
+    k = len(meta["sittings"])
+    left = None if max_time is None else max(0.0, max_time - meta["bridge_wall_s"])
+    budget = min((t for t in (left, sitting_time) if t is not None), default=None)
+    rng = streams[-2] if k == 0 else np.random.default_rng(
+        np.random.SeedSequence(seed, spawn_key=(num_seeds + 1 + k,)))  # never a stream of sitting 0
+    options = GcsBridgingOptions(binary_inflation=BinaryInflationOptions(batch_size=batch_size),
+                                 max_time=budget, max_iterations=sitting_pairs)
+    t0, c0 = time.perf_counter(), time.process_time()
+    res = gcs_bridging(graph, checker, inflator, strategy="rrtc", options=options, executor=executor, rng=rng,
+                       skip_pairs=[tuple(p) for p in meta["failed_pairs"]], on_interrupt="return")
+    wall = time.perf_counter() - t0
+    ids = res.graph.ids()
+    index = {i: n for n, i in enumerate(ids)}
+    meta["failed_pairs"] = [[index[i], index[j]] for i, j in res.failed_pairs]
+    meta["ORI"] = [a + b for a, b in zip(meta["ORI"], (res.iterations.outer, res.iterations.rrt,
+                                                       res.iterations.inflation))]
+    meta["T_bridge"] = [a + b for a, b in zip(meta["T_bridge"], (res.times.rrt, res.times.inflation,
+                                                                 res.times.connectivity))]
+    meta["bridge_wall_s"] += wall
+    meta["sittings"].append({"status": res.status.value, "wall_s": wall, "cpu_s": time.process_time() - c0,
+                             "pairs": res.iterations.outer, "regions_added": len(res.added_ids),
+                             "components": [len(res.components_before), len(res.components_after)],
+                             "budget_s": budget, "max_pairs": sitting_pairs,
+                             "pairs_tried": [[index[a.pair[0]], index[a.pair[1]], a.outcome.value]
+                                             for a in res.pair_log]})
+    total_spent = max_time is not None and meta["bridge_wall_s"] >= max_time
+    paused = (res.status is BridgingStatus.INTERRUPTED
+              or (res.status is BridgingStatus.BUDGET_EXHAUSTED and not total_spent))
+    if not paused:
+        state["phase"] = "done"
+        meta["status"] = res.status.value
+    _save_state(checkpoint, state, [res.graph.region(i) for i in ids],
+                [res.graph.seed_or_center(i) for i in ids])
+    return res.graph
 
 
 def _min(s: float) -> str:
@@ -194,7 +403,9 @@ def format_table1(rows: list[dict]) -> str:
     for r in rows:
         tb = r["T_bridge_s"]
         cost = "–" if r.get("cost") is None else f"{r['cost']:.2f}"
-        lines.append(f"| {r['label']}{' (quick)' if r.get('quick') else ''} | "
+        n = len(r.get("sittings", []))
+        state = "" if r.get("complete", True) else f", in progress, {n} sitting{'' if n == 1 else 's'}"
+        lines.append(f"| {r['label']}{' (quick)' if r.get('quick') else ''}{state} | "
                      f"{r['N_R'][0]} → {r['N_R'][1]} | "
                      f"{r['N_V'][0]} → {r['N_V'][1]} | {_min(r['T_inflate_s'])} | "
                      f"{', '.join(map(str, r['ORI']))} | {_min(tb[0])} + {_min(tb[1])} + {_min(tb[2])} | "
@@ -212,7 +423,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("bench-results/iris-compat"), help="output folder")
     parser.add_argument("--seed", type=int, default=0, help="random seed")
     parser.add_argument("--quick", action="store_true", help="small IRIS budgets, 10-minute bridging budget")
-    parser.add_argument("--max-time", type=float, default=None, help="bridging budget per generator (s)")
+    parser.add_argument("--max-time", type=float, default=None,
+                        help="bridging budget per generator (s), summed over the sittings")
     parser.add_argument("--batch-size", type=int, default=8,
                         help="inflations per BinaryInflation batch (paper: 8)")
     parser.add_argument("--executor", default="serial", choices=["serial", "process"],
@@ -224,6 +436,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--drake-gcs", action="store_true",
                         help="also time Drake's GcsTrajectoryOptimization on the same map and legs "
                              "(needs pydrake)")
+    parser.add_argument("--sitting-time", type=float, default=None,
+                        help="bridging seconds in this call; the run is saved in "
+                             "--out/checkpoint-<generator>.npz and the same command resumes it "
+                             "(--max-time stays the total budget)")
+    parser.add_argument("--sitting-pairs", type=int, default=None,
+                        help="pair attempts in this call (as --sitting-time)")
     parser.add_argument("--no-progress", action="store_true")
 
 
@@ -259,24 +477,41 @@ def run(args: argparse.Namespace) -> int:
                   f"({data.get('config')}); choose another --out", file=sys.stderr)
             return 2
         done = {r["generator"]: r for r in data.get("rows", [])}
-    for name in names:
-        if name in done:
-            print(f"{name}: already in {path}")
-            continue
-        print(f"{name}: inflating {26} seeds, bridging, GCS ...", flush=True)
-        try:
-            done[name] = run_generator(name, quick=args.quick, max_time=args.max_time,
-                                       batch_size=args.batch_size, seed=args.seed, executor=args.executor,
-                                       gcs=not args.no_gcs, progress=not args.no_progress,
-                                       save_map=args.out / f"map-{name}.npz" if args.save_map else None,
-                                       drake_gcs=args.drake_gcs)
-        except (InvalidInputError, FileFormatError) as exc:
-            print(f"gcsbridge bench iris-compat: {name}: {exc}", file=sys.stderr)
-            return 2
-        tmp = path.with_suffix(".json.part")
-        tmp.write_text(json.dumps(
-            to_jsonable({"config": config, "config_hash": h, "rows": list(done.values())}), indent=1))
-        tmp.replace(path)
+    paused = []
+    with _sigterm_as_interrupt():
+        for name in names:
+            if name in done and done[name].get("complete", True):
+                print(f"{name}: already in {path}")
+                continue
+            ck = args.out / f"checkpoint-{name}.npz"
+            print(f"{name}: {'resuming from ' + str(ck) if ck.exists() else 'inflating 26 seeds'}, bridging, "
+                  f"GCS ...", flush=True)
+            try:
+                row = run_generator(name, quick=args.quick, max_time=args.max_time,
+                                    batch_size=args.batch_size, seed=args.seed, executor=args.executor,
+                                    gcs=not args.no_gcs, progress=not args.no_progress,
+                                    save_map=args.out / f"map-{name}.npz" if args.save_map else None,
+                                    drake_gcs=args.drake_gcs, checkpoint=ck, sitting_time=args.sitting_time,
+                                    sitting_pairs=args.sitting_pairs)
+            except (InvalidInputError, FileFormatError) as exc:
+                print(f"gcsbridge bench iris-compat: {name}: {exc}", file=sys.stderr)
+                return 2
+            except KeyboardInterrupt:
+                print(f"gcsbridge bench iris-compat: {name}: interrupted during the initial inflations; "
+                      f"{ck} holds the seeds done; run the same command to resume", file=sys.stderr)
+                return 130
+            done[name] = row
+            tmp = path.with_suffix(".json.part")
+            tmp.write_text(json.dumps(
+                to_jsonable({"config": config, "config_hash": h, "rows": list(done.values())}), indent=1))
+            tmp.replace(path)
+            if not row["complete"]:
+                paused.append(name)
+                print(f"{name}: paused after sitting {len(row['sittings'])} "
+                      f"({row['sittings'][-1]['status']}); {ck} holds the map; "
+                      f"run the same command to resume",
+                      flush=True)
+                break  # the next generator starts after this one is finished
     rows = [done[n] for n in names if n in done]
     table = format_table1(rows)
     for r in rows:  # --drake-gcs: the GCS stage beside Drake's on the same map
@@ -287,4 +522,22 @@ def run(args: argparse.Namespace) -> int:
                       f"same map (same process)\n\n" + format_map_comparison(r["gcs_compare"]) + "\n")
     (args.out / "table1.md").write_text("# Table I (measured)\n\n" + table, encoding="utf-8")
     print(table)
-    return 0
+    return 3 if paused else 0
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """SIGTERM raises KeyboardInterrupt while a row runs (main thread only), so ``kill`` stops a sitting the
+    way Ctrl-C does: the map committed so far is saved."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)

@@ -16,7 +16,8 @@ Algorithm 1                                        here
 =================================================  ==========================================================
 line 1  input ``R``, ``Q_min``, ``Q_max``          :func:`_check_arguments`, :func:`_check_inputs`
                                                    (``Q_min, Q_max`` are ``checker.lower`` / ``upper``)
-line 2  ``FailedPairs <- {}``                      ``failed_pairs`` in :func:`gcs_bridging`
+line 2  ``FailedPairs <- {}``                      :func:`_initial_failed_pairs` (``skip_pairs`` of a resumed
+                                                   run, else empty)
 line 3  ``G <- BuildConnectivityGraph(R)``         :func:`_build_connectivity_graph` (a
                                                    :class:`~gcsbridge.graph.RegionGraph`, one LP per pair)
 line 4  ``V <- ConnectedComponents(G)``            ``RegionGraph.components()``
@@ -46,7 +47,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import logging
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
@@ -581,6 +582,7 @@ def gcs_bridging(
     goal=None,
     domain: HPolyhedron | None = None,
     on_interrupt: str = "raise",
+    skip_pairs: Iterable[tuple[int, int]] = (),
 ) -> GcsBridgingResult:
     """GCS-Bridging (Algorithm 1): add regions until the map is connected (or start and goal are).
 
@@ -615,6 +617,10 @@ def gcs_bridging(
     on_interrupt : {"raise", "return"}
         What Ctrl-C (``KeyboardInterrupt``) during the pair loop does: re-raise (default), or return the
         result so far with status ``INTERRUPTED`` (what :func:`gcsbridge.api.plan` uses).
+    skip_pairs : iterable of (int, int), optional
+        Pairs of region ids that start in ``FailedPairs`` (line 2), so they are never ranked or tried: how a
+        run stopped part-way resumes from a saved map (``result.failed_pairs`` of the earlier call; the ids
+        are those of ``result.graph``, or positions in ``regions`` when a sequence is given).
 
     Progress is logged on the ``gcsbridge.bridge`` logger at INFO: the start, one heartbeat per pair attempt
     (pairs tried, regions added, current component count, elapsed / ``max_time``) and per inflation batch, the
@@ -638,8 +644,8 @@ def gcs_bridging(
     with clock("connectivity"):
         problem = _check_inputs(regions, checker, seeds, options, start=start, goal=goal, domain=domain,
                                 rng=rng)  # line 1
-        failed_pairs: set[tuple[int, int]] = set()  # line 2
         graph = _build_connectivity_graph(regions, problem)  # line 3
+        failed_pairs = _initial_failed_pairs(skip_pairs, graph)  # line 2 (empty unless resuming)
         components = tuple(graph.components())  # line 4
         terminals = _locate_start_goal(graph, problem)
     record = _Recorder(clock, graph, components, strategy, options, callback)
@@ -740,6 +746,23 @@ def _check_inputs(regions, checker: CollisionChecker, seeds, options: GcsBridgin
     q_g = as_config(goal, dim=dim, name="goal") if goal is not None else None
     tol = options.binary_inflation.endpoint_tolerance
     return _Problem(region_list, seed_list, dim, domain, q_s, q_g, tol, as_rng(rng))
+
+
+def _initial_failed_pairs(skip_pairs, graph: RegionGraph) -> set[tuple[int, int]]:
+    """Algorithm 1, line 2: ``FailedPairs <- {}``, or the ``skip_pairs`` of a resumed run, checked against the
+    region ids of ``graph`` (an :class:`InvalidInputError` names a pair that is not two different regions)."""
+    out: set[tuple[int, int]] = set()
+    for pair in skip_pairs:
+        try:
+            a, b = (int(v) for v in pair)
+        except (TypeError, ValueError) as exc:
+            raise InvalidInputError(f"gcs_bridging: skip_pairs must hold (i, j) pairs of region ids, "
+                                    f"got {pair!r}") from exc
+        if a == b or a not in graph or b not in graph:
+            raise InvalidInputError(f"gcs_bridging: skip_pairs entry {pair!r} is not a pair of two different "
+                                    f"region ids of the map (ids {graph.ids()[0]}..{graph.ids()[-1]})")
+        out.add((a, b) if a <= b else (b, a))
+    return out
 
 
 def _inflation_options(options: GcsBridgingOptions, record) -> BinaryInflationOptions:
