@@ -11,6 +11,8 @@ For each trial ``t`` (seeded by ``(seed, t)`` only, see :func:`gcsbridge.bench.h
    sampled collision-free seeds, IRIS-ZO by default, inflator selectable; :func:`build_sequence_initial_map`
    for a milestone sequence), ``K`` drawn per trial by :func:`seed_count_distribution`
    (``num_random_seeds="paper"``, the default) so that ``N_R^init`` has the paper's per-scene mean and std;
+   the seeds are uniform in the joint limits, or with ``--seed-distribution near_path`` drawn around the
+   start–goal segment (:func:`~gcsbridge.bridging.initial_map.sample_near_path_seeds`, our protocol option);
 3. if start and goal (all milestones) are already connected, write a *skip* record (counted and excluded, as
    in the paper);
 4. otherwise run each strategy (``direct_line``, ``rrtc``, ``hybrid``) on the identical initial map with the
@@ -51,7 +53,8 @@ from ..errors import FileFormatError, InvalidInputError
 from . import harness, summary
 
 __all__ = ["SCENES", "MBM_FAMILIES", "DUAL_FAMILIES", "TOY_FAMILIES", "STRATEGIES", "PAPER_SEEDS",
-           "seed_count_distribution", "draw_num_random_seeds", "build_sequence_initial_map",
+           "seed_count_distribution", "draw_num_random_seeds", "seed_distribution_config",
+           "build_sequence_initial_map",
            "initial_map_trial", "write_session", "make_config", "parse_strategies", "parse_scenes",
            "TrialProblem", "make_problem", "make_trial_inflator", "bridging_options", "options_from_dict",
            "build_initial", "bridging_trial", "run_bridging_sweep", "add_arguments", "prepare_args", "run"]
@@ -92,6 +95,8 @@ def make_config(
     num_random_seeds: int | str | None = PAPER_SEEDS,
     bridging_options: Mapping[str, Any] | None = None,
     quick: bool = False,
+    seed_distribution: str = "uniform",
+    near_path_sigma: float | None = None,
 ) -> dict:
     """The hashed configuration of one scene's sweep (validated; unknown scene -> InvalidInputError).
 
@@ -101,9 +106,15 @@ def make_config(
     :data:`QUICK_IRIS_ZO` and :data:`QUICK_BRIDGING`; otherwise the regions use the inflator's default options
     (for ``iris_zo``: Drake's ``IrisZoOptions`` defaults, the paper's fidelity) and the default
     :class:`~gcsbridge.bridging.GcsBridgingOptions`. The config records ``"fidelity"``.
+
+    ``seed_distribution``: where the random seeds are drawn (:func:`seed_distribution_config`): ``"uniform"``
+    (default) adds nothing to the config, so a default config and its hash are those of earlier versions;
+    ``"near_path"`` adds ``"seed_distribution": {"kind": "near_path", "sigma": near_path_sigma}`` (default
+    sigma :data:`~gcsbridge.bridging.initial_map.NEAR_PATH_SIGMA`).
     """
     if scene not in SCENES:
         raise InvalidInputError(f"unknown scene {scene!r}; choose from {', '.join(SCENES)}")
+    seed_dist = seed_distribution_config(seed_distribution, near_path_sigma)
     if num_random_seeds is not None and num_random_seeds != PAPER_SEEDS:
         if isinstance(num_random_seeds, bool) or not isinstance(num_random_seeds, (int, np.integer)) \
                 or num_random_seeds < 0:
@@ -129,7 +140,26 @@ def make_config(
     }
     if num_random_seeds == PAPER_SEEDS:
         cfg["seed_count_distribution"] = seed_count_distribution(scene)
+    if seed_dist is not None:
+        cfg["seed_distribution"] = seed_dist
     return cfg
+
+
+def seed_distribution_config(name: str = "uniform", sigma: float | None = None) -> dict | None:
+    """The config entry of the seed distribution: None for ``"uniform"`` (the default, no key, so the config
+    of a plain run is unchanged), ``{"kind": "near_path", "sigma": sigma}`` for ``"near_path"``. Bad names
+    or sigmas raise InvalidInputError
+    (:func:`~gcsbridge.bridging.initial_map.check_seed_distribution`)."""
+    from ..bridging.initial_map import check_seed_distribution
+
+    name, sigma = check_seed_distribution(name, sigma)
+    return None if name == "uniform" else {"kind": name, "sigma": sigma}
+
+
+def _seed_distribution_kwargs(config: Mapping[str, Any]) -> dict[str, Any]:
+    """``seed_distribution`` / ``near_path_sigma`` keywords of the initial-map builders from the config."""
+    d = config.get("seed_distribution")
+    return {} if d is None else {"seed_distribution": d["kind"], "near_path_sigma": d["sigma"]}
 
 
 # ------------------------------------------------------------------------------------------------------------
@@ -335,12 +365,13 @@ def build_initial(config: Mapping[str, Any], problem: TrialProblem, inflator, rn
     k = num_random_seeds
     if k is None and config.get("num_random_seeds") not in (None, PAPER_SEEDS):
         k = int(config["num_random_seeds"])
+    dist = _seed_distribution_kwargs(config)
     if len(problem.sequence) > 2:
         return build_sequence_initial_map(problem.checker, problem.sequence, inflator,
-                                          num_random_seeds=10 if k is None else k, rng=rng)
+                                          num_random_seeds=10 if k is None else k, rng=rng, **dist)
     kw: dict[str, Any] = {} if k is None else {"num_random_seeds": k}
     return build_initial_map(problem.checker, problem.start, problem.goal, inflator, rng=rng,
-                             executor="serial", **kw)
+                             executor="serial", **kw, **dist)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -371,24 +402,29 @@ def _legs_connected(graph, milestones) -> bool:
 
 def build_sequence_initial_map(checker: Any, milestones: Sequence[np.ndarray], inflator, *,
                                num_random_seeds: int,
-                               rng: np.random.Generator, max_samples: int = 100_000) -> SequenceInitialMap:
+                               rng: np.random.Generator, max_samples: int = 100_000,
+                               seed_distribution: str = "uniform",
+                               near_path_sigma: float | None = None) -> SequenceInitialMap:
     """Initial map for a sequence of milestones (the dual iiwa's q0 -> q1 -> q2 -> q3): one region at each
-    milestone, then ``num_random_seeds`` uniform collision-free seeds outside them, inflated in this process,
-    and the overlap graph. The same protocol as :func:`~gcsbridge.bridging.initial_map.build_initial_map` with
-    more than two fixed configurations.
+    milestone, then ``num_random_seeds`` collision-free seeds outside them (uniform, or ``"near_path"``:
+    around the polyline through the milestones,
+    :func:`~gcsbridge.bridging.initial_map.sample_near_path_seeds`), inflated in this process, and the
+    overlap graph. The same protocol as
+    :func:`~gcsbridge.bridging.initial_map.build_initial_map` with more than two fixed configurations.
 
     Raises
     ------
     InCollisionError
         A milestone is in collision or its region does not contain it.
     """
-    from ..bridging.initial_map import sample_free_seeds
+    from ..bridging.initial_map import check_seed_distribution, sample_initial_seeds
     from ..bridging.parallel import InflationTask, run_inflation_tasks
     from ..errors import InCollisionError
     from ..graph import RegionGraph
     from ..sets import HPolyhedron
 
     t0 = time.perf_counter()
+    seed_distribution, near_path_sigma = check_seed_distribution(seed_distribution, near_path_sigma)
     ms = [np.asarray(q, float) for q in milestones]
     dom = HPolyhedron.from_box(checker.lower, checker.upper)
     sample_rng, ms_rng, seed_rng = rng.spawn(3)
@@ -399,8 +435,9 @@ def build_sequence_initial_map(checker: Any, milestones: Sequence[np.ndarray], i
         if o.result is None or not o.result.region.contains(ms[k], tol=1e-6):
             raise InCollisionError(f"build_sequence_initial_map: no region contains milestone {k}")
         base.append(o.result)
-    seeds, _, _, _ = sample_free_seeds(checker, int(num_random_seeds), rng=sample_rng,
-                                       max_samples=max_samples, exclude=[r.region for r in base])
+    seeds = sample_initial_seeds(checker, int(num_random_seeds), distribution=seed_distribution, path=ms,
+                                 sigma=near_path_sigma, rng=sample_rng, max_samples=max_samples,
+                                 exclude=[r.region for r in base])[0]
     streams = seed_rng.spawn(len(seeds)) if len(seeds) else []
     tasks = [InflationTask(index=k, path_index=k, seed=q, domain=dom, rng=streams[k])
              for k, q in enumerate(seeds)]
@@ -585,6 +622,8 @@ def run_bridging_sweep(
     num_random_seeds: int | str | None = PAPER_SEEDS,
     bridging_options: Mapping[str, Any] | None = None,
     quick: bool = False,
+    seed_distribution: str = "uniform",
+    near_path_sigma: float | None = None,
     executor=None,
     jobs: int = 1,
     progress: bool = True,
@@ -601,7 +640,8 @@ def run_bridging_sweep(
     """
     strategies = ["initial_map"] if initial_maps_only else parse_strategies(strategies)
     config = make_config(scene, seed=seed, inflator=inflator, inflator_options=inflator_options,
-                         num_random_seeds=num_random_seeds, bridging_options=bridging_options, quick=quick)
+                         num_random_seeds=num_random_seeds, bridging_options=bridging_options, quick=quick,
+                         seed_distribution=seed_distribution, near_path_sigma=near_path_sigma)
     if initial_maps_only:
         config["initial_maps_only"] = True
     t_session = time.time()
@@ -683,6 +723,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="random collision-free seeds of each initial map: 'paper' (a per-trial count "
                              "drawn so that N_R^init has the paper's per-scene mean and std, see "
                              "seed_count_distribution) or an integer >= 0 for every trial")
+    parser.add_argument("--seed-distribution", default="uniform", metavar="{uniform,near_path}",
+                        help="where the initial map's random seeds are drawn: 'uniform' in the joint limits "
+                             "(default) or 'near_path' around the start-goal segment (q_s + u (q_g - q_s) + "
+                             "sigma * range * z; our protocol option, not the paper's; recorded in the "
+                             "config)")
+    parser.add_argument("--near-path-sigma", type=float, default=None,
+                        help="noise of --seed-distribution near_path, a fraction of each joint's range, > 0 "
+                             "(default 0.1, the DirectLine experiment's)")
     parser.add_argument("--initial-maps-only", action="store_true",
                         help="build the initial maps only and summarize N_R^init / N_V^init beside the "
                              "paper's (calibration of the seed count; no bridging)")
@@ -718,6 +766,11 @@ def prepare_args(args: argparse.Namespace) -> None:
         parse_strategies(args.strategies)
     except InvalidInputError as exc:
         raise InvalidInputError(f"argument --strategies: {exc}") from None
+    try:
+        seed_distribution_config(getattr(args, "seed_distribution", "uniform"),
+                                 getattr(args, "near_path_sigma", None))
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"argument --seed-distribution / --near-path-sigma: {exc}") from None
     from ..iris.registry import available_inflators
 
     if args.inflator not in available_inflators():
@@ -775,7 +828,9 @@ def run(args: argparse.Namespace) -> int:
                 files = run_bridging_sweep(
                     scene, trials=args.trials, strategies=strategies, seed=args.seed, out=out,
                     inflator=args.inflator, num_random_seeds=args.num_random_seeds, bridging_options=bopts,
-                    quick=args.quick, executor=executor, progress=not args.no_progress,
+                    quick=args.quick, seed_distribution=getattr(args, "seed_distribution", "uniform"),
+                    near_path_sigma=getattr(args, "near_path_sigma", None),
+                    executor=executor, progress=not args.no_progress,
                     figure=not args.no_figure, initial_maps_only=getattr(args, "initial_maps_only", False),
                     command="gcsbridge bench bridging " + " ".join(
                         sys.argv[3:] if sys.argv[1:3] == ["bench", "bridging"] else sys.argv[1:]),

@@ -253,6 +253,13 @@ class SummaryFiles:
     rows: list[Table2Row]
 
 
+def _seed_distribution_text(cfg: dict) -> str:
+    """``", seed distribution `near_path` (sigma 0.1)"`` for a config with a non-default seed distribution,
+    ``""`` for uniform seeds (configs without the key)."""
+    d = cfg.get("seed_distribution")
+    return "" if not d else f", seed distribution `{d.get('kind')}` (sigma {d.get('sigma')})"
+
+
 def write_summary(results: str | os.PathLike | SweepFile, out: str | os.PathLike | None = None, *,
                   strategies: Sequence[str] | None = None, figure: bool = True,
                   stem: str = "table2") -> SummaryFiles:
@@ -272,7 +279,8 @@ def write_summary(results: str | os.PathLike | SweepFile, out: str | os.PathLike
     else:
         body = to_markdown(rows) + "\n## Beside the paper's Table II\n\n" + to_markdown_vs_paper(rows)
     fid = cfg.get("fidelity", "quick" if cfg.get("quick") else "default")
-    prelude += f"Fidelity: `{fid}`; seeds per initial map: `{cfg.get('num_random_seeds')}`.\n\n"
+    prelude += (f"Fidelity: `{fid}`; seeds per initial map: `{cfg.get('num_random_seeds')}`"
+                f"{_seed_distribution_text(cfg)}.\n\n")
     md.write_text(prelude + body, encoding="utf-8")
     csv_path = out / f"{stem}.csv"
     csv_path.write_text(to_csv(rows), encoding="utf-8")
@@ -450,7 +458,8 @@ def summarize_files(paths: Sequence[str | os.PathLike], out: str | os.PathLike, 
         init_only.append(bool(cfg.get("initial_maps_only")))
         prov.append(f"- `{f}`: scene `{cfg.get('scene')}`, fidelity "
                     f"`{cfg.get('fidelity', 'quick' if cfg.get('quick') else 'default')}`, seeds "
-                    f"`{cfg.get('num_random_seeds')}`, config hash `{sf.header.get('config_hash')}`, created "
+                    f"`{cfg.get('num_random_seeds')}`{_seed_distribution_text(cfg)}, config hash "
+                    f"`{sf.header.get('config_hash')}`, created "
                     f"{sf.header.get('created')}, {len(sf.records)} records"
                     + "".join(f"\n  - session {s.get('started')} – {s.get('ended')}: commit "
                               f"`{s.get('commit')}`, host `{s.get('machine', {}).get('host')}` "

@@ -35,7 +35,14 @@ from .outer_loop import (
     gcs_bridging,
     verify_bridge_path,
 )
-from .initial_map import InitialMap, build_initial_map, sample_free_seeds
+from .initial_map import (
+    InitialMap,
+    build_initial_map,
+    check_seed_distribution,
+    sample_free_seeds,
+    sample_initial_seeds,
+    sample_near_path_seeds,
+)
 from .connect import (
     BridgeResult,
     BridgeStats,
@@ -95,6 +102,7 @@ __all__ = [
     "binary_midpoint_order",
     "bridge_witness_points",
     "build_initial_map",
+    "check_seed_distribution",
     "consecutive_batches",
     "default_domain",
     "default_num_workers",
@@ -110,6 +118,8 @@ __all__ = [
     "retract_witness_point",
     "run_inflation_tasks",
     "sample_free_seeds",
+    "sample_initial_seeds",
+    "sample_near_path_seeds",
     "validate_witness_points",
     "verify_bridge_path",
 ]

@@ -8,9 +8,10 @@ that Table II excludes and counts. :func:`build_initial_map` implements this pro
 the end-to-end runs and the benchmark harness (``gcsbridge bench bridging``) use the same one:
 
 1. inflate a region at ``start`` and one at ``goal`` (:func:`_start_goal_regions`);
-2. draw configurations uniformly in the joint limits, keep the collision-free ones (rejection sampling;
-   optionally also rejecting those already inside a region) until ``num_random_seeds`` seeds are found or
-   ``max_samples`` draws are spent (:func:`sample_free_seeds`);
+2. draw configurations uniformly in the joint limits (the default, :func:`sample_free_seeds`) or, with
+   ``seed_distribution="near_path"``, around the segment ``start -> goal`` (:func:`sample_near_path_seeds`),
+   keep the collision-free ones (rejection sampling; optionally also rejecting those already inside a region)
+   until ``num_random_seeds`` seeds are found or ``max_samples`` draws are spent;
 3. inflate a region at each seed, all seeds of step 2 in one parallel batch (:func:`_seed_regions`);
 4. build the overlap graph and report whether start and goal are already connected (the caller excludes and
    counts such trials).
@@ -41,10 +42,19 @@ from .parallel import (
     run_inflation_tasks,
 )
 
-__all__ = ["InitialMap", "build_initial_map", "sample_free_seeds"]
+__all__ = ["InitialMap", "build_initial_map", "sample_free_seeds", "sample_near_path_seeds",
+           "sample_initial_seeds", "check_seed_distribution", "SEED_DISTRIBUTIONS", "NEAR_PATH_SIGMA"]
 
 stage_log = logging.getLogger("gcsbridge.inflate")
 """The inflation stage's logger (INFO: start/goal regions, random seeds, the finished map)."""
+
+SEED_DISTRIBUTIONS = ("uniform", "near_path")
+"""Where an initial map's random seeds are drawn: ``"uniform"`` in the joint limits (the paper's protocol as
+we read it, and the default; :func:`sample_free_seeds`) or ``"near_path"`` around the start–goal segment
+(:func:`sample_near_path_seeds`; our protocol option, not the paper's)."""
+NEAR_PATH_SIGMA = 0.1
+"""Default noise of ``"near_path"`` seeds, as a fraction of each joint's range (that of the DirectLine
+experiment, docs/results/directline-gap-2026-12-18/run.py ``--sigma``)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,6 +81,10 @@ class InitialMap:
         check): dropped, no region made.
     seconds : float
         Wall time (s); ``seconds_inflation`` of it in the inflator.
+    seed_distribution : str
+        Where the random seeds were drawn (:data:`SEED_DISTRIBUTIONS`).
+    num_rejected_outside : int
+        ``"near_path"`` draws rejected because outside the joint limits (0 for uniform draws).
     """
 
     graph: RegionGraph
@@ -86,6 +100,8 @@ class InitialMap:
     num_failed_inflations: int
     seconds: float
     seconds_inflation: float
+    seed_distribution: str = "uniform"
+    num_rejected_outside: int = 0
 
     @property
     def regions(self) -> list[HPolyhedron]:
@@ -108,8 +124,10 @@ class InitialMap:
         return "\n".join([
             f"initial map: {self.num_regions} regions, {self.num_components} components; start and goal "
             f"{'connected' if self.start_goal_connected else 'disconnected'}",
-            f"  seeds: {self.num_samples} draws, rejected {self.num_rejected_collision} in collision and "
-            f"{self.num_rejected_covered} covered; {self.num_failed_inflations} inflations refused",
+            f"  seeds ({self.seed_distribution}): {self.num_samples} draws, rejected "
+            + (f"{self.num_rejected_outside} outside the limits, " if self.num_rejected_outside else "")
+            + f"{self.num_rejected_collision} in collision and {self.num_rejected_covered} covered; "
+            f"{self.num_failed_inflations} inflations refused",
             f"  time: {s(self.seconds)} ({s(self.seconds_inflation)} inflating)",
         ])
 
@@ -161,6 +179,126 @@ def sample_free_seeds(checker: CollisionChecker, num: int, *, rng: RngLike = Non
     return seeds, num_samples, num_collision, num_covered
 
 
+def check_seed_distribution(name, sigma=None) -> tuple[str, float | None]:
+    """Check a seed distribution and its noise; return ``(name, sigma)`` (``sigma`` is None for ``"uniform"``,
+    :data:`NEAR_PATH_SIGMA` for ``"near_path"`` when not given).
+
+    Raises
+    ------
+    InvalidInputError
+        An unknown name (the choices are named), a ``sigma`` that is not a finite number > 0, or a ``sigma``
+        given with ``"uniform"`` (which has no noise to set).
+    """
+    if not isinstance(name, str) or name not in SEED_DISTRIBUTIONS:
+        raise InvalidInputError(f"unknown seed distribution {name!r}; choose from "
+                                f"{', '.join(SEED_DISTRIBUTIONS)}")
+    if name == "uniform":
+        if sigma is not None:
+            raise InvalidInputError(f"near_path_sigma={sigma!r} is only used with the 'near_path' seed "
+                                    f"distribution, not 'uniform'")
+        return name, None
+    sigma = NEAR_PATH_SIGMA if sigma is None else sigma
+    return name, check_scalar(sigma, "near_path_sigma", float, min_val=0.0, include_min=False)
+
+
+def sample_near_path_seeds(checker: CollisionChecker, path, num: int, *, sigma: float = NEAR_PATH_SIGMA,
+                           rng: RngLike = None, max_samples: int = 100_000, batch: int = 256,
+                           exclude: list[HPolyhedron] | None = None):
+    """Collision-free configurations near the path ``q_s -> q_g`` by rejection sampling (``"near_path"``).
+
+    Each draw is ``q = p(u) + sigma (Q_max - Q_min) * z`` (per joint) with ``u ~ U(0, 1)`` and
+    ``z ~ N(0, I)``, where ``p`` runs along ``path`` by arc length: ``p(u) = q_s + u (q_g - q_s)`` for the
+    two rows ``(q_s, q_g)``, the polyline through the rows for more (a milestone sequence). Draws outside the
+    joint limits ``[checker.lower, checker.upper]`` are rejected (not clipped, which would pile them onto the
+    box faces), as are draws in collision and, with ``exclude``, draws inside any of those regions. Draws are
+    made ``batch`` at a time, ``u`` then ``z`` from ``rng`` (one batched ``are_free`` call each, on the draws
+    inside the limits) and kept in draw order; with the same generator the seeds are those of
+    ``near_path_seeds`` in docs/results/directline-gap-2026-12-18/run.py, the experiment that defined this
+    distribution.
+
+    At most ``max_samples`` draws are made: when they run out first, fewer than ``num`` seeds are returned
+    (as :func:`sample_free_seeds` does), and the counts say where the draws went.
+
+    Parameters
+    ----------
+    checker : CollisionChecker
+    path : array_like, shape (m, dim), m >= 2
+        ``(start, goal)``, or the milestones in order.
+    num : int
+        Seeds wanted, >= 0.
+    sigma : float
+        Noise per joint as a fraction of its range, > 0 (default :data:`NEAR_PATH_SIGMA`).
+    rng : int, Generator or None
+    max_samples, batch : int
+        Draw budget and batch size, >= 1.
+    exclude : list of HPolyhedron, optional
+
+    Returns
+    -------
+    seeds : numpy.ndarray, shape (k, dim), ``k <= num``
+    num_samples, num_rejected_collision, num_rejected_covered, num_rejected_outside : int
+
+    Raises
+    ------
+    InvalidInputError
+        ``sigma`` not a finite number > 0, ``path`` not finite or of the wrong shape, bad counts.
+    """
+    dim = int(checker.dim)
+    P = np.asarray(path, dtype=float)
+    if P.ndim != 2 or P.shape[0] < 2 or P.shape[1] != dim:
+        raise InvalidInputError(f"sample_near_path_seeds: path must have shape (m >= 2, {dim}), "
+                                f"got {P.shape}")
+    if not np.all(np.isfinite(P)):
+        raise InvalidInputError("sample_near_path_seeds: path contains NaN or inf")
+    _, sigma = check_seed_distribution("near_path", sigma)
+    num = check_scalar(num, "sample_near_path_seeds: num", int, min_val=0)
+    max_samples = check_scalar(max_samples, "sample_near_path_seeds: max_samples", int, min_val=1)
+    batch = check_scalar(batch, "sample_near_path_seeds: batch", int, min_val=1)
+    gen = as_rng(rng)
+    lo, hi = np.asarray(checker.lower, float), np.asarray(checker.upper, float)
+    scale = sigma * (hi - lo)
+    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
+    frac = cum / cum[-1] if cum[-1] > 0 else np.linspace(0.0, 1.0, len(P))  # [0, 1] exactly for two rows
+    out: list[np.ndarray] = []
+    num_samples = num_collision = num_covered = num_outside = 0
+    while len(out) < num and num_samples < max_samples:
+        k = min(batch, max_samples - num_samples)
+        u = gen.random((k, 1))
+        z = gen.standard_normal((k, dim))
+        j = np.clip(np.searchsorted(frac, u[:, 0], side="right") - 1, 0, len(P) - 2)
+        w = frac[j + 1] - frac[j]
+        t = np.divide(u[:, 0] - frac[j], w, out=np.zeros(k), where=w > 0)[:, None]
+        Q = P[j] + t * (P[j + 1] - P[j]) + scale * z
+        num_samples += k
+        Q = Q[np.all((Q >= lo) & (Q <= hi), axis=1)]
+        num_outside += k - len(Q)
+        if len(Q) == 0:
+            continue
+        free = np.asarray(checker.are_free(Q), dtype=bool)
+        covered = np.zeros(len(Q), dtype=bool)
+        for region in exclude or ():
+            covered |= np.asarray(region.contains(Q), dtype=bool)
+        num_collision += int(np.sum(~free))
+        num_covered += int(np.sum(free & covered))
+        out.extend(Q[free & ~covered][: num - len(out)])
+    seeds = np.array(out) if out else np.empty((0, dim))
+    return seeds, num_samples, num_collision, num_covered, num_outside
+
+
+def sample_initial_seeds(checker: CollisionChecker, num: int, *, distribution: str = "uniform", path=None,
+                         sigma: float | None = None, rng: RngLike = None, max_samples: int = 100_000,
+                         exclude: list[HPolyhedron] | None = None):
+    """The random seeds of an initial map from the named distribution (:data:`SEED_DISTRIBUTIONS`):
+    :func:`sample_free_seeds` (``"uniform"``) or :func:`sample_near_path_seeds` around ``path``
+    (``"near_path"``, noise ``sigma``). Returns ``(seeds, num_samples, num_rejected_collision,
+    num_rejected_covered, num_rejected_outside)``; InvalidInputError from :func:`check_seed_distribution`."""
+    distribution, sigma = check_seed_distribution(distribution, sigma)
+    if distribution == "uniform":
+        return (*sample_free_seeds(checker, num, rng=rng, max_samples=max_samples, exclude=exclude), 0)
+    return sample_near_path_seeds(checker, path, num, sigma=sigma, rng=rng, max_samples=max_samples,
+                                  exclude=exclude)
+
+
 def build_initial_map(
     scene_checker: CollisionChecker,
     start,
@@ -173,6 +311,8 @@ def build_initial_map(
     max_samples: int = 100_000,
     executor: ExecutorLike = "serial",
     domain: HPolyhedron | None = None,
+    seed_distribution: str = "uniform",
+    near_path_sigma: float | None = None,
 ) -> InitialMap:
     """The initial map of the paper's experiments: regions at start, goal and random collision-free seeds.
 
@@ -191,11 +331,18 @@ def build_initial_map(
     reject_covered_seeds : bool
         Reject random draws already inside the start or goal region (they would mostly reproduce it).
     max_samples : int
-        Budget of uniform draws for the random seeds (fewer seeds are returned if it runs out).
+        Budget of draws for the random seeds (fewer seeds are returned if it runs out; logged as a warning).
     executor : "serial", None, "process", InflationPool or Executor
         How the random seeds' regions are inflated (one parallel batch); default in this process.
     domain : HPolyhedron, optional
         Inflation domain (default the joint-limit box).
+    seed_distribution : {"uniform", "near_path"}
+        Where the random seeds are drawn: uniformly in the joint limits (default, :func:`sample_free_seeds`)
+        or around the segment ``start -> goal`` (:func:`sample_near_path_seeds`, noise ``near_path_sigma``,
+        default :data:`NEAR_PATH_SIGMA`). Both use the same sampling stream, and the start and goal regions do
+        not depend on it, so the two maps of one ``rng`` are paired.
+    near_path_sigma : float, optional
+        The ``"near_path"`` noise (fraction of each joint's range, > 0); only with ``"near_path"``.
 
     Returns
     -------
@@ -204,12 +351,14 @@ def build_initial_map(
     Raises
     ------
     InvalidInputError
-        Wrong dimensions, no inflator, negative counts.
+        Wrong dimensions, no inflator, negative counts, an unknown ``seed_distribution`` or a bad
+        ``near_path_sigma`` (:func:`check_seed_distribution`).
     InCollisionError
         ``start`` or ``goal`` is in collision, or the inflator's region does not contain it.
     """
     clock = StageClock()  # wall time, and the inflator's share ("inflation")
     q_s, q_g, num_random_seeds = _check_inputs(scene_checker, start, goal, inflator, num_random_seeds)
+    seed_distribution, near_path_sigma = check_seed_distribution(seed_distribution, near_path_sigma)
     domain = HPolyhedron.from_box(scene_checker.lower, scene_checker.upper) if domain is None else domain
     sample_rng, start_goal_rng, seed_rng = as_rng(rng).spawn(3)
     runner, owned = resolve_executor(executor, inflator)
@@ -217,8 +366,10 @@ def build_initial_map(
         base = _start_goal_regions(inflator, q_s, q_g, domain, start_goal_rng, runner, clock)  # 1.
         stage_log.info("initial map: start and goal regions inflated, %.0f s", clock.elapsed())
         exclude = [r.region for r in base] if reject_covered_seeds else None
-        seeds, num_samples, num_collision, num_covered = sample_free_seeds(  # 2.
-            scene_checker, num_random_seeds, rng=sample_rng, max_samples=max_samples, exclude=exclude)
+        seeds, num_samples, num_collision, num_covered, num_outside = sample_initial_seeds(  # 2.
+            scene_checker, num_random_seeds, distribution=seed_distribution, path=(q_s, q_g),
+            sigma=near_path_sigma, rng=sample_rng, max_samples=max_samples, exclude=exclude)
+        _warn_if_short(len(seeds), num_random_seeds, num_samples, seed_distribution)
         stage_log.info("initial map: inflating %d random seeds (%d draws)", len(seeds), num_samples)
         outs = _seed_regions(inflator, seeds, domain, seed_rng, runner, clock)  # 3.
     finally:
@@ -234,8 +385,16 @@ def build_initial_map(
         start_goal_connected=bool(graph.connected(0, 1)), num_samples=num_samples,
         num_rejected_collision=num_collision, num_rejected_covered=num_covered,
         num_failed_inflations=num_failed, seconds=clock.elapsed(),
-        seconds_inflation=clock.seconds("inflation"),
+        seconds_inflation=clock.seconds("inflation"), seed_distribution=seed_distribution,
+        num_rejected_outside=num_outside,
     )
+
+
+def _warn_if_short(found: int, wanted: int, draws: int, distribution: str) -> None:
+    """Log a warning when the draw budget ran out before ``wanted`` seeds were found."""
+    if found < wanted:
+        stage_log.warning("initial map: only %d of %d %s random seeds found in %d draws (max_samples)", found,
+                          wanted, distribution, draws)
 
 
 def _check_inputs(scene_checker: CollisionChecker, start, goal, inflator: RegionInflator | None,
