@@ -230,7 +230,18 @@ def test_initial_inflations_resume_exactly_after_an_interrupt(tmp_path, monkeypa
     assert _same_regions(first, resumed.regions[:len(first)])
 
 
-def test_bridging_over_sittings_never_retries_a_failed_pair(tmp_path):
+def test_bridging_over_sittings_never_retries_a_failed_pair(tmp_path, monkeypatch):
+    import gcsbridge.gcs as gcs_pkg
+
+    captured = []
+    real_solve = gcs_pkg.solve_gcs_trajopt
+
+    def capture(*a, **k):  # keep the GCS trajectory for the independent check below
+        out = real_solve(*a, **k)
+        captured.append(out.trajectory)
+        return out
+
+    monkeypatch.setattr(gcs_pkg, "solve_gcs_trajopt", capture)
     prob = _toy_problem()
     ck = tmp_path / "ck.npz"
     rows = []
@@ -256,6 +267,15 @@ def test_bridging_over_sittings_never_retries_a_failed_pair(tmp_path):
     assert final.meta["phase"] == "done" and len(final.regions) == row["N_R"][1]
     if row["bridging_status"] == "connected":
         assert row["N_V"][1] == 1 and row["gcs_status"] == "success" and row["cost"] > 0
+        # the row's dense re-check agrees with plain box tests on 20,000 points of the trajectory itself
+        ver = row["gcs_verified"]
+        (traj,) = captured
+        Q = traj.value(np.linspace(traj.start_time, traj.end_time, 20_000))
+        inside = np.zeros(len(Q), bool)
+        for lo, hi in (([0.30, 0.0], [0.36, 0.84]), ([0.63, 0.16], [0.69, 1.0])):  # the two walls
+            inside |= np.all((Q >= lo) & (Q <= hi), axis=1)
+        assert ver["edges"] > 0 and ver["collision_free"] == (not inside.any())
+        assert ("collision-free" in iris_compat.format_table1([row])) == ver["collision_free"]
     # the finished row is returned again without new work
     again = iris_compat.run_generator("iris_zo", quick=True, progress=False, problem=prob, checkpoint=ck,
                                       sitting_pairs=1)

@@ -187,7 +187,9 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
       (they are never tried again) and returns a row with ``complete = False``; the next call resumes from
       it. The bridging of sitting ``k >= 1`` draws from its own stream, so a run over several sittings is
       not the one an uninterrupted run makes (``row["sittings"]`` records each sitting);
-    * the GCS stage runs once, in the call that finishes the bridging.
+    * the GCS stage runs once, in the call that finishes the bridging; its trajectory is then checked densely
+      (:func:`gcsbridge.verification.verify_trajectory`, ``row["gcs_verified"]``), because the IRIS-ZO
+      regions are only probabilistically free (and uncertified ones not even that).
 
     ``problem``: what to run on (default :func:`bimanual_problem`, the paper's).
     """
@@ -269,7 +271,15 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
             row["cost"] = float(tr.cost) if tr.trajectory is not None else None
         except InvalidInputError as exc:  # a milestone outside every region
             row["gcs_status"] = f"error: {exc}"
+            tr = None
         row["T_gcs_s"] = time.perf_counter() - t0
+        if tr is not None and tr.trajectory is not None:  # a cost is not a safe plan: check it densely
+            from ..verification import verify_trajectory
+
+            v = verify_trajectory(tr.trajectory, checker)
+            row["gcs_verified"] = {"collision_free": bool(v.success), "step": v.step, "edges": v.num_edges,
+                                   "colliding_edges": int(len(v.colliding_edges)),
+                                   "colliding_stretches": len(v.stretches)}
     if drake_gcs:
         from ..gcs import GcsTrajoptOptions
         from .gcs import compare_waypoint_gcs
@@ -403,6 +413,10 @@ def format_table1(rows: list[dict]) -> str:
     for r in rows:
         tb = r["T_bridge_s"]
         cost = "–" if r.get("cost") is None else f"{r['cost']:.2f}"
+        ver = r.get("gcs_verified")
+        if ver is not None:
+            cost += ", collision-free" if ver["collision_free"] else \
+                f", in collision on {ver['colliding_edges']} of {ver['edges']} checked edges"
         n = len(r.get("sittings", []))
         state = "" if r.get("complete", True) else f", in progress, {n} sitting{'' if n == 1 else 's'}"
         lines.append(f"| {r['label']}{' (quick)' if r.get('quick') else ''}{state} | "
