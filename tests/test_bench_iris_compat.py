@@ -258,9 +258,9 @@ def test_bridging_over_sittings_never_retries_a_failed_pair(tmp_path, monkeypatc
     assert row["ORI"][0] == sum(s["pairs"] for s in sit)
     failed_before: set[tuple[int, int]] = set()
     for s in sit:  # a pair that failed in an earlier sitting is never tried again
-        for i, j, outcome in s["pairs_tried"]:
+        for i, j, outcome, cut in s["pairs_tried"]:
             assert (min(i, j), max(i, j)) not in failed_before
-            if outcome != "bridged":
+            if outcome != "bridged" and not cut:
                 failed_before.add((min(i, j), max(i, j)))
     assert row["bridging_status"] in ("connected", "no_untried_pairs")
     final = iris_compat.load_checkpoint(ck)
@@ -285,6 +285,21 @@ def test_bridging_over_sittings_never_retries_a_failed_pair(tmp_path, monkeypatc
     with pytest.raises(InvalidInputError, match="checkpoint of another run"):
         iris_compat.run_generator("iris_zo", quick=True, seed=1, progress=False, problem=prob, checkpoint=ck)
     assert ck.read_bytes() == before
+
+
+def test_a_pair_cut_by_the_sitting_budget_is_tried_again():
+    from types import SimpleNamespace as NS
+
+    from gcsbridge.bridging import BinaryInflationStatus as S
+
+    def attempt(pair, status):
+        return NS(pair=pair, inflation=None if status is None else NS(status=status))
+
+    res = NS(failed_pairs=((0, 1), (0, 2), (1, 3)),
+             pair_log=(attempt((0, 1), None), attempt((0, 2), S.PATH_EXHAUSTED),
+                       attempt((1, 3), S.BUDGET_EXHAUSTED)))
+    assert iris_compat.resumable_failed_pairs(res, paused=True) == [(0, 1), (0, 2)]
+    assert iris_compat.resumable_failed_pairs(res, paused=False) == [(0, 1), (0, 2), (1, 3)]
 
 
 def test_cli_pauses_with_code_3_and_resumes(tmp_path, monkeypatch, capsys):

@@ -39,8 +39,8 @@ from ..errors import FileFormatError, InvalidInputError
 from .harness import Progress, config_hash, to_jsonable
 
 __all__ = ["INFLATORS", "available", "inflator_options", "Table1Problem", "bimanual_problem", "run_generator",
-           "Checkpoint", "save_checkpoint", "load_checkpoint", "format_table1", "add_arguments", "run",
-           "PAPER_TABLE_I"]
+           "Checkpoint", "save_checkpoint", "load_checkpoint", "resumable_failed_pairs", "format_table1",
+           "add_arguments", "run", "PAPER_TABLE_I"]
 
 logger = logging.getLogger(__name__)
 
@@ -184,7 +184,8 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
     * GCS-Bridging runs for at most ``sitting_time`` seconds and ``sitting_pairs`` pair attempts per call
       (and never past ``max_time``, the total bridging budget summed over the calls). A call that stops on the
       sitting budget, or on Ctrl-C / SIGTERM, saves the map as committed so far with the pairs that failed
-      (they are never tried again) and returns a row with ``complete = False``; the next call resumes from
+      (they are never tried again; a pair whose inflation the sitting's budget cut short is,
+      :func:`resumable_failed_pairs`) and returns a row with ``complete = False``; the next call resumes from
       it. The bridging of sitting ``k >= 1`` draws from its own stream, so a run over several sittings is
       not the one an uninterrupted run makes (``row["sittings"]`` records each sitting);
     * the GCS stage runs once, in the call that finishes the bridging; its trajectory is then checked densely
@@ -378,7 +379,6 @@ def _bridging_sitting(state: dict, graph, checker, inflator, max_time, batch_siz
     wall = time.perf_counter() - t0
     ids = res.graph.ids()
     index = {i: n for n, i in enumerate(ids)}
-    meta["failed_pairs"] = [[index[i], index[j]] for i, j in res.failed_pairs]
     meta["ORI"] = [a + b for a, b in zip(meta["ORI"], (res.iterations.outer, res.iterations.rrt,
                                                        res.iterations.inflation))]
     meta["T_bridge"] = [a + b for a, b in zip(meta["T_bridge"], (res.times.rrt, res.times.inflation,
@@ -388,17 +388,36 @@ def _bridging_sitting(state: dict, graph, checker, inflator, max_time, batch_siz
                              "pairs": res.iterations.outer, "regions_added": len(res.added_ids),
                              "components": [len(res.components_before), len(res.components_after)],
                              "budget_s": budget, "max_pairs": sitting_pairs,
-                             "pairs_tried": [[index[a.pair[0]], index[a.pair[1]], a.outcome.value]
-                                             for a in res.pair_log]})
+                             "pairs_tried": [[index[a.pair[0]], index[a.pair[1]], a.outcome.value,
+                                              _cut_by_budget(a)] for a in res.pair_log]})
     total_spent = max_time is not None and meta["bridge_wall_s"] >= max_time
     paused = (res.status is BridgingStatus.INTERRUPTED
               or (res.status is BridgingStatus.BUDGET_EXHAUSTED and not total_spent))
+    meta["failed_pairs"] = [[index[i], index[j]] for i, j in resumable_failed_pairs(res, paused)]
     if not paused:
         state["phase"] = "done"
         meta["status"] = res.status.value
     _save_state(checkpoint, state, [res.graph.region(i) for i in ids],
                 [res.graph.seed_or_center(i) for i in ids])
     return res.graph
+
+
+def _cut_by_budget(attempt) -> bool:
+    """Whether a pair attempt's BinaryInflation stopped on its time or inflation budget (not tried to the
+    end)."""
+    from ..bridging import BinaryInflationStatus
+
+    inf = attempt.inflation
+    return inf is not None and inf.status is BinaryInflationStatus.BUDGET_EXHAUSTED
+
+
+def resumable_failed_pairs(result, paused: bool) -> list[tuple[int, int]]:
+    """The ``FailedPairs`` a later sitting must skip: ``result.failed_pairs`` of :func:`gcs_bridging`,
+    except, when the sitting was ``paused``, the pairs whose BinaryInflation the sitting's budget cut short.
+    Those were not tried to the end (Algorithm 3 never ran out of path points for them), so the next sitting
+    tries them again; in a run that ends there, they stay failed, as in an uninterrupted run."""
+    cut = {a.pair for a in result.pair_log if _cut_by_budget(a)} if paused else set()
+    return [p for p in result.failed_pairs if p not in cut]
 
 
 def _min(s: float) -> str:
