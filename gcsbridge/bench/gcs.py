@@ -30,6 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .harness import region_arrays, write_npz
+
 __all__ = ["add_arguments", "run", "save_gcs_map", "load_gcs_map", "GcsMap", "compare_waypoint_gcs"]
 
 MAP_FORMAT = "gcsbridge-gcs-map-1"
@@ -87,18 +89,12 @@ def save_gcs_map(path, regions, edges, waypoints, *, velocity_lower=None, veloci
     if E.size and (E.min() < 0 or E.max() >= len(regions) or np.any(E[:, 0] == E[:, 1])):
         raise InvalidInputError(
             f"save_gcs_map: edges must join two different regions in 0..{len(regions) - 1}")
-    arrays = {f"A_{k}": np.asarray(R.A, float) for k, R in enumerate(regions)}
-    arrays.update({f"b_{k}": np.asarray(R.b, float) for k, R in enumerate(regions)})
+    arrays = region_arrays(regions)
     for name, v in (("velocity_lower", velocity_lower), ("velocity_upper", velocity_upper)):
         if v is not None:
             arrays[name] = np.broadcast_to(np.asarray(v, float), (n,)).copy()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".part.npz")
-    np.savez_compressed(tmp, format=np.array(MAP_FORMAT), num_regions=np.array(len(regions)), edges=E,
-                        waypoints=W, meta=np.array(json.dumps(meta or {}, default=str)), **arrays)
-    tmp.replace(path)
-    return path
+    return write_npz(path, format=np.array(MAP_FORMAT), num_regions=np.array(len(regions)), edges=E,
+                     waypoints=W, meta=np.array(json.dumps(meta or {}, default=str)), **arrays)
 
 
 def load_gcs_map(path) -> GcsMap:

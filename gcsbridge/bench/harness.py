@@ -53,7 +53,8 @@ from ..progress import Progress, ProgressLogHandler, hms
 
 __all__ = ["FORMAT", "RESULTS_NAME", "LOG_NAME", "TrialFn", "SweepFile", "SweepReport", "Progress",
            "ResultsWriter", "config_hash", "trial_seed", "to_jsonable", "read_results", "open_results",
-           "make_executor", "run_sweep", "iter_units", "resolve_fn", "synthetic_trial"]
+           "make_executor", "run_sweep", "iter_units", "resolve_fn", "synthetic_trial", "region_arrays",
+           "write_npz"]
 
 logger = logging.getLogger(__name__)
 
@@ -94,6 +95,25 @@ def to_jsonable(obj: Any) -> Any:
     if obj is None or isinstance(obj, (bool, int, str)):
         return obj
     return repr(obj)
+
+
+def region_arrays(regions: Sequence[Any]) -> dict[str, np.ndarray]:
+    """``{"A_k": A, "b_k": b}`` (float64) of every region ``k``: how the ``.npz`` result files store a map."""
+    out: dict[str, np.ndarray] = {}
+    for k, R in enumerate(regions):
+        out[f"A_{k}"], out[f"b_{k}"] = np.asarray(R.A, float), np.asarray(R.b, float)
+    return out
+
+
+def write_npz(path: str | os.PathLike, **arrays: Any) -> Path:
+    """Write ``arrays`` to the compressed ``.npz`` file ``path`` (its folder created) through a temporary file
+    beside it, so a stop while writing leaves the previous file intact."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".part.npz")
+    np.savez_compressed(tmp, **arrays)
+    tmp.replace(path)
+    return path
 
 
 def config_hash(config: Mapping[str, Any]) -> str:

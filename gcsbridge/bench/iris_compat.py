@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import FileFormatError, InvalidInputError
-from .harness import Progress, config_hash, to_jsonable
+from .harness import Progress, config_hash, region_arrays, to_jsonable, write_npz
 
 __all__ = ["INFLATORS", "available", "inflator_options", "Table1Problem", "bimanual_problem", "run_generator",
            "Checkpoint", "save_checkpoint", "load_checkpoint", "resumable_failed_pairs", "format_table1",
@@ -81,17 +81,10 @@ def save_checkpoint(path, regions, seeds, meta: dict) -> Path:
     regions, seeds = list(regions), list(seeds)
     if len(regions) != len(seeds):
         raise InvalidInputError(f"save_checkpoint: {len(regions)} regions but {len(seeds)} seeds")
-    arrays = {}
-    for k, (R, q) in enumerate(zip(regions, seeds)):
-        arrays[f"A_{k}"], arrays[f"b_{k}"] = np.asarray(R.A, float), np.asarray(R.b, float)
-        arrays[f"seed_{k}"] = np.asarray(q, float)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".part.npz")
-    np.savez_compressed(tmp, format=np.array(CHECKPOINT_FORMAT), num_regions=np.array(len(regions)),
-                        meta=np.array(json.dumps(to_jsonable(meta))), **arrays)
-    tmp.replace(path)
-    return path
+    arrays = region_arrays(regions)
+    arrays.update({f"seed_{k}": np.asarray(q, float) for k, q in enumerate(seeds)})
+    return write_npz(path, format=np.array(CHECKPOINT_FORMAT), num_regions=np.array(len(regions)),
+                     meta=np.array(json.dumps(to_jsonable(meta))), **arrays)
 
 
 def load_checkpoint(path) -> Checkpoint:
