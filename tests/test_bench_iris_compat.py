@@ -287,6 +287,53 @@ def test_bridging_over_sittings_never_retries_a_failed_pair(tmp_path, monkeypatc
     assert ck.read_bytes() == before
 
 
+class _MachineStopped(BaseException):
+    """Stands for a machine that stops without a signal: nothing in the run can catch it."""
+
+
+def test_a_machine_stop_mid_sitting_loses_at_most_the_pair_in_progress(tmp_path, monkeypatch):
+    """The checkpoint is rewritten after every pair attempt, so a sitting killed without Ctrl-C / SIGTERM
+    resumes from its last finished pair; the resumed row adds up (pairs, regions, failed pairs skipped)."""
+    from gcsbridge.iris.zo import IrisZoInflator
+
+    prob = _toy_problem()
+    ck = tmp_path / "ck.npz"
+    real_save, real_inflate = iris_compat.save_checkpoint, IrisZoInflator.inflate
+    saves = []
+
+    def save(path, regions, seeds, meta):
+        saves.append((len(regions), meta["sittings"][-1]["status"] if meta["sittings"] else meta["phase"]))
+        return real_save(path, regions, seeds, meta)
+
+    def inflate(self, *a, **k):  # the machine stops at the first inflation after a pair's checkpoint
+        if any(st.startswith("cut off") for _, st in saves):
+            raise _MachineStopped
+        return real_inflate(self, *a, **k)
+
+    monkeypatch.setattr(iris_compat, "save_checkpoint", save)
+    monkeypatch.setattr(IrisZoInflator, "inflate", inflate)
+    with pytest.raises(_MachineStopped):
+        iris_compat.run_generator("iris_zo", quick=True, gcs=False, progress=False, problem=prob,
+                                  checkpoint=ck)
+    cut = iris_compat.load_checkpoint(ck)
+    last = cut.meta["sittings"][-1]
+    assert cut.meta["phase"] == "bridging" and last["status"] == "cut off (saved after pair 1)"
+    assert last["pairs"] == 1 == len(last["pairs_tried"]) and cut.meta["ORI"][0] == 1
+    n0 = cut.meta["N_R0"]
+    assert cut.meta["N_V0"] == 3 and len(cut.regions) == n0 + last["regions_added"]
+    assert [n for n, st in saves] == [1, 2, 3, 4, 5, 5, len(cut.regions)]  # per seed, phase, pair 1
+    monkeypatch.setattr(iris_compat, "save_checkpoint", real_save)
+    monkeypatch.setattr(IrisZoInflator, "inflate", real_inflate)
+    row = iris_compat.run_generator("iris_zo", quick=True, gcs=False, progress=False, problem=prob,
+                                    checkpoint=ck)
+    assert row["complete"] and row["bridging_status"] == "connected" and row["N_V"] == [3, 1]
+    sit = row["sittings"]
+    assert sit[-2]["status"].startswith("cut off") and row["ORI"][0] == sum(s["pairs"] for s in sit)
+    final = iris_compat.load_checkpoint(ck)
+    assert row["N_R"][1] == n0 + sum(s["regions_added"] for s in sit) == len(final.regions)
+    assert _same_regions(cut.regions, final.regions[:len(cut.regions)])  # pair 1's commits were kept
+
+
 def test_a_pair_cut_by_the_sitting_budget_is_tried_again():
     from types import SimpleNamespace as NS
 

@@ -355,10 +355,16 @@ def _bridging_sitting(state: dict, graph, checker, inflator, max_time, batch_siz
                       num_seeds: int, streams, checkpoint: Path | None, sitting_time, sitting_pairs):
     """Step 2 of the row, one sitting: GCS-Bridging (RRT-C strategy) on the saved map with the saved failed
     pairs skipped, for at most ``sitting_time`` s / ``sitting_pairs`` pairs and what is left of ``max_time``;
-    saves the committed map and returns its graph."""
-    from ..bridging import BinaryInflationOptions, BridgingStatus, GcsBridgingOptions, gcs_bridging
+    saves the committed map and returns its graph.
+
+    The checkpoint is also rewritten after every pair attempt (from the ``"pair_done"`` event's graph), with
+    this sitting recorded as ``"cut off"`` up to that pair: a machine that stops without a signal (no Ctrl-C,
+    no SIGTERM) loses at most the pair in progress, and the next call resumes from the last pair saved.
+    """
+    from ..bridging import BinaryInflationOptions, BridgingStatus, GcsBridgingOptions, PairOutcome, gcs_bridging
 
     meta = state["meta"]
+    base = json.loads(json.dumps(to_jsonable(meta)))  # the totals before this sitting
     k = len(meta["sittings"])
     left = None if max_time is None else max(0.0, max_time - meta["bridge_wall_s"])
     budget = min((t for t in (left, sitting_time) if t is not None), default=None)
@@ -367,26 +373,51 @@ def _bridging_sitting(state: dict, graph, checker, inflator, max_time, batch_siz
     options = GcsBridgingOptions(binary_inflation=BinaryInflationOptions(batch_size=batch_size),
                                  max_time=budget, max_iterations=sitting_pairs)
     t0, c0 = time.perf_counter(), time.process_time()
+    attempts: list = []
+
+    def sitting_meta(log, g, status: str, failed: list) -> dict:
+        """``meta`` with this sitting's ``log`` of pair attempts added to the totals of ``base`` and the
+        ``failed`` pairs (region ids of ``g``) as the pairs to skip from now on."""
+        index = {i: n for n, i in enumerate(g.ids())}
+        out = json.loads(json.dumps(base))
+        out["ORI"] = [a + b for a, b in zip(base["ORI"], (len(log), sum(a.num_rrt_calls for a in log),
+                                                          sum(a.num_batches for a in log)))]
+        out["T_bridge"] = [a + b for a, b in zip(base["T_bridge"],
+                                                 (sum(a.seconds_bridge for a in log),
+                                                  sum(a.seconds_inflation for a in log),
+                                                  sum(a.seconds_connectivity for a in log)))]
+        wall = time.perf_counter() - t0
+        out["bridge_wall_s"] = base["bridge_wall_s"] + wall
+        out["sittings"].append({"status": status, "wall_s": wall, "cpu_s": time.process_time() - c0,
+                                "pairs": len(log), "regions_added": sum(len(a.added_ids) for a in log),
+                                "components": [graph.num_components, g.num_components],
+                                "budget_s": budget, "max_pairs": sitting_pairs,
+                                "pairs_tried": [[index[a.pair[0]], index[a.pair[1]], a.outcome.value,
+                                                 _cut_by_budget(a)] for a in log]})
+        out["failed_pairs"] = [[index[i], index[j]] for i, j in failed]
+        return out
+
+    def on_event(event) -> None:
+        if event.kind != "pair_done" or checkpoint is None:
+            return
+        attempts.append(event.data)
+        g = event.graph  # its ids extend those of ``graph`` (ids = positions in the saved map)
+        failed = [tuple(p) for p in base["failed_pairs"]] + [
+            a.pair for a in attempts if a.outcome is not PairOutcome.BRIDGED and not _cut_by_budget(a)]
+        state_meta = sitting_meta(attempts, g, f"cut off (saved after pair {len(attempts)})", failed)
+        ids = g.ids()
+        save_checkpoint(checkpoint, [g.region(i) for i in ids], [g.seed_or_center(i) for i in ids],
+                        dict(state_meta, phase="bridging"))
+
     res = gcs_bridging(graph, checker, inflator, strategy="rrtc", options=options, executor=executor, rng=rng,
-                       skip_pairs=[tuple(p) for p in meta["failed_pairs"]], on_interrupt="return")
-    wall = time.perf_counter() - t0
-    ids = res.graph.ids()
-    index = {i: n for n, i in enumerate(ids)}
-    meta["ORI"] = [a + b for a, b in zip(meta["ORI"], (res.iterations.outer, res.iterations.rrt,
-                                                       res.iterations.inflation))]
-    meta["T_bridge"] = [a + b for a, b in zip(meta["T_bridge"], (res.times.rrt, res.times.inflation,
-                                                                 res.times.connectivity))]
-    meta["bridge_wall_s"] += wall
-    meta["sittings"].append({"status": res.status.value, "wall_s": wall, "cpu_s": time.process_time() - c0,
-                             "pairs": res.iterations.outer, "regions_added": len(res.added_ids),
-                             "components": [len(res.components_before), len(res.components_after)],
-                             "budget_s": budget, "max_pairs": sitting_pairs,
-                             "pairs_tried": [[index[a.pair[0]], index[a.pair[1]], a.outcome.value,
-                                              _cut_by_budget(a)] for a in res.pair_log]})
-    total_spent = max_time is not None and meta["bridge_wall_s"] >= max_time
+                       skip_pairs=[tuple(p) for p in meta["failed_pairs"]], on_interrupt="return",
+                       callback=on_event)
+    total_spent = max_time is not None and base["bridge_wall_s"] + (time.perf_counter() - t0) >= max_time
     paused = (res.status is BridgingStatus.INTERRUPTED
               or (res.status is BridgingStatus.BUDGET_EXHAUSTED and not total_spent))
-    meta["failed_pairs"] = [[index[i], index[j]] for i, j in resumable_failed_pairs(res, paused)]
+    ids = res.graph.ids()
+    state["meta"] = meta = sitting_meta(list(res.pair_log), res.graph, res.status.value,
+                                        resumable_failed_pairs(res, paused))
     if not paused:
         state["phase"] = "done"
         meta["status"] = res.status.value

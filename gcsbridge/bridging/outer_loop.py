@@ -473,12 +473,15 @@ class BridgingEvent:
     ``kind`` is one of ``"start"`` (``data``: components), ``"ranked"`` (candidate pairs), ``"pair_start"``
     (the pair), ``"bridge_path"`` (the path or ``None``), ``"inflation_batch"`` (a
     :class:`~gcsbridge.bridging.inflation.BatchEvent`), ``"pair_done"`` (the :class:`PairAttempt`) and
-    ``"finish"`` (the status).
+    ``"finish"`` (the status). ``graph``: for ``"pair_done"``, the map as committed after the attempt (the
+    :class:`~gcsbridge.graph.RegionGraph` the next iteration starts from; a run can be checkpointed from it
+    pair by pair), else ``None``.
     """
 
     kind: str
     iteration: int
     data: Any = None
+    graph: Any = None
 
     __repr__ = _repr.dataclass_repr
 
@@ -943,7 +946,7 @@ class _Recorder:
                        len(components), self.budget_text)
         self.emit("start", components)
 
-    def emit(self, kind: str, data: Any = None) -> None:
+    def emit(self, kind: str, data: Any = None, graph: Any = None) -> None:
         """Log a progress line for ``kind`` and send a :class:`BridgingEvent` to the callback."""
         if kind == "pair_done":
             stage_log.info("pair %d %s: %s; %d pairs tried, +%d regions, %d components, %.0f s (%s)",
@@ -956,7 +959,7 @@ class _Recorder:
         elif kind == "pair_start":
             stage_log.debug("pair %d %s: distance %.3g", self.num_outer, (data.i, data.j), data.distance)
         if self.callback is not None:
-            self.callback(BridgingEvent(kind, self.num_outer, data))
+            self.callback(BridgingEvent(kind, self.num_outer, data, graph))
 
     def inflation_batch(self, event: BatchEvent) -> None:
         """BinaryInflation's per-batch callback."""
@@ -1002,7 +1005,7 @@ class _Recorder:
         if connected:
             self.added.extend(zip(attempt.added_ids, inflation.committed))
         self.pair_log.append(attempt)
-        self.emit("pair_done", attempt)
+        self.emit("pair_done", attempt, graph)
 
     def interrupted(self) -> BridgingStatus:
         """``on_interrupt="return"``: log the Ctrl-C and return status ``INTERRUPTED``."""
