@@ -7,7 +7,7 @@ regions along the bridge in binary-midpoint order until the two components conne
 """
 
 from .errors import (EmptySetError, FileFormatError, GcsBridgeError, InCollisionError, InvalidInputError,
-                     SolverError, SolverFailedError, UnboundedSetError)
+                     MarginError, SolverError, SolverFailedError, UnboundedSetError)
 from .sets import HPolyhedron, Hyperellipsoid
 from .overlap import WitnessPoints, intersects, pairwise_intersections, witness_points
 from .graph import CandidatePair, RegionGraph
@@ -31,6 +31,7 @@ __all__ = [
     "Hyperellipsoid",
     "InCollisionError",
     "InvalidInputError",
+    "MarginError",
     "SolverError",
     "SolverFailedError",
     "UnboundedSetError",

@@ -27,6 +27,11 @@ class InCollisionError(InvalidInputError):
     """A configuration that must be collision-free (a seed, a start, a goal) is in collision."""
 
 
+class MarginError(InvalidInputError):
+    """A region generator refused a seed because it lies within the configuration-space margin of an obstacle
+    (IRIS-ZO's "ellipsoid centre within ``configuration_space_margin`` of being infeasible")."""
+
+
 class SolverError(GcsBridgeError, RuntimeError):
     """A convex program could not be solved (solver failure, numerical trouble, unexpected status)."""
 

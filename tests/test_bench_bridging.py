@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-
+import argparse
 import json
 
 import pytest
@@ -250,6 +250,33 @@ def test_fixed_seed_margin_retry_relaxes_only_fixed_configurations():
     with pytest.raises(InvalidInputError, match="configuration_space_margin"):  # not a fixed configuration
         wrapped.inflate(near + [0.001, 0.0], domain, rng=np.random.default_rng(0))
     assert wrapped.num_relaxed == 1
+
+
+def test_gap_refinement_flags_reach_binary_inflation_and_the_config(tmp_path, monkeypatch, capsys):
+    import gcsbridge.bridging.outer_loop as outer_loop
+
+    seen = []
+    real = outer_loop.binary_inflation
+
+    def spy(*args, options, **kw):
+        seen.append((options.refine_gaps, options.relax_refused_seeds))
+        return real(*args, options=options, **kw)
+
+    monkeypatch.setattr(outer_loop, "binary_inflation", spy)
+    assert main([*ARGS, "--trials", "1", "--strategies", "rrtc", "--max-iterations", "3",
+                 "--refine-gaps", "2", "--out", str(tmp_path / "refine")]) == 0
+    header = harness.read_results(tmp_path / "refine" / harness.RESULTS_NAME).header
+    assert header["config"]["bridging_options"]["binary_inflation"] == {"refine_gaps": 2}
+    assert seen and all(s == (2, False) for s in seen)
+    # the relaxed retry needs IRIS-ZO's relax_margin: refused before anything runs for another inflator
+    assert main([*ARGS, "--trials", "1", "--relax-refused-seeds", "--out", str(tmp_path / "bad")]) == 2
+    assert "--relax-refused-seeds: only with --inflator iris_zo" in capsys.readouterr().err
+    assert main([*ARGS, "--trials", "1", "--refine-gaps", "-1", "--out", str(tmp_path / "bad")]) == 2
+    assert not (tmp_path / "bad" / harness.RESULTS_NAME).exists()
+    args = argparse.Namespace(max_time=None, max_iterations=None, skip_covered_points=False,
+                                    refine_gaps=1, relax_refused_seeds=True)
+    assert bench.bridging_overrides(args) == {"binary_inflation": {"refine_gaps": 1,
+                                                                   "relax_refused_seeds": True}}
 
 
 def test_skip_covered_points_flag_reaches_binary_inflation_and_the_config(tmp_path, monkeypatch):

@@ -743,6 +743,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="BinaryInflation skips path points already inside a region "
                              "(BinaryInflationOptions.skip_covered_points; an ablation, not the paper's "
                              "Algorithm 3; recorded in the config)")
+    parser.add_argument("--refine-gaps", type=int, default=0, metavar="N",
+                        help="BinaryInflation refines the gap of a pair left unconnected, up to N rounds "
+                             "(BinaryInflationOptions.refine_gaps; an extension, not the paper's "
+                             "Algorithm 3; recorded in the config)")
+    parser.add_argument("--relax-refused-seeds", action="store_true",
+                        help="BinaryInflation inflates a path point refused for the margin again with "
+                             "relax_margin=True (BinaryInflationOptions.relax_refused_seeds; iris_zo "
+                             "only; an extension, recorded in the config)")
     parser.add_argument("--quick", action="store_true",
                         help="small IRIS-ZO and bridging budgets (QUICK_IRIS_ZO, QUICK_BRIDGING): fast, less "
                              "faithful")
@@ -776,17 +784,30 @@ def prepare_args(args: argparse.Namespace) -> None:
     if args.inflator not in available_inflators():
         raise InvalidInputError(f"argument --inflator: unknown or unavailable inflator {args.inflator!r}; "
                                 f"available: {', '.join(available_inflators())}")
+    if getattr(args, "refine_gaps", 0) < 0:
+        raise InvalidInputError(f"argument --refine-gaps: must be >= 0, got {args.refine_gaps}")
+    if getattr(args, "relax_refused_seeds", False) and args.inflator != "iris_zo":
+        raise InvalidInputError(f"argument --relax-refused-seeds: only with --inflator iris_zo (its "
+                                f"relax_margin), not {args.inflator!r}")
 
 
 def bridging_overrides(args: argparse.Namespace) -> dict[str, Any]:
     """The :class:`~gcsbridge.bridging.GcsBridgingOptions` overrides of the command line, as stored in the
     config (and so in its hash): ``max_time`` and ``max_iterations`` when given, and
-    ``{"binary_inflation": {"skip_covered_points": True}}`` with ``--skip-covered-points``. Without these
-    options it is empty, so the config of a plain run is unchanged."""
+    ``{"binary_inflation": {...}}`` with ``--skip-covered-points``, ``--refine-gaps N`` (N > 0) and
+    ``--relax-refused-seeds``. Without these options it is empty, so the config of a plain run is
+    unchanged."""
     out: dict[str, Any] = {k: v for k, v in (("max_time", args.max_time),
                                              ("max_iterations", args.max_iterations)) if v is not None}
+    binf: dict[str, Any] = {}
     if getattr(args, "skip_covered_points", False):
-        out["binary_inflation"] = {"skip_covered_points": True}
+        binf["skip_covered_points"] = True
+    if getattr(args, "refine_gaps", 0):
+        binf["refine_gaps"] = int(args.refine_gaps)
+    if getattr(args, "relax_refused_seeds", False):
+        binf["relax_refused_seeds"] = True
+    if binf:
+        out["binary_inflation"] = binf
     return out
 
 

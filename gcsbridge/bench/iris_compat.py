@@ -361,7 +361,8 @@ def _bridging_sitting(state: dict, graph, checker, inflator, max_time, batch_siz
     this sitting recorded as ``"cut off"`` up to that pair: a machine that stops without a signal (no Ctrl-C,
     no SIGTERM) loses at most the pair in progress, and the next call resumes from the last pair saved.
     """
-    from ..bridging import BinaryInflationOptions, BridgingStatus, GcsBridgingOptions, PairOutcome, gcs_bridging
+    from ..bridging import (BinaryInflationOptions, BridgingStatus, GcsBridgingOptions, PairOutcome,
+                            gcs_bridging)
 
     meta = state["meta"]
     base = json.loads(json.dumps(to_jsonable(meta)))  # the totals before this sitting

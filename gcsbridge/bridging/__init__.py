@@ -19,6 +19,7 @@ from .inflation import (
     binary_midpoint_order,
     consecutive_batches,
     default_domain,
+    refine_gap,
     resample_path,
 )
 from .outer_loop import (
@@ -113,6 +114,7 @@ __all__ = [
     "initial_local_margin",
     "local_box",
     "local_rrtc",
+    "refine_gap",
     "resample_path",
     "resolve_executor",
     "retract_witness_point",

@@ -26,6 +26,11 @@ Algorithm 3 line by line (numbered as the paper's ``algorithmic`` environment pr
 
 Counters and times (:class:`_Record`, with a :class:`~gcsbridge._timing.StageClock`) are kept outside the
 loop.
+
+Two extensions beyond the paper, both off by default (:class:`BinaryInflationOptions`): ``refine_gaps``
+(:func:`refine_gap`: once the order is used up, the midpoints of the stretch between ``R_a``'s side and
+``R_b``'s side are inflated too, round after round) and ``relax_refused_seeds`` (a path point refused for
+lying within the configuration-space margin is inflated again with the inflator's relaxed margin).
 """
 
 from __future__ import annotations
@@ -43,7 +48,7 @@ import numpy as np
 from .. import _repr
 from .._timing import StageClock
 from .._validation import check_instance, check_options_fields, check_scalar
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, MarginError
 from ..iris.base import InflationResult
 from ..sets import HPolyhedron
 from ..typing import RngLike, as_configs, as_rng
@@ -62,6 +67,7 @@ __all__ = [
     "binary_midpoint_order",
     "consecutive_batches",
     "default_domain",
+    "refine_gap",
     "resample_path",
 ]
 
@@ -115,6 +121,20 @@ class BinaryInflationOptions:
         (:class:`ParallelInflationError`); errors of any other type always do.
     endpoint_tolerance : float
         Tolerance of the checks ``q_0 in R_a`` and ``q_{m-1} in R_b`` (configuration units).
+    refine_gaps : int
+        **Not in the paper** (an extension; default 0, off). When the binary order is used up without a
+        chain, up to this many rounds of gap refinement (:func:`refine_gap`): find the stretch of the path
+        between the last point covered by ``R_a``'s component and the next point covered by ``R_b``'s, insert
+        the midpoints of its segments (they lie on the densely checked path) and inflate them in binary order,
+        stopping as soon as a chain forms. Each round halves the point spacing in the gap. Meant for bridge
+        paths through passages narrower than the regions grown at the path's points (the cage, see
+        ``docs/results/cage-chain-2026-12-22``).
+    relax_refused_seeds : bool
+        **Not in the paper** (default ``False``). A path point the inflator refuses with a
+        :class:`~gcsbridge.errors.MarginError` (the seed within ``configuration_space_margin`` of an obstacle,
+        where a shortcut RRT-Connect path often runs) is inflated again, serially in this process, by
+        ``inflator.with_relaxed_margin()`` (IRIS-ZO with ``relax_margin=True``: the plane goes halfway between
+        centre and collision point). The inflator must have that method.
     """
 
     batch_size: int = 8
@@ -126,6 +146,8 @@ class BinaryInflationOptions:
     skip_invalid_seeds: bool = True
     endpoint_tolerance: float = 1e-6
     max_seconds: float | None = None
+    refine_gaps: int = 0
+    relax_refused_seeds: bool = False
 
     def __post_init__(self) -> None:
         check_options_fields(
@@ -137,7 +159,15 @@ class BinaryInflationOptions:
             max_inflations=dict(kind=int, min_val=1, optional=True),
             endpoint_tolerance=dict(min_val=0),
             max_seconds=dict(min_val=0, optional=True, finite=False),
+            refine_gaps=dict(kind=int, min_val=0),
         )
+        if not isinstance(self.relax_refused_seeds, bool):
+            raise InvalidInputError(f"BinaryInflationOptions: relax_refused_seeds must be a bool, got "
+                                    f"{self.relax_refused_seeds!r}")
+        if self.relax_refused_seeds and not self.skip_invalid_seeds:
+            raise InvalidInputError("BinaryInflationOptions: relax_refused_seeds needs "
+                                    "skip_invalid_seeds=True (a refused seed must not stop the batch before "
+                                    "it is retried)")
 
 
 class BinaryInflationStatus(enum.Enum):
@@ -189,6 +219,15 @@ class BinaryInflationResult:
         Parallel batches run (the paper's inflation iteration count ``I``).
     seconds_inflation, seconds_connectivity, seconds : float
         Wall time in ``ParallelInflation``, in overlap-graph updates and checks, and in total (s).
+    refined_points : numpy.ndarray, shape (r, dim)
+        Points inserted by gap refinement (``refine_gaps``), in insertion order; index ``m + k`` in
+        ``inflated_indices`` / ``failed_indices`` is ``refined_points[k]`` (``m = len(path)``).
+    refined_parameters : tuple of float
+        Their positions on the path: ``t = k + f`` lies at the fraction ``f`` of the segment
+        ``path[k] -> path[k + 1]``.
+    relaxed_indices : tuple of int
+        Points refused with a margin error and inflated again with the relaxed margin
+        (``relax_refused_seeds``); those that failed again are also in ``failed_indices``.
     """
 
     status: BinaryInflationStatus
@@ -206,6 +245,9 @@ class BinaryInflationResult:
     seconds_inflation: float
     seconds_connectivity: float
     seconds: float
+    refined_points: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 0)))
+    refined_parameters: tuple[float, ...] = ()
+    relaxed_indices: tuple[int, ...] = ()
 
     def __repr__(self) -> str:
         return (f"BinaryInflationResult(status={self.status.name}, committed {len(self.committed)} of "
@@ -426,6 +468,9 @@ class _Record:
         self.failed: list[int] = []
         self.staged: list[InflationResult] = []
         self.num_batches = 0
+        self.refined: list[np.ndarray] = []  # refine_gaps: inserted points (path index m + k)
+        self.refined_t: list[float] = []
+        self.relaxed: list[int] = []
 
     def inflation_batch(self, batch: list[tuple[int, int]],
                         outcomes: Sequence[InflationOutcome]) -> list[InflationResult]:
@@ -447,7 +492,10 @@ class _Record:
             inflated_indices=tuple(self.inflated), skipped_indices=tuple(self.skipped),
             failed_indices=tuple(self.failed), num_batches=self.num_batches,
             seconds_inflation=self.clock.seconds("inflation"),
-            seconds_connectivity=self.clock.seconds("connectivity"), seconds=self.clock.elapsed())
+            seconds_connectivity=self.clock.seconds("connectivity"), seconds=self.clock.elapsed(),
+            refined_points=(np.vstack(self.refined) if self.refined
+                            else np.zeros((0, self.path.shape[1]))),
+            refined_parameters=tuple(self.refined_t), relaxed_indices=tuple(self.relaxed))
 
 
 class _ParallelInflation:
@@ -458,9 +506,11 @@ class _ParallelInflation:
     """
 
     def __init__(self, executor: ExecutorLike, inflator: "RegionInflator", clock: StageClock,
-                 skip_invalid_seeds: bool) -> None:
+                 skip_invalid_seeds: bool, relaxed: "RegionInflator | None" = None,
+                 record: "_Record | None" = None) -> None:
         self.executor, self.inflator, self.clock = executor, inflator, clock
         self.skip_invalid_seeds = skip_invalid_seeds
+        self.relaxed, self.record = relaxed, record  # relax_refused_seeds (not in the paper)
         self.runner, self.owned = None, False
 
     def __enter__(self) -> "_ParallelInflation":
@@ -474,8 +524,18 @@ class _ParallelInflation:
         if self.runner is None:
             self.runner, self.owned = resolve_executor(self.executor, self.inflator)
         with self.clock("inflation"):
-            return run_inflation_tasks(self.inflator, tasks, self.runner,
-                                       skip_invalid_seeds=self.skip_invalid_seeds)
+            outcomes = run_inflation_tasks(self.inflator, tasks, self.runner,
+                                           skip_invalid_seeds=self.skip_invalid_seeds)
+            if self.relaxed is None:
+                return outcomes
+            retry = [n for n, o in enumerate(outcomes) if isinstance(o.error, MarginError)]
+            if retry:  # serially here: a pool holds copies of the default inflator only
+                again = run_inflation_tasks(self.relaxed, [tasks[n] for n in retry], "serial",
+                                            skip_invalid_seeds=self.skip_invalid_seeds)
+                for n, o in zip(retry, again):
+                    outcomes[n] = o
+                    self.record.relaxed.append(o.path_index)
+            return outcomes
 
 
 # ------------------------------------------------------------------------------------------------ stages
@@ -500,6 +560,17 @@ def _inputs(path, R_a, R_b, graph: "RegionGraph", inflator: "RegionInflator", do
     if not isinstance(domain, HPolyhedron) or domain.ambient_dimension != dim:
         raise InvalidInputError(f"binary_inflation: domain must be an HPolyhedron of dimension {dim}")
     return options, path, a, b, domain
+
+
+def _relaxed_inflator(inflator: "RegionInflator", options: BinaryInflationOptions):
+    """``inflator.with_relaxed_margin()`` when ``relax_refused_seeds`` is set (else ``None``)."""
+    if not options.relax_refused_seeds:
+        return None
+    make = getattr(inflator, "with_relaxed_margin", None)
+    if make is None:
+        raise InvalidInputError(f"binary_inflation: relax_refused_seeds needs an inflator with a "
+                                f"with_relaxed_margin() method; {type(inflator).__name__} has none")
+    return make()
 
 
 def _point_spacing(options: BinaryInflationOptions, domain: HPolyhedron) -> float | None:
@@ -581,6 +652,31 @@ def _commit_chain(graph_tmp: "RegionGraph", a: int, b: int,
     return chain, keep
 
 
+# ------------------------------------------------------------------------------------------------ extension
+def refine_gap(points: np.ndarray, t: np.ndarray, graph_tmp: "RegionGraph", a: int,
+               b: int) -> tuple[np.ndarray, np.ndarray]:
+    """One round of gap refinement (``BinaryInflationOptions.refine_gaps``; **not in the paper**).
+
+    ``points`` are the path points known so far, sorted by their path parameter ``t`` (the resampled path's
+    index, fractional for inserted points). A point is *on R_a's side* if a region of ``R_a``'s component in
+    ``graph_tmp`` contains it, *on R_b's side* likewise. The gap runs from the last point on ``R_a``'s side
+    to the first point after it on ``R_b``'s side; the midpoints of the segments between consecutive points
+    of the gap are returned as ``(new points, their t)`` (empty when ``R_a`` and ``R_b`` are connected). The
+    midpoints lie on the path's segments, which were densely collision-checked.
+    """
+    if graph_tmp.connected(a, b):
+        return np.zeros((0, points.shape[1])), np.zeros(0)
+    side_a, side_b = graph_tmp.component_of(a), graph_tmp.component_of(b)
+    in_a = np.array([any(i in side_a for i in graph_tmp.regions_containing(q)) for q in points])
+    in_b = np.array([any(i in side_b for i in graph_tmp.regions_containing(q)) for q in points])
+    last_a = int(np.flatnonzero(in_a)[-1]) if in_a.any() else 0
+    after = np.flatnonzero(in_b[last_a + 1:])
+    first_b = last_a + 1 + int(after[0]) if after.size else len(points) - 1
+    lo, hi = last_a, max(first_b, last_a + 1)
+    mids = 0.5 * (points[lo:hi] + points[lo + 1:hi + 1])
+    return mids, 0.5 * (t[lo:hi] + t[lo + 1:hi + 1])
+
+
 # ------------------------------------------------------------------------------------------------ Algorithm 3
 def binary_inflation(
     path,
@@ -655,9 +751,13 @@ def binary_inflation(
     staged: dict[int, InflationResult] = {}  # line 2: R_staged <- {}
     with clock("connectivity"):
         graph_tmp = graph.copy()  # G_tmp = G ∪ R_staged, kept up to date as regions are staged
-    with _ParallelInflation(executor, inflator, clock, options.skip_invalid_seeds) as parallel_inflation:
-        for batch in _batches(order, path, graph_tmp, options, record):  # line 3
-            outcomes = parallel_inflation(_tasks(batch, path, domain, streams))  # line 4
+    relaxed = _relaxed_inflator(inflator, options)
+    points = path  # path points and, with refine_gaps, the inserted ones (index m + k)
+
+    def run(batches) -> BinaryInflationResult | None:
+        """Lines 3-9 over ``batches``; the result once connected or out of time, else ``None``."""
+        for batch in batches:  # line 3
+            outcomes = parallel_inflation(_tasks(batch, points, domain, streams))  # line 4
             new_regions = record.inflation_batch(batch, outcomes)
             with clock("connectivity"):
                 _stage(graph_tmp, new_regions, staged, record)  # lines 5-6
@@ -671,7 +771,42 @@ def binary_inflation(
                                      committed_ids=keep, chain=chain, graph=graph_tmp)
             if options.max_seconds is not None and clock.elapsed() >= options.max_seconds:
                 return record.result(BinaryInflationStatus.BUDGET_EXHAUSTED)  # time budget, not the paper's
+        return None
+
     budget = _budget(order, options)
-    exhausted = len(record.inflated) >= budget and budget < len(order)
-    return record.result(BinaryInflationStatus.BUDGET_EXHAUSTED if exhausted
-                         else BinaryInflationStatus.PATH_EXHAUSTED)
+    with _ParallelInflation(executor, inflator, clock, options.skip_invalid_seeds, relaxed,
+                            record) as parallel_inflation:
+        done = run(_batches(order, path, graph_tmp, options, record))
+        if done is not None:
+            return done
+        if len(record.inflated) >= budget and budget < len(order):
+            return record.result(BinaryInflationStatus.BUDGET_EXHAUSTED)
+        # extension (refine_gaps, not in the paper): midpoints of the gap between the two sides
+        known_t = np.arange(path.shape[0], dtype=float)
+        for _ in range(options.refine_gaps):
+            sort = np.argsort(known_t, kind="stable")
+            with clock("connectivity"):
+                mids, mids_t = refine_gap(np.vstack([path, *record.refined])[sort], known_t[sort], graph_tmp,
+                                          a, b)
+            if len(mids) == 0:
+                break
+            first = path.shape[0] + len(record.refined)
+            record.refined.extend(mids)
+            record.refined_t.extend(float(x) for x in mids_t)
+            known_t = np.concatenate([known_t, mids_t])
+            points = np.vstack([path, *record.refined])
+            sub = [first + k - 1 for k in binary_midpoint_order(len(mids) + 2)]  # interior 1..n -> 0..n-1
+            streams.extend(gen.spawn(len(sub)))
+            base = len(order) + first - path.shape[0]  # positions after the order's, one stream each
+            left = None if options.max_inflations is None else options.max_inflations - len(record.inflated)
+            if left is not None and left <= 0:
+                return record.result(BinaryInflationStatus.BUDGET_EXHAUSTED)
+            items = [(base + (k - first), k) for k in sub]
+            cut = left is not None and len(items) > left
+            items = items[:left]
+            done = run(items[n:n + options.batch_size] for n in range(0, len(items), options.batch_size))
+            if done is not None:
+                return done
+            if cut:
+                return record.result(BinaryInflationStatus.BUDGET_EXHAUSTED)
+    return record.result(BinaryInflationStatus.PATH_EXHAUSTED)

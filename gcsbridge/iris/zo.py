@@ -69,7 +69,8 @@ from .._lp import solve_cvxpy
 from .._repr import seconds as _fmt_seconds
 from .._timing import StageClock
 from .._validation import check_instance, check_options_fields
-from ..errors import EmptySetError, InCollisionError, InvalidInputError, SolverError, UnboundedSetError
+from ..errors import (EmptySetError, InCollisionError, InvalidInputError, MarginError, SolverError,
+                      UnboundedSetError)
 from ..progress import heartbeat
 from ..sets import HPolyhedron, Hyperellipsoid
 from ..typing import RngLike, as_config, as_configs, as_rng
@@ -617,8 +618,8 @@ def tangent_plane(
     """Tangent plane of the ellipsoid metric at the in-collision point ``p`` (line 12).
 
     ``a = normalize(A^T A (p - c))``, ``beta = a^T p - margin``; if ``a^T c > beta`` the plane would cut off
-    the centre: with ``relax_margin`` it moves to ``beta = (a^T p + a^T c) / 2``, otherwise an
-    :class:`InvalidInputError` is raised.
+    the centre: with ``relax_margin`` it moves to ``beta = (a^T p + a^T c) / 2``, otherwise a
+    :class:`~gcsbridge.errors.MarginError` (an :class:`InvalidInputError`) is raised.
     """
     c = ellipsoid.center
     g = ellipsoid.metric @ (p - c)
@@ -631,7 +632,7 @@ def tangent_plane(
         if relax_margin:
             beta = 0.5 * (float(a @ p) + float(a @ c))
         else:
-            raise InvalidInputError(
+            raise MarginError(
                 "iris_zo: the ellipsoid centre is within configuration_space_margin "
                 f"({margin:g}) of being infeasible; lower the margin or set relax_margin=True"
             )
@@ -1362,6 +1363,12 @@ class IrisZoInflator:
             region=res.region, seed=res.seed, certificate=res.certificate, num_checks=res.num_checks,
             seconds=res.seconds, generator=self.name,
         )
+
+    def with_relaxed_margin(self) -> "IrisZoInflator":
+        """A copy with ``relax_margin=True`` (a plane that would cut off the centre goes halfway between the
+        centre and the collision point instead of refusing the seed); used by
+        :class:`~gcsbridge.bridging.BinaryInflationOptions` ``relax_refused_seeds``."""
+        return IrisZoInflator(self.checker, dataclasses.replace(self.options, relax_margin=True))
 
     def __repr__(self) -> str:
         return f"IrisZoInflator(checker={type(self.checker).__name__}, epsilon={self.options.epsilon})"
