@@ -369,6 +369,14 @@ def test_callback_events_and_determinism():
     kinds = [e.kind for e in events]
     assert kinds[0] == "start" and kinds[-1] == "finish" and "ranked" in kinds and "inflation_batch" in kinds
     assert kinds.count("pair_done") == res.iterations.outer
+    # pair_done carries the map as committed after the attempt (a checkpoint can be written from it): the
+    # last one is the result's map, and each holds the regions before it plus its own commits
+    done = [e for e in events if e.kind == "pair_done"]
+    assert all(e.graph is None for e in events if e.kind != "pair_done")
+    assert done[-1].graph.ids() == res.graph.ids()
+    assert all(np.array_equal(done[-1].graph.region(i).A, res.graph.region(i).A) for i in res.graph.ids())
+    sizes = [len(e.graph) for e in done]
+    assert sizes == [len(regions) + sum(len(d.data.added_ids) for d in done[:k + 1]) for k in range(len(done))]
     again = gcs_bridging(regions, world, inflator, seeds=seeds, options=FINE, executor="serial", rng=7,
                          domain=dom)
     assert again.regions == res.regions and again.added_ids == res.added_ids
