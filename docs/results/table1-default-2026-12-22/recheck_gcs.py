@@ -1,0 +1,68 @@
+"""Re-check the Table I GCS trajectory with a second collision checker (Drake's).
+
+Solves the GCS stage again on the committed map ``map-iris_zo.npz`` exactly as the row did (same options,
+the same random stream for the rounding), confirms the cost matches ``table1.json``, then samples the
+trajectory at ``--samples`` uniform times and checks every sample with
+
+* our sphere-model checker (``SphereRobotChecker.are_free``), and
+* Drake's ``SceneGraphCollisionChecker`` built from the same spheres and obstacles
+  (:func:`gcsbridge.iris.drake_adapter.build_drake_checker`): the same geometry, another collision engine.
+
+Writes ``recheck_gcs.json`` beside this script. Needs pydrake.
+
+Usage::
+
+    OPENBLAS_NUM_THREADS=1 python docs/results/table1-default-2026-12-22/recheck_gcs.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from gcsbridge.bench.gcs import load_gcs_map
+from gcsbridge.bench.iris_compat import bimanual_problem
+from gcsbridge.gcs import GcsTrajoptOptions, solve_gcs_trajopt
+from gcsbridge.iris.drake_adapter import build_drake_checker
+
+HERE = Path(__file__).resolve().parent
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--samples", type=int, default=50_000)
+    args = ap.parse_args()
+    table = json.loads((HERE / "table1.json").read_text())
+    row = table["rows"][0]
+    m = load_gcs_map(HERE / "map-iris_zo.npz")
+    problem = bimanual_problem()
+    vmax = np.asarray(problem.vmax, float)
+    opts = GcsTrajoptOptions(order=3, velocity_lower=tuple(-vmax), velocity_upper=tuple(vmax))
+    # the row's GCS stream: the last of default_rng(seed).spawn(num_seeds + 2) (iris_compat.run_generator)
+    rng = np.random.default_rng(table["config"]["seed"]).spawn(len(problem.seeds) + 2)[-1]
+    W = np.asarray(m.waypoints, float)
+    t0, c0 = time.perf_counter(), time.process_time()
+    tr = solve_gcs_trajopt(list(m.regions), W[0], goals=list(W[1:]), options=opts, edges=m.edges, rng=rng)
+    out = {"status": tr.status.value, "cost": float(tr.cost), "cost_in_table1": row["cost"],
+           "gcs_wall_s": time.perf_counter() - t0, "gcs_cpu_s": time.process_time() - c0}
+    traj = tr.trajectory
+    T = np.linspace(traj.start_time, traj.end_time, args.samples)
+    Q = np.asarray(traj.value(T), float)
+    out["samples"] = int(len(Q))
+    out["max_sample_spacing_rad"] = float(np.max(np.linalg.norm(np.diff(Q, axis=0), axis=1)))
+    out["path_length_rad"] = float(np.sum(np.linalg.norm(np.diff(Q, axis=0), axis=1)))
+    ours = np.asarray(problem.checker.are_free(Q), bool)
+    drake = build_drake_checker(problem.checker)
+    theirs = np.array([drake.CheckConfigCollisionFree(q) for q in Q], bool)
+    out.update(ours_colliding=int((~ours).sum()), drake_colliding=int((~theirs).sum()),
+               disagreements=int((ours != theirs).sum()))
+    (HERE / "recheck_gcs.json").write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()
