@@ -376,7 +376,8 @@ def test_callback_events_and_determinism():
     assert done[-1].graph.ids() == res.graph.ids()
     assert all(np.array_equal(done[-1].graph.region(i).A, res.graph.region(i).A) for i in res.graph.ids())
     sizes = [len(e.graph) for e in done]
-    assert sizes == [len(regions) + sum(len(d.data.added_ids) for d in done[:k + 1]) for k in range(len(done))]
+    added = np.cumsum([len(d.data.added_ids) for d in done])
+    assert sizes == [len(regions) + int(n) for n in added]
     again = gcs_bridging(regions, world, inflator, seeds=seeds, options=FINE, executor="serial", rng=7,
                          domain=dom)
     assert again.regions == res.regions and again.added_ids == res.added_ids

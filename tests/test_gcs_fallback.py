@@ -83,7 +83,9 @@ def test_clarabel_always_failing_falls_back_to_another_conic_solver(monkeypatch,
           f"Clarabel: cost {reference.cost!r} relaxation {reference.relaxation_cost!r}")
     assert res.status is GcsTrajoptStatus.SUCCESS, res.message
     assert "CLARABEL" not in res.solver and res.solver  # answered through CVXPY by ECOS or SCS
-    assert res.solver.split("(")[0] in {"ECOS", "SCS"}
+    # "ECOS(...)", or "relaxation: SCS(...); restriction: SCS" when the two stages used different settings
+    used = [part.split(": ")[-1].split("(")[0] for part in res.solver.split("; ")]
+    assert used and set(used) <= {"ECOS", "SCS"}, res.solver
     # an independent solver (first-order or another interior-point method) on the same matrices
     assert math.isclose(res.relaxation_cost, reference.relaxation_cost, rel_tol=1e-4)
     assert math.isclose(res.cost, reference.cost, rel_tol=1e-4)
