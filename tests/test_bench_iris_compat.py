@@ -334,6 +334,28 @@ def test_a_machine_stop_mid_sitting_loses_at_most_the_pair_in_progress(tmp_path,
     assert _same_regions(cut.regions, final.regions[:len(cut.regions)])  # pair 1's commits were kept
 
 
+def test_a_finished_sitting_reports_gcs_bridgings_own_counts_and_times(tmp_path, monkeypatch):
+    """[O, R, I] and R + I + C of a sitting are gcs_bridging's (its C includes the graph builds and rankings
+    between pairs), not sums over the pair records that the per-pair checkpoints use."""
+    import gcsbridge.bridging as bridging_pkg
+
+    results = []
+    real = bridging_pkg.gcs_bridging
+
+    def keep(*a, **k):
+        results.append(real(*a, **k))
+        return results[-1]
+
+    monkeypatch.setattr(bridging_pkg, "gcs_bridging", keep)
+    row = iris_compat.run_generator("iris_zo", quick=True, gcs=False, progress=False, problem=_toy_problem(),
+                                    checkpoint=tmp_path / "ck.npz")
+    (res,) = results
+    assert row["complete"] and len(row["sittings"]) == 1
+    assert row["ORI"] == [res.iterations.outer, res.iterations.rrt, res.iterations.inflation]
+    assert row["T_bridge_s"] == [res.times.rrt, res.times.inflation, res.times.connectivity]
+    assert res.times.connectivity > sum(a.seconds_connectivity for a in res.pair_log)  # the ranking time
+
+
 def test_a_pair_cut_by_the_sitting_budget_is_tried_again():
     from types import SimpleNamespace as NS
 

@@ -376,17 +376,22 @@ def _bridging_sitting(state: dict, graph, checker, inflator, max_time, batch_siz
     t0, c0 = time.perf_counter(), time.process_time()
     attempts: list = []
 
-    def sitting_meta(log, g, status: str, failed: list) -> dict:
+    def sitting_meta(log, g, status: str, failed: list, result=None) -> dict:
         """``meta`` with this sitting's ``log`` of pair attempts added to the totals of ``base`` and the
-        ``failed`` pairs (region ids of ``g``) as the pairs to skip from now on."""
+        ``failed`` pairs (region ids of ``g``) as the pairs to skip from now on. The sitting's ``[O, R, I]``
+        and ``R + I + C`` come from ``result`` (:func:`gcs_bridging`'s, whose ``C`` also holds the graph
+        builds and the rankings between pairs) or, for a sitting still running, from the pair records."""
         index = {i: n for n, i in enumerate(g.ids())}
         out = json.loads(json.dumps(base))
-        out["ORI"] = [a + b for a, b in zip(base["ORI"], (len(log), sum(a.num_rrt_calls for a in log),
-                                                          sum(a.num_batches for a in log)))]
-        out["T_bridge"] = [a + b for a, b in zip(base["T_bridge"],
-                                                 (sum(a.seconds_bridge for a in log),
-                                                  sum(a.seconds_inflation for a in log),
-                                                  sum(a.seconds_connectivity for a in log)))]
+        if result is not None:
+            ori = (result.iterations.outer, result.iterations.rrt, result.iterations.inflation)
+            ric = (result.times.rrt, result.times.inflation, result.times.connectivity)
+        else:
+            ori = (len(log), sum(a.num_rrt_calls for a in log), sum(a.num_batches for a in log))
+            ric = (sum(a.seconds_bridge for a in log), sum(a.seconds_inflation for a in log),
+                   sum(a.seconds_connectivity for a in log))
+        out["ORI"] = [a + b for a, b in zip(base["ORI"], ori)]
+        out["T_bridge"] = [a + b for a, b in zip(base["T_bridge"], ric)]
         wall = time.perf_counter() - t0
         out["bridge_wall_s"] = base["bridge_wall_s"] + wall
         out["sittings"].append({"status": status, "wall_s": wall, "cpu_s": time.process_time() - c0,
@@ -418,7 +423,7 @@ def _bridging_sitting(state: dict, graph, checker, inflator, max_time, batch_siz
               or (res.status is BridgingStatus.BUDGET_EXHAUSTED and not total_spent))
     ids = res.graph.ids()
     state["meta"] = meta = sitting_meta(list(res.pair_log), res.graph, res.status.value,
-                                        resumable_failed_pairs(res, paused))
+                                        resumable_failed_pairs(res, paused), result=res)
     if not paused:
         state["phase"] = "done"
         meta["status"] = res.status.value
