@@ -160,7 +160,7 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
                   seed: int = 0, executor: Any = "serial", gcs: bool = True, progress: bool = True,
                   save_map: Path | None = None, drake_gcs: bool = False, checkpoint: Path | None = None,
                   sitting_time: float | None = None, sitting_pairs: int | None = None,
-                  problem: Table1Problem | None = None) -> dict:
+                  problem: Table1Problem | None = None, drake_threads: int | None = None) -> dict:
     """One row of Table I for the region generator ``name``; returns a JSON-ready dict.
 
     ``save_map``: write the bridged map, the 4 milestones and the velocity bounds of the GCS stage to this
@@ -185,7 +185,9 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
       (:func:`gcsbridge.verification.verify_trajectory`, ``row["gcs_verified"]``), because the IRIS-ZO
       regions are only probabilistically free (and uncertified ones not even that).
 
-    ``problem``: what to run on (default :func:`bimanual_problem`, the paper's).
+    ``problem``: what to run on (default :func:`bimanual_problem`, the paper's). ``drake_threads``: threads of
+    Drake's generators (their ``Parallelism``; default Drake's, all cores), recorded as ``row["drake_threads"]``;
+    ignored for ours, which runs in this process.
     """
     from ..iris.registry import make_inflator
     from ..sets import HPolyhedron
@@ -196,7 +198,7 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
     if name.startswith("drake_"):
         from ..iris.zo import IrisZoOptions
 
-        inflator = make_inflator(name, checker, options=IrisZoOptions(**opts))
+        inflator = make_inflator(name, checker, options=IrisZoOptions(**opts), parallelism=drake_threads)
     else:
         inflator = make_inflator(name, checker, **opts)
     milestones = [np.asarray(q, float) for q in problem.milestones]
@@ -232,6 +234,8 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
         "bridging_status": meta.get("status", "in progress"), "sittings": list(meta["sittings"]),
         "complete": state["phase"] == "done",
     }
+    if name.startswith("drake_"):
+        row["drake_threads"] = drake_threads  # None: Drake's default (all cores); this call's value
     row["cost"] = None
     row["gcs_status"] = "not run"
     if state["phase"] != "done":
@@ -505,6 +509,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(--max-time stays the total budget)")
     parser.add_argument("--sitting-pairs", type=int, default=None,
                         help="pair attempts in this call (as --sitting-time)")
+    parser.add_argument("--drake-threads", type=int, default=None,
+                        help="threads of Drake's generators (default: Drake's, all cores); recorded in the "
+                             "row, not part of the configuration")
     parser.add_argument("--no-progress", action="store_true")
 
 
@@ -555,7 +562,7 @@ def run(args: argparse.Namespace) -> int:
                                     gcs=not args.no_gcs, progress=not args.no_progress,
                                     save_map=args.out / f"map-{name}.npz" if args.save_map else None,
                                     drake_gcs=args.drake_gcs, checkpoint=ck, sitting_time=args.sitting_time,
-                                    sitting_pairs=args.sitting_pairs)
+                                    sitting_pairs=args.sitting_pairs, drake_threads=args.drake_threads)
             except (InvalidInputError, FileFormatError) as exc:
                 print(f"gcsbridge bench iris-compat: {name}: {exc}", file=sys.stderr)
                 return 2
@@ -575,7 +582,8 @@ def run(args: argparse.Namespace) -> int:
                       f"run the same command to resume",
                       flush=True)
                 break  # the next generator starts after this one is finished
-    rows = [done[n] for n in names if n in done]
+    # every row of the file, not only this call's generators, in the order of INFLATORS
+    rows = [done[n] for n in INFLATORS if n in done] + [r for n, r in done.items() if n not in INFLATORS]
     table = format_table1(rows)
     for r in rows:  # --drake-gcs: the GCS stage beside Drake's on the same map
         if r.get("gcs_compare"):
