@@ -11,7 +11,7 @@ import gcsbridge.bridging as bridging_pkg
 from gcsbridge.bench import bridging as bench
 from gcsbridge.bench import harness
 from gcsbridge.cli import main
-from gcsbridge.errors import InvalidInputError
+from gcsbridge.errors import InvalidInputError, MarginError
 
 # a 2-D narrow passage: start and goal regions on either side of a wall, 2 random seeds; fast RRT budgets
 FAST = {"local_rrtc": {"n_maxiter": 3, "n_restart": 1, "rrt": {"max_iterations": 3000}}, "max_iterations": 3}
@@ -232,7 +232,7 @@ def test_fixed_seed_margin_retry_relaxes_only_fixed_configurations():
     opts = IrisZoOptions(num_particles=200, max_iterations=1, configuration_space_margin=0.05)
     inner = IrisZoInflator(checker, opts)
     near = np.array([0.48, 0.0])  # 0.02 from the wall, inside the 0.05 margin
-    with pytest.raises(InvalidInputError, match="configuration_space_margin"):
+    with pytest.raises(MarginError, match="configuration_space_margin"):
         inner.inflate(near, domain, rng=np.random.default_rng(0))
     wrapped = bench.FixedSeedMarginRetry(inner, [np.array([-1.0, 0.0]), near])
     region = wrapped.inflate(near, domain, rng=np.random.default_rng(0))
@@ -247,9 +247,24 @@ def test_fixed_seed_margin_retry_relaxes_only_fixed_configurations():
         X = np.random.default_rng(1).uniform(-2, 2, size=(20000, 2))
         inside = X[R.contains(X)]
         assert len(inside) > 100 and (~checker.are_free(inside)).mean() < 0.05
-    with pytest.raises(InvalidInputError, match="configuration_space_margin"):  # not a fixed configuration
+    with pytest.raises(MarginError, match="configuration_space_margin"):  # not a fixed configuration
         wrapped.inflate(near + [0.001, 0.0], domain, rng=np.random.default_rng(0))
     assert wrapped.num_relaxed == 1
+
+    class OtherRefusal:  # another bad-input error is not a margin refusal, whatever its message says
+        name = "other"
+        options = opts
+
+        def inflate(self, seed, domain, **kw):
+            raise InvalidInputError("seed out of configuration_space_margin bounds")
+
+        def with_relaxed_margin(self):  # must not be called
+            raise AssertionError("retried a refusal that is not a MarginError")
+
+    other = bench.FixedSeedMarginRetry(OtherRefusal(), [near])
+    with pytest.raises(InvalidInputError, match="bounds"):
+        other.inflate(near, domain)
+    assert other.num_relaxed == 0
 
 
 def test_gap_refinement_flags_reach_binary_inflation_and_the_config(tmp_path, monkeypatch, capsys):

@@ -385,3 +385,28 @@ def test_cli_pauses_with_code_3_and_resumes(tmp_path, monkeypatch, capsys):
     (row,) = data["rows"]
     assert row["complete"] and len(row["sittings"]) == len(codes)
     assert main(argv) == 0 and "already in" in capsys.readouterr().out
+
+
+def test_a_call_for_one_generator_keeps_every_row_in_table1_md(tmp_path, monkeypatch, capsys):
+    """Rows are added generator by generator (one call each, possibly on other days); table1.md lists all
+    rows of table1.json, and --drake-threads reaches the generator without changing the configuration."""
+    seen = []
+
+    def fake_row(name, **kw):
+        seen.append((name, kw["drake_threads"]))
+        return dict(ROW, generator=name, label=iris_compat.LABELS[name], quick=False, complete=True,
+                    sittings=[{"status": "done"}], drake_threads=kw["drake_threads"])
+
+    monkeypatch.setattr(iris_compat, "run_generator", fake_row)
+    monkeypatch.setattr(iris_compat, "available", lambda: list(iris_compat.INFLATORS))
+    base = ["bench", "iris-compat", "--no-progress", "--out", str(tmp_path)]
+    assert main(base + ["--inflators", "iris_zo"]) == 0
+    assert main(base + ["--inflators", "drake_iris_zo", "--drake-threads", "1"]) == 0
+    md = (tmp_path / "table1.md").read_text()
+    assert "| IRIS-ZO (gcsbridge) |" in md and "| IRIS-ZO (Drake) |" in md
+    assert seen == [("iris_zo", None), ("drake_iris_zo", 1)]
+    rows = json.loads((tmp_path / "table1.json").read_text())["rows"]
+    assert [r["generator"] for r in rows] == ["iris_zo", "drake_iris_zo"] and rows[1]["drake_threads"] == 1
+    assert main(base + ["--inflators", "drake_iris_zo", "--drake-threads", "2"]) == 0  # same configuration
+    assert "already in" in capsys.readouterr().out and len(seen) == 2
+    assert main(base + ["--inflators", "iris_zo", "--drake-threads", "0"]) == 2  # validated

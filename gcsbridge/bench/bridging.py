@@ -37,7 +37,6 @@ Example (a few minutes on 2 cores)::
 from __future__ import annotations
 
 import argparse
-import copy
 import dataclasses
 import logging
 import sys
@@ -49,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from .._validation import check_scalar
-from ..errors import FileFormatError, InvalidInputError
+from ..errors import FileFormatError, InvalidInputError, MarginError
 from . import harness, summary
 
 __all__ = ["SCENES", "MBM_FAMILIES", "DUAL_FAMILIES", "TOY_FAMILIES", "STRATEGIES", "PAPER_SEEDS",
@@ -450,8 +449,10 @@ def build_sequence_initial_map(checker: Any, milestones: Sequence[np.ndarray], i
 
 class FixedSeedMarginRetry:
     """The trial's inflator for the initial map, retrying a *fixed* configuration (start, goal,
-    milestone) whose inflation fails because it lies within ``configuration_space_margin`` of a
-    collision, with ``relax_margin=True``.
+    milestone) whose inflation is refused with :class:`~gcsbridge.errors.MarginError` (it lies within
+    ``configuration_space_margin`` of a collision), with ``inflator.with_relaxed_margin()``
+    (``relax_margin=True``). An inflator without that method, one already relaxed, and any other error
+    are passed through unchanged.
 
     With Drake's default IRIS-ZO options (``relax_margin=False``, margin 0.01) a goal that grasps an
     object a few millirad from the table (MotionBenchMaker's table scenes) has no region, so the
@@ -477,17 +478,15 @@ class FixedSeedMarginRetry:
     def inflate(self, seed, domain, **kw):
         try:
             return self.inflator.inflate(seed, domain, **kw)
-        except InvalidInputError as exc:
+        except MarginError:
+            relax = getattr(self.inflator, "with_relaxed_margin", None)
             opts = getattr(self.inflator, "options", None)
-            if ("configuration_space_margin" not in str(exc) or not self._is_fixed(seed)
-                    or getattr(opts, "relax_margin", True)):
+            if relax is None or not self._is_fixed(seed) or getattr(opts, "relax_margin", True):
                 raise
-            relaxed = copy.copy(self.inflator)
-            relaxed.options = dataclasses.replace(opts, relax_margin=True)
             self.num_relaxed += 1
             logger.info("fixed configuration within the margin of a collision: "
                         "inflated with relax_margin=True")
-            return relaxed.inflate(seed, domain, **kw)
+            return relax().inflate(seed, domain, **kw)
 
 
 def _trial_setup(config: Mapping[str, Any], trial: int):

@@ -185,9 +185,9 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
       (:func:`gcsbridge.verification.verify_trajectory`, ``row["gcs_verified"]``), because the IRIS-ZO
       regions are only probabilistically free (and uncertified ones not even that).
 
-    ``problem``: what to run on (default :func:`bimanual_problem`, the paper's). ``drake_threads``: threads of
-    Drake's generators (their ``Parallelism``; default Drake's, all cores), recorded as ``row["drake_threads"]``;
-    ignored for ours, which runs in this process.
+    ``problem``: what to run on (default :func:`bimanual_problem`, the paper's). ``drake_threads``: threads
+    of Drake's generators (their ``Parallelism``; default Drake's, all cores), recorded as
+    ``row["drake_threads"]``; ignored for ours, which runs in this process.
     """
     from ..iris.registry import make_inflator
     from ..sets import HPolyhedron
