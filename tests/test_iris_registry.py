@@ -111,3 +111,30 @@ def test_drake_checker_agrees_with_point_world_3d():
     clear = np.abs(dist - 0.05) > 1e-6  # ignore configurations within round-off of touching
     assert 0.5 < ours.mean() < 0.99 and (~ours).sum() > 50
     np.testing.assert_array_equal(ours[clear], theirs[clear])
+
+
+@pytest.mark.peers
+def test_drake_margin_refusal_is_a_margin_error_and_relaxing_it_gives_a_free_region():
+    """Drake refuses a seed within configuration_space_margin of a wall as our IRIS-ZO does: a MarginError
+    (which BinaryInflation counts as a refused point), not a RuntimeError that stops the run; the relaxed copy
+    inflates it. The region is checked by rejection sampling with the toy's exact test, not Drake's."""
+    pytest.importorskip("pydrake")
+    from gcsbridge.collision.toys import Box, PointWorld
+    from gcsbridge.errors import MarginError
+
+    world = PointWorld([-2, -2], [2, 2], [Box([0.75, 0.0], [0.25, 1.0])])  # a wall at 0.5 <= x <= 1
+    dom = HPolyhedron.from_box([-2, -2], [2, 2])
+    opts = IrisZoOptions(num_particles=200, max_iterations=1, configuration_space_margin=0.05)
+    d = make_inflator("drake_iris_zo", world, options=opts, parallelism=1)
+    near = np.array([0.48, 0.0])  # 0.02 from the wall
+    with pytest.raises(MarginError, match="configuration_space_margin"):
+        d.inflate(near, dom, rng=0)
+    relaxed = d.with_relaxed_margin()
+    assert relaxed.options.relax_margin and not d.options.relax_margin
+    region = relaxed.inflate(near, dom, rng=0).region
+    assert region.contains(near) and not region.contains(np.array([0.75, 0.0]))
+    X = np.random.default_rng(1).uniform(-2, 2, size=(20000, 2))
+    inside = X[region.contains(X)]
+    assert len(inside) > 100 and (~world.are_free(inside)).mean() < 0.05
+    far = d.inflate(np.array([-1.0, 0.0]), dom, rng=0).region  # an ordinary seed still inflates
+    assert far.contains([-1.0, 0.0])

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .._validation import check_instance, check_scalar
-from ..errors import InCollisionError, InvalidInputError
+from ..errors import InCollisionError, InvalidInputError, MarginError
 from ..sets import HPolyhedron
 from ..typing import RngLike, as_config, as_rng
 from .base import InflationResult
@@ -333,7 +333,12 @@ class DrakeInflator:
         return self._drake_checker
 
     def inflate(self, seed, domain: HPolyhedron, *, rng: RngLike = None) -> InflationResult:
-        """Run Drake's generator at ``seed``; returns the region as an :class:`InflationResult`."""
+        """Run Drake's generator at ``seed``; returns the region as an :class:`InflationResult`.
+
+        Raises :class:`~gcsbridge.errors.InCollisionError` for a seed in collision (Drake's checker) and
+        :class:`~gcsbridge.errors.MarginError` where Drake refuses the seed because it lies within
+        ``configuration_space_margin`` of a collision (as :class:`~gcsbridge.iris.IrisZoInflator` does), so
+        BinaryInflation counts the point as refused instead of stopping."""
         from pydrake.geometry.optimization import HPolyhedron as DHPolyhedron
         from pydrake.geometry.optimization import Hyperellipsoid as DHyperellipsoid
 
@@ -347,21 +352,42 @@ class DrakeInflator:
         E0 = DHyperellipsoid.MakeHypersphere(self.options.starting_ellipsoid_radius, seed)
         D = DHPolyhedron(np.asarray(domain.A), np.asarray(domain.b))
         t0 = time.perf_counter()
-        if self.kind == "iris_zo":
-            from pydrake.planning import IrisZo
+        try:
+            if self.kind == "iris_zo":
+                from pydrake.planning import IrisZo
 
-            opts = to_drake_iris_zo_options(self.options, random_seed=random_seed,
-                                            parallelism=self.parallelism)
-            P = IrisZo(dc, E0, D, opts)
-        else:
-            from pydrake.planning import IrisNp2
+                opts = to_drake_iris_zo_options(self.options, random_seed=random_seed,
+                                                parallelism=self.parallelism)
+                P = IrisZo(dc, E0, D, opts)
+            else:
+                from pydrake.planning import IrisNp2
 
-            opts = to_drake_iris_np2_options(self.options, random_seed=random_seed,
-                                             parallelism=self.parallelism)
-            P = IrisNp2(dc, E0, D, opts)
+                opts = to_drake_iris_np2_options(self.options, random_seed=random_seed,
+                                                 parallelism=self.parallelism)
+                P = IrisNp2(dc, E0, D, opts)
+        except RuntimeError as exc:
+            # Drake refuses a centre within configuration_space_margin of a collision, as our IRIS-ZO does
+            # (MarginError); any other RuntimeError of Drake is passed on unchanged.
+            if "configuration_space_margin of being infeasible" not in str(exc):
+                raise
+            raise MarginError(
+                f"{self.name}: the ellipsoid centre is within configuration_space_margin "
+                f"({self.options.configuration_space_margin:g}) of being infeasible (Drake: {exc}); "
+                f"lower the margin or set relax_margin=True"
+            ) from exc
         seconds = time.perf_counter() - t0
         return InflationResult(region=HPolyhedron(P.A(), P.b()), seed=seed, certificate=None, num_checks=0,
                                seconds=seconds, generator=self.name)
+
+    def with_relaxed_margin(self) -> "DrakeInflator":
+        """A copy with ``relax_margin=True`` (Drake's ``sampled_iris_options.relax_margin``), as
+        :meth:`gcsbridge.iris.IrisZoInflator.with_relaxed_margin`."""
+        import copy
+        import dataclasses
+
+        out = copy.copy(self)
+        out.options = dataclasses.replace(self.options, relax_margin=True)
+        return out
 
     def __repr__(self) -> str:
         return f"DrakeInflator(kind={self.kind!r})"
