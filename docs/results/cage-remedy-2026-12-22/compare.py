@@ -3,7 +3,11 @@
 Reads ``paper/results.jsonl`` and ``extensions/results.jsonl`` (``gcsbridge bench bridging`` records, RRT-C
 only) and lists, for every trial both have: the initial map (which must be the same: same problem and seed
 streams, same code), then each variant's status, pairs tried, regions added, wall and CPU seconds. Success is
-the paper's criterion (start and goal connected).
+the paper's criterion (start and goal connected). Below the table: McNemar's exact test on the discordant
+trials (two-sided binomial test, p = 1/2), a sign test on wall time (two-sided; a trial whose two times
+differ by less than 5 % is a tie and left out: there the extensions were never used and the runs are the same
+up to timing noise) and the median wall time of each variant (a failed run counts with the time it spent, at most
+its budget).
 
 Usage::
 
@@ -14,6 +18,9 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from statistics import median
+
+from scipy.stats import binomtest
 
 HERE = Path(__file__).resolve().parent
 
@@ -47,11 +54,22 @@ def main() -> None:
     both = sum(paper[t]["success"] and ext[t]["success"] for t in trials)
     only_e = sum(ext[t]["success"] and not paper[t]["success"] for t in trials)
     only_p = sum(paper[t]["success"] and not ext[t]["success"] for t in trials)
+    lines = [f"Success: paper {ps}/{len(trials)}, extensions {es}/{len(trials)} (both {both}, extensions only "
+             f"{only_e}, paper only {only_p})."]
+    if only_e + only_p:
+        lines.append(f"McNemar's exact test (discordant {only_e} against {only_p}): two-sided p = "
+                     f"{binomtest(only_e, only_e + only_p, 0.5).pvalue:.3g}.")
+    faster = sum(ext[t]["seconds"] < 0.95 * paper[t]["seconds"] for t in trials)
+    slower = sum(ext[t]["seconds"] > 1.05 * paper[t]["seconds"] for t in trials)
+    if faster + slower:
+        lines.append(f"Wall time: extensions faster on {faster}, slower on {slower}, within 5 % on "
+                     f"{len(trials) - faster - slower} of {len(trials)} trials "
+                     f"(sign test, two-sided p = {binomtest(faster, faster + slower, 0.5).pvalue:.3g}); "
+                     f"median {median(ext[t]['seconds'] for t in trials):.0f} s against "
+                     f"{median(paper[t]['seconds'] for t in trials):.0f} s.")
     text = "\n".join([
         "# Cage, RRT-C: the paper's Algorithm 3 against BinaryInflation's two extensions (paired trials)", "",
-        *rows, "",
-        f"Success: paper {ps}/{len(trials)}, extensions {es}/{len(trials)} (both {both}, extensions only "
-        f"{only_e}, paper only {only_p}).", ""])
+        *rows, "", " ".join(lines), ""])
     (HERE / "summary.md").write_text(text, encoding="utf-8")
     print(text)
 
