@@ -8,16 +8,17 @@ trajectory at ``--samples`` uniform times and checks every sample with
 * Drake's ``SceneGraphCollisionChecker`` built from the same spheres and obstacles
   (:func:`gcsbridge.iris.drake_adapter.build_drake_checker`): the same geometry, another collision engine.
 
-For the samples in collision it also lists which regions of the map contain them (``A q <= b``, tolerance
-1e-9, a test outside the GCS code) and whether each region is one of the 26 initial regions or was added by the
-bridging.
+For the samples in collision it also lists which regions of the map contain them (``A q <= b``,
+tolerance 1e-9, a test outside the GCS code) and whether each region is one of the 26 initial regions or was
+added by the bridging.
 
 Writes ``recheck_gcs.json`` (generator ``iris_zo``) or ``recheck_gcs-<generator>.json`` beside this script.
 Needs pydrake.
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python docs/results/table1-default-2026-12-22/recheck_gcs.py [--generator drake_iris_zo]
+    OPENBLAS_NUM_THREADS=1 python docs/results/table1-default-2026-12-22/recheck_gcs.py \
+        [--generator drake_iris_zo]
 """
 
 from __future__ import annotations
@@ -53,7 +54,8 @@ def main() -> None:
     W = np.asarray(m.waypoints, float)
     t0, c0 = time.perf_counter(), time.process_time()
     tr = solve_gcs_trajopt(list(m.regions), W[0], goals=list(W[1:]), options=opts, edges=m.edges, rng=rng)
-    out = {"generator": args.generator, "status": tr.status.value, "cost": float(tr.cost), "cost_in_table1": row["cost"],
+    out = {"generator": args.generator, "status": tr.status.value, "cost": float(tr.cost),
+           "cost_in_table1": row["cost"],
            "gcs_wall_s": time.perf_counter() - t0, "gcs_cpu_s": time.process_time() - c0}
     traj = tr.trajectory
     T = np.linspace(traj.start_time, traj.end_time, args.samples)
