@@ -5,9 +5,9 @@ only) and lists, for every trial both have: the initial map (which must be the s
 streams, same code), then each variant's status, pairs tried, regions added, wall and CPU seconds. Success is
 the paper's criterion (start and goal connected). Below the table: McNemar's exact test on the discordant
 trials (two-sided binomial test, p = 1/2), a sign test on wall time (two-sided; a trial whose two times
-differ by less than 5 % is a tie and left out: there the extensions were never used and the runs are the same
-up to timing noise) and the median wall time of each variant (a failed run counts with the time it spent, at most
-its budget).
+differ by less than 5 % is a tie and left out: there the extensions were not needed or changed little, and
+the runs are the same up to timing noise) and the median wall time of each variant (a failed run counts with
+the time it spent, at most its budget).
 
 Usage::
 
@@ -54,8 +54,8 @@ def main() -> None:
     both = sum(paper[t]["success"] and ext[t]["success"] for t in trials)
     only_e = sum(ext[t]["success"] and not paper[t]["success"] for t in trials)
     only_p = sum(paper[t]["success"] and not ext[t]["success"] for t in trials)
-    lines = [f"Success: paper {ps}/{len(trials)}, extensions {es}/{len(trials)} (both {both}, extensions only "
-             f"{only_e}, paper only {only_p})."]
+    lines = [f"Success: paper {ps}/{len(trials)}, extensions {es}/{len(trials)} (both {both}, "
+             f"extensions only {only_e}, paper only {only_p})."]
     if only_e + only_p:
         lines.append(f"McNemar's exact test (discordant {only_e} against {only_p}): two-sided p = "
                      f"{binomtest(only_e, only_e + only_p, 0.5).pvalue:.3g}.")
