@@ -17,6 +17,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -52,9 +53,13 @@ def main() -> None:
                             trajopt_options=opts, trajopt=tr, velocity_limits=vmax,
                             options=RepairOptions(max_seconds=args.max_seconds), rng=1)
     out.update(status=rep.status.value, message=rep.message, repair_wall_s=time.perf_counter() - t0,
-               rounds=len(rep.rounds), planes=len(rep.planes), patches=len(rep.patches),
-               final_verification_free=bool(rep.verification.collision_free),
-               cost_after=float(rep.trajopt.cost) if rep.trajopt is not None else None)
+               seconds_rounds=float(rep.seconds_rounds), seconds_fallback=float(rep.seconds_fallback),
+               rounds=[dataclasses.asdict(r) for r in rep.rounds], planes=len(rep.planes),
+               patches=len(rep.patches),
+               initial_colliding_edges=int(len(rep.initial_verification.colliding_edges)),
+               final_verification_passed=bool(rep.verification.success),
+               final_colliding_edges=int(len(rep.verification.colliding_edges)),
+               cost_of_last_gcs_solve=float(rep.trajopt.cost) if rep.trajopt is not None else None)
     traj = rep.trajectory
     T = np.linspace(traj.start_time, traj.end_time, args.samples)
     Q = np.asarray(traj.value(T), float)
