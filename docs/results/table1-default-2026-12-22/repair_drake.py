@@ -7,7 +7,7 @@ regions at the collisions, re-solve; RRT-Connect patches as the fallback). This 
 the row's trajectory (solved again exactly as the row did), then re-checks the result on ``--samples``
 uniform times with our checker and Drake's ``SceneGraphCollisionChecker`` (the same spheres, another engine).
 
-Writes ``repair_drake.json`` beside this script. Needs pydrake.
+Writes ``repair_drake.json`` (``--out``) beside this script. Needs pydrake.
 
 Usage::
 
@@ -29,6 +29,7 @@ from gcsbridge.bench.iris_compat import bimanual_problem
 from gcsbridge.gcs import GcsTrajoptOptions, solve_gcs_trajopt
 from gcsbridge.iris.drake_adapter import build_drake_checker
 from gcsbridge.repair import RepairOptions, repair_trajectory
+from gcsbridge.rrt import RRTConnectOptions
 
 HERE = Path(__file__).resolve().parent
 
@@ -37,7 +38,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=50_000)
     ap.add_argument("--max-seconds", type=float, default=900.0)
+    ap.add_argument("--rrt-max-seconds", type=float, default=None,
+                    help="per-call budget of the fallback's RRT-Connect (default: RRTConnectOptions')")
+    ap.add_argument("--rrt-max-iterations", type=int, default=None)
+    ap.add_argument("--out", default="repair_drake.json", help="file name beside this script")
     args = ap.parse_args()
+    rrt = {k: v for k, v in (("max_seconds", args.rrt_max_seconds),
+                             ("max_iterations", args.rrt_max_iterations)) if v is not None}
     table = json.loads((HERE / "table1.json").read_text())
     (row,) = [r for r in table["rows"] if r["generator"] == "drake_iris_zo"]
     m = load_gcs_map(HERE / "map-drake_iris_zo.npz")
@@ -47,11 +54,13 @@ def main() -> None:
     rng = np.random.default_rng(table["config"]["seed"]).spawn(len(problem.seeds) + 2)[-1]
     W = np.asarray(m.waypoints, float)
     tr = solve_gcs_trajopt(list(m.regions), W[0], goals=list(W[1:]), options=opts, edges=m.edges, rng=rng)
-    out = {"cost_before": float(tr.cost), "cost_in_table1": row["cost"]}
+    out = {"cost_before": float(tr.cost), "cost_in_table1": row["cost"], "rrt_options": rrt}
     t0 = time.perf_counter()
     rep = repair_trajectory(list(m.regions), problem.checker, tr.trajectory, start=W[0], goals=list(W[1:]),
                             trajopt_options=opts, trajopt=tr, velocity_limits=vmax,
-                            options=RepairOptions(max_seconds=args.max_seconds), rng=1)
+                            options=RepairOptions(max_seconds=args.max_seconds,
+                                                  rrt_options=RRTConnectOptions(**rrt) if rrt else None),
+                            rng=1)
     out.update(status=rep.status.value, message=rep.message, repair_wall_s=time.perf_counter() - t0,
                seconds_rounds=float(rep.seconds_rounds), seconds_fallback=float(rep.seconds_fallback),
                rounds=[dataclasses.asdict(r) for r in rep.rounds], planes=len(rep.planes),
@@ -71,7 +80,7 @@ def main() -> None:
                path_length_rad=float(np.sum(np.linalg.norm(np.diff(Q, axis=0), axis=1))),
                ours_colliding=int((~ours).sum()), drake_colliding=int((~theirs).sum()),
                disagreements=int((ours != theirs).sum()), closest_approach_to_milestones_rad=reached)
-    (HERE / "repair_drake.json").write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
+    (HERE / args.out).write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
     print(json.dumps(out, indent=1))
 
 
