@@ -18,6 +18,8 @@ objects are rebuilt lazily in every process.
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import importlib.util
 import time
 from typing import TYPE_CHECKING
@@ -382,9 +384,6 @@ class DrakeInflator:
     def with_relaxed_margin(self) -> "DrakeInflator":
         """A copy with ``relax_margin=True`` (Drake's ``sampled_iris_options.relax_margin``), as
         :meth:`gcsbridge.iris.IrisZoInflator.with_relaxed_margin`."""
-        import copy
-        import dataclasses
-
         out = copy.copy(self)
         out.options = dataclasses.replace(self.options, relax_margin=True)
         return out
