@@ -42,8 +42,9 @@ import numpy as np
 
 from . import _repr
 from ._timing import StageClock
-from ._validation import check_instance, check_options_fields
+from ._validation import check_instance, check_options_fields, check_scalar
 from .bridging import GcsBridgingOptions, gcs_bridging
+from .bridging.connect import initial_local_margin, local_box
 from .collision.base import CollisionChecker, require_edges_free
 from .errors import EmptySetError, InvalidInputError, SolverError, UnboundedSetError
 from .gcs import solve_gcs_trajopt
@@ -354,13 +355,15 @@ def _split_at_waypoints(stretches, times, waypoint_times) -> list[tuple[int, int
 
 def fallback_stretches(trajectory: Any, verification: TrajectoryVerification, checker: CollisionChecker, *,
                        velocity_limits=None, waypoint_times: Sequence[float] = (), rrt_options: Any = None,
-                       rng=None, widen: int = 32) -> tuple[Any, list[FallbackPatch]]:
+                       rng=None, widen: int = 32, local_levels: int = 4) -> tuple[Any, list[FallbackPatch]]:
     """Replace every colliding stretch of ``trajectory`` by a verified RRT-Connect path (the guaranteed
     fallback).
 
     For each stretch ``(a, b)`` of ``verification`` (split at ``waypoint_times`` so every goal is still
-    visited), left to right: RRT-Connect from the free configuration ``Q[a]`` to ``Q[b]`` in the checker's
-    box, edges checked at the verification step, shortcut, every edge re-checked with ``edges_free``. When
+    visited), left to right: RRT-Connect from the free configuration ``Q[a]`` to ``Q[b]``, first in the
+    local boxes ``B(2^k rho)`` of Algorithm 2 (Eq. (7)-(8), ``k < local_levels``, sharing one budget), then
+    in the checker's whole box, edges checked at the verification step, shortcut, every edge re-checked with
+    ``edges_free``. When
     that fails (the free ends can hug the obstacle), it is retried between configurations ``widen``
     verification points further out, then between the ends of the leg (the previous and next goal), never
     inside a colliding stretch and never across a goal; a widened patch swallows the stretches it covers. The
@@ -369,6 +372,12 @@ def fallback_stretches(trajectory: Any, verification: TrajectoryVerification, ch
     ``velocity_limits``) between the unchanged parts (:meth:`Trajectory.restrict`). Region indices are dropped
     (the patches lie in no region).
 
+    Parameters
+    ----------
+    local_levels : int
+        Local boxes tried before the whole box (``>= 0``; 0: the whole box only). Default 4, as
+        :class:`~gcsbridge.bridging.connect.LocalRRTCOptions`' ``n_maxiter``.
+
     Returns
     -------
     trajectory : Trajectory
@@ -376,6 +385,7 @@ def fallback_stretches(trajectory: Any, verification: TrajectoryVerification, ch
         patches).
     patches : list of FallbackPatch
     """
+    local_levels = check_scalar(local_levels, "local_levels", int, min_val=0)
     step = verification.step
     times = verification.times
     _, Q = trajectory.verification_samples(step)
@@ -388,7 +398,7 @@ def fallback_stretches(trajectory: Any, verification: TrajectoryVerification, ch
     opts = rrt_options if rrt_options is not None else RRTConnectOptions(
         max_iterations=20_000, max_seconds=30.0, shortcut_iterations=200, batch_size=8)
     opts = dataclasses.replace(opts, resolution=step)
-    gens = iter(as_rng(rng).spawn(3 * max(len(stretches), 1)))
+    gens = iter(as_rng(rng).spawn(3 * (local_levels + 1) * max(len(stretches), 1)))
     patches: list[FallbackPatch] = []
     ok = True
     prev_end = 0
@@ -398,7 +408,7 @@ def fallback_stretches(trajectory: Any, verification: TrajectoryVerification, ch
         t1 = time.perf_counter()
         path, status, used = None, "not_run", (a, b)
         for aa, bb in _fallback_ends(a, b, prev_end, leg_marks, stretches, widen):
-            path, status = _verified_rrt_path(Q[aa], Q[bb], checker, opts, step, gens)
+            path, status = _verified_rrt_path(Q[aa], Q[bb], checker, opts, step, gens, local_levels)
             if path is not None:
                 used = (aa, bb)
                 break
@@ -443,13 +453,37 @@ def _fallback_ends(a: int, b: int, prev_end: int, leg_marks: Sequence[int], stre
     return out
 
 
-def _verified_rrt_path(qa: np.ndarray, qb: np.ndarray, checker: CollisionChecker, opts, step: float,
-                       gens) -> tuple[np.ndarray | None, str]:
-    """RRT-Connect from ``qa`` to ``qb`` in the checker's box (shortcut), then every edge re-checked densely.
+def _fallback_boxes(qa: np.ndarray, qb: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                    local_levels: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The planning boxes the fallback's RRT-Connect tries for one pair of ends, in order.
 
-    Returns ``(path, status)``: the path with its ends exactly ``qa``, ``qb``, or ``None`` and why
-    (``"endpoint_outside_joint_limits"``, RRT-Connect's status, ``"dense_recheck_failed"``). Draws the next
-    stream of ``gens`` only when RRT-Connect runs.
+    The local boxes ``B(2^k rho)``, ``k = 0..local_levels-1``, of Algorithm 2 (line 7; Eq. (7) for ``rho``,
+    Eq. (8) for the box; :func:`gcsbridge.bridging.connect.local_box`), then the whole joint-limit box. A
+    colliding stretch is short and its free ends are close, so sampling near them finds the detour much
+    sooner than sampling the whole box in 7 or 14 DoF (``docs/algorithms/repair.md`` has the measurement).
+    Boxes equal to the whole box are dropped, so it is tried once.
+    """
+    boxes: list[tuple[np.ndarray, np.ndarray]] = []
+    rho = initial_local_margin(qa, qb, lower, upper)
+    if np.any(rho > 0):
+        for k in range(local_levels):
+            lo, hi = local_box(qa, qb, (2.0**k) * rho, lower, upper)
+            if np.array_equal(lo, lower) and np.array_equal(hi, upper):
+                break
+            boxes.append((lo, hi))
+    boxes.append((lower, upper))
+    return boxes
+
+
+def _verified_rrt_path(qa: np.ndarray, qb: np.ndarray, checker: CollisionChecker, opts, step: float,
+                       gens, local_levels: int = 0) -> tuple[np.ndarray | None, str]:
+    """RRT-Connect from ``qa`` to ``qb`` (shortcut), then every edge re-checked densely.
+
+    The planner runs in the local boxes of :func:`_fallback_boxes` first (they share one budget of ``opts``:
+    each gets ``1/local_levels`` of its iterations and seconds), then in the checker's whole box (with the
+    full budget of ``opts``); the first verified path wins. Returns ``(path, status)``: the path with its
+    ends exactly ``qa``, ``qb``, or ``None`` and why (``"endpoint_outside_joint_limits"``, the last
+    RRT-Connect status, ``"dense_recheck_failed"``). Draws the next stream of ``gens`` per RRT-Connect run.
     """
     lower, upper = np.asarray(checker.lower, float), np.asarray(checker.upper, float)
 
@@ -458,15 +492,24 @@ def _verified_rrt_path(qa: np.ndarray, qb: np.ndarray, checker: CollisionChecker
 
     if not (within_limits(qa) and within_limits(qb)):
         return None, "endpoint_outside_joint_limits"
-    res = rrt_connect(np.clip(qa, lower, upper), np.clip(qb, lower, upper), checker, lower=lower, upper=upper,
-                      options=opts, rng=next(gens))
-    if not res.success:
-        return None, res.status.value
-    cand = np.array(res.path)
-    cand[0], cand[-1] = qa, qb
-    if bool(np.all(checker.edges_free(cand[:-1], cand[1:], step))):  # the dense re-check
-        return cand, res.status.value
-    return None, "dense_recheck_failed"
+    qa_in, qb_in = np.clip(qa, lower, upper), np.clip(qb, lower, upper)
+    boxes = _fallback_boxes(qa_in, qb_in, lower, upper, local_levels)
+    n_local = len(boxes) - 1
+    local_opts = opts if n_local == 0 else dataclasses.replace(
+        opts, max_iterations=max(1, opts.max_iterations // n_local), max_seconds=opts.max_seconds / n_local)
+    status = "not_run"
+    for i, (lo, hi) in enumerate(boxes):
+        res = rrt_connect(qa_in, qb_in, checker, lower=lo, upper=hi,
+                          options=local_opts if i < n_local else opts, rng=next(gens))
+        status = res.status.value
+        if not res.success:
+            continue
+        cand = np.array(res.path)
+        cand[0], cand[-1] = qa, qb
+        if bool(np.all(checker.edges_free(cand[:-1], cand[1:], step))):  # the dense re-check
+            return cand, status
+        status = "dense_recheck_failed"
+    return None, status
 
 
 def _splice_patches(trajectory: Any, patches: Sequence[FallbackPatch], velocity_limits) -> Any:
@@ -518,6 +561,9 @@ class RepairOptions:
         (``docs/algorithms/repair.md`` has measured times).
     rrt_options : RRTConnectOptions, optional
         Options of the fallback's RRT-Connect (its ``resolution`` is always the verification step).
+    fallback_local_levels : int
+        Local boxes of Algorithm 2 (Eq. (7)-(8)) the fallback's RRT-Connect tries before the whole joint-limit
+        box (``>= 0``; 0: the whole box only, as before 2026-12-22). Default 4.
     """
 
     max_rounds: int = 3
@@ -528,9 +574,11 @@ class RepairOptions:
     margin: float = 1e-3
     rebridge: bool = False
     rrt_options: Any = None
+    fallback_local_levels: int = 4
 
     def __post_init__(self) -> None:
         check_options_fields(self, max_rounds=dict(kind=int, min_val=0),
+                             fallback_local_levels=dict(kind=int, min_val=0),
                              max_seconds=dict(min_val=0.0, finite=False),
                              step=dict(min_val=0.0, include_min=False, optional=True),
                              bisection_steps=dict(kind=int, min_val=0),
@@ -870,7 +918,8 @@ def _fallback_stage(run: _RepairRun, velocity_limits, rng: np.random.Generator):
     for attempt in range(3):
         patched, new = fallback_stretches(patched, ver_b, run.checker, velocity_limits=velocity_limits,
                                           waypoint_times=_waypoint_times(tr_b) if attempt == 0 else (),
-                                          rrt_options=run.options.rrt_options, rng=rng.spawn(1)[0])
+                                          rrt_options=run.options.rrt_options, rng=rng.spawn(1)[0],
+                                          local_levels=run.options.fallback_local_levels)
         patches += new
         if any(p.path is None for p in new):
             break

@@ -14,6 +14,7 @@ test).
 from __future__ import annotations
 
 import hashlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,10 +27,11 @@ from gcsbridge.errors import InvalidInputError
 from gcsbridge.gcs import GcsTrajoptOptions, GcsTrajoptStatus, solve_gcs_trajopt
 from gcsbridge.gcs.trajectory import Trajectory
 from gcsbridge.graph import RegionGraph
-from gcsbridge.repair import (RepairOptions, RepairStatus, cut_regions, repair_trajectory, verification_step,
-                              verify_trajectory)
+from gcsbridge.repair import (RepairOptions, RepairStatus, _fallback_boxes, cut_regions, fallback_stretches,
+                              repair_trajectory, verification_step, verify_trajectory)
 from gcsbridge.sets import HPolyhedron
 
+DATA = Path(__file__).parent / "data"
 FAST_GCS = GcsTrajoptOptions(order=1, velocity_lower=-1.0, velocity_upper=1.0)
 
 
@@ -282,6 +284,67 @@ def test_fallback_keeps_every_goal_of_a_sequence():
     assert np.allclose(res.trajectory.value(res.trajectory.end_time), goals[1])
 
 
+@given(st.integers(2, 8), st.integers(0, 6), st.integers(0, 2**32 - 1))
+def test_fallback_boxes_are_nested_around_the_ends_and_end_with_the_whole_box(dim, levels, seed):
+    rng = np.random.default_rng(seed)
+    lower = -rng.uniform(0.5, 3.0, dim)
+    upper = rng.uniform(0.5, 3.0, dim)
+    qa, qb = rng.uniform(lower, upper), rng.uniform(lower, upper)
+    qb = qa + 0.05 * (qb - qa)  # the ends of a colliding stretch are close
+    boxes = _fallback_boxes(qa, qb, lower, upper, levels)
+    assert 1 <= len(boxes) <= levels + 1
+    assert np.array_equal(boxes[-1][0], lower) and np.array_equal(boxes[-1][1], upper)
+    for lo, hi in boxes:
+        assert np.all(lower <= lo) and np.all(hi <= upper)
+        assert np.all(lo <= np.minimum(qa, qb)) and np.all(np.maximum(qa, qb) <= hi)
+    for (lo1, hi1), (lo2, hi2) in zip(boxes[:-1], boxes[1:]):
+        assert np.all(lo2 <= lo1) and np.all(hi1 <= hi2) and (np.any(lo2 < lo1) or np.any(hi1 < hi2))
+    assert _fallback_boxes(qa, qb, lower, upper, 0) == [(lower, upper)]
+
+
+def test_fallback_patches_a_14_dof_stretch_of_the_table1_trajectory():
+    # 41 verification samples around a colliding stretch of the Table I trajectory planned in Drake's IrisZo
+    # regions (tests/data/README.md). With 1,000 RRT-Connect iterations the whole 14-D box found no detour in
+    # 3 of 3 seeds; the local boxes of Eq. (7)-(8) did (docs/algorithms/repair.md).
+    from gcsbridge.bench.iris_compat import bimanual_problem
+    from gcsbridge.rrt import RRTConnectOptions
+
+    problem = bimanual_problem()
+    checker, vmax = problem.checker, np.asarray(problem.vmax, float)
+    Q = np.load(DATA / "bimanual_colliding_stretch.npz")["Q"]
+    traj = Trajectory.from_polyline(Q, 1, vmax)
+    ver = verify_trajectory(traj, checker)
+    assert not ver.success and len(ver.stretches) == 1
+    opts = RRTConnectOptions(max_iterations=1000, max_seconds=120.0, shortcut_iterations=200, batch_size=8)
+    patched, patches = fallback_stretches(traj, ver, checker, velocity_limits=vmax, rrt_options=opts, rng=0)
+    assert [p.status for p in patches] == ["success"]
+    assert np.allclose(patched.value(patched.start_time), Q[0])
+    assert np.allclose(patched.value(patched.end_time), Q[-1])
+    fine = dense_curve(patched, ver.step / 4)
+    assert np.all(checker.are_free(fine))
+
+
+@pytest.mark.peers
+def test_fallback_patch_in_14_dof_is_free_for_drakes_checker():
+    pytest.importorskip("pydrake")
+    from gcsbridge.bench.iris_compat import bimanual_problem
+    from gcsbridge.iris.drake_adapter import build_drake_checker
+    from gcsbridge.rrt import RRTConnectOptions
+
+    problem = bimanual_problem()
+    checker, vmax = problem.checker, np.asarray(problem.vmax, float)
+    Q = np.load(DATA / "bimanual_colliding_stretch.npz")["Q"]
+    traj = Trajectory.from_polyline(Q, 1, vmax)
+    ver = verify_trajectory(traj, checker)
+    opts = RRTConnectOptions(max_iterations=1000, max_seconds=120.0, shortcut_iterations=200, batch_size=8)
+    patched, patches = fallback_stretches(traj, ver, checker, velocity_limits=vmax, rrt_options=opts, rng=1)
+    assert [p.status for p in patches] == ["success"]
+    drake = build_drake_checker(checker)
+    fine = dense_curve(patched, ver.step / 4)
+    assert not drake.CheckConfigCollisionFree(Q[len(Q) // 2])  # the original stretch collides for Drake too
+    assert all(drake.CheckConfigCollisionFree(q) for q in fine)
+
+
 def test_repair_off_gives_a_non_success_status():
     world, regions, start, goal = poke_world(2)
     res = plan(checker=world, start=start, goal=goal, regions=regions, inflator="convex",
@@ -452,9 +515,23 @@ def test_bench_safety_toy_problem_and_resume(tmp_path):
     (r,) = recs
     if r["success"]:
         assert r["sphere_after"]["colliding"] == 0 and r["final_verified"]
+        assert s["fine_checked"] == 1 and r["sphere_after_fine"]["n"] > r["sphere_after"]["n"]
     assert (tmp_path / "safety.md").exists() and (tmp_path / "safety.json").exists()
     s2 = run_safety_sweep(pids[1:2], out=tmp_path, progress=False)  # resumed: nothing rerun
     assert repr(s2) == repr(s)  # (repr: nan fields compare equal)
+
+
+def test_bench_safety_fine_recheck_finds_a_wall_thinner_than_the_verification_step():
+    from gcsbridge.bench.safety import FINE_RECHECK_STEP, RECHECK_STEP, recheck
+    from gcsbridge.collision.toys import Box, PointWorld
+
+    # a wall 0.004 thick (between 1/1024 and 1/64) placed between two configurations 1/64 apart
+    x0 = 0.5 + 0.3 * RECHECK_STEP
+    world = PointWorld([0, 0], [1, 1], [Box.from_bounds([x0, 0.0], [x0 + 0.004, 1.0])], resolution=0.02)
+    traj = Trajectory.from_polyline(np.array([[0.0, 0.5], [1.0, 0.5]]), 1, 1.0)
+    coarse, fine = recheck(traj, world), recheck(traj, world, FINE_RECHECK_STEP)
+    assert coarse["colliding"] == 0  # the coarse points straddle the wall
+    assert fine["colliding"] >= 3 and fine["n"] >= 1024
 
 
 def test_repair_reuses_the_callers_verification_and_gives_the_same_result():

@@ -8,6 +8,8 @@ seeds; GCS-Bridging when disconnected; GCSTrajOpt; dense verification; repair â€
 * with a fresh sphere checker of the scene at 1/64 rad (``are_free`` on points at most 1/64 apart, endpoints
   included), both the first GCS trajectory (what the code before repair returned as SUCCESS) and the final
   one;
+* the final one again with the same sphere checker at 1/1024 rad (``FINE_RECHECK_STEP``: collisions the
+  trajectory enters for less than the verification step can pass the verification);
 * with FCL on the Panda's collision meshes (:class:`~gcsbridge.collision.fcl_checker.FclChecker`,
   ``geometry="meshes"``) on the same points, reported separately (the planner never sees the meshes).
 
@@ -47,6 +49,10 @@ NAME = "safety"
 PROTOCOL_VERSION = 1
 RECHECK_STEP = 1.0 / 64.0
 """Step of the independent re-check (rad on the Panda)."""
+FINE_RECHECK_STEP = 1.0 / 1024.0
+"""Step of the second, finer re-check of the returned trajectory: a collision that the trajectory enters for
+less than the verification step (an arc shorter than it between two checked configurations) can pass the
+verification; this re-check finds those down to 1/1024 rad."""
 
 
 # ------------------------------------------------------------------------------------------------------------
@@ -134,6 +140,7 @@ def make_config(problems: Sequence[str], *, seed: int = 0, quick: bool = False, 
         "repair_options": ropts,
         "fcl": bool(fcl),
         "recheck_step": RECHECK_STEP,
+        "fine_recheck_step": FINE_RECHECK_STEP,
     }
 
 
@@ -220,6 +227,7 @@ def safety_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) ->
     sphere = make_checker(problem.scene) if problem.robot != "point" else problem.checker
     rec["sphere_before"] = recheck(initial, sphere)
     rec["sphere_after"] = recheck(final, sphere)
+    rec["sphere_after_fine"] = recheck(final, sphere, FINE_RECHECK_STEP)
     rec["final_verified"] = bool(res.verification is not None and res.verification.success)
     if config.get("fcl", True):
         fcl = _fcl_checker(problem)
@@ -240,6 +248,7 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> dict:
     with_traj = [r for r in recs if "sphere_after" in r]
     bad_success = [r["problem"] for r in succ if r.get("sphere_after", {}).get("colliding", 0) > 0]
     fcl_after = [r for r in with_traj if "fcl_after" in r]
+    fine = [r for r in with_traj if "sphere_after_fine" in r]
     base = np.array([r["seconds_base"] for r in planned]) if planned else np.zeros(0)
     total = np.array([r["seconds"] for r in planned]) if planned else np.zeros(0)
     extra = np.array([r["seconds_verify"] + r["seconds_repair"] for r in planned]) if planned else np.zeros(0)
@@ -260,6 +269,10 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> dict:
         "collided_before_sphere": sum(r["sphere_before"]["colliding"] > 0 for r in with_traj),
         "collided_after_sphere": sum(r["sphere_after"]["colliding"] > 0 for r in with_traj),
         "success_colliding_sphere": bad_success,
+        "fine_checked": len(fine),
+        "collided_after_sphere_fine": sum(r["sphere_after_fine"]["colliding"] > 0 for r in fine),
+        "success_colliding_sphere_fine": [r["problem"] for r in fine if r.get("success")
+                                          and r["sphere_after_fine"]["colliding"] > 0],
         "fcl_checked": len(fcl_after),
         "collided_before_fcl": sum(r["fcl_before"]["colliding"] > 0 for r in fcl_after),
         "collided_after_fcl": sum(r["fcl_after"]["colliding"] > 0 for r in fcl_after),
@@ -291,6 +304,9 @@ def to_markdown(s: Mapping[str, Any], command: str = "") -> str:
              f"| first GCS trajectory in collision (sphere, 1/64 rad) | {s['collided_before_sphere']} |",
              f"| returned trajectory in collision (sphere, 1/64 rad) | {s['collided_after_sphere']} |",
              f"| SUCCESS-like statuses colliding (sphere, 1/64 rad) | {len(s['success_colliding_sphere'])} |",
+             f"| returned / SUCCESS-like trajectory in collision (sphere, 1/1024 rad) | "
+             f"{s['collided_after_sphere_fine']} / {len(s['success_colliding_sphere_fine'])} of "
+             f"{s['fine_checked']} |",
              f"| FCL meshes, first / returned trajectory in collision | {s['collided_before_fcl']} / "
              f"{s['collided_after_fcl']} of {s['fcl_checked']} |",
              f"| repaired (collided before) / via fallback | {s['repaired_problems']} / "

@@ -41,6 +41,9 @@ def main() -> None:
     ap.add_argument("--rrt-max-seconds", type=float, default=None,
                     help="per-call budget of the fallback's RRT-Connect (default: RRTConnectOptions')")
     ap.add_argument("--rrt-max-iterations", type=int, default=None)
+    ap.add_argument("--fallback-local-levels", type=int, default=None,
+                    help="RepairOptions.fallback_local_levels (default: RepairOptions'; 0 = whole box only, "
+                         "what repair_drake.json and repair_drake-rrt120.json ran with)")
     ap.add_argument("--out", default="repair_drake.json", help="file name beside this script")
     args = ap.parse_args()
     rrt = {k: v for k, v in (("max_seconds", args.rrt_max_seconds),
@@ -54,12 +57,17 @@ def main() -> None:
     rng = np.random.default_rng(table["config"]["seed"]).spawn(len(problem.seeds) + 2)[-1]
     W = np.asarray(m.waypoints, float)
     tr = solve_gcs_trajopt(list(m.regions), W[0], goals=list(W[1:]), options=opts, edges=m.edges, rng=rng)
-    out = {"cost_before": float(tr.cost), "cost_in_table1": row["cost"], "rrt_options": rrt}
+    levels = {}
+    if args.fallback_local_levels is not None:
+        levels["fallback_local_levels"] = args.fallback_local_levels
+    ropts = RepairOptions(max_seconds=args.max_seconds, rrt_options=RRTConnectOptions(**rrt) if rrt else None,
+                          **levels)
+    out = {"cost_before": float(tr.cost), "cost_in_table1": row["cost"], "rrt_options": rrt,
+           "fallback_local_levels": ropts.fallback_local_levels}
     t0 = time.perf_counter()
     rep = repair_trajectory(list(m.regions), problem.checker, tr.trajectory, start=W[0], goals=list(W[1:]),
                             trajopt_options=opts, trajopt=tr, velocity_limits=vmax,
-                            options=RepairOptions(max_seconds=args.max_seconds,
-                                                  rrt_options=RRTConnectOptions(**rrt) if rrt else None),
+                            options=ropts,
                             rng=1)
     out.update(status=rep.status.value, message=rep.message, repair_wall_s=time.perf_counter() - t0,
                seconds_rounds=float(rep.seconds_rounds), seconds_fallback=float(rep.seconds_fallback),
