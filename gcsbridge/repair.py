@@ -9,7 +9,7 @@ verified either way (see ``docs/algorithms/repair.md``):
 1. :func:`verify_trajectory` (defined in :mod:`gcsbridge.verification`, re-exported here) — dense check of the
    trajectory: ``checker.edges_free`` between consecutive points of
    :meth:`Trajectory.verification_samples <gcsbridge.gcs.trajectory.Trajectory.verification_samples>` at
-   ``step = min(checker.resolution, 1/64)`` (endpoints included); colliding configurations, their times, the
+   ``step = min(checker.resolution, 1/256)`` (endpoints included); colliding configurations, their times, the
    regions containing them and the colliding stretches.
 2. :func:`cut_regions` — for each colliding configuration, cut every region that contains it with a separating
    hyperplane (the IRIS-ZO step: bisect from the region's MVE centre, or from the point the region must keep,
@@ -548,7 +548,7 @@ class RepairOptions:
     fallback : bool
         End with :func:`fallback_stretches` when the rounds leave collisions. Default True.
     step : float, optional
-        Verification step; default ``min(checker.resolution, 1/64)``.
+        Verification step; default ``min(checker.resolution, 1/256)``.
     bisection_steps : int
         Halvings of the bisection to the collision boundary (IRIS-ZO's ``bisection_steps``). Default 10.
     margin : float

@@ -3,7 +3,7 @@
 
 :func:`verify_trajectory` checks ``checker.edges_free`` between consecutive points of
 :meth:`Trajectory.verification_samples <gcsbridge.gcs.trajectory.Trajectory.verification_samples>` at
-``step = min(checker.resolution, 1/64)`` (endpoints included) and reports the colliding configurations, their
+``step = min(checker.resolution, 1/256)`` (endpoints included) and reports the colliding configurations, their
 times, the regions containing them and the colliding stretches (:class:`TrajectoryVerification`). GCSTrajOpt
 (:func:`gcsbridge.gcs.solve_gcs_trajopt` with a checker) and the repair step (:mod:`gcsbridge.repair`,
 ``docs/algorithms/repair.md``) both use it; it depends on nothing above the collision layer.
@@ -27,8 +27,14 @@ from .sets import HPolyhedron
 
 __all__ = ["DEFAULT_MAX_STEP", "verification_step", "TrajectoryVerification", "verify_trajectory"]
 
-DEFAULT_MAX_STEP = 1.0 / 64.0
-"""Coarsest verification step (configuration units, rad on the Panda): the issue's 1/64 rad."""
+DEFAULT_MAX_STEP = 1.0 / 256.0
+"""Coarsest verification step (configuration units, rad on the Panda).
+
+1/256 rad since 2026-12-22; it was 1/64 rad, the step the safety issue asked for. A check at step ``h`` can
+miss a collision that the trajectory enters for an arc shorter than ``h``: on the repaired Table I trajectory
+(14 DoF) two such slivers, 0.010 and 0.013 rad long, passed the check at 1/64 rad and were found by 50,000
+uniform samples (``docs/algorithms/repair.md``). The finer step costs 4x the checks of a verification, a few
+hundredths of a second on the Panda."""
 
 
 def verification_step(checker: CollisionChecker | None, step: float | None = None) -> float:
@@ -146,7 +152,7 @@ def verify_trajectory(trajectory: Any, checker: CollisionChecker, *, step: float
     checker : CollisionChecker
         Needs ``edges_free(Qa, Qb, step)`` and ``are_free(Q)``.
     step : float, optional
-        Verification step; default :func:`verification_step` (``min(checker.resolution, 1/64)``).
+        Verification step; default :func:`verification_step` (``min(checker.resolution, 1/256)``).
     regions : sequence of HPolyhedron, optional
         The map, to report which regions contain each colliding configuration.
 
@@ -171,7 +177,7 @@ def verify_trajectory(trajectory: Any, checker: CollisionChecker, *, step: float
     >>> v = verify_trajectory(traj, Wall([0, 0], [1, 1], resolution=0.05))
     >>> near_wall = bool(np.all(np.abs(v.colliding_points[:, 0] - 0.5) <= 0.1 + 1e-9))
     >>> v.success, v.step, len(v.stretches), near_wall
-    (False, 0.015625, 1, True)
+    (False, 0.00390625, 1, True)
     """
     require_edges_free(checker, "verify_trajectory")
     t0 = time.perf_counter()

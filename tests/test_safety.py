@@ -111,7 +111,7 @@ def test_verify_reports_collisions_the_oracle_confirms():
     world, regions, start, goal = poke_world(2)
     traj = Trajectory.from_polyline([start, goal], order=3)
     v = verify_trajectory(traj, world, regions=regions)
-    assert not v.success and v.method == "edges_free" and v.step == verification_step(world) == 1 / 64
+    assert not v.success and v.method == "edges_free" and v.step == verification_step(world) == 1 / 256
     assert len(v.stretches) == 1 and v.num_colliding > 0
     # every reported configuration is inside the obstacle (exact), at the reported time, in the regions named
     inside = np.all((v.colliding_points >= world.box_lo[0]) & (v.colliding_points <= world.box_hi[0]), axis=1)
@@ -124,6 +124,18 @@ def test_verify_reports_collisions_the_oracle_confirms():
     assert world.is_free(Q[a]) and world.is_free(Q[b]) and not world.segment_free_exact(Q[a], Q[b])
     free = Trajectory.from_polyline([start, [0.1, 0.9], [0.9, 0.9], goal], order=2)
     assert verify_trajectory(free, world).success
+
+
+@given(st.floats(0.3, 0.7), st.floats(0.0, 0.2))
+def test_verify_catches_a_wall_thinner_than_the_old_1_64_step(x0, y0):
+    # a wall 0.005 thick (thinner than 1/64, the step before 2026-12-22; thicker than 1/256) crossed at any
+    # offset and angle: the default verification must find it
+    from gcsbridge.collision.toys import Box, PointWorld
+
+    world = PointWorld([0, 0], [1, 1], [Box.from_bounds([x0, 0.0], [x0 + 0.005, 1.0])], resolution=0.02)
+    traj = Trajectory.from_polyline(np.array([[0.0, y0], [1.0, 1.0 - y0]]), 3)
+    v = verify_trajectory(traj, world)
+    assert v.step == 1 / 256 and not v.success and v.num_colliding >= 1
 
 
 @given(seed=st.integers(0, 2**32 - 1))

@@ -763,7 +763,7 @@ def solve_gcs_trajopt(
         so repeated calls give the same answer.
     checker : CollisionChecker, optional
         When given, the trajectory is checked densely (:func:`gcsbridge.verification.verify_trajectory`:
-        ``edges_free`` between points at most ``min(checker.resolution, 1/64)`` apart, endpoints included); a
+        ``edges_free`` between points at most ``min(checker.resolution, 1/256)`` apart, endpoints included); a
         trajectory that collides gets status ``IN_COLLISION`` (trajectory kept) and ``verification`` says
         where.
 
