@@ -25,7 +25,8 @@ from .collision.base import CollisionChecker, require_edges_free
 from .errors import InvalidInputError
 from .sets import HPolyhedron
 
-__all__ = ["DEFAULT_MAX_STEP", "verification_step", "TrajectoryVerification", "verify_trajectory"]
+__all__ = ["DEFAULT_MAX_STEP", "CERTIFY_STEP", "verification_step", "TrajectoryVerification",
+           "verify_trajectory", "certification_padding", "certify_trajectory"]
 
 DEFAULT_MAX_STEP = 1.0 / 256.0
 """Coarsest verification step (configuration units, rad on the Panda).
@@ -35,6 +36,11 @@ miss a collision that the trajectory enters for an arc shorter than ``h``: on th
 (14 DoF) two such slivers, 0.010 and 0.013 rad long, passed the check at 1/64 rad and were found by 50,000
 uniform samples (``docs/algorithms/repair.md``). The finer step costs 4x the checks of a verification, a few
 hundredths of a second on the Panda."""
+
+
+CERTIFY_STEP = 1.0 / 1024.0
+"""Default sample spacing of :func:`certify_trajectory` (configuration units): the padding it needs is
+``motion_bound() * step``, 2 mm on the Panda and 2.2 mm on the dual iiwa at this step."""
 
 
 def verification_step(checker: CollisionChecker | None, step: float | None = None) -> float:
@@ -229,3 +235,61 @@ def verify_trajectory(trajectory: Any, checker: CollisionChecker, *, step: float
                                   num_edges=int(Q.shape[0] - 1), times=times, colliding_edges=bad,
                                   colliding_points=Q_col, colliding_times=t_col, colliding_regions=containing,
                                   stretches=tuple(stretches), seconds=time.perf_counter() - t0)
+
+
+def certification_padding(checker: Any, step: float = CERTIFY_STEP) -> float:
+    """The padding (metres) that makes a check at samples ``step`` apart a continuous-time certificate:
+    ``checker.motion_bound() * step`` (see :func:`certify_trajectory`).
+
+    Raises
+    ------
+    InvalidInputError
+        A checker without ``motion_bound()`` and ``padded()`` (only sphere-model robots have them), or a bad
+        step.
+    """
+    step = check_scalar(step, "certification step", float, min_val=0.0, include_min=False)
+    if not (callable(getattr(checker, "motion_bound", None)) and callable(getattr(checker, "padded", None))):
+        raise InvalidInputError(
+            f"certify_trajectory needs a checker with motion_bound() and padded() (a SphereRobotChecker), "
+            f"got {type(checker).__name__}")
+    return float(checker.motion_bound()) * step
+
+
+def certify_trajectory(trajectory: Any, checker: Any, *, step: float = CERTIFY_STEP,
+                       padded_checker: Any = None) -> TrajectoryVerification:
+    """Certify that ``trajectory`` is collision-free at every instant, not only at checked configurations.
+
+    A discrete check at step ``h`` (:func:`verify_trajectory`) can miss a collision that the trajectory enters
+    for an arc shorter than ``h``. This one cannot, for the checker's geometric model:
+
+    * the samples of :meth:`Trajectory.verification_samples(step)` are at most ``step`` apart in arc length
+      (joint space), so every configuration of the trajectory is within ``step / 2`` of a sample;
+    * no point of the robot moves farther than ``L step / 2`` between them, ``L = checker.motion_bound()``
+      (a configuration-independent bound from the kinematic chain);
+    * so if every sample is free for the checker with its padding raised by ``p = L step``
+      (:func:`certification_padding`), every sphere is more than ``r + L step / 2`` from every obstacle at
+      every sample, hence more than ``r`` at every instant; two robot spheres, each moving ``L step / 2``,
+      stay more than ``r1 + r2`` apart.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+    checker : SphereRobotChecker
+        Any checker with ``motion_bound()`` and ``padded(extra)``.
+    step : float
+        Sample spacing (configuration units); default :data:`CERTIFY_STEP`.
+    padded_checker : optional
+        ``checker.padded(certification_padding(checker, step))`` built once by the caller (reused across
+        calls); built here when not given.
+
+    Returns
+    -------
+    TrajectoryVerification
+        ``method`` is ``"certified (padding P m)"``; ``success`` means certified. A failure means some
+        sample comes within ``P`` of an obstacle (not necessarily a collision).
+    """
+    pad = certification_padding(checker, step)
+    if padded_checker is None:
+        padded_checker = checker.padded(pad)
+    ver = verify_trajectory(trajectory, padded_checker, step=step)
+    return dataclasses.replace(ver, method=f"certified (padding {pad:.3g} m)", checker=type(checker).__name__)

@@ -10,6 +10,9 @@ seeds; GCS-Bridging when disconnected; GCSTrajOpt; dense verification; repair â€
   one;
 * the final one again with the same sphere checker at 1/1024 rad (``FINE_RECHECK_STEP``: collisions the
   trajectory enters for less than the verification step can pass the verification);
+* certified at every instant for the sphere model (:func:`gcsbridge.verification.certify_trajectory`: the
+  checker padded by its motion bound times the 1/1024 rad sample step), a property stronger than any
+  discrete check;
 * with FCL on the Panda's collision meshes (:class:`~gcsbridge.collision.fcl_checker.FclChecker`,
   ``geometry="meshes"``) on the same points, reported separately (the planner never sees the meshes).
 
@@ -228,6 +231,12 @@ def safety_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) ->
     rec["sphere_before"] = recheck(initial, sphere)
     rec["sphere_after"] = recheck(final, sphere)
     rec["sphere_after_fine"] = recheck(final, sphere, FINE_RECHECK_STEP)
+    if callable(getattr(sphere, "motion_bound", None)):
+        from ..verification import certify_trajectory
+
+        cert = certify_trajectory(final, sphere)
+        rec["certified_after"] = {"success": bool(cert.success), "n": cert.num_points,
+                                  "near": int(cert.colliding_edges.size), "method": cert.method}
     rec["final_verified"] = bool(res.verification is not None and res.verification.success)
     if config.get("fcl", True):
         fcl = _fcl_checker(problem)
@@ -249,6 +258,7 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> dict:
     bad_success = [r["problem"] for r in succ if r.get("sphere_after", {}).get("colliding", 0) > 0]
     fcl_after = [r for r in with_traj if "fcl_after" in r]
     fine = [r for r in with_traj if "sphere_after_fine" in r]
+    cert = [r for r in with_traj if "certified_after" in r]
     base = np.array([r["seconds_base"] for r in planned]) if planned else np.zeros(0)
     total = np.array([r["seconds"] for r in planned]) if planned else np.zeros(0)
     extra = np.array([r["seconds_verify"] + r["seconds_repair"] for r in planned]) if planned else np.zeros(0)
@@ -269,6 +279,8 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> dict:
         "collided_before_sphere": sum(r["sphere_before"]["colliding"] > 0 for r in with_traj),
         "collided_after_sphere": sum(r["sphere_after"]["colliding"] > 0 for r in with_traj),
         "success_colliding_sphere": bad_success,
+        "certify_checked": len(cert),
+        "certified_after": sum(bool(r["certified_after"]["success"]) for r in cert),
         "fine_checked": len(fine),
         "collided_after_sphere_fine": sum(r["sphere_after_fine"]["colliding"] > 0 for r in fine),
         "success_colliding_sphere_fine": [r["problem"] for r in fine if r.get("success")
@@ -307,6 +319,8 @@ def to_markdown(s: Mapping[str, Any], command: str = "") -> str:
              f"| returned / SUCCESS-like trajectory in collision (sphere, 1/1024 rad) | "
              f"{s['collided_after_sphere_fine']} / {len(s['success_colliding_sphere_fine'])} of "
              f"{s['fine_checked']} |",
+             f"| returned trajectory certified free at every instant (sphere model, "
+             f"`certify_trajectory`) | {s['certified_after']} of {s['certify_checked']} |",
              f"| FCL meshes, first / returned trajectory in collision | {s['collided_before_fcl']} / "
              f"{s['collided_after_fcl']} of {s['fcl_checked']} |",
              f"| repaired (collided before) / via fallback | {s['repaired_problems']} / "

@@ -1466,6 +1466,56 @@ class SphereRobotChecker(BatchCollisionChecker):
         return free
 
     # --------------------------------------------------------------------------------------------------------
+    def motion_bound(self) -> float:
+        """``L``: no point of the robot's geometry moves farther than ``L l`` along a joint-space path of
+        length ``l`` (Euclidean; metres per configuration unit; configuration-independent).
+
+        For a body ``b`` and a revolute joint ``j`` above it, a point ``x`` of ``b`` moves at speed
+        ``|dq_j| dist(x, axis_j) <= |dq_j| r_{j,b}``, with ``r_{j,b}`` the sum of the joint offsets ``|t|``
+        below ``j`` on the chain to ``b`` plus the radius of ``b``'s geometry about its frame origin (the
+        joint's origin lies on its axis); a prismatic joint moves it at ``|dq_j|``, and lengthens the lever
+        arms above it by at most its travel. Summed per degree of freedom (mimic joints add their multiplier)
+        and bounded by Cauchy-Schwarz: ``|dx| <= sqrt(sum_dof r_dof^2) |dq|``; ``L`` is the largest over the
+        bodies. Used by :func:`gcsbridge.verification.certify_trajectory`.
+        """
+        rb = self.robot
+        parent = {st.link: st for st in rb._steps}
+        span = np.abs(np.asarray(self.upper, float) - np.asarray(self.lower, float))
+        best = 0.0
+        for b in self._bodies:
+            chain = []
+            j = b["root"]
+            while j in parent:
+                chain.append(parent[j])
+                j = parent[j].parent
+            chain.reverse()  # base -> body root
+            own = float(np.linalg.norm(b["bc"])) + float(b["br"])
+            per_dof = np.zeros(rb.dim)
+            for k, st in enumerate(chain):
+                if st.kind == "fixed" or st.dof < 0:
+                    continue
+                below = chain[k + 1:]
+                if st.kind == "revolute":
+                    arm = own + sum(float(np.linalg.norm(x.t)) for x in below)
+                    arm += sum(float(span[x.dof]) * abs(x.multiplier) for x in below
+                               if x.kind == "prismatic" and x.dof >= 0)
+                else:
+                    arm = 1.0
+                per_dof[st.dof] += abs(st.multiplier) * arm
+            best = max(best, float(np.linalg.norm(per_dof)))
+        return best
+
+    def padded(self, extra: float) -> "SphereRobotChecker":
+        """The same checker with ``padding + extra`` (a new checker; this one is unchanged)."""
+        extra = check_scalar(extra, "extra padding")
+        return SphereRobotChecker(
+            self.robot, self.obstacles, padding=self.padding + extra, self_collision=self.self_collision,
+            cylinder_model=self.cylinder_model, resolution=self.resolution, base_pose=self.base_pose,
+            dtype=self.dtype, chunk_size=self.chunk_size, lower=self.lower, upper=self.upper,
+            check_limits=self.check_limits,
+            ignored_obstacle_links=sorted(self.ignored_obstacle_links))
+
+    # --------------------------------------------------------------------------------------------------------
     def sphere_centers(self, Q) -> tuple[np.ndarray, np.ndarray]:
         """World centres ``(N, S, 3)`` and radii ``(S,)`` of all robot spheres (body order), float64."""
         Q = self.robot.validate_configs(Q, check_limits=False)
