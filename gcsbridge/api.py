@@ -46,6 +46,7 @@ from .repair import RepairOptions, RepairStatus, repair_trajectory
 from .rrt import RRTConnectOptions
 from .sets import HPolyhedron
 from .typing import RngLike, as_config, as_rng
+from .verification import certify_trajectory
 
 __all__ = ["PlanStatus", "PlanResult", "PlanBudget", "PlanPreset", "DEFAULT_BUDGET", "PRESETS", "plan_preset",
            "VERIFIED_STATUSES", "plan", "inflate_seeds"]
@@ -252,6 +253,11 @@ class PlanResult:
         ``"trajopt"``, ``"repair"``); empty otherwise.
     budget : PlanBudget or None
         The budget the run used.
+    certification : gcsbridge.verification.TrajectoryVerification or None
+        For a verified trajectory and a checker with a motion bound (sphere-model robots):
+        :func:`gcsbridge.verification.certify_trajectory` of it, whether it is collision-free at every
+        instant for the checker's model, not only at the checked configurations (``certified``). ``None``
+        otherwise.
     """
 
     status: PlanStatus
@@ -270,11 +276,17 @@ class PlanResult:
     message: str = ""
     stopped_in: str = ""
     budget: Any = None
+    certification: Any = None
 
     @property
     def success(self) -> bool:
         """A verified trajectory was found (``SUCCESS``, ``REPAIRED`` or ``SUCCESS_WITH_FALLBACK``)."""
         return self.status in VERIFIED_STATUSES
+
+    @property
+    def certified(self) -> bool:
+        """The returned trajectory is certified collision-free at every instant (see ``certification``)."""
+        return self.certification is not None and bool(self.certification.success)
 
     @property
     def collided_before_repair(self) -> bool:
@@ -319,6 +331,11 @@ class PlanResult:
                          f"{self.trajectory.num_segments} segments, dim {self.trajectory.dim}")
         if self.verification is not None:
             lines.append(f"  verification: {self.verification.summary()}")
+        if self.certification is not None:
+            c = self.certification
+            lines.append(f"  certified at every instant: {'yes' if c.success else 'no'} ({c.method}, "
+                         f"{c.num_points} samples" + ("" if c.success else
+                                                      f", {c.colliding_edges.size} within the padding") + ")")
         if self.repair is not None and hasattr(self.repair, "summary"):
             lines.append("  repair: " + self.repair.summary().splitlines()[0])
         lines.append("  time: " + ", ".join(f"{k} {_repr.seconds(v)}" for k, v in self.seconds.items()))
@@ -798,6 +815,11 @@ class _PlanRun:
              rep=None, message="", stopped_in="") -> PlanResult:
         """The :class:`PlanResult` (logged on ``gcsbridge.plan``)."""
         seconds = self.seconds
+        certification = None
+        checker = self.inputs.checker
+        certifiable = all(callable(getattr(checker, m, None)) for m in ("motion_bound", "padded"))
+        if status in VERIFIED_STATUSES and traj is not None and certifiable:
+            certification = certify_trajectory(traj, checker)
         seconds["total"] = time.perf_counter() - self.t_begin
         if status in (PlanStatus.BUDGET_EXHAUSTED, PlanStatus.INTERRUPTED):
             plan_log.warning(
@@ -808,7 +830,8 @@ class _PlanRun:
                           seconds["total"])
         return PlanResult(status, traj, cost, tuple(graph.region(i) for i in graph.ids()), graph,
                           tuple(self.bridging), trajopt, self.n_init, self.v_init, dict(seconds),
-                          verification, initial, rep, message, stopped_in, self.inputs.budget)
+                          verification, initial, rep, message, stopped_in, self.inputs.budget,
+                          certification)
 
     def stop(self, status, graph, **kw) -> _PlanStopped:
         """End the run with ``done(status, graph, **kw)``: ``raise run.stop(...)``."""

@@ -32,6 +32,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import inspect
+import itertools
 import math
 import time
 import warnings
@@ -55,7 +56,8 @@ from .iris.zo import bisect_toward_center
 from .rrt import RRTConnectOptions, rrt_connect
 from .sets import HPolyhedron
 from .typing import as_config, as_rng
-from .verification import DEFAULT_MAX_STEP, TrajectoryVerification, verification_step, verify_trajectory
+from .verification import (CERTIFY_STEP, DEFAULT_MAX_STEP, TrajectoryVerification, certification_padding,
+                           verification_step, verify_trajectory)
 
 __all__ = [
     "DEFAULT_MAX_STEP",
@@ -327,6 +329,10 @@ class FallbackPatch:
     status : str
         RRT-Connect's status.
     seconds : float
+    certified : bool
+        The path was planned and checked with the checker padded for a continuous-time certificate
+        (:func:`gcsbridge.verification.certify_trajectory`), so it is collision-free at every instant for the
+        checker's model, not only at its checked configurations.
     """
 
     t_start: float
@@ -337,6 +343,7 @@ class FallbackPatch:
     duration: float
     status: str
     seconds: float
+    certified: bool = False
 
     __repr__ = _repr.dataclass_repr
 
@@ -355,7 +362,8 @@ def _split_at_waypoints(stretches, times, waypoint_times) -> list[tuple[int, int
 
 def fallback_stretches(trajectory: Any, verification: TrajectoryVerification, checker: CollisionChecker, *,
                        velocity_limits=None, waypoint_times: Sequence[float] = (), rrt_options: Any = None,
-                       rng=None, widen: int = 32, local_levels: int = 4) -> tuple[Any, list[FallbackPatch]]:
+                       rng=None, widen: int = 32, local_levels: int = 4,
+                       certify: bool = True) -> tuple[Any, list[FallbackPatch]]:
     """Replace every colliding stretch of ``trajectory`` by a verified RRT-Connect path (the guaranteed
     fallback).
 
@@ -377,6 +385,13 @@ def fallback_stretches(trajectory: Any, verification: TrajectoryVerification, ch
     local_levels : int
         Local boxes tried before the whole box (``>= 0``; 0: the whole box only). Default 4, as
         :class:`~gcsbridge.bridging.connect.LocalRRTCOptions`' ``n_maxiter``.
+    certify : bool
+        For a checker with a motion bound (:class:`~gcsbridge.collision.spheres.SphereRobotChecker`): first
+        plan in the local boxes with the checker padded by
+        :func:`~gcsbridge.verification.certification_padding` and edges checked every
+        :data:`~gcsbridge.verification.CERTIFY_STEP`, between the nearest ends the padded checker passes
+        (up to ``widen`` points out), so the patch is collision-free at every instant
+        (``FallbackPatch.certified``); if that fails, as without it. Default True.
 
     Returns
     -------
@@ -398,7 +413,9 @@ def fallback_stretches(trajectory: Any, verification: TrajectoryVerification, ch
     opts = rrt_options if rrt_options is not None else RRTConnectOptions(
         max_iterations=20_000, max_seconds=30.0, shortcut_iterations=200, batch_size=8)
     opts = dataclasses.replace(opts, resolution=step)
-    gens = iter(as_rng(rng).spawn(3 * (local_levels + 1) * max(len(stretches), 1)))
+    base_rng = as_rng(rng)
+    gens = (base_rng.spawn(1)[0] for _ in itertools.count())  # one stream per RRT-Connect run, in order
+    cert = _certifying_planner(checker, opts) if certify and stretches else None
     patches: list[FallbackPatch] = []
     ok = True
     prev_end = 0
@@ -406,8 +423,15 @@ def fallback_stretches(trajectory: Any, verification: TrajectoryVerification, ch
         if a < prev_end:  # swallowed by the previous (widened) patch
             continue
         t1 = time.perf_counter()
-        path, status, used = None, "not_run", (a, b)
-        for aa, bb in _fallback_ends(a, b, prev_end, leg_marks, stretches, widen):
+        path, status, used, certified = None, "not_run", (a, b), False
+        ends = (_certified_ends(a, b, prev_end, leg_marks, Q, cert[0], widen)
+                if cert is not None and local_levels > 0 else None)
+        if ends is not None:  # a patch certified at every instant, between ends the padded checker passes
+            path, status = _verified_rrt_path(Q[ends[0]], Q[ends[1]], cert[0], cert[1], CERTIFY_STEP, gens,
+                                              local_levels, whole_box=False)
+            certified = path is not None
+            used = ends if certified else used
+        for aa, bb in ([] if certified else _fallback_ends(a, b, prev_end, leg_marks, stretches, widen)):
             path, status = _verified_rrt_path(Q[aa], Q[bb], checker, opts, step, gens, local_levels)
             if path is not None:
                 used = (aa, bb)
@@ -421,11 +445,26 @@ def fallback_stretches(trajectory: Any, verification: TrajectoryVerification, ch
             continue
         seg = Trajectory.from_polyline(path, max(trajectory.order, 1), velocity_limits)
         patches.append(FallbackPatch(float(times[aa]), float(times[bb]), Q[aa], Q[bb], path, seg.duration,
-                                     "success", time.perf_counter() - t1))
+                                     "success", time.perf_counter() - t1, certified))
         prev_end = bb
     if not ok or not patches or trajectory.order < 1:
         return trajectory, patches
     return _splice_patches(trajectory, patches, velocity_limits), patches
+
+
+def _certified_ends(a: int, b: int, prev_end: int, leg_marks: Sequence[int], Q: np.ndarray, padded: Any,
+                    widen: int) -> tuple[int, int] | None:
+    """The nearest ends ``(a - k, b + k)``, ``k = 0, 1, 2, 4, ..., widen``, that ``padded`` passes (the free
+    ends of a stretch usually come within the certification padding of the obstacle), inside the leg and
+    not before ``prev_end``; ``None`` when there are none."""
+    leg_lo = max([x for x in leg_marks if x <= a] + [prev_end])
+    leg_hi = min(x for x in leg_marks if x >= b)
+    ks = [0] + [2**i for i in range(max(int(widen), 1).bit_length()) if 2**i <= max(int(widen), 1)]
+    cands = list(dict.fromkeys((max(leg_lo, a - k), min(leg_hi, b + k)) for k in ks))
+    idx = np.array(cands, dtype=np.int64).reshape(-1)
+    free = np.asarray(padded.are_free(Q[idx]), dtype=bool).reshape(-1, 2).all(axis=1)
+    hit = np.flatnonzero(free)
+    return cands[int(hit[0])] if hit.size else None
 
 
 def _fallback_ends(a: int, b: int, prev_end: int, leg_marks: Sequence[int], stretches, widen: int):
@@ -475,15 +514,25 @@ def _fallback_boxes(qa: np.ndarray, qb: np.ndarray, lower: np.ndarray, upper: np
     return boxes
 
 
+def _certifying_planner(checker: CollisionChecker, opts) -> tuple[Any, Any] | None:
+    """``(padded checker, RRT-Connect options)`` for certified patches, or ``None`` when the checker has no
+    motion bound (:func:`gcsbridge.verification.certification_padding`)."""
+    if not (callable(getattr(checker, "motion_bound", None)) and callable(getattr(checker, "padded", None))):
+        return None
+    padded = checker.padded(certification_padding(checker, CERTIFY_STEP))
+    return padded, dataclasses.replace(opts, resolution=CERTIFY_STEP)
+
+
 def _verified_rrt_path(qa: np.ndarray, qb: np.ndarray, checker: CollisionChecker, opts, step: float,
-                       gens, local_levels: int = 0) -> tuple[np.ndarray | None, str]:
+                       gens, local_levels: int = 0, whole_box: bool = True) -> tuple[np.ndarray | None, str]:
     """RRT-Connect from ``qa`` to ``qb`` (shortcut), then every edge re-checked densely.
 
     The planner runs in the local boxes of :func:`_fallback_boxes` first (they share one budget of ``opts``:
     each gets ``1/local_levels`` of its iterations and seconds), then in the checker's whole box (with the
-    full budget of ``opts``); the first verified path wins. Returns ``(path, status)``: the path with its
-    ends exactly ``qa``, ``qb``, or ``None`` and why (``"endpoint_outside_joint_limits"``, the last
-    RRT-Connect status, ``"dense_recheck_failed"``). Draws the next stream of ``gens`` per RRT-Connect run.
+    full budget of ``opts``; not with ``whole_box=False``); the first verified path wins. Returns
+    ``(path, status)``: the path with its ends exactly ``qa``, ``qb``, or ``None`` and why
+    (``"endpoint_outside_joint_limits"``, the last RRT-Connect status, ``"dense_recheck_failed"``). Draws the
+    next stream of ``gens`` per RRT-Connect run.
     """
     lower, upper = np.asarray(checker.lower, float), np.asarray(checker.upper, float)
 
@@ -495,6 +544,8 @@ def _verified_rrt_path(qa: np.ndarray, qb: np.ndarray, checker: CollisionChecker
     qa_in, qb_in = np.clip(qa, lower, upper), np.clip(qb, lower, upper)
     boxes = _fallback_boxes(qa_in, qb_in, lower, upper, local_levels)
     n_local = len(boxes) - 1
+    if not whole_box and n_local > 0:
+        boxes = boxes[:-1]
     local_opts = opts if n_local == 0 else dataclasses.replace(
         opts, max_iterations=max(1, opts.max_iterations // n_local), max_seconds=opts.max_seconds / n_local)
     status = "not_run"
@@ -564,6 +615,9 @@ class RepairOptions:
     fallback_local_levels : int
         Local boxes of Algorithm 2 (Eq. (7)-(8)) the fallback's RRT-Connect tries before the whole joint-limit
         box (``>= 0``; 0: the whole box only, as before 2026-12-22). Default 4.
+    certify_fallback : bool
+        Prefer fallback patches certified collision-free at every instant (``fallback_stretches``'
+        ``certify``; sphere-model checkers only). Default True.
     """
 
     max_rounds: int = 3
@@ -575,6 +629,7 @@ class RepairOptions:
     rebridge: bool = False
     rrt_options: Any = None
     fallback_local_levels: int = 4
+    certify_fallback: bool = True
 
     def __post_init__(self) -> None:
         check_options_fields(self, max_rounds=dict(kind=int, min_val=0),
@@ -583,7 +638,7 @@ class RepairOptions:
                              step=dict(min_val=0.0, include_min=False, optional=True),
                              bisection_steps=dict(kind=int, min_val=0),
                              margin=dict(min_val=0.0))
-        for name in ("fallback", "rebridge"):
+        for name in ("fallback", "rebridge", "certify_fallback"):
             check_instance(getattr(self, name), f"RepairOptions.{name}", bool)
 
     @property
@@ -919,7 +974,8 @@ def _fallback_stage(run: _RepairRun, velocity_limits, rng: np.random.Generator):
         patched, new = fallback_stretches(patched, ver_b, run.checker, velocity_limits=velocity_limits,
                                           waypoint_times=_waypoint_times(tr_b) if attempt == 0 else (),
                                           rrt_options=run.options.rrt_options, rng=rng.spawn(1)[0],
-                                          local_levels=run.options.fallback_local_levels)
+                                          local_levels=run.options.fallback_local_levels,
+                                          certify=run.options.certify_fallback)
         patches += new
         if any(p.path is None for p in new):
             break

@@ -254,3 +254,9 @@ def test_panda_plan_trajectory_is_collision_free(family, index, urdf_spheres):
     warnings.warn(msg, UserWarning, stacklevel=1)
     assert not ours.any(), msg
     assert not fcl_hit.any(), msg
+    # (4) plan() certified it (or said it could not); a certified trajectory passes the independent sphere
+    # check at 16x finer sampling too
+    assert res.certification is not None and res.certified == res.certification.success
+    if res.certified:
+        Qf = np.clip(dense_samples(traj, STEP / 16), checker.lower, checker.upper)
+        assert not independent_collisions(urdf_spheres, raw_obstacles(family, index), Qf).any(), msg

@@ -30,6 +30,7 @@ from gcsbridge.graph import RegionGraph
 from gcsbridge.repair import (RepairOptions, RepairStatus, _fallback_boxes, cut_regions, fallback_stretches,
                               repair_trajectory, verification_step, verify_trajectory)
 from gcsbridge.sets import HPolyhedron
+from gcsbridge.verification import certify_trajectory
 
 DATA = Path(__file__).parent / "data"
 FAST_GCS = GcsTrajoptOptions(order=1, velocity_lower=-1.0, velocity_upper=1.0)
@@ -334,6 +335,11 @@ def test_fallback_patches_a_14_dof_stretch_of_the_table1_trajectory():
     assert np.allclose(patched.value(patched.end_time), Q[-1])
     fine = dense_curve(patched, ver.step / 4)
     assert np.all(checker.are_free(fine))
+    # the patch is certified at every instant (planned with the padded checker), and so is the trajectory
+    assert patches[0].certified and certify_trajectory(patched, checker).success
+    plain, plain_patches = fallback_stretches(traj, ver, checker, velocity_limits=vmax, rrt_options=opts,
+                                              rng=0, certify=False)
+    assert [p.certified for p in plain_patches] == [False] and verify_trajectory(plain, checker).success
 
 
 @pytest.mark.peers
@@ -352,7 +358,7 @@ def test_fallback_patch_in_14_dof_is_free_for_drakes_checker():
     patched, patches = fallback_stretches(traj, ver, checker, velocity_limits=vmax, rrt_options=opts, rng=1)
     assert [p.status for p in patches] == ["success"]
     drake = build_drake_checker(checker)
-    fine = dense_curve(patched, ver.step / 4)
+    fine = dense_curve(patched, ver.step / 16)
     assert not drake.CheckConfigCollisionFree(Q[len(Q) // 2])  # the original stretch collides for Drake too
     assert all(drake.CheckConfigCollisionFree(q) for q in fine)
 
