@@ -21,8 +21,10 @@ verified either way (see ``docs/algorithms/repair.md``):
    -> re-verify, within :class:`RepairOptions`' budget (rounds and seconds), then the fallback
    (:func:`_fallback_stage`);
 4. :func:`fallback_stretches` — the guaranteed end: every still-colliding stretch is replaced by an
-   RRT-Connect path between the free configurations around it (shortcut, every edge checked at the
-   verification step), and the whole trajectory is verified again.
+   RRT-Connect path between the free configurations around it (in the local boxes of Algorithm 2,
+   Eq. (7)-(8), first; shortcut, every edge checked at the verification step; for sphere-model robots a
+   patch certified at every instant is tried first, see
+   :func:`gcsbridge.verification.certify_trajectory`), and the whole trajectory is verified again.
 
 Nothing here modifies the caller's regions or graph: :class:`~gcsbridge.graph.RegionGraph` is copied first.
 """
@@ -424,7 +426,7 @@ def fallback_stretches(trajectory: Any, verification: TrajectoryVerification, ch
             continue
         t1 = time.perf_counter()
         path, status, used, certified = None, "not_run", (a, b), False
-        ends = (_certified_ends(a, b, prev_end, leg_marks, Q, cert[0], widen)
+        ends = (_certified_ends(a, b, prev_end, leg_marks, stretches, Q, cert[0], widen)
                 if cert is not None and local_levels > 0 else None)
         if ends is not None:  # a patch certified at every instant, between ends the padded checker passes
             path, status = _verified_rrt_path(Q[ends[0]], Q[ends[1]], cert[0], cert[1], CERTIFY_STEP, gens,
@@ -452,15 +454,22 @@ def fallback_stretches(trajectory: Any, verification: TrajectoryVerification, ch
     return _splice_patches(trajectory, patches, velocity_limits), patches
 
 
-def _certified_ends(a: int, b: int, prev_end: int, leg_marks: Sequence[int], Q: np.ndarray, padded: Any,
-                    widen: int) -> tuple[int, int] | None:
+def _certified_ends(a: int, b: int, prev_end: int, leg_marks: Sequence[int], stretches, Q: np.ndarray,
+                    padded: Any, widen: int) -> tuple[int, int] | None:
     """The nearest ends ``(a - k, b + k)``, ``k = 0, 1, 2, 4, ..., widen``, that ``padded`` passes (the free
-    ends of a stretch usually come within the certification padding of the obstacle), inside the leg and
-    not before ``prev_end``; ``None`` when there are none."""
+    ends of a stretch usually come within the certification padding of the obstacle), inside the leg, not
+    before ``prev_end`` and not inside another colliding stretch; ``None`` when there are none."""
     leg_lo = max([x for x in leg_marks if x <= a] + [prev_end])
     leg_hi = min(x for x in leg_marks if x >= b)
     ks = [0] + [2**i for i in range(max(int(widen), 1).bit_length()) if 2**i <= max(int(widen), 1)]
-    cands = list(dict.fromkeys((max(leg_lo, a - k), min(leg_hi, b + k)) for k in ks))
+
+    def outside_stretches(k: int) -> bool:
+        return not any(s < k < e for s, e in stretches)
+
+    cands = [c for c in dict.fromkeys((max(leg_lo, a - k), min(leg_hi, b + k)) for k in ks)
+             if outside_stretches(c[0]) and outside_stretches(c[1])]
+    if not cands:
+        return None
     idx = np.array(cands, dtype=np.int64).reshape(-1)
     free = np.asarray(padded.are_free(Q[idx]), dtype=bool).reshape(-1, 2).all(axis=1)
     hit = np.flatnonzero(free)

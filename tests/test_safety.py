@@ -315,6 +315,21 @@ def test_fallback_boxes_are_nested_around_the_ends_and_end_with_the_whole_box(di
     assert _fallback_boxes(qa, qb, lower, upper, 0) == [(lower, upper)]
 
 
+def test_certified_ends_are_the_nearest_the_padded_checker_passes_within_the_leg():
+    from gcsbridge.repair import _certified_ends
+
+    class Padded:  # "free with the padding" away from the middle
+        def are_free(self, Q):
+            return np.abs(Q[:, 0]) > 0.5
+
+    Q = np.linspace(-1, 1, 41)[:, None]
+    assert _certified_ends(19, 21, 0, [0, 40], [(19, 21)], Q, Padded(), 32) == (3, 37)
+    # never before the previous patch, never past a goal: here no pair of ends is left
+    assert _certified_ends(19, 21, 10, [0, 25, 40], [(19, 21)], Q, Padded(), 32) is None
+    # an end inside another colliding stretch is skipped
+    assert _certified_ends(19, 21, 0, [0, 40], [(19, 21), (35, 39)], Q, Padded(), 32) == (0, 40)
+
+
 def test_fallback_patches_a_14_dof_stretch_of_the_table1_trajectory():
     # 41 verification samples around a colliding stretch of the Table I trajectory planned in Drake's IrisZo
     # regions (tests/data/README.md). With 1,000 RRT-Connect iterations the whole 14-D box found no detour in

@@ -30,6 +30,7 @@ from gcsbridge.gcs import GcsTrajoptOptions, solve_gcs_trajopt
 from gcsbridge.iris.drake_adapter import build_drake_checker
 from gcsbridge.repair import RepairOptions, repair_trajectory
 from gcsbridge.rrt import RRTConnectOptions
+from gcsbridge.verification import certify_trajectory
 
 HERE = Path(__file__).resolve().parent
 
@@ -78,6 +79,11 @@ def main() -> None:
                final_colliding_edges=int(len(rep.verification.colliding_edges)),
                cost_of_last_gcs_solve=float(rep.trajopt.cost) if rep.trajopt is not None else None)
     traj = rep.trajectory
+    cert = certify_trajectory(traj, problem.checker)
+    out.update(certified=bool(cert.success), certification_method=cert.method,
+               certification_samples=int(cert.num_points),
+               certification_within_padding=int(cert.colliding_edges.size),
+               patches_certified=int(sum(bool(getattr(p, "certified", False)) for p in rep.patches)))
     T = np.linspace(traj.start_time, traj.end_time, args.samples)
     Q = np.asarray(traj.value(T), float)
     ours = np.asarray(problem.checker.are_free(Q), bool)
