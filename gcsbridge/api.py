@@ -42,11 +42,11 @@ from .graph import RegionGraph
 from .iris.base import RegionInflator, as_inflation_result
 from .iris.registry import make_inflator
 from .progress import show_progress
-from .repair import RepairOptions, RepairStatus, repair_trajectory
+from .repair import RepairOptions, RepairStatus, certify_by_patching, repair_trajectory, velocity_limits_of
 from .rrt import RRTConnectOptions
 from .sets import HPolyhedron
 from .typing import RngLike, as_config, as_rng
-from .verification import certify_trajectory
+from .verification import certify_trajectory, verify_trajectory
 
 __all__ = ["PlanStatus", "PlanResult", "PlanBudget", "PlanPreset", "DEFAULT_BUDGET", "PRESETS", "plan_preset",
            "VERIFIED_STATUSES", "plan", "inflate_seeds"]
@@ -991,6 +991,42 @@ def _repair_stage(run: _PlanRun, graph, tr) -> PlanResult:
     )
 
 
+def _certify_stage(run: _PlanRun, res: PlanResult) -> PlanResult:
+    """Stage 5 (sphere-model checkers, ``RepairOptions.certify``): a verified trajectory that is not certified
+    at every instant gets its near-collision stretches patched (:func:`gcsbridge.repair.certify_by_patching`);
+    the patched one is returned (``SUCCESS_WITH_FALLBACK``) only when it is certified."""
+    inp = run.inputs
+    opts = inp.repair_options
+    if res.certification is None or res.certified or opts is None or not opts.certify:
+        return res
+    d_rep = run.deadline(inp.budget.repair)
+    if run.out_of_time(d_rep):
+        return res
+    t0 = time.perf_counter()
+    out = certify_by_patching(res.trajectory, inp.checker, goals=inp.goals[:-1],
+                              velocity_limits=velocity_limits_of(inp.trajopt_options, int(inp.checker.dim)),
+                              rrt_options=opts.rrt_options, rng=inp.rngs[3].spawn(1)[0],
+                              local_levels=opts.fallback_local_levels, step=opts.step)
+    seconds = dict(res.seconds)
+    seconds["repair"] = seconds.get("repair", 0.0) + time.perf_counter() - t0
+    if out is None or not out[1]:
+        plan_log.info("plan: verified but not certified at every instant; certify_by_patching found no "
+                      "certified patches")
+        seconds["total"] = time.perf_counter() - run.t_begin
+        return dataclasses.replace(res, seconds=seconds)
+    traj, patches = out
+    verification = verify_trajectory(traj, inp.checker, step=opts.step)
+    certification = certify_trajectory(traj, inp.checker)
+    seconds["total"] = time.perf_counter() - run.t_begin
+    note = f"certified at every instant after patching {len(patches)} near-collision stretch(es)"
+    plan_log.info("plan: %s", note)
+    return dataclasses.replace(
+        res, status=PlanStatus.SUCCESS_WITH_FALLBACK, trajectory=traj,
+        cost=_trajectory_cost(traj, inp.trajopt_options), verification=verification,
+        certification=certification, seconds=seconds,
+        message=f"{res.message}; {note}" if res.message else note)
+
+
 def _plan(scene, **arguments) -> PlanResult:
     """The body of :func:`plan`: its stages in order, each under its budget.
 
@@ -1007,13 +1043,13 @@ def _plan(scene, **arguments) -> PlanResult:
         graph = _bridge_stage(run, graph)    # 2. GCS-Bridging where a leg is disconnected
         tr = _trajopt_stage(run, graph)      # 3. GCS trajectory, verified densely
         if tr.verification.success:
-            return run.done(PlanStatus.SUCCESS, graph, tr.trajectory, float(tr.cost), tr, tr.verification,
-                            tr.verification)
+            return _certify_stage(run, run.done(PlanStatus.SUCCESS, graph, tr.trajectory, float(tr.cost), tr,
+                                                tr.verification, tr.verification))
         if inp.repair_options is None:
             return run.done(PlanStatus.IN_COLLISION, graph, tr.trajectory, float(tr.cost), tr,
                             tr.verification, tr.verification,
                             message=f"repair off; {tr.verification.summary()}")
-        return _repair_stage(run, graph, tr)  # 4. repair
+        return _certify_stage(run, _repair_stage(run, graph, tr))  # 4. repair (5. certificate)
     except _PlanStopped as stop:
         return stop.result
 

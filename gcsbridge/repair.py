@@ -75,6 +75,7 @@ __all__ = [
     "FallbackPatch",
     "RepairResult",
     "fallback_stretches",
+    "certify_by_patching",
     "repair_trajectory",
 ]
 
@@ -476,6 +477,55 @@ def _certified_ends(a: int, b: int, prev_end: int, leg_marks: Sequence[int], str
     return cands[int(hit[0])] if hit.size else None
 
 
+def certify_by_patching(trajectory: Any, checker: CollisionChecker, *, goals: Sequence[Any] = (),
+                        velocity_limits=None, rrt_options: Any = None, rng=None, local_levels: int = 4,
+                        step: float | None = None) -> tuple[Any, list[FallbackPatch]] | None:
+    """A trajectory certified collision-free at every instant, made from ``trajectory`` by patching the
+    stretches where it comes within the certification padding of an obstacle; ``None`` when that fails.
+
+    For a checker with a motion bound (:func:`gcsbridge.verification.certification_padding`): the stretches
+    where the padded checker fails at samples :data:`~gcsbridge.verification.CERTIFY_STEP` apart are replaced
+    by :func:`fallback_stretches` run with the padded checker (RRT-Connect edges every ``CERTIFY_STEP``), so
+    every patch is certified; the result is returned only if the padded check (that is,
+    :func:`~gcsbridge.verification.certify_trajectory`) passes it and the checker's own dense check at
+    ``step`` (default :func:`verification_step`) passes it (splicing resamples the kept parts, so the check
+    and the patching run up to three times).
+    ``goals``: configurations the trajectory must still visit (its stretches are split at them).
+
+    Returns
+    -------
+    (trajectory, patches) or None
+        ``(trajectory, [])`` when it is already certified.
+    """
+    if not (callable(getattr(checker, "motion_bound", None)) and callable(getattr(checker, "padded", None))):
+        return None
+    padded = checker.padded(certification_padding(checker, CERTIFY_STEP))
+    gens = as_rng(rng).spawn(3)
+    current, patches = trajectory, []
+    for attempt in range(4):  # splicing resamples the kept parts: check again (at most 3 patch passes)
+        near = verify_trajectory(current, padded, step=CERTIFY_STEP)  # = certify_trajectory(current, checker)
+        if near.success:
+            break
+        if attempt == 3:
+            return None
+        times, Q = current.verification_samples(CERTIFY_STEP)
+        wt = []
+        for g in goals:  # the goals must still be visited: split the stretches there
+            d = np.linalg.norm(Q - np.asarray(g, float), axis=1)
+            k = int(np.argmin(d))
+            if d[k] <= 1e-7 and 0 < k < len(Q) - 1:
+                wt.append(float(times[k]))
+        current, new = fallback_stretches(current, near, padded, velocity_limits=velocity_limits,
+                                          waypoint_times=wt, rrt_options=rrt_options, rng=gens[attempt],
+                                          local_levels=local_levels, certify=False)
+        if not new or any(p.path is None for p in new):
+            return None
+        patches += [dataclasses.replace(p, certified=True) for p in new]
+    if patches and not verify_trajectory(current, checker, step=verification_step(checker, step)).success:
+        return None
+    return current, patches
+
+
 def _fallback_ends(a: int, b: int, prev_end: int, leg_marks: Sequence[int], stretches, widen: int):
     """The end points (verification point indices) the fallback tries for stretch ``(a, b)``, in order.
 
@@ -627,6 +677,10 @@ class RepairOptions:
     certify_fallback : bool
         Prefer fallback patches certified collision-free at every instant (``fallback_stretches``'
         ``certify``; sphere-model checkers only). Default True.
+    certify : bool
+        In :func:`gcsbridge.api.plan`: when a verified trajectory is not certified at every instant
+        (sphere-model checkers), patch the stretches where it comes within the certification padding
+        (:func:`certify_by_patching`) and return the certified trajectory when that works. Default True.
     """
 
     max_rounds: int = 3
@@ -639,6 +693,7 @@ class RepairOptions:
     rrt_options: Any = None
     fallback_local_levels: int = 4
     certify_fallback: bool = True
+    certify: bool = True
 
     def __post_init__(self) -> None:
         check_options_fields(self, max_rounds=dict(kind=int, min_val=0),
@@ -647,7 +702,7 @@ class RepairOptions:
                              step=dict(min_val=0.0, include_min=False, optional=True),
                              bisection_steps=dict(kind=int, min_val=0),
                              margin=dict(min_val=0.0))
-        for name in ("fallback", "rebridge", "certify_fallback"):
+        for name in ("fallback", "rebridge", "certify_fallback", "certify"):
             check_instance(getattr(self, name), f"RepairOptions.{name}", bool)
 
     @property
@@ -866,12 +921,19 @@ def _repair_inputs(graph, checker, start, goals, options, trajopt_options, veloc
             f"repair_trajectory: goal {int(np.flatnonzero(~free[1:])[0])} is in collision"
         )
     step = verification_step(checker, options.step)
-    if velocity_limits is None and trajopt_options is not None and trajopt_options.velocity_upper is not None:
-        lo, hi = trajopt_options.velocity_bounds(dim)
-        velocity_limits = np.minimum(np.abs(lo), hi) if lo is not None else hi
-        if np.any(velocity_limits <= 0):
-            velocity_limits = None
+    if velocity_limits is None:
+        velocity_limits = velocity_limits_of(trajopt_options, dim)
     return graph, points, options, step, velocity_limits
+
+
+def velocity_limits_of(trajopt_options: Any, dim: int) -> np.ndarray | None:
+    """Symmetric velocity limits ``min(|lower|, upper)`` of GCS options (to time patches), or ``None`` when
+    they set none (or a limit is not positive)."""
+    if trajopt_options is None or trajopt_options.velocity_upper is None:
+        return None
+    lo, hi = trajopt_options.velocity_bounds(dim)
+    limits = np.minimum(np.abs(lo), hi) if lo is not None else hi
+    return None if np.any(limits <= 0) else limits
 
 
 def _cut_stage(run: _RepairRun, k: int) -> tuple[list[CutPlane], list[np.ndarray], int]:

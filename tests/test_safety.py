@@ -27,8 +27,8 @@ from gcsbridge.errors import InvalidInputError
 from gcsbridge.gcs import GcsTrajoptOptions, GcsTrajoptStatus, solve_gcs_trajopt
 from gcsbridge.gcs.trajectory import Trajectory
 from gcsbridge.graph import RegionGraph
-from gcsbridge.repair import (RepairOptions, RepairStatus, _fallback_boxes, cut_regions, fallback_stretches,
-                              repair_trajectory, verification_step, verify_trajectory)
+from gcsbridge.repair import (RepairOptions, RepairStatus, _fallback_boxes, certify_by_patching, cut_regions,
+                              fallback_stretches, repair_trajectory, verification_step, verify_trajectory)
 from gcsbridge.sets import HPolyhedron
 from gcsbridge.verification import certify_trajectory
 
@@ -355,6 +355,14 @@ def test_fallback_patches_a_14_dof_stretch_of_the_table1_trajectory():
     plain, plain_patches = fallback_stretches(traj, ver, checker, velocity_limits=vmax, rrt_options=opts,
                                               rng=0, certify=False)
     assert [p.certified for p in plain_patches] == [False] and verify_trajectory(plain, checker).success
+    # verified but not certified: certify_by_patching patches where it comes within the padding
+    assert not certify_trajectory(plain, checker).success
+    out = certify_by_patching(plain, checker, velocity_limits=vmax, rrt_options=opts, rng=0)
+    assert out is not None and out[1] and all(p.certified for p in out[1])
+    assert certify_trajectory(out[0], checker).success and verify_trajectory(out[0], checker).success
+    assert np.allclose(out[0].value(out[0].end_time), Q[-1])
+    assert np.all(checker.are_free(dense_curve(out[0], ver.step / 16)))
+    assert certify_by_patching(out[0], checker) == (out[0], [])  # already certified: unchanged
 
 
 @pytest.mark.peers
