@@ -606,7 +606,11 @@ def plan(scene: Any = None, *, checker: CollisionChecker | None = None, start=No
     (GCSTrajOpt, Eq. 5, checked densely by :func:`gcsbridge.repair.verify_trajectory`) -> when it collides,
     :func:`gcsbridge.repair.repair_trajectory` (cut the regions at the collisions, re-bridge, re-solve,
     re-verify; then RRT-Connect over what still collides). What a success returns has passed the dense check
-    either way; the status says which way.
+    either way; the status says which way. For a sphere-model checker the verified trajectory is then
+    certified collision-free at every instant when possible
+    (:func:`gcsbridge.verification.certify_trajectory`; near-collision stretches patched by
+    :func:`gcsbridge.repair.certify_by_patching`, ``RepairOptions.certify``): ``PlanResult.certified`` says
+    whether it is.
 
     Parameters
     ----------
