@@ -276,6 +276,7 @@ def test_bridging_over_sittings_never_retries_a_failed_pair(tmp_path, monkeypatc
             inside |= np.all((Q >= lo) & (Q <= hi), axis=1)
         assert ver["edges"] > 0 and ver["collision_free"] == (not inside.any())
         assert ("collision-free" in iris_compat.format_table1([row])) == ver["collision_free"]
+        assert "certified" not in ver  # a point world has no motion bound: no certificate
     # the finished row is returned again without new work
     again = iris_compat.run_generator("iris_zo", quick=True, progress=False, problem=prob, checkpoint=ck,
                                       sitting_pairs=1)

@@ -272,12 +272,16 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
             tr = None
         row["T_gcs_s"] = time.perf_counter() - t0
         if tr is not None and tr.trajectory is not None:  # a cost is not a safe plan: check it densely
-            from ..verification import verify_trajectory
+            from ..verification import certify_trajectory, verify_trajectory
 
             v = verify_trajectory(tr.trajectory, checker)
             row["gcs_verified"] = {"collision_free": bool(v.success), "step": v.step, "edges": v.num_edges,
                                    "colliding_edges": int(len(v.colliding_edges)),
                                    "colliding_stretches": len(v.stretches)}
+            if callable(getattr(checker, "motion_bound", None)):  # sphere model: certified at every instant?
+                c = certify_trajectory(tr.trajectory, checker)
+                row["gcs_verified"].update(certified=bool(c.success), certification=c.method,
+                                           within_padding=int(len(c.colliding_edges)))
     if drake_gcs:
         from ..gcs import GcsTrajoptOptions
         from .gcs import compare_waypoint_gcs
@@ -470,6 +474,8 @@ def format_table1(rows: list[dict]) -> str:
         if ver is not None:
             cost += ", collision-free" if ver["collision_free"] else \
                 f", in collision on {ver['colliding_edges']} of {ver['edges']} checked edges"
+            if ver["collision_free"] and "certified" in ver:
+                cost += " (certified at every instant)" if ver["certified"] else " (not certified)"
         n = len(r.get("sittings", []))
         state = "" if r.get("complete", True) else f", in progress, {n} sitting{'' if n == 1 else 's'}"
         lines.append(f"| {r['label']}{' (quick)' if r.get('quick') else ''}{state} | "

@@ -34,6 +34,7 @@ from gcsbridge.bench.gcs import load_gcs_map
 from gcsbridge.bench.iris_compat import bimanual_problem
 from gcsbridge.gcs import GcsTrajoptOptions, solve_gcs_trajopt
 from gcsbridge.iris.drake_adapter import build_drake_checker
+from gcsbridge.verification import certify_trajectory, verify_trajectory
 
 HERE = Path(__file__).resolve().parent
 
@@ -42,6 +43,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=50_000)
     ap.add_argument("--generator", default="iris_zo")
+    ap.add_argument("--out", default=None, help="file name beside this script (default recheck_gcs[-GEN].json)")
     args = ap.parse_args()
     table = json.loads((HERE / "table1.json").read_text())
     (row,) = [r for r in table["rows"] if r["generator"] == args.generator]
@@ -58,6 +60,12 @@ def main() -> None:
            "cost_in_table1": row["cost"],
            "gcs_wall_s": time.perf_counter() - t0, "gcs_cpu_s": time.process_time() - c0}
     traj = tr.trajectory
+    ver = verify_trajectory(traj, problem.checker)  # the library's check at its current default step
+    cert = certify_trajectory(traj, problem.checker)
+    out.update(verification_step=ver.step, verified=bool(ver.success),
+               verification_colliding_edges=int(len(ver.colliding_edges)), certified=bool(cert.success),
+               certification=cert.method, certification_samples=int(cert.num_points),
+               certification_within_padding=int(len(cert.colliding_edges)))
     T = np.linspace(traj.start_time, traj.end_time, args.samples)
     Q = np.asarray(traj.value(T), float)
     out["samples"] = int(len(Q))
@@ -83,6 +91,7 @@ def main() -> None:
         out["colliding_samples_in_no_region"] = int(sum(
             not any(np.all(R.A @ Q[i] <= R.b + 1e-9) for R in m.regions) for i in bad))
     name = "recheck_gcs.json" if args.generator == "iris_zo" else f"recheck_gcs-{args.generator}.json"
+    name = args.out or name
     (HERE / name).write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
     print(json.dumps(out, indent=1))
 
