@@ -43,7 +43,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=50_000)
     ap.add_argument("--generator", default="iris_zo")
-    ap.add_argument("--out", default=None, help="file name beside this script (default recheck_gcs[-GEN].json)")
+    ap.add_argument("--out", default=None,
+                    help="file name beside this script (default recheck_gcs[-GEN].json)")
     args = ap.parse_args()
     table = json.loads((HERE / "table1.json").read_text())
     (row,) = [r for r in table["rows"] if r["generator"] == args.generator]
