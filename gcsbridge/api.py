@@ -46,7 +46,7 @@ from .repair import RepairOptions, RepairStatus, certify_by_patching, repair_tra
 from .rrt import RRTConnectOptions
 from .sets import HPolyhedron
 from .typing import RngLike, as_config, as_rng
-from .verification import certify_trajectory, verify_trajectory
+from .verification import can_certify, certify_trajectory, verify_trajectory
 
 __all__ = ["PlanStatus", "PlanResult", "PlanBudget", "PlanPreset", "DEFAULT_BUDGET", "PRESETS", "plan_preset",
            "VERIFIED_STATUSES", "plan", "inflate_seeds"]
@@ -821,8 +821,7 @@ class _PlanRun:
         seconds = self.seconds
         certification = None
         checker = self.inputs.checker
-        certifiable = all(callable(getattr(checker, m, None)) for m in ("motion_bound", "padded"))
-        if status in VERIFIED_STATUSES and traj is not None and certifiable:
+        if status in VERIFIED_STATUSES and traj is not None and can_certify(checker):
             certification = certify_trajectory(traj, checker)
         seconds["total"] = time.perf_counter() - self.t_begin
         if status in (PlanStatus.BUDGET_EXHAUSTED, PlanStatus.INTERRUPTED):

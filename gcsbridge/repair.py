@@ -58,8 +58,8 @@ from .iris.zo import bisect_toward_center
 from .rrt import RRTConnectOptions, rrt_connect
 from .sets import HPolyhedron
 from .typing import as_config, as_rng
-from .verification import (CERTIFY_STEP, DEFAULT_MAX_STEP, TrajectoryVerification, certification_padding,
-                           verification_step, verify_trajectory)
+from .verification import (CERTIFY_STEP, DEFAULT_MAX_STEP, TrajectoryVerification, can_certify,
+                           certification_padding, verification_step, verify_trajectory)
 
 __all__ = [
     "DEFAULT_MAX_STEP",
@@ -497,7 +497,7 @@ def certify_by_patching(trajectory: Any, checker: CollisionChecker, *, goals: Se
     (trajectory, patches) or None
         ``(trajectory, [])`` when it is already certified.
     """
-    if not (callable(getattr(checker, "motion_bound", None)) and callable(getattr(checker, "padded", None))):
+    if not can_certify(checker):
         return None
     padded = checker.padded(certification_padding(checker, CERTIFY_STEP))
     gens = as_rng(rng).spawn(3)
@@ -576,7 +576,7 @@ def _fallback_boxes(qa: np.ndarray, qb: np.ndarray, lower: np.ndarray, upper: np
 def _certifying_planner(checker: CollisionChecker, opts) -> tuple[Any, Any] | None:
     """``(padded checker, RRT-Connect options)`` for certified patches, or ``None`` when the checker has no
     motion bound (:func:`gcsbridge.verification.certification_padding`)."""
-    if not (callable(getattr(checker, "motion_bound", None)) and callable(getattr(checker, "padded", None))):
+    if not can_certify(checker):
         return None
     padded = checker.padded(certification_padding(checker, CERTIFY_STEP))
     return padded, dataclasses.replace(opts, resolution=CERTIFY_STEP)

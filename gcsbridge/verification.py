@@ -26,7 +26,7 @@ from .errors import InvalidInputError
 from .sets import HPolyhedron
 
 __all__ = ["DEFAULT_MAX_STEP", "CERTIFY_STEP", "verification_step", "TrajectoryVerification",
-           "verify_trajectory", "certification_padding", "certify_trajectory"]
+           "verify_trajectory", "can_certify", "certification_padding", "certify_trajectory"]
 
 DEFAULT_MAX_STEP = 1.0 / 256.0
 """Coarsest verification step (configuration units, rad on the Panda).
@@ -237,6 +237,12 @@ def verify_trajectory(trajectory: Any, checker: CollisionChecker, *, step: float
                                   stretches=tuple(stretches), seconds=time.perf_counter() - t0)
 
 
+def can_certify(checker: Any) -> bool:
+    """Whether :func:`certify_trajectory` works with ``checker``: it has ``motion_bound()`` and ``padded()``
+    (sphere-model robots, :class:`~gcsbridge.collision.spheres.SphereRobotChecker`)."""
+    return all(callable(getattr(checker, name, None)) for name in ("motion_bound", "padded"))
+
+
 def certification_padding(checker: Any, step: float = CERTIFY_STEP) -> float:
     """The padding (metres) that makes a check at samples ``step`` apart a continuous-time certificate:
     ``checker.motion_bound() * step`` (see :func:`certify_trajectory`).
@@ -248,7 +254,7 @@ def certification_padding(checker: Any, step: float = CERTIFY_STEP) -> float:
         step.
     """
     step = check_scalar(step, "certification step", float, min_val=0.0, include_min=False)
-    if not (callable(getattr(checker, "motion_bound", None)) and callable(getattr(checker, "padded", None))):
+    if not can_certify(checker):
         raise InvalidInputError(
             f"certify_trajectory needs a checker with motion_bound() and padded() (a SphereRobotChecker), "
             f"got {type(checker).__name__}")

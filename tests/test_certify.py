@@ -14,7 +14,7 @@ from gcsbridge.errors import InvalidInputError
 from gcsbridge.gcs.trajectory import Trajectory
 from gcsbridge.geometry import Obstacle
 from gcsbridge.robots import load_robot
-from gcsbridge.verification import certification_padding, certify_trajectory, verify_trajectory
+from gcsbridge.verification import can_certify, certification_padding, certify_trajectory, verify_trajectory
 
 ARM = 1.0  # the toy's sphere centre is ARM from the joint axis
 R_SPHERE = 0.05
@@ -125,6 +125,7 @@ def test_padded_checker_is_more_conservative_and_leaves_the_original_alone():
 def test_certification_needs_a_sphere_model_checker():
     world = PointWorld([0, 0], [1, 1], [Box.from_bounds([0.4, 0.4], [0.6, 0.6])])
     traj = Trajectory.from_polyline(np.array([[0.1, 0.1], [0.2, 0.1]]), 1)
+    assert not can_certify(world) and can_certify(_checker("panda"))
     with pytest.raises(InvalidInputError, match="motion_bound"):
         certify_trajectory(traj, world)
     with pytest.raises(InvalidInputError, match="step"):

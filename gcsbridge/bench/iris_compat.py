@@ -272,13 +272,13 @@ def run_generator(name: str, *, quick: bool = False, max_time: float | None = No
             tr = None
         row["T_gcs_s"] = time.perf_counter() - t0
         if tr is not None and tr.trajectory is not None:  # a cost is not a safe plan: check it densely
-            from ..verification import certify_trajectory, verify_trajectory
+            from ..verification import can_certify, certify_trajectory, verify_trajectory
 
             v = verify_trajectory(tr.trajectory, checker)
             row["gcs_verified"] = {"collision_free": bool(v.success), "step": v.step, "edges": v.num_edges,
                                    "colliding_edges": int(len(v.colliding_edges)),
                                    "colliding_stretches": len(v.stretches)}
-            if callable(getattr(checker, "motion_bound", None)):  # sphere model: certified at every instant?
+            if can_certify(checker):  # sphere model: certified at every instant?
                 c = certify_trajectory(tr.trajectory, checker)
                 row["gcs_verified"].update(certified=bool(c.success), certification=c.method,
                                            within_padding=int(len(c.colliding_edges)))

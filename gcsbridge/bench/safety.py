@@ -175,6 +175,7 @@ def safety_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) ->
     from ..api import plan
     from ..repair import RepairOptions
     from ..scenes import make_checker
+    from ..verification import can_certify, certify_trajectory
     from .bridging import bridging_options, options_from_dict
 
     pid = config["problems"][trial]
@@ -231,9 +232,7 @@ def safety_trial(config: Mapping[str, Any], trial: int, units: Sequence[str]) ->
     rec["sphere_before"] = recheck(initial, sphere)
     rec["sphere_after"] = recheck(final, sphere)
     rec["sphere_after_fine"] = recheck(final, sphere, FINE_RECHECK_STEP)
-    if callable(getattr(sphere, "motion_bound", None)):
-        from ..verification import certify_trajectory
-
+    if can_certify(sphere):
         cert = certify_trajectory(final, sphere)
         rec["certified_after"] = {"success": bool(cert.success), "n": cert.num_points,
                                   "near": int(cert.colliding_edges.size), "method": cert.method}
