@@ -1009,7 +1009,8 @@ def _certify_stage(run: _PlanRun, res: PlanResult) -> PlanResult:
     out = certify_by_patching(res.trajectory, inp.checker, goals=inp.goals[:-1],
                               velocity_limits=velocity_limits_of(inp.trajopt_options, int(inp.checker.dim)),
                               rrt_options=opts.rrt_options, rng=inp.rngs[3].spawn(1)[0],
-                              local_levels=opts.fallback_local_levels, step=opts.step)
+                              local_levels=opts.fallback_local_levels, step=opts.step,
+                              certification=res.certification)
     seconds = dict(res.seconds)
     seconds["repair"] = seconds.get("repair", 0.0) + time.perf_counter() - t0
     if out is None or not out[1]:

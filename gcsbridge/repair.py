@@ -479,7 +479,8 @@ def _certified_ends(a: int, b: int, prev_end: int, leg_marks: Sequence[int], str
 
 def certify_by_patching(trajectory: Any, checker: CollisionChecker, *, goals: Sequence[Any] = (),
                         velocity_limits=None, rrt_options: Any = None, rng=None, local_levels: int = 4,
-                        step: float | None = None) -> tuple[Any, list[FallbackPatch]] | None:
+                        step: float | None = None, certification: TrajectoryVerification | None = None,
+                        ) -> tuple[Any, list[FallbackPatch]] | None:
     """A trajectory certified collision-free at every instant, made from ``trajectory`` by patching the
     stretches where it comes within the certification padding of an obstacle; ``None`` when that fails.
 
@@ -490,7 +491,9 @@ def certify_by_patching(trajectory: Any, checker: CollisionChecker, *, goals: Se
     :func:`~gcsbridge.verification.certify_trajectory`) passes it and the checker's own dense check at
     ``step`` (default :func:`verification_step`) passes it (splicing resamples the kept parts, so the check
     and the patching run up to three times).
-    ``goals``: configurations the trajectory must still visit (its stretches are split at them).
+    ``goals``: configurations the trajectory must still visit (its stretches are split at them);
+    ``certification``: :func:`~gcsbridge.verification.certify_trajectory` of ``trajectory`` when the caller
+    has it (the first check is then not done again).
 
     Returns
     -------
@@ -503,7 +506,8 @@ def certify_by_patching(trajectory: Any, checker: CollisionChecker, *, goals: Se
     gens = as_rng(rng).spawn(3)
     current, patches = trajectory, []
     for attempt in range(4):  # splicing resamples the kept parts: check again (at most 3 patch passes)
-        near = verify_trajectory(current, padded, step=CERTIFY_STEP)  # = certify_trajectory(current, checker)
+        near = (certification if attempt == 0 and certification is not None
+                else verify_trajectory(current, padded, step=CERTIFY_STEP))  # = certify_trajectory(current)
         if near.success:
             break
         if attempt == 3:

@@ -1506,8 +1506,16 @@ class SphereRobotChecker(BatchCollisionChecker):
         return best
 
     def padded(self, extra: float) -> "SphereRobotChecker":
-        """The same checker with ``padding + extra`` (a new checker; this one is unchanged)."""
+        """The same checker with ``padding + extra`` (a new checker, kept for the next call with the same
+        ``extra``; this one is unchanged)."""
         extra = check_scalar(extra, "extra padding")
+        cache = self.__dict__.setdefault("_padded_cache", {})
+        if extra not in cache:
+            cache.clear()  # one padded copy at a time (each holds its own tables)
+            cache[extra] = self._make_padded(extra)
+        return cache[extra]
+
+    def _make_padded(self, extra: float) -> "SphereRobotChecker":
         return SphereRobotChecker(
             self.robot, self.obstacles, padding=self.padding + extra, self_collision=self.self_collision,
             cylinder_model=self.cylinder_model, resolution=self.resolution, base_pose=self.base_pose,
@@ -1530,6 +1538,7 @@ class SphereRobotChecker(BatchCollisionChecker):
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
         state.pop("_tls", None)  # per-thread buffers: neither picklable nor to be shared by copies
+        state.pop("_padded_cache", None)  # a padded copy is rebuilt on demand, not shipped to workers
         return state
 
     def __setstate__(self, state: dict) -> None:
