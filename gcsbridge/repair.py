@@ -493,7 +493,8 @@ def certify_by_patching(trajectory: Any, checker: CollisionChecker, *, goals: Se
     and the patching run up to three times).
     ``goals``: configurations the trajectory must still visit (its stretches are split at them);
     ``certification``: :func:`~gcsbridge.verification.certify_trajectory` of ``trajectory`` when the caller
-    has it (the first check is then not done again).
+    has it (the first check is then not done again). ``rrt_options`` default to a short budget (4,000 targets
+    and 5 s per RRT-Connect run): the trajectory is already verified, so a stretch that resists is given up.
 
     Returns
     -------
@@ -503,6 +504,9 @@ def certify_by_patching(trajectory: Any, checker: CollisionChecker, *, goals: Se
     if not can_certify(checker):
         return None
     padded = checker.padded(certification_padding(checker, CERTIFY_STEP))
+    if rrt_options is None:  # short: the trajectory is already verified, this only adds a certificate
+        rrt_options = RRTConnectOptions(max_iterations=4000, max_seconds=5.0, shortcut_iterations=200,
+                                        batch_size=8)
     gens = as_rng(rng).spawn(3)
     current, patches = trajectory, []
     for attempt in range(4):  # splicing resamples the kept parts: check again (at most 3 patch passes)
