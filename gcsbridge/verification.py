@@ -261,8 +261,8 @@ def certification_padding(checker: Any, step: float = CERTIFY_STEP) -> float:
     return float(checker.motion_bound()) * step
 
 
-def certify_trajectory(trajectory: Any, checker: Any, *, step: float = CERTIFY_STEP,
-                       padded_checker: Any = None) -> TrajectoryVerification:
+def certify_trajectory(trajectory: Any, checker: Any, *,
+                       step: float = CERTIFY_STEP) -> TrajectoryVerification:
     """Certify that ``trajectory`` is collision-free at every instant, not only at checked configurations.
 
     A discrete check at step ``h`` (:func:`verify_trajectory`) can miss a collision that the trajectory enters
@@ -284,9 +284,6 @@ def certify_trajectory(trajectory: Any, checker: Any, *, step: float = CERTIFY_S
         Any checker with ``motion_bound()`` and ``padded(extra)``.
     step : float
         Sample spacing (configuration units); default :data:`CERTIFY_STEP`.
-    padded_checker : optional
-        ``checker.padded(certification_padding(checker, step))`` built once by the caller (reused across
-        calls); built here when not given.
 
     Returns
     -------
@@ -295,7 +292,5 @@ def certify_trajectory(trajectory: Any, checker: Any, *, step: float = CERTIFY_S
         sample comes within ``P`` of an obstacle (not necessarily a collision).
     """
     pad = certification_padding(checker, step)
-    if padded_checker is None:
-        padded_checker = checker.padded(pad)
-    ver = verify_trajectory(trajectory, padded_checker, step=step)
+    ver = verify_trajectory(trajectory, checker.padded(pad), step=step)  # padded() keeps its copy
     return dataclasses.replace(ver, method=f"certified (padding {pad:.3g} m)", checker=type(checker).__name__)

@@ -233,20 +233,23 @@ class SphereRobotChecker(BatchCollisionChecker):
                 if idx:
                     b["obs_by_kind"][kind] = np.array(idx, dtype=np.int64)
 
+    def _chain_to(self, link: int) -> list:
+        """The FK steps (joints) from the base to ``link``, base first."""
+        parent = {st.link: st for st in self.robot._steps}
+        chain = []
+        while link in parent:
+            chain.append(parent[link])
+            link = parent[link].parent
+        chain.reverse()
+        return chain
+
     def _pivots(self):
         """For a body: (world point fixed for all configurations, upper bound of the distance of any body
         point)."""
-        rb = self.robot
-        parent = {s.link: s for s in rb._steps}
         T0 = self.base_pose
         # world poses of the static links, and the chain lengths
         def static_pose_and_chain(root):
-            chain = []
-            j = root
-            while j in parent:
-                chain.append(parent[j])
-                j = parent[j].parent
-            chain.reverse()  # from the base to the body root
+            chain = self._chain_to(root)
             T = T0.copy()
             k = 0
             while k < len(chain) and chain[k].kind == "fixed":
@@ -1479,16 +1482,10 @@ class SphereRobotChecker(BatchCollisionChecker):
         bodies. Used by :func:`gcsbridge.verification.certify_trajectory`.
         """
         rb = self.robot
-        parent = {st.link: st for st in rb._steps}
         span = np.abs(np.asarray(self.upper, float) - np.asarray(self.lower, float))
         best = 0.0
         for b in self._bodies:
-            chain = []
-            j = b["root"]
-            while j in parent:
-                chain.append(parent[j])
-                j = parent[j].parent
-            chain.reverse()  # base -> body root
+            chain = self._chain_to(b["root"])
             own = float(np.linalg.norm(b["bc"])) + float(b["br"])
             per_dof = np.zeros(rb.dim)
             for k, st in enumerate(chain):
